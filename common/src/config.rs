@@ -1,0 +1,553 @@
+//! The run configuration: every parameter of every model, where it comes from (a preset, a TOML
+//! file, command-line overrides) and the rules it must obey.
+//!
+//! One flat struct on purpose: `--print-config` writes it as TOML and `--config` reads the same
+//! keys back, so any run can be written down, edited and replayed. Keys a model does not use are
+//! kept (and ignored by that model) so that switching `model` in a file needs no other edit.
+
+use serde::{Deserialize, Serialize};
+
+use crate::preset::{self, PresetError};
+
+/// Which of the dissertation's models a run simulates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Model {
+    /// Article 3 (chapter 4, code C.1): the switched social potential of an M-robot swarm.
+    Flock,
+    /// Article 1 (chapter 2, code A.1): two robots keeping a desired separation `r_d ± ε`.
+    Pair,
+    /// Article 2 (chapter 3, code B.1): the quadratic attractive function, ideal versus tracked.
+    ApfAttract,
+    /// Article 2 (chapter 3, code B.2): the `f3` repulsive function, ideal versus tracked.
+    ApfRepulse,
+}
+
+impl Model {
+    /// The name used in configs, JSON and the CLI.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Flock => "flock",
+            Self::Pair => "pair",
+            Self::ApfAttract => "apf-attract",
+            Self::ApfRepulse => "apf-repulse",
+        }
+    }
+
+    /// Whether robots of this model see each other (the APF models run independent robots).
+    pub fn is_interacting(self) -> bool {
+        matches!(self, Self::Flock | Self::Pair)
+    }
+}
+
+/// Where the free-action random numbers come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RngMode {
+    /// One MT19937 stream shared by all robots in robot order, seeded like `rand('twister', s)`:
+    /// the original program's stream. Only the in-process backend can provide it.
+    Dissertation,
+    /// Each robot owns a stream derived from (seed, robot id), so any process can step it.
+    PerRobot,
+}
+
+impl RngMode {
+    /// The name used in configs, JSON and the CLI.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Dissertation => "dissertation",
+            Self::PerRobot => "per-robot",
+        }
+    }
+}
+
+/// How the centre of a repulsion or attraction subswarm is computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CenterMode {
+    /// As code C.1 computes it: the sums start at the robot's own position and are divided by
+    /// the number of peers. Only this reproduces the published Table 4.1.
+    Dissertation,
+    /// As equations 4.18 and 4.23 write it: the mean of the peers in the subswarm.
+    Peers,
+}
+
+impl CenterMode {
+    /// The name used in configs, JSON and the CLI.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Dissertation => "dissertation",
+            Self::Peers => "peers",
+        }
+    }
+}
+
+/// A robot's starting pose, metres and radians in the inertial frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialPose {
+    /// x, metres.
+    pub x: f64,
+    /// y, metres.
+    pub y: f64,
+    /// Heading, radians, counter-clockwise from +x.
+    #[serde(default)]
+    pub theta: f64,
+}
+
+/// The full, effective configuration of one run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// The preset this configuration started from (informational).
+    pub preset: String,
+    /// The model simulated.
+    pub model: Model,
+    /// Seed of the free-action random numbers.
+    pub seed: u64,
+    /// Number of integration steps; the trajectory has `steps + 1` poses per robot.
+    pub steps: u64,
+    /// Integration step `T`, seconds.
+    pub dt_s: f64,
+    /// Sample-and-hold period `T_sampling`, seconds; a whole multiple of `dt_s`.
+    pub sampling_period_s: f64,
+    /// Source of the free-action random numbers.
+    pub rng: RngMode,
+    /// How subswarm centres are computed (flock model).
+    pub center: CenterMode,
+    /// Tracking controller gain `K1` (distance), 1/s.
+    pub k1: f64,
+    /// Tracking controller gain `K2` (heading), 1/s.
+    pub k2: f64,
+    /// Repulsion gain `K3` (flock, apf-repulse).
+    pub k3: f64,
+    /// Largest free-action step per axis `K_random`, metres (flock, pair).
+    pub k_random: f64,
+    /// Repulsion radius `r_rep`, metres (flock, apf-repulse).
+    pub r_rep: f64,
+    /// Attraction radius `r_att`, metres (flock).
+    pub r_att: f64,
+    /// Desired separation `r_d`, metres (pair).
+    pub r_desired: f64,
+    /// Tolerance `ε`, metres (pair: free action inside `r_d ± ε`; apf-attract: goal precision).
+    pub epsilon: f64,
+    /// Initial poses, robot ids 1, 2, … in order.
+    pub robots: Vec<InitialPose>,
+}
+
+/// The largest swarm a configuration may describe.
+pub const MAX_ROBOTS: usize = 4096;
+
+/// A configuration that breaks a rule; each message names the value and the rule.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A preset name that does not exist.
+    #[error(transparent)]
+    Preset(#[from] PresetError),
+    /// A TOML file that does not parse or names a key that does not exist.
+    #[error("config {origin}: {message}")]
+    Parse {
+        /// Where the text came from.
+        origin: String,
+        /// The parser's one-line reason.
+        message: String,
+    },
+    /// A number that must be finite and is not.
+    #[error("{name} = {value} is not a finite number")]
+    NotFinite {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A number below its allowed minimum.
+    #[error("{name} = {value} must be {rule}")]
+    OutOfRange {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The rule, e.g. "greater than 0".
+        rule: &'static str,
+    },
+    /// `r_rep > r_att`.
+    #[error(
+        "r_rep = {r_rep} is greater than r_att = {r_att}: the repulsion radius must not exceed \
+         the attraction radius"
+    )]
+    RepulsionBeyondAttraction {
+        /// Repulsion radius.
+        r_rep: f64,
+        /// Attraction radius.
+        r_att: f64,
+    },
+    /// `T_sampling` not a whole multiple of `T`.
+    #[error(
+        "sampling_period_s = {sampling} is not a whole multiple (>= 1) of dt_s = {dt}: \
+         sample and hold works on step counts"
+    )]
+    SamplingNotMultiple {
+        /// The sampling period.
+        sampling: f64,
+        /// The step.
+        dt: f64,
+    },
+    /// `steps = 0`.
+    #[error("steps = 0: a run needs at least 1 step")]
+    ZeroSteps,
+    /// A robot count the model cannot take.
+    #[error("robots = {count}: {rule}")]
+    RobotCount {
+        /// The count given.
+        count: usize,
+        /// The rule it breaks.
+        rule: String,
+    },
+    /// A non-finite initial pose.
+    #[error("robot {id} initial pose ({x}, {y}, {theta}) is not finite")]
+    PoseNotFinite {
+        /// Robot id.
+        id: usize,
+        /// x.
+        x: f64,
+        /// y.
+        y: f64,
+        /// Heading.
+        theta: f64,
+    },
+    /// `--tmax` shorter than one step.
+    #[error("tmax = {tmax} s is shorter than one step of dt_s = {dt} s")]
+    TmaxTooShort {
+        /// The requested time.
+        tmax: f64,
+        /// The step.
+        dt: f64,
+    },
+}
+
+/// The subset of keys a TOML config file may set; everything is optional and applied on top of
+/// `preset` (or the default preset).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConfigFile {
+    preset: Option<String>,
+    model: Option<Model>,
+    seed: Option<u64>,
+    steps: Option<u64>,
+    dt_s: Option<f64>,
+    sampling_period_s: Option<f64>,
+    rng: Option<RngMode>,
+    center: Option<CenterMode>,
+    k1: Option<f64>,
+    k2: Option<f64>,
+    k3: Option<f64>,
+    k_random: Option<f64>,
+    r_rep: Option<f64>,
+    r_att: Option<f64>,
+    r_desired: Option<f64>,
+    epsilon: Option<f64>,
+    robots: Option<Vec<InitialPose>>,
+}
+
+impl Config {
+    /// Parses a TOML config: an optional `preset` key picks the base, every other key overrides
+    /// it. `origin` names the text in error messages (usually the file path).
+    pub fn from_toml(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        let file: ConfigFile = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            origin: origin.to_owned(),
+            message: e.message().replace('\n', " "),
+        })?;
+        let mut cfg = preset::by_name(file.preset.as_deref().unwrap_or(preset::DEFAULT))?;
+        macro_rules! apply {
+            ($($field:ident),*) => { $( if let Some(v) = file.$field { cfg.$field = v; } )* };
+        }
+        apply!(
+            model,
+            seed,
+            steps,
+            dt_s,
+            sampling_period_s,
+            rng,
+            center,
+            k1,
+            k2,
+            k3,
+            k_random,
+            r_rep,
+            r_att,
+            r_desired,
+            epsilon,
+            robots
+        );
+        if file.preset.is_none() && cfg.preset == preset::DEFAULT {
+            "custom".clone_into(&mut cfg.preset);
+        }
+        Ok(cfg)
+    }
+
+    /// The configuration as TOML that [`Config::from_toml`] reads back to an equal value.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a Config always serializes to TOML")
+    }
+
+    /// Re-lays the swarm for `count` robots (the `--robots` flag). Keeps the preset's poses when
+    /// the count is unchanged; otherwise the flock model uses [`ring_layout`], the APF models
+    /// spread the starts evenly on the preset's circle, and the pair model refuses.
+    pub fn set_robot_count(&mut self, count: usize) -> Result<(), ConfigError> {
+        if count == 0 {
+            return Err(ConfigError::RobotCount {
+                count,
+                rule: "a swarm needs at least 1 robot".to_owned(),
+            });
+        }
+        if count > MAX_ROBOTS {
+            return Err(ConfigError::RobotCount {
+                count,
+                rule: format!("at most {MAX_ROBOTS} robots are supported"),
+            });
+        }
+        if count == self.robots.len() {
+            return Ok(());
+        }
+        self.robots = match self.model {
+            Model::Flock => ring_layout(count, preset::DISSERTATION_SPACING_M),
+            Model::Pair => {
+                return Err(ConfigError::RobotCount {
+                    count,
+                    rule: "the pair model (Article 1) has exactly 2 robots".to_owned(),
+                });
+            }
+            Model::ApfAttract | Model::ApfRepulse => {
+                let radius = self.robots.first().map_or(1.0, |p| p.x.hypot(p.y));
+                preset::circle_starts(count, radius)
+            }
+        };
+        Ok(())
+    }
+
+    /// Sets the duration in simulated seconds (the `--tmax` flag): `steps = tmax / dt_s`, taken
+    /// as MATLAB's `for k = 1:tmax/T` does (whole steps, rounding away float noise below 1e-9).
+    pub fn set_tmax(&mut self, tmax_s: f64) -> Result<(), ConfigError> {
+        finite("tmax", tmax_s)?;
+        let ratio = tmax_s / self.dt_s;
+        let nearest = ratio.round();
+        let steps = if (ratio - nearest).abs() <= 1e-9 * nearest.max(1.0) {
+            nearest
+        } else {
+            ratio.floor()
+        };
+        if steps < 1.0 || steps.is_nan() {
+            return Err(ConfigError::TmaxTooShort {
+                tmax: tmax_s,
+                dt: self.dt_s,
+            });
+        }
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        {
+            self.steps = steps as u64;
+        }
+        Ok(())
+    }
+
+    /// The number of steps between two samples of the sample-and-hold (1 = every step).
+    pub fn hold_steps(&self) -> u64 {
+        let ratio = (self.sampling_period_s / self.dt_s).round();
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        let steps = ratio as u64;
+        steps.max(1)
+    }
+
+    /// Checks every rule; a configuration that passes can be simulated without a panic.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        if self.steps == 0 {
+            return Err(ConfigError::ZeroSteps);
+        }
+        positive("dt_s", self.dt_s)?;
+        positive("sampling_period_s", self.sampling_period_s)?;
+        let ratio = self.sampling_period_s / self.dt_s;
+        if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-9 * ratio {
+            return Err(ConfigError::SamplingNotMultiple {
+                sampling: self.sampling_period_s,
+                dt: self.dt_s,
+            });
+        }
+        positive("k1", self.k1)?;
+        non_negative("k2", self.k2)?;
+        non_negative("k3", self.k3)?;
+        non_negative("k_random", self.k_random)?;
+        positive("r_rep", self.r_rep)?;
+        positive("r_att", self.r_att)?;
+        positive("r_desired", self.r_desired)?;
+        non_negative("epsilon", self.epsilon)?;
+        if self.model == Model::Flock && self.r_rep > self.r_att {
+            return Err(ConfigError::RepulsionBeyondAttraction {
+                r_rep: self.r_rep,
+                r_att: self.r_att,
+            });
+        }
+        let count = self.robots.len();
+        if count == 0 || count > MAX_ROBOTS {
+            return Err(ConfigError::RobotCount {
+                count,
+                rule: format!("a swarm has between 1 and {MAX_ROBOTS} robots"),
+            });
+        }
+        if self.model == Model::Pair && count != 2 {
+            return Err(ConfigError::RobotCount {
+                count,
+                rule: "the pair model (Article 1) has exactly 2 robots".to_owned(),
+            });
+        }
+        for (i, p) in self.robots.iter().enumerate() {
+            if !(p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()) {
+                return Err(ConfigError::PoseNotFinite {
+                    id: i + 1,
+                    x: p.x,
+                    y: p.y,
+                    theta: p.theta,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The swarm's convergence radius `r_conv = (M−1)/M · r_att` (chapter 4), or for the pair
+    /// model half the outer band radius, the circle code A.1 draws.
+    pub fn r_conv(&self) -> f64 {
+        if self.model == Model::Pair {
+            0.5 * (self.r_desired + self.epsilon)
+        } else {
+            let m = self.robots.len() as f64;
+            (m - 1.0) / m * self.r_att
+        }
+    }
+}
+
+/// `count` robots on a circle, robot 1 at north and the others clockwise (the order of the
+/// dissertation's north/east/south/west start), adjacent robots `spacing_m` apart, heading 0.
+/// A single robot sits at the origin.
+pub fn ring_layout(count: usize, spacing_m: f64) -> Vec<InitialPose> {
+    if count == 1 {
+        return vec![InitialPose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        }];
+    }
+    let n = count as f64;
+    let radius = spacing_m / (2.0 * (std::f64::consts::PI / n).sin());
+    (0..count)
+        .map(|i| {
+            let a = std::f64::consts::FRAC_PI_2 - 2.0 * std::f64::consts::PI * i as f64 / n;
+            InitialPose {
+                x: radius * a.cos(),
+                y: radius * a.sin(),
+                theta: 0.0,
+            }
+        })
+        .collect()
+}
+
+fn finite(name: &'static str, value: f64) -> Result<(), ConfigError> {
+    if value.is_finite() {
+        Ok(())
+    } else {
+        Err(ConfigError::NotFinite { name, value })
+    }
+}
+
+fn positive(name: &'static str, value: f64) -> Result<(), ConfigError> {
+    finite(name, value)?;
+    if value > 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::OutOfRange {
+            name,
+            value,
+            rule: "greater than 0",
+        })
+    }
+}
+
+fn non_negative(name: &'static str, value: f64) -> Result<(), ConfigError> {
+    finite(name, value)?;
+    if value >= 0.0 {
+        Ok(())
+    } else {
+        Err(ConfigError::OutOfRange {
+            name,
+            value,
+            rule: "0 or greater",
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn printed_config_reads_back_equal() {
+        for name in preset::NAMES {
+            let cfg = preset::by_name(name).unwrap();
+            let back = Config::from_toml(&cfg.to_toml(), "test").unwrap();
+            assert_eq!(back, cfg, "{name}");
+        }
+    }
+
+    #[test]
+    fn unknown_key_is_named_in_the_error() {
+        let err = Config::from_toml("k4 = 1.0\n", "x.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("k4"), "{err}");
+        assert!(!err.contains('\n'));
+    }
+
+    #[test]
+    fn file_overrides_apply_on_top_of_the_preset() {
+        let cfg =
+            Config::from_toml("preset = \"flock-2a\"\nseed = 9\nr_rep = 16.0\n", "t").unwrap();
+        assert_eq!(cfg.preset, "flock-2a");
+        assert_eq!((cfg.seed, cfg.r_rep, cfg.r_att), (9, 16.0, 23.0));
+    }
+
+    #[test]
+    fn repulsion_beyond_attraction_is_refused() {
+        let mut cfg = preset::by_name("flock-2d").unwrap();
+        cfg.r_rep = 30.0;
+        let err = cfg.validate().unwrap_err().to_string();
+        assert!(
+            err.contains("r_rep = 30") && err.contains("r_att = 25"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn negative_and_non_finite_gains_are_refused() {
+        let mut cfg = preset::by_name("flock-2d").unwrap();
+        cfg.k2 = -1.0;
+        assert!(cfg.validate().unwrap_err().to_string().contains("k2 = -1"));
+        cfg.k2 = f64::NAN;
+        assert!(cfg.validate().unwrap_err().to_string().contains("k2 = NaN"));
+    }
+
+    #[test]
+    fn ring_layout_for_four_is_the_dissertation_start_up_to_rounding() {
+        let ring = ring_layout(4, preset::DISSERTATION_SPACING_M);
+        let want = [(0.0, 10.0), (10.0, 0.0), (0.0, -10.0), (-10.0, 0.0)];
+        for (p, (x, y)) in ring.iter().zip(want) {
+            assert!((p.x - x).abs() < 1e-9 && (p.y - y).abs() < 1e-9, "{p:?}");
+        }
+    }
+
+    #[test]
+    fn tmax_maps_to_whole_steps() {
+        let mut cfg = preset::by_name("flock-2d").unwrap();
+        cfg.set_tmax(30.0).unwrap();
+        assert_eq!(cfg.steps, 3000);
+        cfg.set_tmax(0.025).unwrap();
+        assert_eq!(cfg.steps, 2);
+        assert!(cfg.set_tmax(0.001).is_err());
+    }
+}

@@ -1,0 +1,30 @@
+//! The swarm model, pure: the dissertation's models (R. P. Samples, 2009), their parameters and
+//! presets, the tracking controller, the switched social potential, metrics, the trajectory
+//! digest and the in-process reference simulator.
+//!
+//! It is *not* the transport: no I/O, no clock, no global state. Time comes in as step counts and
+//! random streams are seeded explicitly, so one seed gives one trajectory in any process.
+//!
+//! ```
+//! use swarm_common::{config::RngMode, preset, sim::Simulation};
+//! let mut cfg = preset::by_name("flock-2d").unwrap();
+//! cfg.rng = RngMode::Dissertation;
+//! let mut sim = Simulation::new(&cfg).unwrap();
+//! sim.run_with(|_| {});
+//! assert_eq!(sim.digest().hex(), "cacb57527c266656"); // the original MATLAB code, seed 1
+//! ```
+
+pub mod apf;
+pub mod config;
+pub mod controller;
+pub mod digest;
+pub mod kinematics;
+pub mod metrics;
+pub mod pair;
+pub mod params;
+pub mod potential;
+pub mod preset;
+pub mod rng;
+pub mod sim;
+pub mod state;
+pub mod step;

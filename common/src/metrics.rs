@@ -1,0 +1,492 @@
+//! Run metrics, accumulated step by step so a live swarm can show them and a finished run can
+//! report them: behavioural-state residency time (BSRT), separations, switching and cohesion.
+//!
+//! Counting follows the original code (ORACLE.md §2–3) so the numbers compare with the
+//! dissertation's tables: BSRT counts the stored state of steps `0..steps` (a placeholder "free"
+//! at step 0, then the decisions of steps `0..steps-1`, the last decision not counted), and
+//! separations are measured at the positions of steps `0..steps` (the final pose never).
+
+use serde::Serialize;
+
+use crate::controller::norm;
+use crate::potential::Separation;
+use crate::state::{Behaviour, Pose};
+
+/// Running minimum and maximum.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MinMax {
+    /// Smallest value seen (`+∞` when empty).
+    pub min: f64,
+    /// Largest value seen (`−∞` when empty).
+    pub max: f64,
+}
+
+impl Default for MinMax {
+    fn default() -> Self {
+        Self {
+            min: f64::INFINITY,
+            max: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl MinMax {
+    fn add(&mut self, s: Separation) {
+        self.min = self.min.min(s.nearest);
+        self.max = self.max.max(s.farthest);
+    }
+
+    /// `(min, max)`, or `None` if nothing was added.
+    pub fn get(&self) -> Option<(f64, f64)> {
+        (self.min <= self.max).then_some((self.min, self.max))
+    }
+}
+
+/// One robot's accumulated metrics.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotMetrics {
+    counts: [u64; 4],
+    stored: Behaviour,
+    last_decision: Option<Behaviour>,
+    switches: u64,
+    first_free: Option<u64>,
+    overall: MinMax,
+    own_post: MinMax,
+    dissertation_post: MinMax,
+    max_center_distance: f64,
+}
+
+impl Default for RobotMetrics {
+    fn default() -> Self {
+        Self {
+            counts: [0; 4],
+            stored: Behaviour::Free,
+            last_decision: None,
+            switches: 0,
+            first_free: None,
+            overall: MinMax::default(),
+            own_post: MinMax::default(),
+            dissertation_post: MinMax::default(),
+            max_center_distance: 0.0,
+        }
+    }
+}
+
+impl RobotMetrics {
+    /// BSRT counts per behaviour, indexed by [`Behaviour::index`].
+    pub fn counts(&self) -> [u64; 4] {
+        self.counts
+    }
+
+    /// How often the behaviour changed between consecutive decisions (interstate chattering,
+    /// chapter 4.14).
+    pub fn switches(&self) -> u64 {
+        self.switches
+    }
+
+    /// The step of the robot's own first free-action decision.
+    pub fn first_free(&self) -> Option<u64> {
+        self.first_free
+    }
+
+    /// The behaviour decided last, if any.
+    pub fn last_decision(&self) -> Option<Behaviour> {
+        self.last_decision
+    }
+
+    /// Overall separations.
+    pub fn overall(&self) -> MinMax {
+        self.overall
+    }
+
+    /// Farthest distance from the swarm centre seen.
+    pub fn max_center_distance(&self) -> f64 {
+        self.max_center_distance
+    }
+}
+
+/// Swarm cohesion against the convergence radius.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct Cohesion {
+    steps: u64,
+    within: u64,
+    sum_radius: f64,
+    max_radius: f64,
+    first_within: Option<u64>,
+    max_after_first_within: f64,
+    last_radius: f64,
+    last_center: (f64, f64),
+}
+
+/// The metrics of a whole swarm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SwarmMetrics {
+    robots: Vec<RobotMetrics>,
+    r_conv: f64,
+    cohesion: Cohesion,
+    steps: u64,
+}
+
+/// One robot's entry to [`SwarmMetrics::observe`]: its pose at step `k`, its separations at step
+/// `k` and the behaviour it decided (or held) at step `k`.
+#[derive(Clone, Copy, Debug)]
+pub struct Observation {
+    /// Pose at step `k`.
+    pub pose: Pose,
+    /// Nearest and farthest peer at step `k`.
+    pub separation: Option<Separation>,
+    /// Behaviour that moved it from `k` to `k + 1`.
+    pub behaviour: Behaviour,
+}
+
+impl SwarmMetrics {
+    /// Empty metrics for `count` robots and convergence radius `r_conv`.
+    pub fn new(count: usize, r_conv: f64) -> Self {
+        Self {
+            robots: vec![RobotMetrics::default(); count],
+            r_conv,
+            cohesion: Cohesion::default(),
+            steps: 0,
+        }
+    }
+
+    /// Adds step `k`; `obs` holds every robot in id order.
+    pub fn observe(&mut self, k: u64, obs: &[Observation]) {
+        debug_assert_eq!(obs.len(), self.robots.len());
+        // C.1's "post-delay" window belongs to the LAST robot's first free action, for every
+        // robot (ORACLE.md §2); it opens at the step after that decision.
+        let window = self
+            .robots
+            .last()
+            .and_then(|r| r.first_free)
+            .is_some_and(|d| d < k);
+        let m = obs.len() as f64;
+        let (mut sx, mut sy) = (0.0, 0.0);
+        for o in obs {
+            sx += o.pose.x;
+            sy += o.pose.y;
+        }
+        let center = (sx / m, sy / m);
+        let mut radius = 0.0f64;
+        for (r, o) in self.robots.iter_mut().zip(obs) {
+            if let Some(s) = o.separation {
+                r.overall.add(s);
+                if r.first_free.is_some_and(|d| d < k) {
+                    r.own_post.add(s);
+                }
+                if window {
+                    r.dissertation_post.add(s);
+                }
+            }
+            let d = norm(o.pose.x - center.0, o.pose.y - center.1);
+            r.max_center_distance = r.max_center_distance.max(d);
+            radius = radius.max(d);
+            r.counts[r.stored.index()] += 1;
+            r.stored = o.behaviour;
+            if r.last_decision.is_some_and(|b| b != o.behaviour) {
+                r.switches += 1;
+            }
+            r.last_decision = Some(o.behaviour);
+            if o.behaviour == Behaviour::Free && r.first_free.is_none() {
+                r.first_free = Some(k);
+            }
+        }
+        let c = &mut self.cohesion;
+        c.steps += 1;
+        c.sum_radius += radius;
+        c.max_radius = c.max_radius.max(radius);
+        if radius <= self.r_conv {
+            c.within += 1;
+            c.first_within.get_or_insert(k);
+        }
+        if c.first_within.is_some() {
+            c.max_after_first_within = c.max_after_first_within.max(radius);
+        }
+        c.last_radius = radius;
+        c.last_center = center;
+        self.steps += 1;
+    }
+
+    /// Per-robot metrics, in id order.
+    pub fn robots(&self) -> &[RobotMetrics] {
+        &self.robots
+    }
+
+    /// Steps observed.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The per-robot summary in the dissertation's conventions. `names` are the behaviours the
+    /// model has, in the order they are reported.
+    pub fn robot_summary(&self, i: usize, names: &[Behaviour], interacting: bool) -> RobotSummary {
+        let r = &self.robots[i];
+        let total = self.steps.max(1) as f64;
+        let mut counts = BsrtCounts::default();
+        let mut percent = BsrtPercent::default();
+        for &b in names {
+            let n = r.counts[b.index()];
+            counts.set(b, n);
+            percent.set(b, 100.0 * n as f64 / total);
+        }
+        let overall = r.overall.get();
+        let last_free = self.robots.last().and_then(|x| x.first_free);
+        let post = if last_free.is_some() {
+            r.dissertation_post.get()
+        } else {
+            overall
+        };
+        let own = r.first_free.and_then(|_| r.own_post.get());
+        let pick = |v: Option<(f64, f64)>, max: bool| {
+            if interacting {
+                v.map(|(a, b)| if max { b } else { a })
+            } else {
+                None
+            }
+        };
+        RobotSummary {
+            id: u32::try_from(i + 1).expect("robot count fits u32"),
+            bsrt_counts: counts,
+            bsrt_percent: percent,
+            r_min: pick(overall, false),
+            r_min_post: pick(post, false),
+            r_max_post: pick(post, true),
+            r_max: pick(overall, true),
+            switches: r.switches,
+            first_free_step: r.first_free,
+            r_min_own_post: pick(own, false),
+            r_max_own_post: pick(own, true),
+            max_center_distance: r.max_center_distance,
+        }
+    }
+
+    /// The swarm's cohesion summary.
+    pub fn cohesion_summary(&self) -> CohesionSummary {
+        let c = &self.cohesion;
+        CohesionSummary {
+            r_conv: self.r_conv,
+            max_radius: c.max_radius,
+            mean_radius: c.sum_radius / c.steps.max(1) as f64,
+            final_radius: c.last_radius,
+            fraction_within_r_conv: c.within as f64 / c.steps.max(1) as f64,
+            first_step_within_r_conv: c.first_within,
+            max_radius_after_first_within: c.first_within.map(|_| c.max_after_first_within),
+            final_center: [c.last_center.0, c.last_center.1],
+        }
+    }
+}
+
+/// BSRT counts; behaviours the model does not have are left out.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct BsrtCounts {
+    /// Repulsion.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub repulsion: Option<u64>,
+    /// Attraction.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attraction: Option<u64>,
+    /// Convergence (pair).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub convergence: Option<u64>,
+    /// Free action.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub free: Option<u64>,
+}
+
+impl BsrtCounts {
+    fn set(&mut self, b: Behaviour, n: u64) {
+        match b {
+            Behaviour::Repulsion => self.repulsion = Some(n),
+            Behaviour::Attraction => self.attraction = Some(n),
+            Behaviour::Convergence => self.convergence = Some(n),
+            Behaviour::Free => self.free = Some(n),
+        }
+    }
+}
+
+/// BSRT percentages of the run's steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct BsrtPercent {
+    /// Repulsion.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub repulsion: Option<f64>,
+    /// Attraction.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub attraction: Option<f64>,
+    /// Convergence (pair).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub convergence: Option<f64>,
+    /// Free action.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub free: Option<f64>,
+}
+
+impl BsrtPercent {
+    fn set(&mut self, b: Behaviour, v: f64) {
+        match b {
+            Behaviour::Repulsion => self.repulsion = Some(v),
+            Behaviour::Attraction => self.attraction = Some(v),
+            Behaviour::Convergence => self.convergence = Some(v),
+            Behaviour::Free => self.free = Some(v),
+        }
+    }
+}
+
+/// One robot's line of the run summary.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RobotSummary {
+    /// Robot id, from 1.
+    pub id: u32,
+    /// BSRT counts.
+    pub bsrt_counts: BsrtCounts,
+    /// BSRT percentages.
+    pub bsrt_percent: BsrtPercent,
+    /// Overall minimum peer distance, metres.
+    pub r_min: Option<f64>,
+    /// The dissertation's "post-delay" minimum, computed as C.1 does (window of the last robot).
+    pub r_min_post: Option<f64>,
+    /// The dissertation's "post-delay" maximum.
+    pub r_max_post: Option<f64>,
+    /// Overall maximum peer distance, metres.
+    pub r_max: Option<f64>,
+    /// Behaviour switches.
+    pub switches: u64,
+    /// Step of the robot's own first free-action decision.
+    pub first_free_step: Option<u64>,
+    /// Minimum after the robot's *own* first free action (what Table 4.2 says it reports).
+    pub r_min_own_post: Option<f64>,
+    /// Maximum after the robot's own first free action.
+    pub r_max_own_post: Option<f64>,
+    /// Farthest distance from the swarm centre, metres.
+    pub max_center_distance: f64,
+}
+
+/// The swarm's cohesion summary.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CohesionSummary {
+    /// `(M−1)/M · r_att`, metres.
+    pub r_conv: f64,
+    /// Largest swarm radius (farthest robot from the centre), metres.
+    pub max_radius: f64,
+    /// Mean swarm radius, metres.
+    pub mean_radius: f64,
+    /// Swarm radius at the last measured step, metres.
+    pub final_radius: f64,
+    /// Fraction of steps with every robot within `r_conv` of the centre.
+    pub fraction_within_r_conv: f64,
+    /// First step with every robot within `r_conv`.
+    pub first_step_within_r_conv: Option<u64>,
+    /// Largest radius from that step on.
+    pub max_radius_after_first_within: Option<f64>,
+    /// Swarm centre at the last measured step.
+    pub final_center: [f64; 2],
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn obs(x: f64, b: Behaviour, d: f64) -> Observation {
+        Observation {
+            pose: Pose {
+                x,
+                y: 0.0,
+                theta: 0.0,
+            },
+            separation: Some(Separation {
+                nearest: d,
+                farthest: d,
+            }),
+            behaviour: b,
+        }
+    }
+
+    #[test]
+    fn counts_include_the_placeholder_and_not_the_last_decision() {
+        let mut m = SwarmMetrics::new(1, 10.0);
+        m.observe(0, &[obs(0.0, Behaviour::Repulsion, 1.0)]);
+        m.observe(1, &[obs(0.0, Behaviour::Attraction, 1.0)]);
+        m.observe(2, &[obs(0.0, Behaviour::Attraction, 1.0)]);
+        let c = m.robots()[0].counts();
+        assert_eq!(c[Behaviour::Free.index()], 1);
+        assert_eq!(c[Behaviour::Repulsion.index()], 1);
+        assert_eq!(c[Behaviour::Attraction.index()], 1);
+        assert_eq!(m.robots()[0].switches(), 1);
+    }
+
+    #[test]
+    fn post_window_opens_after_the_last_robots_first_free_decision() {
+        let mut m = SwarmMetrics::new(2, 10.0);
+        m.observe(
+            0,
+            &[
+                obs(0.0, Behaviour::Repulsion, 1.0),
+                obs(1.0, Behaviour::Repulsion, 1.0),
+            ],
+        );
+        m.observe(
+            1,
+            &[
+                obs(0.0, Behaviour::Free, 2.0),
+                obs(2.0, Behaviour::Free, 2.0),
+            ],
+        );
+        m.observe(
+            2,
+            &[
+                obs(0.0, Behaviour::Free, 3.0),
+                obs(3.0, Behaviour::Free, 3.0),
+            ],
+        );
+        let s = m.robot_summary(0, &[Behaviour::Repulsion, Behaviour::Free], true);
+        assert_eq!((s.r_min, s.r_max), (Some(1.0), Some(3.0)));
+        assert_eq!((s.r_min_post, s.r_max_post), (Some(3.0), Some(3.0)));
+        assert_eq!(s.first_free_step, Some(1));
+    }
+
+    #[test]
+    fn a_last_robot_never_free_makes_the_window_the_whole_run() {
+        let mut m = SwarmMetrics::new(2, 10.0);
+        m.observe(
+            0,
+            &[
+                obs(0.0, Behaviour::Free, 1.0),
+                obs(1.0, Behaviour::Repulsion, 1.0),
+            ],
+        );
+        m.observe(
+            1,
+            &[
+                obs(0.0, Behaviour::Free, 2.0),
+                obs(2.0, Behaviour::Repulsion, 2.0),
+            ],
+        );
+        let s = m.robot_summary(0, &[Behaviour::Repulsion, Behaviour::Free], true);
+        assert_eq!((s.r_min_post, s.r_max_post), (Some(1.0), Some(2.0)));
+        assert_eq!((s.r_min_own_post, s.r_max_own_post), (Some(2.0), Some(2.0)));
+    }
+
+    #[test]
+    fn cohesion_measures_the_farthest_robot_from_the_centre() {
+        let mut m = SwarmMetrics::new(2, 4.0);
+        m.observe(
+            0,
+            &[
+                obs(-5.0, Behaviour::Free, 10.0),
+                obs(5.0, Behaviour::Free, 10.0),
+            ],
+        );
+        m.observe(
+            1,
+            &[
+                obs(-1.0, Behaviour::Free, 2.0),
+                obs(1.0, Behaviour::Free, 2.0),
+            ],
+        );
+        let c = m.cohesion_summary();
+        assert_eq!(c.max_radius, 5.0);
+        assert_eq!(c.final_radius, 1.0);
+        assert_eq!(c.first_step_within_r_conv, Some(1));
+        assert_eq!(c.fraction_within_r_conv, 0.5);
+    }
+}

@@ -1,0 +1,51 @@
+//! The parameters one robot's step needs, cut from a [`Config`] once per run.
+
+use crate::config::{CenterMode, Config, Model};
+
+/// Everything [`crate::step::step_robot`] reads: small, `Copy`, the same in every process.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ModelParams {
+    /// The model.
+    pub model: Model,
+    /// Subswarm centre convention.
+    pub center: CenterMode,
+    /// Integration step, seconds.
+    pub dt_s: f64,
+    /// Steps between two samples of the sample-and-hold.
+    pub hold_steps: u64,
+    /// Gains.
+    pub k1: f64,
+    /// Heading gain.
+    pub k2: f64,
+    /// Repulsion gain.
+    pub k3: f64,
+    /// Free-action step bound per axis, metres.
+    pub k_random: f64,
+    /// Repulsion radius, metres.
+    pub r_rep: f64,
+    /// Attraction radius, metres.
+    pub r_att: f64,
+    /// Pair model desired separation, metres.
+    pub r_desired: f64,
+    /// Pair model tolerance / APF goal precision, metres.
+    pub epsilon: f64,
+}
+
+impl From<&Config> for ModelParams {
+    fn from(c: &Config) -> Self {
+        Self {
+            model: c.model,
+            center: c.center,
+            dt_s: c.dt_s,
+            hold_steps: c.hold_steps(),
+            k1: c.k1,
+            k2: c.k2,
+            k3: c.k3,
+            k_random: c.k_random,
+            r_rep: c.r_rep,
+            r_att: c.r_att,
+            r_desired: c.r_desired,
+            epsilon: c.epsilon,
+        }
+    }
+}

@@ -1,0 +1,228 @@
+//! The switched social potential of Article 3 (chapter 4, code C.1): behaviour selection with
+//! priority repulsion > attraction > free action (eq. 4.13) and the desired position each implies.
+
+use crate::config::CenterMode;
+use crate::controller::{Velocity, norm, track};
+use crate::params::ModelParams;
+use crate::rng::Mt19937;
+use crate::state::{Behaviour, Command, Pose};
+
+/// Distances from one robot to its nearest and farthest peer at one step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Separation {
+    /// Nearest peer, metres.
+    pub nearest: f64,
+    /// Farthest peer, metres.
+    pub farthest: f64,
+}
+
+/// Repulsion and attraction subswarms of one robot: their centres and sizes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Subswarms {
+    /// Centre of the peers within `r_rep` (meaningful when `n_rep > 0`).
+    pub rep: (f64, f64),
+    /// Number of peers within `r_rep`.
+    pub n_rep: u32,
+    /// Centre of the peers at or beyond `r_att` (meaningful when `n_att > 0`).
+    pub att: (f64, f64),
+    /// Number of peers at or beyond `r_att`.
+    pub n_att: u32,
+    /// Nearest and farthest peer; `None` without peers.
+    pub separation: Option<Separation>,
+}
+
+/// Classifies the peers of a robot at `me` (peers in id order, as the original loops over them).
+pub fn subswarms(
+    p: &ModelParams,
+    me: Pose,
+    peers: impl IntoIterator<Item = (f64, f64)>,
+) -> Subswarms {
+    // C.1 starts both sums at the robot's own position and divides by the peer count; the
+    // equations' mean of the peers starts from zero (ORACLE.md §2).
+    let (x0, y0) = match p.center {
+        CenterMode::Dissertation => (me.x, me.y),
+        CenterMode::Peers => (0.0, 0.0),
+    };
+    let (mut rx, mut ry, mut ax, mut ay) = (x0, y0, x0, y0);
+    let (mut n_rep, mut n_att) = (0u32, 0u32);
+    let (mut nearest, mut farthest) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (xk, yk) in peers {
+        let r = norm(xk - me.x, yk - me.y);
+        nearest = nearest.min(r);
+        farthest = farthest.max(r);
+        if r <= p.r_rep {
+            rx += xk;
+            ry += yk;
+            n_rep += 1;
+        }
+        if r >= p.r_att {
+            ax += xk;
+            ay += yk;
+            n_att += 1;
+        }
+    }
+    let mean = |sx: f64, sy: f64, n: u32| {
+        if n > 0 {
+            (sx / f64::from(n), sy / f64::from(n))
+        } else {
+            (sx, sy)
+        }
+    };
+    let separation = (farthest >= nearest).then_some(Separation { nearest, farthest });
+    Subswarms {
+        rep: mean(rx, ry, n_rep),
+        n_rep,
+        att: mean(ax, ay, n_att),
+        n_att,
+        separation,
+    }
+}
+
+/// Four draws per free-action step, in the original's order: `|Δx|`, `|Δy|`, sign of Δx, sign
+/// of Δy.
+pub fn free_delta(k_random: f64, rng: &mut Mt19937) -> (f64, f64) {
+    let mut dx = k_random * rng.next_f64();
+    let mut dy = k_random * rng.next_f64();
+    if rng.next_f64() < 0.5 {
+        dx = -dx;
+    }
+    if rng.next_f64() < 0.5 {
+        dy = -dy;
+    }
+    (dx, dy)
+}
+
+/// Selects the behaviour (eq. 4.13) and the command for a robot at `me`.
+pub fn decide(p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
+    let (behaviour, ex, ey) = if s.n_rep > 0 {
+        // Eq. 4.15: desired position x + (K3/K1)(x − x̄_rep).
+        let xd = me.x + (p.k3 / p.k1) * (me.x - s.rep.0);
+        let yd = me.y + (p.k3 / p.k1) * (me.y - s.rep.1);
+        (Behaviour::Repulsion, me.x - xd, me.y - yd)
+    } else if s.n_att > 0 {
+        (Behaviour::Attraction, me.x - s.att.0, me.y - s.att.1)
+    } else {
+        // The tracking vector x − x_d is the random step itself: the target is x − Δ.
+        let (dx, dy) = free_delta(p.k_random, rng);
+        (Behaviour::Free, dx, dy)
+    };
+    let Velocity { v, omega } = track(p.k1, p.k2, me.theta, ex, ey);
+    Command {
+        behaviour,
+        v,
+        omega,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::preset;
+
+    fn params() -> ModelParams {
+        ModelParams::from(&preset::by_name("flock-2d").unwrap())
+    }
+
+    fn me_at(x: f64, y: f64) -> Pose {
+        Pose { x, y, theta: 0.0 }
+    }
+
+    #[test]
+    fn repulsion_target_lies_away_from_the_subswarm_centre() {
+        let p = ModelParams {
+            center: CenterMode::Peers,
+            ..params()
+        };
+        let me = me_at(0.0, 0.0);
+        let s = subswarms(&p, me, [(5.0, 0.0), (20.0, 0.0)]);
+        assert_eq!((s.n_rep, s.n_att), (1, 0));
+        let xd = me.x + (p.k3 / p.k1) * (me.x - s.rep.0);
+        assert!(
+            xd < me.x,
+            "repulsion target {xd} must be on the far side of the peer at +5"
+        );
+        let c = decide(&p, me, &s, &mut Mt19937::dissertation(1));
+        assert_eq!(c.behaviour, Behaviour::Repulsion);
+    }
+
+    #[test]
+    fn attraction_target_is_the_centre_of_the_far_peers() {
+        let p = ModelParams {
+            center: CenterMode::Peers,
+            ..params()
+        };
+        let s = subswarms(&p, me_at(0.0, 0.0), [(30.0, 0.0), (0.0, 40.0), (20.0, 0.0)]);
+        assert_eq!((s.n_rep, s.n_att), (0, 2));
+        assert_eq!(s.att, (15.0, 20.0));
+        let c = decide(&p, me_at(0.0, 0.0), &s, &mut Mt19937::dissertation(1));
+        assert_eq!(c.behaviour, Behaviour::Attraction);
+    }
+
+    #[test]
+    fn moving_along_the_command_approaches_the_attraction_centre() {
+        let p = params();
+        let mut me = Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        };
+        let peer = [(40.0, 0.0)];
+        let d0 = 40.0;
+        for _ in 0..200 {
+            let s = subswarms(&p, me, peer);
+            let c = decide(&p, me, &s, &mut Mt19937::dissertation(1));
+            me = crate::kinematics::step_heading_first(
+                me,
+                Velocity {
+                    v: c.v,
+                    omega: c.omega,
+                },
+                p.dt_s,
+            );
+        }
+        assert!(
+            norm(40.0 - me.x, -me.y) < d0 - 5.0,
+            "robot at {me:?} did not approach"
+        );
+    }
+
+    #[test]
+    fn repulsion_wins_over_attraction() {
+        let p = params();
+        let s = subswarms(&p, me_at(0.0, 0.0), [(1.0, 0.0), (100.0, 0.0)]);
+        assert_eq!((s.n_rep, s.n_att), (1, 1));
+        assert_eq!(
+            decide(&p, me_at(0.0, 0.0), &s, &mut Mt19937::dissertation(1)).behaviour,
+            Behaviour::Repulsion
+        );
+    }
+
+    #[test]
+    fn free_action_between_the_radii_draws_four_numbers() {
+        let p = params();
+        let s = subswarms(&p, me_at(0.0, 0.0), [(20.0, 0.0)]);
+        let mut rng = Mt19937::dissertation(3);
+        let c = decide(&p, me_at(0.0, 0.0), &s, &mut rng);
+        assert_eq!(c.behaviour, Behaviour::Free);
+        let mut fresh = Mt19937::dissertation(3);
+        for _ in 0..4 {
+            fresh.next_f64();
+        }
+        assert_eq!(rng.next_u32(), fresh.next_u32());
+    }
+
+    #[test]
+    fn radii_are_inclusive_as_in_the_original() {
+        let p = params();
+        let s = subswarms(&p, me_at(0.0, 0.0), [(15.0, 0.0), (25.0, 0.0)]);
+        assert_eq!((s.n_rep, s.n_att), (1, 1));
+    }
+
+    #[test]
+    fn dissertation_centre_counts_the_robot_itself() {
+        let p = params();
+        let s = subswarms(&p, me_at(2.0, 0.0), [(10.0, 0.0)]);
+        // (x_i + x_k) / M with M = 1.
+        assert_eq!(s.rep, (12.0, 0.0));
+    }
+}

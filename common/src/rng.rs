@@ -1,0 +1,190 @@
+//! MT19937, seeded and drawn exactly as GNU Octave's `rand('twister', s)` and MATLAB's `rand`.
+//!
+//! The original programs draw their free-action steps from MATLAB's Mersenne Twister; Octave
+//! seeds it with the reference `init_by_array` and makes each double from two 32-bit words
+//! (`genrand_res53`). This is the same stream as `CPython`'s `random.seed(s); random.random()`,
+//! which is how the check values in the tests were confirmed (`ORACLE.md` §1).
+
+const N: usize = 624;
+const M: usize = 397;
+const MATRIX_A: u32 = 0x9908_b0df;
+const UPPER_MASK: u32 = 0x8000_0000;
+const LOWER_MASK: u32 = 0x7fff_ffff;
+
+/// A 32-bit Mersenne Twister (MT19937) with the reference seeding routines.
+#[derive(Clone)]
+pub struct Mt19937 {
+    state: [u32; N],
+    index: usize,
+}
+
+impl std::fmt::Debug for Mt19937 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Mt19937")
+            .field("index", &self.index)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Mt19937 {
+    /// The reference `init_genrand(s)`.
+    pub fn from_u32(seed: u32) -> Self {
+        let mut state = [0u32; N];
+        state[0] = seed;
+        for i in 1..N {
+            let prev = state[i - 1];
+            state[i] = 1_812_433_253u32
+                .wrapping_mul(prev ^ (prev >> 30))
+                .wrapping_add(u32::try_from(i).expect("i < 624"));
+        }
+        Self { state, index: N }
+    }
+
+    /// The reference `init_by_array(key)`; an empty key is treated as `[0]`.
+    pub fn from_key(key: &[u32]) -> Self {
+        let key: &[u32] = if key.is_empty() { &[0] } else { key };
+        let mut mt = Self::from_u32(19_650_218);
+        let s = &mut mt.state;
+        let (mut i, mut j) = (1usize, 0usize);
+        for _ in 0..N.max(key.len()) {
+            let prev = s[i - 1];
+            s[i] = (s[i] ^ (prev ^ (prev >> 30)).wrapping_mul(1_664_525))
+                .wrapping_add(key[j])
+                .wrapping_add(u32::try_from(j).expect("key index fits u32"));
+            i += 1;
+            j += 1;
+            if i >= N {
+                s[0] = s[N - 1];
+                i = 1;
+            }
+            if j >= key.len() {
+                j = 0;
+            }
+        }
+        for _ in 0..N - 1 {
+            let prev = s[i - 1];
+            s[i] = (s[i] ^ (prev ^ (prev >> 30)).wrapping_mul(1_566_083_941))
+                .wrapping_sub(u32::try_from(i).expect("i < 624"));
+            i += 1;
+            if i >= N {
+                s[0] = s[N - 1];
+                i = 1;
+            }
+        }
+        s[0] = 0x8000_0000;
+        mt
+    }
+
+    /// Octave's `rand('twister', seed)`: `init_by_array` over the seed's 32-bit words, low first
+    /// (one word for seeds below 2^32, as Octave and `CPython` do).
+    pub fn dissertation(seed: u64) -> Self {
+        Self::from_key(&seed_words(seed))
+    }
+
+    /// The stream a robot owns in `per-robot` mode: derived from the run seed and the robot id
+    /// only, so it is the same whichever process steps the robot.
+    pub fn per_robot(seed: u64, robot_id: u32) -> Self {
+        let lo = (seed & 0xffff_ffff) as u32;
+        let hi = (seed >> 32) as u32;
+        // The tag keeps these keys disjoint from every key `dissertation` can produce.
+        Self::from_key(&[lo, hi, robot_id, 0x5357_524d])
+    }
+
+    fn twist(&mut self) {
+        for i in 0..N {
+            let y = (self.state[i] & UPPER_MASK) | (self.state[(i + 1) % N] & LOWER_MASK);
+            let mag = if y & 1 == 0 { 0 } else { MATRIX_A };
+            self.state[i] = self.state[(i + M) % N] ^ (y >> 1) ^ mag;
+        }
+        self.index = 0;
+    }
+
+    /// The next tempered 32-bit word.
+    pub fn next_u32(&mut self) -> u32 {
+        if self.index >= N {
+            self.twist();
+        }
+        let mut y = self.state[self.index];
+        self.index += 1;
+        y ^= y >> 11;
+        y ^= (y << 7) & 0x9d2c_5680;
+        y ^= (y << 15) & 0xefc6_0000;
+        y ^= y >> 18;
+        y
+    }
+
+    /// A double in [0, 1) with 53 random bits: `genrand_res53`, which is what `rand` returns.
+    pub fn next_f64(&mut self) -> f64 {
+        let a = f64::from(self.next_u32() >> 5);
+        let b = f64::from(self.next_u32() >> 6);
+        (a * 67_108_864.0 + b) * (1.0 / 9_007_199_254_740_992.0)
+    }
+}
+
+fn seed_words(seed: u64) -> Vec<u32> {
+    let lo = (seed & 0xffff_ffff) as u32;
+    let hi = (seed >> 32) as u32;
+    if hi == 0 { vec![lo] } else { vec![lo, hi] }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seed_1_matches_octave_twister_check_values() {
+        let mut mt = Mt19937::dissertation(1);
+        let expected = [
+            0.134_364_244_112_401_22,
+            0.847_433_736_937_232_67,
+            0.763_774_618_976_614_03,
+            0.255_069_025_739_421_7,
+            0.495_435_087_091_940_95,
+        ];
+        for e in expected {
+            assert_eq!(mt.next_f64().to_bits(), f64::to_bits(e));
+        }
+    }
+
+    #[test]
+    fn seed_7_matches_octave_twister_check_values() {
+        let mut mt = Mt19937::dissertation(7);
+        assert_eq!(mt.next_f64(), 0.323_832_764_833_162_37);
+        assert_eq!(mt.next_f64(), 0.150_849_173_924_501_92);
+    }
+
+    #[test]
+    fn reference_init_by_array_output_matches_mt19937ar() {
+        // First outputs of mt19937ar.c's main(): init_by_array({0x123, 0x234, 0x345, 0x456}).
+        let mut mt = Mt19937::from_key(&[0x123, 0x234, 0x345, 0x456]);
+        let first = [
+            1_067_595_299u32,
+            955_945_823,
+            477_289_528,
+            4_107_218_783,
+            4_228_976_476,
+        ];
+        for e in first {
+            assert_eq!(mt.next_u32(), e);
+        }
+    }
+
+    #[test]
+    fn per_robot_streams_differ_between_robots_and_from_the_shared_stream() {
+        let a = Mt19937::per_robot(1, 1).next_u32();
+        let b = Mt19937::per_robot(1, 2).next_u32();
+        let c = Mt19937::dissertation(1).next_u32();
+        assert_ne!(a, b);
+        assert_ne!(a, c);
+        assert_eq!(a, Mt19937::per_robot(1, 1).next_u32());
+    }
+
+    #[test]
+    fn draws_stay_in_the_unit_interval() {
+        let mut mt = Mt19937::dissertation(42);
+        for _ in 0..10_000 {
+            let u = mt.next_f64();
+            assert!((0.0..1.0).contains(&u));
+        }
+    }
+}

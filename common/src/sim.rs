@@ -1,0 +1,270 @@
+//! The in-process reference simulator: every robot stepped in one process, in id order, with
+//! the per-robot step function the agents use.
+
+use serde::Serialize;
+
+use crate::config::{Config, ConfigError, Model, RngMode};
+use crate::controller::norm;
+use crate::digest::TrajectoryDigest;
+use crate::metrics::{Observation, RobotSummary, SwarmMetrics};
+use crate::params::ModelParams;
+use crate::rng::Mt19937;
+use crate::state::{Behaviour, Pose, RobotState};
+use crate::step::step_robot;
+use crate::{apf, metrics::CohesionSummary};
+
+/// The random streams of a run.
+#[derive(Clone, Debug)]
+enum Streams {
+    Shared(Box<Mt19937>),
+    PerRobot(Vec<Mt19937>),
+}
+
+impl Streams {
+    fn get(&mut self, i: usize) -> &mut Mt19937 {
+        match self {
+            Self::Shared(rng) => rng,
+            Self::PerRobot(v) => &mut v[i],
+        }
+    }
+}
+
+/// The behaviours a model reports BSRT for, in report order.
+pub fn model_behaviours(model: Model) -> &'static [Behaviour] {
+    match model {
+        Model::Flock => &[Behaviour::Repulsion, Behaviour::Attraction, Behaviour::Free],
+        Model::Pair => &[Behaviour::Convergence, Behaviour::Free],
+        Model::ApfAttract => &[Behaviour::Attraction, Behaviour::Free],
+        Model::ApfRepulse => &[Behaviour::Repulsion, Behaviour::Free],
+    }
+}
+
+/// A running in-process simulation.
+#[derive(Clone, Debug)]
+pub struct Simulation {
+    cfg: Config,
+    params: ModelParams,
+    step: u64,
+    robots: Vec<RobotState>,
+    ideals: Vec<Pose>,
+    streams: Streams,
+    metrics: SwarmMetrics,
+    digest: TrajectoryDigest,
+    positions: Vec<(f64, f64)>,
+    apf: Vec<ApfTrack>,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct ApfTrack {
+    max_deviation: f64,
+    sum_deviation: f64,
+}
+
+impl Simulation {
+    /// Validates `cfg` and places the robots at step 0.
+    pub fn new(cfg: &Config) -> Result<Self, ConfigError> {
+        cfg.validate()?;
+        let robots: Vec<RobotState> = cfg
+            .robots
+            .iter()
+            .map(|p| {
+                RobotState::at(Pose {
+                    x: p.x,
+                    y: p.y,
+                    theta: p.theta,
+                })
+            })
+            .collect();
+        let streams = match cfg.rng {
+            RngMode::Dissertation => Streams::Shared(Box::new(Mt19937::dissertation(cfg.seed))),
+            RngMode::PerRobot => Streams::PerRobot(
+                (1..=robots.len())
+                    .map(|id| Mt19937::per_robot(cfg.seed, u32::try_from(id).expect("id fits u32")))
+                    .collect(),
+            ),
+        };
+        let mut digest = TrajectoryDigest::default();
+        for (i, r) in robots.iter().enumerate() {
+            digest.add(0, id_of(i), r.pose.x, r.pose.y, r.pose.theta);
+        }
+        let is_apf = !cfg.model.is_interacting();
+        Ok(Self {
+            params: ModelParams::from(cfg),
+            step: 0,
+            ideals: if is_apf {
+                robots.iter().map(|r| r.pose).collect()
+            } else {
+                Vec::new()
+            },
+            apf: if is_apf {
+                vec![ApfTrack::default(); robots.len()]
+            } else {
+                Vec::new()
+            },
+            positions: Vec::with_capacity(robots.len()),
+            metrics: SwarmMetrics::new(robots.len(), cfg.r_conv()),
+            robots,
+            streams,
+            digest,
+            cfg: cfg.clone(),
+        })
+    }
+
+    /// The step the robots are at.
+    pub fn step_index(&self) -> u64 {
+        self.step
+    }
+
+    /// Whether every configured step has run.
+    pub fn is_done(&self) -> bool {
+        self.step >= self.cfg.steps
+    }
+
+    /// The robots at the current step, in id order.
+    pub fn robots(&self) -> &[RobotState] {
+        &self.robots
+    }
+
+    /// The ideal gradient-following points of the APF models (empty otherwise).
+    pub fn ideals(&self) -> &[Pose] {
+        &self.ideals
+    }
+
+    /// The configuration run.
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// Metrics so far.
+    pub fn metrics(&self) -> &SwarmMetrics {
+        &self.metrics
+    }
+
+    /// Digest of the trajectory so far.
+    pub fn digest(&self) -> TrajectoryDigest {
+        self.digest
+    }
+
+    /// Advances every robot by one step (synchronously: all decide from the poses of this step).
+    pub fn advance(&mut self) {
+        let k = self.step;
+        self.positions.clear();
+        self.positions
+            .extend(self.robots.iter().map(|r| (r.pose.x, r.pose.y)));
+        let interacting = self.cfg.model.is_interacting();
+        let mut obs = Vec::with_capacity(self.robots.len());
+        for i in 0..self.robots.len() {
+            let me = self.robots[i];
+            let positions = &self.positions;
+            let peers = positions
+                .iter()
+                .enumerate()
+                .filter(move |&(j, _)| interacting && j != i)
+                .map(|(_, &p)| p);
+            let out = step_robot(&self.params, k, &me, peers, self.streams.get(i));
+            obs.push(Observation {
+                pose: me.pose,
+                separation: out.separation,
+                behaviour: out.next.command.behaviour,
+            });
+            self.robots[i] = out.next;
+        }
+        self.metrics.observe(k, &obs);
+        for (i, ideal) in self.ideals.iter_mut().enumerate() {
+            *ideal = apf::step_ideal(&self.params, *ideal);
+            let p = self.robots[i].pose;
+            let d = norm(p.x - ideal.x, p.y - ideal.y);
+            let t = &mut self.apf[i];
+            t.max_deviation = t.max_deviation.max(d);
+            t.sum_deviation += d;
+        }
+        self.step = k + 1;
+        for (i, r) in self.robots.iter().enumerate() {
+            self.digest
+                .add(self.step, id_of(i), r.pose.x, r.pose.y, r.pose.theta);
+        }
+    }
+
+    /// Runs to the end, calling `observe` at step 0 and after every step.
+    pub fn run_with(&mut self, mut observe: impl FnMut(&Self)) {
+        if self.step == 0 {
+            observe(self);
+        }
+        while !self.is_done() {
+            self.advance();
+            observe(self);
+        }
+    }
+
+    /// Per-robot summaries in the dissertation's conventions.
+    pub fn robot_summaries(&self) -> Vec<RobotSummary> {
+        let names = model_behaviours(self.cfg.model);
+        (0..self.robots.len())
+            .map(|i| {
+                self.metrics
+                    .robot_summary(i, names, self.cfg.model.is_interacting())
+            })
+            .collect()
+    }
+
+    /// Cohesion summary (interacting models only).
+    pub fn cohesion_summary(&self) -> Option<CohesionSummary> {
+        self.cfg
+            .model
+            .is_interacting()
+            .then(|| self.metrics.cohesion_summary())
+    }
+
+    /// Article 2's comparison of ideal and actual paths, per start (APF models only).
+    pub fn apf_summary(&self) -> Vec<ApfStart> {
+        self.apf
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let start = self.cfg.robots[i];
+                let actual = self.robots[i].pose;
+                let ideal = self.ideals[i];
+                ApfStart {
+                    id: id_of(i),
+                    start: [start.x, start.y],
+                    ideal_end: [ideal.x, ideal.y],
+                    actual_end: [actual.x, actual.y, actual.theta],
+                    max_deviation: t.max_deviation,
+                    mean_deviation: t.sum_deviation / self.step.max(1) as f64,
+                    final_deviation: norm(actual.x - ideal.x, actual.y - ideal.y),
+                    ideal_end_distance_to_goal: norm(ideal.x, ideal.y),
+                    actual_end_distance_to_goal: norm(actual.x, actual.y),
+                }
+            })
+            .collect()
+    }
+}
+
+/// One start of an Article 2 experiment: where the ideal and actual paths end and how far apart
+/// they ran.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ApfStart {
+    /// Start index, from 1.
+    pub id: u32,
+    /// Start position, metres.
+    pub start: [f64; 2],
+    /// Final position of the ideal point, metres.
+    pub ideal_end: [f64; 2],
+    /// Final pose of the actual robot (x, y metres; θ radians).
+    pub actual_end: [f64; 3],
+    /// Largest distance between ideal and actual at the same step, metres.
+    pub max_deviation: f64,
+    /// Mean of that distance over the steps, metres.
+    pub mean_deviation: f64,
+    /// That distance at the end, metres.
+    pub final_deviation: f64,
+    /// Ideal point's final distance to the goal (origin), metres.
+    pub ideal_end_distance_to_goal: f64,
+    /// Actual robot's final distance to the goal, metres.
+    pub actual_end_distance_to_goal: f64,
+}
+
+/// Robot id of index `i`.
+pub fn id_of(i: usize) -> u32 {
+    u32::try_from(i + 1).expect("robot count fits u32")
+}

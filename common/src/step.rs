@@ -1,0 +1,133 @@
+//! The per-robot step: the one function both backends call, so an agent process and the
+//! in-process simulator move a robot identically, to the last bit.
+
+use crate::config::Model;
+use crate::controller::Velocity;
+use crate::kinematics::{step_heading_first, step_heading_last};
+use crate::params::ModelParams;
+use crate::potential::{self, Separation};
+use crate::rng::Mt19937;
+use crate::state::{Command, RobotState};
+use crate::{apf, pair};
+
+/// What one step produced for one robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepOutcome {
+    /// The robot at step `k + 1`.
+    pub next: RobotState,
+    /// Nearest and farthest peer at step `k` (before moving); `None` without peers.
+    pub separation: Option<Separation>,
+    /// Whether the command was sampled at this step (else it was held).
+    pub sampled: bool,
+}
+
+/// Advances one robot from step `k` to `k + 1`.
+///
+/// `peers` are the other robots' positions at step `k`, in ascending id order (the order the
+/// original sums them in, which matters for the last bit). `rng` is the robot's stream, or the
+/// shared stream in `dissertation` mode; it is drawn from only in free action.
+pub fn step_robot(
+    p: &ModelParams,
+    k: u64,
+    me: &RobotState,
+    peers: impl IntoIterator<Item = (f64, f64)>,
+    rng: &mut Mt19937,
+) -> StepOutcome {
+    // Sample on step counts, never on float time: MATLAB's mod(t, Ts) snaps to 0 where C's
+    // fmod would hold on almost every step (ORACLE.md §2).
+    let sampled = k.is_multiple_of(p.hold_steps);
+    let pose = me.pose;
+    let (command, separation) = match p.model {
+        Model::Flock => {
+            let s = potential::subswarms(p, pose, peers);
+            let c = if sampled {
+                potential::decide(p, pose, &s, rng)
+            } else {
+                me.command
+            };
+            (c, s.separation)
+        }
+        Model::Pair => {
+            let peer = peers.into_iter().next();
+            let separation = peer.map(|q| pair::separation(pose, q));
+            let c = match peer {
+                Some(q) if sampled => pair::decide(p, pose, q, rng),
+                Some(_) => me.command,
+                // A pair robot whose peer is gone has nothing to converge to: it stops.
+                None => Command {
+                    v: 0.0,
+                    omega: 0.0,
+                    ..Command::PLACEHOLDER
+                },
+            };
+            (c, separation)
+        }
+        Model::ApfAttract | Model::ApfRepulse => {
+            let c = if sampled {
+                apf::decide(p, pose)
+            } else {
+                me.command
+            };
+            (c, None)
+        }
+    };
+    let u = Velocity {
+        v: command.v,
+        omega: command.omega,
+    };
+    let next_pose = match p.model {
+        Model::Flock => step_heading_first(pose, u, p.dt_s),
+        _ => step_heading_last(pose, u, p.dt_s),
+    };
+    StepOutcome {
+        next: RobotState {
+            pose: next_pose,
+            command,
+        },
+        separation,
+        sampled,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::preset;
+    use crate::state::{Behaviour, Pose};
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn a_finite_pose_steps_to_a_finite_pose(
+            x in -1e3f64..1e3, y in -1e3f64..1e3, th in -50.0f64..50.0,
+            px in -1e3f64..1e3, py in -1e3f64..1e3, seed in 0u64..1000,
+            name in prop::sample::select(vec!["flock-2a", "flock-2d", "pair-1c", "apf-attract", "apf-repulse"]),
+        ) {
+            let p = ModelParams::from(&preset::by_name(name).unwrap());
+            let me = RobotState::at(Pose { x, y, theta: th });
+            let mut rng = Mt19937::per_robot(seed, 1);
+            let out = step_robot(&p, 0, &me, [(px, py)], &mut rng);
+            prop_assert!(out.next.pose.is_finite(), "{:?}", out.next);
+        }
+    }
+
+    #[test]
+    fn held_steps_reuse_the_previous_command() {
+        let mut cfg = preset::by_name("flock-2d").unwrap();
+        cfg.sampling_period_s = 0.05;
+        let p = ModelParams::from(&cfg);
+        assert_eq!(p.hold_steps, 5);
+        let mut rng = Mt19937::per_robot(1, 1);
+        let me = RobotState::at(Pose {
+            x: 0.0,
+            y: 10.0,
+            theta: 0.0,
+        });
+        let first = step_robot(&p, 0, &me, [(10.0, 0.0)], &mut rng);
+        assert!(first.sampled);
+        let second = step_robot(&p, 1, &first.next, [(-50.0, 0.0)], &mut rng);
+        assert!(!second.sampled);
+        assert_eq!(second.next.command, first.next.command);
+        assert_eq!(first.next.command.behaviour, Behaviour::Repulsion);
+    }
+}

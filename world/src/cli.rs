@@ -1,0 +1,165 @@
+//! Command-line interface of `swarm-world` (clap derive). Raw flags are turned into a checked
+//! [`swarm_common::config::Config`] by [`crate::run::RunArgs::to_config`].
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use swarm_common::config::{CenterMode, RngMode};
+
+const AFTER_HELP: &str = "Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad input.";
+
+/// The swarm's world: runs the dissertation's swarms and experiments.
+#[derive(Debug, Parser)]
+#[command(name = "swarm-world", version, about, long_about = None, after_help = AFTER_HELP)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// Subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run one swarm and print its summary.
+    Run(RunArgs),
+    /// Reproduce one of the dissertation's tables over several seeds.
+    Experiment(ExperimentArgs),
+    /// List the presets.
+    Presets,
+}
+
+/// `--rng`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RngArg {
+    /// One MT19937 stream shared by all robots, as the original code (in-process only).
+    Dissertation,
+    /// One stream per robot derived from (seed, id): the default.
+    PerRobot,
+}
+
+impl From<RngArg> for RngMode {
+    fn from(a: RngArg) -> Self {
+        match a {
+            RngArg::Dissertation => Self::Dissertation,
+            RngArg::PerRobot => Self::PerRobot,
+        }
+    }
+}
+
+/// `--center`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum CenterArg {
+    /// As code C.1: sums start at the robot itself (reproduces Table 4.1): the default.
+    Dissertation,
+    /// As equations 4.18/4.23: the mean of the peers.
+    Peers,
+}
+
+impl From<CenterArg> for CenterMode {
+    fn from(a: CenterArg) -> Self {
+        match a {
+            CenterArg::Dissertation => Self::Dissertation,
+            CenterArg::Peers => Self::Peers,
+        }
+    }
+}
+
+/// `--backend`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Backend {
+    /// Every robot stepped in this process (the reference simulator).
+    InProcess,
+}
+
+impl Backend {
+    /// The name printed in summaries.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::InProcess => "in-process",
+        }
+    }
+}
+
+/// Flags of `run`.
+#[derive(Debug, Clone, Args)]
+pub struct RunArgs {
+    /// Preset to start from (see `swarm-world presets`); default `demo`.
+    #[arg(long, value_name = "NAME", conflicts_with = "config")]
+    pub preset: Option<String>,
+    /// TOML file with any parameter and the initial poses (keys as `--print-config` writes).
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    /// Number of robots; a flock of another size than the preset's starts on a ring with the
+    /// dissertation's neighbour spacing (√200 m).
+    #[arg(long, value_name = "N")]
+    pub robots: Option<usize>,
+    /// Seed of the free-action random numbers.
+    #[arg(long, value_name = "S")]
+    pub seed: Option<u64>,
+    /// Simulated duration, seconds (steps = tmax / dt).
+    #[arg(
+        long,
+        value_name = "SECONDS",
+        conflicts_with = "steps",
+        allow_negative_numbers = true
+    )]
+    pub tmax: Option<f64>,
+    /// Number of steps.
+    #[arg(long, value_name = "K")]
+    pub steps: Option<u64>,
+    /// Where the robots run.
+    #[arg(long, value_enum, default_value_t = Backend::InProcess)]
+    pub backend: Backend,
+    /// Random streams.
+    #[arg(long, value_enum)]
+    pub rng: Option<RngArg>,
+    /// Subswarm centre convention.
+    #[arg(long, value_enum)]
+    pub center: Option<CenterArg>,
+    /// Pace steps to wall time, steps per second (100 = real time at T = 0.01 s).
+    #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
+    pub rate: Option<f64>,
+    /// Print one JSON object with the summary when the run ends.
+    #[arg(long)]
+    pub json: bool,
+    /// Print the effective configuration as TOML and exit.
+    #[arg(long)]
+    pub print_config: bool,
+}
+
+/// Which table `experiment` reproduces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Table {
+    /// Table 2.2: robot 1's convergence / free-action BSRT for simulations 1a–1e.
+    #[value(name = "table-2-2")]
+    Table2_2,
+    /// Tables 4.1 and 4.2: robot 1's BSRT and separations for simulations 2a–2d.
+    #[value(name = "table-4-1")]
+    Table4_1,
+}
+
+/// Flags of `experiment`.
+#[derive(Debug, Clone, Args)]
+pub struct ExperimentArgs {
+    /// The table.
+    #[arg(value_enum)]
+    pub table: Table,
+    /// Runs per simulation (the dissertation averaged 10).
+    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=100_000))]
+    pub runs: u64,
+    /// Seed of the first run; run i uses seed0 + i.
+    #[arg(long, default_value_t = 1)]
+    pub seed0: u64,
+    /// Random streams.
+    #[arg(long, value_enum, default_value_t = RngArg::PerRobot)]
+    pub rng: RngArg,
+    /// Subswarm centre convention.
+    #[arg(long, value_enum, default_value_t = CenterArg::Dissertation)]
+    pub center: CenterArg,
+    /// Where the robots run.
+    #[arg(long, value_enum, default_value_t = Backend::InProcess)]
+    pub backend: Backend,
+    /// Print one JSON object instead of the table.
+    #[arg(long)]
+    pub json: bool,
+}

@@ -1,0 +1,80 @@
+//! The swarm's world: the clock of a run, its experiments and its summaries. This crate runs
+//! the in-process reference backend; it is *not* the model, which lives in `swarm-common`.
+//!
+//! ```no_run
+//! # fn main() -> anyhow::Result<()> {
+//! use clap::Parser;
+//! let cli = swarm_world::cli::Cli::parse_from(["swarm-world", "run", "--preset", "flock-2d", "--json"]);
+//! swarm_world::dispatch(&cli)?;
+//! # Ok(())
+//! # }
+//! ```
+
+pub mod cli;
+pub mod experiment;
+pub mod run;
+pub mod summary;
+
+use std::process::ExitCode;
+
+use clap::Parser as _;
+
+/// Bad input from the user: reported in one line with exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// Runs one parsed command line.
+pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
+    match &cli.command {
+        cli::Command::Run(args) => run::run(args),
+        cli::Command::Experiment(args) => {
+            let result = experiment::reproduce(args);
+            if args.json {
+                println!("{}", serde_json::to_string(&result)?);
+            } else {
+                print!("{}", result.to_text());
+            }
+            Ok(())
+        }
+        cli::Command::Presets => {
+            for name in swarm_common::preset::NAMES {
+                println!("{name:<12} {}", swarm_common::preset::describe(name));
+            }
+            Ok(())
+        }
+    }
+}
+
+/// The whole `swarm-world` program: parse, dispatch, map errors to exit codes.
+pub fn main_entry() -> ExitCode {
+    let cli = match cli::Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() => {
+            // clap's message is several lines (usage, hint); the contract is one clear line.
+            let text = e.to_string();
+            let first = text
+                .lines()
+                .next()
+                .unwrap_or("bad usage")
+                .trim_start_matches("error: ");
+            eprintln!("swarm-world: {first}");
+            return ExitCode::from(2);
+        }
+        Err(e) => {
+            let _ = e.print();
+            return ExitCode::SUCCESS;
+        }
+    };
+    match dispatch(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<UsageError>().is_some() => {
+            eprintln!("swarm-world: {e}");
+            ExitCode::from(2)
+        }
+        Err(e) => {
+            eprintln!("swarm-world: {e:#}");
+            ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,108 @@
+//! `swarm-world run`: builds the effective configuration and runs it.
+
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+use swarm_common::config::{Config, ConfigError};
+use swarm_common::preset;
+use swarm_common::sim::Simulation;
+
+use crate::UsageError;
+use crate::cli::{Backend, RunArgs};
+use crate::summary::RunSummary;
+
+impl RunArgs {
+    /// The effective configuration: preset or file, then the flags, then every rule checked.
+    pub fn to_config(&self) -> anyhow::Result<Config> {
+        let mut cfg = if let Some(path) = &self.config {
+            let text = std::fs::read_to_string(path)
+                .map_err(|e| UsageError(format!("cannot read config {}: {e}", path.display())))?;
+            Config::from_toml(&text, &path.display().to_string()).map_err(usage)?
+        } else {
+            preset::by_name(self.preset.as_deref().unwrap_or(preset::DEFAULT))
+                .map_err(|e| usage(e.into()))?
+        };
+        if let Some(n) = self.robots {
+            cfg.set_robot_count(n).map_err(usage)?;
+        }
+        if let Some(seed) = self.seed {
+            cfg.seed = seed;
+        }
+        if let Some(steps) = self.steps {
+            cfg.steps = steps;
+        }
+        if let Some(t) = self.tmax {
+            if t.is_nan() || t <= 0.0 {
+                return Err(UsageError(format!(
+                    "--tmax {t}: the duration must be a finite number of seconds greater than 0"
+                ))
+                .into());
+            }
+            cfg.set_tmax(t).map_err(usage)?;
+        }
+        if let Some(r) = self.rng {
+            cfg.rng = r.into();
+        }
+        if let Some(c) = self.center {
+            cfg.center = c.into();
+        }
+        if let Some(rate) = self.rate
+            && !(rate.is_finite() && rate > 0.0)
+        {
+            return Err(UsageError(format!(
+                "--rate {rate}: the pace must be a finite number of steps per second greater than 0"
+            ))
+            .into());
+        }
+        cfg.validate().map_err(usage)?;
+        Ok(cfg)
+    }
+}
+
+#[allow(clippy::needless_pass_by_value)] // used as map_err(usage)
+fn usage(e: ConfigError) -> anyhow::Error {
+    UsageError(e.to_string()).into()
+}
+
+/// Runs `args` and prints the summary.
+pub fn run(args: &RunArgs) -> anyhow::Result<()> {
+    let cfg = args.to_config()?;
+    if args.print_config {
+        print!("{}", cfg.to_toml());
+        return Ok(());
+    }
+    let summary = match args.backend {
+        Backend::InProcess => run_in_process(&cfg, args.rate)?,
+    };
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&summary).context("serializing the summary")?
+        );
+    } else {
+        print!("{}", summary.to_text());
+    }
+    Ok(())
+}
+
+/// Runs `cfg` on the in-process reference simulator, optionally paced to `rate` steps/s.
+pub fn run_in_process(cfg: &Config, rate: Option<f64>) -> anyhow::Result<RunSummary> {
+    let mut sim = Simulation::new(cfg).map_err(usage)?;
+    let start = Instant::now();
+    let period = rate.map(|hz| Duration::from_secs_f64(1.0 / hz));
+    while !sim.is_done() {
+        sim.advance();
+        if let Some(p) = period {
+            // Pace against the start, not the previous step, so sleep overshoot does not add up.
+            let due = p.mul_f64(sim.step_index() as f64);
+            if let Some(wait) = due.checked_sub(start.elapsed()) {
+                std::thread::sleep(wait);
+            }
+        }
+    }
+    Ok(RunSummary::from_simulation(
+        &sim,
+        "in-process",
+        start.elapsed().as_secs_f64(),
+    ))
+}

@@ -1,0 +1,183 @@
+//! The run summary every backend prints (`--json` and the human table): the fields DESIGN.md §5
+//! lists, plus cohesion and Article 2's per-start comparison.
+
+use std::fmt::Write as _;
+
+use serde::Serialize;
+use swarm_common::config::Config;
+use swarm_common::metrics::{CohesionSummary, RobotSummary};
+use swarm_common::sim::{ApfStart, Simulation};
+
+/// Something that happened to a robot during a run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Event {
+    /// Tick (step) at which it was observed.
+    pub tick: u64,
+    /// Robot id.
+    pub id: u32,
+    /// `joined`, `died`, `hung`, `evicted`, `rejoined` or `quarantined`.
+    pub kind: String,
+    /// Free text: reason and detection latency.
+    pub detail: String,
+}
+
+/// The summary of one run.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunSummary {
+    /// Preset name (or `custom`).
+    pub preset: String,
+    /// Model name.
+    pub model: &'static str,
+    /// Number of robots.
+    pub robots: usize,
+    /// Steps run.
+    pub steps: u64,
+    /// Simulated time, seconds.
+    pub tmax_s: f64,
+    /// Seed.
+    pub seed: u64,
+    /// Backend name.
+    pub backend: &'static str,
+    /// RNG mode.
+    pub rng: &'static str,
+    /// Centre mode.
+    pub center: &'static str,
+    /// FNV-1a trajectory digest, 16 hex digits.
+    pub trajectory_digest: String,
+    /// Wall time of the simulation, seconds.
+    pub wall_seconds: f64,
+    /// Steps per wall second.
+    pub steps_per_second: f64,
+    /// Per-robot metrics.
+    pub per_robot: Vec<RobotSummary>,
+    /// Cohesion against `r_conv` (interacting models).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cohesion: Option<CohesionSummary>,
+    /// Article 2: ideal versus actual, per start.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub apf: Vec<ApfStart>,
+    /// Robot events (faults, joins).
+    pub events: Vec<Event>,
+}
+
+impl RunSummary {
+    /// The summary of a finished in-process simulation.
+    pub fn from_simulation(sim: &Simulation, backend: &'static str, wall_seconds: f64) -> Self {
+        let cfg: &Config = sim.config();
+        let steps = sim.step_index();
+        Self {
+            preset: cfg.preset.clone(),
+            model: cfg.model.name(),
+            robots: cfg.robots.len(),
+            steps,
+            tmax_s: steps as f64 * cfg.dt_s,
+            seed: cfg.seed,
+            backend,
+            rng: cfg.rng.name(),
+            center: cfg.center.name(),
+            trajectory_digest: sim.digest().hex(),
+            wall_seconds,
+            steps_per_second: if wall_seconds > 0.0 {
+                steps as f64 / wall_seconds
+            } else {
+                0.0
+            },
+            per_robot: sim.robot_summaries(),
+            cohesion: sim.cohesion_summary(),
+            apf: sim.apf_summary(),
+            events: Vec::new(),
+        }
+    }
+
+    /// A human-readable report.
+    pub fn to_text(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{} ({}), {} robots, {} steps ({:.2} s simulated), seed {}, rng {}, center {}, backend {}",
+            self.preset,
+            self.model,
+            self.robots,
+            self.steps,
+            self.tmax_s,
+            self.seed,
+            self.rng,
+            self.center,
+            self.backend
+        );
+        let _ = writeln!(s, "trajectory digest {}", self.trajectory_digest);
+        let _ = writeln!(
+            s,
+            "{:.3} s wall, {:.0} steps/s",
+            self.wall_seconds, self.steps_per_second
+        );
+        let _ = writeln!(s);
+        let f = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| format!("{x:.4}"));
+        let p = |v: Option<f64>| v.map_or_else(|| "-".to_owned(), |x| format!("{x:.2}"));
+        let _ = writeln!(
+            s,
+            "{:>5}  {:>8} {:>8} {:>8} {:>8}  {:>9} {:>9} {:>9} {:>9}  {:>8}",
+            "robot",
+            "rep %",
+            "att %",
+            "conv %",
+            "free %",
+            "r_min",
+            "post_min",
+            "post_max",
+            "r_max",
+            "switches"
+        );
+        for r in &self.per_robot {
+            let b = &r.bsrt_percent;
+            let _ = writeln!(
+                s,
+                "{:>5}  {:>8} {:>8} {:>8} {:>8}  {:>9} {:>9} {:>9} {:>9}  {:>8}",
+                r.id,
+                p(b.repulsion),
+                p(b.attraction),
+                p(b.convergence),
+                p(b.free),
+                f(r.r_min),
+                f(r.r_min_post),
+                f(r.r_max_post),
+                f(r.r_max),
+                r.switches
+            );
+        }
+        if let Some(c) = &self.cohesion {
+            let _ = writeln!(
+                s,
+                "\nswarm radius: max {:.3}, mean {:.3}, final {:.3} against r_conv {:.3} (within {:.1}% of steps)",
+                c.max_radius,
+                c.mean_radius,
+                c.final_radius,
+                c.r_conv,
+                100.0 * c.fraction_within_r_conv
+            );
+        }
+        if !self.apf.is_empty() {
+            let _ = writeln!(
+                s,
+                "\n{:>5}  {:>21}  {:>21}  {:>21}  {:>12} {:>12}",
+                "start", "from", "ideal end", "actual end", "max dev", "final dev"
+            );
+            for a in &self.apf {
+                let _ = writeln!(
+                    s,
+                    "{:>5}  {:>10.4},{:>10.4}  {:>10.4},{:>10.4}  {:>10.4},{:>10.4}  {:>12.6} {:>12.6}",
+                    a.id,
+                    a.start[0],
+                    a.start[1],
+                    a.ideal_end[0],
+                    a.ideal_end[1],
+                    a.actual_end[0],
+                    a.actual_end[1],
+                    a.max_deviation,
+                    a.final_deviation
+                );
+            }
+        }
+        s
+    }
+}

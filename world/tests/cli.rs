@@ -1,0 +1,328 @@
+//! `swarm-world` as a user runs it: fidelity claims, the JSON contract, experiments, configs and
+//! bad input.
+
+#![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
+
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn world(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_swarm-world"))
+        .args(args)
+        .output()
+        .expect("swarm-world runs")
+}
+
+fn json(args: &[&str]) -> Value {
+    let out = world(args);
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
+}
+
+fn digest(args: &[&str]) -> String {
+    json(args)["trajectory_digest"].as_str().unwrap().to_owned()
+}
+
+/// Asserts a usage error: exit 2, exactly one line on stderr, mentioning every `needle`.
+fn assert_usage_error(args: &[&str], needles: &[&str]) {
+    let out = world(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: not one line: {err}"
+    );
+    for n in needles {
+        assert!(err.contains(n), "{args:?}: {err:?} does not mention {n:?}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn flock_2d_seed_1_dissertation_rng_prints_the_original_digest() {
+    assert_eq!(
+        digest(&[
+            "run",
+            "--preset",
+            "flock-2d",
+            "--seed",
+            "1",
+            "--rng",
+            "dissertation",
+            "--json"
+        ]),
+        "cacb57527c266656"
+    );
+}
+
+#[test]
+fn pair_1c_seed_1_dissertation_rng_prints_the_original_digest() {
+    assert_eq!(
+        digest(&[
+            "run",
+            "--preset",
+            "pair-1c",
+            "--seed",
+            "1",
+            "--rng",
+            "dissertation",
+            "--json"
+        ]),
+        "31971b148554bcf4"
+    );
+}
+
+#[test]
+fn json_summary_has_every_field_of_the_contract() {
+    let v = json(&["run", "--preset", "flock-2a", "--steps", "500", "--json"]);
+    for key in [
+        "preset",
+        "robots",
+        "steps",
+        "seed",
+        "backend",
+        "rng",
+        "center",
+        "trajectory_digest",
+        "wall_seconds",
+        "steps_per_second",
+        "per_robot",
+        "events",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["backend"], "in-process");
+    assert_eq!(v["rng"], "per-robot");
+    assert_eq!(v["center"], "dissertation");
+    assert_eq!(v["steps"], 500);
+    let robots = v["per_robot"].as_array().unwrap();
+    assert_eq!(robots.len(), 4);
+    for r in robots {
+        for key in [
+            "id",
+            "bsrt_counts",
+            "bsrt_percent",
+            "r_min",
+            "r_min_post",
+            "r_max_post",
+            "r_max",
+            "switches",
+        ] {
+            assert!(r.get(key).is_some(), "missing per_robot.{key}");
+        }
+        let c = &r["bsrt_counts"];
+        let total: u64 = ["repulsion", "attraction", "free"]
+            .iter()
+            .map(|k| c[k].as_u64().unwrap())
+            .sum();
+        assert_eq!(total, 500);
+    }
+    let pair = json(&["run", "--preset", "pair-1a", "--steps", "100", "--json"]);
+    let c = &pair["per_robot"][0]["bsrt_counts"];
+    assert!(
+        c.get("convergence").is_some() && c.get("free").is_some() && c.get("repulsion").is_none()
+    );
+}
+
+#[test]
+fn every_preset_runs_and_both_modes_change_the_trajectory() {
+    let base = digest(&["run", "--preset", "flock-2c", "--steps", "800", "--json"]);
+    let peers = digest(&[
+        "run", "--preset", "flock-2c", "--steps", "800", "--center", "peers", "--json",
+    ]);
+    let diss = digest(&[
+        "run",
+        "--preset",
+        "flock-2c",
+        "--steps",
+        "800",
+        "--rng",
+        "dissertation",
+        "--json",
+    ]);
+    assert_ne!(base, peers);
+    assert_ne!(base, diss);
+    let list = world(&["presets"]);
+    let text = String::from_utf8(list.stdout).unwrap();
+    for name in text.lines().map(|l| l.split_whitespace().next().unwrap()) {
+        let v = json(&["run", "--preset", name, "--steps", "50", "--json"]);
+        assert_eq!(v["preset"], name);
+    }
+}
+
+#[test]
+fn table_4_1_with_the_dissertation_rng_equals_the_original_means() {
+    let v = json(&[
+        "experiment",
+        "table-4-1",
+        "--runs",
+        "10",
+        "--rng",
+        "dissertation",
+        "--json",
+    ]);
+    // ORACLE.md §4: rep %, att %, free %, post-delay min, max r_ik (2 decimals as published there).
+    let oracle = [
+        ("2a", [79.54, 20.45, 0.0167, 16.56, 25.36]),
+        ("2b", [64.35, 13.53, 22.12, 16.07, 23.86]),
+        ("2c", [32.38, 4.97, 62.66, 15.83, 24.01]),
+        ("2d", [9.96, 0.75, 89.29, 14.62, 25.14]),
+    ];
+    for (col, (sim, want)) in v["columns"].as_array().unwrap().iter().zip(oracle) {
+        assert_eq!(col["sim"], sim);
+        let stats = col["stats"].as_array().unwrap();
+        let mean = |i: usize| stats[i]["mean"].as_f64().unwrap();
+        let ours = [mean(0), mean(1), mean(2), mean(4), mean(6)];
+        for (o, w) in ours.iter().zip(want) {
+            // The oracle's figures are rounded to their last printed digit.
+            let tol = if w < 0.1 { 0.00005 } else { 0.0051 };
+            assert!((o - w).abs() <= tol, "{sim}: ours {ours:?} oracle {want:?}");
+        }
+        assert!((stats[3]["mean"].as_f64().unwrap() - 200f64.sqrt()).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn table_2_2_with_the_dissertation_rng_equals_the_original_means() {
+    let v = json(&[
+        "experiment",
+        "table-2-2",
+        "--runs",
+        "10",
+        "--rng",
+        "dissertation",
+        "--json",
+    ]);
+    let oracle = [60.11, 35.30, 22.59, 15.22, 11.02];
+    for (col, want) in v["columns"].as_array().unwrap().iter().zip(oracle) {
+        let conv = col["stats"][0]["mean"].as_f64().unwrap();
+        assert!(
+            (conv - want).abs() <= 0.0051,
+            "{}: {conv} vs {want}",
+            col["sim"]
+        );
+    }
+}
+
+#[test]
+fn per_robot_streams_reproduce_the_tables_within_the_run_to_run_spread() {
+    // ORACLE.md §4: over 50 seeds robot 1's percentages vary with a standard deviation of about
+    // 0.7 (2a), 1 (2b), 3.4 (2c) and 2.6 (2d) points. A different but fair stream must land its
+    // ten-run mean within one such deviation of the original code's ten-run mean.
+    let v = json(&["experiment", "table-4-1", "--runs", "10", "--json"]);
+    let original = [
+        [79.54, 20.45, 0.0167],
+        [64.35, 13.53, 22.12],
+        [32.38, 4.97, 62.66],
+        [9.96, 0.75, 89.29],
+    ];
+    let sd = [0.7, 1.0, 3.4, 2.6];
+    for ((col, want), sd) in v["columns"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(original)
+        .zip(sd)
+    {
+        for (i, w) in want.iter().enumerate() {
+            let m = col["stats"][i]["mean"].as_f64().unwrap();
+            assert!(
+                (m - w).abs() <= sd,
+                "{} stat {i}: {m} vs {w} (sd {sd})",
+                col["sim"]
+            );
+        }
+    }
+}
+
+#[test]
+fn printed_config_runs_to_the_same_trajectory() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("run.toml");
+    let args = [
+        "run", "--preset", "flock-1b", "--seed", "5", "--robots", "7", "--steps", "300",
+    ];
+    let out = world(&[&args[..], &["--print-config"]].concat());
+    assert!(out.status.success());
+    std::fs::write(&path, &out.stdout).unwrap();
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("[[robots]]") && text.contains("r_rep = 15.0"),
+        "{text}"
+    );
+    let direct = digest(&[&args[..], &["--json"]].concat());
+    let from_file = digest(&["run", "--config", path.to_str().unwrap(), "--json"]);
+    assert_eq!(direct, from_file);
+}
+
+#[test]
+fn robots_flag_lays_a_ring_and_apf_reports_every_start() {
+    let v = json(&[
+        "run", "--preset", "demo", "--robots", "16", "--steps", "1", "--json",
+    ]);
+    assert_eq!(v["per_robot"].as_array().unwrap().len(), 16);
+    // Step 0 is the ring itself: the nearest peer is the neighbour at the dissertation's spacing.
+    assert!((v["per_robot"][0]["r_min"].as_f64().unwrap() - 200f64.sqrt()).abs() < 1e-9);
+    for name in ["apf-attract", "apf-repulse"] {
+        let v = json(&["run", "--preset", name, "--json"]);
+        let starts = v["apf"].as_array().unwrap();
+        assert_eq!(starts.len(), 8);
+        for s in starts {
+            assert!(s["max_deviation"].as_f64().unwrap().is_finite());
+        }
+    }
+}
+
+#[test]
+fn bad_input_gets_one_line_and_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_owned()
+    };
+    assert_usage_error(
+        &["run", "--preset", "flock-9z"],
+        &["flock-9z", "unknown preset"],
+    );
+    assert_usage_error(
+        &["run", "--config", &file("a.toml", "k9 = 2.0\n")],
+        &["k9", "unknown field"],
+    );
+    assert_usage_error(
+        &[
+            "run",
+            "--config",
+            &file("b.toml", "preset = \"flock-2d\"\nr_rep = 30.0\n"),
+        ],
+        &["r_rep = 30", "r_att = 25", "must not exceed"],
+    );
+    assert_usage_error(
+        &["run", "--config", &file("c.toml", "k1 = nan\n")],
+        &["k1 = NaN", "finite"],
+    );
+    assert_usage_error(
+        &["run", "--config", &file("d.toml", "k3 = -2.0\n")],
+        &["k3 = -2", "0 or greater"],
+    );
+    assert_usage_error(&["run", "--robots", "0"], &["robots = 0", "at least 1"]);
+    assert_usage_error(&["run", "--steps", "0"], &["steps = 0"]);
+    assert_usage_error(
+        &["run", "--preset", "pair-1a", "--robots", "3"],
+        &["robots = 3", "exactly 2"],
+    );
+    assert_usage_error(&["run", "--tmax", "-1"], &["--tmax -1"]);
+    assert_usage_error(&["run", "--rate", "0"], &["--rate 0"]);
+    assert_usage_error(
+        &["run", "--config", "/nonexistent/x.toml"],
+        &["/nonexistent/x.toml"],
+    );
+    assert_usage_error(&["run", "--frobnicate"], &["--frobnicate"]);
+    assert_usage_error(&["experiment", "table-9-9"], &["table-9-9"]);
+}
