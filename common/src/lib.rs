@@ -28,3 +28,4 @@ pub mod rng;
 pub mod sim;
 pub mod state;
 pub mod step;
+pub mod wire;

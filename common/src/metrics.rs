@@ -73,6 +73,36 @@ impl Default for RobotMetrics {
 }
 
 impl RobotMetrics {
+    /// Adds step `k` of this robot: its separations at `k`, the behaviour that moves it from `k`
+    /// to `k + 1`, and whether C.1's post-delay window is open. An agent keeps its own counters
+    /// with this (window closed); [`SwarmMetrics::observe`] calls it for every robot.
+    pub fn record(
+        &mut self,
+        k: u64,
+        separation: Option<Separation>,
+        behaviour: Behaviour,
+        window: bool,
+    ) {
+        if let Some(s) = separation {
+            self.overall.add(s);
+            if self.first_free.is_some_and(|d| d < k) {
+                self.own_post.add(s);
+            }
+            if window {
+                self.dissertation_post.add(s);
+            }
+        }
+        self.counts[self.stored.index()] += 1;
+        self.stored = behaviour;
+        if self.last_decision.is_some_and(|b| b != behaviour) {
+            self.switches += 1;
+        }
+        self.last_decision = Some(behaviour);
+        if behaviour == Behaviour::Free && self.first_free.is_none() {
+            self.first_free = Some(k);
+        }
+    }
+
     /// BSRT counts per behaviour, indexed by [`Behaviour::index`].
     pub fn counts(&self) -> [u64; 4] {
         self.counts
@@ -169,27 +199,10 @@ impl SwarmMetrics {
         let center = (sx / m, sy / m);
         let mut radius = 0.0f64;
         for (r, o) in self.robots.iter_mut().zip(obs) {
-            if let Some(s) = o.separation {
-                r.overall.add(s);
-                if r.first_free.is_some_and(|d| d < k) {
-                    r.own_post.add(s);
-                }
-                if window {
-                    r.dissertation_post.add(s);
-                }
-            }
+            r.record(k, o.separation, o.behaviour, window);
             let d = norm(o.pose.x - center.0, o.pose.y - center.1);
             r.max_center_distance = r.max_center_distance.max(d);
             radius = radius.max(d);
-            r.counts[r.stored.index()] += 1;
-            r.stored = o.behaviour;
-            if r.last_decision.is_some_and(|b| b != o.behaviour) {
-                r.switches += 1;
-            }
-            r.last_decision = Some(o.behaviour);
-            if o.behaviour == Behaviour::Free && r.first_free.is_none() {
-                r.first_free = Some(k);
-            }
         }
         let c = &mut self.cohesion;
         c.steps += 1;

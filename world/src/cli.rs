@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use swarm_common::config::{CenterMode, RngMode};
+use swarm_common::wire::Topology;
 
 const AFTER_HELP: &str = "Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad input.";
 
@@ -69,6 +70,8 @@ impl From<CenterArg> for CenterMode {
 pub enum Backend {
     /// Every robot stepped in this process (the reference simulator).
     InProcess,
+    /// One `swarm-agent` OS process per robot, in lockstep over iceoryx2.
+    Processes,
 }
 
 impl Backend {
@@ -76,6 +79,25 @@ impl Backend {
     pub fn name(self) -> &'static str {
         match self {
             Self::InProcess => "in-process",
+            Self::Processes => "processes",
+        }
+    }
+}
+
+/// `--topology`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum TopologyArg {
+    /// Every agent reads every peer's publisher (O(N²) connections).
+    Mesh,
+    /// The world republishes one snapshot of all poses with each tick.
+    Relay,
+}
+
+impl From<TopologyArg> for Topology {
+    fn from(t: TopologyArg) -> Self {
+        match t {
+            TopologyArg::Mesh => Self::Mesh,
+            TopologyArg::Relay => Self::Relay,
         }
     }
 }
@@ -110,6 +132,22 @@ pub struct RunArgs {
     /// Where the robots run.
     #[arg(long, value_enum, default_value_t = Backend::InProcess)]
     pub backend: Backend,
+    /// With `--backend processes`: start the agents from the world (else agents started by a
+    /// script join by `--swarm NAME --id I`).
+    #[arg(long)]
+    pub spawn_agents: bool,
+    /// Swarm name (processes backend): its services live under `swarm/<NAME>/`.
+    #[arg(long, value_name = "NAME", default_value = "swarm", env = "SWARM_NAME")]
+    pub swarm: String,
+    /// How agents read their peers' poses (processes backend).
+    #[arg(long, value_enum, default_value_t = TopologyArg::Mesh)]
+    pub topology: TopologyArg,
+    /// A tick that takes longer than this fails the run (processes backend).
+    #[arg(long, value_name = "MS", default_value_t = 250, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
+    pub tick_deadline_ms: u64,
+    /// How long to wait for all agents to join (processes backend), seconds.
+    #[arg(long, value_name = "SECONDS", default_value_t = 60, value_parser = clap::value_parser!(u64).range(1..=86_400))]
+    pub join_timeout: u64,
     /// Random streams.
     #[arg(long, value_enum)]
     pub rng: Option<RngArg>,

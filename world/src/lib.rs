@@ -12,8 +12,11 @@
 
 pub mod cli;
 pub mod experiment;
+pub mod lockstep;
 pub mod run;
+pub mod spawn;
 pub mod summary;
+pub mod world_link;
 
 use std::process::ExitCode;
 
@@ -66,6 +69,7 @@ pub fn main_entry() -> ExitCode {
             return ExitCode::SUCCESS;
         }
     };
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Fatal);
     match dispatch(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<UsageError>().is_some() => {

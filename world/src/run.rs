@@ -9,6 +9,7 @@ use swarm_common::sim::Simulation;
 
 use crate::UsageError;
 use crate::cli::{Backend, RunArgs};
+use crate::lockstep::{ProcessOptions, run_processes};
 use crate::summary::RunSummary;
 
 impl RunArgs {
@@ -73,6 +74,18 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     }
     let summary = match args.backend {
         Backend::InProcess => run_in_process(&cfg, args.rate)?,
+        Backend::Processes => {
+            let opts = ProcessOptions {
+                swarm: args.swarm.clone(),
+                topology: args.topology.into(),
+                spawn_agents: args.spawn_agents,
+                rate: args.rate,
+                bounded: args.steps.is_some() || args.tmax.is_some() || args.config.is_some(),
+                tick_deadline: Duration::from_millis(args.tick_deadline_ms),
+                join_timeout: Duration::from_secs(args.join_timeout),
+            };
+            run_processes(&cfg, &opts)?
+        }
     };
     if args.json {
         println!(

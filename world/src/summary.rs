@@ -5,8 +5,9 @@ use std::fmt::Write as _;
 
 use serde::Serialize;
 use swarm_common::config::Config;
-use swarm_common::metrics::{CohesionSummary, RobotSummary};
-use swarm_common::sim::{ApfStart, Simulation};
+use swarm_common::digest::TrajectoryDigest;
+use swarm_common::metrics::{CohesionSummary, RobotSummary, SwarmMetrics};
+use swarm_common::sim::{ApfStart, Simulation, model_behaviours};
 
 /// Something that happened to a robot during a run.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -63,8 +64,29 @@ pub struct RunSummary {
 impl RunSummary {
     /// The summary of a finished in-process simulation.
     pub fn from_simulation(sim: &Simulation, backend: &'static str, wall_seconds: f64) -> Self {
-        let cfg: &Config = sim.config();
-        let steps = sim.step_index();
+        let mut s = Self::from_metrics(
+            sim.config(),
+            sim.step_index(),
+            sim.digest(),
+            sim.metrics(),
+            backend,
+            wall_seconds,
+        );
+        s.apf = sim.apf_summary();
+        s
+    }
+
+    /// The summary of a run of `steps` steps with these metrics and digest.
+    pub fn from_metrics(
+        cfg: &Config,
+        steps: u64,
+        digest: TrajectoryDigest,
+        metrics: &SwarmMetrics,
+        backend: &'static str,
+        wall_seconds: f64,
+    ) -> Self {
+        let names = model_behaviours(cfg.model);
+        let interacting = cfg.model.is_interacting();
         Self {
             preset: cfg.preset.clone(),
             model: cfg.model.name(),
@@ -75,16 +97,18 @@ impl RunSummary {
             backend,
             rng: cfg.rng.name(),
             center: cfg.center.name(),
-            trajectory_digest: sim.digest().hex(),
+            trajectory_digest: digest.hex(),
             wall_seconds,
             steps_per_second: if wall_seconds > 0.0 {
                 steps as f64 / wall_seconds
             } else {
                 0.0
             },
-            per_robot: sim.robot_summaries(),
-            cohesion: sim.cohesion_summary(),
-            apf: sim.apf_summary(),
+            per_robot: (0..cfg.robots.len())
+                .map(|i| metrics.robot_summary(i, names, interacting))
+                .collect(),
+            cohesion: interacting.then(|| metrics.cohesion_summary()),
+            apf: Vec::new(),
             events: Vec::new(),
         }
     }

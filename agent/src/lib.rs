@@ -1,0 +1,235 @@
+//! One robot of the swarm as its own OS process: it joins a swarm by name, reads the run's
+//! configuration from the world, and on every tick reads its peers' poses, decides, moves with
+//! the same per-robot step function as the in-process simulator, and publishes its pose.
+//!
+//! It is *not* a clock: the world (`swarm-world --backend processes`) paces every tick.
+//!
+//! ```no_run
+//! # fn main() -> anyhow::Result<()> {
+//! let args = swarm_agent::AgentArgs { swarm: "demo".into(), id: 1 };
+//! swarm_agent::run(&args)?;
+//! # Ok(())
+//! # }
+//! ```
+
+mod link;
+mod peers;
+
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+use iceoryx2::prelude::*;
+use swarm_common::config::RngMode;
+use swarm_common::metrics::RobotMetrics;
+use swarm_common::params::ModelParams;
+use swarm_common::rng::Mt19937;
+use swarm_common::state::{Pose, RobotState};
+use swarm_common::step::step_robot;
+use swarm_common::wire::agent_to_world::flags;
+use swarm_common::wire::world_to_agent::command;
+use swarm_common::wire::{PoseMsg, service_names};
+
+pub use link::AgentError;
+use link::Link;
+use peers::PeerTable;
+
+/// How long an agent waits for a world to appear, unless `SWARM_AGENT_WAIT_S` says otherwise.
+pub const DEFAULT_WAIT_S: f64 = 10.0;
+
+/// Silence after which the agent checks that the world still lives.
+const LIVENESS_CHECK: Duration = Duration::from_millis(200);
+
+/// `swarm-agent`: one robot. Everything else comes from the world.
+#[derive(Debug, Clone, Parser)]
+#[command(name = "swarm-agent", version, about, long_about = None, after_help =
+    "Exit codes: 0 the world stopped the run, 1 runtime failure (no world, world gone), 2 bad usage \
+     (bad name, id not in the run, id taken).\nSWARM_AGENT_WAIT_S sets how long to wait for a world (default 10).")]
+pub struct AgentArgs {
+    /// Name of the swarm to join.
+    #[arg(long, value_name = "NAME")]
+    pub swarm: String,
+    /// This robot's id, from 1.
+    #[arg(long, value_name = "I")]
+    pub id: u32,
+}
+
+/// Runs the robot until the world stops the run.
+pub fn run(args: &AgentArgs) -> Result<(), AgentError> {
+    service_names::validate(&args.swarm).map_err(|e| AgentError::Usage(e.to_string()))?;
+    let wait = std::env::var("SWARM_AGENT_WAIT_S")
+        .ok()
+        .and_then(|v| v.parse::<f64>().ok())
+        .filter(|v| v.is_finite() && *v >= 0.0)
+        .unwrap_or(DEFAULT_WAIT_S);
+    let link = Link::join(&args.swarm, args.id, Duration::from_secs_f64(wait))?;
+    Robot::new(link)?.run()
+}
+
+/// The robot's own state between ticks.
+struct Robot {
+    link: Link,
+    id: u32,
+    params: ModelParams,
+    state: RobotState,
+    step: u64,
+    rng: Mt19937,
+    metrics: RobotMetrics,
+    peers: PeerTable,
+    pid: u32,
+}
+
+impl Robot {
+    fn new(link: Link) -> Result<Self, AgentError> {
+        let cfg = &link.announcement.config;
+        if cfg.rng != RngMode::PerRobot {
+            return Err(AgentError::Usage(
+                "agents need --rng per-robot (the shared stream exists only in-process)".into(),
+            ));
+        }
+        if !cfg.model.is_interacting() {
+            return Err(AgentError::Usage(format!(
+                "model {} has no multi-process form",
+                cfg.model.name()
+            )));
+        }
+        let id = link.id;
+        let start = cfg.robots[usize::try_from(id - 1).expect("id fits usize")];
+        let state = RobotState::at(Pose {
+            x: start.x,
+            y: start.y,
+            theta: start.theta,
+        });
+        Ok(Self {
+            params: ModelParams::from(cfg),
+            rng: Mt19937::per_robot(cfg.seed, id),
+            peers: PeerTable::new(&link.announcement),
+            metrics: RobotMetrics::default(),
+            pid: std::process::id(),
+            state,
+            step: 0,
+            id,
+            link,
+        })
+    }
+
+    fn pose_msg(&self, flags: u8, sep: Option<swarm_common::potential::Separation>) -> PoseMsg {
+        let s = self.state;
+        PoseMsg {
+            session: self.link.announcement.session,
+            step: self.step,
+            id: self.id,
+            pid: self.pid,
+            behaviour: u8::try_from(s.command.behaviour.index()).expect("4 behaviours"),
+            flags: flags
+                | if sep.is_some() {
+                    flags::HAS_SEPARATION
+                } else {
+                    0
+                },
+            reserved: [0; 6],
+            x: s.pose.x,
+            y: s.pose.y,
+            theta: s.pose.theta,
+            v: s.command.v,
+            omega: s.command.omega,
+            nearest: sep.map_or(0.0, |s| s.nearest),
+            farthest: sep.map_or(0.0, |s| s.farthest),
+            bsrt: self.metrics.counts(),
+            switches: self.metrics.switches(),
+        }
+    }
+
+    fn run(mut self) -> Result<(), AgentError> {
+        // The join: the pose at step 0 (peers and monitor see it) and a `done` the world counts.
+        self.link.publish(&self.pose_msg(0, None))?;
+        let mut last_heard = Instant::now();
+        let mut fault_reported = false;
+        loop {
+            if self.link.termination_requested() {
+                return Ok(());
+            }
+            let Some(tick) = self.link.latest_tick()? else {
+                self.link.wait_for_wake(LIVENESS_CHECK)?;
+                if last_heard.elapsed() >= LIVENESS_CHECK {
+                    self.link.check_world_alive()?;
+                    last_heard = Instant::now();
+                }
+                continue;
+            };
+            last_heard = Instant::now();
+            if tick.command == command::STOP {
+                return Ok(());
+            }
+            if tick.tick < self.step {
+                continue; // a repeated wake-up for a tick already answered
+            }
+            if tick.tick > self.step {
+                return Err(AgentError::Protocol(format!(
+                    "robot {} is at step {} but the world is at tick {}: it missed ticks",
+                    self.id, self.step, tick.tick
+                )));
+            }
+            self.link.drain_peers(&mut self.peers)?;
+            match self.peers.positions(&tick.roster, self.id, self.step) {
+                Ok(positions) => {
+                    let out = step_robot(
+                        &self.params,
+                        self.step,
+                        &self.state,
+                        positions.iter().copied(),
+                        &mut self.rng,
+                    );
+                    self.metrics.record(
+                        self.step,
+                        out.separation,
+                        out.next.command.behaviour,
+                        false,
+                    );
+                    self.state = out.next;
+                    self.step += 1;
+                    let f = if out.sampled { flags::SAMPLED } else { 0 };
+                    self.link.publish(&self.pose_msg(f, out.separation))?;
+                }
+                Err(reason) => {
+                    // Never step on a pose that is not for this step: tell the world instead.
+                    if !fault_reported {
+                        eprintln!("swarm-agent {}: {reason}", self.id);
+                        fault_reported = true;
+                    }
+                    let mut msg = self.pose_msg(flags::PEER_FAULT, None);
+                    msg.step = self.step + 1;
+                    self.link.publish(&msg)?;
+                }
+            }
+        }
+    }
+}
+
+/// The whole `swarm-agent` program: parse, run, map errors to exit codes.
+pub fn main_entry() -> std::process::ExitCode {
+    let args = match AgentArgs::try_parse() {
+        Ok(a) => a,
+        Err(e) if e.use_stderr() => {
+            let text = e.to_string();
+            let first = text
+                .lines()
+                .next()
+                .unwrap_or("bad usage")
+                .trim_start_matches("error: ");
+            eprintln!("swarm-agent: {first}");
+            return std::process::ExitCode::from(2);
+        }
+        Err(e) => {
+            let _ = e.print();
+            return std::process::ExitCode::SUCCESS;
+        }
+    };
+    set_log_level_from_env_or(LogLevel::Fatal);
+    match run(&args) {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("swarm-agent {}: {e}", args.id);
+            std::process::ExitCode::from(e.exit_code())
+        }
+    }
+}

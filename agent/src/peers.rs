@@ -1,0 +1,187 @@
+//! The agent's view of its peers: the latest pose of every robot, checked against the step it
+//! must be for. Both topologies fill the same table, which keeps the topology behind one seam.
+
+use swarm_common::wire::agent_to_world::flags;
+use swarm_common::wire::{Announcement, PoseMsg, Roster};
+
+/// The two latest poses per robot id, by step parity: during tick `k` a fast peer may already
+/// publish its pose for `k + 1` before a slow agent has read the one for `k`.
+pub struct PeerTable {
+    session: u64,
+    latest: Vec<[PoseMsg; 2]>,
+    positions: Vec<(f64, f64)>,
+}
+
+impl PeerTable {
+    /// A table holding every robot's step-0 pose from the configuration: tick 0 needs no
+    /// message, so no subscriber can miss it while connections form.
+    pub fn new(a: &Announcement) -> Self {
+        let mut latest = vec![[PoseMsg::default(); 2]; a.config.robots.len() + 1];
+        for (i, p) in a.config.robots.iter().enumerate() {
+            latest[i + 1][0] = PoseMsg {
+                session: a.session,
+                id: u32::try_from(i + 1).expect("id fits u32"),
+                x: p.x,
+                y: p.y,
+                theta: p.theta,
+                ..PoseMsg::default()
+            };
+        }
+        Self {
+            session: a.session,
+            latest,
+            positions: Vec::with_capacity(a.config.robots.len()),
+        }
+    }
+
+    /// Takes one received pose; others' sessions, unknown ids and older steps are ignored.
+    pub fn offer(&mut self, msg: &PoseMsg) {
+        if msg.session != self.session {
+            return;
+        }
+        let Some(slots) = usize::try_from(msg.id)
+            .ok()
+            .and_then(|i| self.latest.get_mut(i))
+        else {
+            return;
+        };
+        let slot = &mut slots[parity(msg.step)];
+        if msg.id != 0 && (slot.id == 0 || msg.step >= slot.step) {
+            *slot = *msg;
+        }
+    }
+
+    /// The positions at `step` of every roster member but `me`, in id order, or why not.
+    pub fn positions(
+        &mut self,
+        roster: &Roster,
+        me: u32,
+        step: u64,
+    ) -> Result<&[(f64, f64)], String> {
+        self.positions.clear();
+        for id in roster.ids().filter(|&j| j != me) {
+            let Some(slots) = usize::try_from(id).ok().and_then(|i| self.latest.get(i)) else {
+                return Err(format!("robot {id} in the roster is not in this run"));
+            };
+            let p = &slots[parity(step)];
+            if p.id == 0 || p.step != step {
+                let newest = slots.iter().filter(|s| s.id != 0).map(|s| s.step).max();
+                return Err(match newest {
+                    Some(n) => format!(
+                        "pose of robot {id} for step {step} is missing (latest is for step {n})"
+                    ),
+                    None => {
+                        format!("pose of robot {id} for step {step} is missing (none received)")
+                    }
+                });
+            }
+            if p.flags & flags::PEER_FAULT != 0 || !p.is_finite() {
+                return Err(format!("pose of robot {id} for step {step} is not valid"));
+            }
+            self.positions.push((p.x, p.y));
+        }
+        Ok(&self.positions)
+    }
+}
+
+fn parity(step: u64) -> usize {
+    usize::from(step % 2 == 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use swarm_common::preset;
+    use swarm_common::wire::Topology;
+
+    fn table() -> PeerTable {
+        let config = preset::by_name("flock-2d").unwrap();
+        PeerTable::new(&Announcement {
+            session: 9,
+            world_pid: 1,
+            topology: Topology::Mesh,
+            bounded: true,
+            config,
+        })
+    }
+
+    #[test]
+    fn step_zero_comes_from_the_configuration() {
+        let mut t = table();
+        let p = t.positions(&Roster::full(4), 1, 0).unwrap();
+        assert_eq!(p, &[(10.0, 0.0), (0.0, -10.0), (-10.0, 0.0)]);
+    }
+
+    #[test]
+    fn a_pose_for_the_wrong_step_is_detected_not_used() {
+        let mut t = table();
+        t.offer(&PoseMsg {
+            session: 9,
+            id: 2,
+            step: 1,
+            ..PoseMsg::default()
+        });
+        t.offer(&PoseMsg {
+            session: 9,
+            id: 3,
+            step: 1,
+            ..PoseMsg::default()
+        });
+        let err = t.positions(&Roster::full(4), 1, 1).unwrap_err();
+        assert!(err.contains("robot 4") && err.contains("missing"), "{err}");
+        t.offer(&PoseMsg {
+            session: 8,
+            id: 4,
+            step: 1,
+            ..PoseMsg::default()
+        });
+        assert!(
+            t.positions(&Roster::full(4), 1, 1).is_err(),
+            "another session's pose was used"
+        );
+        t.offer(&PoseMsg {
+            session: 9,
+            id: 4,
+            step: 1,
+            ..PoseMsg::default()
+        });
+        assert!(t.positions(&Roster::full(4), 1, 1).is_ok());
+    }
+
+    #[test]
+    fn a_peer_one_step_ahead_does_not_hide_its_pose_for_this_step() {
+        let mut t = table();
+        t.offer(&PoseMsg {
+            session: 9,
+            id: 2,
+            step: 1,
+            ..PoseMsg::default()
+        });
+        assert!(t.positions(&Roster::full(4), 1, 0).is_ok());
+        t.offer(&PoseMsg {
+            session: 9,
+            id: 2,
+            step: 2,
+            ..PoseMsg::default()
+        });
+        let err = t.positions(&Roster::full(4), 1, 0).unwrap_err();
+        assert!(err.contains("latest is for step 2"), "{err}");
+    }
+
+    #[test]
+    fn non_finite_poses_are_refused() {
+        let mut t = table();
+        t.offer(&PoseMsg {
+            session: 9,
+            id: 2,
+            step: 0,
+            x: f64::NAN,
+            ..PoseMsg::default()
+        });
+        assert!(
+            t.positions(&Roster::full(4), 1, 0)
+                .unwrap_err()
+                .contains("not valid")
+        );
+    }
+}

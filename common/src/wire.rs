@@ -1,0 +1,16 @@
+//! What crosses process boundaries between the world, the agents and the monitor: fixed-size
+//! `#[repr(C)]` samples (iceoryx2 payload rules: `Copy`, no heap), grouped by direction, and the
+//! service names, built in one place.
+//!
+//! With the `ipc` feature the samples derive iceoryx2's `ZeroCopySend`; without it the model
+//! and its tests never build iceoryx2.
+
+pub mod agent_to_world;
+pub mod service_names;
+pub mod world_to_agent;
+
+pub use agent_to_world::PoseMsg;
+pub use world_to_agent::{Announcement, Roster, TickMsg, Topology};
+
+/// Robot ids fit in the roster bit set and in the event ids of the `done` service.
+pub const MAX_WIRE_ROBOTS: usize = crate::config::MAX_ROBOTS;

@@ -1,0 +1,94 @@
+//! Agent → world, peers and monitor: the pose sample each agent publishes every step.
+
+use crate::potential::Separation;
+use crate::state::{Behaviour, Command, Pose, RobotState};
+#[cfg(feature = "ipc")]
+use iceoryx2::prelude::ZeroCopySend;
+
+/// Bits of [`PoseMsg::flags`].
+pub mod flags {
+    /// The command was sampled at this step (else held).
+    pub const SAMPLED: u8 = 1;
+    /// `nearest`/`farthest` are valid (the robot had peers).
+    pub const HAS_SEPARATION: u8 = 2;
+    /// The agent could not step: a peer's pose was missing or for the wrong step.
+    /// The pose is the unchanged previous one and must not be used.
+    pub const PEER_FAULT: u8 = 4;
+}
+
+/// One robot's pose at one step, with what it decided and its own counters.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+pub struct PoseMsg {
+    /// The world's session this pose belongs to.
+    pub session: u64,
+    /// The step of `x, y, theta`.
+    pub step: u64,
+    /// Robot id.
+    pub id: u32,
+    /// Process id of the agent.
+    pub pid: u32,
+    /// [`Behaviour::index`] of the command that moved the robot to this step.
+    pub behaviour: u8,
+    /// [`flags`].
+    pub flags: u8,
+    /// Padding, zero.
+    pub reserved: [u8; 6],
+    /// x, metres.
+    pub x: f64,
+    /// y, metres.
+    pub y: f64,
+    /// Heading, radians.
+    pub theta: f64,
+    /// Linear velocity of that command, m/s.
+    pub v: f64,
+    /// Angular velocity of that command, rad/s.
+    pub omega: f64,
+    /// Nearest peer at step `step − 1`, metres.
+    pub nearest: f64,
+    /// Farthest peer at step `step − 1`, metres.
+    pub farthest: f64,
+    /// The agent's own BSRT counts, indexed by [`Behaviour::index`].
+    pub bsrt: [u64; 4],
+    /// The agent's own behaviour switch count.
+    pub switches: u64,
+}
+
+impl PoseMsg {
+    /// The robot state this pose describes.
+    pub fn state(&self) -> RobotState {
+        RobotState {
+            pose: Pose {
+                x: self.x,
+                y: self.y,
+                theta: self.theta,
+            },
+            command: Command {
+                behaviour: self.behaviour(),
+                v: self.v,
+                omega: self.omega,
+            },
+        }
+    }
+
+    /// The behaviour (an unknown index reads as free action).
+    pub fn behaviour(&self) -> Behaviour {
+        Behaviour::from_index(self.behaviour).unwrap_or(Behaviour::Free)
+    }
+
+    /// The separations at the previous step, if the robot had peers.
+    pub fn separation(&self) -> Option<Separation> {
+        (self.flags & flags::HAS_SEPARATION != 0).then_some(Separation {
+            nearest: self.nearest,
+            farthest: self.farthest,
+        })
+    }
+
+    /// Whether every number is finite (rogue data is not).
+    pub fn is_finite(&self) -> bool {
+        [self.x, self.y, self.theta, self.v, self.omega]
+            .iter()
+            .all(|v| v.is_finite())
+    }
+}

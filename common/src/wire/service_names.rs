@@ -1,0 +1,90 @@
+//! The only place service and node names are built. Everything of one swarm lives under
+//! `swarm/<name>/`, so two swarms on one host never see each other.
+
+/// Longest swarm name: iceoryx2 names are at most 255 bytes (services) and 128 (nodes).
+pub const MAX_SWARM_NAME: usize = 64;
+
+/// A swarm name that cannot be used.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "swarm name '{0}' is not allowed: use 1 to {MAX_SWARM_NAME} characters from A-Z a-z 0-9 _ - ."
+)]
+pub struct SwarmNameError(pub String);
+
+/// Checks a swarm name.
+pub fn validate(swarm: &str) -> Result<(), SwarmNameError> {
+    let ok = !swarm.is_empty()
+        && swarm.len() <= MAX_SWARM_NAME
+        && swarm
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'));
+    if ok {
+        Ok(())
+    } else {
+        Err(SwarmNameError(swarm.to_owned()))
+    }
+}
+
+/// The prefix of every service and node of `swarm`.
+pub fn root(swarm: &str) -> String {
+    format!("swarm/{swarm}/")
+}
+
+/// The run announcement (configuration, session), published once with history.
+pub fn config(swarm: &str) -> String {
+    format!("swarm/{swarm}/config")
+}
+
+/// Tick messages, world → agents.
+pub fn tick(swarm: &str) -> String {
+    format!("swarm/{swarm}/tick")
+}
+
+/// The event that wakes agents for a tick.
+pub fn wake(swarm: &str) -> String {
+    format!("swarm/{swarm}/wake")
+}
+
+/// The event agents signal when their pose for the tick is out (event id = robot id).
+pub fn done(swarm: &str) -> String {
+    format!("swarm/{swarm}/done")
+}
+
+/// Every robot's pose, one publisher per agent.
+pub fn pose(swarm: &str) -> String {
+    format!("swarm/{swarm}/pose")
+}
+
+/// The relay topology's snapshot of all poses, world → agents.
+pub fn snapshot(swarm: &str) -> String {
+    format!("swarm/{swarm}/snapshot")
+}
+
+/// Node name of the world.
+pub fn world_node(swarm: &str) -> String {
+    format!("swarm/{swarm}/world")
+}
+
+/// Node name of agent `id`.
+pub fn agent_node(swarm: &str, id: u32) -> String {
+    format!("swarm/{swarm}/agent/{id}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_of_two_swarms_never_overlap() {
+        assert!(!pose("a").starts_with(&root("ab")));
+        assert!(agent_node("a", 1).starts_with(&root("a")));
+    }
+
+    #[test]
+    fn bad_names_are_refused() {
+        assert!(validate("demo-1.x_y").is_ok());
+        for bad in ["", "a/b", "a b", &"x".repeat(65)] {
+            assert!(validate(bad).is_err(), "{bad}");
+        }
+    }
+}

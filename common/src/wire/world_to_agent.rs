@@ -1,0 +1,194 @@
+//! World → agent: the run announcement and the tick.
+
+#[cfg(feature = "ipc")]
+use iceoryx2::prelude::ZeroCopySend;
+use serde::{Deserialize, Serialize};
+
+use super::MAX_WIRE_ROBOTS;
+use crate::config::Config;
+
+/// How agents read their peers' poses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Topology {
+    /// Every agent reads every peer's publisher directly (`O(N²)` connections).
+    Mesh,
+    /// The world republishes one snapshot of all poses with each tick.
+    Relay,
+}
+
+impl Topology {
+    /// Name used on the CLI and in JSON.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Mesh => "mesh",
+            Self::Relay => "relay",
+        }
+    }
+}
+
+/// What the world announces once per run (published with history, so late agents read it).
+/// Not on the hot path: it travels as TOML text in a byte slice.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Announcement {
+    /// Identifies this run of the world; samples of another session are ignored.
+    pub session: u64,
+    /// Process id of the world, for messages and liveness.
+    pub world_pid: u32,
+    /// Peer topology.
+    pub topology: Topology,
+    /// Whether the run stops after `config.steps` (false: runs until stopped).
+    pub bounded: bool,
+    /// The run's configuration.
+    pub config: Config,
+}
+
+impl Announcement {
+    /// Encodes as UTF-8 TOML.
+    pub fn to_bytes(&self) -> Vec<u8> {
+        toml::to_string(self)
+            .expect("an Announcement always serializes")
+            .into_bytes()
+    }
+
+    /// Decodes, with a one-line reason on failure.
+    pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
+        let text = std::str::from_utf8(bytes).map_err(|e| e.to_string())?;
+        toml::from_str(text).map_err(|e| e.message().replace('\n', " "))
+    }
+}
+
+/// Words in the roster bit set.
+pub const ROSTER_WORDS: usize = MAX_WIRE_ROBOTS.div_ceil(64);
+
+/// The set of robot ids taking part in a tick.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+pub struct Roster {
+    bits: [u64; ROSTER_WORDS],
+}
+
+impl Default for Roster {
+    fn default() -> Self {
+        Self {
+            bits: [0; ROSTER_WORDS],
+        }
+    }
+}
+
+impl Roster {
+    /// Robots `1..=count`.
+    pub fn full(count: usize) -> Self {
+        let mut r = Self::default();
+        for id in 1..=count {
+            r.insert(u32::try_from(id).expect("count fits u32"));
+        }
+        r
+    }
+
+    /// Adds `id` (ids outside `1..=MAX` are ignored).
+    pub fn insert(&mut self, id: u32) {
+        if let Some((w, b)) = Self::slot(id) {
+            self.bits[w] |= 1 << b;
+        }
+    }
+
+    /// Removes `id`.
+    pub fn remove(&mut self, id: u32) {
+        if let Some((w, b)) = Self::slot(id) {
+            self.bits[w] &= !(1 << b);
+        }
+    }
+
+    /// Whether `id` takes part.
+    pub fn contains(&self, id: u32) -> bool {
+        Self::slot(id).is_some_and(|(w, b)| self.bits[w] & (1 << b) != 0)
+    }
+
+    /// Number of robots in the roster.
+    pub fn len(&self) -> usize {
+        self.bits.iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    /// Whether nobody takes part.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Ids in ascending order.
+    pub fn ids(&self) -> impl Iterator<Item = u32> + '_ {
+        self.bits.iter().enumerate().flat_map(|(w, &word)| {
+            (0..64u32)
+                .filter(move |b| word & (1 << b) != 0)
+                .map(move |b| u32::try_from(w).expect("word index fits u32") * 64 + b + 1)
+        })
+    }
+
+    fn slot(id: u32) -> Option<(usize, u32)> {
+        let i = usize::try_from(id).ok()?.checked_sub(1)?;
+        (i < MAX_WIRE_ROBOTS).then_some((i / 64, u32::try_from(i % 64).expect("< 64")))
+    }
+}
+
+/// What a tick asks of the agents.
+pub mod command {
+    /// Step from `tick` to `tick + 1`.
+    pub const STEP: u32 = 0;
+    /// The run is over: exit.
+    pub const STOP: u32 = 1;
+}
+
+/// World → agents, once per tick (and once to stop).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+pub struct TickMsg {
+    /// The world's session.
+    pub session: u64,
+    /// The step the robots are at; they move to `tick + 1`.
+    pub tick: u64,
+    /// One of [`command`].
+    pub command: u32,
+    /// Number of robots of the run.
+    pub robots: u32,
+    /// Who takes part.
+    pub roster: Roster,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::preset;
+
+    #[test]
+    fn roster_ids_round_trip() {
+        let mut r = Roster::full(70);
+        r.remove(3);
+        r.remove(65);
+        assert_eq!(r.len(), 68);
+        assert!(!r.contains(3) && r.contains(64) && !r.contains(65) && r.contains(70));
+        assert!(!r.contains(0) && !r.contains(71));
+        let ids: Vec<u32> = r.ids().collect();
+        assert_eq!(ids.len(), 68);
+        assert!(ids.windows(2).all(|w| w[0] < w[1]));
+        r.insert(0);
+        r.insert(u32::MAX);
+        assert_eq!(r.len(), 68);
+    }
+
+    #[test]
+    fn announcement_round_trips_exactly() {
+        let mut cfg = preset::by_name("flock-2c").unwrap();
+        cfg.set_robot_count(9).unwrap();
+        let a = Announcement {
+            session: 7,
+            world_pid: 1,
+            topology: Topology::Mesh,
+            bounded: true,
+            config: cfg,
+        };
+        assert_eq!(Announcement::from_bytes(&a.to_bytes()).unwrap(), a);
+    }
+}

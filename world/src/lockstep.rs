@@ -1,0 +1,361 @@
+//! The multi-process backend: the world is the clock of a swarm of `swarm-agent` processes.
+//!
+//! Tick `k` (DESIGN.md §4): the world publishes `Tick { k, roster }` and wakes the agents; each
+//! reads its peers' poses for step `k`, steps, publishes its pose for `k + 1` and signals `done`.
+//! The world waits, with a deadline, until it holds a pose for `k + 1` from every robot in the
+//! roster, then records the step. The `done` events only wake it: the poses are the truth, so a
+//! spurious or coalesced wake-up can never complete a tick.
+
+use std::time::{Duration, Instant};
+
+use anyhow::bail;
+use swarm_common::config::{Config, RngMode};
+use swarm_common::digest::TrajectoryDigest;
+use swarm_common::metrics::{Observation, SwarmMetrics};
+use swarm_common::sim::id_of;
+use swarm_common::wire::agent_to_world::flags;
+use swarm_common::wire::world_to_agent::command;
+use swarm_common::wire::{Announcement, PoseMsg, Roster, TickMsg, Topology, service_names};
+
+use crate::UsageError;
+use crate::spawn::Agents;
+use crate::summary::RunSummary;
+use crate::world_link::{WorldLink, ipc};
+
+/// How a multi-process run is set up.
+#[derive(Clone, Debug)]
+pub struct ProcessOptions {
+    /// Swarm name: every service lives under `swarm/<name>/`.
+    pub swarm: String,
+    /// How agents read their peers.
+    pub topology: Topology,
+    /// Start the agents from this process.
+    pub spawn_agents: bool,
+    /// Ticks per wall second, if paced.
+    pub rate: Option<f64>,
+    /// Stop after `config.steps` (else run until SIGINT/SIGTERM).
+    pub bounded: bool,
+    /// How long a tick may take before the robots that did not answer are reported.
+    pub tick_deadline: Duration,
+    /// How long to wait for every agent to join.
+    pub join_timeout: Duration,
+}
+
+/// Extra time the first ticks get: connections between N publishers and N subscribers form on
+/// the first sends, which takes about a second at N = 64 (research/iceoryx2.md §2.3).
+const FIRST_TICKS_GRACE: Duration = Duration::from_secs(20);
+
+fn session_id() -> u64 {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_nanos());
+    #[allow(clippy::cast_possible_truncation)]
+    let t = t as u64;
+    t ^ (u64::from(std::process::id()) << 32)
+}
+
+/// Runs `cfg` with one `swarm-agent` process per robot.
+pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunSummary> {
+    if cfg.rng != RngMode::PerRobot {
+        return Err(UsageError(
+            "--backend processes needs --rng per-robot: the dissertation's shared stream exists only in-process".into(),
+        )
+        .into());
+    }
+    if !cfg.model.is_interacting() {
+        return Err(UsageError(format!(
+            "--backend processes runs the flock and pair models; {} runs in-process only",
+            cfg.model.name()
+        ))
+        .into());
+    }
+    service_names::validate(&opts.swarm).map_err(|e| UsageError(e.to_string()))?;
+    let n = cfg.robots.len();
+    let announcement = Announcement {
+        session: session_id(),
+        world_pid: std::process::id(),
+        topology: opts.topology,
+        bounded: opts.bounded,
+        config: cfg.clone(),
+    };
+    let link = WorldLink::create(&opts.swarm, n, &announcement.to_bytes(), opts.topology)?;
+    let mut agents = if opts.spawn_agents {
+        Agents::spawn(&opts.swarm, (0..n).map(id_of))?
+    } else {
+        Agents::default()
+    };
+    let mut run = Lockstep::new(cfg, &announcement, link, opts);
+    let result = run.join(&mut agents).and_then(|()| run.run(&mut agents));
+    run.stop();
+    agents.reap(Duration::from_secs(2));
+    result?;
+    Ok(run.summary())
+}
+
+/// The world's side of one run.
+struct Lockstep<'a> {
+    cfg: &'a Config,
+    opts: &'a ProcessOptions,
+    session: u64,
+    link: WorldLink,
+    roster: Roster,
+    /// Latest pose per robot id (index 0 unused).
+    current: Vec<PoseMsg>,
+    next: Vec<Option<PoseMsg>>,
+    metrics: SwarmMetrics,
+    digest: TrajectoryDigest,
+    step: u64,
+    started: Option<Instant>,
+    wall: Duration,
+}
+
+impl<'a> Lockstep<'a> {
+    fn new(cfg: &'a Config, a: &Announcement, link: WorldLink, opts: &'a ProcessOptions) -> Self {
+        let n = cfg.robots.len();
+        let mut current = vec![PoseMsg::default(); n + 1];
+        let mut digest = TrajectoryDigest::default();
+        for (i, p) in cfg.robots.iter().enumerate() {
+            current[i + 1] = PoseMsg {
+                session: a.session,
+                id: id_of(i),
+                x: p.x,
+                y: p.y,
+                theta: p.theta,
+                ..PoseMsg::default()
+            };
+            digest.add(0, id_of(i), p.x, p.y, p.theta);
+        }
+        Self {
+            cfg,
+            opts,
+            session: a.session,
+            link,
+            roster: Roster::full(n),
+            current,
+            next: vec![None; n + 1],
+            metrics: SwarmMetrics::new(n, cfg.r_conv()),
+            digest,
+            step: 0,
+            started: None,
+            wall: Duration::ZERO,
+        }
+    }
+
+    /// Waits until every robot of the roster has published its step-0 pose.
+    fn join(&mut self, agents: &mut Agents) -> anyhow::Result<()> {
+        let n = self.cfg.robots.len();
+        let deadline = Instant::now() + self.opts.join_timeout;
+        let mut joined = vec![false; n + 1];
+        let mut count = 0;
+        let mut said = false;
+        while count < n {
+            self.link.serve_announcement();
+            while let Some(s) = self
+                .link
+                .poses_in
+                .receive()
+                .map_err(ipc("cannot receive poses"))?
+            {
+                let id = s.id as usize;
+                if s.session == self.session && s.step == 0 && (1..=n).contains(&id) && !joined[id]
+                {
+                    joined[id] = true;
+                    count += 1;
+                }
+            }
+            if count == n {
+                break;
+            }
+            if self.link.termination_requested() {
+                bail!("interrupted while waiting for agents ({count} of {n} joined)");
+            }
+            if let Some((id, status)) = agents.exited() {
+                bail!(
+                    "agent {id} exited ({status}) before joining swarm '{}'",
+                    self.opts.swarm
+                );
+            }
+            if Instant::now() >= deadline {
+                let missing: Vec<String> = (1..=n)
+                    .filter(|&i| !joined[i])
+                    .take(10)
+                    .map(|i| i.to_string())
+                    .collect();
+                bail!(
+                    "only {count} of {n} agents joined swarm '{}' within {:.0} s (missing: {}{})",
+                    self.opts.swarm,
+                    self.opts.join_timeout.as_secs_f64(),
+                    missing.join(", "),
+                    if n - count > 10 { ", …" } else { "" }
+                );
+            }
+            if !said && !self.opts.spawn_agents {
+                eprintln!(
+                    "swarm-world: waiting for {n} agents on swarm '{}' (start them with `swarm-agent --swarm {} --id I`)",
+                    self.opts.swarm, self.opts.swarm
+                );
+                said = true;
+            }
+            self.link.wait_done(Duration::from_millis(20))?;
+        }
+        Ok(())
+    }
+
+    fn run(&mut self, agents: &mut Agents) -> anyhow::Result<()> {
+        let start = Instant::now();
+        self.started = Some(start);
+        let period = self.opts.rate.map(|hz| Duration::from_secs_f64(1.0 / hz));
+        let result = loop {
+            if self.opts.bounded && self.step >= self.cfg.steps {
+                break Ok(());
+            }
+            if self.link.termination_requested() {
+                break Ok(());
+            }
+            if let Some(p) = period {
+                let due = p.mul_f64(self.step as f64);
+                while let Some(wait) = due.checked_sub(start.elapsed()) {
+                    // Sleep in slices so a termination request is honoured promptly.
+                    std::thread::sleep(wait.min(Duration::from_millis(50)));
+                    if self.link.termination_requested() {
+                        break;
+                    }
+                }
+            }
+            match self.tick(agents) {
+                Ok(true) => {}
+                Ok(false) => break Ok(()),
+                Err(e) => break Err(e),
+            }
+        };
+        self.wall = start.elapsed();
+        result
+    }
+
+    /// Runs one tick; `Ok(false)` if a termination request cut it short.
+    fn tick(&mut self, agents: &mut Agents) -> anyhow::Result<bool> {
+        let k = self.step;
+        let msg = TickMsg {
+            session: self.session,
+            tick: k,
+            command: command::STEP,
+            robots: u32::try_from(self.cfg.robots.len()).expect("robot count fits u32"),
+            roster: self.roster,
+        };
+        self.link.tick(&msg)?;
+        let budget = if k < 3 {
+            self.opts.tick_deadline.max(FIRST_TICKS_GRACE)
+        } else {
+            self.opts.tick_deadline
+        };
+        let deadline = Instant::now() + budget;
+        let wanted = self.roster.len();
+        let mut have = 0;
+        self.next.iter_mut().for_each(|p| *p = None);
+        loop {
+            while let Some(s) = self
+                .link
+                .poses_in
+                .receive()
+                .map_err(ipc("cannot receive poses"))?
+            {
+                if s.session != self.session || s.step != k + 1 || !self.roster.contains(s.id) {
+                    continue;
+                }
+                if s.flags & flags::PEER_FAULT != 0 {
+                    bail!(
+                        "robot {} could not step at tick {k}: a peer's pose was missing or for the wrong step",
+                        s.id
+                    );
+                }
+                if !s.is_finite() {
+                    bail!(
+                        "robot {} published a non-finite pose for step {}",
+                        s.id,
+                        k + 1
+                    );
+                }
+                let slot = &mut self.next[s.id as usize];
+                if slot.is_none() {
+                    have += 1;
+                }
+                *slot = Some(*s);
+            }
+            if have == wanted {
+                break;
+            }
+            if self.link.termination_requested() {
+                return Ok(false);
+            }
+            let now = Instant::now();
+            if now >= deadline {
+                if let Some((id, status)) = agents.exited() {
+                    bail!("agent {id} exited ({status}) during tick {k}");
+                }
+                let late: Vec<String> = self
+                    .roster
+                    .ids()
+                    .filter(|&id| self.next[id as usize].is_none())
+                    .take(10)
+                    .map(|i| i.to_string())
+                    .collect();
+                bail!(
+                    "robots {} did not answer tick {k} within {} ms",
+                    late.join(", "),
+                    budget.as_millis()
+                );
+            }
+            self.link
+                .wait_done((deadline - now).min(Duration::from_millis(50)))?;
+        }
+        self.record(k);
+        Ok(true)
+    }
+
+    fn record(&mut self, k: u64) {
+        let n = self.cfg.robots.len();
+        let mut obs = Vec::with_capacity(n);
+        for id in 1..=n {
+            let prev = self.current[id];
+            let next = self.next[id].expect("every roster robot answered");
+            obs.push(Observation {
+                pose: prev.state().pose,
+                separation: next.separation(),
+                behaviour: next.behaviour(),
+            });
+            self.current[id] = next;
+        }
+        self.metrics.observe(k, &obs);
+        self.step = k + 1;
+        for id in 1..=n {
+            let p = &self.current[id];
+            self.digest.add(self.step, id_of(id - 1), p.x, p.y, p.theta);
+        }
+        if self.link.snapshot_out.is_some() {
+            let _ = self.link.snapshot(&self.current[1..]);
+        }
+    }
+
+    /// Tells every agent the run is over.
+    fn stop(&mut self) {
+        let msg = TickMsg {
+            session: self.session,
+            tick: self.step,
+            command: command::STOP,
+            robots: u32::try_from(self.cfg.robots.len()).unwrap_or(0),
+            roster: self.roster,
+        };
+        let _ = self.link.tick(&msg);
+    }
+
+    fn summary(&self) -> RunSummary {
+        RunSummary::from_metrics(
+            self.cfg,
+            self.step,
+            self.digest,
+            &self.metrics,
+            "processes",
+            self.wall.as_secs_f64(),
+        )
+    }
+}

@@ -1,0 +1,79 @@
+//! Agents the world starts itself (`--spawn-agents`): found next to the world's executable,
+//! killed and reaped whatever way the run ends.
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+use anyhow::Context as _;
+
+/// The `swarm-agent` executable beside this one.
+pub fn agent_executable() -> anyhow::Result<PathBuf> {
+    let me = std::env::current_exe().context("cannot locate the swarm-world executable")?;
+    let agent = me.with_file_name(format!("swarm-agent{}", std::env::consts::EXE_SUFFIX));
+    if agent.is_file() {
+        Ok(agent)
+    } else {
+        anyhow::bail!(
+            "--spawn-agents needs swarm-agent next to swarm-world, but {} does not exist (build it with `cargo build -p swarm-agent`)",
+            agent.display()
+        )
+    }
+}
+
+/// Agent processes of one run; dropping it kills and reaps any still running.
+#[derive(Debug, Default)]
+pub struct Agents {
+    children: Vec<(u32, Child)>,
+}
+
+impl Agents {
+    /// Starts robots `ids` of `swarm`.
+    pub fn spawn(swarm: &str, ids: impl IntoIterator<Item = u32>) -> anyhow::Result<Self> {
+        let exe = agent_executable()?;
+        let mut agents = Self::default();
+        for id in ids {
+            let child = Command::new(&exe)
+                .args(["--swarm", swarm, "--id", &id.to_string()])
+                .stdin(Stdio::null())
+                .stdout(Stdio::null())
+                .spawn()
+                .with_context(|| format!("cannot start {} for robot {id}", exe.display()))?;
+            agents.children.push((id, child));
+        }
+        Ok(agents)
+    }
+
+    /// The first agent that has exited, with how.
+    pub fn exited(&mut self) -> Option<(u32, std::process::ExitStatus)> {
+        self.children
+            .iter_mut()
+            .find_map(|(id, c)| c.try_wait().ok().flatten().map(|s| (*id, s)))
+    }
+
+    /// Waits up to `grace` for every agent to exit on its own, then kills the rest.
+    pub fn reap(&mut self, grace: Duration) {
+        let deadline = Instant::now() + grace;
+        while Instant::now() < deadline
+            && self
+                .children
+                .iter_mut()
+                .any(|(_, c)| matches!(c.try_wait(), Ok(None)))
+        {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        for (_, c) in &mut self.children {
+            if matches!(c.try_wait(), Ok(None)) {
+                let _ = c.kill();
+            }
+            let _ = c.wait();
+        }
+        self.children.clear();
+    }
+}
+
+impl Drop for Agents {
+    fn drop(&mut self) {
+        self.reap(Duration::ZERO);
+    }
+}

@@ -1,0 +1,272 @@
+//! The world's iceoryx2 ports. The world creates every service of a swarm, with limits sized for
+//! its robots plus slack for restarts and monitors; agents and monitors only open them.
+
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail};
+use iceoryx2::node::NodeView;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections as _;
+use iceoryx2::prelude::*;
+use swarm_common::wire::{MAX_WIRE_ROBOTS, PoseMsg, TickMsg, Topology, service_names};
+
+/// Maps an iceoryx2 error (which is `Debug` only) to an error saying what failed.
+pub fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> anyhow::Error + '_ {
+    move |e| anyhow!("{what}: {e:?}")
+}
+
+fn name(s: &str) -> anyhow::Result<ServiceName> {
+    s.try_into().map_err(ipc("invalid service name"))
+}
+
+/// The world's ports.
+pub struct WorldLink {
+    node: Node<ipc::Service>,
+    config_out: Publisher<ipc::Service, [u8], ()>,
+    tick_out: Publisher<ipc::Service, TickMsg, ()>,
+    wake: Notifier<ipc::Service>,
+    done: Listener<ipc::Service>,
+    /// Every agent's pose.
+    pub poses_in: Subscriber<ipc::Service, PoseMsg, ()>,
+    /// The relay topology's snapshot publisher.
+    pub snapshot_out: Option<Publisher<ipc::Service, [PoseMsg], ()>>,
+}
+
+/// Port and node limits of every service of one swarm.
+#[derive(Clone, Copy)]
+struct Limits {
+    ports: usize,
+    nodes: usize,
+}
+
+impl Limits {
+    fn pubsub<T: std::fmt::Debug + IceoryxSend + ?Sized>(
+        self,
+        node: &Node<ipc::Service>,
+        service: &ServiceName,
+        publishers: usize,
+        buffer: usize,
+    ) -> iceoryx2::service::builder::publish_subscribe::Builder<T, (), ipc::Service> {
+        node.service_builder(service)
+            .publish_subscribe::<T>()
+            .max_publishers(publishers)
+            .max_subscribers(self.ports + 4)
+            .max_nodes(self.nodes)
+            .history_size(1)
+            .subscriber_max_buffer_size(buffer)
+    }
+}
+
+/// Creates one service, retrying while a crashed world's agents still hold it: they exit within
+/// a second of noticing (DESIGN.md §4.6).
+fn create<S, E: std::fmt::Debug>(
+    swarm: &str,
+    what: &str,
+    mut attempt: impl FnMut() -> Result<S, E>,
+) -> anyhow::Result<S> {
+    let deadline = Instant::now() + Duration::from_secs(3);
+    loop {
+        match attempt() {
+            Ok(s) => return Ok(s),
+            Err(e) if format!("{e:?}") == "AlreadyExists" && Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            Err(e) if format!("{e:?}") == "AlreadyExists" => bail!(
+                "swarm '{swarm}' is still in use: its {what} service exists and the processes holding it did not exit"
+            ),
+            Err(e) => bail!("cannot create the {what} service of swarm '{swarm}': {e:?}"),
+        }
+    }
+}
+
+impl WorldLink {
+    /// Creates the world's node and every service of `swarm`, and announces the run.
+    pub fn create(
+        swarm: &str,
+        robots: usize,
+        announcement: &[u8],
+        topology: Topology,
+    ) -> anyhow::Result<Self> {
+        let node = world_node(swarm)?;
+        // Slack for agents restarting before their dead predecessors are cleaned up, and for
+        // monitors attaching.
+        let slack = 8 + robots / 4;
+        let limits = Limits {
+            ports: robots + slack,
+            nodes: robots + slack + 4,
+        };
+        let (config_name, tick_name) = (
+            name(&service_names::config(swarm))?,
+            name(&service_names::tick(swarm))?,
+        );
+        let (wake_name, done_name) = (
+            name(&service_names::wake(swarm))?,
+            name(&service_names::done(swarm))?,
+        );
+        let (pose_name, snapshot_name) = (
+            name(&service_names::pose(swarm))?,
+            name(&service_names::snapshot(swarm))?,
+        );
+        let config = create(swarm, "config", || {
+            limits.pubsub::<[u8]>(&node, &config_name, 1, 1).create()
+        })?;
+        let tick = create(swarm, "tick", || {
+            limits.pubsub::<TickMsg>(&node, &tick_name, 1, 2).create()
+        })?;
+        let wake = create(swarm, "wake", || {
+            node.service_builder(&wake_name)
+                .event()
+                .max_notifiers(2)
+                .max_listeners(limits.ports + 4)
+                .max_nodes(limits.nodes)
+                .create()
+        })?;
+        let done = create(swarm, "done", || {
+            node.service_builder(&done_name)
+                .event()
+                .max_notifiers(limits.ports)
+                .max_listeners(2)
+                .event_id_max_value(MAX_WIRE_ROBOTS + 1)
+                .max_nodes(limits.nodes)
+                .create()
+        })?;
+        let pose = create(swarm, "pose", || {
+            limits
+                .pubsub::<PoseMsg>(&node, &pose_name, limits.ports, 4)
+                .create()
+        })?;
+        let snapshot_out = if topology == Topology::Relay {
+            let snap = create(swarm, "snapshot", || {
+                limits
+                    .pubsub::<[PoseMsg]>(&node, &snapshot_name, 1, 2)
+                    .create()
+            })?;
+            let p = snap
+                .publisher_builder()
+                .initial_max_slice_len(robots)
+                .create();
+            Some(p.map_err(ipc("cannot create the snapshot publisher"))?)
+        } else {
+            None
+        };
+        let config_out = config
+            .publisher_builder()
+            .initial_max_slice_len(announcement.len())
+            .create()
+            .map_err(ipc("cannot create the config publisher"))?;
+        announce(&config_out, announcement)?;
+        Ok(Self {
+            tick_out: tick
+                .publisher_builder()
+                .create()
+                .map_err(ipc("cannot create the tick publisher"))?,
+            wake: wake
+                .notifier_builder()
+                .create()
+                .map_err(ipc("cannot create the wake notifier"))?,
+            done: done
+                .listener_builder()
+                .create()
+                .map_err(ipc("cannot create the done listener"))?,
+            poses_in: pose
+                .subscriber_builder()
+                .buffer_size(4)
+                .create()
+                .map_err(ipc("cannot subscribe to poses"))?,
+            node,
+            config_out,
+            snapshot_out,
+        })
+    }
+
+    /// Whether SIGINT or SIGTERM arrived.
+    pub fn termination_requested(&self) -> bool {
+        self.node.wait(Duration::ZERO).is_err()
+    }
+
+    /// Lets late subscribers of the announcement receive it (history goes out on the
+    /// publisher's connection updates).
+    pub fn serve_announcement(&self) {
+        let _ = self.config_out.update_connections();
+    }
+
+    /// Publishes a tick and wakes the agents.
+    pub fn tick(&self, msg: &TickMsg) -> anyhow::Result<()> {
+        self.tick_out
+            .loan_uninit()
+            .map_err(ipc("cannot loan a tick"))?
+            .write_payload(*msg)
+            .send()
+            .map_err(ipc("cannot send the tick"))?;
+        self.wake.notify().map_err(ipc("cannot wake the agents"))?;
+        Ok(())
+    }
+
+    /// Publishes the relay snapshot (no-op in the mesh).
+    pub fn snapshot(&self, poses: &[PoseMsg]) -> anyhow::Result<()> {
+        if let Some(p) = &self.snapshot_out {
+            p.loan_slice_uninit(poses.len())
+                .map_err(ipc("cannot loan a snapshot"))?
+                .write_from_slice(poses)
+                .send()
+                .map_err(ipc("cannot send the snapshot"))?;
+        }
+        Ok(())
+    }
+
+    /// Blocks until an agent signals or `timeout` passes (returns may be spurious).
+    pub fn wait_done(&self, timeout: Duration) -> anyhow::Result<()> {
+        self.done
+            .timed_wait(|_| {}, timeout)
+            .map_err(ipc("cannot wait for agents"))?;
+        Ok(())
+    }
+}
+
+/// The pid of a live world node of `swarm`, other than `node` itself.
+fn live_world(node: &Node<ipc::Service>, swarm: &str) -> anyhow::Result<Option<u32>> {
+    let wanted = service_names::world_node(swarm);
+    let mut found = None;
+    Node::<ipc::Service>::list(node.config(), |state| {
+        if let NodeState::Alive(view) = &state
+            && view.id() != node.id()
+            && let Some(d) = view.details()
+            && d.name().as_str() == wanted
+        {
+            found = Some(u32::try_from(d.process_id().value()).unwrap_or(0));
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(ipc("cannot list nodes"))?;
+    Ok(found)
+}
+
+fn announce(out: &Publisher<ipc::Service, [u8], ()>, announcement: &[u8]) -> anyhow::Result<()> {
+    out.loan_slice_uninit(announcement.len())
+        .map_err(ipc("cannot loan the announcement"))?
+        .write_from_slice(announcement)
+        .send()
+        .map_err(ipc("cannot send the announcement"))?;
+    Ok(())
+}
+
+/// The world's node, refusing a swarm name that a live world already uses.
+fn world_node(swarm: &str) -> anyhow::Result<Node<ipc::Service>> {
+    let name: NodeName = service_names::world_node(swarm)
+        .as_str()
+        .try_into()
+        .map_err(ipc("invalid node name"))?;
+    let node = NodeBuilder::new()
+        .name(&name)
+        .create::<ipc::Service>()
+        .map_err(ipc("cannot create the world's iceoryx2 node"))?;
+    if let Some(pid) = live_world(&node, swarm)? {
+        bail!(
+            "swarm '{swarm}' is already in use by a running world (pid {pid}); pick another --swarm name"
+        );
+    }
+    Ok(node)
+}
