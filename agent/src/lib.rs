@@ -149,7 +149,14 @@ impl Robot {
                 return Ok(());
             }
             let Some(tick) = self.link.latest_tick()? else {
-                self.link.wait_for_wake(LIVENESS_CHECK)?;
+                if let Err(e) = self.link.wait_for_wake(LIVENESS_CHECK) {
+                    // A signal interrupts the wait; that is a request to stop, not a failure.
+                    return if self.link.termination_requested() {
+                        Ok(())
+                    } else {
+                        Err(e)
+                    };
+                }
                 if last_heard.elapsed() >= LIVENESS_CHECK {
                     self.link.check_world_alive()?;
                     last_heard = Instant::now();

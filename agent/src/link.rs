@@ -1,6 +1,8 @@
 //! The agent's iceoryx2 ports: how it joins a swarm, hears ticks and publishes its pose.
 //! The world creates every service with limits sized for the swarm; the agent only opens them.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use iceoryx2::identifiers::UniqueNodeId;
@@ -54,7 +56,9 @@ fn service_name(name: &str) -> Result<ServiceName, AgentError> {
 
 /// The ports of one agent.
 pub struct Link {
-    node: Node<ipc::Service>,
+    /// Held for the run: dropping the node removes the agent's shared-memory resources.
+    _node: Node<ipc::Service>,
+    stop: Arc<AtomicBool>,
     /// The run as the world announced it.
     pub announcement: Announcement,
     /// This robot's id.
@@ -78,6 +82,7 @@ impl Link {
     /// Joins `swarm` as robot `id`, waiting up to `wait` for a world to announce a run.
     pub fn join(swarm: &str, id: u32, wait: Duration) -> Result<Self, AgentError> {
         let node_name = service_names::agent_node(swarm, id);
+        let stop = stop_flag()?;
         let node = NodeBuilder::new()
             .name(
                 &node_name
@@ -85,9 +90,10 @@ impl Link {
                     .try_into()
                     .map_err(ipc("invalid node name"))?,
             )
+            .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(ipc("cannot create the agent's iceoryx2 node"))?;
-        let announcement = wait_for_announcement(&node, swarm, id, wait)?;
+        let announcement = wait_for_announcement(&node, &stop, swarm, id, wait)?;
         let robots = announcement.config.robots.len();
         if id == 0 || usize::try_from(id).map_or(true, |i| i > robots) {
             return Err(AgentError::Usage(format!(
@@ -151,7 +157,8 @@ impl Link {
             ),
         };
         Ok(Self {
-            node,
+            _node: node,
+            stop,
             announcement,
             id,
             swarm: swarm.to_owned(),
@@ -166,7 +173,7 @@ impl Link {
 
     /// Whether SIGINT or SIGTERM arrived.
     pub fn termination_requested(&self) -> bool {
-        self.node.wait(Duration::ZERO).is_err()
+        self.stop.load(Ordering::Relaxed)
     }
 
     /// The newest tick of this session, if one arrived since the last call.
@@ -219,32 +226,48 @@ impl Link {
         Ok(())
     }
 
-    /// Fails with [`AgentError::WorldGone`] if the world's node is no longer alive.
+    /// Fails with [`AgentError::WorldGone`] if the world's process is gone (or a zombie). It
+    /// reads `/proc` rather than listing iceoryx2 nodes, which costs milliseconds per call and
+    /// would make an idle swarm use measurable CPU.
     pub fn check_world_alive(&self) -> Result<(), AgentError> {
-        let gone = || {
-            AgentError::WorldGone(format!(
-                "the world of swarm '{}' (pid {}) is gone; exiting",
-                self.swarm, self.announcement.world_pid
-            ))
-        };
-        let Some(world) = self.world else {
-            return Err(gone());
-        };
-        match Node::<ipc::Service>::state_of(self.node.config(), world) {
-            Ok(Some(NodeState::Alive(_))) => Ok(()),
-            Ok(_) => Err(gone()),
-            Err(e) => Err(AgentError::Ipc(format!("cannot list nodes: {e:?}"))),
+        let pid = self.announcement.world_pid;
+        let alive = std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
+            // The state follows the parenthesised command name, which may contain spaces.
+            stat.rsplit_once(')').is_some_and(|(_, rest)| {
+                !matches!(rest.trim_start().chars().next(), Some('Z' | 'X'))
+            })
+        });
+        if alive && self.world.is_some() {
+            Ok(())
+        } else {
+            Err(AgentError::WorldGone(format!(
+                "the world of swarm '{}' (pid {pid}) is gone; exiting",
+                self.swarm
+            )))
         }
     }
 }
 
+/// A flag set by SIGINT and SIGTERM. iceoryx2's own signal handling is off: its
+/// `termination_requested` consumes the signal, so any library call could swallow a Ctrl-C.
+fn stop_flag() -> Result<Arc<AtomicBool>, AgentError> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&flag))
+            .map_err(|e| AgentError::Ipc(format!("cannot handle signal {sig}: {e}")))?;
+    }
+    Ok(flag)
+}
+
 fn wait_for_announcement(
     node: &Node<ipc::Service>,
+    stop: &AtomicBool,
     swarm: &str,
     id: u32,
     wait: Duration,
 ) -> Result<Announcement, AgentError> {
-    let deadline = Instant::now() + wait;
+    let started = Instant::now();
+    let deadline = started + wait;
     let name = service_name(&service_names::config(swarm))?;
     let mut said_waiting = false;
     let no_world = || {
@@ -266,14 +289,17 @@ fn wait_for_announcement(
                     .map_err(ipc("cannot subscribe to the run announcement"))?;
             }
             Err(_) if Instant::now() < deadline => {
-                if !said_waiting {
+                // A script starts the world and its agents together; say something only when
+                // the world is really not there.
+                if !said_waiting && started.elapsed() > Duration::from_millis(500) {
                     eprintln!(
                         "swarm-agent {id}: waiting for a world on swarm '{swarm}' (up to {:.1} s)",
                         wait.as_secs_f64()
                     );
                     said_waiting = true;
                 }
-                if node.wait(Duration::from_millis(20)).is_err() {
+                std::thread::sleep(Duration::from_millis(20));
+                if stop.load(Ordering::Relaxed) {
                     return Err(AgentError::NoWorld(
                         "interrupted while waiting for a world".into(),
                     ));
@@ -294,7 +320,8 @@ fn wait_for_announcement(
         if Instant::now() >= deadline {
             return Err(no_world());
         }
-        if node.wait(Duration::from_millis(5)).is_err() {
+        std::thread::sleep(Duration::from_millis(5));
+        if stop.load(Ordering::Relaxed) {
             return Err(AgentError::NoWorld(
                 "interrupted while waiting for a world".into(),
             ));

@@ -27,6 +27,19 @@ pub enum Command {
     Experiment(ExperimentArgs),
     /// List the presets.
     Presets,
+    /// Remove what crashed processes of a swarm left in shared memory and list what remains
+    /// (exit code 1 if anything of the swarm is still there).
+    Clean {
+        /// Swarm name.
+        #[arg(long, value_name = "NAME", env = "SWARM_NAME")]
+        swarm: String,
+        /// Only list, remove nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 /// `--rng`.
@@ -102,7 +115,8 @@ impl From<TopologyArg> for Topology {
     }
 }
 
-/// Flags of `run`.
+/// Flags of `run` (CLI switches are naturally many bools).
+#[allow(clippy::struct_excessive_bools)]
 #[derive(Debug, Clone, Args)]
 pub struct RunArgs {
     /// Preset to start from (see `swarm-world presets`); default `demo`.
@@ -148,6 +162,12 @@ pub struct RunArgs {
     /// How long to wait for all agents to join (processes backend), seconds.
     #[arg(long, value_name = "SECONDS", default_value_t = 60, value_parser = clap::value_parser!(u64).range(1..=86_400))]
     pub join_timeout: u64,
+    /// Run until stopped (SIGINT/SIGTERM) instead of for the preset's steps (processes backend).
+    #[arg(long, conflicts_with_all = ["steps", "tmax"])]
+    pub live: bool,
+    /// Print a status line to stderr once a second (processes backend).
+    #[arg(long)]
+    pub progress: bool,
     /// Random streams.
     #[arg(long, value_enum)]
     pub rng: Option<RngArg>,

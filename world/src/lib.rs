@@ -10,6 +10,7 @@
 //! # }
 //! ```
 
+pub mod clean;
 pub mod cli;
 pub mod experiment;
 pub mod lockstep;
@@ -39,6 +40,36 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
                 print!("{}", result.to_text());
             }
             Ok(())
+        }
+        cli::Command::Clean {
+            swarm,
+            dry_run,
+            json,
+        } => {
+            let left = clean::inspect(swarm, !dry_run)?;
+            if *json {
+                println!("{}", serde_json::to_string(&left)?);
+            } else {
+                for (what, list) in [
+                    ("alive node", &left.alive_nodes),
+                    ("dead node", &left.dead_nodes),
+                    ("service", &left.services),
+                ] {
+                    for item in list {
+                        println!("{what}: {item}");
+                    }
+                }
+                if left.is_empty() {
+                    println!("swarm '{swarm}': nothing left in shared memory");
+                }
+            }
+            if left.is_empty() {
+                Ok(())
+            } else {
+                Err(anyhow::anyhow!(
+                    "swarm '{swarm}' still holds shared-memory resources"
+                ))
+            }
         }
         cli::Command::Presets => {
             for name in swarm_common::preset::NAMES {

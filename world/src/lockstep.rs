@@ -12,7 +12,7 @@ use anyhow::bail;
 use swarm_common::config::{Config, RngMode};
 use swarm_common::digest::TrajectoryDigest;
 use swarm_common::metrics::{Observation, SwarmMetrics};
-use swarm_common::sim::id_of;
+use swarm_common::sim::{id_of, model_behaviours};
 use swarm_common::wire::agent_to_world::flags;
 use swarm_common::wire::world_to_agent::command;
 use swarm_common::wire::{Announcement, PoseMsg, Roster, TickMsg, Topology, service_names};
@@ -39,11 +39,30 @@ pub struct ProcessOptions {
     pub tick_deadline: Duration,
     /// How long to wait for every agent to join.
     pub join_timeout: Duration,
+    /// Print a status line to stderr once a second.
+    pub progress: bool,
 }
 
 /// Extra time the first ticks get: connections between N publishers and N subscribers form on
 /// the first sends, which takes about a second at N = 64 (research/iceoryx2.md §2.3).
 const FIRST_TICKS_GRACE: Duration = Duration::from_secs(20);
+
+/// The robot's pose for the tick arrived.
+const POSE_IN: u8 = 1;
+/// The robot's `done` for the tick arrived.
+const DONE_IN: u8 = 2;
+/// Both.
+const ANSWERED: u8 = POSE_IN | DONE_IN;
+
+/// Marks `bit` for robot `id`; true if that completed the robot.
+fn mark(answered: &mut [u8], id: u32, bit: u8) -> bool {
+    let Some(a) = answered.get_mut(id as usize) else {
+        return false;
+    };
+    let was = *a;
+    *a |= bit;
+    was != ANSWERED && *a == ANSWERED
+}
 
 fn session_id() -> u64 {
     let t = std::time::SystemTime::now()
@@ -102,6 +121,8 @@ struct Lockstep<'a> {
     /// Latest pose per robot id (index 0 unused).
     current: Vec<PoseMsg>,
     next: Vec<Option<PoseMsg>>,
+    /// Per robot id, which of [`POSE_IN`] and [`DONE_IN`] arrived this tick.
+    answered: Vec<u8>,
     metrics: SwarmMetrics,
     digest: TrajectoryDigest,
     step: u64,
@@ -133,6 +154,7 @@ impl<'a> Lockstep<'a> {
             roster: Roster::full(n),
             current,
             next: vec![None; n + 1],
+            answered: vec![0; n + 1],
             metrics: SwarmMetrics::new(n, cfg.r_conv()),
             digest,
             step: 0,
@@ -141,30 +163,19 @@ impl<'a> Lockstep<'a> {
         }
     }
 
-    /// Waits until every robot of the roster has published its step-0 pose.
+    /// Waits until every robot of the roster has published its step-0 pose and signalled it.
     fn join(&mut self, agents: &mut Agents) -> anyhow::Result<()> {
         let n = self.cfg.robots.len();
         let deadline = Instant::now() + self.opts.join_timeout;
-        let mut joined = vec![false; n + 1];
+        self.answered.fill(0);
         let mut count = 0;
         let mut said = false;
-        while count < n {
+        let waiting_since = Instant::now();
+        loop {
             self.link.serve_announcement();
-            while let Some(s) = self
-                .link
-                .poses_in
-                .receive()
-                .map_err(ipc("cannot receive poses"))?
-            {
-                let id = s.id as usize;
-                if s.session == self.session && s.step == 0 && (1..=n).contains(&id) && !joined[id]
-                {
-                    joined[id] = true;
-                    count += 1;
-                }
-            }
+            count += self.collect(0)?;
             if count == n {
-                break;
+                return Ok(());
             }
             if self.link.termination_requested() {
                 bail!("interrupted while waiting for agents ({count} of {n} joined)");
@@ -176,8 +187,10 @@ impl<'a> Lockstep<'a> {
                 );
             }
             if Instant::now() >= deadline {
-                let missing: Vec<String> = (1..=n)
-                    .filter(|&i| !joined[i])
+                let missing: Vec<String> = self
+                    .roster
+                    .ids()
+                    .filter(|&i| self.answered[i as usize] != ANSWERED)
                     .take(10)
                     .map(|i| i.to_string())
                     .collect();
@@ -189,22 +202,79 @@ impl<'a> Lockstep<'a> {
                     if n - count > 10 { ", …" } else { "" }
                 );
             }
-            if !said && !self.opts.spawn_agents {
+            // Agents started by a script usually join within milliseconds; say something only
+            // when they do not.
+            if !said && !self.opts.spawn_agents && waiting_since.elapsed() > Duration::from_secs(1)
+            {
                 eprintln!(
                     "swarm-world: waiting for {n} agents on swarm '{}' (start them with `swarm-agent --swarm {} --id I`)",
                     self.opts.swarm, self.opts.swarm
                 );
                 said = true;
             }
-            self.link.wait_done(Duration::from_millis(20))?;
+            count += self.wait_and_collect(Duration::from_millis(20), 0)?;
         }
-        Ok(())
+    }
+
+    /// Takes every pose for `step` and every `done` signal that arrived, without blocking;
+    /// returns how many robots became complete. A robot is complete when both its pose and its
+    /// `done` are in: the pose alone may be visible here while the agent's send is still
+    /// delivering it to its peers, and `done` follows the send.
+    fn collect(&mut self, step: u64) -> anyhow::Result<usize> {
+        let mut completed = 0;
+        while let Some(s) = self
+            .link
+            .poses_in
+            .receive()
+            .map_err(ipc("cannot receive poses"))?
+        {
+            if s.session != self.session || s.step != step || !self.roster.contains(s.id) {
+                continue;
+            }
+            if s.flags & flags::PEER_FAULT != 0 {
+                bail!(
+                    "robot {} could not step to {step}: a peer's pose was missing or for the wrong step",
+                    s.id
+                );
+            }
+            if !s.is_finite() {
+                bail!("robot {} published a non-finite pose for step {step}", s.id);
+            }
+            self.next[s.id as usize] = Some(*s);
+            completed += usize::from(mark(&mut self.answered, s.id, POSE_IN));
+        }
+        let (answered, roster) = (&mut self.answered, &self.roster);
+        self.link.try_done(|id| {
+            if roster.contains(id) {
+                completed += usize::from(mark(answered, id, DONE_IN));
+            }
+        })?;
+        Ok(completed)
+    }
+
+    /// Blocks until a `done` arrives or `timeout` passes, then collects.
+    fn wait_and_collect(&mut self, timeout: Duration, step: u64) -> anyhow::Result<usize> {
+        let (answered, roster) = (&mut self.answered, &self.roster);
+        let mut completed = 0;
+        let waited = self.link.wait_done(timeout, |id| {
+            if roster.contains(id) {
+                completed += usize::from(mark(answered, id, DONE_IN));
+            }
+        });
+        if let Err(e) = waited {
+            // A signal interrupts the wait; that is a request to stop, not a failure.
+            if !self.link.termination_requested() {
+                return Err(e);
+            }
+        }
+        Ok(completed + self.collect(step)?)
     }
 
     fn run(&mut self, agents: &mut Agents) -> anyhow::Result<()> {
         let start = Instant::now();
         self.started = Some(start);
         let period = self.opts.rate.map(|hz| Duration::from_secs_f64(1.0 / hz));
+        let mut last_status = Instant::now();
         let result = loop {
             if self.opts.bounded && self.step >= self.cfg.steps {
                 break Ok(());
@@ -223,7 +293,12 @@ impl<'a> Lockstep<'a> {
                 }
             }
             match self.tick(agents) {
-                Ok(true) => {}
+                Ok(true) => {
+                    if self.opts.progress && last_status.elapsed() >= Duration::from_secs(1) {
+                        self.print_status(start.elapsed());
+                        last_status = Instant::now();
+                    }
+                }
                 Ok(false) => break Ok(()),
                 Err(e) => break Err(e),
             }
@@ -242,6 +317,8 @@ impl<'a> Lockstep<'a> {
             robots: u32::try_from(self.cfg.robots.len()).expect("robot count fits u32"),
             roster: self.roster,
         };
+        self.answered.fill(0);
+        self.next.iter_mut().for_each(|p| *p = None);
         self.link.tick(&msg)?;
         let budget = if k < 3 {
             self.opts.tick_deadline.max(FIRST_TICKS_GRACE)
@@ -250,40 +327,8 @@ impl<'a> Lockstep<'a> {
         };
         let deadline = Instant::now() + budget;
         let wanted = self.roster.len();
-        let mut have = 0;
-        self.next.iter_mut().for_each(|p| *p = None);
-        loop {
-            while let Some(s) = self
-                .link
-                .poses_in
-                .receive()
-                .map_err(ipc("cannot receive poses"))?
-            {
-                if s.session != self.session || s.step != k + 1 || !self.roster.contains(s.id) {
-                    continue;
-                }
-                if s.flags & flags::PEER_FAULT != 0 {
-                    bail!(
-                        "robot {} could not step at tick {k}: a peer's pose was missing or for the wrong step",
-                        s.id
-                    );
-                }
-                if !s.is_finite() {
-                    bail!(
-                        "robot {} published a non-finite pose for step {}",
-                        s.id,
-                        k + 1
-                    );
-                }
-                let slot = &mut self.next[s.id as usize];
-                if slot.is_none() {
-                    have += 1;
-                }
-                *slot = Some(*s);
-            }
-            if have == wanted {
-                break;
-            }
+        let mut have = self.collect(k + 1)?;
+        while have < wanted {
             if self.link.termination_requested() {
                 return Ok(false);
             }
@@ -295,7 +340,7 @@ impl<'a> Lockstep<'a> {
                 let late: Vec<String> = self
                     .roster
                     .ids()
-                    .filter(|&id| self.next[id as usize].is_none())
+                    .filter(|&id| self.answered[id as usize] != ANSWERED)
                     .take(10)
                     .map(|i| i.to_string())
                     .collect();
@@ -305,8 +350,8 @@ impl<'a> Lockstep<'a> {
                     budget.as_millis()
                 );
             }
-            self.link
-                .wait_done((deadline - now).min(Duration::from_millis(50)))?;
+            have +=
+                self.wait_and_collect((deadline - now).min(Duration::from_millis(50)), k + 1)?;
         }
         self.record(k);
         Ok(true)
@@ -334,6 +379,29 @@ impl<'a> Lockstep<'a> {
         if self.link.snapshot_out.is_some() {
             let _ = self.link.snapshot(&self.current[1..]);
         }
+    }
+
+    fn print_status(&self, elapsed: Duration) {
+        let mut counts = [0usize; 4];
+        for p in &self.current[1..] {
+            counts[p.behaviour().index()] += 1;
+        }
+        let c = self.metrics.cohesion_summary();
+        let states: Vec<String> = model_behaviours(self.cfg.model)
+            .iter()
+            .map(|b| format!("{} {}", b.name(), counts[b.index()]))
+            .collect();
+        eprintln!(
+            "swarm-world: '{}' tick {} (t = {:.2} s), {:.0} ticks/s, {}/{} robots, {}, swarm radius {:.2} m",
+            self.opts.swarm,
+            self.step,
+            self.step as f64 * self.cfg.dt_s,
+            self.step as f64 / elapsed.as_secs_f64().max(1e-9),
+            self.roster.len(),
+            self.cfg.robots.len(),
+            states.join(" "),
+            c.final_radius
+        );
     }
 
     /// Tells every agent the run is over.

@@ -72,6 +72,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         print!("{}", cfg.to_toml());
         return Ok(());
     }
+    if args.live && args.backend != Backend::Processes {
+        return Err(UsageError("--live needs --backend processes".into()).into());
+    }
     let summary = match args.backend {
         Backend::InProcess => run_in_process(&cfg, args.rate)?,
         Backend::Processes => {
@@ -80,9 +83,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
                 topology: args.topology.into(),
                 spawn_agents: args.spawn_agents,
                 rate: args.rate,
-                bounded: args.steps.is_some() || args.tmax.is_some() || args.config.is_some(),
+                bounded: !args.live,
                 tick_deadline: Duration::from_millis(args.tick_deadline_ms),
                 join_timeout: Duration::from_secs(args.join_timeout),
+                progress: args.progress,
             };
             run_processes(&cfg, &opts)?
         }

@@ -1,6 +1,8 @@
 //! The world's iceoryx2 ports. The world creates every service of a swarm, with limits sized for
 //! its robots plus slack for restarts and monitors; agents and monitors only open them.
 
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail};
@@ -24,7 +26,9 @@ fn name(s: &str) -> anyhow::Result<ServiceName> {
 
 /// The world's ports.
 pub struct WorldLink {
-    node: Node<ipc::Service>,
+    /// Held for the run: dropping the node removes the world's shared-memory resources.
+    _node: Node<ipc::Service>,
+    stop: Arc<AtomicBool>,
     config_out: Publisher<ipc::Service, [u8], ()>,
     tick_out: Publisher<ipc::Service, TickMsg, ()>,
     wake: Notifier<ipc::Service>,
@@ -90,6 +94,7 @@ impl WorldLink {
         announcement: &[u8],
         topology: Topology,
     ) -> anyhow::Result<Self> {
+        let stop = stop_flag()?;
         let node = world_node(swarm)?;
         // Slack for agents restarting before their dead predecessors are cleaned up, and for
         // monitors attaching.
@@ -176,7 +181,8 @@ impl WorldLink {
                 .buffer_size(4)
                 .create()
                 .map_err(ipc("cannot subscribe to poses"))?,
-            node,
+            _node: node,
+            stop,
             config_out,
             snapshot_out,
         })
@@ -184,7 +190,7 @@ impl WorldLink {
 
     /// Whether SIGINT or SIGTERM arrived.
     pub fn termination_requested(&self) -> bool {
-        self.node.wait(Duration::ZERO).is_err()
+        self.stop.load(Ordering::Relaxed)
     }
 
     /// Lets late subscribers of the announcement receive it (history goes out on the
@@ -217,11 +223,20 @@ impl WorldLink {
         Ok(())
     }
 
-    /// Blocks until an agent signals or `timeout` passes (returns may be spurious).
-    pub fn wait_done(&self, timeout: Duration) -> anyhow::Result<()> {
+    /// Blocks until an agent signals or `timeout` passes (returns may be spurious), calling
+    /// `on` with the id of every robot that signalled.
+    pub fn wait_done(&self, timeout: Duration, mut on: impl FnMut(u32)) -> anyhow::Result<()> {
         self.done
-            .timed_wait(|_| {}, timeout)
+            .timed_wait(|a| on(u32::try_from(a.id.as_value()).unwrap_or(0)), timeout)
             .map_err(ipc("cannot wait for agents"))?;
+        Ok(())
+    }
+
+    /// Calls `on` with the id of every robot that signalled since the last call; never blocks.
+    pub fn try_done(&self, mut on: impl FnMut(u32)) -> anyhow::Result<()> {
+        self.done
+            .try_wait(|a| on(u32::try_from(a.id.as_value()).unwrap_or(0)))
+            .map_err(ipc("cannot read agent signals"))?;
         Ok(())
     }
 }
@@ -253,6 +268,17 @@ fn announce(out: &Publisher<ipc::Service, [u8], ()>, announcement: &[u8]) -> any
     Ok(())
 }
 
+/// A flag set by SIGINT and SIGTERM. iceoryx2's own signal handling is off: its
+/// `termination_requested` consumes the signal, so any library call could swallow a Ctrl-C.
+fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        signal_hook::flag::register(sig, Arc::clone(&flag))
+            .map_err(|e| anyhow!("cannot handle signal {sig}: {e}"))?;
+    }
+    Ok(flag)
+}
+
 /// The world's node, refusing a swarm name that a live world already uses.
 fn world_node(swarm: &str) -> anyhow::Result<Node<ipc::Service>> {
     let name: NodeName = service_names::world_node(swarm)
@@ -261,6 +287,7 @@ fn world_node(swarm: &str) -> anyhow::Result<Node<ipc::Service>> {
         .map_err(ipc("invalid node name"))?;
     let node = NodeBuilder::new()
         .name(&name)
+        .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(ipc("cannot create the world's iceoryx2 node"))?;
     if let Some(pid) = live_world(&node, swarm)? {

@@ -1,0 +1,93 @@
+#!/usr/bin/env bash
+# Starts a live swarm: the world, N agents (one OS process per robot) and the monitor.
+#
+#   scripts/run-swarm.sh [-n N] [--preset NAME] [--swarm NAME] [--debug] [--no-monitor] [-- world args…]
+#
+#   -n N            robots (default 4; 2 for the pair presets)
+#   --preset NAME   a preset of `swarm-world presets` (default demo)
+#   --swarm NAME    swarm name, so a monitor can attach (default swarm, or $SWARM_NAME)
+#   --debug         use the debug build instead of the release build
+#   --no-monitor    no monitor: the world prints a status line every second
+#   -- …            more `swarm-world run` flags, e.g. -- --rate 100 --steps 6000
+#                   (without --steps or --tmax the swarm runs until stopped)
+#
+# Ctrl-C stops everything within a second and leaves no process and no shared-memory file of
+# the swarm behind. Builds what is missing first (cargo).
+set -euo pipefail
+
+usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+
+n=""
+preset=demo
+swarm=${SWARM_NAME:-swarm}
+profile=release
+monitor=yes
+while [[ $# -gt 0 ]]; do
+    case "$1" in
+        -n) n=${2:?-n needs a number}; shift 2 ;;
+        --preset) preset=${2:?--preset needs a name}; shift 2 ;;
+        --swarm) swarm=${2:?--swarm needs a name}; shift 2 ;;
+        --debug) profile=debug; shift ;;
+        --no-monitor) monitor=no; shift ;;
+        -h|--help) usage; exit 0 ;;
+        --) shift; break ;;
+        *) echo "run-swarm.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
+    esac
+done
+if [[ -z "$n" ]]; then
+    case "$preset" in pair-*) n=2 ;; *) n=4 ;; esac
+fi
+if ! [[ "$n" =~ ^[0-9]+$ ]] || (( n < 1 )); then
+    echo "run-swarm.sh: -n $n: the number of robots must be a whole number of at least 1" >&2
+    exit 2
+fi
+
+root=$(cd "$(dirname "$0")/.." && pwd)
+packages=(-p swarm-world -p swarm-agent)
+[[ -d "$root/monitor" ]] || monitor=no
+[[ "$monitor" == yes ]] && packages+=(-p swarm-monitor)
+if [[ "$profile" == release ]]; then
+    cargo build --quiet --release --manifest-path "$root/Cargo.toml" "${packages[@]}"
+else
+    cargo build --quiet --manifest-path "$root/Cargo.toml" "${packages[@]}"
+fi
+bin="$root/target/$profile"
+
+pids=()
+stop_all() {
+    trap - INT TERM EXIT
+    kill -TERM "${pids[@]}" 2>/dev/null || true
+    # Every process exits on SIGTERM at its next check (at most 200 ms); give them a second.
+    for _ in $(seq 20); do
+        alive=0
+        for p in "${pids[@]}"; do kill -0 "$p" 2>/dev/null && alive=1; done
+        (( alive )) || break
+        sleep 0.05
+    done
+    kill -KILL "${pids[@]}" 2>/dev/null || true
+    wait 2>/dev/null || true
+    # Removes what a killed process could not remove itself.
+    "$bin/swarm-world" clean --swarm "$swarm" >/dev/null 2>&1 || true
+}
+trap 'stop_all; exit 130' INT TERM
+trap stop_all EXIT
+
+world_args=(run --backend processes --swarm "$swarm" --preset "$preset" --robots "$n")
+# A live swarm runs until stopped, unless the world args give it a length.
+case " $* " in *" --steps "*|*" --tmax "*|*" --steps="*|*" --tmax="*) ;; *) world_args+=(--live) ;; esac
+[[ "$monitor" == yes ]] || world_args+=(--progress)
+"$bin/swarm-world" "${world_args[@]}" "$@" &
+world=$!
+pids+=("$world")
+for ((i = 1; i <= n; i++)); do
+    "$bin/swarm-agent" --swarm "$swarm" --id "$i" &
+    pids+=("$!")
+done
+
+status=0
+if [[ "$monitor" == yes ]]; then
+    "$bin/swarm-monitor" --swarm "$swarm" || status=$?
+else
+    wait "$world" || status=$?
+fi
+exit "$status"

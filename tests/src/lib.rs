@@ -1,0 +1,247 @@
+//! The harness of the cross-process tests: finds (and builds, once) the real binaries, gives
+//! every test a unique swarm name, keeps every child in a guard that kills and reaps it, polls
+//! with deadlines instead of sleeping, and checks that a swarm left nothing in shared memory.
+//!
+//! It is *not* a test itself; the tests are in `tests/processes.rs`.
+
+#![allow(clippy::missing_panics_doc)] // a harness that cannot set up is a failed test
+
+use std::path::PathBuf;
+use std::process::{Child, Command, Output, Stdio};
+use std::sync::Once;
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+/// The directory of the binaries under test (`target/<profile>`).
+pub fn bin_dir() -> PathBuf {
+    let exe = std::env::current_exe().expect("test executable path");
+    // target/<profile>/deps/<test> → target/<profile>
+    exe.parent()
+        .and_then(|d| d.parent())
+        .expect("target dir")
+        .to_path_buf()
+}
+
+/// Path of binary `name`, built once per test run with the profile of the tests themselves
+/// (a test package cannot depend on another package's binaries).
+pub fn bin(name: &str) -> PathBuf {
+    static BUILD: Once = Once::new();
+    BUILD.call_once(|| {
+        let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+        let mut cmd = Command::new(cargo);
+        cmd.args(["build", "--quiet", "-p", "swarm-world", "-p", "swarm-agent"]);
+        if bin_dir().ends_with("release") {
+            cmd.arg("--release");
+        }
+        let status = cmd.status().expect("cargo runs");
+        assert!(status.success(), "building the binaries failed");
+    });
+    bin_dir().join(name)
+}
+
+/// A swarm name no other test (or earlier run) uses.
+pub fn unique_swarm(tag: &str) -> String {
+    static N: AtomicU32 = AtomicU32::new(0);
+    format!(
+        "t-{tag}-{}-{}",
+        std::process::id(),
+        N.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+/// A child process that is killed and reaped when dropped, whatever the test did.
+pub struct ChildGuard {
+    child: Option<Child>,
+    /// What it was, for messages.
+    pub label: String,
+}
+
+impl ChildGuard {
+    /// Starts `cmd`, stdout and stderr piped.
+    pub fn spawn(mut cmd: Command, label: &str) -> Self {
+        let child = cmd
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {label}: {e}"));
+        Self {
+            child: Some(child),
+            label: label.to_owned(),
+        }
+    }
+
+    /// The process id.
+    pub fn pid(&self) -> u32 {
+        self.child.as_ref().expect("not yet waited").id()
+    }
+
+    /// Whether it is still running.
+    pub fn is_running(&mut self) -> bool {
+        matches!(
+            self.child.as_mut().expect("not yet waited").try_wait(),
+            Ok(None)
+        )
+    }
+
+    /// Sends `signal` (e.g. "INT", "TERM", "STOP").
+    pub fn signal(&self, signal: &str) {
+        let status = Command::new("kill")
+            .args([&format!("-{signal}"), &self.pid().to_string()])
+            .status();
+        assert!(
+            status.is_ok_and(|s| s.success()),
+            "kill -{signal} {} failed",
+            self.label
+        );
+    }
+
+    /// Waits for it to exit on its own within `timeout`, and returns its output; kills it and
+    /// fails the test if it does not.
+    pub fn wait(mut self, timeout: Duration) -> Output {
+        let deadline = Instant::now() + timeout;
+        let mut child = self.child.take().expect("waited once");
+        loop {
+            if child.try_wait().expect("try_wait").is_some() {
+                return child.wait_with_output().expect("output");
+            }
+            if Instant::now() >= deadline {
+                let _ = child.kill();
+                let out = child.wait_with_output().expect("output");
+                panic!(
+                    "{} did not exit within {timeout:?}; stderr: {}",
+                    self.label,
+                    String::from_utf8_lossy(&out.stderr)
+                );
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+}
+
+impl Drop for ChildGuard {
+    fn drop(&mut self) {
+        if let Some(mut c) = self.child.take() {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+/// `swarm-world` with `args`.
+pub fn world(args: &[&str]) -> Command {
+    let mut cmd = Command::new(bin("swarm-world"));
+    cmd.args(args);
+    cmd
+}
+
+/// `swarm-agent --swarm swarm --id id`.
+pub fn agent(swarm: &str, id: u32) -> Command {
+    let mut cmd = Command::new(bin("swarm-agent"));
+    cmd.args(["--swarm", swarm, "--id", &id.to_string()]);
+    cmd
+}
+
+/// Polls `condition` until it holds or `timeout` passes; returns whether it held.
+pub fn wait_until(timeout: Duration, mut condition: impl FnMut() -> bool) -> bool {
+    let deadline = Instant::now() + timeout;
+    loop {
+        if condition() {
+            return true;
+        }
+        if Instant::now() >= deadline {
+            return false;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// The JSON summary a run printed.
+pub fn summary(out: &Output) -> serde_json::Value {
+    assert!(
+        out.status.success(),
+        "run failed ({}): {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
+        panic!(
+            "stdout is not one JSON object ({e}): {}",
+            String::from_utf8_lossy(&out.stdout)
+        )
+    })
+}
+
+/// The in-process digest of a run with `args` (a `run` subcommand line without `--json`).
+pub fn in_process_digest(args: &[&str]) -> String {
+    let mut all = vec!["run"];
+    all.extend_from_slice(args);
+    all.push("--json");
+    let out = world(&all).output().expect("swarm-world runs");
+    summary(&out)["trajectory_digest"]
+        .as_str()
+        .expect("digest")
+        .to_owned()
+}
+
+/// Asserts that `swarm` holds nothing in shared memory (nodes, services), polling briefly:
+/// processes that just exited may still be releasing their resources.
+pub fn assert_swarm_clean(swarm: &str) {
+    let mut last = String::new();
+    let clean = wait_until(
+        Duration::from_secs(5),
+        || match swarm_world::clean::inspect(swarm, false) {
+            Ok(left) if left.is_empty() => true,
+            Ok(left) => {
+                last = format!("{left:?}");
+                false
+            }
+            Err(e) => {
+                last = e.to_string();
+                false
+            }
+        },
+    );
+    assert!(clean, "swarm '{swarm}' left resources behind: {last}");
+}
+
+/// Pids of live `swarm-*` processes (world, agents, monitor) whose command line names
+/// `swarm` (zombies excluded).
+pub fn processes_of(swarm: &str) -> Vec<u32> {
+    let Ok(entries) = std::fs::read_dir("/proc") else {
+        return Vec::new();
+    };
+    entries
+        .filter_map(Result::ok)
+        .filter_map(|e| e.file_name().to_str().and_then(|n| n.parse::<u32>().ok()))
+        .filter(|pid| {
+            let cmd = std::fs::read(format!("/proc/{pid}/cmdline")).unwrap_or_default();
+            let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+            let zombie = stat
+                .rsplit(')')
+                .next()
+                .is_some_and(|rest| rest.trim_start().starts_with('Z'));
+            let ours = std::fs::read_to_string(format!("/proc/{pid}/comm"))
+                .is_ok_and(|c| c.starts_with("swarm-"));
+            ours && !zombie && cmd.split(|&b| b == 0).any(|arg| arg == swarm.as_bytes())
+        })
+        .collect()
+}
+
+/// CPU time (user + system) a process has used so far.
+pub fn cpu_time(pid: u32) -> Duration {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap_or_default();
+    let fields: Vec<&str> = stat
+        .rsplit(')')
+        .next()
+        .unwrap_or("")
+        .split_whitespace()
+        .collect();
+    // Fields after the command: state is [0]; utime and stime are fields 14 and 15 of stat.
+    let ticks: u64 = [11, 12]
+        .iter()
+        .filter_map(|&i| fields.get(i)?.parse::<u64>().ok())
+        .sum();
+    // The kernel reports clock ticks of 1/100 s on Linux (USER_HZ).
+    Duration::from_millis(ticks * 10)
+}

@@ -1,0 +1,383 @@
+//! One OS process per robot: the lockstep over iceoryx2 against the in-process reference, the
+//! two ways of starting agents, misuse, pacing and the launch script. Every test uses its own
+//! swarm name, reaps every process it starts and checks the swarm left nothing behind.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use std::os::unix::process::CommandExt as _;
+use std::process::Command;
+use std::time::Duration;
+
+use swarm_tests::{
+    ChildGuard, agent, assert_swarm_clean, cpu_time, in_process_digest, processes_of, summary,
+    unique_swarm, wait_until, world,
+};
+
+const LONG: Duration = Duration::from_secs(120);
+
+/// Runs `args` on the processes backend with spawned agents and returns the summary.
+fn spawned_run(swarm: &str, args: &[&str]) -> serde_json::Value {
+    let mut all = vec![
+        "run",
+        "--backend",
+        "processes",
+        "--spawn-agents",
+        "--swarm",
+        swarm,
+    ];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--json", "--tick-deadline-ms", "10000"]);
+    let out = ChildGuard::spawn(world(&all), "world").wait(LONG);
+    summary(&out)
+}
+
+fn assert_same_as_in_process(tag: &str, args: &[&str], topology: &str) {
+    let swarm = unique_swarm(tag);
+    let mut with_topology = args.to_vec();
+    with_topology.extend_from_slice(&["--topology", topology]);
+    let multi = spawned_run(&swarm, &with_topology);
+    assert_eq!(multi["backend"], "processes");
+    let single = in_process_digest(args);
+    assert_eq!(
+        multi["trajectory_digest"],
+        single.as_str(),
+        "{args:?} over {topology}"
+    );
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn four_robots_as_processes_give_the_in_process_trajectory() {
+    let swarm = unique_swarm("four");
+    let args = ["--preset", "flock-2d", "--seed", "3"];
+    let multi = spawned_run(&swarm, &args);
+    assert_eq!(multi["steps"], 6000);
+    let out = world(&["run", "--preset", "flock-2d", "--seed", "3", "--json"])
+        .output()
+        .unwrap();
+    let single = summary(&out);
+    assert_eq!(multi["trajectory_digest"], single["trajectory_digest"]);
+    // Not just the poses: every metric the world derives from the agents' samples.
+    assert_eq!(multi["per_robot"], single["per_robot"]);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn sixteen_robots_as_processes_give_the_in_process_trajectory_in_mesh_and_relay() {
+    let args = [
+        "--preset", "flock-2c", "--robots", "16", "--steps", "400", "--seed", "5",
+    ];
+    assert_same_as_in_process("mesh16", &args, "mesh");
+    assert_same_as_in_process("relay16", &args, "relay");
+}
+
+#[test]
+fn the_pair_model_as_processes_gives_the_in_process_trajectory() {
+    assert_same_as_in_process("pair", &["--preset", "pair-1c", "--steps", "3000"], "mesh");
+}
+
+#[test]
+fn agents_started_by_a_script_and_before_the_world_join_it() {
+    let swarm = unique_swarm("script");
+    // Agents first: they wait for the world instead of failing.
+    let agents: Vec<ChildGuard> = (1..=4)
+        .map(|i| ChildGuard::spawn(agent(&swarm, i), "agent"))
+        .collect();
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            &swarm,
+            "--steps",
+            "500",
+            "--json",
+            "--tick-deadline-ms",
+            "10000",
+        ]),
+        "world",
+    );
+    let multi = summary(&w.wait(LONG));
+    assert_eq!(
+        multi["trajectory_digest"],
+        in_process_digest(&["--steps", "500"]).as_str()
+    );
+    for a in agents {
+        let out = a.wait(Duration::from_secs(5));
+        assert!(
+            out.status.success(),
+            "agent: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn an_agent_without_a_world_says_so_and_gives_up() {
+    let swarm = unique_swarm("noworld");
+    let mut cmd = agent(&swarm, 1);
+    cmd.env("SWARM_AGENT_WAIT_S", "1.0");
+    let out = ChildGuard::spawn(cmd, "agent").wait(Duration::from_secs(10));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("waiting for a world on swarm"), "{err}");
+    assert!(err.contains("no world announced a run"), "{err}");
+    assert_swarm_clean(&swarm);
+}
+
+/// A world waiting for `robots` script-started agents.
+fn waiting_world(swarm: &str, robots: &str) -> ChildGuard {
+    ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            swarm,
+            "--robots",
+            robots,
+            "--steps",
+            "200",
+            "--json",
+            "--join-timeout",
+            "60",
+            "--tick-deadline-ms",
+            "10000",
+        ]),
+        "world",
+    )
+}
+
+#[test]
+fn an_agent_whose_id_the_run_does_not_have_is_refused() {
+    let swarm = unique_swarm("badid");
+    let w = waiting_world(&swarm, "2");
+    let out = ChildGuard::spawn(agent(&swarm, 9), "agent 9").wait(Duration::from_secs(15));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("robot id 9 is not in swarm") && err.contains("1..2"),
+        "{err}"
+    );
+    // The world is unharmed: the right agents still complete the run.
+    let a: Vec<ChildGuard> = (1..=2)
+        .map(|i| ChildGuard::spawn(agent(&swarm, i), "agent"))
+        .collect();
+    assert_eq!(summary(&w.wait(LONG))["steps"], 200);
+    drop(a);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn a_second_agent_with_a_taken_id_is_refused() {
+    let swarm = unique_swarm("dupid");
+    let w = waiting_world(&swarm, "2");
+    let mut first = ChildGuard::spawn(agent(&swarm, 1), "agent 1");
+    // The first agent 1 is in once the swarm holds its node.
+    assert!(wait_until(Duration::from_secs(15), || {
+        swarm_world::clean::inspect(&swarm, false)
+            .is_ok_and(|l| l.alive_nodes.iter().any(|n| n.contains("/agent/1 ")))
+    }));
+    let out = ChildGuard::spawn(agent(&swarm, 1), "second agent 1").wait(Duration::from_secs(15));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("robot id 1 of swarm") && err.contains("already taken"),
+        "{err}"
+    );
+    assert!(first.is_running(), "the first agent 1 must be unaffected");
+    let second = ChildGuard::spawn(agent(&swarm, 2), "agent 2");
+    assert_eq!(summary(&w.wait(LONG))["steps"], 200);
+    drop((first, second));
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn a_second_world_on_a_swarm_name_in_use_is_refused() {
+    let swarm = unique_swarm("twoworlds");
+    let w = waiting_world(&swarm, "2");
+    assert!(wait_until(Duration::from_secs(15), || {
+        swarm_world::clean::inspect(&swarm, false)
+            .is_ok_and(|l| l.services.iter().any(|s| s.ends_with("/config")))
+    }));
+    let out = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            &swarm,
+            "--steps",
+            "10",
+        ]),
+        "second world",
+    )
+    .wait(Duration::from_secs(20));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("already in use") || err.contains("still in use"),
+        "{err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    let a: Vec<ChildGuard> = (1..=2)
+        .map(|i| ChildGuard::spawn(agent(&swarm, i), "agent"))
+        .collect();
+    assert_eq!(
+        summary(&w.wait(LONG))["steps"],
+        200,
+        "the first world must be unaffected"
+    );
+    drop(a);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn two_swarms_run_side_by_side_without_interfering() {
+    let (a, b) = (unique_swarm("sideA"), unique_swarm("sideB"));
+    let start = |swarm: &str, preset: &str| {
+        ChildGuard::spawn(
+            world(&[
+                "run",
+                "--backend",
+                "processes",
+                "--spawn-agents",
+                "--swarm",
+                swarm,
+                "--preset",
+                preset,
+                "--steps",
+                "1500",
+                "--json",
+                "--tick-deadline-ms",
+                "10000",
+            ]),
+            "world",
+        )
+    };
+    let (wa, wb) = (start(&a, "flock-2a"), start(&b, "flock-2d"));
+    let (sa, sb) = (summary(&wa.wait(LONG)), summary(&wb.wait(LONG)));
+    assert_eq!(
+        sa["trajectory_digest"],
+        in_process_digest(&["--preset", "flock-2a", "--steps", "1500"]).as_str()
+    );
+    assert_eq!(
+        sb["trajectory_digest"],
+        in_process_digest(&["--preset", "flock-2d", "--steps", "1500"]).as_str()
+    );
+    assert_swarm_clean(&a);
+    assert_swarm_clean(&b);
+}
+
+#[test]
+fn a_slowly_paced_swarm_uses_almost_no_cpu() {
+    let swarm = unique_swarm("paced");
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--spawn-agents",
+            "--swarm",
+            &swarm,
+            "--rate",
+            "1",
+            "--live",
+            "--json",
+        ]),
+        "world",
+    );
+    assert!(
+        wait_until(Duration::from_secs(30), || processes_of(&swarm).len() == 5),
+        "world and 4 agents"
+    );
+    let pids = processes_of(&swarm);
+    let before: Duration = pids.iter().map(|&p| cpu_time(p)).sum();
+    // A measurement window, not a wait for something to happen.
+    std::thread::sleep(Duration::from_secs(3));
+    let after: Duration = pids.iter().map(|&p| cpu_time(p)).sum();
+    let used = after.saturating_sub(before);
+    // Busy-waiting would burn 3 s per process; blocking waits with 200 ms liveness checks
+    // use a few milliseconds.
+    assert!(
+        used < Duration::from_millis(200),
+        "5 processes used {used:?} of CPU in 3 s at 1 tick/s"
+    );
+    w.signal("INT");
+    let out = w.wait(Duration::from_secs(10));
+    let s = summary(&out);
+    assert!(s["steps"].as_u64().unwrap() >= 2, "{s}");
+    assert!(wait_until(Duration::from_secs(5), || processes_of(&swarm).is_empty()));
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn the_processes_backend_refuses_what_it_cannot_run() {
+    for (args, needle) in [
+        (vec!["--rng", "dissertation"], "--rng per-robot"),
+        (vec!["--preset", "apf-attract"], "in-process only"),
+        (vec!["--swarm", "bad/name"], "not allowed"),
+    ] {
+        let mut all = vec![
+            "run",
+            "--backend",
+            "processes",
+            "--spawn-agents",
+            "--steps",
+            "10",
+        ];
+        all.extend_from_slice(&args);
+        let out = world(&all).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    }
+}
+
+#[test]
+fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
+    let swarm = unique_swarm("script-ctrlc");
+    let root = swarm_tests::bin_dir().join("../..");
+    let mut cmd = Command::new("bash");
+    cmd.arg(root.join("scripts/run-swarm.sh"));
+    cmd.args([
+        "--debug",
+        "--no-monitor",
+        "--swarm",
+        &swarm,
+        "--",
+        "--rate",
+        "100",
+    ]);
+    // Its own process group, as a terminal's foreground job: Ctrl-C signals the whole group.
+    cmd.process_group(0);
+    let script = ChildGuard::spawn(cmd, "run-swarm.sh");
+    assert!(
+        wait_until(Duration::from_secs(120), || processes_of(&swarm).len() == 5),
+        "world and 4 agents did not start"
+    );
+    let group = format!("-{}", script.pid());
+    assert!(
+        Command::new("kill")
+            .args(["-INT", "--", &group])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let out = script.wait(Duration::from_secs(5));
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        wait_until(Duration::from_secs(1), || processes_of(&swarm).is_empty()),
+        "{:?}",
+        processes_of(&swarm)
+    );
+    assert_swarm_clean(&swarm);
+}
