@@ -1,11 +1,25 @@
 #!/usr/bin/env bash
 # Benchmarks of the project, printing ratios measured in the same run.
-#   scripts/bench.sh            all benchmarks
-#   scripts/bench.sh --help     this text
+#   scripts/bench.sh              all benchmarks
+#   scripts/bench.sh in_process   the in-process simulator against the original's speed
+#   scripts/bench.sh lockstep     multi-process ticks/s against a bare iceoryx2 barrier
+#   scripts/bench.sh --help       this text
 set -euo pipefail
 if [[ "${1:-}" == "--help" || "${1:-}" == "-h" ]]; then
-    sed -n '2,4p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,6p' "$0" | sed 's/^# \{0,1\}//'
     exit 0
 fi
 cd "$(dirname "$0")/.."
-cargo bench -p swarm-world --bench in_process
+which=${1:-all}
+case "$which" in
+    all|in_process|lockstep) ;;
+    *) echo "bench.sh: unknown benchmark '$which' (see --help)" >&2; exit 2 ;;
+esac
+if [[ "$which" == all || "$which" == in_process ]]; then
+    cargo bench -p swarm-world --bench in_process
+fi
+if [[ "$which" == all || "$which" == lockstep ]]; then
+    # The lockstep bench runs the release binaries as separate processes.
+    cargo build --release -p swarm-world -p swarm-agent
+    cargo bench -p swarm-world --bench lockstep
+fi

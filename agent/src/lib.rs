@@ -148,67 +148,73 @@ impl Robot {
             if self.link.termination_requested() {
                 return Ok(());
             }
-            let Some(tick) = self.link.latest_tick()? else {
-                if let Err(e) = self.link.wait_for_wake(LIVENESS_CHECK) {
-                    // A signal interrupts the wait; that is a request to stop, not a failure.
-                    return if self.link.termination_requested() {
-                        Ok(())
-                    } else {
-                        Err(e)
-                    };
+            if let Some(tick) = self.link.latest_tick()? {
+                last_heard = Instant::now();
+                if tick.command == command::STOP {
+                    return Ok(());
                 }
-                if last_heard.elapsed() >= LIVENESS_CHECK {
-                    self.link.check_world_alive()?;
-                    last_heard = Instant::now();
+                if tick.tick > self.step {
+                    return Err(AgentError::Protocol(format!(
+                        "robot {} is at step {} but the world is at tick {}: it missed ticks",
+                        self.id, self.step, tick.tick
+                    )));
                 }
-                continue;
-            };
-            last_heard = Instant::now();
-            if tick.command == command::STOP {
-                return Ok(());
+                // An older tick is a repeated wake-up for one already answered.
+                if tick.tick == self.step {
+                    self.answer(&tick, &mut fault_reported)?;
+                }
+                // The next tick cannot come before the world has this answer: wait for it.
             }
-            if tick.tick < self.step {
-                continue; // a repeated wake-up for a tick already answered
+            if let Err(e) = self.link.wait_for_wake(LIVENESS_CHECK) {
+                // A signal interrupts the wait; that is a request to stop, not a failure.
+                return if self.link.termination_requested() {
+                    Ok(())
+                } else {
+                    Err(e)
+                };
             }
-            if tick.tick > self.step {
-                return Err(AgentError::Protocol(format!(
-                    "robot {} is at step {} but the world is at tick {}: it missed ticks",
-                    self.id, self.step, tick.tick
-                )));
-            }
-            self.link.drain_peers(&mut self.peers)?;
-            match self.peers.positions(&tick.roster, self.id, self.step) {
-                Ok(positions) => {
-                    let out = step_robot(
-                        &self.params,
-                        self.step,
-                        &self.state,
-                        positions.iter().copied(),
-                        &mut self.rng,
-                    );
-                    self.metrics.record(
-                        self.step,
-                        out.separation,
-                        out.next.command.behaviour,
-                        false,
-                    );
-                    self.state = out.next;
-                    self.step += 1;
-                    let f = if out.sampled { flags::SAMPLED } else { 0 };
-                    self.link.publish(&self.pose_msg(f, out.separation))?;
-                }
-                Err(reason) => {
-                    // Never step on a pose that is not for this step: tell the world instead.
-                    if !fault_reported {
-                        eprintln!("swarm-agent {}: {reason}", self.id);
-                        fault_reported = true;
-                    }
-                    let mut msg = self.pose_msg(flags::PEER_FAULT, None);
-                    msg.step = self.step + 1;
-                    self.link.publish(&msg)?;
-                }
+            if last_heard.elapsed() >= LIVENESS_CHECK {
+                self.link.check_world_alive()?;
+                last_heard = Instant::now();
             }
         }
+    }
+
+    /// Steps from the tick's step to the next and publishes the pose, or reports why not.
+    fn answer(
+        &mut self,
+        tick: &swarm_common::wire::TickMsg,
+        fault_reported: &mut bool,
+    ) -> Result<(), AgentError> {
+        self.link.drain_peers(&mut self.peers)?;
+        match self.peers.positions(&tick.roster, self.id, self.step) {
+            Ok(positions) => {
+                let out = step_robot(
+                    &self.params,
+                    self.step,
+                    &self.state,
+                    positions.iter().copied(),
+                    &mut self.rng,
+                );
+                self.metrics
+                    .record(self.step, out.separation, out.next.command.behaviour, false);
+                self.state = out.next;
+                self.step += 1;
+                let f = if out.sampled { flags::SAMPLED } else { 0 };
+                self.link.publish(&self.pose_msg(f, out.separation))?;
+            }
+            Err(reason) => {
+                // Never step on a pose that is not for this step: tell the world instead.
+                if !*fault_reported {
+                    eprintln!("swarm-agent {}: {reason}", self.id);
+                    *fault_reported = true;
+                }
+                let mut msg = self.pose_msg(flags::PEER_FAULT, None);
+                msg.step = self.step + 1;
+                self.link.publish(&msg)?;
+            }
+        }
+        Ok(())
     }
 }
 

@@ -93,16 +93,19 @@ impl Link {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(ipc("cannot create the agent's iceoryx2 node"))?;
+        // Checked the moment this node exists, so that of two agents started with one id the
+        // one already running keeps it: a node that finds a namesake leaves. (If both start
+        // in the same instant both may leave, never both stay.)
+        if let Some(pid) = other_alive_node(&node, &node_name)? {
+            return Err(AgentError::Usage(format!(
+                "robot id {id} of swarm '{swarm}' is already taken by process {pid}"
+            )));
+        }
         let announcement = wait_for_announcement(&node, &stop, swarm, id, wait)?;
         let robots = announcement.config.robots.len();
         if id == 0 || usize::try_from(id).map_or(true, |i| i > robots) {
             return Err(AgentError::Usage(format!(
                 "robot id {id} is not in swarm '{swarm}' (its robots are 1..{robots})"
-            )));
-        }
-        if let Some(pid) = other_alive_node(&node, &node_name)? {
-            return Err(AgentError::Usage(format!(
-                "robot id {id} of swarm '{swarm}' is already taken by process {pid}"
             )));
         }
         let world = find_world(&node, swarm)?;

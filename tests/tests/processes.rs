@@ -294,10 +294,21 @@ fn a_slowly_paced_swarm_uses_almost_no_cpu() {
         "world and 4 agents"
     );
     let pids = processes_of(&swarm);
-    let before: Duration = pids.iter().map(|&p| cpu_time(p)).sum();
+    let total = || -> Duration { pids.iter().map(|&p| cpu_time(p)).sum() };
+    // Start-up (joining, forming connections) costs CPU; measure once it has settled.
+    let mut last = total();
+    let settled = wait_until(Duration::from_secs(30), || {
+        std::thread::sleep(Duration::from_millis(300));
+        let now = total();
+        let quiet = now.saturating_sub(last) < Duration::from_millis(20);
+        last = now;
+        quiet
+    });
+    assert!(settled, "the swarm never settled");
+    let before = total();
     // A measurement window, not a wait for something to happen.
     std::thread::sleep(Duration::from_secs(3));
-    let after: Duration = pids.iter().map(|&p| cpu_time(p)).sum();
+    let after = total();
     let used = after.saturating_sub(before);
     // Busy-waiting would burn 3 s per process; blocking waits with 200 ms liveness checks
     // use a few milliseconds.

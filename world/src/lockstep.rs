@@ -54,14 +54,14 @@ const DONE_IN: u8 = 2;
 /// Both.
 const ANSWERED: u8 = POSE_IN | DONE_IN;
 
-/// Marks `bit` for robot `id`; true if that completed the robot.
+/// Sets `bit` for robot `id`; true if it was not set before.
 fn mark(answered: &mut [u8], id: u32, bit: u8) -> bool {
     let Some(a) = answered.get_mut(id as usize) else {
         return false;
     };
-    let was = *a;
+    let fresh = *a & bit == 0;
     *a |= bit;
-    was != ANSWERED && *a == ANSWERED
+    fresh
 }
 
 fn session_id() -> u64 {
@@ -171,12 +171,8 @@ impl<'a> Lockstep<'a> {
         let mut count = 0;
         let mut said = false;
         let waiting_since = Instant::now();
-        loop {
+        while count < n {
             self.link.serve_announcement();
-            count += self.collect(0)?;
-            if count == n {
-                return Ok(());
-            }
             if self.link.termination_requested() {
                 bail!("interrupted while waiting for agents ({count} of {n} joined)");
             }
@@ -187,19 +183,11 @@ impl<'a> Lockstep<'a> {
                 );
             }
             if Instant::now() >= deadline {
-                let missing: Vec<String> = self
-                    .roster
-                    .ids()
-                    .filter(|&i| self.answered[i as usize] != ANSWERED)
-                    .take(10)
-                    .map(|i| i.to_string())
-                    .collect();
+                let missing = self.unanswered();
                 bail!(
-                    "only {count} of {n} agents joined swarm '{}' within {:.0} s (missing: {}{})",
+                    "only {count} of {n} agents joined swarm '{}' within {:.0} s (missing: {missing})",
                     self.opts.swarm,
                     self.opts.join_timeout.as_secs_f64(),
-                    missing.join(", "),
-                    if n - count > 10 { ", …" } else { "" }
                 );
             }
             // Agents started by a script usually join within milliseconds; say something only
@@ -212,16 +200,35 @@ impl<'a> Lockstep<'a> {
                 );
                 said = true;
             }
-            count += self.wait_and_collect(Duration::from_millis(20), 0)?;
+            count += self.wait_signals(Duration::from_millis(20))?;
         }
+        self.take_poses(0, "joined")
     }
 
-    /// Takes every pose for `step` and every `done` signal that arrived, without blocking;
-    /// returns how many robots became complete. A robot is complete when both its pose and its
-    /// `done` are in: the pose alone may be visible here while the agent's send is still
-    /// delivering it to its peers, and `done` follows the send.
-    fn collect(&mut self, step: u64) -> anyhow::Result<usize> {
-        let mut completed = 0;
+    /// Blocks until agents signal `done` or `timeout` passes; returns how many roster robots
+    /// signalled for the first time this tick.
+    fn wait_signals(&mut self, timeout: Duration) -> anyhow::Result<usize> {
+        let (answered, roster) = (&mut self.answered, &self.roster);
+        let mut fresh = 0;
+        let waited = self.link.wait_done(timeout, |id| {
+            if roster.contains(id) {
+                fresh += usize::from(mark(answered, id, DONE_IN));
+            }
+        });
+        if let Err(e) = waited {
+            // A signal interrupts the wait; that is a request to stop, not a failure.
+            if !self.link.termination_requested() {
+                return Err(e);
+            }
+        }
+        Ok(fresh)
+    }
+
+    /// Takes the poses for `step` once every robot has signalled. An agent signals `done` only
+    /// after its send has delivered the pose to every subscriber, so after the last `done` all
+    /// poses are in, here and at every peer; draining earlier would only repeat the work (and
+    /// would see poses the peers may not have yet).
+    fn take_poses(&mut self, step: u64, what: &str) -> anyhow::Result<()> {
         while let Some(s) = self
             .link
             .poses_in
@@ -241,33 +248,28 @@ impl<'a> Lockstep<'a> {
                 bail!("robot {} published a non-finite pose for step {step}", s.id);
             }
             self.next[s.id as usize] = Some(*s);
-            completed += usize::from(mark(&mut self.answered, s.id, POSE_IN));
+            mark(&mut self.answered, s.id, POSE_IN);
         }
-        let (answered, roster) = (&mut self.answered, &self.roster);
-        self.link.try_done(|id| {
-            if roster.contains(id) {
-                completed += usize::from(mark(answered, id, DONE_IN));
-            }
-        })?;
-        Ok(completed)
+        let missing = self.unanswered();
+        if !missing.is_empty() {
+            bail!("robots {missing} {what} without a pose for step {step}");
+        }
+        Ok(())
     }
 
-    /// Blocks until a `done` arrives or `timeout` passes, then collects.
-    fn wait_and_collect(&mut self, timeout: Duration, step: u64) -> anyhow::Result<usize> {
-        let (answered, roster) = (&mut self.answered, &self.roster);
-        let mut completed = 0;
-        let waited = self.link.wait_done(timeout, |id| {
-            if roster.contains(id) {
-                completed += usize::from(mark(answered, id, DONE_IN));
-            }
-        });
-        if let Err(e) = waited {
-            // A signal interrupts the wait; that is a request to stop, not a failure.
-            if !self.link.termination_requested() {
-                return Err(e);
-            }
+    /// The roster robots that have not fully answered, for messages.
+    fn unanswered(&self) -> String {
+        let ids: Vec<String> = self
+            .roster
+            .ids()
+            .filter(|&i| self.answered[i as usize] != ANSWERED)
+            .map(|i| i.to_string())
+            .collect();
+        if ids.len() > 10 {
+            format!("{}, …", ids[..10].join(", "))
+        } else {
+            ids.join(", ")
         }
-        Ok(completed + self.collect(step)?)
     }
 
     fn run(&mut self, agents: &mut Agents) -> anyhow::Result<()> {
@@ -327,8 +329,8 @@ impl<'a> Lockstep<'a> {
         };
         let deadline = Instant::now() + budget;
         let wanted = self.roster.len();
-        let mut have = self.collect(k + 1)?;
-        while have < wanted {
+        let mut signalled = 0;
+        while signalled < wanted {
             if self.link.termination_requested() {
                 return Ok(false);
             }
@@ -337,22 +339,15 @@ impl<'a> Lockstep<'a> {
                 if let Some((id, status)) = agents.exited() {
                     bail!("agent {id} exited ({status}) during tick {k}");
                 }
-                let late: Vec<String> = self
-                    .roster
-                    .ids()
-                    .filter(|&id| self.answered[id as usize] != ANSWERED)
-                    .take(10)
-                    .map(|i| i.to_string())
-                    .collect();
                 bail!(
                     "robots {} did not answer tick {k} within {} ms",
-                    late.join(", "),
+                    self.unanswered(),
                     budget.as_millis()
                 );
             }
-            have +=
-                self.wait_and_collect((deadline - now).min(Duration::from_millis(50)), k + 1)?;
+            signalled += self.wait_signals((deadline - now).min(Duration::from_millis(50)))?;
         }
+        self.take_poses(k + 1, &format!("answered tick {k}"))?;
         self.record(k);
         Ok(true)
     }

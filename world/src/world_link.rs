@@ -13,7 +13,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections as _;
 use iceoryx2::prelude::*;
-use swarm_common::wire::{MAX_WIRE_ROBOTS, PoseMsg, TickMsg, Topology, service_names};
+use swarm_common::wire::{PoseMsg, TickMsg, Topology, service_names};
 
 /// Maps an iceoryx2 error (which is `Debug` only) to an error saying what failed.
 pub fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> anyhow::Error + '_ {
@@ -98,7 +98,7 @@ impl WorldLink {
         let node = world_node(swarm)?;
         // Slack for agents restarting before their dead predecessors are cleaned up, and for
         // monitors attaching.
-        let slack = 8 + robots / 4;
+        let slack = 4 + robots / 8;
         let limits = Limits {
             ports: robots + slack,
             nodes: robots + slack + 4,
@@ -134,13 +134,14 @@ impl WorldLink {
                 .event()
                 .max_notifiers(limits.ports)
                 .max_listeners(2)
-                .event_id_max_value(MAX_WIRE_ROBOTS + 1)
+                .event_id_max_value(robots + 1)
                 .max_nodes(limits.nodes)
                 .create()
         })?;
         let pose = create(swarm, "pose", || {
             limits
                 .pubsub::<PoseMsg>(&node, &pose_name, limits.ports, 4)
+                .history_size(0)
                 .create()
         })?;
         let snapshot_out = if topology == Topology::Relay {
@@ -229,14 +230,6 @@ impl WorldLink {
         self.done
             .timed_wait(|a| on(u32::try_from(a.id.as_value()).unwrap_or(0)), timeout)
             .map_err(ipc("cannot wait for agents"))?;
-        Ok(())
-    }
-
-    /// Calls `on` with the id of every robot that signalled since the last call; never blocks.
-    pub fn try_done(&self, mut on: impl FnMut(u32)) -> anyhow::Result<()> {
-        self.done
-            .try_wait(|a| on(u32::try_from(a.id.as_value()).unwrap_or(0)))
-            .map_err(ipc("cannot read agent signals"))?;
         Ok(())
     }
 }

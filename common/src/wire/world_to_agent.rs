@@ -117,13 +117,23 @@ impl Roster {
         self.len() == 0
     }
 
-    /// Ids in ascending order.
+    /// Ids in ascending order. Walks set bits only: agents call this every tick.
     pub fn ids(&self) -> impl Iterator<Item = u32> + '_ {
-        self.bits.iter().enumerate().flat_map(|(w, &word)| {
-            (0..64u32)
-                .filter(move |b| word & (1 << b) != 0)
-                .map(move |b| u32::try_from(w).expect("word index fits u32") * 64 + b + 1)
-        })
+        self.bits
+            .iter()
+            .enumerate()
+            .filter(|(_, w)| **w != 0)
+            .flat_map(|(w, &word)| {
+                let base = u32::try_from(w).expect("word index fits u32") * 64 + 1;
+                let mut rest = word;
+                std::iter::from_fn(move || {
+                    (rest != 0).then(|| {
+                        let b = rest.trailing_zeros();
+                        rest &= rest - 1;
+                        base + b
+                    })
+                })
+            })
     }
 
     fn slot(id: u32) -> Option<(usize, u32)> {
