@@ -11,11 +11,14 @@
 #   -- …            more `swarm-world run` flags, e.g. -- --rate 100 --steps 6000
 #                   (without --steps or --tmax the swarm runs until stopped)
 #
+# With the monitor, q asks whether to stop the swarm (y) or leave it running (n); the world's and
+# agents' output goes to ${TMPDIR:-/tmp}/run-swarm-NAME.log.
+#
 # Ctrl-C stops everything within a second and leaves no process and no shared-memory file of
 # the swarm behind. Builds what is missing first (cargo).
 set -euo pipefail
 
-usage() { sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
 
 n=""
 preset=demo
@@ -72,21 +75,43 @@ stop_all() {
 trap 'stop_all; exit 130' INT TERM
 trap stop_all EXIT
 
+# With the monitor on the terminal, the other processes write to a log instead.
+log=/dev/stderr
+if [[ "$monitor" == yes ]]; then
+    log="${TMPDIR:-/tmp}/run-swarm-$swarm.log"
+    : > "$log"
+fi
+
 world_args=(run --backend processes --swarm "$swarm" --preset "$preset" --robots "$n")
 # A live swarm runs until stopped, unless the world args give it a length.
 case " $* " in *" --steps "*|*" --tmax "*|*" --steps="*|*" --tmax="*) ;; *) world_args+=(--live) ;; esac
 [[ "$monitor" == yes ]] || world_args+=(--progress)
-"$bin/swarm-world" "${world_args[@]}" "$@" &
+if [[ "$monitor" == yes ]]; then
+    "$bin/swarm-world" "${world_args[@]}" "$@" >>"$log" 2>&1 &
+else
+    "$bin/swarm-world" "${world_args[@]}" "$@" &
+fi
 world=$!
 pids+=("$world")
 for ((i = 1; i <= n; i++)); do
-    "$bin/swarm-agent" --swarm "$swarm" --id "$i" &
+    "$bin/swarm-agent" --swarm "$swarm" --id "$i" 2>>"$log" &
     pids+=("$!")
 done
 
 status=0
 if [[ "$monitor" == yes ]]; then
     "$bin/swarm-monitor" --swarm "$swarm" || status=$?
+    if (( status == 10 )); then
+        # q, then "leave it running": hand the processes over and go.
+        trap - INT TERM EXIT
+        disown -a
+        echo "run-swarm.sh: swarm '$swarm' left running (pids ${pids[*]}); watch it with" \
+             "'$bin/swarm-monitor --swarm $swarm', logs in $log"
+        exit 0
+    fi
+    # The monitor asked the world to stop; give it a moment to print its summary.
+    for _ in $(seq 40); do kill -0 "$world" 2>/dev/null || break; sleep 0.05; done
+    echo "run-swarm.sh: swarm '$swarm' stopped; its log and summary are in $log"
 else
     wait "$world" || status=$?
 fi

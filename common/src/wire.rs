@@ -6,10 +6,12 @@
 //! and its tests never build iceoryx2.
 
 pub mod agent_to_world;
+pub mod monitor;
 pub mod service_names;
 pub mod world_to_agent;
 
 pub use agent_to_world::PoseMsg;
+pub use monitor::{ControlMsg, StatusMsg};
 pub use world_to_agent::{Announcement, Roster, TickMsg, Topology};
 
 /// Robot ids fit in the roster bit set and in the event ids of the `done` service.

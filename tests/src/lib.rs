@@ -29,7 +29,16 @@ pub fn bin(name: &str) -> PathBuf {
     BUILD.call_once(|| {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
-        cmd.args(["build", "--quiet", "-p", "swarm-world", "-p", "swarm-agent"]);
+        cmd.args([
+            "build",
+            "--quiet",
+            "-p",
+            "swarm-world",
+            "-p",
+            "swarm-agent",
+            "-p",
+            "swarm-monitor",
+        ]);
         if bin_dir().ends_with("release") {
             cmd.arg("--release");
         }
@@ -244,4 +253,65 @@ pub fn cpu_time(pid: u32) -> Duration {
         .sum();
     // The kernel reports clock ticks of 1/100 s on Linux (USER_HZ).
     Duration::from_millis(ticks * 10)
+}
+
+/// A tmux server of its own (a unique socket), killed with everything in it when dropped: the
+/// monitor needs a real terminal, and tmux gives one whose screen a test can read.
+pub struct Tmux {
+    socket: String,
+}
+
+impl Tmux {
+    /// Starts `command` in a detached `width`×`height` session.
+    pub fn start(command: &str, width: u16, height: u16) -> Self {
+        static N: AtomicU32 = AtomicU32::new(0);
+        let socket = format!(
+            "swarm-test-{}-{}",
+            std::process::id(),
+            N.fetch_add(1, Ordering::Relaxed)
+        );
+        let status = Command::new("tmux")
+            .args([
+                "-L",
+                &socket,
+                "new-session",
+                "-d",
+                "-s",
+                "m",
+                "-x",
+                &width.to_string(),
+                "-y",
+                &height.to_string(),
+                command,
+            ])
+            .status()
+            .expect("tmux runs (it is part of this machine image)");
+        assert!(status.success(), "tmux new-session failed");
+        Self { socket }
+    }
+
+    /// The screen, as text.
+    pub fn screen(&self) -> String {
+        let out = Command::new("tmux")
+            .args(["-L", &self.socket, "capture-pane", "-p", "-t", "m"])
+            .output();
+        out.map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+            .unwrap_or_default()
+    }
+
+    /// Types `keys` (tmux key names).
+    pub fn keys(&self, keys: &[&str]) {
+        let mut args = vec!["-L", &self.socket, "send-keys", "-t", "m"];
+        args.extend_from_slice(keys);
+        let _ = Command::new("tmux").args(args).status();
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = Command::new("tmux")
+            .args(["-L", &self.socket, "kill-server"])
+            .stderr(Stdio::null())
+            .status();
+    }
 }

@@ -9,8 +9,8 @@ use std::process::Command;
 use std::time::Duration;
 
 use swarm_tests::{
-    ChildGuard, agent, assert_swarm_clean, cpu_time, in_process_digest, processes_of, summary,
-    unique_swarm, wait_until, world,
+    ChildGuard, Tmux, agent, assert_swarm_clean, cpu_time, in_process_digest, processes_of,
+    summary, unique_swarm, wait_until, world,
 };
 
 const LONG: Duration = Duration::from_secs(120);
@@ -390,5 +390,148 @@ fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
         "{:?}",
         processes_of(&swarm)
     );
+    assert_swarm_clean(&swarm);
+}
+
+/// The tick number shown in the monitor's header.
+fn shown_tick(screen: &str) -> Option<u64> {
+    let rest = &screen[screen.find(" tick ")? + 6..];
+    rest.split_whitespace().next()?.parse().ok()
+}
+
+#[test]
+fn the_monitor_shows_robot_states_and_bsrt_and_the_tick_advances() {
+    let swarm = unique_swarm("monitor");
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--spawn-agents",
+            "--swarm",
+            &swarm,
+            "--live",
+            "--rate",
+            "50",
+            "--json",
+        ]),
+        "world",
+    );
+    let monitor = swarm_tests::bin("swarm-monitor");
+    let tmux = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 160, 45);
+    let bsrt = |s: &str| {
+        s.lines().any(|l| {
+            l.split_whitespace().any(|w| {
+                w.split('/').count() == 3 && w.split('/').all(|p| p.parse::<u32>().is_ok())
+            })
+        })
+    };
+    let mut screen = String::new();
+    let ready = wait_until(Duration::from_secs(60), || {
+        screen = tmux.screen();
+        screen.contains("[running]")
+            && (1..=4).all(|id| screen.lines().any(|l| l.starts_with(&format!("│{id} "))))
+            && ["repulsion", "attraction", "free"]
+                .iter()
+                .any(|s| screen.contains(s))
+            && bsrt(&screen)
+    });
+    assert!(
+        ready,
+        "the monitor never showed the running swarm:\n{screen}"
+    );
+    let first = shown_tick(&screen).expect("a tick in the header");
+    assert!(
+        wait_until(Duration::from_secs(20), || shown_tick(&tmux.screen())
+            .is_some_and(|t| t > first + 10)),
+        "the tick did not advance past {first}:\n{}",
+        tmux.screen()
+    );
+    // q asks; y stops the swarm through the world.
+    tmux.keys(&["q"]);
+    assert!(wait_until(Duration::from_secs(10), || tmux
+        .screen()
+        .contains("Stop the swarm too?")));
+    tmux.keys(&["y"]);
+    let s = summary(&w.wait(Duration::from_secs(20)));
+    assert!(s["steps"].as_u64().unwrap() > first);
+    drop(tmux);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn a_frozen_or_killed_monitor_changes_neither_the_trajectory_nor_the_pace() {
+    let steps = "3000";
+    let baseline = spawned_run(&unique_swarm("nomonitor"), &["--steps", steps]);
+    let swarm = unique_swarm("frozen");
+    // The world waits for script-started agents, so the monitors attach before the run.
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            &swarm,
+            "--steps",
+            steps,
+            "--json",
+            "--tick-deadline-ms",
+            "10000",
+        ]),
+        "world",
+    );
+    let monitor = swarm_tests::bin("swarm-monitor");
+    let frozen = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 120, 40);
+    let killed = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 120, 40);
+    let monitors = || -> Vec<u32> {
+        swarm_tests::processes_of(&swarm)
+            .into_iter()
+            .filter(|p| {
+                std::fs::read_to_string(format!("/proc/{p}/comm"))
+                    .is_ok_and(|c| c.starts_with("swarm-monitor"))
+            })
+            .collect()
+    };
+    assert!(
+        wait_until(Duration::from_secs(30), || frozen
+            .screen()
+            .contains("waiting for agents")
+            && killed.screen().contains("waiting for agents")),
+        "the monitors did not attach:\n{}",
+        frozen.screen()
+    );
+    let pids = monitors();
+    assert_eq!(pids.len(), 2);
+    let sig = |s: &str, p: u32| {
+        assert!(
+            Command::new("kill")
+                .args([s, &p.to_string()])
+                .status()
+                .unwrap()
+                .success()
+        );
+    };
+    sig("-STOP", pids[0]);
+    sig("-KILL", pids[1]);
+    let agents: Vec<ChildGuard> = (1..=4)
+        .map(|i| ChildGuard::spawn(agent(&swarm, i), "agent"))
+        .collect();
+    let run = summary(&w.wait(LONG));
+    sig("-CONT", pids[0]);
+    drop(agents);
+    assert_eq!(run["trajectory_digest"], baseline["trajectory_digest"]);
+    let (with, without) = (
+        run["steps_per_second"].as_f64().unwrap(),
+        baseline["steps_per_second"].as_f64().unwrap(),
+    );
+    // A subscriber that could hold the swarm back would stall it outright; the margin only
+    // absorbs what other tests running in parallel do to the two runs.
+    assert!(
+        with > 0.3 * without,
+        "{with:.0} ticks/s with a frozen and a killed monitor, {without:.0} without"
+    );
+    drop((frozen, killed));
+    let clean = swarm_world::clean::inspect(&swarm, true);
+    assert!(clean.is_ok());
     assert_swarm_clean(&swarm);
 }

@@ -14,6 +14,7 @@ pub mod clean;
 pub mod cli;
 pub mod experiment;
 pub mod lockstep;
+pub mod pace;
 pub mod run;
 pub mod spawn;
 pub mod summary;

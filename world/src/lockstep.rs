@@ -14,10 +14,14 @@ use swarm_common::digest::TrajectoryDigest;
 use swarm_common::metrics::{Observation, SwarmMetrics};
 use swarm_common::sim::{id_of, model_behaviours};
 use swarm_common::wire::agent_to_world::flags;
+use swarm_common::wire::monitor::{control, world_state};
 use swarm_common::wire::world_to_agent::command;
-use swarm_common::wire::{Announcement, PoseMsg, Roster, TickMsg, Topology, service_names};
+use swarm_common::wire::{
+    Announcement, PoseMsg, Roster, StatusMsg, TickMsg, Topology, service_names,
+};
 
 use crate::UsageError;
+use crate::pace::Pace;
 use crate::spawn::Agents;
 use crate::summary::RunSummary;
 use crate::world_link::{WorldLink, ipc};
@@ -46,6 +50,9 @@ pub struct ProcessOptions {
 /// Extra time the first ticks get: connections between N publishers and N subscribers form on
 /// the first sends, which takes about a second at N = 64 (research/iceoryx2.md §2.3).
 const FIRST_TICKS_GRACE: Duration = Duration::from_secs(20);
+
+/// How often the world tells monitors how it is doing.
+const STATUS_PERIOD: Duration = Duration::from_millis(100);
 
 /// The robot's pose for the tick arrived.
 const POSE_IN: u8 = 1;
@@ -200,6 +207,8 @@ impl<'a> Lockstep<'a> {
                 );
                 said = true;
             }
+            let pace = Pace::new(self.opts.rate, 0);
+            self.publish_status(world_state::WAITING, &pace, 0.0);
             count += self.wait_signals(Duration::from_millis(20))?;
         }
         self.take_poses(0, "joined")
@@ -275,38 +284,90 @@ impl<'a> Lockstep<'a> {
     fn run(&mut self, agents: &mut Agents) -> anyhow::Result<()> {
         let start = Instant::now();
         self.started = Some(start);
-        let period = self.opts.rate.map(|hz| Duration::from_secs_f64(1.0 / hz));
-        let mut last_status = Instant::now();
+        let mut pace = Pace::new(self.opts.rate, 0);
+        let mut last_print = Instant::now();
+        let mut last_status = (Instant::now(), 0u64);
+        self.publish_status(world_state::RUNNING, &pace, 0.0);
         let result = loop {
             if self.opts.bounded && self.step >= self.cfg.steps {
                 break Ok(());
             }
-            if self.link.termination_requested() {
+            if self.link.termination_requested() || !self.obey_monitors(&mut pace) {
                 break Ok(());
             }
-            if let Some(p) = period {
-                let due = p.mul_f64(self.step as f64);
-                while let Some(wait) = due.checked_sub(start.elapsed()) {
-                    // Sleep in slices so a termination request is honoured promptly.
-                    std::thread::sleep(wait.min(Duration::from_millis(50)));
-                    if self.link.termination_requested() {
-                        break;
-                    }
+            if pace.is_paused() {
+                if last_status.0.elapsed() >= STATUS_PERIOD {
+                    self.publish_status(world_state::PAUSED, &pace, 0.0);
+                    last_status = (Instant::now(), self.step);
                 }
+                std::thread::sleep(Duration::from_millis(20));
+                continue;
+            }
+            let wait = pace.wait_for(self.step);
+            if !wait.is_zero() {
+                // Sleep in slices so a termination request or a monitor is heard promptly.
+                std::thread::sleep(wait.min(Duration::from_millis(20)));
+                continue;
             }
             match self.tick(agents) {
-                Ok(true) => {
-                    if self.opts.progress && last_status.elapsed() >= Duration::from_secs(1) {
-                        self.print_status(start.elapsed());
-                        last_status = Instant::now();
-                    }
-                }
+                Ok(true) => {}
                 Ok(false) => break Ok(()),
                 Err(e) => break Err(e),
             }
+            let since = last_status.0.elapsed();
+            if since >= STATUS_PERIOD {
+                let rate = (self.step - last_status.1) as f64 / since.as_secs_f64();
+                self.publish_status(world_state::RUNNING, &pace, rate);
+                last_status = (Instant::now(), self.step);
+            }
+            if self.opts.progress && last_print.elapsed() >= Duration::from_secs(1) {
+                self.print_status(start.elapsed().saturating_sub(pace.paused_total()));
+                last_print = Instant::now();
+            }
         };
-        self.wall = start.elapsed();
+        self.wall = start.elapsed().saturating_sub(pace.paused_total());
+        self.publish_status(world_state::FINISHED, &pace, 0.0);
         result
+    }
+
+    /// Applies the monitors' requests; false if one asked to stop the run.
+    fn obey_monitors(&mut self, pace: &mut Pace) -> bool {
+        for c in self.link.controls() {
+            if c.session != self.session {
+                continue;
+            }
+            match c.command {
+                control::PAUSE => pace.pause(),
+                control::RESUME => pace.resume(self.step),
+                control::SET_RATE => pace.set_rate(c.rate_hz, self.step),
+                control::STOP => return false,
+                _ => {}
+            }
+            let state = if pace.is_paused() {
+                world_state::PAUSED
+            } else {
+                world_state::RUNNING
+            };
+            self.publish_status(state, pace, 0.0);
+        }
+        true
+    }
+
+    fn publish_status(&self, state: u32, pace: &Pace, ticks_per_s: f64) {
+        // A monitor that attaches late needs the announcement too.
+        self.link.serve_announcement();
+        let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+        self.link.status(&StatusMsg {
+            session: self.session,
+            tick: self.step,
+            state,
+            robots: count(self.cfg.robots.len()),
+            alive: count(self.roster.len()),
+            joined: count(self.answered.iter().filter(|&&a| a & DONE_IN != 0).count()),
+            rate_hz: pace.rate_hz().unwrap_or(0.0),
+            ticks_per_s,
+            dt_s: self.cfg.dt_s,
+        });
     }
 
     /// Runs one tick; `Ok(false)` if a termination request cut it short.

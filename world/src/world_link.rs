@@ -13,7 +13,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections as _;
 use iceoryx2::prelude::*;
-use swarm_common::wire::{PoseMsg, TickMsg, Topology, service_names};
+use swarm_common::wire::{ControlMsg, PoseMsg, StatusMsg, TickMsg, Topology, service_names};
 
 /// Maps an iceoryx2 error (which is `Debug` only) to an error saying what failed.
 pub fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> anyhow::Error + '_ {
@@ -37,7 +37,39 @@ pub struct WorldLink {
     pub poses_in: Subscriber<ipc::Service, PoseMsg, ()>,
     /// The relay topology's snapshot publisher.
     pub snapshot_out: Option<Publisher<ipc::Service, [PoseMsg], ()>>,
+    status_out: Publisher<ipc::Service, StatusMsg, ()>,
+    control_in: Subscriber<ipc::Service, ControlMsg, ()>,
 }
+
+/// Every service name of one swarm.
+struct Names {
+    config: ServiceName,
+    tick: ServiceName,
+    wake: ServiceName,
+    done: ServiceName,
+    pose: ServiceName,
+    snapshot: ServiceName,
+    status: ServiceName,
+    control: ServiceName,
+}
+
+impl Names {
+    fn of(swarm: &str) -> anyhow::Result<Self> {
+        Ok(Self {
+            config: name(&service_names::config(swarm))?,
+            tick: name(&service_names::tick(swarm))?,
+            wake: name(&service_names::wake(swarm))?,
+            done: name(&service_names::done(swarm))?,
+            pose: name(&service_names::pose(swarm))?,
+            snapshot: name(&service_names::snapshot(swarm))?,
+            status: name(&service_names::status(swarm))?,
+            control: name(&service_names::control(swarm))?,
+        })
+    }
+}
+
+/// How many monitors may attach at once.
+const MONITORS: usize = 8;
 
 /// Port and node limits of every service of one swarm.
 #[derive(Clone, Copy)]
@@ -57,7 +89,7 @@ impl Limits {
         node.service_builder(service)
             .publish_subscribe::<T>()
             .max_publishers(publishers)
-            .max_subscribers(self.ports + 4)
+            .max_subscribers(self.ports + MONITORS)
             .max_nodes(self.nodes)
             .history_size(1)
             .subscriber_max_buffer_size(buffer)
@@ -101,28 +133,17 @@ impl WorldLink {
         let slack = 4 + robots / 8;
         let limits = Limits {
             ports: robots + slack,
-            nodes: robots + slack + 4,
+            nodes: robots + slack + MONITORS,
         };
-        let (config_name, tick_name) = (
-            name(&service_names::config(swarm))?,
-            name(&service_names::tick(swarm))?,
-        );
-        let (wake_name, done_name) = (
-            name(&service_names::wake(swarm))?,
-            name(&service_names::done(swarm))?,
-        );
-        let (pose_name, snapshot_name) = (
-            name(&service_names::pose(swarm))?,
-            name(&service_names::snapshot(swarm))?,
-        );
+        let names = Names::of(swarm)?;
         let config = create(swarm, "config", || {
-            limits.pubsub::<[u8]>(&node, &config_name, 1, 1).create()
+            limits.pubsub::<[u8]>(&node, &names.config, 1, 1).create()
         })?;
         let tick = create(swarm, "tick", || {
-            limits.pubsub::<TickMsg>(&node, &tick_name, 1, 2).create()
+            limits.pubsub::<TickMsg>(&node, &names.tick, 1, 2).create()
         })?;
         let wake = create(swarm, "wake", || {
-            node.service_builder(&wake_name)
+            node.service_builder(&names.wake)
                 .event()
                 .max_notifiers(2)
                 .max_listeners(limits.ports + 4)
@@ -130,7 +151,7 @@ impl WorldLink {
                 .create()
         })?;
         let done = create(swarm, "done", || {
-            node.service_builder(&done_name)
+            node.service_builder(&names.done)
                 .event()
                 .max_notifiers(limits.ports)
                 .max_listeners(2)
@@ -140,14 +161,25 @@ impl WorldLink {
         })?;
         let pose = create(swarm, "pose", || {
             limits
-                .pubsub::<PoseMsg>(&node, &pose_name, limits.ports, 4)
+                .pubsub::<PoseMsg>(&node, &names.pose, limits.ports, 4)
+                .history_size(0)
+                .create()
+        })?;
+        let status = create(swarm, "status", || {
+            limits
+                .pubsub::<StatusMsg>(&node, &names.status, 1, 2)
+                .create()
+        })?;
+        let control = create(swarm, "control", || {
+            limits
+                .pubsub::<ControlMsg>(&node, &names.control, MONITORS, 8)
                 .history_size(0)
                 .create()
         })?;
         let snapshot_out = if topology == Topology::Relay {
             let snap = create(swarm, "snapshot", || {
                 limits
-                    .pubsub::<[PoseMsg]>(&node, &snapshot_name, 1, 2)
+                    .pubsub::<[PoseMsg]>(&node, &names.snapshot, 1, 2)
                     .create()
             })?;
             let p = snap
@@ -182,6 +214,14 @@ impl WorldLink {
                 .buffer_size(4)
                 .create()
                 .map_err(ipc("cannot subscribe to poses"))?,
+            status_out: status
+                .publisher_builder()
+                .create()
+                .map_err(ipc("cannot create the status publisher"))?,
+            control_in: control
+                .subscriber_builder()
+                .create()
+                .map_err(ipc("cannot subscribe to control requests"))?,
             _node: node,
             stop,
             config_out,
@@ -210,6 +250,24 @@ impl WorldLink {
             .map_err(ipc("cannot send the tick"))?;
         self.wake.notify().map_err(ipc("cannot wake the agents"))?;
         Ok(())
+    }
+
+    /// Publishes the world's status for monitors.
+    pub fn status(&self, msg: &StatusMsg) {
+        // A monitor is a guest: failing to inform it never fails the run.
+        if let Ok(s) = self.status_out.loan_uninit() {
+            let _ = s.write_payload(*msg).send();
+        }
+        let _ = self.status_out.update_connections();
+    }
+
+    /// Control requests from monitors since the last call.
+    pub fn controls(&self) -> Vec<ControlMsg> {
+        let mut out = Vec::new();
+        while let Ok(Some(s)) = self.control_in.receive() {
+            out.push(*s);
+        }
+        out
     }
 
     /// Publishes the relay snapshot (no-op in the mesh).

@@ -60,6 +60,21 @@ pub fn snapshot(swarm: &str) -> String {
     format!("swarm/{swarm}/snapshot")
 }
 
+/// The world's status, world → monitors.
+pub fn status(swarm: &str) -> String {
+    format!("swarm/{swarm}/status")
+}
+
+/// Control requests, monitors → world.
+pub fn control(swarm: &str) -> String {
+    format!("swarm/{swarm}/control")
+}
+
+/// Node name of a monitor (several may attach).
+pub fn monitor_node(swarm: &str) -> String {
+    format!("swarm/{swarm}/monitor")
+}
+
 /// Node name of the world.
 pub fn world_node(swarm: &str) -> String {
     format!("swarm/{swarm}/world")

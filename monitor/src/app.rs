@@ -1,0 +1,548 @@
+//! The monitor's state and its key handling, as pure state changes (no terminal, no I/O), so
+//! every key can be tested on its own.
+
+use std::collections::VecDeque;
+
+use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+use swarm_common::config::Model;
+use swarm_common::state::Behaviour;
+use swarm_common::wire::monitor::world_state;
+use swarm_common::wire::{Announcement, PoseMsg, StatusMsg};
+
+/// Frames of positions kept for the trails.
+pub const TRAIL_FRAMES: usize = 120;
+
+/// What the monitor knows of the world.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WorldState {
+    /// No world has announced a run on this name.
+    NoWorld,
+    /// The world waits for its agents.
+    Waiting,
+    /// Ticking.
+    Running,
+    /// Paused.
+    Paused,
+    /// The run ended.
+    Finished,
+    /// The world's process is gone.
+    Gone,
+}
+
+impl WorldState {
+    /// Label for the header.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::NoWorld => "no world yet",
+            Self::Waiting => "waiting for agents",
+            Self::Running => "running",
+            Self::Paused => "paused",
+            Self::Finished => "finished",
+            Self::Gone => "gone",
+        }
+    }
+
+    /// From the world's status code.
+    pub fn from_code(code: u32) -> Self {
+        match code {
+            world_state::WAITING => Self::Waiting,
+            world_state::PAUSED => Self::Paused,
+            world_state::FINISHED => Self::Finished,
+            _ => Self::Running,
+        }
+    }
+
+    /// Whether a world is attached and can be controlled.
+    pub fn is_live(self) -> bool {
+        matches!(self, Self::Waiting | Self::Running | Self::Paused)
+    }
+}
+
+/// Which plot is shown.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    /// All robots relative to the swarm centre, with the `r_conv` circle (Fig. 4.3).
+    Swarm,
+    /// The others relative to the selected robot, with `r_rep` and `r_att` (Fig. 4.2).
+    Relative,
+}
+
+/// Table order.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SortKey {
+    /// Robot id.
+    Id,
+    /// Behaviour, then id.
+    State,
+    /// Nearest peer, closest first.
+    Nearest,
+    /// Behaviour switches, most first.
+    Switches,
+}
+
+impl SortKey {
+    fn next(self) -> Self {
+        match self {
+            Self::Id => Self::State,
+            Self::State => Self::Nearest,
+            Self::Nearest => Self::Switches,
+            Self::Switches => Self::Id,
+        }
+    }
+
+    /// Label for the table title.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Id => "id",
+            Self::State => "state",
+            Self::Nearest => "nearest",
+            Self::Switches => "switches",
+        }
+    }
+}
+
+/// What the monitor asks of the world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Request {
+    /// Stop ticking.
+    Pause,
+    /// Tick again.
+    Resume,
+    /// Pace to this many ticks/s (0 = as fast as possible).
+    SetRate(f64),
+    /// End the run.
+    Stop,
+}
+
+/// What a key press leads to, beyond the state change.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Action {
+    /// Nothing more.
+    None,
+    /// Leave; the swarm keeps running.
+    Quit,
+    /// Stop the swarm, then leave.
+    StopAndQuit,
+    /// Send a request to the world.
+    Send(Request),
+}
+
+/// The whole state of the monitor.
+#[derive(Clone, Debug)]
+pub struct App {
+    /// The swarm watched.
+    pub swarm: String,
+    /// The run, once announced.
+    pub announcement: Option<Announcement>,
+    /// The world's latest status.
+    pub status: Option<StatusMsg>,
+    /// What the world is doing.
+    pub state: WorldState,
+    /// Latest pose per robot (index = id − 1).
+    pub robots: Vec<Option<PoseMsg>>,
+    /// Recent frames of every robot's position, for the trails.
+    pub history: VecDeque<Vec<Option<(f64, f64)>>>,
+    /// Index of the selected robot.
+    pub selected: usize,
+    /// First table row shown.
+    pub offset: usize,
+    /// Plot shown.
+    pub view: View,
+    /// Table order.
+    pub sort: SortKey,
+    /// Help overlay shown.
+    pub help: bool,
+    /// The quit question is open.
+    pub asking_quit: bool,
+}
+
+impl App {
+    /// A monitor of `swarm` that has seen nothing yet.
+    pub fn new(swarm: &str) -> Self {
+        Self {
+            swarm: swarm.to_owned(),
+            announcement: None,
+            status: None,
+            state: WorldState::NoWorld,
+            robots: Vec::new(),
+            history: VecDeque::new(),
+            selected: 0,
+            offset: 0,
+            view: View::Swarm,
+            sort: SortKey::Id,
+            help: false,
+            asking_quit: false,
+        }
+    }
+
+    /// A new run was announced: forget the old one.
+    pub fn attach(&mut self, a: Announcement) {
+        self.robots = vec![None; a.config.robots.len()];
+        self.history.clear();
+        self.selected = self.selected.min(a.config.robots.len().saturating_sub(1));
+        self.status = None;
+        self.state = WorldState::Waiting;
+        self.announcement = Some(a);
+    }
+
+    /// Takes a pose sample.
+    pub fn ingest_pose(&mut self, p: &PoseMsg) {
+        let Some(a) = &self.announcement else { return };
+        if p.session != a.session {
+            return;
+        }
+        if let Some(slot) = (p.id as usize)
+            .checked_sub(1)
+            .and_then(|i| self.robots.get_mut(i))
+            && slot.is_none_or(|old| p.step >= old.step)
+        {
+            *slot = Some(*p);
+        }
+    }
+
+    /// Takes a status sample.
+    pub fn ingest_status(&mut self, s: &StatusMsg) {
+        if self
+            .announcement
+            .as_ref()
+            .is_some_and(|a| a.session == s.session)
+        {
+            self.state = WorldState::from_code(s.state);
+            self.status = Some(*s);
+        }
+    }
+
+    /// Records the current positions as one trail frame.
+    pub fn push_frame(&mut self) {
+        let frame: Vec<Option<(f64, f64)>> =
+            self.robots.iter().map(|r| r.map(|p| (p.x, p.y))).collect();
+        if self.history.back() != Some(&frame) {
+            self.history.push_back(frame);
+            if self.history.len() > TRAIL_FRAMES {
+                self.history.pop_front();
+            }
+        }
+    }
+
+    /// The model of the run, if one is announced.
+    pub fn model(&self) -> Option<Model> {
+        self.announcement.as_ref().map(|a| a.config.model)
+    }
+
+    /// The behaviour bands `(inner, outer)`: `r_rep`/`r_att`, or `r_d ∓ ε` for the pair model.
+    pub fn bands(&self) -> (f64, f64) {
+        match &self.announcement {
+            Some(a) if a.config.model == Model::Pair => (
+                a.config.r_desired - a.config.epsilon,
+                a.config.r_desired + a.config.epsilon,
+            ),
+            Some(a) => (a.config.r_rep, a.config.r_att),
+            None => (0.0, 0.0),
+        }
+    }
+
+    /// Row order of the table: indices into `robots`.
+    pub fn order(&self) -> Vec<usize> {
+        let mut idx: Vec<usize> = (0..self.robots.len()).collect();
+        let key = |i: &usize| self.robots[*i];
+        match self.sort {
+            SortKey::Id => {}
+            SortKey::State => idx.sort_by_key(|i| key(i).map_or(u8::MAX, |p| p.behaviour)),
+            SortKey::Nearest => idx.sort_by(|a, b| {
+                let n = |i: &usize| key(i).map_or(f64::INFINITY, |p| p.nearest);
+                n(a).total_cmp(&n(b))
+            }),
+            SortKey::Switches => {
+                idx.sort_by_key(|i| std::cmp::Reverse(key(i).map_or(0, |p| p.switches)));
+            }
+        }
+        idx
+    }
+
+    /// Handles one key.
+    pub fn handle_key(&mut self, key: KeyEvent) -> Action {
+        if self.asking_quit {
+            return match key.code {
+                KeyCode::Char('y' | 's') => Action::StopAndQuit,
+                KeyCode::Char('n' | 'l') => Action::Quit,
+                _ => {
+                    self.asking_quit = false;
+                    Action::None
+                }
+            };
+        }
+        let ctrl_c =
+            key.code == KeyCode::Char('c') && key.modifiers.contains(KeyModifiers::CONTROL);
+        match key.code {
+            _ if ctrl_c || key.code == KeyCode::Char('q') => {
+                if self.state.is_live() {
+                    self.asking_quit = true;
+                    Action::None
+                } else {
+                    Action::Quit
+                }
+            }
+            KeyCode::Char('?') | KeyCode::F(1) => {
+                self.help = !self.help;
+                Action::None
+            }
+            KeyCode::Esc => {
+                self.help = false;
+                Action::None
+            }
+            KeyCode::Char('v') => {
+                self.view = match self.view {
+                    View::Swarm => View::Relative,
+                    View::Relative => View::Swarm,
+                };
+                Action::None
+            }
+            KeyCode::Char('s') => {
+                self.sort = self.sort.next();
+                Action::None
+            }
+            KeyCode::Down | KeyCode::Char('j') => {
+                self.move_selection(1);
+                Action::None
+            }
+            KeyCode::Up | KeyCode::Char('k') => {
+                self.move_selection(-1);
+                Action::None
+            }
+            KeyCode::PageDown => {
+                self.move_selection(10);
+                Action::None
+            }
+            KeyCode::PageUp => {
+                self.move_selection(-10);
+                Action::None
+            }
+            KeyCode::Char('p' | ' ') if self.state.is_live() => Action::Send(match self.state {
+                WorldState::Paused => Request::Resume,
+                _ => Request::Pause,
+            }),
+            KeyCode::Char('+' | '=') if self.state.is_live() => match self.rate() {
+                0.0 => Action::None,
+                r if r * 2.0 > MAX_RATE => Action::Send(Request::SetRate(0.0)),
+                r => Action::Send(Request::SetRate(r * 2.0)),
+            },
+            KeyCode::Char('-' | '_') if self.state.is_live() => match self.rate() {
+                0.0 => Action::Send(Request::SetRate(REAL_TIME_HZ)),
+                r => Action::Send(Request::SetRate((r / 2.0).max(MIN_RATE))),
+            },
+            _ => Action::None,
+        }
+    }
+
+    /// The world's pace, ticks/s (0 = as fast as possible).
+    pub fn rate(&self) -> f64 {
+        self.status.map_or(0.0, |s| s.rate_hz)
+    }
+
+    fn move_selection(&mut self, by: isize) {
+        let n = self.robots.len();
+        if n == 0 {
+            return;
+        }
+        let pos = self
+            .order()
+            .iter()
+            .position(|&i| i == self.selected)
+            .unwrap_or(0);
+        let new = pos.saturating_add_signed(by).min(n - 1);
+        self.selected = self.order()[new];
+    }
+
+    /// The selected robot's row in table order.
+    pub fn selected_row(&self) -> usize {
+        self.order()
+            .iter()
+            .position(|&i| i == self.selected)
+            .unwrap_or(0)
+    }
+
+    /// BSRT percentages of a robot from its own counters, in the model's report order.
+    pub fn bsrt(&self, p: &PoseMsg) -> Vec<(Behaviour, f64)> {
+        let Some(model) = self.model() else {
+            return Vec::new();
+        };
+        let total: u64 = p.bsrt.iter().sum();
+        swarm_common::sim::model_behaviours(model)
+            .iter()
+            .map(|&b| {
+                (
+                    b,
+                    if total == 0 {
+                        0.0
+                    } else {
+                        100.0 * p.bsrt[b.index()] as f64 / total as f64
+                    },
+                )
+            })
+            .collect()
+    }
+}
+
+/// The pace `-` picks when the world runs unpaced: real time at `T = 0.01 s`.
+pub const REAL_TIME_HZ: f64 = 100.0;
+/// Slowest pace.
+pub const MIN_RATE: f64 = 0.25;
+/// Above this `+` makes the world run unpaced.
+pub const MAX_RATE: f64 = 50_000.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use swarm_common::preset;
+    use swarm_common::wire::Topology;
+
+    fn key(c: char) -> KeyEvent {
+        KeyEvent::from(KeyCode::Char(c))
+    }
+
+    fn attached(robots: usize) -> App {
+        let mut cfg = preset::by_name("flock-2d").unwrap();
+        cfg.set_robot_count(robots).unwrap();
+        let mut app = App::new("t");
+        app.attach(Announcement {
+            session: 1,
+            world_pid: 1,
+            topology: Topology::Mesh,
+            bounded: false,
+            config: cfg,
+        });
+        app.ingest_status(&StatusMsg {
+            session: 1,
+            state: world_state::RUNNING,
+            ..StatusMsg::default()
+        });
+        app
+    }
+
+    #[test]
+    fn q_asks_before_leaving_a_live_swarm_and_y_stops_it() {
+        let mut app = attached(4);
+        assert_eq!(app.handle_key(key('q')), Action::None);
+        assert!(app.asking_quit);
+        assert_eq!(app.handle_key(key('y')), Action::StopAndQuit);
+        let mut app = attached(4);
+        app.handle_key(key('q'));
+        assert_eq!(app.handle_key(key('n')), Action::Quit);
+        let mut app = attached(4);
+        app.handle_key(key('q'));
+        assert_eq!(app.handle_key(KeyEvent::from(KeyCode::Esc)), Action::None);
+        assert!(!app.asking_quit);
+    }
+
+    #[test]
+    fn q_leaves_at_once_without_a_live_world() {
+        let mut app = App::new("t");
+        assert_eq!(app.handle_key(key('q')), Action::Quit);
+    }
+
+    #[test]
+    fn p_pauses_a_running_swarm_and_resumes_a_paused_one() {
+        let mut app = attached(4);
+        assert_eq!(app.handle_key(key('p')), Action::Send(Request::Pause));
+        app.ingest_status(&StatusMsg {
+            session: 1,
+            state: world_state::PAUSED,
+            ..StatusMsg::default()
+        });
+        assert_eq!(app.state, WorldState::Paused);
+        assert_eq!(app.handle_key(key('p')), Action::Send(Request::Resume));
+    }
+
+    #[test]
+    fn plus_and_minus_double_and_halve_the_pace() {
+        let mut app = attached(4);
+        assert_eq!(
+            app.handle_key(key('+')),
+            Action::None,
+            "unpaced is already the fastest"
+        );
+        assert_eq!(
+            app.handle_key(key('-')),
+            Action::Send(Request::SetRate(REAL_TIME_HZ))
+        );
+        app.ingest_status(&StatusMsg {
+            session: 1,
+            state: world_state::RUNNING,
+            rate_hz: 100.0,
+            ..StatusMsg::default()
+        });
+        assert_eq!(
+            app.handle_key(key('+')),
+            Action::Send(Request::SetRate(200.0))
+        );
+        assert_eq!(
+            app.handle_key(key('-')),
+            Action::Send(Request::SetRate(50.0))
+        );
+    }
+
+    #[test]
+    fn arrows_move_the_selection_within_bounds_and_v_toggles_the_view() {
+        let mut app = attached(3);
+        app.handle_key(KeyEvent::from(KeyCode::Up));
+        assert_eq!(app.selected, 0);
+        for _ in 0..5 {
+            app.handle_key(KeyEvent::from(KeyCode::Down));
+        }
+        assert_eq!(app.selected, 2);
+        app.handle_key(key('v'));
+        assert_eq!(app.view, View::Relative);
+        app.handle_key(key('v'));
+        assert_eq!(app.view, View::Swarm);
+    }
+
+    #[test]
+    fn samples_of_another_session_are_ignored() {
+        let mut app = attached(2);
+        app.ingest_pose(&PoseMsg {
+            session: 2,
+            id: 1,
+            step: 5,
+            ..PoseMsg::default()
+        });
+        assert!(app.robots[0].is_none());
+        app.ingest_pose(&PoseMsg {
+            session: 1,
+            id: 1,
+            step: 5,
+            ..PoseMsg::default()
+        });
+        app.ingest_pose(&PoseMsg {
+            session: 1,
+            id: 1,
+            step: 4,
+            ..PoseMsg::default()
+        });
+        assert_eq!(app.robots[0].unwrap().step, 5);
+        app.ingest_pose(&PoseMsg {
+            session: 1,
+            id: 9,
+            step: 5,
+            ..PoseMsg::default()
+        });
+    }
+
+    #[test]
+    fn sorting_by_switches_puts_the_chattering_robot_first() {
+        let mut app = attached(3);
+        for (id, sw) in [(1, 2), (2, 9), (3, 5)] {
+            app.ingest_pose(&PoseMsg {
+                session: 1,
+                id,
+                step: 1,
+                switches: sw,
+                ..PoseMsg::default()
+            });
+        }
+        app.handle_key(key('s'));
+        app.handle_key(key('s'));
+        app.handle_key(key('s'));
+        assert_eq!(app.sort, SortKey::Switches);
+        assert_eq!(app.order(), vec![1, 2, 0]);
+    }
+}

@@ -1,0 +1,130 @@
+//! `swarm-monitor`: a terminal view of a running swarm — the world's state, every robot's
+//! behaviour, pose and live BSRT, the separations and a plot — that attaches and detaches at any
+//! time. It is *passive*: it reads the swarm's samples without ever making the swarm wait, and
+//! its only writes are the pause, pace and stop requests a user makes.
+//!
+//! ```no_run
+//! # fn main() -> anyhow::Result<()> {
+//! let outcome = swarm_monitor::run(&swarm_monitor::MonitorArgs { swarm: "demo".into(), fps: 20 })?;
+//! # let _ = outcome;
+//! # Ok(())
+//! # }
+//! ```
+
+pub mod app;
+pub mod source;
+pub mod testing;
+pub mod ui;
+
+use std::time::{Duration, Instant};
+
+use clap::Parser;
+use ratatui::crossterm::event::{self, Event, KeyEventKind};
+
+use app::{Action, App, Request};
+use source::Source;
+
+/// Exit code when the user left the swarm running (0 when it was stopped or there was none).
+pub const EXIT_LEFT_RUNNING: u8 = 10;
+
+/// `swarm-monitor`: watch a swarm.
+#[derive(Debug, Clone, Parser)]
+#[command(name = "swarm-monitor", version, about, long_about = None, after_help =
+    "Keys: q quit, arrows select, v view, s sort, p pause, +/- pace, ? help.\n\
+     Exit codes: 0 quit (the swarm was stopped, or there was none), 10 quit leaving the swarm running, \
+     1 runtime failure, 2 bad usage.")]
+pub struct MonitorArgs {
+    /// The swarm to watch.
+    #[arg(long, value_name = "NAME", default_value = "swarm", env = "SWARM_NAME")]
+    pub swarm: String,
+    /// Frames per second at most.
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=60))]
+    pub fps: u32,
+}
+
+/// How the user left.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// Quit; the swarm (if any) was asked to stop.
+    Stopped,
+    /// Quit leaving the swarm running.
+    LeftRunning,
+}
+
+/// Runs the monitor in the terminal until the user quits.
+pub fn run(args: &MonitorArgs) -> anyhow::Result<Outcome> {
+    let mut source = Source::new(&args.swarm)?;
+    let mut app = App::new(&args.swarm);
+    let frame = Duration::from_secs_f64(1.0 / f64::from(args.fps));
+    // ratatui::init restores the terminal on panic too.
+    let mut terminal = ratatui::init();
+    let result = (|| -> anyhow::Result<Outcome> {
+        loop {
+            let started = Instant::now();
+            source.poll(&mut app);
+            app.push_frame();
+            terminal.draw(|f| ui::draw(f, &app))?;
+            // Keys are read until the frame is due: the frame rate is bounded, input is not.
+            while let Some(wait) = frame.checked_sub(started.elapsed()) {
+                if !event::poll(wait)? {
+                    break;
+                }
+                match event::read()? {
+                    Event::Key(k) if k.kind != KeyEventKind::Release => match app.handle_key(k) {
+                        Action::None => {}
+                        Action::Quit => {
+                            return Ok(if app.state.is_live() {
+                                Outcome::LeftRunning
+                            } else {
+                                Outcome::Stopped
+                            });
+                        }
+                        Action::StopAndQuit => {
+                            source.send(Request::Stop);
+                            return Ok(Outcome::Stopped);
+                        }
+                        Action::Send(r) => source.send(r),
+                    },
+                    // A resize is drawn by the next frame.
+                    _ => {}
+                }
+            }
+        }
+    })();
+    ratatui::restore();
+    result
+}
+
+/// The whole `swarm-monitor` program.
+pub fn main_entry() -> std::process::ExitCode {
+    let args = match MonitorArgs::try_parse() {
+        Ok(a) => a,
+        Err(e) if e.use_stderr() => {
+            let text = e.to_string();
+            let first = text
+                .lines()
+                .next()
+                .unwrap_or("bad usage")
+                .trim_start_matches("error: ");
+            eprintln!("swarm-monitor: {first}");
+            return std::process::ExitCode::from(2);
+        }
+        Err(e) => {
+            let _ = e.print();
+            return std::process::ExitCode::SUCCESS;
+        }
+    };
+    if let Err(e) = swarm_common::wire::service_names::validate(&args.swarm) {
+        eprintln!("swarm-monitor: {e}");
+        return std::process::ExitCode::from(2);
+    }
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Fatal);
+    match run(&args) {
+        Ok(Outcome::Stopped) => std::process::ExitCode::SUCCESS,
+        Ok(Outcome::LeftRunning) => std::process::ExitCode::from(EXIT_LEFT_RUNNING),
+        Err(e) => {
+            eprintln!("swarm-monitor: {e:#}");
+            std::process::ExitCode::from(1)
+        }
+    }
+}

@@ -1,0 +1,212 @@
+//! Drawing: one function from the [`App`] state to a frame, built from the widgets in `ui/`.
+
+mod header;
+mod plot;
+mod separations;
+mod table;
+
+use ratatui::Frame;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Clear, Paragraph, Wrap};
+use swarm_common::state::Behaviour;
+
+use crate::app::App;
+
+pub use header::header;
+pub use plot::plot;
+pub use separations::separations;
+pub use table::robot_table;
+
+/// The colour of a behaviour, everywhere.
+pub fn behaviour_color(b: Behaviour) -> Color {
+    match b {
+        Behaviour::Repulsion => Color::Red,
+        Behaviour::Attraction => Color::Blue,
+        Behaviour::Free => Color::Green,
+        Behaviour::Convergence => Color::Yellow,
+    }
+}
+
+/// Draws the whole screen.
+pub fn draw(frame: &mut Frame, app: &App) {
+    let area = frame.area();
+    let n = app.robots.len();
+    let sep_height = if n <= 16 {
+        u16::try_from(n).unwrap_or(16) + 3
+    } else {
+        9
+    };
+    let [top, middle, bottom, keys] = Layout::vertical([
+        Constraint::Length(3),
+        Constraint::Min(6),
+        Constraint::Length(sep_height.max(5)),
+        Constraint::Length(1),
+    ])
+    .areas(area);
+    frame.render_widget(header(app), top);
+    let [left, right] =
+        Layout::horizontal([Constraint::Percentage(64), Constraint::Percentage(36)]).areas(middle);
+    robot_table(frame, app, left);
+    frame.render_widget(plot(app), right);
+    frame.render_widget(separations(app), bottom);
+    frame.render_widget(key_line(), keys);
+    if app.help {
+        help(frame, area);
+    }
+    if app.asking_quit {
+        quit_question(frame, area);
+    }
+}
+
+fn key_line() -> Paragraph<'static> {
+    let k = |s: &'static str| Span::styled(s, Style::default().add_modifier(Modifier::BOLD));
+    Paragraph::new(Line::from(vec![
+        k("q"),
+        " quit  ".into(),
+        k("↑↓"),
+        " select  ".into(),
+        k("v"),
+        " view  ".into(),
+        k("s"),
+        " sort  ".into(),
+        k("p"),
+        " pause  ".into(),
+        k("+/-"),
+        " pace  ".into(),
+        k("?"),
+        " help".into(),
+    ]))
+}
+
+fn centered(area: Rect, width: u16, height: u16) -> Rect {
+    let w = width.min(area.width);
+    let h = height.min(area.height);
+    Rect {
+        x: area.x + (area.width - w) / 2,
+        y: area.y + (area.height - h) / 2,
+        width: w,
+        height: h,
+    }
+}
+
+fn help(frame: &mut Frame, area: Rect) {
+    let text = vec![
+        Line::from("q         quit (asks whether to stop the swarm)"),
+        Line::from("↑ ↓ PgUp PgDn   select a robot"),
+        Line::from(
+            "v         plot: swarm centre (Fig. 4.3) / relative to the selected robot (Fig. 4.2)",
+        ),
+        Line::from("s         sort the table: id, state, nearest peer, switches"),
+        Line::from("p space   pause / resume the swarm"),
+        Line::from("+ -       double / halve the pace (- from unpaced: real time)"),
+        Line::from("? Esc     this help"),
+        Line::from(""),
+        Line::from("colours: repulsion red, attraction blue, free green, convergence yellow"),
+        Line::from("separations: red < r_rep, green between, blue >= r_att"),
+    ];
+    let r = centered(area, 86, 13);
+    frame.render_widget(Clear, r);
+    frame.render_widget(
+        Paragraph::new(text)
+            .wrap(Wrap { trim: false })
+            .block(Block::bordered().title(" help ")),
+        r,
+    );
+}
+
+fn quit_question(frame: &mut Frame, area: Rect) {
+    let r = centered(area, 58, 4);
+    frame.render_widget(Clear, r);
+    let text = vec![
+        Line::from("Stop the swarm too?"),
+        Line::from("y: stop it and quit   n: leave it running   Esc: stay"),
+    ];
+    frame.render_widget(
+        Paragraph::new(text).block(Block::bordered().title(" quit ")),
+        r,
+    );
+}
+
+#[cfg(test)]
+mod tests {
+    use ratatui::Terminal;
+    use ratatui::backend::TestBackend;
+    use ratatui::style::Color;
+
+    use super::*;
+    use crate::testing::synthetic;
+
+    fn screen(app: &App, w: u16, h: u16) -> (String, ratatui::buffer::Buffer) {
+        let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+        t.draw(|f| draw(f, app)).unwrap();
+        let buf = t.backend().buffer().clone();
+        let text = (0..h)
+            .map(|y| {
+                (0..w)
+                    .map(|x| buf[(x, y)].symbol().to_owned())
+                    .collect::<String>()
+                    + "\n"
+            })
+            .collect();
+        (text, buf)
+    }
+
+    #[test]
+    fn four_robots_show_states_bsrt_the_matrix_and_the_plot() {
+        let app = synthetic(4);
+        let (text, buf) = screen(&app, 160, 40);
+        assert!(text.contains("synthetic [running]"), "{text}");
+        assert!(text.contains("tick 121"), "{text}");
+        for needle in [
+            "repulsion",
+            "attraction",
+            "free",
+            "100/0/0",
+            "0/100/0",
+            "0/0/100",
+            "relative to the swarm centre",
+        ] {
+            assert!(text.contains(needle), "missing {needle}:\n{text}");
+        }
+        // The matrix colours a pair in the free band green.
+        let row = text
+            .lines()
+            .position(|l| l.contains("   1      ·"))
+            .expect("matrix row of robot 1");
+        let y = u16::try_from(row).unwrap();
+        let x = (0..160u16)
+            .find(|&x| buf[(x, y)].fg == Color::Green)
+            .expect("a green cell");
+        assert!(x > 5);
+    }
+
+    #[test]
+    fn many_robots_show_the_distribution_and_worst_pairs_instead_of_a_matrix() {
+        let app = synthetic(64);
+        let (text, _) = screen(&app, 160, 40);
+        assert!(text.contains("2016 pairs"), "{text}");
+        assert!(
+            text.contains("closest:") && text.contains("farthest:"),
+            "{text}"
+        );
+    }
+
+    #[test]
+    fn a_tiny_terminal_does_not_panic() {
+        let app = synthetic(16);
+        for (w, h) in [(1, 1), (20, 5), (80, 10)] {
+            screen(&app, w, h);
+        }
+    }
+
+    #[test]
+    fn the_relative_view_draws_the_band_circles_around_the_selected_robot() {
+        let mut app = synthetic(4);
+        app.view = crate::app::View::Relative;
+        app.selected = 2;
+        let (text, _) = screen(&app, 160, 40);
+        assert!(text.contains("relative to robot 3"), "{text}");
+    }
+}

@@ -1,0 +1,111 @@
+//! The plot: robots relative to the swarm centre with `r_conv` (Fig. 4.3), or relative to the
+//! selected robot with the band circles (Fig. 4.2), with short trails, on a braille canvas.
+
+use ratatui::style::Color;
+use ratatui::symbols::Marker;
+use ratatui::widgets::Block;
+use ratatui::widgets::canvas::{Canvas, Circle, Points};
+
+use super::behaviour_color;
+use crate::app::{App, View};
+
+/// The plot widget.
+pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas::Context<'_>)> {
+    let (inner, outer) = app.bands();
+    let r_conv = app.announcement.as_ref().map_or(0.0, |a| a.config.r_conv());
+    let selected = app.selected;
+    // Every trail frame, made relative to the frame's centre (swarm view) or to the selected
+    // robot's position in that frame (relative view).
+    let mut trails: Vec<(f64, f64)> = Vec::new();
+    let mut extent: f64 = 1.0;
+    for frame in &app.history {
+        let origin = match app.view {
+            View::Swarm => centre(frame),
+            View::Relative => frame.get(selected).copied().flatten(),
+        };
+        let Some((ox, oy)) = origin else { continue };
+        for (i, p) in frame.iter().enumerate() {
+            if let Some((x, y)) = p
+                && !(app.view == View::Relative && i == selected)
+            {
+                trails.push((x - ox, y - oy));
+            }
+        }
+    }
+    let current: Vec<(usize, f64, f64)> = {
+        let latest: Vec<Option<(f64, f64)>> =
+            app.robots.iter().map(|r| r.map(|p| (p.x, p.y))).collect();
+        let origin = match app.view {
+            View::Swarm => centre(&latest),
+            View::Relative => latest.get(selected).copied().flatten(),
+        };
+        origin.map_or_else(Vec::new, |(ox, oy)| {
+            latest
+                .iter()
+                .enumerate()
+                .filter_map(|(i, p)| p.map(|(x, y)| (i, x - ox, y - oy)))
+                .collect()
+        })
+    };
+    for (x, y) in trails
+        .iter()
+        .copied()
+        .chain(current.iter().map(|&(_, x, y)| (x, y)))
+    {
+        extent = extent.max(x.abs()).max(y.abs());
+    }
+    let circles: Vec<(f64, Color)> = match app.view {
+        View::Swarm => vec![(r_conv, Color::Yellow)],
+        View::Relative => vec![(inner, Color::Red), (outer, Color::Blue)],
+    };
+    for (r, _) in &circles {
+        extent = extent.max(*r);
+    }
+    let extent = extent * 1.1;
+    let behaviours: Vec<(f64, f64, Color)> = current
+        .iter()
+        .filter_map(|&(i, x, y)| app.robots[i].map(|p| (x, y, behaviour_color(p.behaviour()))))
+        .collect();
+    let title = match app.view {
+        View::Swarm => format!(" relative to the swarm centre, r_conv = {r_conv:.2} m "),
+        View::Relative => format!(" relative to robot {}, r_rep / r_att ", selected + 1),
+    };
+    Canvas::default()
+        .block(Block::bordered().title(title))
+        .marker(Marker::Braille)
+        .x_bounds([-extent, extent])
+        .y_bounds([-extent, extent])
+        .paint(move |ctx| {
+            for &(r, color) in &circles {
+                ctx.draw(&Circle {
+                    x: 0.0,
+                    y: 0.0,
+                    radius: r,
+                    color,
+                });
+            }
+            ctx.draw(&Points {
+                coords: &trails,
+                color: Color::DarkGray,
+            });
+            ctx.layer();
+            for &(x, y, color) in &behaviours {
+                ctx.draw(&Points {
+                    coords: &[(x, y)],
+                    color,
+                });
+            }
+        })
+}
+
+fn centre(frame: &[Option<(f64, f64)>]) -> Option<(f64, f64)> {
+    let seen: Vec<(f64, f64)> = frame.iter().flatten().copied().collect();
+    if seen.is_empty() {
+        return None;
+    }
+    let n = seen.len() as f64;
+    Some((
+        seen.iter().map(|p| p.0).sum::<f64>() / n,
+        seen.iter().map(|p| p.1).sum::<f64>() / n,
+    ))
+}

@@ -1,0 +1,112 @@
+//! Wall-clock pacing of the ticks, and the pause and pace a monitor can change at run time.
+
+use std::time::{Duration, Instant};
+
+/// When the next tick is due.
+#[derive(Clone, Debug)]
+pub struct Pace {
+    rate_hz: Option<f64>,
+    /// The pace is counted from here, so sleep overshoot does not add up; reset on any change.
+    origin: (Instant, u64),
+    paused_since: Option<Instant>,
+    paused_total: Duration,
+}
+
+/// The fastest pace a monitor can set; above it the swarm runs unpaced.
+pub const MAX_RATE_HZ: f64 = 100_000.0;
+
+impl Pace {
+    /// Ticks at `rate_hz` per second (`None`: as fast as possible), from tick `step` on.
+    pub fn new(rate_hz: Option<f64>, step: u64) -> Self {
+        Self {
+            rate_hz,
+            origin: (Instant::now(), step),
+            paused_since: None,
+            paused_total: Duration::ZERO,
+        }
+    }
+
+    /// The pace, ticks per second (`None`: unpaced).
+    pub fn rate_hz(&self) -> Option<f64> {
+        self.rate_hz
+    }
+
+    /// Whether a monitor paused the run.
+    pub fn is_paused(&self) -> bool {
+        self.paused_since.is_some()
+    }
+
+    /// Time spent paused so far.
+    pub fn paused_total(&self) -> Duration {
+        self.paused_total + self.paused_since.map_or(Duration::ZERO, |t| t.elapsed())
+    }
+
+    /// Changes the pace from tick `step` on; a rate that is not finite and positive, or above
+    /// [`MAX_RATE_HZ`], means unpaced.
+    pub fn set_rate(&mut self, rate_hz: f64, step: u64) {
+        self.rate_hz =
+            (rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= MAX_RATE_HZ).then_some(rate_hz);
+        self.origin = (Instant::now(), step);
+    }
+
+    /// Pauses (idempotent).
+    pub fn pause(&mut self) {
+        self.paused_since.get_or_insert_with(Instant::now);
+    }
+
+    /// Resumes at tick `step` (idempotent).
+    pub fn resume(&mut self, step: u64) {
+        if let Some(t) = self.paused_since.take() {
+            self.paused_total += t.elapsed();
+            self.origin = (Instant::now(), step);
+        }
+    }
+
+    /// How long until tick `step` is due (zero if it is, or if unpaced).
+    pub fn wait_for(&self, step: u64) -> Duration {
+        let Some(hz) = self.rate_hz else {
+            return Duration::ZERO;
+        };
+        let due = Duration::from_secs_f64(step.saturating_sub(self.origin.1) as f64 / hz);
+        due.saturating_sub(self.origin.0.elapsed())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unpaced_never_waits_and_a_rate_spaces_ticks() {
+        let p = Pace::new(None, 0);
+        assert_eq!(p.wait_for(1_000), Duration::ZERO);
+        let p = Pace::new(Some(10.0), 0);
+        let w = p.wait_for(5);
+        assert!(
+            w > Duration::from_millis(400) && w <= Duration::from_millis(500),
+            "{w:?}"
+        );
+    }
+
+    #[test]
+    fn changing_the_rate_restarts_the_count_from_that_tick() {
+        let mut p = Pace::new(Some(1.0), 0);
+        p.set_rate(1000.0, 50);
+        assert!(p.wait_for(51) <= Duration::from_millis(1));
+        p.set_rate(f64::NAN, 51);
+        assert_eq!(p.rate_hz(), None);
+        p.set_rate(1e9, 51);
+        assert_eq!(p.rate_hz(), None);
+    }
+
+    #[test]
+    fn pause_and_resume_account_the_paused_time() {
+        let mut p = Pace::new(Some(100.0), 0);
+        p.pause();
+        p.pause();
+        assert!(p.is_paused());
+        p.resume(10);
+        assert!(!p.is_paused());
+        assert!(p.wait_for(10) <= Duration::from_millis(1));
+    }
+}
