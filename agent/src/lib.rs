@@ -30,6 +30,17 @@ use swarm_common::wire::world_to_agent::command;
 use swarm_common::wire::{PoseMsg, service_names};
 
 pub use link::AgentError;
+
+/// A fault an agent can be told to commit, for fault-injection tests (the `rogue_agent`
+/// fixture); a real agent runs with none.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Fault {
+    /// Publish a non-finite pose for this step (the pose sent during the tick before it)
+    /// instead of the real one.
+    NanAt(u64),
+    /// Publish the pose for this step labelled with a wrong step.
+    WrongStepAt(u64),
+}
 use link::Link;
 use peers::PeerTable;
 
@@ -55,6 +66,11 @@ pub struct AgentArgs {
 
 /// Runs the robot until the world stops the run.
 pub fn run(args: &AgentArgs) -> Result<(), AgentError> {
+    run_with_fault(args, None)
+}
+
+/// [`run`], committing `fault` on the way.
+pub fn run_with_fault(args: &AgentArgs, fault: Option<Fault>) -> Result<(), AgentError> {
     service_names::validate(&args.swarm).map_err(|e| AgentError::Usage(e.to_string()))?;
     let wait = std::env::var("SWARM_AGENT_WAIT_S")
         .ok()
@@ -62,7 +78,9 @@ pub fn run(args: &AgentArgs) -> Result<(), AgentError> {
         .filter(|v| v.is_finite() && *v >= 0.0)
         .unwrap_or(DEFAULT_WAIT_S);
     let link = Link::join(&args.swarm, args.id, Duration::from_secs_f64(wait))?;
-    Robot::new(link)?.run()
+    let mut robot = Robot::new(link)?;
+    robot.fault = fault;
+    robot.run()
 }
 
 /// The robot's own state between ticks.
@@ -76,6 +94,7 @@ struct Robot {
     metrics: RobotMetrics,
     peers: PeerTable,
     pid: u32,
+    fault: Option<Fault>,
 }
 
 impl Robot {
@@ -105,6 +124,7 @@ impl Robot {
             peers: PeerTable::new(&link.announcement),
             metrics: RobotMetrics::default(),
             pid: std::process::id(),
+            fault: None,
             state,
             step: 0,
             id,
@@ -141,26 +161,43 @@ impl Robot {
 
     fn run(mut self) -> Result<(), AgentError> {
         // The join: the pose at step 0 (peers and monitor see it) and a `done` the world counts.
-        self.link.publish(&self.pose_msg(0, None))?;
+        self.link.publish(&self.pose_msg(flags::JOIN, None))?;
+        // Whether this robot has been in a tick's roster: a newcomer waits for its admission,
+        // a member that drops out of the roster was evicted.
+        let mut member = false;
         let mut last_heard = Instant::now();
         let mut fault_reported = false;
         loop {
             if self.link.termination_requested() {
                 return Ok(());
             }
+            if let Some(admit) = self.link.admission()? {
+                self.resume(&admit)?;
+            }
             if let Some(tick) = self.link.latest_tick()? {
                 last_heard = Instant::now();
                 if tick.command == command::STOP {
                     return Ok(());
                 }
-                if tick.tick > self.step {
+                if !tick.roster.contains(self.id) && !member {
+                    // Not admitted yet: keep waiting (a restart asks to rejoin with its JOIN).
+                } else if !tick.roster.contains(self.id) {
+                    return Err(AgentError::Evicted(format!(
+                        "robot {} is no longer in swarm '{}' (evicted by tick {}); exiting",
+                        self.id,
+                        self.link.swarm(),
+                        tick.tick
+                    )));
+                }
+                member |= tick.roster.contains(self.id);
+                if member && tick.tick > self.step {
                     return Err(AgentError::Protocol(format!(
                         "robot {} is at step {} but the world is at tick {}: it missed ticks",
                         self.id, self.step, tick.tick
                     )));
                 }
                 // An older tick is a repeated wake-up for one already answered.
-                if tick.tick == self.step {
+                if member && tick.tick == self.step {
                     self.answer(&tick, &mut fault_reported)?;
                 }
                 // The next tick cannot come before the world has this answer: wait for it.
@@ -180,12 +217,29 @@ impl Robot {
         }
     }
 
+    /// Takes up the robot where the world last saw it, and confirms with that pose.
+    fn resume(&mut self, admit: &swarm_common::wire::AdmitMsg) -> Result<(), AgentError> {
+        let r = admit.resume;
+        self.state = r.state();
+        self.step = admit.tick;
+        self.metrics = RobotMetrics::resume(r.bsrt, r.switches, r.behaviour());
+        let cfg = &self.link.announcement.config;
+        self.rng = Mt19937::per_robot_rejoined(cfg.seed, self.id, admit.tick);
+        eprintln!(
+            "swarm-agent {}: admitted at tick {}, resuming at ({:.3}, {:.3})",
+            self.id, admit.tick, r.x, r.y
+        );
+        self.link
+            .publish(&self.pose_msg(flags::ADMITTED, r.separation()))
+    }
+
     /// Steps from the tick's step to the next and publishes the pose, or reports why not.
     fn answer(
         &mut self,
         tick: &swarm_common::wire::TickMsg,
         fault_reported: &mut bool,
     ) -> Result<(), AgentError> {
+        self.peers.at_step(self.step);
         self.link.drain_peers(&mut self.peers)?;
         match self.peers.positions(&tick.roster, self.id, self.step) {
             Ok(positions) => {
@@ -201,7 +255,13 @@ impl Robot {
                 self.state = out.next;
                 self.step += 1;
                 let f = if out.sampled { flags::SAMPLED } else { 0 };
-                self.link.publish(&self.pose_msg(f, out.separation))?;
+                let mut msg = self.pose_msg(f, out.separation);
+                match self.fault {
+                    Some(Fault::NanAt(s)) if s == self.step => msg.x = f64::NAN,
+                    Some(Fault::WrongStepAt(s)) if s == self.step => msg.step += 7,
+                    _ => {}
+                }
+                self.link.publish(&msg)?;
             }
             Err(reason) => {
                 // Never step on a pose that is not for this step: tell the world instead.

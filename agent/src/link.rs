@@ -12,7 +12,7 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use swarm_common::wire::{Announcement, PoseMsg, TickMsg, Topology, service_names};
+use swarm_common::wire::{AdmitMsg, Announcement, PoseMsg, TickMsg, Topology, service_names};
 
 use crate::peers::PeerTable;
 
@@ -31,6 +31,9 @@ pub enum AgentError {
     /// The lockstep broke.
     #[error("{0}")]
     Protocol(String),
+    /// The world took this robot out of the roster (it hung, or sent implausible data).
+    #[error("{0}")]
+    Evicted(String),
     /// iceoryx2 refused an operation.
     #[error("{0}")]
     Ipc(String),
@@ -70,6 +73,7 @@ pub struct Link {
     done: Notifier<ipc::Service>,
     pose_out: Publisher<ipc::Service, PoseMsg, ()>,
     peers_in: PeersIn,
+    admit: Subscriber<ipc::Service, AdmitMsg, ()>,
 }
 
 /// Where peers' poses come from: the seam between the topologies.
@@ -134,6 +138,14 @@ impl Link {
             .default_event_id(EventId::new(usize::try_from(id).expect("id fits usize")))
             .create()
             .map_err(ipc("cannot create the done notifier"))?;
+        let admit = node
+            .service_builder(&service_name(&service_names::admit(swarm))?)
+            .publish_subscribe::<AdmitMsg>()
+            .open()
+            .map_err(ipc("cannot open the admit service"))?
+            .subscriber_builder()
+            .create()
+            .map_err(ipc("cannot subscribe to admissions"))?;
         let pose = node
             .service_builder(&service_name(&service_names::pose(swarm))?)
             .publish_subscribe::<PoseMsg>()
@@ -171,7 +183,13 @@ impl Link {
             done,
             pose_out,
             peers_in,
+            admit,
         })
+    }
+
+    /// The swarm's name.
+    pub fn swarm(&self) -> &str {
+        &self.swarm
     }
 
     /// Whether SIGINT or SIGTERM arrived.
@@ -190,12 +208,29 @@ impl Link {
         Ok(latest)
     }
 
-    /// Blocks until the world wakes the agents or `timeout` passes.
+    /// An admission of this robot, if the world sent one.
+    pub fn admission(&self) -> Result<Option<AdmitMsg>, AgentError> {
+        let mut found = None;
+        while let Some(s) = self
+            .admit
+            .receive()
+            .map_err(ipc("cannot receive admissions"))?
+        {
+            if s.session == self.announcement.session && s.id == self.id {
+                found = Some(*s);
+            }
+        }
+        Ok(found)
+    }
+
+    /// Blocks until the world wakes the agents or `timeout` passes. A signal that interrupts
+    /// the wait (SIGCONT after a SIGSTOP, say) is a spurious wake-up, not a failure.
     pub fn wait_for_wake(&self, timeout: Duration) -> Result<(), AgentError> {
-        self.wake
-            .timed_wait(|_| {}, timeout)
-            .map_err(ipc("cannot wait for ticks"))?;
-        Ok(())
+        match self.wake.timed_wait(|_| {}, timeout) {
+            Ok(_) => Ok(()),
+            Err(e) if format!("{e:?}").contains("Interrupt") => Ok(()),
+            Err(e) => Err(AgentError::Ipc(format!("cannot wait for ticks: {e:?}"))),
+        }
     }
 
     /// Moves every peer pose that arrived into `table`.

@@ -8,6 +8,8 @@ use swarm_common::wire::{Announcement, PoseMsg, Roster};
 /// publish its pose for `k + 1` before a slow agent has read the one for `k`.
 pub struct PeerTable {
     session: u64,
+    /// Steps that can be true right now: the agent's own and the next.
+    window: (u64, u64),
     latest: Vec<[PoseMsg; 2]>,
     positions: Vec<(f64, f64)>,
 }
@@ -29,14 +31,23 @@ impl PeerTable {
         }
         Self {
             session: a.session,
+            window: (0, 1),
             latest,
             positions: Vec::with_capacity(a.config.robots.len()),
         }
     }
 
-    /// Takes one received pose; others' sessions, unknown ids and older steps are ignored.
+    /// Sets the agent's own step: only poses for it and the next are taken from now on. A pose
+    /// labelled with any other step cannot come from an honest peer, and taking it would push
+    /// out the one this step needs.
+    pub fn at_step(&mut self, step: u64) {
+        self.window = (step, step + 1);
+    }
+
+    /// Takes one received pose; others' sessions, unknown ids and steps outside the window are
+    /// ignored.
     pub fn offer(&mut self, msg: &PoseMsg) {
-        if msg.session != self.session {
+        if msg.session != self.session || msg.step < self.window.0 || msg.step > self.window.1 {
             return;
         }
         let Some(slots) = usize::try_from(msg.id)
@@ -158,14 +169,35 @@ mod tests {
             ..PoseMsg::default()
         });
         assert!(t.positions(&Roster::full(4), 1, 0).is_ok());
+        // Two steps ahead is outside the window at step 0: ignored, so step 0 stays usable.
         t.offer(&PoseMsg {
             session: 9,
             id: 2,
             step: 2,
             ..PoseMsg::default()
         });
-        let err = t.positions(&Roster::full(4), 1, 0).unwrap_err();
-        assert!(err.contains("latest is for step 2"), "{err}");
+        assert!(t.positions(&Roster::full(4), 1, 0).is_ok());
+    }
+
+    #[test]
+    fn a_pose_labelled_with_a_far_step_cannot_push_out_the_real_one() {
+        let mut t = table();
+        t.at_step(5);
+        for id in 2..=4 {
+            t.offer(&PoseMsg {
+                session: 9,
+                id,
+                step: 5,
+                ..PoseMsg::default()
+            });
+        }
+        t.offer(&PoseMsg {
+            session: 9,
+            id: 2,
+            step: 11,
+            ..PoseMsg::default()
+        });
+        assert!(t.positions(&Roster::full(4), 1, 5).is_ok());
     }
 
     #[test]

@@ -103,6 +103,18 @@ impl RobotMetrics {
         }
     }
 
+    /// Counters that continue from an earlier life of the robot (a rejoin): its BSRT counts,
+    /// switches and the behaviour it was in.
+    pub fn resume(counts: [u64; 4], switches: u64, behaviour: Behaviour) -> Self {
+        Self {
+            counts,
+            switches,
+            stored: behaviour,
+            last_decision: Some(behaviour),
+            ..Self::default()
+        }
+    }
+
     /// BSRT counts per behaviour, indexed by [`Behaviour::index`].
     pub fn counts(&self) -> [u64; 4] {
         self.counts
@@ -183,6 +195,17 @@ impl SwarmMetrics {
     /// Adds step `k`; `obs` holds every robot in id order.
     pub fn observe(&mut self, k: u64, obs: &[Observation]) {
         debug_assert_eq!(obs.len(), self.robots.len());
+        self.observe_with(k, |i| obs.get(i).copied());
+    }
+
+    /// Adds step `k` of a swarm some of whose robots were absent (evicted, not yet rejoined):
+    /// `obs[i]` is `None` for those; their counters stand still.
+    pub fn observe_partial(&mut self, k: u64, obs: &[Option<Observation>]) {
+        debug_assert_eq!(obs.len(), self.robots.len());
+        self.observe_with(k, |i| obs.get(i).copied().flatten());
+    }
+
+    fn observe_with(&mut self, k: u64, obs: impl Fn(usize) -> Option<Observation>) {
         // C.1's "post-delay" window belongs to the LAST robot's first free action, for every
         // robot (ORACLE.md §2); it opens at the step after that decision.
         let window = self
@@ -190,15 +213,19 @@ impl SwarmMetrics {
             .last()
             .and_then(|r| r.first_free)
             .is_some_and(|d| d < k);
-        let m = obs.len() as f64;
-        let (mut sx, mut sy) = (0.0, 0.0);
-        for o in obs {
+        let (mut sx, mut sy, mut m) = (0.0, 0.0, 0.0);
+        for o in (0..self.robots.len()).filter_map(&obs) {
             sx += o.pose.x;
             sy += o.pose.y;
+            m += 1.0;
+        }
+        if m == 0.0 {
+            return;
         }
         let center = (sx / m, sy / m);
         let mut radius = 0.0f64;
-        for (r, o) in self.robots.iter_mut().zip(obs) {
+        for (i, r) in self.robots.iter_mut().enumerate() {
+            let Some(o) = obs(i) else { continue };
             r.record(k, o.separation, o.behaviour, window);
             let d = norm(o.pose.x - center.0, o.pose.y - center.1);
             r.max_center_distance = r.max_center_distance.max(d);
@@ -234,7 +261,8 @@ impl SwarmMetrics {
     /// model has, in the order they are reported.
     pub fn robot_summary(&self, i: usize, names: &[Behaviour], interacting: bool) -> RobotSummary {
         let r = &self.robots[i];
-        let total = self.steps.max(1) as f64;
+        // The robot's own steps: fewer than the run's if it was evicted for a while.
+        let total = r.counts.iter().sum::<u64>().max(1) as f64;
         let mut counts = BsrtCounts::default();
         let mut percent = BsrtPercent::default();
         for &b in names {

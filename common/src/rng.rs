@@ -90,6 +90,26 @@ impl Mt19937 {
         Self::from_key(&[lo, hi, robot_id, 0x5357_524d])
     }
 
+    /// The stream of a robot that rejoined the run at `tick`: it cannot continue its old
+    /// stream (that state died with its process), so it takes one derived from the rejoin.
+    pub fn per_robot_rejoined(seed: u64, robot_id: u32, tick: u64) -> Self {
+        let w = |v: u64, hi: bool| {
+            if hi {
+                (v >> 32) as u32
+            } else {
+                (v & 0xffff_ffff) as u32
+            }
+        };
+        Self::from_key(&[
+            w(seed, false),
+            w(seed, true),
+            robot_id,
+            0x5257_4a4e,
+            w(tick, false),
+            w(tick, true),
+        ])
+    }
+
     fn twist(&mut self) {
         for i in 0..N {
             let y = (self.state[i] & UPPER_MASK) | (self.state[(i + 1) % N] & LOWER_MASK);

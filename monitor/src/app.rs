@@ -7,7 +7,7 @@ use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use swarm_common::config::Model;
 use swarm_common::state::Behaviour;
 use swarm_common::wire::monitor::world_state;
-use swarm_common::wire::{Announcement, PoseMsg, StatusMsg};
+use swarm_common::wire::{Announcement, PoseMsg, Roster, StatusMsg, TickMsg};
 
 /// Frames of positions kept for the trails.
 pub const TRAIL_FRAMES: usize = 120;
@@ -154,6 +154,25 @@ pub struct App {
     pub help: bool,
     /// The quit question is open.
     pub asking_quit: bool,
+    /// Who took part in the latest tick.
+    pub roster: Option<Roster>,
+    /// Per robot: the tick it dropped out of the roster (evicted), while it is out.
+    pub out_since: Vec<Option<u64>>,
+    /// Per robot: the tick it came back, once it rejoined.
+    pub rejoined_at: Vec<Option<u64>>,
+}
+
+/// A robot's liveness as the monitor sees it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Liveness {
+    /// In the roster, answering.
+    Alive,
+    /// In the roster again since this tick.
+    Rejoined(u64),
+    /// Out of the roster (died, hung or quarantined) since this tick.
+    OutSince(u64),
+    /// Not heard from yet.
+    Unknown,
 }
 
 impl App {
@@ -172,12 +191,56 @@ impl App {
             sort: SortKey::Id,
             help: false,
             asking_quit: false,
+            roster: None,
+            out_since: Vec::new(),
+            rejoined_at: Vec::new(),
+        }
+    }
+
+    /// Takes a tick: who is in the roster.
+    pub fn ingest_tick(&mut self, t: &TickMsg) {
+        if self
+            .announcement
+            .as_ref()
+            .is_none_or(|a| a.session != t.session)
+        {
+            return;
+        }
+        for i in 0..self.robots.len() {
+            let id = u32::try_from(i + 1).unwrap_or(u32::MAX);
+            let (was, is) = (
+                self.roster.is_none_or(|r| r.contains(id)),
+                t.roster.contains(id),
+            );
+            if was && !is {
+                self.out_since[i] = Some(t.tick);
+            } else if !was && is {
+                self.out_since[i] = None;
+                self.rejoined_at[i] = Some(t.tick);
+            }
+        }
+        self.roster = Some(t.roster);
+    }
+
+    /// A robot's liveness.
+    pub fn liveness(&self, i: usize) -> Liveness {
+        match (
+            self.out_since.get(i).copied().flatten(),
+            self.rejoined_at.get(i).copied().flatten(),
+        ) {
+            (Some(t), _) => Liveness::OutSince(t),
+            (None, Some(t)) => Liveness::Rejoined(t),
+            (None, None) if self.robots.get(i).is_some_and(Option::is_some) => Liveness::Alive,
+            _ => Liveness::Unknown,
         }
     }
 
     /// A new run was announced: forget the old one.
     pub fn attach(&mut self, a: Announcement) {
         self.robots = vec![None; a.config.robots.len()];
+        self.out_since = vec![None; a.config.robots.len()];
+        self.rejoined_at = vec![None; a.config.robots.len()];
+        self.roster = None;
         self.history.clear();
         self.selected = self.selected.min(a.config.robots.len().saturating_sub(1));
         self.status = None;
@@ -525,6 +588,34 @@ mod tests {
             step: 5,
             ..PoseMsg::default()
         });
+    }
+
+    #[test]
+    fn a_robot_that_leaves_the_roster_and_comes_back_is_shown_so() {
+        let mut app = attached(3);
+        app.ingest_pose(&PoseMsg {
+            session: 1,
+            id: 2,
+            step: 1,
+            ..PoseMsg::default()
+        });
+        assert_eq!(app.liveness(1), Liveness::Alive);
+        let mut r = Roster::full(3);
+        r.remove(2);
+        app.ingest_tick(&TickMsg {
+            session: 1,
+            tick: 40,
+            roster: r,
+            ..TickMsg::default()
+        });
+        assert_eq!(app.liveness(1), Liveness::OutSince(40));
+        app.ingest_tick(&TickMsg {
+            session: 1,
+            tick: 90,
+            roster: Roster::full(3),
+            ..TickMsg::default()
+        });
+        assert_eq!(app.liveness(1), Liveness::Rejoined(90));
     }
 
     #[test]

@@ -11,7 +11,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use swarm_common::wire::monitor::control;
-use swarm_common::wire::{Announcement, ControlMsg, PoseMsg, StatusMsg, service_names};
+use swarm_common::wire::{Announcement, ControlMsg, PoseMsg, StatusMsg, TickMsg, service_names};
 
 use crate::app::{App, Request, WorldState};
 
@@ -25,6 +25,7 @@ struct Ports {
     config: Subscriber<ipc::Service, [u8], ()>,
     status: Subscriber<ipc::Service, StatusMsg, ()>,
     poses: Subscriber<ipc::Service, PoseMsg, ()>,
+    ticks: Subscriber<ipc::Service, TickMsg, ()>,
     control: Publisher<ipc::Service, ControlMsg, ()>,
 }
 
@@ -88,6 +89,14 @@ impl Source {
             .subscriber_builder()
             .create()
             .ok()?;
+        let ticks = node
+            .service_builder(&svc(service_names::tick(&self.swarm))?)
+            .publish_subscribe::<TickMsg>()
+            .open()
+            .ok()?
+            .subscriber_builder()
+            .create()
+            .ok()?;
         let control = node
             .service_builder(&svc(service_names::control(&self.swarm))?)
             .publish_subscribe::<ControlMsg>()
@@ -102,6 +111,7 @@ impl Source {
             config,
             status,
             poses,
+            ticks,
             control,
         })
     }
@@ -133,6 +143,9 @@ impl Source {
         }
         while let Ok(Some(s)) = ports.poses.receive() {
             app.ingest_pose(&s);
+        }
+        while let Ok(Some(t)) = ports.ticks.receive() {
+            app.ingest_tick(&t);
         }
         let gone = !process_alive(ports.world_pid);
         if gone || app.state == WorldState::Finished {

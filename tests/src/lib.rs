@@ -38,6 +38,9 @@ pub fn bin(name: &str) -> PathBuf {
             "swarm-agent",
             "-p",
             "swarm-monitor",
+            "-p",
+            "swarm-tests",
+            "--bins",
         ]);
         if bin_dir().ends_with("release") {
             cmd.arg("--release");
@@ -313,5 +316,17 @@ impl Drop for Tmux {
             .args(["-L", &self.socket, "kill-server"])
             .stderr(Stdio::null())
             .status();
+    }
+}
+
+/// Waits for agents to exit on their own after their world ended (they stop at its last tick),
+/// killing any that do not within 5 s.
+pub fn finish(agents: Vec<ChildGuard>) {
+    for a in agents {
+        if a.child.is_some() {
+            let _ = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                a.wait(Duration::from_secs(5))
+            }));
+        }
     }
 }

@@ -9,7 +9,7 @@ use std::process::Command;
 use std::time::Duration;
 
 use swarm_tests::{
-    ChildGuard, Tmux, agent, assert_swarm_clean, cpu_time, in_process_digest, processes_of,
+    ChildGuard, Tmux, agent, assert_swarm_clean, cpu_time, finish, in_process_digest, processes_of,
     summary, unique_swarm, wait_until, world,
 };
 
@@ -534,4 +534,236 @@ fn a_frozen_or_killed_monitor_changes_neither_the_trajectory_nor_the_pace() {
     let clean = swarm_world::clean::inspect(&swarm, true);
     assert!(clean.is_ok());
     assert_swarm_clean(&swarm);
+}
+
+/// A world with `robots` script-started agents, paced so faults land mid-run.
+fn fault_run(swarm: &str, robots: u32, steps: &str) -> (ChildGuard, Vec<ChildGuard>) {
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            swarm,
+            "--robots",
+            &robots.to_string(),
+            "--steps",
+            steps,
+            "--rate",
+            "200",
+            "--json",
+        ]),
+        "world",
+    );
+    let agents = (1..=robots)
+        .map(|i| ChildGuard::spawn(agent(swarm, i), &format!("agent {i}")))
+        .collect();
+    (w, agents)
+}
+
+fn events_of<'a>(s: &'a serde_json::Value, kind: &str) -> Vec<&'a serde_json::Value> {
+    s["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] == kind)
+        .collect()
+}
+
+/// Waits until the world is past tick `tick`.
+fn wait_for_tick(swarm: &str, tick: u64) {
+    let mut watch = swarm_world::watch::StatusWatch::new(swarm).unwrap();
+    assert!(
+        wait_until(Duration::from_secs(60), || watch.tick() > tick),
+        "the world never reached tick {tick}"
+    );
+}
+
+#[test]
+fn a_killed_agent_is_evicted_and_the_swarm_goes_on_without_it() {
+    let swarm = unique_swarm("kill");
+    let (w, mut agents) = fault_run(&swarm, 5, "800");
+    wait_for_tick(&swarm, 100);
+    agents[2] = {
+        let mut a = std::mem::replace(
+            &mut agents[2],
+            ChildGuard::spawn(Command::new("true"), "placeholder"),
+        );
+        assert!(a.is_running(), "agent 3 was alive before the kill");
+        a.signal("KILL");
+        a
+    };
+    let s = summary(&w.wait(LONG));
+    assert_eq!(s["steps"], 800, "the swarm went on to the end");
+    let died = events_of(&s, "died");
+    assert_eq!(died.len(), 1, "{s}");
+    assert_eq!(died[0]["id"], 3);
+    assert!(
+        died[0]["detail"]
+            .as_str()
+            .unwrap()
+            .contains("liveness polled"),
+        "{}",
+        died[0]
+    );
+    assert_eq!(events_of(&s, "evicted")[0]["id"], 3);
+    let tick = died[0]["tick"].as_u64().unwrap();
+    // Robot 3 stopped counting at its eviction; the survivors counted every step.
+    let counted = |i: usize| -> u64 {
+        ["repulsion", "attraction", "free"]
+            .iter()
+            .map(|k| s["per_robot"][i]["bsrt_counts"][k].as_u64().unwrap())
+            .sum()
+    };
+    assert_eq!(counted(0), 800);
+    assert!(
+        counted(2) <= tick && counted(2) > 90,
+        "robot 3 counted {} steps, died at {tick}",
+        counted(2)
+    );
+    finish(agents);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn a_hung_agent_is_evicted_and_exits_when_it_wakes() {
+    let swarm = unique_swarm("hang");
+    let (w, mut agents) = fault_run(&swarm, 4, "600");
+    wait_for_tick(&swarm, 100);
+    agents[1].signal("STOP");
+    let mut watch = swarm_world::watch::StatusWatch::new(&swarm).unwrap();
+    assert!(
+        wait_until(Duration::from_secs(30), || watch
+            .latest()
+            .is_some_and(|st| st.alive == 3)),
+        "robot 2 was not evicted"
+    );
+    agents[1].signal("CONT");
+    let hung = agents.remove(1).wait(Duration::from_secs(10));
+    let err = String::from_utf8_lossy(&hung.stderr);
+    assert_eq!(hung.status.code(), Some(1), "{err}");
+    assert!(err.contains("no longer in swarm"), "{err}");
+    let s = summary(&w.wait(LONG));
+    assert_eq!(s["steps"], 600);
+    assert_eq!(events_of(&s, "hung")[0]["id"], 2);
+    drop(watch);
+    finish(agents);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn restarted_agents_rejoin_with_their_counters_even_in_a_storm() {
+    let swarm = unique_swarm("rejoin");
+    let (w, mut agents) = fault_run(&swarm, 4, "1500");
+    let mut watch = swarm_world::watch::StatusWatch::new(&swarm).unwrap();
+    for round in 0..3u64 {
+        let at = watch.tick() + 60;
+        wait_for_tick(&swarm, at);
+        for a in &agents {
+            a.signal("KILL");
+        }
+        // A status from before the deaths were noticed must not count as the comeback.
+        assert!(
+            wait_until(Duration::from_secs(30), || watch
+                .latest()
+                .is_some_and(|s| s.alive == 0)),
+            "round {round}: the deaths were not noticed"
+        );
+        agents = (1..=4)
+            .map(|i| ChildGuard::spawn(agent(&swarm, i), &format!("agent {i} round {round}")))
+            .collect();
+        assert!(
+            wait_until(Duration::from_secs(30), || watch
+                .latest()
+                .is_some_and(|s| s.alive == 4 && s.tick > at + 5)),
+            "round {round}: not everyone came back"
+        );
+    }
+    let s = summary(&w.wait(LONG));
+    assert_eq!(s["steps"], 1500);
+    assert_eq!(events_of(&s, "rejoined").len(), 12, "{}", s["events"]);
+    assert_eq!(events_of(&s, "died").len(), 12);
+    // Counters resumed: every robot counted nearly every step across its three restarts.
+    for r in s["per_robot"].as_array().unwrap() {
+        let c: u64 = ["repulsion", "attraction", "free"]
+            .iter()
+            .map(|k| r["bsrt_counts"][k].as_u64().unwrap())
+            .sum();
+        assert!(c > 1000, "robot {} counted only {c} of 1500 steps", r["id"]);
+    }
+    drop(watch);
+    finish(agents);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn agents_exit_within_a_second_of_a_world_crash_and_a_new_world_starts_cleanly() {
+    let swarm = unique_swarm("crash");
+    let (w, agents) = fault_run(&swarm, 3, "100000");
+    wait_for_tick(&swarm, 50);
+    w.signal("KILL");
+    let started = std::time::Instant::now();
+    for a in agents {
+        let out = a.wait(Duration::from_secs(5));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains("is gone"), "{err}");
+    }
+    let took = started.elapsed();
+    assert!(
+        took < Duration::from_millis(1500),
+        "agents took {took:?} to notice"
+    );
+    drop(w);
+    let again = spawned_run(&swarm, &["--steps", "200"]);
+    assert_eq!(again["steps"], 200);
+    assert_eq!(
+        again["trajectory_digest"],
+        in_process_digest(&["--steps", "200"]).as_str()
+    );
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn rogue_data_is_quarantined_and_never_used() {
+    for kind in ["nan", "wrong-step"] {
+        let swarm = unique_swarm("rogue");
+        let w = ChildGuard::spawn(
+            world(&[
+                "run",
+                "--backend",
+                "processes",
+                "--swarm",
+                &swarm,
+                "--robots",
+                "4",
+                "--steps",
+                "300",
+                "--json",
+            ]),
+            "world",
+        );
+        let mut agents: Vec<ChildGuard> = (1..=3)
+            .map(|i| ChildGuard::spawn(agent(&swarm, i), "agent"))
+            .collect();
+        let mut rogue = Command::new(swarm_tests::bin("rogue_agent"));
+        rogue.args(["--swarm", &swarm, "--id", "4", kind, "120"]);
+        agents.push(ChildGuard::spawn(rogue, "rogue agent"));
+        let s = summary(&w.wait(LONG));
+        assert_eq!(s["steps"], 300, "{kind}: the honest robots went on");
+        let q = events_of(&s, "quarantined");
+        assert_eq!(q.len(), 1, "{kind}: {}", s["events"]);
+        assert_eq!(q[0]["id"], 4);
+        // Its pose for step 120 is sent in tick 119, where the world refuses it.
+        assert_eq!(q[0]["tick"], 119, "{kind}");
+        for r in &s["per_robot"].as_array().unwrap()[..3] {
+            assert!(
+                r["r_min"].as_f64().unwrap().is_finite(),
+                "{kind}: a NaN reached robot {}",
+                r["id"]
+            );
+        }
+        finish(agents);
+        assert_swarm_clean(&swarm);
+    }
 }

@@ -18,6 +18,7 @@ pub mod pace;
 pub mod run;
 pub mod spawn;
 pub mod summary;
+pub mod watch;
 pub mod world_link;
 
 use std::process::ExitCode;

@@ -20,10 +20,13 @@ use swarm_common::wire::{
     Announcement, PoseMsg, Roster, StatusMsg, TickMsg, Topology, service_names,
 };
 
+mod admission;
+mod faults;
+
 use crate::UsageError;
 use crate::pace::Pace;
 use crate::spawn::Agents;
-use crate::summary::RunSummary;
+use crate::summary::{Event, RunSummary};
 use crate::world_link::{WorldLink, ipc};
 
 /// How a multi-process run is set up.
@@ -114,6 +117,11 @@ pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunS
     let result = run.join(&mut agents).and_then(|()| run.run(&mut agents));
     run.stop();
     agents.reap(Duration::from_secs(2));
+    for c in run.cleanups.drain(..) {
+        let _ = c.join();
+    }
+    // Whatever a killed agent left is removed now, not by the next user of the host.
+    let _ = crate::clean::inspect(&opts.swarm, true);
     result?;
     Ok(run.summary())
 }
@@ -130,6 +138,14 @@ struct Lockstep<'a> {
     next: Vec<Option<PoseMsg>>,
     /// Per robot id, which of [`POSE_IN`] and [`DONE_IN`] arrived this tick.
     answered: Vec<u8>,
+    /// Per robot id, the agent's process id (from its poses).
+    pids: Vec<u32>,
+    /// What happened to robots, in order.
+    events: Vec<Event>,
+    /// Background removals of dead agents' resources, joined before the world exits.
+    cleanups: Vec<std::thread::JoinHandle<()>>,
+    /// Per robot id, a pending join request: (tick seen, when, pid).
+    requests: Vec<Option<(u64, Instant, u32)>>,
     metrics: SwarmMetrics,
     digest: TrajectoryDigest,
     step: u64,
@@ -162,6 +178,10 @@ impl<'a> Lockstep<'a> {
             current,
             next: vec![None; n + 1],
             answered: vec![0; n + 1],
+            pids: vec![0; n + 1],
+            events: Vec::new(),
+            requests: vec![None; n + 1],
+            cleanups: Vec::new(),
             metrics: SwarmMetrics::new(n, cfg.r_conv()),
             digest,
             step: 0,
@@ -211,7 +231,19 @@ impl<'a> Lockstep<'a> {
             self.publish_status(world_state::WAITING, &pace, 0.0);
             count += self.wait_signals(Duration::from_millis(20))?;
         }
-        self.take_poses(0, "joined")
+        self.take_poses(0, "joined")?;
+        for id in 1..=n {
+            let pid = self.next[id].map_or(0, |p| p.pid);
+            self.pids[id] = pid;
+            self.current[id].pid = pid;
+            self.events.push(Event {
+                tick: 0,
+                id: id_of(id - 1),
+                kind: "joined".into(),
+                detail: format!("process {pid}"),
+            });
+        }
+        Ok(())
     }
 
     /// Blocks until agents signal `done` or `timeout` passes; returns how many roster robots
@@ -220,8 +252,11 @@ impl<'a> Lockstep<'a> {
         let (answered, roster) = (&mut self.answered, &self.roster);
         let mut fresh = 0;
         let waited = self.link.wait_done(timeout, |id| {
+            // Everyone is marked (an admission waits for a newcomer's signal); only the roster
+            // counts toward the tick.
+            let new = mark(answered, id, DONE_IN);
             if roster.contains(id) {
-                fresh += usize::from(mark(answered, id, DONE_IN));
+                fresh += usize::from(new);
             }
         });
         if let Err(e) = waited {
@@ -244,7 +279,14 @@ impl<'a> Lockstep<'a> {
             .receive()
             .map_err(ipc("cannot receive poses"))?
         {
-            if s.session != self.session || s.step != step || !self.roster.contains(s.id) {
+            if s.session != self.session {
+                continue;
+            }
+            if !self.roster.contains(s.id) {
+                self.note_request(&s);
+                continue;
+            }
+            if s.step != step {
                 continue;
             }
             if s.flags & flags::PEER_FAULT != 0 {
@@ -253,15 +295,28 @@ impl<'a> Lockstep<'a> {
                     s.id
                 );
             }
-            if !s.is_finite() {
-                bail!("robot {} published a non-finite pose for step {step}", s.id);
+            if let Some(reason) = faults::implausible(&s, &self.current[s.id as usize]) {
+                self.evict(self.step, s.id, "quarantined", reason);
+                continue;
             }
             self.next[s.id as usize] = Some(*s);
             mark(&mut self.answered, s.id, POSE_IN);
         }
-        let missing = self.unanswered();
-        if !missing.is_empty() {
-            bail!("robots {missing} {what} without a pose for step {step}");
+        let silent: Vec<u32> = self
+            .roster
+            .ids()
+            .filter(|&id| self.answered[id as usize] != ANSWERED)
+            .collect();
+        for id in silent {
+            if step == 0 {
+                bail!("robot {id} {what} without a pose for step 0");
+            }
+            self.evict(
+                self.step,
+                id,
+                "quarantined",
+                format!("{what} without a pose for step {step}"),
+            );
         }
         Ok(())
     }
@@ -285,6 +340,10 @@ impl<'a> Lockstep<'a> {
         let start = Instant::now();
         self.started = Some(start);
         let mut pace = Pace::new(self.opts.rate, 0);
+        // Checking every robot costs a few microseconds each; keep it under 1% of a core.
+        let idle_period =
+            faults::LIVENESS_POLL.max(Duration::from_micros(20 * self.cfg.robots.len() as u64));
+        let mut idle_check = Instant::now();
         let mut last_print = Instant::now();
         let mut last_status = (Instant::now(), 0u64);
         self.publish_status(world_state::RUNNING, &pace, 0.0);
@@ -295,18 +354,34 @@ impl<'a> Lockstep<'a> {
             if self.link.termination_requested() || !self.obey_monitors(&mut pace) {
                 break Ok(());
             }
+            if idle_check.elapsed() >= idle_period {
+                // Between ticks too: a robot killed while the swarm sleeps is found now, not at
+                // the next tick.
+                idle_check = Instant::now();
+                self.evict_dead(self.step, idle_check, false);
+            }
+            if self.roster.is_empty() {
+                // Every robot is gone: no tick until one comes back.
+                self.wait_for_rejoins()?;
+                if last_status.0.elapsed() >= STATUS_PERIOD {
+                    self.publish_status(world_state::RUNNING, &pace, 0.0);
+                    last_status = (Instant::now(), self.step);
+                }
+                continue;
+            }
             if pace.is_paused() {
                 if last_status.0.elapsed() >= STATUS_PERIOD {
                     self.publish_status(world_state::PAUSED, &pace, 0.0);
                     last_status = (Instant::now(), self.step);
                 }
-                std::thread::sleep(Duration::from_millis(20));
+                std::thread::sleep(idle_period);
                 continue;
             }
             let wait = pace.wait_for(self.step);
             if !wait.is_zero() {
-                // Sleep in slices so a termination request or a monitor is heard promptly.
-                std::thread::sleep(wait.min(Duration::from_millis(20)));
+                // Sleep in slices so a termination request, a monitor or a death is heard
+                // promptly.
+                std::thread::sleep(wait.min(idle_period));
                 continue;
             }
             match self.tick(agents) {
@@ -373,6 +448,7 @@ impl<'a> Lockstep<'a> {
     /// Runs one tick; `Ok(false)` if a termination request cut it short.
     fn tick(&mut self, agents: &mut Agents) -> anyhow::Result<bool> {
         let k = self.step;
+        self.admit_pending(k)?;
         let msg = TickMsg {
             session: self.session,
             tick: k,
@@ -388,26 +464,26 @@ impl<'a> Lockstep<'a> {
         } else {
             self.opts.tick_deadline
         };
-        let deadline = Instant::now() + budget;
-        let wanted = self.roster.len();
+        let tick_start = Instant::now();
+        let deadline = tick_start + budget;
         let mut signalled = 0;
-        while signalled < wanted {
+        let mut last_check = tick_start;
+        while signalled < self.roster.len() {
             if self.link.termination_requested() {
                 return Ok(false);
             }
             let now = Instant::now();
             if now >= deadline {
-                if let Some((id, status)) = agents.exited() {
-                    bail!("agent {id} exited ({status}) during tick {k}");
-                }
-                bail!(
-                    "robots {} did not answer tick {k} within {} ms",
-                    self.unanswered(),
-                    budget.as_millis()
-                );
+                self.evict_late(k, tick_start, budget);
+                break;
             }
-            signalled += self.wait_signals((deadline - now).min(Duration::from_millis(50)))?;
+            signalled += self.wait_signals((deadline - now).min(faults::LIVENESS_POLL))?;
+            if last_check.elapsed() >= faults::LIVENESS_POLL {
+                last_check = Instant::now();
+                self.evict_dead(k, tick_start, true);
+            }
         }
+        let _ = agents;
         self.take_poses(k + 1, &format!("answered tick {k}"))?;
         self.record(k);
         Ok(true)
@@ -417,20 +493,26 @@ impl<'a> Lockstep<'a> {
         let n = self.cfg.robots.len();
         let mut obs = Vec::with_capacity(n);
         for id in 1..=n {
-            let prev = self.current[id];
-            let next = self.next[id].expect("every roster robot answered");
-            obs.push(Observation {
-                pose: prev.state().pose,
-                separation: next.separation(),
-                behaviour: next.behaviour(),
-            });
-            self.current[id] = next;
+            // Robots out of the roster (evicted, not yet back) neither moved nor decided.
+            obs.push(
+                self.next[id]
+                    .filter(|_| self.roster.contains(id_of(id - 1)))
+                    .map(|next| {
+                        let prev = self.current[id];
+                        self.current[id] = next;
+                        Observation {
+                            pose: prev.state().pose,
+                            separation: next.separation(),
+                            behaviour: next.behaviour(),
+                        }
+                    }),
+            );
         }
-        self.metrics.observe(k, &obs);
+        self.metrics.observe_partial(k, &obs);
         self.step = k + 1;
-        for id in 1..=n {
-            let p = &self.current[id];
-            self.digest.add(self.step, id_of(id - 1), p.x, p.y, p.theta);
+        for id in self.roster.ids() {
+            let p = &self.current[id as usize];
+            self.digest.add(self.step, id, p.x, p.y, p.theta);
         }
         if self.link.snapshot_out.is_some() {
             let _ = self.link.snapshot(&self.current[1..]);
@@ -473,13 +555,15 @@ impl<'a> Lockstep<'a> {
     }
 
     fn summary(&self) -> RunSummary {
-        RunSummary::from_metrics(
+        let mut s = RunSummary::from_metrics(
             self.cfg,
             self.step,
             self.digest,
             &self.metrics,
             "processes",
             self.wall.as_secs_f64(),
-        )
+        );
+        s.events.clone_from(&self.events);
+        s
     }
 }

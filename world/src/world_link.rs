@@ -13,7 +13,9 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections as _;
 use iceoryx2::prelude::*;
-use swarm_common::wire::{ControlMsg, PoseMsg, StatusMsg, TickMsg, Topology, service_names};
+use swarm_common::wire::{
+    AdmitMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg, Topology, service_names,
+};
 
 /// Maps an iceoryx2 error (which is `Debug` only) to an error saying what failed.
 pub fn ipc<E: std::fmt::Debug>(what: &str) -> impl FnOnce(E) -> anyhow::Error + '_ {
@@ -38,6 +40,7 @@ pub struct WorldLink {
     /// The relay topology's snapshot publisher.
     pub snapshot_out: Option<Publisher<ipc::Service, [PoseMsg], ()>>,
     status_out: Publisher<ipc::Service, StatusMsg, ()>,
+    admit_out: Publisher<ipc::Service, AdmitMsg, ()>,
     control_in: Subscriber<ipc::Service, ControlMsg, ()>,
 }
 
@@ -51,6 +54,7 @@ struct Names {
     snapshot: ServiceName,
     status: ServiceName,
     control: ServiceName,
+    admit: ServiceName,
 }
 
 impl Names {
@@ -64,6 +68,7 @@ impl Names {
             snapshot: name(&service_names::snapshot(swarm))?,
             status: name(&service_names::status(swarm))?,
             control: name(&service_names::control(swarm))?,
+            admit: name(&service_names::admit(swarm))?,
         })
     }
 }
@@ -120,6 +125,8 @@ fn create<S, E: std::fmt::Debug>(
 
 impl WorldLink {
     /// Creates the world's node and every service of `swarm`, and announces the run.
+    // One service after another, each with its limits in view; split, they would scatter.
+    #[allow(clippy::too_many_lines)]
     pub fn create(
         swarm: &str,
         robots: usize,
@@ -176,6 +183,12 @@ impl WorldLink {
                 .history_size(0)
                 .create()
         })?;
+        let admit = create(swarm, "admit", || {
+            limits
+                .pubsub::<AdmitMsg>(&node, &names.admit, 1, 4)
+                .history_size(0)
+                .create()
+        })?;
         let snapshot_out = if topology == Topology::Relay {
             let snap = create(swarm, "snapshot", || {
                 limits
@@ -222,6 +235,10 @@ impl WorldLink {
                 .subscriber_builder()
                 .create()
                 .map_err(ipc("cannot subscribe to control requests"))?,
+            admit_out: admit
+                .publisher_builder()
+                .create()
+                .map_err(ipc("cannot create the admit publisher"))?,
             _node: node,
             stop,
             config_out,
@@ -248,6 +265,20 @@ impl WorldLink {
             .write_payload(*msg)
             .send()
             .map_err(ipc("cannot send the tick"))?;
+        self.wake.notify().map_err(ipc("cannot wake the agents"))?;
+        Ok(())
+    }
+
+    /// Tells a restarted agent it is admitted, and where it resumes.
+    pub fn admit(&self, msg: &AdmitMsg) -> anyhow::Result<()> {
+        self.admit_out
+            .loan_uninit()
+            .map_err(ipc("cannot loan an admission"))?
+            .write_payload(*msg)
+            .send()
+            .map_err(ipc("cannot send the admission"))?;
+        // The newcomer sleeps in its wait for ticks; wake everyone (the others find no new
+        // tick and go back to sleep).
         self.wake.notify().map_err(ipc("cannot wake the agents"))?;
         Ok(())
     }
@@ -285,10 +316,14 @@ impl WorldLink {
     /// Blocks until an agent signals or `timeout` passes (returns may be spurious), calling
     /// `on` with the id of every robot that signalled.
     pub fn wait_done(&self, timeout: Duration, mut on: impl FnMut(u32)) -> anyhow::Result<()> {
-        self.done
+        match self
+            .done
             .timed_wait(|a| on(u32::try_from(a.id.as_value()).unwrap_or(0)), timeout)
-            .map_err(ipc("cannot wait for agents"))?;
-        Ok(())
+        {
+            // A signal interrupting the wait is a spurious wake-up; a stop request is a flag.
+            Err(e) if format!("{e:?}").contains("Interrupt") => Ok(()),
+            r => r.map(|_| ()).map_err(ipc("cannot wait for agents")),
+        }
     }
 }
 

@@ -14,6 +14,11 @@ pub mod flags {
     /// The agent could not step: a peer's pose was missing or for the wrong step.
     /// The pose is the unchanged previous one and must not be used.
     pub const PEER_FAULT: u8 = 4;
+    /// A join request: the agent's first pose (step 0 before the run, or a restart asking to
+    /// be admitted again).
+    pub const JOIN: u8 = 8;
+    /// The agent's answer to an admission: its resume pose for the admission tick.
+    pub const ADMITTED: u8 = 16;
 }
 
 /// One robot's pose at one step, with what it decided and its own counters.

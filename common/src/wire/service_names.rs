@@ -60,6 +60,11 @@ pub fn snapshot(swarm: &str) -> String {
     format!("swarm/{swarm}/snapshot")
 }
 
+/// Admissions of restarted agents, world → agents.
+pub fn admit(swarm: &str) -> String {
+    format!("swarm/{swarm}/admit")
+}
+
 /// The world's status, world → monitors.
 pub fn status(swarm: &str) -> String {
     format!("swarm/{swarm}/status")

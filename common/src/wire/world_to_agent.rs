@@ -202,3 +202,21 @@ mod tests {
         assert_eq!(Announcement::from_bytes(&a.to_bytes()).unwrap(), a);
     }
 }
+
+/// World → a restarted agent: it is admitted at `tick` and resumes from `resume`, the last pose
+/// the world recorded for it (with its BSRT counters).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+pub struct AdmitMsg {
+    /// The world's session.
+    pub session: u64,
+    /// The tick the robot takes part in first.
+    pub tick: u64,
+    /// The robot.
+    pub id: u32,
+    /// Padding, zero.
+    pub reserved: u32,
+    /// Where it resumes.
+    pub resume: crate::wire::PoseMsg,
+}

@@ -7,7 +7,7 @@ use ratatui::text::Span;
 use ratatui::widgets::{Block, Cell, Row, Table, TableState};
 
 use super::behaviour_color;
-use crate::app::App;
+use crate::app::{App, Liveness};
 
 /// Draws the table into `area`, keeping the selected robot in view.
 pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
@@ -32,10 +32,11 @@ pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
             .iter()
             .map(|(_, v)| format!("{v:.0}"))
             .collect();
-        let live = if p.step + 1 >= tick {
-            "alive".to_owned()
-        } else {
-            format!("quiet since {}", p.step)
+        let live = match app.liveness(i) {
+            Liveness::OutSince(t) => format!("out since {t}"),
+            Liveness::Rejoined(t) => format!("rejoined {t}"),
+            _ if p.step + 1 < tick => format!("quiet since {}", p.step),
+            _ => "alive".to_owned(),
         };
         let sep = |v: f64| {
             if p.separation().is_some() {
