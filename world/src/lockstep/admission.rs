@@ -89,12 +89,13 @@ impl Lockstep<'_> {
         self.current[id] = p;
         self.pids[id] = p.pid;
         let detail = format!(
-            "process {}, resumed at ({:.3}, {:.3}) from step {}, {:.1} ms after its request",
+            "process {}, resumed at ({:.3}, {:.3}) from step {}, {:.1} ms after its request; unix_ms={:.1}",
             p.pid,
             p.x,
             p.y,
             resume.step,
-            asked.elapsed().as_secs_f64() * 1e3
+            asked.elapsed().as_secs_f64() * 1e3,
+            faults::unix_ms()
         );
         eprintln!(
             "swarm-world: '{}' tick {k}: robot {id} rejoined ({detail})",

@@ -9,7 +9,7 @@ use super::Lockstep;
 use crate::summary::Event;
 
 /// How often the world checks that the robots it waits for still live.
-pub(super) const LIVENESS_POLL: Duration = Duration::from_millis(5);
+pub(super) const LIVENESS_POLL: Duration = Duration::from_millis(2);
 
 /// A coordinate beyond this is not a robot on a plane (metres, radians).
 const ABSURD: f64 = 1e9;

@@ -1,0 +1,312 @@
+//! A bounded chaos soak: N agents under random kills, hangs and restarts for a set number of
+//! ticks; then it stops by itself and reports faults injected and detected, detection and rejoin
+//! latency, ticks lost and files left. Run it with `scripts/chaos.sh` (release binaries).
+//!
+//! `chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS]`
+
+use std::collections::HashMap;
+use std::process::{Child, Command, ExitCode, Stdio};
+use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+fn unix_ms() -> f64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64() * 1e3)
+}
+
+/// xorshift64*: enough randomness for a fault schedule, and reproducible from the seed.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_f491_4f6c_dd1d)
+    }
+
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n.max(1)
+    }
+}
+
+fn arg(args: &[String], name: &str, default: u64) -> Result<u64, String> {
+    match args.iter().position(|a| a == name) {
+        None => Ok(default),
+        Some(i) => args
+            .get(i + 1)
+            .and_then(|v| v.parse().ok())
+            .filter(|&v| v > 0)
+            .ok_or_else(|| format!("{name} needs a whole number greater than 0")),
+    }
+}
+
+fn unix_ms_of(detail: &str) -> Option<f64> {
+    detail
+        .split("unix_ms=")
+        .nth(1)?
+        .split(|c: char| c != '.' && !c.is_ascii_digit())
+        .next()?
+        .parse()
+        .ok()
+}
+
+fn count_files() -> usize {
+    let n = |p: &str| std::fs::read_dir(p).map_or(0, |d| d.filter_map(Result::ok).count());
+    n("/dev/shm") + n("/tmp/iceoryx2/nodes") + n("/tmp/iceoryx2/services")
+}
+
+fn quantiles(v: &mut [f64]) -> String {
+    if v.is_empty() {
+        return "-".into();
+    }
+    v.sort_by(f64::total_cmp);
+    format!(
+        "median {:.1} ms, max {:.1} ms (n = {})",
+        v[v.len() / 2],
+        v[v.len() - 1],
+        v.len()
+    )
+}
+
+#[allow(clippy::too_many_lines)] // one soak, read top to bottom
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().collect();
+    if args.iter().any(|a| a == "--help" || a == "-h") {
+        println!("chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS]");
+        return ExitCode::SUCCESS;
+    }
+    let parsed = (|| -> Result<_, String> {
+        Ok((
+            arg(&args, "--robots", 8)?,
+            arg(&args, "--ticks", 6000)?,
+            arg(&args, "--rate", 200)?,
+            arg(&args, "--seed", 1)?,
+            arg(&args, "--every", 400)?,
+        ))
+    })();
+    let (robots, ticks, rate, seed, every) = match parsed {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("chaos: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    // Next to this binary: target/<profile>/.
+    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Fatal);
+    let bin = std::env::current_exe()
+        .ok()
+        .and_then(|p| p.parent().map(std::path::Path::to_path_buf))
+        .expect("own path");
+    let swarm = format!("chaos-{}", std::process::id());
+    let files_before = count_files();
+    let mut world = Command::new(bin.join("swarm-world"))
+        .args([
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            &swarm,
+            "--robots",
+            &robots.to_string(),
+        ])
+        .args([
+            "--steps",
+            &ticks.to_string(),
+            "--rate",
+            &rate.to_string(),
+            "--json",
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("swarm-world starts");
+    let spawn = |id: u64| -> Child {
+        Command::new(bin.join("swarm-agent"))
+            .args(["--swarm", &swarm, "--id", &id.to_string()])
+            .stdin(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("swarm-agent starts")
+    };
+    let mut agents: HashMap<u64, Child> = (1..=robots).map(|id| (id, spawn(id))).collect();
+    let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+    let mut kills: Vec<(u64, f64)> = Vec::new();
+    let mut hangs: Vec<(u64, f64)> = Vec::new();
+    let mut restarts: Vec<(u64, f64)> = Vec::new();
+    // Stopped agents: when to let them go (after the tick deadline has evicted them).
+    let mut stopped: Vec<(u64, Instant)> = Vec::new();
+    // Killed or evicted agents: when to start them again.
+    let mut down: Vec<(u64, Instant)> = Vec::new();
+    // Restarted agents, spared until this instant.
+    let mut cooling: Vec<(u64, Instant)> = Vec::new();
+    let mut watch = swarm_world::watch::StatusWatch::new(&swarm).expect("a node");
+    let mut next_fault = Instant::now() + Duration::from_millis(every);
+    let start = Instant::now();
+    while matches!(world.try_wait(), Ok(None)) {
+        std::thread::sleep(Duration::from_millis(10));
+        let now = Instant::now();
+        for (id, at) in std::mem::take(&mut stopped) {
+            if now >= at {
+                if let Some(c) = agents.get(&id) {
+                    let _ = Command::new("kill")
+                        .args(["-CONT", &c.id().to_string()])
+                        .stderr(Stdio::null())
+                        .status();
+                }
+                down.push((id, now + Duration::from_millis(200)));
+            } else {
+                stopped.push((id, at));
+            }
+        }
+        for (id, at) in std::mem::take(&mut down) {
+            if now >= at {
+                if let Some(mut old) = agents.remove(&id) {
+                    let _ = old.kill();
+                    let _ = old.wait();
+                }
+                restarts.push((id, unix_ms()));
+                agents.insert(id, spawn(id));
+                // Left alone until it is surely back in the roster: a robot killed while
+                // still joining was never in it, so nobody could notice it die.
+                cooling.push((id, now + Duration::from_secs(2)));
+            } else {
+                down.push((id, at));
+            }
+        }
+        if now < next_fault || watch.tick() < 50 {
+            continue;
+        }
+        next_fault = now + Duration::from_millis(every / 2 + rng.below(every));
+        cooling.retain(|(_, until)| now < *until);
+        let busy: Vec<u64> = stopped
+            .iter()
+            .chain(down.iter())
+            .chain(cooling.iter())
+            .map(|(id, _)| *id)
+            .collect();
+        let candidates: Vec<u64> = (1..=robots).filter(|id| !busy.contains(id)).collect();
+        if candidates.is_empty() {
+            continue;
+        }
+        let id = candidates[usize::try_from(rng.below(candidates.len() as u64)).expect("fits")];
+        let Some(c) = agents.get_mut(&id) else {
+            continue;
+        };
+        if rng.below(3) == 0 {
+            let _ = Command::new("kill")
+                .args(["-STOP", &c.id().to_string()])
+                .stderr(Stdio::null())
+                .status();
+            hangs.push((id, unix_ms()));
+            stopped.push((id, now + Duration::from_millis(400)));
+        } else {
+            let _ = c.kill();
+            kills.push((id, unix_ms()));
+            let _ = c.wait();
+            down.push((id, now + Duration::from_millis(50 + rng.below(300))));
+        }
+    }
+    let wall = start.elapsed();
+    let out = world.wait_with_output().expect("world output");
+    for (_, mut c) in agents {
+        let _ = Command::new("kill")
+            .args(["-CONT", &c.id().to_string()])
+            .stderr(Stdio::null())
+            .status();
+        let deadline = Instant::now() + Duration::from_secs(2);
+        while matches!(c.try_wait(), Ok(None)) && Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let _ = c.kill();
+        let _ = c.wait();
+    }
+    drop(watch);
+    let _ = swarm_world::clean::inspect(&swarm, true);
+    let summary: serde_json::Value = match serde_json::from_slice(&out.stdout) {
+        Ok(v) => v,
+        Err(e) => {
+            eprintln!("chaos: the world did not finish its run ({e})");
+            return ExitCode::from(1);
+        }
+    };
+    let events = summary["events"].as_array().cloned().unwrap_or_default();
+    let of = |kind: &str| {
+        events
+            .iter()
+            .filter(|e| e["kind"] == kind)
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    // Match each injection with the first event of its kind for that robot after it.
+    let latency = |injected: &[(u64, f64)], kind: &str| -> (usize, Vec<f64>) {
+        let mut used = vec![false; events.len()];
+        let mut lat = Vec::new();
+        for &(id, at) in injected {
+            let hit = events.iter().enumerate().find(|(i, e)| {
+                !used[*i]
+                    && e["kind"] == kind
+                    && e["id"] == id
+                    && unix_ms_of(e["detail"].as_str().unwrap_or(""))
+                        .is_some_and(|t| t >= at - 1.0 && t <= at + 2_000.0)
+            });
+            if let Some((i, e)) = hit {
+                used[i] = true;
+                lat.push(unix_ms_of(e["detail"].as_str().unwrap_or("")).unwrap_or(at) - at);
+            }
+        }
+        (lat.len(), lat)
+    };
+    let (died_found, mut died_lat) = latency(&kills, "died");
+    let (hung_found, mut hung_lat) = latency(&hangs, "hung");
+    let (rejoined, mut rejoin_lat) = latency(&restarts, "rejoined");
+    let steps = summary["steps"].as_u64().unwrap_or(0);
+    let left = swarm_world::clean::inspect(&swarm, false).map_or(usize::MAX, |l| {
+        l.alive_nodes.len() + l.dead_nodes.len() + l.services.len()
+    });
+    let files_after = count_files();
+    println!(
+        "chaos soak: {robots} agents, {ticks} ticks at {rate} Hz, seed {seed}, {:.1} s",
+        wall.as_secs_f64()
+    );
+    println!(
+        "faults injected: {} kills, {} hangs; restarts {}",
+        kills.len(),
+        hangs.len(),
+        restarts.len()
+    );
+    println!(
+        "faults detected: {died_found}/{} kills as died, {hung_found}/{} hangs as hung ({} died, {} hung events)",
+        kills.len(),
+        hangs.len(),
+        of("died").len(),
+        of("hung").len()
+    );
+    println!(
+        "detection latency, kill → died: {}",
+        quantiles(&mut died_lat)
+    );
+    println!(
+        "detection latency, stop → hung: {} (the tick deadline is 250 ms)",
+        quantiles(&mut hung_lat)
+    );
+    println!(
+        "rejoin latency, restart → rejoined: {} ({rejoined} of {} restarts)",
+        quantiles(&mut rejoin_lat),
+        restarts.len()
+    );
+    println!("ticks lost: {}", ticks.saturating_sub(steps));
+    println!(
+        "resources of the swarm left: {left}; files in /dev/shm and /tmp/iceoryx2: {files_before} before, {files_after} after"
+    );
+    let ok = steps == ticks
+        && left == 0
+        && files_after <= files_before
+        && died_found == kills.len()
+        && hung_found == hangs.len();
+    if ok {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    }
+}
