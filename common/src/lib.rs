@@ -24,6 +24,7 @@ pub mod pair;
 pub mod params;
 pub mod potential;
 pub mod preset;
+pub mod record;
 pub mod rng;
 pub mod sim;
 pub mod state;

@@ -767,3 +767,66 @@ fn rogue_data_is_quarantined_and_never_used() {
         assert_swarm_clean(&swarm);
     }
 }
+
+#[test]
+fn a_record_survives_a_kill_of_the_world_up_to_its_last_flush() {
+    let swarm = unique_swarm("record");
+    let dir = std::env::temp_dir().join(format!("swarm-record-{swarm}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.rec");
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--spawn-agents",
+            "--swarm",
+            &swarm,
+            "--live",
+            "--rate",
+            "500",
+            "--record",
+            path.to_str().unwrap(),
+        ]),
+        "world",
+    );
+    wait_for_tick(&swarm, 350);
+    w.signal("KILL");
+    drop(w);
+    assert!(
+        wait_until(Duration::from_secs(5), || processes_of(&swarm).is_empty()),
+        "agents outlived the world"
+    );
+    let rec = swarm_world::recorder::read(&path).unwrap();
+    let last = rec.steps().last().map(|(s, _)| s).unwrap();
+    // The world was past tick 350; it flushes every 100 steps.
+    assert!(last >= 250, "only {last} steps survived");
+    assert!(
+        rec.ending().contains(&format!("up to step {last}")),
+        "{}",
+        rec.ending()
+    );
+    assert!(!rec.ending().contains("complete"), "{}", rec.ending());
+    // Every step read is whole: all 4 robots, in order.
+    for (i, (step, robots)) in rec.steps().enumerate() {
+        assert_eq!(step, i as u64);
+        assert_eq!(robots.len(), 4);
+    }
+    let csv = dir.join("run.csv");
+    let out = world(&[
+        "export",
+        path.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+    let _ = swarm_world::clean::inspect(&swarm, true);
+    assert_swarm_clean(&swarm);
+}

@@ -27,6 +27,15 @@ pub enum Command {
     Experiment(ExperimentArgs),
     /// List the presets.
     Presets,
+    /// Export a run record (`run --record FILE`) as CSV: one row per robot per step.
+    Export {
+        /// The record.
+        #[arg(value_name = "RECORD")]
+        record: PathBuf,
+        /// CSV file to write (`step,id,x,y,theta,state,behaviour`; doubles round-trip).
+        #[arg(long, value_name = "FILE")]
+        csv: PathBuf,
+    },
     /// Remove what crashed processes of a swarm left in shared memory and list what remains
     /// (exit code 1 if anything of the swarm is still there).
     Clean {
@@ -177,6 +186,10 @@ pub struct RunArgs {
     /// Pace steps to wall time, steps per second (100 = real time at T = 0.01 s).
     #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub rate: Option<f64>,
+    /// Write every robot's state at every step, the configuration and every event to FILE
+    /// (flushed every 100 steps, so a crash loses at most that many).
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
     /// Print one JSON object with the summary when the run ends.
     #[arg(long)]
     pub json: bool,

@@ -15,6 +15,7 @@ pub mod cli;
 pub mod experiment;
 pub mod lockstep;
 pub mod pace;
+pub mod recorder;
 pub mod run;
 pub mod spawn;
 pub mod summary;
@@ -72,6 +73,17 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
                     "swarm '{swarm}' still holds shared-memory resources"
                 ))
             }
+        }
+        cli::Command::Export { record, csv } => {
+            let rec = recorder::read(record)?;
+            let digest = recorder::export_csv(&rec, csv)?;
+            eprintln!("swarm-world: {}: {}", record.display(), rec.ending());
+            println!(
+                "{} rows written to {}; trajectory digest {digest}",
+                rec.steps().map(|(_, r)| r.len()).sum::<usize>(),
+                csv.display()
+            );
+            Ok(())
         }
         cli::Command::Presets => {
             for name in swarm_common::preset::NAMES {

@@ -13,6 +13,7 @@ use swarm_common::config::{Config, RngMode};
 use swarm_common::digest::TrajectoryDigest;
 use swarm_common::metrics::{Observation, SwarmMetrics};
 use swarm_common::sim::{id_of, model_behaviours};
+use swarm_common::state::Behaviour;
 use swarm_common::wire::agent_to_world::flags;
 use swarm_common::wire::monitor::{control, world_state};
 use swarm_common::wire::world_to_agent::command;
@@ -25,6 +26,7 @@ mod faults;
 
 use crate::UsageError;
 use crate::pace::Pace;
+use crate::recorder::{self, Recorder};
 use crate::spawn::Agents;
 use crate::summary::{Event, RunSummary};
 use crate::world_link::{WorldLink, ipc};
@@ -48,6 +50,8 @@ pub struct ProcessOptions {
     pub join_timeout: Duration,
     /// Print a status line to stderr once a second.
     pub progress: bool,
+    /// Write a run record here.
+    pub record: Option<std::path::PathBuf>,
 }
 
 /// Extra time the first ticks get: connections between N publishers and N subscribers form on
@@ -114,6 +118,9 @@ pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunS
         Agents::default()
     };
     let mut run = Lockstep::new(cfg, &announcement, link, opts);
+    if let Some(path) = &opts.record {
+        run.recorder = Some(Recorder::create(path, cfg, "processes")?);
+    }
     let result = run.join(&mut agents).and_then(|()| run.run(&mut agents));
     run.stop();
     agents.reap(Duration::from_secs(2));
@@ -123,7 +130,12 @@ pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunS
     // Whatever a killed agent left is removed now, not by the next user of the host.
     let _ = crate::clean::inspect(&opts.swarm, true);
     result?;
-    Ok(run.summary())
+    let summary = run.summary();
+    if let Some(mut r) = run.recorder.take() {
+        r.events(&run.events)?;
+        r.finish(summary.steps, &summary.trajectory_digest)?;
+    }
+    Ok(summary)
 }
 
 /// The world's side of one run.
@@ -142,6 +154,8 @@ struct Lockstep<'a> {
     pids: Vec<u32>,
     /// What happened to robots, in order.
     events: Vec<Event>,
+    /// The run record, if one is written.
+    recorder: Option<Recorder>,
     /// Background removals of dead agents' resources, joined before the world exits.
     cleanups: Vec<std::thread::JoinHandle<()>>,
     /// Per robot id, a pending join request: (tick seen, when, pid).
@@ -165,6 +179,8 @@ impl<'a> Lockstep<'a> {
                 x: p.x,
                 y: p.y,
                 theta: p.theta,
+                // The original's placeholder state at step 0.
+                behaviour: u8::try_from(Behaviour::Free.index()).expect("4 behaviours"),
                 ..PoseMsg::default()
             };
             digest.add(0, id_of(i), p.x, p.y, p.theta);
@@ -182,6 +198,7 @@ impl<'a> Lockstep<'a> {
             events: Vec::new(),
             requests: vec![None; n + 1],
             cleanups: Vec::new(),
+            recorder: None,
             metrics: SwarmMetrics::new(n, cfg.r_conv()),
             digest,
             step: 0,
@@ -243,7 +260,7 @@ impl<'a> Lockstep<'a> {
                 detail: format!("process {pid}"),
             });
         }
-        Ok(())
+        self.write_record(0)
     }
 
     /// Blocks until agents signal `done` or `timeout` passes; returns how many roster robots
@@ -489,6 +506,7 @@ impl<'a> Lockstep<'a> {
         let _ = agents;
         self.take_poses(k + 1, &format!("answered tick {k}"))?;
         self.record(k);
+        self.write_record(k + 1)?;
         Ok(true)
     }
 
@@ -520,6 +538,23 @@ impl<'a> Lockstep<'a> {
         if self.link.snapshot_out.is_some() {
             let _ = self.link.snapshot(&self.current[1..]);
         }
+    }
+
+    /// Adds step `step` (every robot present) and the new events to the record.
+    fn write_record(&mut self, step: u64) -> anyhow::Result<()> {
+        let Some(r) = &mut self.recorder else {
+            return Ok(());
+        };
+        let robots = self
+            .roster
+            .ids()
+            .map(|id| {
+                let p = &self.current[id as usize];
+                recorder::robot(id, p.x, p.y, p.theta, p.behaviour())
+            })
+            .collect();
+        r.step(step, robots)?;
+        r.events(&self.events)
     }
 
     fn print_status(&self, elapsed: Duration) {

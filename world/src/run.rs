@@ -1,15 +1,18 @@
 //! `swarm-world run`: builds the effective configuration and runs it.
 
+use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use swarm_common::config::{Config, ConfigError};
 use swarm_common::preset;
-use swarm_common::sim::Simulation;
+use swarm_common::record::RobotRecord;
+use swarm_common::sim::{Simulation, id_of};
 
 use crate::UsageError;
 use crate::cli::{Backend, RunArgs};
 use crate::lockstep::{ProcessOptions, run_processes};
+use crate::recorder::{self, Recorder};
 use crate::summary::RunSummary;
 
 impl RunArgs {
@@ -76,7 +79,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         return Err(UsageError("--live needs --backend processes".into()).into());
     }
     let summary = match args.backend {
-        Backend::InProcess => run_in_process(&cfg, args.rate)?,
+        Backend::InProcess => run_in_process(&cfg, args.rate, args.record.as_deref())?,
         Backend::Processes => {
             let opts = ProcessOptions {
                 swarm: args.swarm.clone(),
@@ -87,6 +90,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
                 tick_deadline: Duration::from_millis(args.tick_deadline_ms),
                 join_timeout: Duration::from_secs(args.join_timeout),
                 progress: args.progress,
+                record: args.record.clone(),
             };
             run_processes(&cfg, &opts)?
         }
@@ -102,13 +106,42 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Runs `cfg` on the in-process reference simulator, optionally paced to `rate` steps/s.
-pub fn run_in_process(cfg: &Config, rate: Option<f64>) -> anyhow::Result<RunSummary> {
+/// Runs `cfg` on the in-process reference simulator, optionally paced to `rate` steps/s and
+/// recorded to `record`.
+pub fn run_in_process(
+    cfg: &Config,
+    rate: Option<f64>,
+    record: Option<&Path>,
+) -> anyhow::Result<RunSummary> {
     let mut sim = Simulation::new(cfg).map_err(usage)?;
+    let mut rec = record
+        .map(|p| Recorder::create(p, cfg, "in-process"))
+        .transpose()?;
+    let snapshot = |sim: &Simulation| -> Vec<RobotRecord> {
+        sim.robots()
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                recorder::robot(
+                    id_of(i),
+                    r.pose.x,
+                    r.pose.y,
+                    r.pose.theta,
+                    r.command.behaviour,
+                )
+            })
+            .collect()
+    };
+    if let Some(r) = &mut rec {
+        r.step(0, snapshot(&sim))?;
+    }
     let start = Instant::now();
     let period = rate.map(|hz| Duration::from_secs_f64(1.0 / hz));
     while !sim.is_done() {
         sim.advance();
+        if let Some(r) = &mut rec {
+            r.step(sim.step_index(), snapshot(&sim))?;
+        }
         if let Some(p) = period {
             // Pace against the start, not the previous step, so sleep overshoot does not add up.
             let due = p.mul_f64(sim.step_index() as f64);
@@ -117,9 +150,9 @@ pub fn run_in_process(cfg: &Config, rate: Option<f64>) -> anyhow::Result<RunSumm
             }
         }
     }
-    Ok(RunSummary::from_simulation(
-        &sim,
-        "in-process",
-        start.elapsed().as_secs_f64(),
-    ))
+    let summary = RunSummary::from_simulation(&sim, "in-process", start.elapsed().as_secs_f64());
+    if let Some(r) = rec {
+        r.finish(summary.steps, &summary.trajectory_digest)?;
+    }
+    Ok(summary)
 }

@@ -326,3 +326,74 @@ fn bad_input_gets_one_line_and_exit_code_2() {
     assert_usage_error(&["run", "--frobnicate"], &["--frobnicate"]);
     assert_usage_error(&["experiment", "table-9-9"], &["table-9-9"]);
 }
+
+/// The digest of a CSV export, computed here from the text alone (DESIGN.md §5).
+fn digest_of_csv(text: &str) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            h ^= u64::from(b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    for line in text.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        eat(&f[0].parse::<u64>().unwrap().to_le_bytes());
+        eat(&f[1].parse::<u32>().unwrap().to_le_bytes());
+        for v in &f[2..5] {
+            eat(&v.parse::<f64>().unwrap().to_le_bytes());
+        }
+    }
+    format!("{h:016x}")
+}
+
+#[test]
+fn a_recorded_run_exports_to_a_csv_with_the_runs_digest() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.rec");
+    let csv = dir.path().join("run.csv");
+    let v = json(&[
+        "run",
+        "--preset",
+        "pair-1c",
+        "--rng",
+        "dissertation",
+        "--record",
+        rec.to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(v["trajectory_digest"], "31971b148554bcf4");
+    let out = world(&[
+        "export",
+        rec.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("complete, up to step 6000"));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 1 + 6001 * 2);
+    assert!(text.starts_with("step,id,x,y,theta,state"));
+    assert_eq!(digest_of_csv(&text), "31971b148554bcf4");
+}
+
+#[test]
+fn a_file_that_is_not_a_record_is_refused_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.rec");
+    std::fs::write(&bad, b"not a record at all").unwrap();
+    let csv = dir.path().join("x.csv");
+    assert_usage_error(
+        &[
+            "export",
+            bad.to_str().unwrap(),
+            "--csv",
+            csv.to_str().unwrap(),
+        ],
+        &["not a swarm record"],
+    );
+}

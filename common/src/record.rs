@@ -1,0 +1,285 @@
+//! The run record: a versioned, framed binary format (serde + bincode) that survives a crash.
+//!
+//! A record is the 8-byte magic `SWARMREC` followed by frames. Each frame is its payload length
+//! (`u32` LE), the CRC-32 of the payload (`u32` LE) and the payload, a bincode-encoded
+//! [`Frame`]. The writer flushes at least every 100 steps, so a `kill -9` loses at most that
+//! many; a reader takes every whole frame whose checksum holds and reports where and why it
+//! stopped: a torn tail (a frame cut short), a bad checksum, or the end of the file. It never
+//! misreads a torn frame as data. This module only encodes and decodes bytes; files are the
+//! world's business.
+
+use serde::{Deserialize, Serialize};
+
+/// The first bytes of every record.
+pub const MAGIC: &[u8; 8] = b"SWARMREC";
+/// The version this code writes and reads.
+pub const VERSION: u32 = 1;
+/// Frames larger than this are refused as corrupt (a step of 4096 robots is ~150 KiB).
+pub const MAX_FRAME: u32 = 64 << 20;
+
+/// One robot at one step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotRecord {
+    /// Robot id.
+    pub id: u32,
+    /// x, metres.
+    pub x: f64,
+    /// y, metres.
+    pub y: f64,
+    /// Heading, radians.
+    pub theta: f64,
+    /// [`crate::state::Behaviour::index`] of the command that brought it here.
+    pub behaviour: u8,
+}
+
+/// One frame of a record.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum Frame {
+    /// The run: format version, configuration (as `--print-config` writes it), backend.
+    Header {
+        /// Format version.
+        version: u32,
+        /// The effective configuration, TOML.
+        config_toml: String,
+        /// `in-process` or `processes`.
+        backend: String,
+    },
+    /// Every robot present at a step.
+    Step {
+        /// The step.
+        step: u64,
+        /// The robots, in id order.
+        robots: Vec<RobotRecord>,
+    },
+    /// Something that happened to a robot.
+    Event {
+        /// Tick.
+        tick: u64,
+        /// Robot id.
+        id: u32,
+        /// Kind (`joined`, `died`, …).
+        kind: String,
+        /// Detail.
+        detail: String,
+    },
+    /// The run ended normally.
+    End {
+        /// Steps run.
+        steps: u64,
+        /// The run's trajectory digest.
+        trajectory_digest: String,
+    },
+}
+
+/// Encodes one frame with its length and checksum.
+pub fn encode(frame: &Frame) -> Vec<u8> {
+    let payload = bincode::serde::encode_to_vec(frame, bincode::config::standard())
+        .expect("frames always encode");
+    let len = u32::try_from(payload.len()).expect("frames are far below 4 GiB");
+    let mut out = Vec::with_capacity(payload.len() + 8);
+    out.extend_from_slice(&len.to_le_bytes());
+    out.extend_from_slice(&crc32fast::hash(&payload).to_le_bytes());
+    out.extend_from_slice(&payload);
+    out
+}
+
+/// Why a reader stopped before the end of the bytes, if it did.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Stop {
+    /// Byte offset of the frame that could not be taken.
+    pub offset: usize,
+    /// What was wrong with it.
+    pub reason: String,
+}
+
+/// A record read back: every whole frame, and where reading stopped if not at a clean end.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Record {
+    /// The frames, in order.
+    pub frames: Vec<Frame>,
+    /// Set when the bytes ended inside a frame or a frame was corrupt.
+    pub stop: Option<Stop>,
+}
+
+/// A file that is not a record at all.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum RecordError {
+    /// Wrong magic.
+    #[error("not a swarm record (it does not start with SWARMREC)")]
+    NotARecord,
+    /// A version this code does not read.
+    #[error("record version {0} is not supported (this build reads version {VERSION})")]
+    Version(u32),
+}
+
+impl Record {
+    /// Reads `bytes`, taking every whole, intact frame.
+    pub fn decode(bytes: &[u8]) -> Result<Self, RecordError> {
+        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+            return Err(RecordError::NotARecord);
+        }
+        let mut rec = Self::default();
+        let mut at = MAGIC.len();
+        while at < bytes.len() {
+            let rest = &bytes[at..];
+            let stop = |reason: String| Some(Stop { offset: at, reason });
+            if rest.len() < 8 {
+                rec.stop = stop(format!("torn frame header: {} of 8 bytes", rest.len()));
+                break;
+            }
+            let len = u32::from_le_bytes(rest[..4].try_into().expect("4 bytes"));
+            let crc = u32::from_le_bytes(rest[4..8].try_into().expect("4 bytes"));
+            if len > MAX_FRAME {
+                rec.stop = stop(format!("frame length {len} is not plausible"));
+                break;
+            }
+            let len = len as usize;
+            if rest.len() < 8 + len {
+                rec.stop = stop(format!(
+                    "torn frame: {} of {len} payload bytes",
+                    rest.len() - 8
+                ));
+                break;
+            }
+            let payload = &rest[8..8 + len];
+            if crc32fast::hash(payload) != crc {
+                rec.stop = stop("checksum mismatch".to_owned());
+                break;
+            }
+            match bincode::serde::decode_from_slice::<Frame, _>(
+                payload,
+                bincode::config::standard(),
+            ) {
+                Ok((frame, _)) => {
+                    if let Frame::Header { version, .. } = &frame
+                        && *version != VERSION
+                    {
+                        return Err(RecordError::Version(*version));
+                    }
+                    rec.frames.push(frame);
+                }
+                Err(e) => {
+                    rec.stop = stop(format!("undecodable frame: {e}"));
+                    break;
+                }
+            }
+            at += 8 + len;
+        }
+        Ok(rec)
+    }
+
+    /// The steps, in order.
+    pub fn steps(&self) -> impl Iterator<Item = (u64, &[RobotRecord])> {
+        self.frames.iter().filter_map(|f| match f {
+            Frame::Step { step, robots } => Some((*step, robots.as_slice())),
+            _ => None,
+        })
+    }
+
+    /// The configuration, if the header survived.
+    pub fn config_toml(&self) -> Option<&str> {
+        self.frames.iter().find_map(|f| match f {
+            Frame::Header { config_toml, .. } => Some(config_toml.as_str()),
+            _ => None,
+        })
+    }
+
+    /// The trajectory digest of the steps read (DESIGN.md §5).
+    pub fn digest(&self) -> crate::digest::TrajectoryDigest {
+        let mut d = crate::digest::TrajectoryDigest::default();
+        for (step, robots) in self.steps() {
+            for r in robots {
+                d.add(step, r.id, r.x, r.y, r.theta);
+            }
+        }
+        d
+    }
+
+    /// How the record ends, in words.
+    pub fn ending(&self) -> String {
+        let last = self
+            .steps()
+            .last()
+            .map_or("no step".to_owned(), |(s, _)| format!("step {s}"));
+        match (
+            &self.stop,
+            self.frames.iter().any(|f| matches!(f, Frame::End { .. })),
+        ) {
+            (Some(s), _) => format!(
+                "read up to {last}; stopped at byte {}: {}",
+                s.offset, s.reason
+            ),
+            (None, true) => format!("complete, up to {last}"),
+            (None, false) => format!(
+                "read up to {last}; the writer stopped without ending the record (a crash?)"
+            ),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> Vec<u8> {
+        let mut bytes = MAGIC.to_vec();
+        bytes.extend(encode(&Frame::Header {
+            version: VERSION,
+            config_toml: "seed = 1\n".into(),
+            backend: "in-process".into(),
+        }));
+        for step in 0..3 {
+            let robots = vec![RobotRecord {
+                id: 1,
+                x: 0.1 * step as f64,
+                y: -1.0,
+                theta: 0.5,
+                behaviour: 2,
+            }];
+            bytes.extend(encode(&Frame::Step { step, robots }));
+        }
+        bytes
+    }
+
+    #[test]
+    fn a_record_reads_back_exactly() {
+        let rec = Record::decode(&sample()).unwrap();
+        assert_eq!(rec.frames.len(), 4);
+        assert!(rec.stop.is_none());
+        assert_eq!(rec.steps().count(), 3);
+        assert!(rec.ending().contains("without ending"));
+    }
+
+    #[test]
+    fn every_cut_of_the_tail_is_detected_never_misread() {
+        let full = sample();
+        let whole = Record::decode(&full).unwrap();
+        for cut in MAGIC.len()..full.len() {
+            let rec = Record::decode(&full[..cut]).unwrap();
+            // Only whole frames come back, and they are the first ones of the full record.
+            assert!(rec.frames.len() < whole.frames.len() || cut == full.len());
+            assert_eq!(rec.frames[..], whole.frames[..rec.frames.len()]);
+            let on_boundary = rec.stop.is_none();
+            assert!(
+                on_boundary || rec.stop.as_ref().unwrap().reason.contains("torn"),
+                "{cut}: {:?}",
+                rec.stop
+            );
+        }
+    }
+
+    #[test]
+    fn a_flipped_bit_is_caught_by_the_checksum() {
+        let mut bytes = sample();
+        let n = bytes.len();
+        bytes[n - 3] ^= 0x10;
+        let rec = Record::decode(&bytes).unwrap();
+        assert_eq!(rec.stop.as_ref().unwrap().reason, "checksum mismatch");
+        assert_eq!(rec.steps().count(), 2);
+    }
+
+    #[test]
+    fn something_else_is_not_a_record() {
+        assert_eq!(Record::decode(b"hello world"), Err(RecordError::NotARecord));
+    }
+}
