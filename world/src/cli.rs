@@ -27,14 +27,19 @@ pub enum Command {
     Experiment(ExperimentArgs),
     /// List the presets.
     Presets,
-    /// Export a run record (`run --record FILE`) as CSV: one row per robot per step.
+    /// Export a run record (`run --record FILE`) as CSV and/or MCAP.
+    #[command(group = clap::ArgGroup::new("out").required(true).multiple(true))]
     Export {
         /// The record.
         #[arg(value_name = "RECORD")]
         record: PathBuf,
-        /// CSV file to write (`step,id,x,y,theta,state,behaviour`; doubles round-trip).
-        #[arg(long, value_name = "FILE")]
-        csv: PathBuf,
+        /// CSV file to write: one row per robot per step (`step,id,x,y,theta,state,behaviour`;
+        /// doubles round-trip, so it gives the run's digest).
+        #[arg(long, value_name = "FILE", group = "out")]
+        csv: Option<PathBuf>,
+        /// MCAP file to write (Foxglove, Rerun): a channel per robot and one for events.
+        #[arg(long, value_name = "FILE", group = "out")]
+        mcap: Option<PathBuf>,
     },
     /// Remove what crashed processes of a swarm left in shared memory and list what remains
     /// (exit code 1 if anything of the swarm is still there).

@@ -74,15 +74,21 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
                 ))
             }
         }
-        cli::Command::Export { record, csv } => {
+        cli::Command::Export { record, csv, mcap } => {
             let rec = recorder::read(record)?;
-            let digest = recorder::export_csv(&rec, csv)?;
             eprintln!("swarm-world: {}: {}", record.display(), rec.ending());
-            println!(
-                "{} rows written to {}; trajectory digest {digest}",
-                rec.steps().map(|(_, r)| r.len()).sum::<usize>(),
-                csv.display()
-            );
+            if let Some(csv) = csv {
+                let digest = recorder::export_csv(&rec, csv)?;
+                let rows: usize = rec.steps().map(|(_, r)| r.len()).sum();
+                println!(
+                    "{rows} rows written to {}; trajectory digest {digest}",
+                    csv.display()
+                );
+            }
+            if let Some(path) = mcap {
+                let n = recorder::export_mcap(&rec, path)?;
+                println!("{n} messages written to {}", path.display());
+            }
             Ok(())
         }
         cli::Command::Presets => {
@@ -100,12 +106,19 @@ pub fn main_entry() -> ExitCode {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
             // clap's message is several lines (usage, hint); the contract is one clear line.
+            // clap ends some first lines with ':' and lists the missing arguments below.
             let text = e.to_string();
-            let first = text
-                .lines()
+            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+            let mut first = lines
                 .next()
                 .unwrap_or("bad usage")
-                .trim_start_matches("error: ");
+                .trim_start_matches("error: ")
+                .to_owned();
+            if first.ends_with(':')
+                && let Some(next) = lines.next()
+            {
+                first = format!("{first} {next}");
+            }
             eprintln!("swarm-world: {first}");
             return ExitCode::from(2);
         }

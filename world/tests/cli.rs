@@ -397,3 +397,48 @@ fn a_file_that_is_not_a_record_is_refused_in_one_line() {
         &["not a swarm record"],
     );
 }
+
+#[test]
+fn an_mcap_export_reads_back_with_an_independent_reader() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.rec");
+    let out = dir.path().join("run.mcap");
+    json(&[
+        "run",
+        "--preset",
+        "flock-2d",
+        "--steps",
+        "50",
+        "--record",
+        rec.to_str().unwrap(),
+        "--json",
+    ]);
+    let o = world(&[
+        "export",
+        rec.to_str().unwrap(),
+        "--mcap",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let bytes = std::fs::read(&out).unwrap();
+    let mut per_topic = std::collections::BTreeMap::<String, u64>::new();
+    let mut first_of_robot_1 = None;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
+        assert_eq!(m.channel.message_encoding, "json");
+        assert_eq!(m.channel.schema.as_ref().unwrap().encoding, "jsonschema");
+        if m.channel.topic == "/robot/1/pose" && first_of_robot_1.is_none() {
+            first_of_robot_1 = Some(serde_json::from_slice::<Value>(&m.data).unwrap());
+        }
+    }
+    for id in 1..=4 {
+        assert_eq!(per_topic[&format!("/robot/{id}/pose")], 51, "{per_topic:?}");
+    }
+    let p = first_of_robot_1.unwrap();
+    assert_eq!(
+        (p["x"].as_f64(), p["y"].as_f64(), p["behaviour"].as_str()),
+        (Some(0.0), Some(10.0), Some("free"))
+    );
+    assert_usage_error(&["export", rec.to_str().unwrap()], &["--csv", "--mcap"]);
+}
