@@ -54,7 +54,7 @@ if [[ "$profile" == release ]]; then
 else
     cargo build --quiet --manifest-path "$root/Cargo.toml" "${packages[@]}"
 fi
-bin="$root/target/$profile"
+bin="${CARGO_TARGET_DIR:-$root/target}/$profile"
 
 pids=()
 stop_all() {

@@ -351,7 +351,7 @@ fn the_processes_backend_refuses_what_it_cannot_run() {
 #[test]
 fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
     let swarm = unique_swarm("script-ctrlc");
-    let root = swarm_tests::bin_dir().join("../..");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut cmd = Command::new("bash");
     cmd.arg(root.join("scripts/run-swarm.sh"));
     cmd.args([
