@@ -41,6 +41,15 @@ pub enum Command {
         #[arg(long, value_name = "FILE", group = "out")]
         mcap: Option<PathBuf>,
     },
+    /// Write a Markdown report with the dissertation's tables and PNG figures for a record.
+    Report {
+        /// The record.
+        #[arg(value_name = "RECORD")]
+        record: PathBuf,
+        /// Directory to write `report.md` and the figures into.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
     /// Remove what crashed processes of a swarm left in shared memory and list what remains
     /// (exit code 1 if anything of the swarm is still there).
     Clean {
@@ -195,6 +204,10 @@ pub struct RunArgs {
     /// (flushed every 100 steps, so a crash loses at most that many).
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
+    /// Write a Markdown report with the dissertation's tables and PNG figures into DIR when
+    /// the run ends (the run is recorded to DIR/run.rec unless --record names a file).
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
     /// Print one JSON object with the summary when the run ends.
     #[arg(long)]
     pub json: bool,

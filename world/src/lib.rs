@@ -16,6 +16,7 @@ pub mod experiment;
 pub mod lockstep;
 pub mod pace;
 pub mod recorder;
+pub mod report;
 pub mod run;
 pub mod spawn;
 pub mod summary;
@@ -89,6 +90,12 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
                 let n = recorder::export_mcap(&rec, path)?;
                 println!("{n} messages written to {}", path.display());
             }
+            Ok(())
+        }
+        cli::Command::Report { record, out } => {
+            let rec = recorder::read(record)?;
+            let files = report::write(&rec, out)?;
+            println!("report written to {}: {}", out.display(), files.join(", "));
             Ok(())
         }
         cli::Command::Presets => {

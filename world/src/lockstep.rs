@@ -156,6 +156,8 @@ struct Lockstep<'a> {
     events: Vec<Event>,
     /// The run record, if one is written.
     recorder: Option<Recorder>,
+    /// A process descriptor per robot, to hear deaths while sleeping.
+    pidfds: faults::PidWatch,
     /// Background removals of dead agents' resources, joined before the world exits.
     cleanups: Vec<std::thread::JoinHandle<()>>,
     /// Per robot id, a pending join request: (tick seen, when, pid).
@@ -199,6 +201,7 @@ impl<'a> Lockstep<'a> {
             requests: vec![None; n + 1],
             cleanups: Vec::new(),
             recorder: None,
+            pidfds: faults::PidWatch::new(n),
             metrics: SwarmMetrics::new(n, cfg.r_conv()),
             digest,
             step: 0,
@@ -253,6 +256,7 @@ impl<'a> Lockstep<'a> {
             let pid = self.next[id].map_or(0, |p| p.pid);
             self.pids[id] = pid;
             self.current[id].pid = pid;
+            self.pidfds.watch(id_of(id - 1), pid);
             self.events.push(Event {
                 tick: 0,
                 id: id_of(id - 1),
@@ -371,9 +375,10 @@ impl<'a> Lockstep<'a> {
             if self.link.termination_requested() || !self.obey_monitors(&mut pace) {
                 break Ok(());
             }
-            if idle_check.elapsed() >= idle_period {
-                // Between ticks too: a robot killed while the swarm sleeps is found now, not at
-                // the next tick.
+            // Between ticks too, a robot killed while the swarm sleeps is found at once: by its
+            // pidfd waking the sleep, or (without pidfds) by reading /proc every idle period.
+            let watched = self.pidfds.complete(&self.roster);
+            if !watched && idle_check.elapsed() >= idle_period {
                 idle_check = Instant::now();
                 self.evict_dead(self.step, idle_check, false);
             }
@@ -391,14 +396,13 @@ impl<'a> Lockstep<'a> {
                     self.publish_status(world_state::PAUSED, &pace, 0.0);
                     last_status = (Instant::now(), self.step);
                 }
-                std::thread::sleep(idle_period);
+                self.idle(STATUS_PERIOD / 2, watched, idle_period);
                 continue;
             }
             let wait = pace.wait_for(self.step);
             if !wait.is_zero() {
-                // Sleep in slices so a termination request, a monitor or a death is heard
-                // promptly.
-                std::thread::sleep(wait.min(idle_period));
+                // Sleep in slices so a termination request or a monitor is heard promptly.
+                self.idle(wait.min(STATUS_PERIOD / 2), watched, idle_period);
                 continue;
             }
             match self.tick(agents) {
@@ -420,6 +424,18 @@ impl<'a> Lockstep<'a> {
         self.wall = start.elapsed().saturating_sub(pace.paused_total());
         self.publish_status(world_state::FINISHED, &pace, 0.0);
         result
+    }
+
+    /// Sleeps between ticks for up to `slice`; with every robot's pidfd watched the sleep ends
+    /// the moment one dies, and costs nothing otherwise.
+    fn idle(&mut self, slice: Duration, watched: bool, fallback: Duration) {
+        if watched {
+            if self.pidfds.sleep(slice) {
+                self.evict_dead(self.step, Instant::now(), false);
+            }
+        } else {
+            std::thread::sleep(slice.min(fallback));
+        }
     }
 
     /// Applies the monitors' requests; false if one asked to stop the run.

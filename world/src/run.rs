@@ -71,6 +71,14 @@ fn usage(e: ConfigError) -> anyhow::Error {
 /// Runs `args` and prints the summary.
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let cfg = args.to_config()?;
+    let mut args = args.clone();
+    if let Some(dir) = &args.report {
+        std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        if args.record.is_none() {
+            args.record = Some(dir.join("run.rec"));
+        }
+    }
+    let args = &args;
     if args.print_config {
         print!("{}", cfg.to_toml());
         return Ok(());
@@ -95,6 +103,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             run_processes(&cfg, &opts)?
         }
     };
+    if let (Some(dir), Some(rec)) = (&args.report, &args.record) {
+        crate::report::write(&recorder::read(rec)?, dir)?;
+    }
     if args.json {
         println!(
             "{}",

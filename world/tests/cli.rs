@@ -442,3 +442,45 @@ fn an_mcap_export_reads_back_with_an_independent_reader() {
     );
     assert_usage_error(&["export", rec.to_str().unwrap()], &["--csv", "--mcap"]);
 }
+
+#[test]
+fn a_report_has_the_dissertations_tables_and_figures_that_decode() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("report");
+    json(&[
+        "run",
+        "--preset",
+        "flock-2d",
+        "--seed",
+        "1",
+        "--rng",
+        "dissertation",
+        "--report",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    // Robot 1 of flock-2d seed 1 in the original code: 748 / 12 / 5240 (oracle/flock_runs_seeds1-2.csv).
+    assert!(md.contains("| 1 | 748 | 12 | 5240 |"), "{md}");
+    assert!(
+        md.contains("| 1 | 14.1421 | 14.5786 | 25.1208 | 25.1208 |"),
+        "{md}"
+    );
+    assert!(md.contains("cacb57527c266656"));
+    for png in [
+        "trajectories.png",
+        "centre.png",
+        "robot1.png",
+        "centre_path.png",
+        "bsrt.png",
+    ] {
+        let bytes = std::fs::read(out.join(png)).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{png}");
+        let (w, h) = (
+            u32::from_be_bytes(bytes[16..20].try_into().unwrap()),
+            u32::from_be_bytes(bytes[20..24].try_into().unwrap()),
+        );
+        assert!(w >= 900 && h >= 600, "{png}: {w}x{h}");
+        assert!(md.contains(&format!("]({png})")), "{png} not in the report");
+    }
+}

@@ -100,6 +100,7 @@ fn main() -> ExitCode {
         .expect("own path");
     let swarm = format!("chaos-{}", std::process::id());
     let files_before = count_files();
+    let log = std::env::temp_dir().join(format!("{swarm}.log"));
     let mut world = Command::new(bin.join("swarm-world"))
         .args([
             "run",
@@ -118,7 +119,7 @@ fn main() -> ExitCode {
             "--json",
         ])
         .stdout(Stdio::piped())
-        .stderr(Stdio::null())
+        .stderr(std::fs::File::create(&log).map_or_else(|_| Stdio::null(), Stdio::from))
         .spawn()
         .expect("swarm-world starts");
     let spawn = |id: u64| -> Child {
@@ -226,7 +227,15 @@ fn main() -> ExitCode {
     let summary: serde_json::Value = match serde_json::from_slice(&out.stdout) {
         Ok(v) => v,
         Err(e) => {
-            eprintln!("chaos: the world did not finish its run ({e})");
+            let text = std::fs::read_to_string(&log).unwrap_or_default();
+            let tail: Vec<&str> = text.lines().rev().take(5).collect();
+            eprintln!(
+                "chaos: the world did not finish its run ({e}); its log {} ends:",
+                log.display()
+            );
+            for l in tail.iter().rev() {
+                eprintln!("  {l}");
+            }
             return ExitCode::from(1);
         }
     };
@@ -299,6 +308,7 @@ fn main() -> ExitCode {
     println!(
         "resources of the swarm left: {left}; files in /dev/shm and /tmp/iceoryx2: {files_before} before, {files_after} after"
     );
+    let _ = std::fs::remove_file(&log);
     let ok = steps == ticks
         && left == 0
         && files_after <= files_before

@@ -88,6 +88,7 @@ impl Lockstep<'_> {
         self.roster.insert(robot);
         self.current[id] = p;
         self.pids[id] = p.pid;
+        self.pidfds.watch(robot, p.pid);
         let detail = format!(
             "process {}, resumed at ({:.3}, {:.3}) from step {}, {:.1} ms after its request; unix_ms={:.1}",
             p.pid,

@@ -11,6 +11,64 @@ use crate::summary::Event;
 /// How often the world checks that the robots it waits for still live.
 pub(super) const LIVENESS_POLL: Duration = Duration::from_millis(2);
 
+/// A process descriptor per robot (Linux `pidfd`): it becomes readable the moment the process
+/// exits, so the world can sleep between ticks and still hear a death at once, without reading
+/// `/proc` in a loop (which costs CPU in an idle swarm).
+pub(super) struct PidWatch {
+    fds: Vec<Option<std::os::fd::OwnedFd>>,
+}
+
+impl PidWatch {
+    pub(super) fn new(robots: usize) -> Self {
+        Self {
+            fds: (0..=robots).map(|_| None).collect(),
+        }
+    }
+
+    /// Watches robot `id`'s process (if the kernel has pidfds; else the `/proc` poll covers it).
+    pub(super) fn watch(&mut self, id: u32, pid: u32) {
+        let fd = i32::try_from(pid)
+            .ok()
+            .and_then(rustix::process::Pid::from_raw)
+            .and_then(|p| {
+                rustix::process::pidfd_open(p, rustix::process::PidfdFlags::empty()).ok()
+            });
+        if let Some(slot) = self.fds.get_mut(id as usize) {
+            *slot = fd;
+        }
+    }
+
+    /// Stops watching robot `id`.
+    pub(super) fn forget(&mut self, id: u32) {
+        if let Some(slot) = self.fds.get_mut(id as usize) {
+            *slot = None;
+        }
+    }
+
+    /// Whether every robot watched has a descriptor (else the world polls `/proc`).
+    pub(super) fn complete(&self, roster: &swarm_common::wire::Roster) -> bool {
+        roster
+            .ids()
+            .all(|id| self.fds.get(id as usize).is_some_and(Option::is_some))
+    }
+
+    /// Sleeps up to `timeout`, waking the moment a watched process exits; true if one did.
+    pub(super) fn sleep(&self, timeout: Duration) -> bool {
+        let mut polls: Vec<rustix::event::PollFd<'_>> = self
+            .fds
+            .iter()
+            .flatten()
+            .map(|fd| rustix::event::PollFd::new(fd, rustix::event::PollFlags::IN))
+            .collect();
+        let t = rustix::event::Timespec {
+            tv_sec: i64::try_from(timeout.as_secs()).unwrap_or(i64::MAX),
+            tv_nsec: i64::from(timeout.subsec_nanos()),
+        };
+        // An error is a signal interrupting the sleep: the caller's loop checks what it must.
+        rustix::event::poll(&mut polls, Some(&t)).is_ok_and(|n| n > 0)
+    }
+}
+
 /// A coordinate beyond this is not a robot on a plane (metres, radians).
 const ABSURD: f64 = 1e9;
 
@@ -59,6 +117,7 @@ impl Lockstep<'_> {
             return;
         }
         self.roster.remove(id);
+        self.pidfds.forget(id);
         eprintln!(
             "swarm-world: '{}' tick {tick}: robot {id} {kind} ({detail}); evicted",
             self.opts.swarm
