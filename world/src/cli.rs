@@ -50,6 +50,25 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Run a grid of parameters × seeds in parallel; write one CSV row per run and a heat map of
+    /// free-action BSRT with the free region's feasibility.
+    Sweep {
+        /// Preset the grid starts from (a flock preset).
+        #[arg(long, default_value = "flock-2d", value_name = "NAME")]
+        preset: String,
+        /// A swept parameter: NAME=FROM:TO:COUNT or NAME=V1,V2,… (repeat for more axes).
+        #[arg(long, value_name = "NAME=SPEC", required = true)]
+        param: Vec<String>,
+        /// Seeds 1..=S per grid point.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+        seeds: u64,
+        /// Steps per run (default: the preset's).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: Option<u64>,
+        /// Directory for `sweep.csv` and `free_bsrt.png`.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
     /// Remove what crashed processes of a swarm left in shared memory and list what remains
     /// (exit code 1 if anything of the swarm is still there).
     Clean {

@@ -20,6 +20,7 @@ pub mod report;
 pub mod run;
 pub mod spawn;
 pub mod summary;
+pub mod sweep;
 pub mod watch;
 pub mod world_link;
 
@@ -96,6 +97,20 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
             let rec = recorder::read(record)?;
             let files = report::write(&rec, out)?;
             println!("report written to {}: {}", out.display(), files.join(", "));
+            Ok(())
+        }
+        cli::Command::Sweep {
+            preset,
+            param,
+            seeds,
+            steps,
+            out,
+        } => {
+            let axes = param
+                .iter()
+                .map(|p| sweep::parse_axis(p))
+                .collect::<Result<Vec<_>, _>>()?;
+            println!("{}", sweep::run(preset, &axes, *seeds, *steps, out)?);
             Ok(())
         }
         cli::Command::Presets => {

@@ -20,7 +20,8 @@ use swarm_common::state::{Behaviour, Pose};
 
 use crate::summary::RunSummary;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+/// The `DejaVu Sans` font, embedded so drawing needs no system font.
+pub static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// Per robot, its positions at every recorded step (`None` while absent).
 struct Tracks {

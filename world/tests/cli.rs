@@ -484,3 +484,62 @@ fn a_report_has_the_dissertations_tables_and_figures_that_decode() {
         assert!(md.contains(&format!("]({png})")), "{png} not in the report");
     }
 }
+
+#[test]
+fn a_sweep_writes_a_row_per_run_and_a_heat_map_with_the_feasibility_of_the_free_region() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = world(&[
+        "sweep",
+        "--param",
+        "r_att=23,25",
+        "--param",
+        "r_rep=15,17",
+        "--seeds",
+        "2",
+        "--steps",
+        "300",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(dir.path().join("sweep.csv")).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    assert_eq!(rows.len(), 8);
+    // 23/17 < √2: four robots cannot all stand in the free band; 25/15 > √2: they can.
+    assert!(
+        rows.iter()
+            .any(|r| r.starts_with("23,17,") && r.contains(",infeasible,")),
+        "{csv}"
+    );
+    assert!(
+        rows.iter()
+            .any(|r| r.starts_with("25,15,") && r.contains(",feasible,")),
+        "{csv}"
+    );
+    // The same grid point and seed as a plain run gives the same trajectory.
+    let v = json(&[
+        "run", "--preset", "flock-2d", "--seed", "2", "--steps", "300", "--json",
+    ]);
+    let digest = v["trajectory_digest"].as_str().unwrap();
+    assert!(
+        rows.iter()
+            .any(|r| r.starts_with("25,15,2,") && r.contains(digest)),
+        "{csv}"
+    );
+    let png = std::fs::read(dir.path().join("free_bsrt.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+    assert_usage_error(
+        &[
+            "sweep",
+            "--param",
+            "seed=1:3:3",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ],
+        &["seed=1:3:3", "not a sweepable"],
+    );
+}

@@ -1,0 +1,468 @@
+//! `swarm-world sweep`: a grid over any parameters × seeds, run in parallel on all cores with a
+//! progress bar; one CSV row per run and a heat map of free-action BSRT over the grid (the map of
+//! where interstate chattering sets in, which chapter 4.14 only argues about), beside the
+//! geometric feasibility of the free-action region.
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use anyhow::{Context as _, anyhow};
+use plotters::prelude::*;
+use swarm_common::config::{Config, Model};
+use swarm_common::preset;
+use swarm_common::sim::Simulation;
+
+use crate::UsageError;
+
+/// One swept parameter and its values.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Axis {
+    /// The config key.
+    pub name: String,
+    /// Its values.
+    pub values: Vec<f64>,
+}
+
+const KEYS: [&str; 9] = [
+    "k1",
+    "k2",
+    "k3",
+    "k_random",
+    "r_rep",
+    "r_att",
+    "r_desired",
+    "epsilon",
+    "sampling_period_s",
+];
+
+/// Parses `name=a:b:n` (n values from a to b) or `name=v1,v2,…`.
+pub fn parse_axis(text: &str) -> Result<Axis, UsageError> {
+    let bad = |why: &str| {
+        UsageError(format!(
+            "--param {text}: {why} (use NAME=FROM:TO:COUNT or NAME=V1,V2,…; NAME one of {})",
+            KEYS.join(", ")
+        ))
+    };
+    let (name, spec) = text.split_once('=').ok_or_else(|| bad("no '='"))?;
+    if !KEYS.contains(&name) {
+        return Err(bad("not a sweepable parameter"));
+    }
+    let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+    let values = if let Some((a, rest)) = spec.split_once(':') {
+        let (b, n) = rest
+            .split_once(':')
+            .ok_or_else(|| bad("a range needs FROM:TO:COUNT"))?;
+        let (a, b) = (
+            num(a).ok_or_else(|| bad("FROM is not a number"))?,
+            num(b).ok_or_else(|| bad("TO is not a number"))?,
+        );
+        let n: usize = n
+            .trim()
+            .parse()
+            .ok()
+            .filter(|&n| (1..=1000).contains(&n))
+            .ok_or_else(|| bad("COUNT must be 1 to 1000"))?;
+        if n == 1 {
+            vec![a]
+        } else {
+            (0..n)
+                .map(|i| a + (b - a) * i as f64 / (n - 1) as f64)
+                .collect()
+        }
+    } else {
+        spec.split(',')
+            .map(|v| num(v).ok_or_else(|| bad("a value is not a number")))
+            .collect::<Result<_, _>>()?
+    };
+    Ok(Axis {
+        name: name.to_owned(),
+        values,
+    })
+}
+
+fn set(cfg: &mut Config, key: &str, v: f64) {
+    match key {
+        "k1" => cfg.k1 = v,
+        "k2" => cfg.k2 = v,
+        "k3" => cfg.k3 = v,
+        "k_random" => cfg.k_random = v,
+        "r_rep" => cfg.r_rep = v,
+        "r_att" => cfg.r_att = v,
+        "r_desired" => cfg.r_desired = v,
+        "epsilon" => cfg.epsilon = v,
+        _ => cfg.sampling_period_s = v,
+    }
+}
+
+/// The smallest ratio of diameter to minimum distance of `m` points in the plane
+/// (Bateman–Erdős; known exactly for m ≤ 8). All pairwise distances fit in the open band
+/// `(r_rep, r_att)` for some arrangement iff `r_att / r_rep` exceeds it.
+pub fn min_diameter_ratio(m: usize) -> Option<f64> {
+    match m {
+        0..=3 => Some(1.0),
+        4 => Some(std::f64::consts::SQRT_2),
+        5 => Some(f64::midpoint(1.0, 5f64.sqrt())),
+        6 => Some(2.0 * 72f64.to_radians().sin()),
+        7 => Some(2.0),
+        8 => Some(1.0 / (2.0 * (std::f64::consts::PI / 14.0).sin())),
+        _ => None,
+    }
+}
+
+/// Whether the free-action region is reachable by all `m` robots at once.
+pub fn feasibility(m: usize, r_rep: f64, r_att: f64) -> &'static str {
+    match min_diameter_ratio(m) {
+        Some(d) if r_att / r_rep > d => "feasible",
+        Some(_) => "infeasible",
+        None => "unknown (more than 8 robots)",
+    }
+}
+
+/// One run of the grid.
+#[derive(Clone, Debug)]
+struct Row {
+    values: Vec<f64>,
+    seed: u64,
+    outcome: Result<RunStats, String>,
+}
+
+#[derive(Clone, Debug)]
+struct RunStats {
+    digest: String,
+    free_mean: f64,
+    free_robot1: f64,
+    switches_mean: f64,
+    r_min: f64,
+}
+
+/// Runs the sweep and writes `sweep.csv` and (for two or more parameters) `free_bsrt.png`.
+pub fn run(
+    base: &str,
+    axes: &[Axis],
+    seeds: u64,
+    steps: Option<u64>,
+    out: &Path,
+) -> anyhow::Result<String> {
+    let base_cfg = preset::by_name(base).map_err(|e| UsageError(e.to_string()))?;
+    if base_cfg.model != Model::Flock {
+        return Err(UsageError(format!(
+            "sweep runs the flock model; preset '{base}' is {}",
+            base_cfg.model.name()
+        ))
+        .into());
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut points: Vec<Vec<f64>> = vec![Vec::new()];
+    for a in axes {
+        points = points
+            .into_iter()
+            .flat_map(|p| a.values.iter().map(move |&v| [p.clone(), vec![v]].concat()))
+            .collect();
+    }
+    let jobs: Vec<(Vec<f64>, u64)> = points
+        .iter()
+        .flat_map(|p| (1..=seeds).map(move |s| (p.clone(), s)))
+        .collect();
+    let done = AtomicUsize::new(0);
+    let next = AtomicUsize::new(0);
+    let rows = Mutex::new(Vec::with_capacity(jobs.len()));
+    let total = jobs.len();
+    let workers = std::thread::available_parallelism()
+        .map_or(1, std::num::NonZeroUsize::get)
+        .min(total.max(1));
+    std::thread::scope(|s| {
+        for _ in 0..workers {
+            s.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some((values, seed)) = jobs.get(i) else {
+                        break;
+                    };
+                    let outcome = run_one(&base_cfg, axes, values, *seed, steps);
+                    rows.lock()
+                        .expect("no worker panics holding the lock")
+                        .push((
+                            i,
+                            Row {
+                                values: values.clone(),
+                                seed: *seed,
+                                outcome,
+                            },
+                        ));
+                    let d = done.fetch_add(1, Ordering::Relaxed) + 1;
+                    progress(d, total);
+                }
+            });
+        }
+    });
+    eprintln!();
+    let mut rows = rows.into_inner().expect("workers finished");
+    rows.sort_by_key(|(i, _)| *i);
+    let rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
+    let m = base_cfg.robots.len();
+    let csv = write_csv(&rows, axes, m, &base_cfg, &out.join("sweep.csv"))?;
+    let mut made = vec![csv];
+    if axes.len() >= 2 {
+        heat_map(&rows, axes, m, &base_cfg, &out.join("free_bsrt.png"))?;
+        made.push("free_bsrt.png".to_owned());
+    }
+    Ok(format!(
+        "{} runs ({} grid points × {seeds} seeds) written to {}: {}",
+        total,
+        points.len(),
+        out.display(),
+        made.join(", ")
+    ))
+}
+
+fn progress(done: usize, total: usize) {
+    const WIDTH: usize = 40;
+    let filled = done * WIDTH / total.max(1);
+    let mut err = std::io::stderr().lock();
+    let _ = write!(
+        err,
+        "\rsweep [{}{}] {done}/{total}",
+        "#".repeat(filled),
+        ".".repeat(WIDTH - filled)
+    );
+    let _ = err.flush();
+}
+
+fn band_of(axes: &[Axis], values: &[f64], base: &Config) -> (f64, f64) {
+    let get = |k: &str, d: f64| {
+        axes.iter()
+            .zip(values)
+            .find(|(a, _)| a.name == k)
+            .map_or(d, |(_, v)| *v)
+    };
+    (get("r_rep", base.r_rep), get("r_att", base.r_att))
+}
+
+fn write_csv(
+    rows: &[Row],
+    axes: &[Axis],
+    m: usize,
+    base: &Config,
+    path: &Path,
+) -> anyhow::Result<String> {
+    let mut s = String::new();
+    let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
+    let _ = writeln!(
+        s,
+        "{},seed,trajectory_digest,free_pct_mean,free_pct_robot1,switches_mean,r_min,free_region,error",
+        names.join(",")
+    );
+    for r in rows {
+        let vals: Vec<String> = r.values.iter().map(|v| format!("{v}")).collect();
+        let (rep, att) = band_of(axes, &r.values, base);
+        let feas = feasibility(m, rep, att);
+        match &r.outcome {
+            Ok(st) => {
+                let _ = writeln!(
+                    s,
+                    "{},{},{},{},{},{},{},{feas},",
+                    vals.join(","),
+                    r.seed,
+                    st.digest,
+                    st.free_mean,
+                    st.free_robot1,
+                    st.switches_mean,
+                    st.r_min
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(
+                    s,
+                    "{},{},,,,,,{feas},\"{}\"",
+                    vals.join(","),
+                    r.seed,
+                    e.replace('"', "'")
+                );
+            }
+        }
+    }
+    std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))?;
+    Ok("sweep.csv".to_owned())
+}
+
+/// One run of the grid.
+fn run_one(
+    base: &Config,
+    axes: &[Axis],
+    values: &[f64],
+    seed: u64,
+    steps: Option<u64>,
+) -> Result<RunStats, String> {
+    let mut cfg = base.clone();
+    cfg.seed = seed;
+    if let Some(k) = steps {
+        cfg.steps = k;
+    }
+    for (a, v) in axes.iter().zip(values) {
+        set(&mut cfg, &a.name, *v);
+    }
+    let mut sim = Simulation::new(&cfg).map_err(|e| e.to_string())?;
+    sim.run_with(|_| {});
+    let per = sim.robot_summaries();
+    let n = per.len() as f64;
+    Ok(RunStats {
+        digest: sim.digest().hex(),
+        free_mean: per
+            .iter()
+            .map(|r| r.bsrt_percent.free.unwrap_or(0.0))
+            .sum::<f64>()
+            / n,
+        free_robot1: per[0].bsrt_percent.free.unwrap_or(0.0),
+        switches_mean: per.iter().map(|r| r.switches as f64).sum::<f64>() / n,
+        r_min: per
+            .iter()
+            .filter_map(|r| r.r_min)
+            .fold(f64::INFINITY, f64::min),
+    })
+}
+
+/// Mean free-action BSRT over the seeds (and any further axes) on the first two axes.
+// One figure, drawn top to bottom.
+#[allow(clippy::too_many_lines)]
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)] // cell indices from chart coordinates
+fn heat_map(
+    rows: &[Row],
+    axes: &[Axis],
+    m: usize,
+    base: &Config,
+    path: &Path,
+) -> anyhow::Result<()> {
+    plotters::style::register_font("sans-serif", FontStyle::Normal, crate::report::FONT)
+        .map_err(|_| anyhow!("the embedded font is invalid"))?;
+    let (ax, ay) = (&axes[0], &axes[1]);
+    let (nx, ny) = (ax.values.len(), ay.values.len());
+    let mut sum = vec![vec![(0.0, 0usize); ny]; nx];
+    for r in rows {
+        if let Ok(st) = &r.outcome {
+            let ix = ax
+                .values
+                .iter()
+                .position(|v| *v == r.values[0])
+                .unwrap_or(0);
+            let iy = ay
+                .values
+                .iter()
+                .position(|v| *v == r.values[1])
+                .unwrap_or(0);
+            sum[ix][iy].0 += st.free_mean;
+            sum[ix][iy].1 += 1;
+        }
+    }
+    let root = BitMapBackend::new(path, (1000, 900)).into_drawing_area();
+    let (root, footer) = root.split_vertically(860);
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("Free-action BSRT (mean over robots and seeds), {m} robots"),
+            ("sans-serif", 22),
+        )
+        .margin(16)
+        .x_label_area_size(50)
+        .y_label_area_size(64)
+        .build_cartesian_2d(-0.5..nx as f64 - 0.5, -0.5..ny as f64 - 0.5)
+        .map_err(|e| anyhow!("{e}"))?;
+    let xl = |v: &f64| {
+        ax.values
+            .get(v.round().max(0.0) as usize)
+            .map_or(String::new(), |x| format!("{x:.3}"))
+    };
+    let yl = |v: &f64| {
+        ay.values
+            .get(v.round().max(0.0) as usize)
+            .map_or(String::new(), |y| format!("{y:.3}"))
+    };
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc(format!("{} (m)", ax.name))
+        .y_desc(format!("{} (m)", ay.name))
+        .x_labels(nx.min(12))
+        .y_labels(ny.min(12))
+        .x_label_formatter(&xl)
+        .y_label_formatter(&yl)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    for (ix, col) in sum.iter().enumerate() {
+        for (iy, &(total, n)) in col.iter().enumerate() {
+            let (x, y) = (ix as f64, iy as f64);
+            let cell = [(x - 0.5, y - 0.5), (x + 0.5, y + 0.5)];
+            if n == 0 {
+                chart
+                    .draw_series([Rectangle::new(cell, RGBColor(200, 200, 200).filled())])
+                    .map_err(|e| anyhow!("{e}"))?;
+                continue;
+            }
+            let v = total / n as f64;
+            let t = (v / 100.0).clamp(0.0, 1.0);
+            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+            let c = RGBColor(
+                (255.0 * (1.0 - t)) as u8,
+                (90.0 + 150.0 * t) as u8,
+                (255.0 * (1.0 - t) * 0.6) as u8,
+            );
+            chart
+                .draw_series([Rectangle::new(cell, c.filled())])
+                .map_err(|e| anyhow!("{e}"))?;
+            let values = [ax.values[ix], ay.values[iy]];
+            let (rep, att) = band_of(&axes[..2], &values, base);
+            let mark = if feasibility(m, rep, att) == "infeasible" {
+                " ×"
+            } else {
+                ""
+            };
+            chart
+                .draw_series([Text::new(
+                    format!("{v:.1}{mark}"),
+                    (x - 0.3, y + 0.1),
+                    ("sans-serif", 13),
+                )])
+                .map_err(|e| anyhow!("{e}"))?;
+        }
+    }
+    let note = format!(
+        "× : no arrangement of {m} robots has every distance in (r_rep, r_att) (needs r_att/r_rep > {})",
+        min_diameter_ratio(m).map_or("?".to_owned(), |d| format!("{d:.4}"))
+    );
+    footer.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    footer
+        .draw(&Text::new(note, (20, 12), ("sans-serif", 14)))
+        .map_err(|e| anyhow!("{e}"))?;
+    root.present().map_err(|e| anyhow!("{e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn axes_parse_ranges_and_lists_and_refuse_the_rest() {
+        assert_eq!(
+            parse_axis("r_att=23:25:3").unwrap().values,
+            vec![23.0, 24.0, 25.0]
+        );
+        assert_eq!(parse_axis("k1=1,2.5").unwrap().values, vec![1.0, 2.5]);
+        assert!(parse_axis("seed=1:2:2").is_err());
+        assert!(parse_axis("r_att=23:25").is_err());
+        assert!(parse_axis("r_att=a,b").is_err());
+    }
+
+    #[test]
+    fn table_4_1s_2a_has_no_room_for_four_robots_to_act_freely() {
+        // 23/17 = 1.353 < √2: four points cannot all be 17–23 m apart; that is why 2a shows
+        // free action only in its placeholder row.
+        assert_eq!(feasibility(4, 17.0, 23.0), "infeasible");
+        assert_eq!(feasibility(4, 16.5, 23.5), "feasible");
+        assert_eq!(feasibility(4, 15.0, 25.0), "feasible");
+        assert_eq!(feasibility(3, 15.0, 15.1), "feasible");
+        assert_eq!(feasibility(9, 15.0, 25.0), "unknown (more than 8 robots)");
+    }
+}
