@@ -570,20 +570,33 @@ fn events_of<'a>(s: &'a serde_json::Value, kind: &str) -> Vec<&'a serde_json::Va
         .collect()
 }
 
-/// Waits until the world is past tick `tick`.
-fn wait_for_tick(swarm: &str, tick: u64) {
+/// Waits until the world is past tick `tick`; if the world exits first, fails with what it said.
+fn wait_for_tick(swarm: &str, tick: u64, w: &mut ChildGuard) {
     let mut watch = swarm_world::watch::StatusWatch::new(swarm).unwrap();
+    let reached = wait_until(Duration::from_secs(60), || {
+        watch.tick() > tick || !w.is_running()
+    });
+    if !w.is_running() {
+        let w = std::mem::replace(w, ChildGuard::spawn(Command::new("true"), "placeholder"));
+        let out = w.wait(Duration::from_secs(1));
+        panic!(
+            "the world exited before tick {tick} ({}): {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
     assert!(
-        wait_until(Duration::from_secs(60), || watch.tick() > tick),
-        "the world never reached tick {tick}"
+        reached,
+        "the world never reached tick {tick} (last status {:?})",
+        watch.latest()
     );
 }
 
 #[test]
 fn a_killed_agent_is_evicted_and_the_swarm_goes_on_without_it() {
     let swarm = unique_swarm("kill");
-    let (w, mut agents) = fault_run(&swarm, 5, "800");
-    wait_for_tick(&swarm, 100);
+    let (mut w, mut agents) = fault_run(&swarm, 5, "800");
+    wait_for_tick(&swarm, 100, &mut w);
     agents[2] = {
         let mut a = std::mem::replace(
             &mut agents[2],
@@ -628,8 +641,8 @@ fn a_killed_agent_is_evicted_and_the_swarm_goes_on_without_it() {
 #[test]
 fn a_hung_agent_is_evicted_and_exits_when_it_wakes() {
     let swarm = unique_swarm("hang");
-    let (w, mut agents) = fault_run(&swarm, 4, "600");
-    wait_for_tick(&swarm, 100);
+    let (mut w, mut agents) = fault_run(&swarm, 4, "600");
+    wait_for_tick(&swarm, 100, &mut w);
     agents[1].signal("STOP");
     let mut watch = swarm_world::watch::StatusWatch::new(&swarm).unwrap();
     assert!(
@@ -654,11 +667,11 @@ fn a_hung_agent_is_evicted_and_exits_when_it_wakes() {
 #[test]
 fn restarted_agents_rejoin_with_their_counters_even_in_a_storm() {
     let swarm = unique_swarm("rejoin");
-    let (w, mut agents) = fault_run(&swarm, 4, "1500");
+    let (mut w, mut agents) = fault_run(&swarm, 4, "1500");
     let mut watch = swarm_world::watch::StatusWatch::new(&swarm).unwrap();
     for round in 0..3u64 {
         let at = watch.tick() + 60;
-        wait_for_tick(&swarm, at);
+        wait_for_tick(&swarm, at, &mut w);
         for a in &agents {
             a.signal("KILL");
         }
@@ -699,8 +712,8 @@ fn restarted_agents_rejoin_with_their_counters_even_in_a_storm() {
 #[test]
 fn agents_exit_within_a_second_of_a_world_crash_and_a_new_world_starts_cleanly() {
     let swarm = unique_swarm("crash");
-    let (w, agents) = fault_run(&swarm, 3, "100000");
-    wait_for_tick(&swarm, 50);
+    let (mut w, agents) = fault_run(&swarm, 3, "100000");
+    wait_for_tick(&swarm, 50, &mut w);
     w.signal("KILL");
     let started = std::time::Instant::now();
     for a in agents {
@@ -774,7 +787,7 @@ fn a_record_survives_a_kill_of_the_world_up_to_its_last_flush() {
     let dir = std::env::temp_dir().join(format!("swarm-record-{swarm}"));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("run.rec");
-    let w = ChildGuard::spawn(
+    let mut w = ChildGuard::spawn(
         world(&[
             "run",
             "--backend",
@@ -790,7 +803,7 @@ fn a_record_survives_a_kill_of_the_world_up_to_its_last_flush() {
         ]),
         "world",
     );
-    wait_for_tick(&swarm, 350);
+    wait_for_tick(&swarm, 350, &mut w);
     w.signal("KILL");
     drop(w);
     assert!(
@@ -828,5 +841,57 @@ fn a_record_survives_a_kill_of_the_world_up_to_its_last_flush() {
     );
     let _ = std::fs::remove_dir_all(&dir);
     let _ = swarm_world::clean::inspect(&swarm, true);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn a_replay_plays_the_record_into_the_swarms_services_as_if_live() {
+    let swarm = unique_swarm("replay");
+    let dir = std::env::temp_dir().join(format!("swarm-replay-{swarm}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.rec");
+    let out = world(&[
+        "run",
+        "--preset",
+        "flock-2b",
+        "--steps",
+        "400",
+        "--record",
+        path.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    assert!(out.status.success());
+    let player = ChildGuard::spawn(
+        world(&[
+            "replay",
+            path.to_str().unwrap(),
+            "--swarm",
+            &swarm,
+            "--rate",
+            "400",
+        ]),
+        "replay",
+    );
+    // What a monitor sees: the run's own tick count, ending in "finished".
+    let mut watch = swarm_world::watch::StatusWatch::new(&swarm).unwrap();
+    let mut seen_running = false;
+    assert!(
+        wait_until(Duration::from_secs(60), || {
+            let s = watch.latest();
+            seen_running |= s.is_some_and(|s| s.state == 1 && s.tick > 0);
+            s.is_some_and(|s| s.state == 3 && s.tick == 400)
+        }),
+        "the replay never finished at tick 400"
+    );
+    assert!(seen_running);
+    let out = player.wait(Duration::from_secs(10));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("up to step 400"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    drop(watch);
+    let _ = std::fs::remove_dir_all(&dir);
     assert_swarm_clean(&swarm);
 }

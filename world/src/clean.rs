@@ -85,3 +85,32 @@ pub fn inspect(swarm: &str, remove_dead: bool) -> anyhow::Result<Leftovers> {
     out.services.sort();
     Ok(out)
 }
+
+/// `swarm-world clean`: removes what dead processes left (unless `dry_run`) and lists the rest;
+/// an error if anything of the swarm remains.
+pub fn command(swarm: &str, dry_run: bool, json: bool) -> anyhow::Result<()> {
+    let left = inspect(swarm, !dry_run)?;
+    if json {
+        println!("{}", serde_json::to_string(&left)?);
+    } else {
+        for (what, list) in [
+            ("alive node", &left.alive_nodes),
+            ("dead node", &left.dead_nodes),
+            ("service", &left.services),
+        ] {
+            for item in list {
+                println!("{what}: {item}");
+            }
+        }
+        if left.is_empty() {
+            println!("swarm '{swarm}': nothing left in shared memory");
+        }
+    }
+    if left.is_empty() {
+        Ok(())
+    } else {
+        Err(anyhow::anyhow!(
+            "swarm '{swarm}' still holds shared-memory resources"
+        ))
+    }
+}

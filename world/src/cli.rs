@@ -69,6 +69,28 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Play a record into a swarm's services as if it were live, for `swarm-monitor --swarm NAME`.
+    Replay {
+        /// The record.
+        #[arg(value_name = "RECORD")]
+        record: PathBuf,
+        /// Swarm name to play it on.
+        #[arg(
+            long,
+            value_name = "NAME",
+            default_value = "replay",
+            env = "SWARM_NAME"
+        )]
+        swarm: String,
+        /// Steps per second (100 = real time at T = 0.01 s); the monitor's +/- change it.
+        #[arg(
+            long,
+            value_name = "HZ",
+            default_value_t = 100.0,
+            allow_negative_numbers = true
+        )]
+        rate: f64,
+    },
     /// Remove what crashed processes of a swarm left in shared memory and list what remains
     /// (exit code 1 if anything of the swarm is still there).
     Clean {

@@ -16,6 +16,7 @@ pub mod experiment;
 pub mod lockstep;
 pub mod pace;
 pub mod recorder;
+pub mod replay;
 pub mod report;
 pub mod run;
 pub mod spawn;
@@ -50,32 +51,7 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
             swarm,
             dry_run,
             json,
-        } => {
-            let left = clean::inspect(swarm, !dry_run)?;
-            if *json {
-                println!("{}", serde_json::to_string(&left)?);
-            } else {
-                for (what, list) in [
-                    ("alive node", &left.alive_nodes),
-                    ("dead node", &left.dead_nodes),
-                    ("service", &left.services),
-                ] {
-                    for item in list {
-                        println!("{what}: {item}");
-                    }
-                }
-                if left.is_empty() {
-                    println!("swarm '{swarm}': nothing left in shared memory");
-                }
-            }
-            if left.is_empty() {
-                Ok(())
-            } else {
-                Err(anyhow::anyhow!(
-                    "swarm '{swarm}' still holds shared-memory resources"
-                ))
-            }
-        }
+        } => clean::command(swarm, *dry_run, *json),
         cli::Command::Export { record, csv, mcap } => {
             let rec = recorder::read(record)?;
             eprintln!("swarm-world: {}: {}", record.display(), rec.ending());
@@ -111,6 +87,23 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
                 .map(|p| sweep::parse_axis(p))
                 .collect::<Result<Vec<_>, _>>()?;
             println!("{}", sweep::run(preset, &axes, *seeds, *steps, out)?);
+            Ok(())
+        }
+        cli::Command::Replay {
+            record,
+            swarm,
+            rate,
+        } => {
+            if !(rate.is_finite() && *rate > 0.0) {
+                return Err(UsageError(format!("--rate {rate}: the pace must be a finite number of steps per second greater than 0")).into());
+            }
+            swarm_common::wire::service_names::validate(swarm)
+                .map_err(|e| UsageError(e.to_string()))?;
+            let shown = replay::replay(record, swarm, *rate)?;
+            eprintln!(
+                "swarm-world: replayed {} up to step {shown} on swarm '{swarm}'",
+                record.display()
+            );
             Ok(())
         }
         cli::Command::Presets => {

@@ -78,7 +78,7 @@ fn mark(answered: &mut [u8], id: u32, bit: u8) -> bool {
     fresh
 }
 
-fn session_id() -> u64 {
+pub(crate) fn session_id() -> u64 {
     let t = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());

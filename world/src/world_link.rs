@@ -40,6 +40,8 @@ pub struct WorldLink {
     /// The relay topology's snapshot publisher.
     pub snapshot_out: Option<Publisher<ipc::Service, [PoseMsg], ()>>,
     status_out: Publisher<ipc::Service, StatusMsg, ()>,
+    pose_service:
+        iceoryx2::service::port_factory::publish_subscribe::PortFactory<ipc::Service, PoseMsg, ()>,
     admit_out: Publisher<ipc::Service, AdmitMsg, ()>,
     control_in: Subscriber<ipc::Service, ControlMsg, ()>,
 }
@@ -227,6 +229,7 @@ impl WorldLink {
                 .buffer_size(4)
                 .create()
                 .map_err(ipc("cannot subscribe to poses"))?,
+            pose_service: pose,
             status_out: status
                 .publisher_builder()
                 .create()
@@ -267,6 +270,14 @@ impl WorldLink {
             .map_err(ipc("cannot send the tick"))?;
         self.wake.notify().map_err(ipc("cannot wake the agents"))?;
         Ok(())
+    }
+
+    /// A publisher on the pose service, for a world that speaks for its robots (replay).
+    pub fn pose_publisher(&self) -> anyhow::Result<Publisher<ipc::Service, PoseMsg, ()>> {
+        self.pose_service
+            .publisher_builder()
+            .create()
+            .map_err(ipc("cannot create a pose publisher"))
     }
 
     /// Tells a restarted agent it is admitted, and where it resumes.
