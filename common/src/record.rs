@@ -51,6 +51,14 @@ pub enum Frame {
         /// The robots, in id order.
         robots: Vec<RobotRecord>,
     },
+    /// Article 2: the ideal gradient-following point of every start at a step, in start
+    /// order (written only for the APF models).
+    Ideal {
+        /// The step.
+        step: u64,
+        /// `(x, y)` per start, metres.
+        points: Vec<(f64, f64)>,
+    },
     /// Something that happened to a robot.
     Event {
         /// Tick.
@@ -172,6 +180,14 @@ impl Record {
     pub fn steps(&self) -> impl Iterator<Item = (u64, &[RobotRecord])> {
         self.frames.iter().filter_map(|f| match f {
             Frame::Step { step, robots } => Some((*step, robots.as_slice())),
+            _ => None,
+        })
+    }
+
+    /// The APF models' ideal points per step, in order.
+    pub fn ideals(&self) -> impl Iterator<Item = (u64, &[(f64, f64)])> {
+        self.frames.iter().filter_map(|f| match f {
+            Frame::Ideal { step, points } => Some((*step, points.as_slice())),
             _ => None,
         })
     }

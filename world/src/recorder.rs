@@ -72,6 +72,11 @@ impl Recorder {
         Ok(())
     }
 
+    /// Records the APF models' ideal points at `step`.
+    pub fn ideal(&mut self, step: u64, points: Vec<(f64, f64)>) -> anyhow::Result<()> {
+        self.frame(&Frame::Ideal { step, points })
+    }
+
     /// Records the events of `all` not yet written.
     pub fn events(&mut self, all: &[Event]) -> anyhow::Result<()> {
         for e in &all[self.events_written.min(all.len())..] {

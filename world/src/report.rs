@@ -141,6 +141,14 @@ pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
             &|p| centre_path(p, &t),
         )?;
     }
+    if !cfg.model.is_interacting() {
+        let title = "Ideal (dashed) against actual (solid) paths from every start (Fig. 3.2/3.4)";
+        fig("star.png", title, &|p| star(p, rec, &t))?;
+        if cfg.model == Model::ApfRepulse {
+            let title = "The repulsive function f3 (Fig. 3.3, code B.3)";
+            fig("f3.png", title, &|p| f3_curve(p, cfg.k3, cfg.r_rep))?;
+        }
+    }
     fig(
         "bsrt.png",
         "Behavioural state residency time per robot",
@@ -585,6 +593,69 @@ fn bsrt_bars(path: &Path, s: &RunSummary, cfg: &Config) -> anyhow::Result<()> {
         .border_style(BLACK)
         .label_font(("sans-serif", 14))
         .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    root.present().map_err(|e| anyhow!("{e}"))
+}
+
+/// Article 2's star diagram: every start's ideal point (dashed) and actual robot (solid).
+fn star(path: &Path, rec: &Record, t: &Tracks) -> anyhow::Result<()> {
+    let n = t.tracks.len();
+    let mut ideal: Vec<Vec<(f64, f64)>> = vec![Vec::new(); n];
+    for (_, points) in rec.ideals() {
+        for (i, p) in points.iter().enumerate().take(n) {
+            ideal[i].push(*p);
+        }
+    }
+    let actual: Vec<Vec<(f64, f64)>> = t
+        .tracks
+        .iter()
+        .map(|tr| tr.iter().flatten().copied().collect())
+        .collect();
+    let e = extent_of(actual.iter().flatten().chain(ideal.iter().flatten()), 0.1);
+    let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
+    let mut chart = square(&root, "Ideal (dashed) and actual (solid) trajectories", e)?;
+    for (i, pts) in ideal.into_iter().enumerate() {
+        chart
+            .draw_series(DashedLineSeries::new(pts, 6, 5, color(i).stroke_width(1)))
+            .map_err(|e| anyhow!("{e}"))?;
+    }
+    for (i, pts) in actual.into_iter().enumerate() {
+        chart
+            .draw_series(LineSeries::new(pts, color(i).stroke_width(2)))
+            .map_err(|e| anyhow!("{e}"))?;
+    }
+    root.present().map_err(|e| anyhow!("{e}"))
+}
+
+/// Code B.3: `f3(r) = −K3 (1/r0 − 1/r) / r³` for `r` from 1 to `r0` in steps of 0.01.
+fn f3_curve(path: &Path, k3: f64, r0: f64) -> anyhow::Result<()> {
+    let pts: Vec<(f64, f64)> = (0..100_000)
+        .map(|i| 1.0 + 0.01 * f64::from(i))
+        .take_while(|r| *r <= r0)
+        .map(|r| (r, swarm_common::apf::f3_curve(k3, r0, r)))
+        .collect();
+    let top = pts.iter().map(|p| p.1).fold(0.0f64, f64::max) * 1.1;
+    let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!("f3(r), K3 = {k3}, r0 = r_rep = {r0} m"),
+            ("sans-serif", 22),
+        )
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0.0..r0 * 1.2, (-0.05 * top)..top.max(0.1))
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .configure_mesh()
+        .x_desc("r (m)")
+        .y_desc("f3")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .draw_series(LineSeries::new(pts, BLACK.stroke_width(2)))
         .map_err(|e| anyhow!("{e}"))?;
     root.present().map_err(|e| anyhow!("{e}"))
 }

@@ -143,8 +143,13 @@ pub fn run_in_process(
             })
             .collect()
     };
+    let ideals =
+        |sim: &Simulation| -> Vec<(f64, f64)> { sim.ideals().iter().map(|p| (p.x, p.y)).collect() };
     if let Some(r) = &mut rec {
         r.step(0, snapshot(&sim))?;
+        if !sim.ideals().is_empty() {
+            r.ideal(0, ideals(&sim))?;
+        }
     }
     let start = Instant::now();
     let period = rate.map(|hz| Duration::from_secs_f64(1.0 / hz));
@@ -152,6 +157,9 @@ pub fn run_in_process(
         sim.advance();
         if let Some(r) = &mut rec {
             r.step(sim.step_index(), snapshot(&sim))?;
+            if !sim.ideals().is_empty() {
+                r.ideal(sim.step_index(), ideals(&sim))?;
+            }
         }
         if let Some(p) = period {
             // Pace against the start, not the previous step, so sleep overshoot does not add up.

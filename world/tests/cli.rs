@@ -543,3 +543,26 @@ fn a_sweep_writes_a_row_per_run_and_a_heat_map_with_the_feasibility_of_the_free_
         &["seed=1:3:3", "not a sweepable"],
     );
 }
+
+#[test]
+fn an_article_2_report_has_the_star_diagram_and_the_f3_curve() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("apf");
+    json(&[
+        "run",
+        "--preset",
+        "apf-repulse",
+        "--steps",
+        "2000",
+        "--report",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for png in ["star.png", "f3.png", "trajectories.png"] {
+        let bytes = std::fs::read(out.join(png)).unwrap();
+        assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{png}");
+        assert!(md.contains(&format!("]({png})")), "{png} not in the report");
+    }
+    assert!(!md.contains("robot1.png"), "no peers in Article 2");
+}
