@@ -289,6 +289,10 @@ pub struct ExperimentArgs {
     /// Where the robots run.
     #[arg(long, value_enum, default_value_t = Backend::InProcess)]
     pub backend: Backend,
+    /// Also write DIR/experiment.md (the table in Markdown) and DIR/experiment.png (robot 1's
+    /// mean BSRT beside the published values).
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<std::path::PathBuf>,
     /// Print one JSON object instead of the table.
     #[arg(long)]
     pub json: bool,

@@ -13,6 +13,7 @@
 pub mod clean;
 pub mod cli;
 pub mod experiment;
+pub mod experiment_report;
 pub mod lockstep;
 pub mod pace;
 pub mod recorder;
@@ -40,6 +41,9 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
         cli::Command::Run(args) => run::run(args),
         cli::Command::Experiment(args) => {
             let result = experiment::reproduce(args);
+            if let Some(dir) = &args.report {
+                experiment_report::write(&result, dir)?;
+            }
             if args.json {
                 println!("{}", serde_json::to_string(&result)?);
             } else {

@@ -566,3 +566,25 @@ fn an_article_2_report_has_the_star_diagram_and_the_f3_curve() {
     }
     assert!(!md.contains("robot1.png"), "no peers in Article 2");
 }
+
+#[test]
+fn an_experiment_report_has_the_table_and_its_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = world(&[
+        "experiment",
+        "table-2-2",
+        "--runs",
+        "2",
+        "--report",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let md = std::fs::read_to_string(dir.path().join("experiment.md")).unwrap();
+    assert!(md.contains("| convergence % | 59.84 |"), "{md}");
+    let png = std::fs::read(dir.path().join("experiment.png")).unwrap();
+    assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
+}
