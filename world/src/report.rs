@@ -319,6 +319,16 @@ fn square<'a, 'b>(
     root: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
     title: &str,
     extent: f64,
+) -> anyhow::Result<Chart<'a, 'b>> {
+    square_at(root, title, (0.0, 0.0), extent)
+}
+
+/// A square plot of `extent` metres around `centre`, axes in metres.
+fn square_at<'a, 'b>(
+    root: &'a DrawingArea<BitMapBackend<'b>, plotters::coord::Shift>,
+    title: &str,
+    centre: (f64, f64),
+    extent: f64,
 ) -> anyhow::Result<
     ChartContext<
         'a,
@@ -332,7 +342,10 @@ fn square<'a, 'b>(
         .margin(14)
         .x_label_area_size(44)
         .y_label_area_size(56)
-        .build_cartesian_2d(-extent..extent, -extent..extent)
+        .build_cartesian_2d(
+            centre.0 - extent..centre.0 + extent,
+            centre.1 - extent..centre.1 + extent,
+        )
         .map_err(|e| anyhow!("{e}"))?;
     chart
         .configure_mesh()
@@ -342,6 +355,24 @@ fn square<'a, 'b>(
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
     Ok(chart)
+}
+
+type Chart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// The series legend, in the upper right corner.
+fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))
 }
 
 fn circle(r: f64) -> Vec<(f64, f64)> {
@@ -368,21 +399,7 @@ fn trajectories(path: &Path, t: &Tracks) -> anyhow::Result<()> {
     let shifted: Vec<(f64, f64)> = all.iter().map(|(x, y)| (x - cx, y - cy)).collect();
     let e = extent_of(shifted.iter(), 1.0);
     let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Trajectories in the inertial frame", ("sans-serif", 22))
-        .margin(14)
-        .x_label_area_size(44)
-        .y_label_area_size(56)
-        .build_cartesian_2d(cx - e..cx + e, cy - e..cy + e)
-        .map_err(|e| anyhow!("{e}"))?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .label_style(("sans-serif", 15))
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+    let mut chart = square_at(&root, "Trajectories in the inertial frame", (cx, cy), e)?;
     for (i, track) in t.tracks.iter().enumerate() {
         let pts: Vec<(f64, f64)> = track.iter().flatten().copied().collect();
         chart
@@ -392,14 +409,7 @@ fn trajectories(path: &Path, t: &Tracks) -> anyhow::Result<()> {
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color(i)));
     }
     if t.tracks.len() <= 16 {
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+        legend(&mut chart)?;
     }
     root.present().map_err(|e| anyhow!("{e}"))
 }
@@ -446,14 +456,7 @@ fn relative_to_centre(path: &Path, t: &Tracks, r_conv: f64) -> anyhow::Result<()
         .map_err(|e| anyhow!("{e}"))?
         .label(format!("r_conv = {r_conv:.2} m"))
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+    legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }
 
@@ -495,14 +498,7 @@ fn relative_to_robot(
             .label(format!("{name} = {r:.2} m"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+    legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }
 
@@ -512,21 +508,7 @@ fn centre_path(path: &Path, t: &Tracks) -> anyhow::Result<()> {
     let shifted: Vec<(f64, f64)> = c.iter().map(|(x, y)| (x - x0, y - y0)).collect();
     let e = extent_of(shifted.iter(), 0.5);
     let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption("Path of the swarm centre", ("sans-serif", 22))
-        .margin(14)
-        .x_label_area_size(44)
-        .y_label_area_size(56)
-        .build_cartesian_2d(x0 - e..x0 + e, y0 - e..y0 + e)
-        .map_err(|e| anyhow!("{e}"))?;
-    chart
-        .configure_mesh()
-        .x_desc("x (m)")
-        .y_desc("y (m)")
-        .label_style(("sans-serif", 15))
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+    let mut chart = square_at(&root, "Path of the swarm centre", (x0, y0), e)?;
     chart
         .draw_series(LineSeries::new(c, BLACK))
         .map_err(|e| anyhow!("{e}"))?;
@@ -586,14 +568,7 @@ fn bsrt_bars(path: &Path, s: &RunSummary, cfg: &Config) -> anyhow::Result<()> {
             .label(b.name())
             .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], c.filled()));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+    legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }
 
