@@ -283,13 +283,10 @@ pub fn main_entry() -> std::process::ExitCode {
     let args = match AgentArgs::try_parse() {
         Ok(a) => a,
         Err(e) if e.use_stderr() => {
-            let text = e.to_string();
-            let first = text
-                .lines()
-                .next()
-                .unwrap_or("bad usage")
-                .trim_start_matches("error: ");
-            eprintln!("swarm-agent: {first}");
+            eprintln!(
+                "swarm-agent: {}",
+                swarm_common::usage::one_line(&e.to_string())
+            );
             return std::process::ExitCode::from(2);
         }
         Err(e) => {

@@ -269,12 +269,8 @@ impl Link {
     /// would make an idle swarm use measurable CPU.
     pub fn check_world_alive(&self) -> Result<(), AgentError> {
         let pid = self.announcement.world_pid;
-        let alive = std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
-            // The state follows the parenthesised command name, which may contain spaces.
-            stat.rsplit_once(')').is_some_and(|(_, rest)| {
-                !matches!(rest.trim_start().chars().next(), Some('Z' | 'X'))
-            })
-        });
+        let alive = std::fs::read_to_string(format!("/proc/{pid}/stat"))
+            .is_ok_and(|s| swarm_common::procstat::alive(&s));
         if alive && self.world.is_some() {
             Ok(())
         } else {

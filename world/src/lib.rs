@@ -124,21 +124,10 @@ pub fn main_entry() -> ExitCode {
     let cli = match cli::Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
-            // clap's message is several lines (usage, hint); the contract is one clear line.
-            // clap ends some first lines with ':' and lists the missing arguments below.
-            let text = e.to_string();
-            let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
-            let mut first = lines
-                .next()
-                .unwrap_or("bad usage")
-                .trim_start_matches("error: ")
-                .to_owned();
-            if first.ends_with(':')
-                && let Some(next) = lines.next()
-            {
-                first = format!("{first} {next}");
-            }
-            eprintln!("swarm-world: {first}");
+            eprintln!(
+                "swarm-world: {}",
+                swarm_common::usage::one_line(&e.to_string())
+            );
             return ExitCode::from(2);
         }
         Err(e) => {

@@ -75,11 +75,8 @@ const ABSURD: f64 = 1e9;
 /// Whether `pid` is a live process (not a zombie): reading `/proc` is a few microseconds.
 pub(super) fn process_alive(pid: u32) -> bool {
     pid != 0
-        && std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|stat| {
-            stat.rsplit_once(')').is_some_and(|(_, rest)| {
-                !matches!(rest.trim_start().chars().next(), Some('Z' | 'X'))
-            })
-        })
+        && std::fs::read_to_string(format!("/proc/{pid}/stat"))
+            .is_ok_and(|s| swarm_common::procstat::alive(&s))
 }
 
 /// Milliseconds since the Unix epoch, to line detections up with faults injected elsewhere.
