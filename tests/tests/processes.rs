@@ -895,3 +895,78 @@ fn a_replay_plays_the_record_into_the_swarms_services_as_if_live() {
     let _ = std::fs::remove_dir_all(&dir);
     assert_swarm_clean(&swarm);
 }
+
+#[test]
+fn the_monitor_survives_a_resize_and_a_dead_world_and_attaches_to_the_next() {
+    let swarm = unique_swarm("monitor-gone");
+    let start = || {
+        ChildGuard::spawn(
+            world(&[
+                "run",
+                "--backend",
+                "processes",
+                "--spawn-agents",
+                "--swarm",
+                &swarm,
+                "--live",
+                "--rate",
+                "50",
+            ]),
+            "world",
+        )
+    };
+    let first = start();
+    let monitor = swarm_tests::bin("swarm-monitor");
+    let tmux = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 150, 40);
+    assert!(
+        wait_until(Duration::from_secs(60), || tmux
+            .screen()
+            .contains("[running]")),
+        "{}",
+        tmux.screen()
+    );
+    tmux.resize(90, 24);
+    let t0 = shown_tick(&tmux.screen()).unwrap_or(0);
+    assert!(
+        wait_until(Duration::from_secs(20), || shown_tick(&tmux.screen())
+            .is_some_and(|t| t > t0 + 5)),
+        "no progress after a resize:\n{}",
+        tmux.screen()
+    );
+    first.signal("KILL");
+    drop(first);
+    assert!(
+        wait_until(Duration::from_secs(20), || tmux.screen().contains("[gone]")),
+        "{}",
+        tmux.screen()
+    );
+    // The crashed world's agents leave within a second; the next world on the name starts.
+    assert!(wait_until(Duration::from_secs(10), || processes_of(&swarm)
+        .iter()
+        .all(|p| {
+            std::fs::read_to_string(format!("/proc/{p}/comm"))
+                .is_ok_and(|c| c.starts_with("swarm-monitor"))
+        })));
+    let second = start();
+    assert!(
+        wait_until(Duration::from_secs(60), || tmux
+            .screen()
+            .contains("[running]")),
+        "the monitor did not attach to the next world:\n{}",
+        tmux.screen()
+    );
+    tmux.keys(&["q"]);
+    assert!(wait_until(Duration::from_secs(10), || tmux
+        .screen()
+        .contains("Stop the swarm too?")));
+    tmux.keys(&["y"]);
+    let out = second.wait(Duration::from_secs(20));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    drop(tmux);
+    let _ = swarm_world::clean::inspect(&swarm, true);
+    assert_swarm_clean(&swarm);
+}
