@@ -11,6 +11,7 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections as _;
 use iceoryx2::prelude::*;
 use swarm_common::wire::{AdmitMsg, Announcement, PoseMsg, TickMsg, Topology, service_names};
 
@@ -226,6 +227,9 @@ impl Link {
     /// Blocks until the world wakes the agents or `timeout` passes. A signal that interrupts
     /// the wait (SIGCONT after a SIGSTOP, say) is a spurious wake-up, not a failure.
     pub fn wait_for_wake(&self, timeout: Duration) -> Result<(), AgentError> {
+        // A publisher delivers its history to new subscribers on its connection updates; a
+        // paused swarm sends nothing, so a monitor attaching now would see no robot otherwise.
+        let _ = self.pose_out.update_connections();
         match self.wake.timed_wait(|_| {}, timeout) {
             Ok(_) => Ok(()),
             Err(e) if format!("{e:?}").contains("Interrupt") => Ok(()),

@@ -382,20 +382,25 @@ impl<'a> Lockstep<'a> {
                 idle_check = Instant::now();
                 self.evict_dead(self.step, idle_check, false);
             }
+            // Whatever the world is doing (ticking, pacing, paused, waiting for rejoins), the
+            // monitors hear from it every status period.
+            let since = last_status.0.elapsed();
+            if since >= STATUS_PERIOD {
+                let rate = (self.step - last_status.1) as f64 / since.as_secs_f64();
+                let state = if pace.is_paused() {
+                    world_state::PAUSED
+                } else {
+                    world_state::RUNNING
+                };
+                self.publish_status(state, &pace, rate);
+                last_status = (Instant::now(), self.step);
+            }
             if self.roster.is_empty() {
                 // Every robot is gone: no tick until one comes back.
                 self.wait_for_rejoins()?;
-                if last_status.0.elapsed() >= STATUS_PERIOD {
-                    self.publish_status(world_state::RUNNING, &pace, 0.0);
-                    last_status = (Instant::now(), self.step);
-                }
                 continue;
             }
             if pace.is_paused() {
-                if last_status.0.elapsed() >= STATUS_PERIOD {
-                    self.publish_status(world_state::PAUSED, &pace, 0.0);
-                    last_status = (Instant::now(), self.step);
-                }
                 self.idle(STATUS_PERIOD / 2, watched, idle_period);
                 continue;
             }
@@ -409,12 +414,6 @@ impl<'a> Lockstep<'a> {
                 Ok(true) => {}
                 Ok(false) => break Ok(()),
                 Err(e) => break Err(e),
-            }
-            let since = last_status.0.elapsed();
-            if since >= STATUS_PERIOD {
-                let rate = (self.step - last_status.1) as f64 / since.as_secs_f64();
-                self.publish_status(world_state::RUNNING, &pace, rate);
-                last_status = (Instant::now(), self.step);
             }
             if self.opts.progress && last_print.elapsed() >= Duration::from_secs(1) {
                 self.print_status(start.elapsed().saturating_sub(pace.paused_total()));

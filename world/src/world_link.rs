@@ -170,8 +170,9 @@ impl WorldLink {
         })?;
         let pose = create(swarm, "pose", || {
             limits
+                // History 1: a monitor attaching to a paused or slow swarm sees every robot at
+                // once (agents hand it out while they wait; see `Link::wait_for_wake`).
                 .pubsub::<PoseMsg>(&node, &names.pose, limits.ports, 4)
-                .history_size(0)
                 .create()
         })?;
         let status = create(swarm, "status", || {
