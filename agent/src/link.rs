@@ -227,9 +227,6 @@ impl Link {
     /// Blocks until the world wakes the agents or `timeout` passes. A signal that interrupts
     /// the wait (SIGCONT after a SIGSTOP, say) is a spurious wake-up, not a failure.
     pub fn wait_for_wake(&self, timeout: Duration) -> Result<(), AgentError> {
-        // A publisher delivers its history to new subscribers on its connection updates; a
-        // paused swarm sends nothing, so a monitor attaching now would see no robot otherwise.
-        let _ = self.pose_out.update_connections();
         match self.wake.timed_wait(|_| {}, timeout) {
             Ok(_) => Ok(()),
             Err(e) if format!("{e:?}").contains("Interrupt") => Ok(()),
@@ -272,6 +269,10 @@ impl Link {
     /// reads `/proc` rather than listing iceoryx2 nodes, which costs milliseconds per call and
     /// would make an idle swarm use measurable CPU.
     pub fn check_world_alive(&self) -> Result<(), AgentError> {
+        // While the ticks stop, also hand out the last pose to subscribers that attached since
+        // (a publisher delivers its history only on connection updates; a paused swarm sends
+        // nothing, so a monitor attaching now would see no robot otherwise).
+        let _ = self.pose_out.update_connections();
         let pid = self.announcement.world_pid;
         let alive = std::fs::read_to_string(format!("/proc/{pid}/stat"))
             .is_ok_and(|s| swarm_common::procstat::alive(&s));

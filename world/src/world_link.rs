@@ -171,7 +171,7 @@ impl WorldLink {
         let pose = create(swarm, "pose", || {
             limits
                 // History 1: a monitor attaching to a paused or slow swarm sees every robot at
-                // once (agents hand it out while they wait; see `Link::wait_for_wake`).
+                // once (agents hand it out while the ticks stop; see `Link::check_world_alive`).
                 .pubsub::<PoseMsg>(&node, &names.pose, limits.ports, 4)
                 .create()
         })?;
