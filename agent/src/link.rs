@@ -11,7 +11,6 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::port::update_connections::UpdateConnections as _;
 use iceoryx2::prelude::*;
 use swarm_common::wire::{AdmitMsg, Announcement, PoseMsg, TickMsg, Topology, service_names};
 
@@ -75,6 +74,7 @@ pub struct Link {
     pose_out: Publisher<ipc::Service, PoseMsg, ()>,
     peers_in: PeersIn,
     admit: Subscriber<ipc::Service, AdmitMsg, ()>,
+    last_sent: std::cell::Cell<Option<PoseMsg>>,
 }
 
 /// Where peers' poses come from: the seam between the topologies.
@@ -185,6 +185,7 @@ impl Link {
             pose_out,
             peers_in,
             admit,
+            last_sent: std::cell::Cell::new(None),
         })
     }
 
@@ -255,6 +256,7 @@ impl Link {
 
     /// Publishes this robot's pose and tells the world.
     pub fn publish(&self, msg: &PoseMsg) -> Result<(), AgentError> {
+        self.last_sent.set(Some(*msg));
         self.pose_out
             .loan_uninit()
             .map_err(ipc("cannot loan a pose sample"))?
@@ -269,10 +271,12 @@ impl Link {
     /// reads `/proc` rather than listing iceoryx2 nodes, which costs milliseconds per call and
     /// would make an idle swarm use measurable CPU.
     pub fn check_world_alive(&self) -> Result<(), AgentError> {
-        // While the ticks stop, also hand out the last pose to subscribers that attached since
-        // (a publisher delivers its history only on connection updates; a paused swarm sends
-        // nothing, so a monitor attaching now would see no robot otherwise).
-        let _ = self.pose_out.update_connections();
+        // While the ticks stop, send the last pose again (without a `done`: it answers nothing)
+        // so a monitor that attaches to a paused swarm sees every robot. Peers and the world
+        // take poses only for the step they need, so a repeat changes nothing for them.
+        if let Some(last) = self.last_sent.get() {
+            let _ = self.pose_out.send_copy(last);
+        }
         let pid = self.announcement.world_pid;
         let alive = std::fs::read_to_string(format!("/proc/{pid}/stat"))
             .is_ok_and(|s| swarm_common::procstat::alive(&s));

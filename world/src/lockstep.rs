@@ -480,9 +480,6 @@ impl<'a> Lockstep<'a> {
     /// Runs one tick; `Ok(false)` if a termination request cut it short.
     fn tick(&mut self, agents: &mut Agents) -> anyhow::Result<bool> {
         let k = self.step;
-        // A restarted agent waits for the announcement; hand it out every tick, not only
-        // with the status.
-        self.link.serve_announcement();
         self.admit_pending(k)?;
         let msg = TickMsg {
             session: self.session,

@@ -170,9 +170,10 @@ impl WorldLink {
         })?;
         let pose = create(swarm, "pose", || {
             limits
-                // History 1: a monitor attaching to a paused or slow swarm sees every robot at
-                // once (agents hand it out while the ticks stop; see `Link::check_world_alive`).
+                // No history (it costs the lockstep ~5% at 16 robots): agents send their last
+                // pose again while the ticks stop, for monitors that attach to a paused swarm.
                 .pubsub::<PoseMsg>(&node, &names.pose, limits.ports, 4)
+                .history_size(0)
                 .create()
         })?;
         let status = create(swarm, "status", || {
