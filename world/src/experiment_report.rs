@@ -133,13 +133,6 @@ pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Res
         });
         chart.draw_series(published).map_err(|e| anyhow!("{e}"))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+    crate::report::legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }

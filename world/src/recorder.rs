@@ -192,6 +192,20 @@ pub fn export_mcap(rec: &Record, path: &Path) -> anyhow::Result<u64> {
     let mut channels = std::collections::BTreeMap::new();
     let mut sequence = 0u32;
     let mut written = 0u64;
+    // One JSON message on `channel` at simulated time `t` (ns), numbered in file order.
+    let mut emit =
+        |w: &mut mcap::Writer<BufWriter<File>>, channel: u16, t: u64, msg: &serde_json::Value| {
+            sequence += 1;
+            written += 1;
+            let header = mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence,
+                log_time: t,
+                publish_time: t,
+            };
+            w.write_to_known_channel(&header, msg.to_string().as_bytes())
+                .map_err(mcap_err)
+        };
     let nanos = |step: u64| -> u64 {
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let ns = (step as f64 * dt * 1e9).round() as u64;
@@ -217,16 +231,7 @@ pub fn export_mcap(rec: &Record, path: &Path) -> anyhow::Result<u64> {
                         "step": step, "id": r.id, "x": r.x, "y": r.y, "theta": r.theta,
                         "behaviour": Behaviour::from_index(r.behaviour).unwrap_or(Behaviour::Free).name(),
                     });
-                    sequence += 1;
-                    let header = mcap::records::MessageHeader {
-                        channel_id: ch,
-                        sequence,
-                        log_time: t,
-                        publish_time: t,
-                    };
-                    w.write_to_known_channel(&header, msg.to_string().as_bytes())
-                        .map_err(mcap_err)?;
-                    written += 1;
+                    emit(&mut w, ch, t, &msg)?;
                 }
                 continue;
             }
@@ -242,16 +247,7 @@ pub fn export_mcap(rec: &Record, path: &Path) -> anyhow::Result<u64> {
             ),
             _ => continue,
         };
-        sequence += 1;
-        let header = mcap::records::MessageHeader {
-            channel_id: channel,
-            sequence,
-            log_time: time,
-            publish_time: time,
-        };
-        w.write_to_known_channel(&header, data.to_string().as_bytes())
-            .map_err(mcap_err)?;
-        written += 1;
+        emit(&mut w, channel, time, &data)?;
     }
     w.finish().map_err(mcap_err)?;
     Ok(written)
