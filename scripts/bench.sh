@@ -22,7 +22,7 @@ fi
 if [[ "$which" == all || "$which" == lockstep ]]; then
     # The lockstep bench runs the release binaries as separate processes.
     cargo build --release -p swarm-world -p swarm-agent
-    cargo bench -p swarm-world --bench lockstep
+    cargo bench -p swarm-tests --bench lockstep
 fi
 if [[ "$which" == all || "$which" == monitor ]]; then
     cargo bench -p swarm-monitor --bench frame

@@ -12,24 +12,59 @@
 //! # }
 //! ```
 
-mod link;
 mod peers;
 
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use iceoryx2::prelude::*;
 use swarm_common::config::RngMode;
+use swarm_common::id::RobotId;
 use swarm_common::metrics::RobotMetrics;
 use swarm_common::params::ModelParams;
 use swarm_common::rng::Mt19937;
 use swarm_common::state::{Pose, RobotState};
 use swarm_common::step::step_robot;
-use swarm_common::wire::agent_to_world::flags;
-use swarm_common::wire::world_to_agent::command;
-use swarm_common::wire::{PoseMsg, service_names};
+use swarm_ipc::IpcError;
+use swarm_ipc::agent::AgentPorts;
+use swarm_ipc::wire::agent_to_world::flags;
+use swarm_ipc::wire::world_to_agent::command;
+use swarm_ipc::wire::{AdmitMsg, PoseMsg, TickMsg, service_names};
 
-pub use link::AgentError;
+/// Why an agent stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum AgentError {
+    /// The transport failed, or refused the join (a bad name, an id taken or not in the run).
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// Bad usage the transport cannot see (an id of 0, a run agents cannot take part in).
+    #[error("{0}")]
+    Usage(String),
+    /// The world went away during the run.
+    #[error("the world of swarm '{swarm}' (pid {pid}) is gone; exiting")]
+    WorldGone {
+        /// The swarm.
+        swarm: String,
+        /// The world's process.
+        pid: u32,
+    },
+    /// The lockstep broke.
+    #[error("{0}")]
+    Protocol(String),
+    /// The world took this robot out of the roster (it hung, or sent implausible data).
+    #[error("{0}")]
+    Evicted(String),
+}
+
+impl AgentError {
+    /// The process exit code for this error.
+    pub fn exit_code(&self) -> u8 {
+        match self {
+            Self::Usage(_) => 2,
+            Self::Ipc(e) if e.is_usage() => 2,
+            _ => 1,
+        }
+    }
+}
 
 /// A fault an agent can be told to commit, for fault-injection tests (the `rogue_agent`
 /// fixture); a real agent runs with none.
@@ -41,7 +76,6 @@ pub enum Fault {
     /// Publish the pose for this step labelled with a wrong step.
     WrongStepAt(u64),
 }
-use link::Link;
 use peers::PeerTable;
 
 /// How long an agent waits for a world to appear, unless `SWARM_AGENT_WAIT_S` says otherwise.
@@ -71,13 +105,15 @@ pub fn run(args: &AgentArgs) -> Result<(), AgentError> {
 
 /// [`run`], committing `fault` on the way.
 pub fn run_with_fault(args: &AgentArgs, fault: Option<Fault>) -> Result<(), AgentError> {
-    service_names::validate(&args.swarm).map_err(|e| AgentError::Usage(e.to_string()))?;
+    service_names::validate(&args.swarm).map_err(IpcError::from)?;
+    let id = RobotId::new(args.id)
+        .ok_or_else(|| AgentError::Usage("--id 0: robot ids start at 1".into()))?;
     let wait = std::env::var("SWARM_AGENT_WAIT_S")
         .ok()
         .and_then(|v| v.parse::<f64>().ok())
         .filter(|v| v.is_finite() && *v >= 0.0)
         .unwrap_or(DEFAULT_WAIT_S);
-    let link = Link::join(&args.swarm, args.id, Duration::from_secs_f64(wait))?;
+    let link = AgentPorts::join(&args.swarm, id, Duration::from_secs_f64(wait))?;
     let mut robot = Robot::new(link)?;
     robot.fault = fault;
     robot.run()
@@ -85,8 +121,8 @@ pub fn run_with_fault(args: &AgentArgs, fault: Option<Fault>) -> Result<(), Agen
 
 /// The robot's own state between ticks.
 struct Robot {
-    link: Link,
-    id: u32,
+    link: AgentPorts,
+    id: RobotId,
     params: ModelParams,
     state: RobotState,
     step: u64,
@@ -98,8 +134,8 @@ struct Robot {
 }
 
 impl Robot {
-    fn new(link: Link) -> Result<Self, AgentError> {
-        let cfg = &link.announcement.config;
+    fn new(link: AgentPorts) -> Result<Self, AgentError> {
+        let cfg = &link.announcement().config;
         if cfg.rng != RngMode::PerRobot {
             return Err(AgentError::Usage(
                 "agents need --rng per-robot (the shared stream exists only in-process)".into(),
@@ -111,8 +147,8 @@ impl Robot {
                 cfg.model.name()
             )));
         }
-        let id = link.id;
-        let start = cfg.robots[usize::try_from(id - 1).expect("id fits usize")];
+        let id = link.id();
+        let start = cfg.robots[id.index()];
         let state = RobotState::at(Pose {
             x: start.x,
             y: start.y,
@@ -121,7 +157,7 @@ impl Robot {
         Ok(Self {
             params: ModelParams::from(cfg),
             rng: Mt19937::per_robot(cfg.seed, id),
-            peers: PeerTable::new(&link.announcement),
+            peers: PeerTable::new(link.announcement()),
             metrics: RobotMetrics::default(),
             pid: std::process::id(),
             fault: None,
@@ -135,9 +171,9 @@ impl Robot {
     fn pose_msg(&self, flags: u8, sep: Option<swarm_common::potential::Separation>) -> PoseMsg {
         let s = self.state;
         PoseMsg {
-            session: self.link.announcement.session,
+            session: self.link.announcement().session,
             step: self.step,
-            id: self.id,
+            id: self.id.get(),
             pid: self.pid,
             behaviour: u8::try_from(s.command.behaviour.index()).expect("4 behaviours"),
             flags: flags
@@ -168,7 +204,7 @@ impl Robot {
         let mut last_heard = Instant::now();
         let mut fault_reported = false;
         loop {
-            if self.link.termination_requested() {
+            if self.link.stop_requested() {
                 return Ok(());
             }
             if let Some(admit) = self.link.admission()? {
@@ -204,43 +240,47 @@ impl Robot {
             }
             if let Err(e) = self.link.wait_for_wake(LIVENESS_CHECK) {
                 // A signal interrupts the wait; that is a request to stop, not a failure.
-                return if self.link.termination_requested() {
+                return if self.link.stop_requested() {
                     Ok(())
                 } else {
-                    Err(e)
+                    Err(e.into())
                 };
             }
             if last_heard.elapsed() >= LIVENESS_CHECK {
-                self.link.check_world_alive()?;
+                self.link.repeat_last_pose();
+                if !self.link.world_alive() {
+                    return Err(AgentError::WorldGone {
+                        swarm: self.link.swarm().to_owned(),
+                        pid: self.link.announcement().world_pid,
+                    });
+                }
                 last_heard = Instant::now();
             }
         }
     }
 
     /// Takes up the robot where the world last saw it, and confirms with that pose.
-    fn resume(&mut self, admit: &swarm_common::wire::AdmitMsg) -> Result<(), AgentError> {
+    fn resume(&mut self, admit: &AdmitMsg) -> Result<(), AgentError> {
         let r = admit.resume;
         self.state = r.state();
         self.step = admit.tick;
         self.metrics = RobotMetrics::resume(r.bsrt, r.switches, r.behaviour());
-        let cfg = &self.link.announcement.config;
+        let cfg = &self.link.announcement().config;
         self.rng = Mt19937::per_robot_rejoined(cfg.seed, self.id, admit.tick);
         eprintln!(
             "swarm-agent {}: admitted at tick {}, resuming at ({:.3}, {:.3})",
             self.id, admit.tick, r.x, r.y
         );
-        self.link
-            .publish(&self.pose_msg(flags::ADMITTED, r.separation()))
+        Ok(self
+            .link
+            .publish(&self.pose_msg(flags::ADMITTED, r.separation()))?)
     }
 
     /// Steps from the tick's step to the next and publishes the pose, or reports why not.
-    fn answer(
-        &mut self,
-        tick: &swarm_common::wire::TickMsg,
-        fault_reported: &mut bool,
-    ) -> Result<(), AgentError> {
+    fn answer(&mut self, tick: &TickMsg, fault_reported: &mut bool) -> Result<(), AgentError> {
         self.peers.at_step(self.step);
-        self.link.drain_peers(&mut self.peers)?;
+        let peers = &mut self.peers;
+        self.link.drain_peers(|p| peers.offer(p))?;
         match self.peers.positions(&tick.roster, self.id, self.step) {
             Ok(positions) => {
                 let out = step_robot(
@@ -294,7 +334,7 @@ pub fn main_entry() -> std::process::ExitCode {
             return std::process::ExitCode::SUCCESS;
         }
     };
-    set_log_level_from_env_or(LogLevel::Fatal);
+    swarm_ipc::quiet_logs();
     match run(&args) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

@@ -1,8 +1,9 @@
 //! The agent's view of its peers: the latest pose of every robot, checked against the step it
 //! must be for. Both topologies fill the same table, which keeps the topology behind one seam.
 
-use swarm_common::wire::agent_to_world::flags;
-use swarm_common::wire::{Announcement, PoseMsg, Roster};
+use swarm_common::id::{IdVec, RobotId};
+use swarm_ipc::wire::agent_to_world::flags;
+use swarm_ipc::wire::{Announcement, PoseMsg, Roster};
 
 /// The two latest poses per robot id, by step parity: during tick `k` a fast peer may already
 /// publish its pose for `k + 1` before a slow agent has read the one for `k`.
@@ -10,7 +11,7 @@ pub struct PeerTable {
     session: u64,
     /// Steps that can be true right now: the agent's own and the next.
     window: (u64, u64),
-    latest: Vec<[PoseMsg; 2]>,
+    latest: IdVec<[PoseMsg; 2]>,
     positions: Vec<(f64, f64)>,
 }
 
@@ -18,17 +19,19 @@ impl PeerTable {
     /// A table holding every robot's step-0 pose from the configuration: tick 0 needs no
     /// message, so no subscriber can miss it while connections form.
     pub fn new(a: &Announcement) -> Self {
-        let mut latest = vec![[PoseMsg::default(); 2]; a.config.robots.len() + 1];
-        for (i, p) in a.config.robots.iter().enumerate() {
-            latest[i + 1][0] = PoseMsg {
+        let robots = &a.config.robots;
+        let latest = IdVec::from_fn(robots.len(), |id| {
+            let p = robots[id.index()];
+            let at_start = PoseMsg {
                 session: a.session,
-                id: u32::try_from(i + 1).expect("id fits u32"),
+                id: id.get(),
                 x: p.x,
                 y: p.y,
                 theta: p.theta,
                 ..PoseMsg::default()
             };
-        }
+            [at_start, PoseMsg::default()]
+        });
         Self {
             session: a.session,
             window: (0, 1),
@@ -50,14 +53,11 @@ impl PeerTable {
         if msg.session != self.session || msg.step < self.window.0 || msg.step > self.window.1 {
             return;
         }
-        let Some(slots) = usize::try_from(msg.id)
-            .ok()
-            .and_then(|i| self.latest.get_mut(i))
-        else {
+        let Some(slots) = RobotId::new(msg.id).and_then(|id| self.latest.get_mut(id)) else {
             return;
         };
         let slot = &mut slots[parity(msg.step)];
-        if msg.id != 0 && (slot.id == 0 || msg.step >= slot.step) {
+        if slot.id == 0 || msg.step >= slot.step {
             *slot = *msg;
         }
     }
@@ -66,12 +66,12 @@ impl PeerTable {
     pub fn positions(
         &mut self,
         roster: &Roster,
-        me: u32,
+        me: RobotId,
         step: u64,
     ) -> Result<&[(f64, f64)], String> {
         self.positions.clear();
         for id in roster.ids().filter(|&j| j != me) {
-            let Some(slots) = usize::try_from(id).ok().and_then(|i| self.latest.get(i)) else {
+            let Some(slots) = self.latest.get(id) else {
                 return Err(format!("robot {id} in the roster is not in this run"));
             };
             let p = &slots[parity(step)];
@@ -103,7 +103,7 @@ fn parity(step: u64) -> usize {
 mod tests {
     use super::*;
     use swarm_common::preset;
-    use swarm_common::wire::Topology;
+    use swarm_ipc::wire::Topology;
 
     fn table() -> PeerTable {
         let config = preset::by_name("flock-2d").unwrap();
@@ -119,7 +119,7 @@ mod tests {
     #[test]
     fn step_zero_comes_from_the_configuration() {
         let mut t = table();
-        let p = t.positions(&Roster::full(4), 1, 0).unwrap();
+        let p = t.positions(&Roster::full(4), RobotId::FIRST, 0).unwrap();
         assert_eq!(p, &[(10.0, 0.0), (0.0, -10.0), (-10.0, 0.0)]);
     }
 
@@ -138,7 +138,9 @@ mod tests {
             step: 1,
             ..PoseMsg::default()
         });
-        let err = t.positions(&Roster::full(4), 1, 1).unwrap_err();
+        let err = t
+            .positions(&Roster::full(4), RobotId::FIRST, 1)
+            .unwrap_err();
         assert!(err.contains("robot 4") && err.contains("missing"), "{err}");
         t.offer(&PoseMsg {
             session: 8,
@@ -147,7 +149,7 @@ mod tests {
             ..PoseMsg::default()
         });
         assert!(
-            t.positions(&Roster::full(4), 1, 1).is_err(),
+            t.positions(&Roster::full(4), RobotId::FIRST, 1).is_err(),
             "another session's pose was used"
         );
         t.offer(&PoseMsg {
@@ -156,7 +158,7 @@ mod tests {
             step: 1,
             ..PoseMsg::default()
         });
-        assert!(t.positions(&Roster::full(4), 1, 1).is_ok());
+        assert!(t.positions(&Roster::full(4), RobotId::FIRST, 1).is_ok());
     }
 
     #[test]
@@ -168,7 +170,7 @@ mod tests {
             step: 1,
             ..PoseMsg::default()
         });
-        assert!(t.positions(&Roster::full(4), 1, 0).is_ok());
+        assert!(t.positions(&Roster::full(4), RobotId::FIRST, 0).is_ok());
         // Two steps ahead is outside the window at step 0: ignored, so step 0 stays usable.
         t.offer(&PoseMsg {
             session: 9,
@@ -176,7 +178,7 @@ mod tests {
             step: 2,
             ..PoseMsg::default()
         });
-        assert!(t.positions(&Roster::full(4), 1, 0).is_ok());
+        assert!(t.positions(&Roster::full(4), RobotId::FIRST, 0).is_ok());
     }
 
     #[test]
@@ -197,7 +199,7 @@ mod tests {
             step: 11,
             ..PoseMsg::default()
         });
-        assert!(t.positions(&Roster::full(4), 1, 5).is_ok());
+        assert!(t.positions(&Roster::full(4), RobotId::FIRST, 5).is_ok());
     }
 
     #[test]
@@ -211,7 +213,7 @@ mod tests {
             ..PoseMsg::default()
         });
         assert!(
-            t.positions(&Roster::full(4), 1, 0)
+            t.positions(&Roster::full(4), RobotId::FIRST, 0)
                 .unwrap_err()
                 .contains("not valid")
         );

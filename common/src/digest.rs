@@ -2,6 +2,8 @@
 //! `(step: u64, id: u32, x: f64, y: f64, theta: f64)` for every robot at every step, in step
 //! order then id order. Anyone can recompute it from the CSV export.
 
+use crate::id::RobotId;
+
 const OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
 const PRIME: u64 = 0x0000_0100_0000_01b3;
 
@@ -24,9 +26,9 @@ impl TrajectoryDigest {
     }
 
     /// Adds one robot at one step.
-    pub fn add(&mut self, step: u64, id: u32, x: f64, y: f64, theta: f64) {
+    pub fn add(&mut self, step: u64, id: RobotId, x: f64, y: f64, theta: f64) {
         self.bytes(&step.to_le_bytes());
-        self.bytes(&id.to_le_bytes());
+        self.bytes(&id.get().to_le_bytes());
         self.bytes(&x.to_le_bytes());
         self.bytes(&y.to_le_bytes());
         self.bytes(&theta.to_le_bytes());
@@ -55,9 +57,9 @@ mod tests {
     #[test]
     fn digest_depends_on_every_field() {
         let mut a = TrajectoryDigest::default();
-        a.add(0, 1, 0.0, 10.0, 0.0);
+        a.add(0, RobotId::FIRST, 0.0, 10.0, 0.0);
         let mut b = TrajectoryDigest::default();
-        b.add(0, 1, 0.0, 10.0, -0.0);
+        b.add(0, RobotId::FIRST, 0.0, 10.0, -0.0);
         assert_ne!(a, b);
     }
 }

@@ -9,6 +9,7 @@
 use serde::Serialize;
 
 use crate::controller::norm;
+use crate::id::{IdVec, RobotId};
 use crate::potential::Separation;
 use crate::state::{Behaviour, Pose};
 
@@ -163,7 +164,7 @@ struct Cohesion {
 /// The metrics of a whole swarm.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SwarmMetrics {
-    robots: Vec<RobotMetrics>,
+    robots: IdVec<RobotMetrics>,
     r_conv: f64,
     cohesion: Cohesion,
     steps: u64,
@@ -185,7 +186,7 @@ impl SwarmMetrics {
     /// Empty metrics for `count` robots and convergence radius `r_conv`.
     pub fn new(count: usize, r_conv: f64) -> Self {
         Self {
-            robots: vec![RobotMetrics::default(); count],
+            robots: IdVec::filled(count, RobotMetrics::default()),
             r_conv,
             cohesion: Cohesion::default(),
             steps: 0,
@@ -195,26 +196,27 @@ impl SwarmMetrics {
     /// Adds step `k`; `obs` holds every robot in id order.
     pub fn observe(&mut self, k: u64, obs: &[Observation]) {
         debug_assert_eq!(obs.len(), self.robots.len());
-        self.observe_with(k, |i| obs.get(i).copied());
+        self.observe_with(k, |id| obs.get(id.index()).copied());
     }
 
     /// Adds step `k` of a swarm some of whose robots were absent (evicted, not yet rejoined):
     /// `obs[i]` is `None` for those; their counters stand still.
-    pub fn observe_partial(&mut self, k: u64, obs: &[Option<Observation>]) {
+    pub fn observe_partial(&mut self, k: u64, obs: &IdVec<Option<Observation>>) {
         debug_assert_eq!(obs.len(), self.robots.len());
-        self.observe_with(k, |i| obs.get(i).copied().flatten());
+        self.observe_with(k, |id| obs.get(id).copied().flatten());
     }
 
-    fn observe_with(&mut self, k: u64, obs: impl Fn(usize) -> Option<Observation>) {
+    fn observe_with(&mut self, k: u64, obs: impl Fn(RobotId) -> Option<Observation>) {
         // C.1's "post-delay" window belongs to the LAST robot's first free action, for every
         // robot (ORACLE.md §2); it opens at the step after that decision.
         let window = self
             .robots
+            .values()
             .last()
             .and_then(|r| r.first_free)
             .is_some_and(|d| d < k);
         let (mut sx, mut sy, mut m) = (0.0, 0.0, 0.0);
-        for o in (0..self.robots.len()).filter_map(&obs) {
+        for o in RobotId::all(self.robots.len()).filter_map(&obs) {
             sx += o.pose.x;
             sy += o.pose.y;
             m += 1.0;
@@ -224,8 +226,8 @@ impl SwarmMetrics {
         }
         let center = (sx / m, sy / m);
         let mut radius = 0.0f64;
-        for (i, r) in self.robots.iter_mut().enumerate() {
-            let Some(o) = obs(i) else { continue };
+        for (id, r) in self.robots.iter_mut() {
+            let Some(o) = obs(id) else { continue };
             r.record(k, o.separation, o.behaviour, window);
             let d = norm(o.pose.x - center.0, o.pose.y - center.1);
             r.max_center_distance = r.max_center_distance.max(d);
@@ -248,7 +250,7 @@ impl SwarmMetrics {
     }
 
     /// Per-robot metrics, in id order.
-    pub fn robots(&self) -> &[RobotMetrics] {
+    pub fn robots(&self) -> &IdVec<RobotMetrics> {
         &self.robots
     }
 
@@ -259,8 +261,13 @@ impl SwarmMetrics {
 
     /// The per-robot summary in the dissertation's conventions. `names` are the behaviours the
     /// model has, in the order they are reported.
-    pub fn robot_summary(&self, i: usize, names: &[Behaviour], interacting: bool) -> RobotSummary {
-        let r = &self.robots[i];
+    pub fn robot_summary(
+        &self,
+        id: RobotId,
+        names: &[Behaviour],
+        interacting: bool,
+    ) -> RobotSummary {
+        let r = &self.robots[id];
         // The robot's own steps: fewer than the run's if it was evicted for a while.
         let total = r.counts.iter().sum::<u64>().max(1) as f64;
         let mut counts = BsrtCounts::default();
@@ -271,7 +278,7 @@ impl SwarmMetrics {
             percent.set(b, 100.0 * n as f64 / total);
         }
         let overall = r.overall.get();
-        let last_free = self.robots.last().and_then(|x| x.first_free);
+        let last_free = self.robots.values().last().and_then(|x| x.first_free);
         let post = if last_free.is_some() {
             r.dissertation_post.get()
         } else {
@@ -286,7 +293,7 @@ impl SwarmMetrics {
             }
         };
         RobotSummary {
-            id: u32::try_from(i + 1).expect("robot count fits u32"),
+            id,
             bsrt_counts: counts,
             bsrt_percent: percent,
             r_min: pick(overall, false),
@@ -377,7 +384,7 @@ impl BsrtPercent {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct RobotSummary {
     /// Robot id, from 1.
-    pub id: u32,
+    pub id: RobotId,
     /// BSRT counts.
     pub bsrt_counts: BsrtCounts,
     /// BSRT percentages.
@@ -448,11 +455,11 @@ mod tests {
         m.observe(0, &[obs(0.0, Behaviour::Repulsion, 1.0)]);
         m.observe(1, &[obs(0.0, Behaviour::Attraction, 1.0)]);
         m.observe(2, &[obs(0.0, Behaviour::Attraction, 1.0)]);
-        let c = m.robots()[0].counts();
+        let c = m.robots()[RobotId::FIRST].counts();
         assert_eq!(c[Behaviour::Free.index()], 1);
         assert_eq!(c[Behaviour::Repulsion.index()], 1);
         assert_eq!(c[Behaviour::Attraction.index()], 1);
-        assert_eq!(m.robots()[0].switches(), 1);
+        assert_eq!(m.robots()[RobotId::FIRST].switches(), 1);
     }
 
     #[test]
@@ -479,7 +486,11 @@ mod tests {
                 obs(3.0, Behaviour::Free, 3.0),
             ],
         );
-        let s = m.robot_summary(0, &[Behaviour::Repulsion, Behaviour::Free], true);
+        let s = m.robot_summary(
+            RobotId::FIRST,
+            &[Behaviour::Repulsion, Behaviour::Free],
+            true,
+        );
         assert_eq!((s.r_min, s.r_max), (Some(1.0), Some(3.0)));
         assert_eq!((s.r_min_post, s.r_max_post), (Some(3.0), Some(3.0)));
         assert_eq!(s.first_free_step, Some(1));
@@ -502,7 +513,11 @@ mod tests {
                 obs(2.0, Behaviour::Repulsion, 2.0),
             ],
         );
-        let s = m.robot_summary(0, &[Behaviour::Repulsion, Behaviour::Free], true);
+        let s = m.robot_summary(
+            RobotId::FIRST,
+            &[Behaviour::Repulsion, Behaviour::Free],
+            true,
+        );
         assert_eq!((s.r_min_post, s.r_max_post), (Some(1.0), Some(2.0)));
         assert_eq!((s.r_min_own_post, s.r_max_own_post), (Some(2.0), Some(2.0)));
     }

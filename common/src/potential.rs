@@ -16,6 +16,53 @@ pub struct Separation {
     pub farthest: f64,
 }
 
+impl Separation {
+    /// The nearest and farthest of `peers` from `me`; `None` without peers. Distances are the
+    /// model's own [`norm`], so a report or a monitor that recomputes separations from poses
+    /// gets the numbers a run computed, to the bit.
+    pub fn scan(me: (f64, f64), peers: impl IntoIterator<Item = (f64, f64)>) -> Option<Self> {
+        let mut scan = SeparationScan::default();
+        for (x, y) in peers {
+            scan.add(norm(x - me.0, y - me.1));
+        }
+        scan.finish()
+    }
+}
+
+/// The running nearest/farthest of a scan over peer distances: the one place separations are
+/// accumulated, shared by behaviour selection and every recomputation from poses.
+#[derive(Clone, Copy, Debug)]
+pub struct SeparationScan {
+    nearest: f64,
+    farthest: f64,
+}
+
+impl Default for SeparationScan {
+    fn default() -> Self {
+        Self {
+            nearest: f64::INFINITY,
+            farthest: f64::NEG_INFINITY,
+        }
+    }
+}
+
+impl SeparationScan {
+    /// Adds one peer at distance `r`, metres.
+    #[inline]
+    pub fn add(&mut self, r: f64) {
+        self.nearest = self.nearest.min(r);
+        self.farthest = self.farthest.max(r);
+    }
+
+    /// The separation, if any peer was added.
+    pub fn finish(self) -> Option<Separation> {
+        (self.farthest >= self.nearest).then_some(Separation {
+            nearest: self.nearest,
+            farthest: self.farthest,
+        })
+    }
+}
+
 /// Repulsion and attraction subswarms of one robot: their centres and sizes.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Subswarms {
@@ -45,11 +92,10 @@ pub fn subswarms(
     };
     let (mut rx, mut ry, mut ax, mut ay) = (x0, y0, x0, y0);
     let (mut n_rep, mut n_att) = (0u32, 0u32);
-    let (mut nearest, mut farthest) = (f64::INFINITY, f64::NEG_INFINITY);
+    let mut scan = SeparationScan::default();
     for (xk, yk) in peers {
         let r = norm(xk - me.x, yk - me.y);
-        nearest = nearest.min(r);
-        farthest = farthest.max(r);
+        scan.add(r);
         if r <= p.r_rep {
             rx += xk;
             ry += yk;
@@ -68,7 +114,7 @@ pub fn subswarms(
             (sx, sy)
         }
     };
-    let separation = (farthest >= nearest).then_some(Separation { nearest, farthest });
+    let separation = scan.finish();
     Subswarms {
         rep: mean(rx, ry, n_rep),
         n_rep,

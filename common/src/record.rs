@@ -10,6 +10,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::event::{Event, EventKind};
+use crate::id::RobotId;
+
 /// The first bytes of every record.
 pub const MAGIC: &[u8; 8] = b"SWARMREC";
 /// The version this code writes and reads.
@@ -20,8 +23,8 @@ pub const MAX_FRAME: u32 = 64 << 20;
 /// One robot at one step.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobotRecord {
-    /// Robot id.
-    pub id: u32,
+    /// Robot id (a 0 on file is corrupt and fails to decode).
+    pub id: RobotId,
     /// x, metres.
     pub x: f64,
     /// y, metres.
@@ -64,8 +67,9 @@ pub enum Frame {
         /// Tick.
         tick: u64,
         /// Robot id.
-        id: u32,
-        /// Kind (`joined`, `died`, …).
+        id: RobotId,
+        /// [`crate::event::EventKind::name`]: a name, not a variant index, so a reader of
+        /// another build still reads the kinds it knows.
         kind: String,
         /// Detail.
         detail: String,
@@ -192,6 +196,24 @@ impl Record {
         })
     }
 
+    /// The robot events, in order; a kind this build does not know is skipped.
+    pub fn events(&self) -> impl Iterator<Item = Event> + '_ {
+        self.frames.iter().filter_map(|f| match f {
+            Frame::Event {
+                tick,
+                id,
+                kind,
+                detail,
+            } => Some(Event {
+                tick: *tick,
+                id: *id,
+                kind: EventKind::from_name(kind)?,
+                detail: detail.clone(),
+            }),
+            _ => None,
+        })
+    }
+
     /// The configuration, if the header survived.
     pub fn config_toml(&self) -> Option<&str> {
         self.frames.iter().find_map(|f| match f {
@@ -246,7 +268,7 @@ mod tests {
         }));
         for step in 0..3 {
             let robots = vec![RobotRecord {
-                id: 1,
+                id: RobotId::FIRST,
                 x: 0.1 * step as f64,
                 y: -1.0,
                 theta: 0.5,

@@ -5,6 +5,8 @@
 //! (`genrand_res53`). This is the same stream as `CPython`'s `random.seed(s); random.random()`,
 //! which is how the check values in the tests were confirmed (`ORACLE.md` §1).
 
+use crate::id::RobotId;
+
 const N: usize = 624;
 const M: usize = 397;
 const MATRIX_A: u32 = 0x9908_b0df;
@@ -83,7 +85,8 @@ impl Mt19937 {
 
     /// The stream a robot owns in `per-robot` mode: derived from the run seed and the robot id
     /// only, so it is the same whichever process steps the robot.
-    pub fn per_robot(seed: u64, robot_id: u32) -> Self {
+    pub fn per_robot(seed: u64, robot: RobotId) -> Self {
+        let robot_id = robot.get();
         let lo = (seed & 0xffff_ffff) as u32;
         let hi = (seed >> 32) as u32;
         // The tag keeps these keys disjoint from every key `dissertation` can produce.
@@ -92,7 +95,8 @@ impl Mt19937 {
 
     /// The stream of a robot that rejoined the run at `tick`: it cannot continue its old
     /// stream (that state died with its process), so it takes one derived from the rejoin.
-    pub fn per_robot_rejoined(seed: u64, robot_id: u32, tick: u64) -> Self {
+    pub fn per_robot_rejoined(seed: u64, robot: RobotId, tick: u64) -> Self {
+        let robot_id = robot.get();
         let w = |v: u64, hi: bool| {
             if hi {
                 (v >> 32) as u32
@@ -191,12 +195,12 @@ mod tests {
 
     #[test]
     fn per_robot_streams_differ_between_robots_and_from_the_shared_stream() {
-        let a = Mt19937::per_robot(1, 1).next_u32();
-        let b = Mt19937::per_robot(1, 2).next_u32();
+        let a = Mt19937::per_robot(1, RobotId::FIRST).next_u32();
+        let b = Mt19937::per_robot(1, RobotId::from_index(1)).next_u32();
         let c = Mt19937::dissertation(1).next_u32();
         assert_ne!(a, b);
         assert_ne!(a, c);
-        assert_eq!(a, Mt19937::per_robot(1, 1).next_u32());
+        assert_eq!(a, Mt19937::per_robot(1, RobotId::FIRST).next_u32());
     }
 
     #[test]

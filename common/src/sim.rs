@@ -6,6 +6,7 @@ use serde::Serialize;
 use crate::config::{Config, ConfigError, Model, RngMode};
 use crate::controller::norm;
 use crate::digest::TrajectoryDigest;
+use crate::id::RobotId;
 use crate::metrics::{Observation, RobotSummary, SwarmMetrics};
 use crate::params::ModelParams;
 use crate::rng::Mt19937;
@@ -78,14 +79,14 @@ impl Simulation {
         let streams = match cfg.rng {
             RngMode::Dissertation => Streams::Shared(Box::new(Mt19937::dissertation(cfg.seed))),
             RngMode::PerRobot => Streams::PerRobot(
-                (1..=robots.len())
-                    .map(|id| Mt19937::per_robot(cfg.seed, u32::try_from(id).expect("id fits u32")))
+                RobotId::all(robots.len())
+                    .map(|id| Mt19937::per_robot(cfg.seed, id))
                     .collect(),
             ),
         };
         let mut digest = TrajectoryDigest::default();
         for (i, r) in robots.iter().enumerate() {
-            digest.add(0, id_of(i), r.pose.x, r.pose.y, r.pose.theta);
+            digest.add(0, RobotId::from_index(i), r.pose.x, r.pose.y, r.pose.theta);
         }
         let is_apf = !cfg.model.is_interacting();
         Ok(Self {
@@ -180,8 +181,13 @@ impl Simulation {
         }
         self.step = k + 1;
         for (i, r) in self.robots.iter().enumerate() {
-            self.digest
-                .add(self.step, id_of(i), r.pose.x, r.pose.y, r.pose.theta);
+            self.digest.add(
+                self.step,
+                RobotId::from_index(i),
+                r.pose.x,
+                r.pose.y,
+                r.pose.theta,
+            );
         }
     }
 
@@ -199,10 +205,10 @@ impl Simulation {
     /// Per-robot summaries in the dissertation's conventions.
     pub fn robot_summaries(&self) -> Vec<RobotSummary> {
         let names = model_behaviours(self.cfg.model);
-        (0..self.robots.len())
-            .map(|i| {
+        RobotId::all(self.robots.len())
+            .map(|id| {
                 self.metrics
-                    .robot_summary(i, names, self.cfg.model.is_interacting())
+                    .robot_summary(id, names, self.cfg.model.is_interacting())
             })
             .collect()
     }
@@ -225,7 +231,7 @@ impl Simulation {
                 let actual = self.robots[i].pose;
                 let ideal = self.ideals[i];
                 ApfStart {
-                    id: id_of(i),
+                    id: RobotId::from_index(i),
                     start: [start.x, start.y],
                     ideal_end: [ideal.x, ideal.y],
                     actual_end: [actual.x, actual.y, actual.theta],
@@ -245,7 +251,7 @@ impl Simulation {
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ApfStart {
     /// Start index, from 1.
-    pub id: u32,
+    pub id: RobotId,
     /// Start position, metres.
     pub start: [f64; 2],
     /// Final position of the ideal point, metres.
@@ -262,9 +268,4 @@ pub struct ApfStart {
     pub ideal_end_distance_to_goal: f64,
     /// Actual robot's final distance to the goal, metres.
     pub actual_end_distance_to_goal: f64,
-}
-
-/// Robot id of index `i`.
-pub fn id_of(i: usize) -> u32 {
-    u32::try_from(i + 1).expect("robot count fits u32")
 }

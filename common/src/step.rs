@@ -105,7 +105,7 @@ mod tests {
         ) {
             let p = ModelParams::from(&preset::by_name(name).unwrap());
             let me = RobotState::at(Pose { x, y, theta: th });
-            let mut rng = Mt19937::per_robot(seed, 1);
+            let mut rng = Mt19937::per_robot(seed, crate::id::RobotId::FIRST);
             let out = step_robot(&p, 0, &me, [(px, py)], &mut rng);
             prop_assert!(out.next.pose.is_finite(), "{:?}", out.next);
         }
@@ -117,7 +117,7 @@ mod tests {
         cfg.sampling_period_s = 0.05;
         let p = ModelParams::from(&cfg);
         assert_eq!(p.hold_steps, 5);
-        let mut rng = Mt19937::per_robot(1, 1);
+        let mut rng = Mt19937::per_robot(1, crate::id::RobotId::FIRST);
         let me = RobotState::at(Pose {
             x: 0.0,
             y: 10.0,

@@ -1,6 +1,12 @@
 //! The one-line form of a command-line error. clap renders several lines (the error, usage, a
 //! hint); the contract of every binary here is one clear line on stderr.
 
+/// Bad input from the user: reported in one line with exit code 2. Every binary and library of
+/// the workspace raises this one type, so a `main` tells usage from failure by type alone.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
 /// The first line of `rendered` without clap's `error: ` prefix; when that line ends in ':'
 /// (clap then lists the missing arguments below it), the next line is joined to it.
 pub fn one_line(rendered: &str) -> String {

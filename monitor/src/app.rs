@@ -5,9 +5,10 @@ use std::collections::VecDeque;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use swarm_common::config::Model;
+use swarm_common::id::{IdVec, RobotId};
 use swarm_common::state::Behaviour;
-use swarm_common::wire::monitor::world_state;
-use swarm_common::wire::{Announcement, PoseMsg, Roster, StatusMsg, TickMsg};
+use swarm_ipc::wire::monitor::world_state;
+use swarm_ipc::wire::{Announcement, PoseMsg, Roster, StatusMsg, TickMsg};
 
 /// Frames of positions kept for the trails.
 pub const TRAIL_FRAMES: usize = 120;
@@ -138,12 +139,12 @@ pub struct App {
     pub status: Option<StatusMsg>,
     /// What the world is doing.
     pub state: WorldState,
-    /// Latest pose per robot (index = id − 1).
-    pub robots: Vec<Option<PoseMsg>>,
+    /// Latest pose per robot.
+    pub robots: IdVec<Option<PoseMsg>>,
     /// Recent frames of every robot's position, for the trails.
-    pub history: VecDeque<Vec<Option<(f64, f64)>>>,
-    /// Index of the selected robot.
-    pub selected: usize,
+    pub history: VecDeque<IdVec<Option<(f64, f64)>>>,
+    /// The selected robot.
+    pub selected: RobotId,
     /// First table row shown.
     pub offset: usize,
     /// Plot shown.
@@ -157,9 +158,9 @@ pub struct App {
     /// Who took part in the latest tick.
     pub roster: Option<Roster>,
     /// Per robot: the tick it dropped out of the roster (evicted), while it is out.
-    pub out_since: Vec<Option<u64>>,
+    pub out_since: IdVec<Option<u64>>,
     /// Per robot: the tick it came back, once it rejoined.
-    pub rejoined_at: Vec<Option<u64>>,
+    pub rejoined_at: IdVec<Option<u64>>,
 }
 
 /// A robot's liveness as the monitor sees it.
@@ -183,17 +184,17 @@ impl App {
             announcement: None,
             status: None,
             state: WorldState::NoWorld,
-            robots: Vec::new(),
+            robots: IdVec::default(),
             history: VecDeque::new(),
-            selected: 0,
+            selected: RobotId::FIRST,
             offset: 0,
             view: View::Swarm,
             sort: SortKey::Id,
             help: false,
             asking_quit: false,
             roster: None,
-            out_since: Vec::new(),
-            rejoined_at: Vec::new(),
+            out_since: IdVec::default(),
+            rejoined_at: IdVec::default(),
         }
     }
 
@@ -206,43 +207,43 @@ impl App {
         {
             return;
         }
-        for i in 0..self.robots.len() {
-            let id = u32::try_from(i + 1).unwrap_or(u32::MAX);
+        for id in RobotId::all(self.robots.len()) {
             let (was, is) = (
                 self.roster.is_none_or(|r| r.contains(id)),
                 t.roster.contains(id),
             );
             if was && !is {
-                self.out_since[i] = Some(t.tick);
+                self.out_since[id] = Some(t.tick);
             } else if !was && is {
-                self.out_since[i] = None;
-                self.rejoined_at[i] = Some(t.tick);
+                self.out_since[id] = None;
+                self.rejoined_at[id] = Some(t.tick);
             }
         }
         self.roster = Some(t.roster);
     }
 
     /// A robot's liveness.
-    pub fn liveness(&self, i: usize) -> Liveness {
+    pub fn liveness(&self, id: RobotId) -> Liveness {
         match (
-            self.out_since.get(i).copied().flatten(),
-            self.rejoined_at.get(i).copied().flatten(),
+            self.out_since.get(id).copied().flatten(),
+            self.rejoined_at.get(id).copied().flatten(),
         ) {
             (Some(t), _) => Liveness::OutSince(t),
             (None, Some(t)) => Liveness::Rejoined(t),
-            (None, None) if self.robots.get(i).is_some_and(Option::is_some) => Liveness::Alive,
+            (None, None) if self.robots.get(id).is_some_and(Option::is_some) => Liveness::Alive,
             _ => Liveness::Unknown,
         }
     }
 
     /// A new run was announced: forget the old one.
     pub fn attach(&mut self, a: Announcement) {
-        self.robots = vec![None; a.config.robots.len()];
-        self.out_since = vec![None; a.config.robots.len()];
-        self.rejoined_at = vec![None; a.config.robots.len()];
+        let n = a.config.robots.len();
+        self.robots = IdVec::filled(n, None);
+        self.out_since = IdVec::filled(n, None);
+        self.rejoined_at = IdVec::filled(n, None);
         self.roster = None;
         self.history.clear();
-        self.selected = self.selected.min(a.config.robots.len().saturating_sub(1));
+        self.selected = self.selected.min(RobotId::from_index(n.saturating_sub(1)));
         self.status = None;
         self.state = WorldState::Waiting;
         self.announcement = Some(a);
@@ -254,9 +255,7 @@ impl App {
         if p.session != a.session {
             return;
         }
-        if let Some(slot) = (p.id as usize)
-            .checked_sub(1)
-            .and_then(|i| self.robots.get_mut(i))
+        if let Some(slot) = RobotId::new(p.id).and_then(|id| self.robots.get_mut(id))
             && slot.is_none_or(|old| p.step >= old.step)
         {
             *slot = Some(*p);
@@ -277,8 +276,7 @@ impl App {
 
     /// Records the current positions as one trail frame.
     pub fn push_frame(&mut self) {
-        let frame: Vec<Option<(f64, f64)>> =
-            self.robots.iter().map(|r| r.map(|p| (p.x, p.y))).collect();
+        let frame = self.positions();
         if self.history.back() != Some(&frame) {
             self.history.push_back(frame);
             if self.history.len() > TRAIL_FRAMES {
@@ -304,15 +302,20 @@ impl App {
         }
     }
 
-    /// Row order of the table: indices into `robots`.
-    pub fn order(&self) -> Vec<usize> {
-        let mut idx: Vec<usize> = (0..self.robots.len()).collect();
-        let key = |i: &usize| self.robots[*i];
+    /// Every robot's latest position, if seen.
+    pub fn positions(&self) -> IdVec<Option<(f64, f64)>> {
+        IdVec::from_fn(self.robots.len(), |id| self.robots[id].map(|p| (p.x, p.y)))
+    }
+
+    /// Row order of the table.
+    pub fn order(&self) -> Vec<RobotId> {
+        let mut idx: Vec<RobotId> = RobotId::all(self.robots.len()).collect();
+        let key = |i: &RobotId| self.robots[*i];
         match self.sort {
             SortKey::Id => {}
             SortKey::State => idx.sort_by_key(|i| key(i).map_or(u8::MAX, |p| p.behaviour)),
             SortKey::Nearest => idx.sort_by(|a, b| {
-                let n = |i: &usize| key(i).map_or(f64::INFINITY, |p| p.nearest);
+                let n = |i: &RobotId| key(i).map_or(f64::INFINITY, |p| p.nearest);
                 n(a).total_cmp(&n(b))
             }),
             SortKey::Switches => {
@@ -457,7 +460,7 @@ pub const MAX_RATE: f64 = 50_000.0;
 mod tests {
     use super::*;
     use swarm_common::preset;
-    use swarm_common::wire::Topology;
+    use swarm_ipc::wire::Topology;
 
     fn key(c: char) -> KeyEvent {
         KeyEvent::from(KeyCode::Char(c))
@@ -548,11 +551,11 @@ mod tests {
     fn arrows_move_the_selection_within_bounds_and_v_toggles_the_view() {
         let mut app = attached(3);
         app.handle_key(KeyEvent::from(KeyCode::Up));
-        assert_eq!(app.selected, 0);
+        assert_eq!(app.selected, RobotId::from_index(0));
         for _ in 0..5 {
             app.handle_key(KeyEvent::from(KeyCode::Down));
         }
-        assert_eq!(app.selected, 2);
+        assert_eq!(app.selected, RobotId::from_index(2));
         app.handle_key(key('v'));
         assert_eq!(app.view, View::Relative);
         app.handle_key(key('v'));
@@ -568,7 +571,7 @@ mod tests {
             step: 5,
             ..PoseMsg::default()
         });
-        assert!(app.robots[0].is_none());
+        assert!(app.robots[RobotId::FIRST].is_none());
         app.ingest_pose(&PoseMsg {
             session: 1,
             id: 1,
@@ -581,7 +584,7 @@ mod tests {
             step: 4,
             ..PoseMsg::default()
         });
-        assert_eq!(app.robots[0].unwrap().step, 5);
+        assert_eq!(app.robots[RobotId::FIRST].unwrap().step, 5);
         app.ingest_pose(&PoseMsg {
             session: 1,
             id: 9,
@@ -599,23 +602,23 @@ mod tests {
             step: 1,
             ..PoseMsg::default()
         });
-        assert_eq!(app.liveness(1), Liveness::Alive);
+        assert_eq!(app.liveness(RobotId::from_index(1)), Liveness::Alive);
         let mut r = Roster::full(3);
-        r.remove(2);
+        r.remove(RobotId::new(2).unwrap());
         app.ingest_tick(&TickMsg {
             session: 1,
             tick: 40,
             roster: r,
             ..TickMsg::default()
         });
-        assert_eq!(app.liveness(1), Liveness::OutSince(40));
+        assert_eq!(app.liveness(RobotId::from_index(1)), Liveness::OutSince(40));
         app.ingest_tick(&TickMsg {
             session: 1,
             tick: 90,
             roster: Roster::full(3),
             ..TickMsg::default()
         });
-        assert_eq!(app.liveness(1), Liveness::Rejoined(90));
+        assert_eq!(app.liveness(RobotId::from_index(1)), Liveness::Rejoined(90));
     }
 
     #[test]
@@ -634,6 +637,6 @@ mod tests {
         app.handle_key(key('s'));
         app.handle_key(key('s'));
         assert_eq!(app.sort, SortKey::Switches);
-        assert_eq!(app.order(), vec![1, 2, 0]);
+        assert_eq!(app.order(), [1, 2, 0].map(RobotId::from_index));
     }
 }

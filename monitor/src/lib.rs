@@ -111,11 +111,11 @@ pub fn main_entry() -> std::process::ExitCode {
             return std::process::ExitCode::SUCCESS;
         }
     };
-    if let Err(e) = swarm_common::wire::service_names::validate(&args.swarm) {
+    if let Err(e) = swarm_ipc::wire::service_names::validate(&args.swarm) {
         eprintln!("swarm-monitor: {e}");
         return std::process::ExitCode::from(2);
     }
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Fatal);
+    swarm_ipc::quiet_logs();
     match run(&args) {
         Ok(Outcome::Stopped) => std::process::ExitCode::SUCCESS,
         Ok(Outcome::LeftRunning) => std::process::ExitCode::from(EXIT_LEFT_RUNNING),

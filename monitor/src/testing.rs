@@ -1,8 +1,8 @@
 //! A monitor state filled with a synthetic swarm, for tests and the frame benchmark.
 
 use swarm_common::preset;
-use swarm_common::wire::monitor::world_state;
-use swarm_common::wire::{Announcement, PoseMsg, StatusMsg, Topology};
+use swarm_ipc::wire::monitor::world_state;
+use swarm_ipc::wire::{Announcement, PoseMsg, StatusMsg, Topology};
 
 use crate::app::{App, TRAIL_FRAMES};
 

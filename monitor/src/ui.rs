@@ -205,7 +205,7 @@ mod tests {
     fn the_relative_view_draws_the_band_circles_around_the_selected_robot() {
         let mut app = synthetic(4);
         app.view = crate::app::View::Relative;
-        app.selected = 2;
+        app.selected = swarm_common::id::RobotId::from_index(2);
         let (text, _) = screen(&app, 160, 40);
         assert!(text.contains("relative to robot 3"), "{text}");
     }

@@ -200,9 +200,8 @@ pub fn in_process_digest(args: &[&str]) -> String {
 /// processes that just exited may still be releasing their resources.
 pub fn assert_swarm_clean(swarm: &str) {
     let mut last = String::new();
-    let clean = wait_until(
-        Duration::from_secs(5),
-        || match swarm_world::clean::inspect(swarm, false) {
+    let clean = wait_until(Duration::from_secs(5), || {
+        match swarm_ipc::clean::inspect(swarm, false) {
             Ok(left) if left.is_empty() => true,
             Ok(left) => {
                 last = format!("{left:?}");
@@ -212,8 +211,8 @@ pub fn assert_swarm_clean(swarm: &str) {
                 last = e.to_string();
                 false
             }
-        },
-    );
+        }
+    });
     assert!(clean, "swarm '{swarm}' left resources behind: {last}");
 }
 

@@ -177,7 +177,7 @@ fn a_second_agent_with_a_taken_id_is_refused() {
     let mut first = ChildGuard::spawn(agent(&swarm, 1), "agent 1");
     // The first agent 1 is in once the swarm holds its node.
     assert!(wait_until(Duration::from_secs(15), || {
-        swarm_world::clean::inspect(&swarm, false)
+        swarm_ipc::clean::inspect(&swarm, false)
             .is_ok_and(|l| l.alive_nodes.iter().any(|n| n.contains("/agent/1 ")))
     }));
     let out = ChildGuard::spawn(agent(&swarm, 1), "second agent 1").wait(Duration::from_secs(15));
@@ -199,7 +199,7 @@ fn a_second_world_on_a_swarm_name_in_use_is_refused() {
     let swarm = unique_swarm("twoworlds");
     let w = waiting_world(&swarm, "2");
     assert!(wait_until(Duration::from_secs(15), || {
-        swarm_world::clean::inspect(&swarm, false)
+        swarm_ipc::clean::inspect(&swarm, false)
             .is_ok_and(|l| l.services.iter().any(|s| s.ends_with("/config")))
     }));
     let out = ChildGuard::spawn(
@@ -531,7 +531,7 @@ fn a_frozen_or_killed_monitor_changes_neither_the_trajectory_nor_the_pace() {
         "{with:.0} ticks/s with a frozen and a killed monitor, {without:.0} without"
     );
     drop((frozen, killed));
-    let clean = swarm_world::clean::inspect(&swarm, true);
+    let clean = swarm_ipc::clean::inspect(&swarm, true);
     assert!(clean.is_ok());
     assert_swarm_clean(&swarm);
 }
@@ -572,7 +572,7 @@ fn events_of<'a>(s: &'a serde_json::Value, kind: &str) -> Vec<&'a serde_json::Va
 
 /// Waits until the world is past tick `tick`; if the world exits first, fails with what it said.
 fn wait_for_tick(swarm: &str, tick: u64, w: &mut ChildGuard) {
-    let mut watch = swarm_world::watch::StatusWatch::new(swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(swarm).unwrap();
     let reached = wait_until(Duration::from_secs(60), || {
         watch.tick() > tick || !w.is_running()
     });
@@ -644,7 +644,7 @@ fn a_hung_agent_is_evicted_and_exits_when_it_wakes() {
     let (mut w, mut agents) = fault_run(&swarm, 4, "600");
     wait_for_tick(&swarm, 100, &mut w);
     agents[1].signal("STOP");
-    let mut watch = swarm_world::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
     assert!(
         wait_until(Duration::from_secs(30), || watch
             .latest()
@@ -668,7 +668,7 @@ fn a_hung_agent_is_evicted_and_exits_when_it_wakes() {
 fn restarted_agents_rejoin_with_their_counters_even_in_a_storm() {
     let swarm = unique_swarm("rejoin");
     let (mut w, mut agents) = fault_run(&swarm, 4, "1500");
-    let mut watch = swarm_world::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
     for round in 0..3u64 {
         let at = watch.tick() + 60;
         wait_for_tick(&swarm, at, &mut w);
@@ -840,7 +840,7 @@ fn a_record_survives_a_kill_of_the_world_up_to_its_last_flush() {
         String::from_utf8_lossy(&out.stderr)
     );
     let _ = std::fs::remove_dir_all(&dir);
-    let _ = swarm_world::clean::inspect(&swarm, true);
+    let _ = swarm_ipc::clean::inspect(&swarm, true);
     assert_swarm_clean(&swarm);
 }
 
@@ -874,7 +874,7 @@ fn a_replay_plays_the_record_into_the_swarms_services_as_if_live() {
         "replay",
     );
     // What a monitor sees: the run's own tick count, ending in "finished".
-    let mut watch = swarm_world::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
     let mut seen_running = false;
     assert!(
         wait_until(Duration::from_secs(60), || {
@@ -967,6 +967,6 @@ fn the_monitor_survives_a_resize_and_a_dead_world_and_attaches_to_the_next() {
         String::from_utf8_lossy(&out.stderr)
     );
     drop(tmux);
-    let _ = swarm_world::clean::inspect(&swarm, true);
+    let _ = swarm_ipc::clean::inspect(&swarm, true);
     assert_swarm_clean(&swarm);
 }

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use swarm_common::config::{CenterMode, RngMode};
-use swarm_common::wire::Topology;
+use swarm_ipc::wire::Topology;
 
 const AFTER_HELP: &str = "Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad input.";
 
@@ -220,7 +220,8 @@ pub struct RunArgs {
     /// How agents read their peers' poses (processes backend).
     #[arg(long, value_enum, default_value_t = TopologyArg::Mesh)]
     pub topology: TopologyArg,
-    /// A tick that takes longer than this fails the run (processes backend).
+    /// Robots that have not answered a tick after this long are evicted as hung (processes
+    /// backend); the first three ticks get at least 20 s while connections form.
     #[arg(long, value_name = "MS", default_value_t = 250, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
     pub tick_deadline_ms: u64,
     /// How long to wait for all agents to join (processes backend), seconds.

@@ -21,19 +21,23 @@ pub mod replay;
 pub mod report;
 pub mod run;
 pub mod spawn;
-pub mod summary;
 pub mod sweep;
-pub mod watch;
-pub mod world_link;
 
 use std::process::ExitCode;
 
 use clap::Parser as _;
 
-/// Bad input from the user: reported in one line with exit code 2.
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
+pub use swarm_common::usage::UsageError;
+
+/// A transport error as the world reports it: the user's (a swarm name in use, a bad name) as
+/// a [`UsageError`], anything else as a runtime failure with its cause kept.
+pub fn ipc_error(e: swarm_ipc::IpcError) -> anyhow::Error {
+    if e.is_usage() {
+        UsageError(e.to_string()).into()
+    } else {
+        e.into()
+    }
+}
 
 /// Runs one parsed command line.
 pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
@@ -101,7 +105,7 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
             if !(rate.is_finite() && *rate > 0.0) {
                 return Err(UsageError(format!("--rate {rate}: the pace must be a finite number of steps per second greater than 0")).into());
             }
-            swarm_common::wire::service_names::validate(swarm)
+            swarm_ipc::wire::service_names::validate(swarm)
                 .map_err(|e| UsageError(e.to_string()))?;
             let shown = replay::replay(record, swarm, *rate)?;
             eprintln!(
@@ -135,7 +139,7 @@ pub fn main_entry() -> ExitCode {
             return ExitCode::SUCCESS;
         }
     };
-    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Fatal);
+    swarm_ipc::quiet_logs();
     match dispatch(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<UsageError>().is_some() => {

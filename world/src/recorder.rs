@@ -7,10 +7,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context as _;
 use swarm_common::config::Config;
+use swarm_common::event::Event;
+use swarm_common::id::RobotId;
 use swarm_common::record::{Frame, MAGIC, Record, RobotRecord, VERSION, encode};
 use swarm_common::state::Behaviour;
-
-use crate::summary::Event;
 
 /// Steps between two flushes: a crash loses at most this many.
 pub const FLUSH_EVERY: u64 = 100;
@@ -83,7 +83,7 @@ impl Recorder {
             let f = Frame::Event {
                 tick: e.tick,
                 id: e.id,
-                kind: e.kind.clone(),
+                kind: e.kind.name().to_owned(),
                 detail: e.detail.clone(),
             };
             self.frame(&f)?;
@@ -92,8 +92,14 @@ impl Recorder {
         Ok(())
     }
 
-    /// Ends the record and makes it durable.
-    pub fn finish(mut self, steps: u64, trajectory_digest: &str) -> anyhow::Result<()> {
+    /// Writes the events of `all` not yet written, ends the record and makes it durable.
+    pub fn finish(
+        mut self,
+        all: &[Event],
+        steps: u64,
+        trajectory_digest: &str,
+    ) -> anyhow::Result<()> {
+        self.events(all)?;
         self.frame(&Frame::End {
             steps,
             trajectory_digest: trajectory_digest.to_owned(),
@@ -107,7 +113,7 @@ impl Recorder {
 }
 
 /// A robot's record entry.
-pub fn robot(id: u32, x: f64, y: f64, theta: f64, behaviour: Behaviour) -> RobotRecord {
+pub fn robot(id: RobotId, x: f64, y: f64, theta: f64, behaviour: Behaviour) -> RobotRecord {
     RobotRecord {
         id,
         x,

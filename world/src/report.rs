@@ -11,14 +11,14 @@ use std::path::Path;
 use anyhow::{Context as _, anyhow};
 use plotters::prelude::*;
 use swarm_common::config::{Config, Model};
-use swarm_common::controller::norm;
 use swarm_common::metrics::{Observation, SwarmMetrics};
 use swarm_common::potential::Separation;
 use swarm_common::record::{Frame, Record, RobotRecord};
 use swarm_common::sim::model_behaviours;
 use swarm_common::state::{Behaviour, Pose};
 
-use crate::summary::RunSummary;
+use swarm_common::id::{IdVec, RobotId};
+use swarm_common::summary::RunSummary;
 
 /// The `DejaVu Sans` font, embedded so drawing needs no system font.
 pub static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
@@ -26,25 +26,22 @@ pub static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 /// Per robot, its positions at every recorded step (`None` while absent).
 struct Tracks {
     steps: Vec<u64>,
-    /// `tracks[i][s]`: robot i at the s-th recorded step.
-    tracks: Vec<Vec<Option<(f64, f64)>>>,
+    /// `tracks[id][s]`: robot `id` at the s-th recorded step.
+    tracks: IdVec<Vec<Option<(f64, f64)>>>,
 }
 
 fn tracks(rec: &Record, n: usize) -> Tracks {
     let mut t = Tracks {
         steps: Vec::new(),
-        tracks: vec![Vec::new(); n],
+        tracks: IdVec::filled(n, Vec::new()),
     };
     for (step, robots) in rec.steps() {
         t.steps.push(step);
-        for track in &mut t.tracks {
+        for track in t.tracks.values_mut() {
             track.push(None);
         }
         for r in robots {
-            if let Some(track) = (r.id as usize)
-                .checked_sub(1)
-                .and_then(|i| t.tracks.get_mut(i))
-            {
+            if let Some(track) = t.tracks.get_mut(r.id) {
                 *track.last_mut().expect("pushed above") = Some((r.x, r.y));
             }
         }
@@ -59,34 +56,25 @@ pub fn metrics(rec: &Record, cfg: &Config) -> SwarmMetrics {
     let steps: Vec<(u64, &[RobotRecord])> = rec.steps().collect();
     for w in steps.windows(2) {
         let ((k, now), (_, next)) = (w[0], w[1]);
-        let at = |robots: &[RobotRecord], id: u32| robots.iter().find(|r| r.id == id).copied();
-        let obs: Vec<Option<Observation>> = (1..=n)
-            .map(|i| {
-                let id = u32::try_from(i).expect("fits");
-                let (me, moved) = (at(now, id)?, at(next, id)?);
-                let separation = cfg.model.is_interacting().then(|| {
-                    let (mut near, mut far) = (f64::INFINITY, f64::NEG_INFINITY);
-                    for p in now.iter().filter(|p| p.id != id) {
-                        let d = norm(p.x - me.x, p.y - me.y);
-                        near = near.min(d);
-                        far = far.max(d);
-                    }
-                    (far >= near).then_some(Separation {
-                        nearest: near,
-                        farthest: far,
-                    })
-                });
-                Some(Observation {
-                    pose: Pose {
-                        x: me.x,
-                        y: me.y,
-                        theta: me.theta,
-                    },
-                    separation: separation.flatten(),
-                    behaviour: Behaviour::from_index(moved.behaviour).unwrap_or(Behaviour::Free),
-                })
+        let at = |robots: &[RobotRecord], id: RobotId| robots.iter().find(|r| r.id == id).copied();
+        let obs = IdVec::from_fn(n, |id| {
+            let (me, moved) = (at(now, id)?, at(next, id)?);
+            let separation = cfg.model.is_interacting().then(|| {
+                Separation::scan(
+                    (me.x, me.y),
+                    now.iter().filter(|p| p.id != id).map(|p| (p.x, p.y)),
+                )
+            });
+            Some(Observation {
+                pose: Pose {
+                    x: me.x,
+                    y: me.y,
+                    theta: me.theta,
+                },
+                separation: separation.flatten(),
+                behaviour: Behaviour::from_index(moved.behaviour).unwrap_or(Behaviour::Free),
             })
-            .collect();
+        });
         m.observe_partial(k, &obs);
     }
     m
@@ -133,7 +121,7 @@ pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
         fig(
             "robot1.png",
             "The other robots relative to robot 1 (Fig. 4.2)",
-            &|p| relative_to_robot(p, &t, 0, inner, outer),
+            &|p| relative_to_robot(p, &t, RobotId::FIRST, inner, outer),
         )?;
         fig(
             "centre_path.png",
@@ -310,8 +298,8 @@ const COLORS: [RGBColor; 8] = [
     BLACK,
 ];
 
-fn color(i: usize) -> RGBColor {
-    COLORS[i % COLORS.len()]
+fn color(id: RobotId) -> RGBColor {
+    COLORS[id.index() % COLORS.len()]
 }
 
 /// A square plot of `extent` metres around the origin, axes in metres.
@@ -387,7 +375,14 @@ fn extent_of<'a>(points: impl Iterator<Item = &'a (f64, f64)>, at_least: f64) ->
 }
 
 fn trajectories(path: &Path, t: &Tracks) -> anyhow::Result<()> {
-    let all: Vec<(f64, f64)> = t.tracks.iter().flatten().flatten().copied().collect();
+    let all: Vec<(f64, f64)> = t
+        .tracks
+        .values()
+        .iter()
+        .flatten()
+        .flatten()
+        .copied()
+        .collect();
     let (cx, cy) = if all.is_empty() {
         (0.0, 0.0)
     } else {
@@ -400,13 +395,13 @@ fn trajectories(path: &Path, t: &Tracks) -> anyhow::Result<()> {
     let e = extent_of(shifted.iter(), 1.0);
     let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
     let mut chart = square_at(&root, "Trajectories in the inertial frame", (cx, cy), e)?;
-    for (i, track) in t.tracks.iter().enumerate() {
+    for (id, track) in t.tracks.iter() {
         let pts: Vec<(f64, f64)> = track.iter().flatten().copied().collect();
         chart
-            .draw_series(LineSeries::new(pts, color(i)))
+            .draw_series(LineSeries::new(pts, color(id)))
             .map_err(|e| anyhow!("{e}"))?
-            .label(format!("robot {}", i + 1))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color(i)));
+            .label(format!("robot {id}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color(id)));
     }
     if t.tracks.len() <= 16 {
         legend(&mut chart)?;
@@ -417,7 +412,8 @@ fn trajectories(path: &Path, t: &Tracks) -> anyhow::Result<()> {
 fn centres(t: &Tracks) -> Vec<Option<(f64, f64)>> {
     (0..t.steps.len())
         .map(|s| {
-            let present: Vec<(f64, f64)> = t.tracks.iter().filter_map(|tr| tr[s]).collect();
+            let present: Vec<(f64, f64)> =
+                t.tracks.values().iter().filter_map(|tr| tr[s]).collect();
             (!present.is_empty()).then(|| {
                 let n = present.len() as f64;
                 (
@@ -431,24 +427,26 @@ fn centres(t: &Tracks) -> Vec<Option<(f64, f64)>> {
 
 fn relative_to_centre(path: &Path, t: &Tracks, r_conv: f64) -> anyhow::Result<()> {
     let c = centres(t);
-    let rel: Vec<Vec<(f64, f64)>> = t
+    let rel: Vec<(RobotId, Vec<(f64, f64)>)> = t
         .tracks
         .iter()
-        .map(|tr| {
-            tr.iter()
+        .map(|(id, tr)| {
+            let pts = tr
+                .iter()
                 .zip(&c)
                 .filter_map(|(p, c)| {
                     Some((p.as_ref()?.0 - c.as_ref()?.0, p.as_ref()?.1 - c.as_ref()?.1))
                 })
-                .collect()
+                .collect();
+            (id, pts)
         })
         .collect();
-    let e = extent_of(rel.iter().flatten(), r_conv);
+    let e = extent_of(rel.iter().flat_map(|(_, v)| v.iter()), r_conv);
     let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
     let mut chart = square(&root, "All robots relative to the swarm centre", e)?;
-    for (i, pts) in rel.into_iter().enumerate() {
+    for (id, pts) in rel {
         chart
-            .draw_series(LineSeries::new(pts, color(i).mix(0.7)))
+            .draw_series(LineSeries::new(pts, color(id).mix(0.7)))
             .map_err(|e| anyhow!("{e}"))?;
     }
     chart
@@ -463,15 +461,14 @@ fn relative_to_centre(path: &Path, t: &Tracks, r_conv: f64) -> anyhow::Result<()
 fn relative_to_robot(
     path: &Path,
     t: &Tracks,
-    me: usize,
+    me: RobotId,
     inner: f64,
     outer: f64,
 ) -> anyhow::Result<()> {
-    let rel: Vec<(usize, Vec<(f64, f64)>)> = t
+    let rel: Vec<(RobotId, Vec<(f64, f64)>)> = t
         .tracks
         .iter()
-        .enumerate()
-        .filter(|(i, _)| *i != me)
+        .filter(|(id, _)| *id != me)
         .map(|(i, tr)| {
             let pts = tr
                 .iter()
@@ -485,7 +482,7 @@ fn relative_to_robot(
         .collect();
     let e = extent_of(rel.iter().flat_map(|(_, v)| v.iter()), outer);
     let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
-    let mut chart = square(&root, &format!("Robots relative to robot {}", me + 1), e)?;
+    let mut chart = square(&root, &format!("Robots relative to robot {me}"), e)?;
     for (i, pts) in rel {
         chart
             .draw_series(LineSeries::new(pts, color(i).mix(0.7)))
@@ -575,28 +572,37 @@ fn bsrt_bars(path: &Path, s: &RunSummary, cfg: &Config) -> anyhow::Result<()> {
 /// Article 2's star diagram: every start's ideal point (dashed) and actual robot (solid).
 fn star(path: &Path, rec: &Record, t: &Tracks) -> anyhow::Result<()> {
     let n = t.tracks.len();
-    let mut ideal: Vec<Vec<(f64, f64)>> = vec![Vec::new(); n];
+    let mut ideal: IdVec<Vec<(f64, f64)>> = IdVec::filled(n, Vec::new());
     for (_, points) in rec.ideals() {
-        for (i, p) in points.iter().enumerate().take(n) {
-            ideal[i].push(*p);
+        for (track, p) in ideal.values_mut().iter_mut().zip(points) {
+            track.push(*p);
         }
     }
-    let actual: Vec<Vec<(f64, f64)>> = t
-        .tracks
-        .iter()
-        .map(|tr| tr.iter().flatten().copied().collect())
-        .collect();
-    let e = extent_of(actual.iter().flatten().chain(ideal.iter().flatten()), 0.1);
+    let actual: IdVec<Vec<(f64, f64)>> =
+        IdVec::from_fn(n, |id| t.tracks[id].iter().flatten().copied().collect());
+    let e = extent_of(
+        actual
+            .values()
+            .iter()
+            .flatten()
+            .chain(ideal.values().iter().flatten()),
+        0.1,
+    );
     let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
     let mut chart = square(&root, "Ideal (dashed) and actual (solid) trajectories", e)?;
-    for (i, pts) in ideal.into_iter().enumerate() {
+    for (id, pts) in ideal.iter() {
         chart
-            .draw_series(DashedLineSeries::new(pts, 6, 5, color(i).stroke_width(1)))
+            .draw_series(DashedLineSeries::new(
+                pts.clone(),
+                6,
+                5,
+                color(id).stroke_width(1),
+            ))
             .map_err(|e| anyhow!("{e}"))?;
     }
-    for (i, pts) in actual.into_iter().enumerate() {
+    for (id, pts) in actual.iter() {
         chart
-            .draw_series(LineSeries::new(pts, color(i).stroke_width(2)))
+            .draw_series(LineSeries::new(pts.clone(), color(id).stroke_width(2)))
             .map_err(|e| anyhow!("{e}"))?;
     }
     root.present().map_err(|e| anyhow!("{e}"))

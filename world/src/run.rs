@@ -5,15 +5,16 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use swarm_common::config::{Config, ConfigError};
+use swarm_common::id::RobotId;
 use swarm_common::preset;
 use swarm_common::record::RobotRecord;
-use swarm_common::sim::{Simulation, id_of};
+use swarm_common::sim::Simulation;
+use swarm_common::summary::RunSummary;
 
 use crate::UsageError;
 use crate::cli::{Backend, RunArgs};
 use crate::lockstep::{ProcessOptions, run_processes};
 use crate::recorder::{self, Recorder};
-use crate::summary::RunSummary;
 
 impl RunArgs {
     /// The effective configuration: preset or file, then the flags, then every rule checked.
@@ -134,7 +135,7 @@ pub fn run_in_process(
             .enumerate()
             .map(|(i, r)| {
                 recorder::robot(
-                    id_of(i),
+                    RobotId::from_index(i),
                     r.pose.x,
                     r.pose.y,
                     r.pose.theta,
@@ -171,7 +172,7 @@ pub fn run_in_process(
     }
     let summary = RunSummary::from_simulation(&sim, "in-process", start.elapsed().as_secs_f64());
     if let Some(r) = rec {
-        r.finish(summary.steps, &summary.trajectory_digest)?;
+        r.finish(&[], summary.steps, &summary.trajectory_digest)?;
     }
     Ok(summary)
 }

@@ -6,6 +6,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
+use swarm_common::id::RobotId;
 
 /// The `swarm-agent` executable beside this one.
 pub fn agent_executable() -> anyhow::Result<PathBuf> {
@@ -24,12 +25,12 @@ pub fn agent_executable() -> anyhow::Result<PathBuf> {
 /// Agent processes of one run; dropping it kills and reaps any still running.
 #[derive(Debug, Default)]
 pub struct Agents {
-    children: Vec<(u32, Child)>,
+    children: Vec<(RobotId, Child)>,
 }
 
 impl Agents {
     /// Starts robots `ids` of `swarm`.
-    pub fn spawn(swarm: &str, ids: impl IntoIterator<Item = u32>) -> anyhow::Result<Self> {
+    pub fn spawn(swarm: &str, ids: impl IntoIterator<Item = RobotId>) -> anyhow::Result<Self> {
         let exe = agent_executable()?;
         let mut agents = Self::default();
         for id in ids {
@@ -45,7 +46,7 @@ impl Agents {
     }
 
     /// The first agent that has exited, with how.
-    pub fn exited(&mut self) -> Option<(u32, std::process::ExitStatus)> {
+    pub fn exited(&mut self) -> Option<(RobotId, std::process::ExitStatus)> {
         self.children
             .iter_mut()
             .find_map(|(id, c)| c.try_wait().ok().flatten().map(|s| (*id, s)))

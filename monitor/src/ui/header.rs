@@ -32,6 +32,7 @@ pub fn header(app: &App) -> Paragraph<'static> {
     if let Some(s) = &app.status {
         let alive = app
             .robots
+            .values()
             .iter()
             .filter(|r| r.is_some())
             .count()
@@ -45,7 +46,7 @@ pub fn header(app: &App) -> Paragraph<'static> {
             alive,
             s.robots
         )));
-        if s.state == swarm_common::wire::monitor::world_state::WAITING {
+        if s.state == swarm_ipc::wire::monitor::world_state::WAITING {
             second.push(format!("  ({} joined)", s.joined).into());
         }
         second.push(

@@ -8,6 +8,7 @@ use ratatui::widgets::canvas::{Canvas, Circle, Points};
 
 use super::behaviour_color;
 use crate::app::{App, View};
+use swarm_common::id::{IdVec, RobotId};
 
 /// The plot widget.
 pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas::Context<'_>)> {
@@ -24,17 +25,16 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
             View::Relative => frame.get(selected).copied().flatten(),
         };
         let Some((ox, oy)) = origin else { continue };
-        for (i, p) in frame.iter().enumerate() {
+        for (id, p) in frame.iter() {
             if let Some((x, y)) = p
-                && !(app.view == View::Relative && i == selected)
+                && !(app.view == View::Relative && id == selected)
             {
                 trails.push((x - ox, y - oy));
             }
         }
     }
-    let current: Vec<(usize, f64, f64)> = {
-        let latest: Vec<Option<(f64, f64)>> =
-            app.robots.iter().map(|r| r.map(|p| (p.x, p.y))).collect();
+    let current: Vec<(RobotId, f64, f64)> = {
+        let latest = app.positions();
         let origin = match app.view {
             View::Swarm => centre(&latest),
             View::Relative => latest.get(selected).copied().flatten(),
@@ -42,8 +42,7 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
         origin.map_or_else(Vec::new, |(ox, oy)| {
             latest
                 .iter()
-                .enumerate()
-                .filter_map(|(i, p)| p.map(|(x, y)| (i, x - ox, y - oy)))
+                .filter_map(|(id, p)| p.map(|(x, y)| (id, x - ox, y - oy)))
                 .collect()
         })
     };
@@ -68,7 +67,7 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
         .collect();
     let title = match app.view {
         View::Swarm => format!(" relative to the swarm centre, r_conv = {r_conv:.2} m "),
-        View::Relative => format!(" relative to robot {}, r_rep / r_att ", selected + 1),
+        View::Relative => format!(" relative to robot {selected}, r_rep / r_att "),
     };
     Canvas::default()
         .block(Block::bordered().title(title))
@@ -98,8 +97,8 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
         })
 }
 
-fn centre(frame: &[Option<(f64, f64)>]) -> Option<(f64, f64)> {
-    let seen: Vec<(f64, f64)> = frame.iter().flatten().copied().collect();
+fn centre(frame: &IdVec<Option<(f64, f64)>>) -> Option<(f64, f64)> {
+    let seen: Vec<(f64, f64)> = frame.values().iter().flatten().copied().collect();
     if seen.is_empty() {
         return None;
     }

@@ -6,6 +6,8 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph};
 
 use crate::app::App;
+use swarm_common::controller::norm;
+use swarm_common::id::RobotId;
 
 /// Largest swarm shown as a matrix.
 pub const MATRIX_MAX: usize = 16;
@@ -23,9 +25,10 @@ fn band_color(d: f64, inner: f64, outer: f64) -> Color {
 /// The separations widget.
 pub fn separations(app: &App) -> Paragraph<'static> {
     let (inner, outer) = app.bands();
-    let pos: Vec<Option<(f64, f64)>> = app.robots.iter().map(|r| r.map(|p| (p.x, p.y))).collect();
-    let dist = |i: usize, j: usize| match (pos[i], pos[j]) {
-        (Some(a), Some(b)) => Some((a.0 - b.0).hypot(a.1 - b.1)),
+    let pos = app.positions();
+    // The model's own distance, so a separation here reads as the robots decided on it.
+    let dist = |i: RobotId, j: RobotId| match (pos[i], pos[j]) {
+        (Some(a), Some(b)) => Some(norm(a.0 - b.0, a.1 - b.1)),
         _ => None,
     };
     let n = pos.len();
@@ -33,11 +36,11 @@ pub fn separations(app: &App) -> Paragraph<'static> {
     let mut lines = Vec::new();
     if n <= MATRIX_MAX {
         let mut head = vec![Span::raw("     ")];
-        head.extend((0..n).map(|j| Span::raw(format!("{:>6}", j + 1))));
+        head.extend(RobotId::all(n).map(|j| Span::raw(format!("{j:>6}"))));
         lines.push(Line::from(head));
-        for i in 0..n {
-            let mut row = vec![Span::raw(format!("{:>4} ", i + 1))];
-            for j in 0..n {
+        for i in RobotId::all(n) {
+            let mut row = vec![Span::raw(format!("{i:>4} "))];
+            for j in RobotId::all(n) {
                 row.push(match (i == j, dist(i, j)) {
                     (true, _) => Span::raw(format!("{:>6}", "·")),
                     (false, Some(d)) => Span::styled(
@@ -50,11 +53,11 @@ pub fn separations(app: &App) -> Paragraph<'static> {
             lines.push(Line::from(row));
         }
     } else {
-        let mut all: Vec<(f64, usize, usize)> = Vec::with_capacity(n * (n - 1) / 2);
-        for i in 0..n {
-            for j in i + 1..n {
+        let mut all: Vec<(f64, RobotId, RobotId)> = Vec::with_capacity(n * (n - 1) / 2);
+        for i in RobotId::all(n) {
+            for j in RobotId::all(n).skip(i.index() + 1) {
                 if let Some(d) = dist(i, j) {
-                    all.push((d, i + 1, j + 1));
+                    all.push((d, i, j));
                 }
             }
         }
@@ -77,7 +80,7 @@ pub fn separations(app: &App) -> Paragraph<'static> {
         ]));
         lines.push(histogram(&all, inner, outer));
         all.sort_by(|a, b| a.0.total_cmp(&b.0));
-        let fmt = |v: &[(f64, usize, usize)]| {
+        let fmt = |v: &[(f64, RobotId, RobotId)]| {
             v.iter()
                 .map(|(d, i, j)| format!("{i}-{j} {d:.2}"))
                 .collect::<Vec<_>>()
@@ -94,7 +97,7 @@ pub fn separations(app: &App) -> Paragraph<'static> {
 }
 
 /// A one-line histogram of the distances from 0 to twice the outer band, in block characters.
-fn histogram(all: &[(f64, usize, usize)], inner: f64, outer: f64) -> Line<'static> {
+fn histogram(all: &[(f64, RobotId, RobotId)], inner: f64, outer: f64) -> Line<'static> {
     const BINS: usize = 48;
     const BARS: [char; 8] = ['▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
     let top = (2.0 * outer).max(1e-9);

@@ -17,9 +17,8 @@ pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
     ])
     .style(Style::default().add_modifier(Modifier::BOLD));
     let order = app.order();
-    let rows = order.iter().map(|&i| {
-        let id = i + 1;
-        let Some(p) = app.robots[i] else {
+    let rows = order.iter().map(|&id| {
+        let Some(p) = app.robots[id] else {
             return Row::new(vec![
                 Cell::from(id.to_string()),
                 Cell::from("-"),
@@ -32,7 +31,7 @@ pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
             .iter()
             .map(|(_, v)| format!("{v:.0}"))
             .collect();
-        let live = match app.liveness(i) {
+        let live = match app.liveness(id) {
             Liveness::OutSince(t) => format!("out since {t}"),
             Liveness::Rejoined(t) => format!("rejoined {t}"),
             _ if p.step + 1 < tick => format!("quiet since {}", p.step),

@@ -141,7 +141,7 @@ fn main() -> ExitCode {
     let mut down: Vec<(u64, Instant)> = Vec::new();
     // Restarted agents, spared until this instant.
     let mut cooling: Vec<(u64, Instant)> = Vec::new();
-    let mut watch = swarm_world::watch::StatusWatch::new(&swarm).expect("a node");
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).expect("a node");
     let mut next_fault = Instant::now() + Duration::from_millis(every);
     let start = Instant::now();
     while matches!(world.try_wait(), Ok(None)) {
@@ -223,7 +223,7 @@ fn main() -> ExitCode {
         let _ = c.wait();
     }
     drop(watch);
-    let _ = swarm_world::clean::inspect(&swarm, true);
+    let _ = swarm_ipc::clean::inspect(&swarm, true);
     let summary: serde_json::Value = match serde_json::from_slice(&out.stdout) {
         Ok(v) => v,
         Err(e) => {
@@ -270,7 +270,7 @@ fn main() -> ExitCode {
     let (hung_found, mut hung_lat) = latency(&hangs, "hung");
     let (rejoined, mut rejoin_lat) = latency(&restarts, "rejoined");
     let steps = summary["steps"].as_u64().unwrap_or(0);
-    let left = swarm_world::clean::inspect(&swarm, false).map_or(usize::MAX, |l| {
+    let left = swarm_ipc::clean::inspect(&swarm, false).map_or(usize::MAX, |l| {
         l.alive_nodes.len() + l.dead_nodes.len() + l.services.len()
     });
     let files_after = count_files();

@@ -5,128 +5,110 @@
 
 use std::time::{Duration, Instant};
 
-use swarm_common::wire::agent_to_world::flags;
-use swarm_common::wire::{AdmitMsg, PoseMsg};
+use swarm_common::id::{IdVec, RobotId};
+use swarm_ipc::wire::agent_to_world::flags;
+use swarm_ipc::wire::{AdmitMsg, PoseMsg, Roster};
+use swarm_ipc::world::WorldPorts;
 
-use super::{DONE_IN, Lockstep, faults};
-use crate::summary::Event;
+use super::members::Members;
 
 /// How long an admitted agent has to confirm.
 const CONFIRM_WITHIN: Duration = Duration::from_secs(2);
 
-impl Lockstep<'_> {
-    /// Notes a join request from a robot that is not in the roster.
-    pub(super) fn note_request(&mut self, p: &PoseMsg) {
-        let id = p.id as usize;
-        if p.flags & flags::JOIN != 0
-            && id < self.requests.len()
-            && !self.roster.contains(p.id)
-            && self.requests[id].is_none()
-        {
-            self.requests[id] = Some((self.step, Instant::now(), p.pid));
+/// How often the world looks for the confirmation.
+const CONFIRM_POLL: Duration = Duration::from_millis(2);
+
+/// A robot's pending request to join.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Request {
+    /// The step the world was at when it saw the request.
+    seen: u64,
+    /// When it saw it.
+    pub(super) asked: Instant,
+    /// The agent's process.
+    pub(super) pid: u32,
+}
+
+/// Join requests of robots out of the roster.
+pub(super) struct Admission {
+    requests: IdVec<Option<Request>>,
+}
+
+impl Admission {
+    /// No requests, for `robots` robots.
+    pub(super) fn new(robots: usize) -> Self {
+        Self {
+            requests: IdVec::filled(robots, None),
         }
     }
 
-    /// Admits, at the boundary before tick `k`, every robot whose request is old enough: the
-    /// request must predate the whole previous tick, so that the peers' poses for `k` were sent
-    /// after the newcomer subscribed. With nobody in the roster there are no peers to wait for.
-    pub(super) fn admit_pending(&mut self, k: u64) -> anyhow::Result<()> {
-        let empty = self.roster.is_empty();
-        let ready: Vec<usize> = (1..self.requests.len())
-            .filter(|&id| self.requests[id].is_some_and(|(seen, _, _)| empty || k >= seen + 2))
-            .collect();
-        for id in ready {
-            let Some((_, asked, pid)) = self.requests[id].take() else {
-                continue;
-            };
-            if !faults::process_alive(pid) {
-                continue;
+    /// Notes `p` if it is a join request from a robot that is not in the roster.
+    pub(super) fn note(&mut self, p: &PoseMsg, roster: &Roster, step: u64) {
+        let Some(id) = RobotId::new(p.id) else { return };
+        if p.flags & flags::JOIN == 0 || roster.contains(id) {
+            return;
+        }
+        if let Some(slot @ None) = self.requests.get_mut(id) {
+            *slot = Some(Request {
+                seen: step,
+                asked: Instant::now(),
+                pid: p.pid,
+            });
+        }
+    }
+
+    /// Takes, at the boundary before tick `k`, every request old enough to admit: it must
+    /// predate the whole previous tick, so that the peers' poses for `k` were sent after the
+    /// newcomer subscribed. With nobody in the roster there are no peers to wait for.
+    pub(super) fn take_ready(&mut self, k: u64, roster_empty: bool) -> Vec<(RobotId, Request)> {
+        self.requests
+            .iter_mut()
+            .filter_map(|(id, slot)| {
+                slot.filter(|r| roster_empty || k >= r.seen + 2)?;
+                slot.take().map(|r| (id, r))
+            })
+            .collect()
+    }
+}
+
+/// Tells robot `id` it is admitted at tick `k` and waits for its confirmation: its resume pose
+/// (flagged `ADMITTED`) and a `done`. Other join requests that arrive meanwhile are noted.
+/// `None` if it did not confirm in time or a stop was requested.
+pub(super) fn confirm(
+    ports: &WorldPorts,
+    members: &mut Members,
+    admission: &mut Admission,
+    session: u64,
+    id: RobotId,
+    k: u64,
+) -> anyhow::Result<Option<PoseMsg>> {
+    members.forget_answer(id);
+    ports.admit(&AdmitMsg {
+        session,
+        tick: k,
+        id: id.get(),
+        reserved: 0,
+        resume: members.current[id],
+    })?;
+    let deadline = Instant::now() + CONFIRM_WITHIN;
+    let mut confirmed: Option<PoseMsg> = None;
+    loop {
+        ports.drain_poses(|s| {
+            if s.session != session {
+                return;
             }
-            self.admit(k, id, asked)?;
-        }
-        Ok(())
-    }
-
-    fn admit(&mut self, k: u64, id: usize, asked: Instant) -> anyhow::Result<()> {
-        let robot = u32::try_from(id).expect("id fits u32");
-        let resume = self.current[id];
-        self.answered[id] = 0;
-        self.link.admit(&AdmitMsg {
-            session: self.session,
-            tick: k,
-            id: robot,
-            reserved: 0,
-            resume,
+            if s.id == id.get() && s.step == k && s.flags & flags::ADMITTED != 0 {
+                confirmed = Some(*s);
+            } else {
+                admission.note(s, &members.roster, k);
+            }
         })?;
-        let deadline = Instant::now() + CONFIRM_WITHIN;
-        let mut confirmed: Option<PoseMsg> = None;
-        loop {
-            while let Some(s) = self
-                .link
-                .poses_in
-                .receive()
-                .map_err(super::ipc("cannot receive poses"))?
-            {
-                if s.session != self.session {
-                    continue;
-                }
-                if s.id == robot && s.step == k && s.flags & flags::ADMITTED != 0 {
-                    confirmed = Some(*s);
-                } else if !self.roster.contains(s.id) {
-                    self.note_request(&s);
-                }
-            }
-            if confirmed.is_some() && self.answered[id] & DONE_IN != 0 {
-                break;
-            }
-            if Instant::now() >= deadline || self.link.termination_requested() {
-                return Ok(());
-            }
-            self.wait_signals(faults::LIVENESS_POLL)?;
+        if confirmed.is_some() && members.signalled(id) {
+            return Ok(confirmed);
         }
-        let p = confirmed.expect("confirmed above");
-        self.roster.insert(robot);
-        self.current[id] = p;
-        self.pids[id] = p.pid;
-        self.pidfds.watch(robot, p.pid);
-        let detail = format!(
-            "process {}, resumed at ({:.3}, {:.3}) from step {}, {:.1} ms after its request; unix_ms={:.1}",
-            p.pid,
-            p.x,
-            p.y,
-            resume.step,
-            asked.elapsed().as_secs_f64() * 1e3,
-            faults::unix_ms()
-        );
-        eprintln!(
-            "swarm-world: '{}' tick {k}: robot {id} rejoined ({detail})",
-            self.opts.swarm
-        );
-        self.events.push(Event {
-            tick: k,
-            id: robot,
-            kind: "rejoined".into(),
-            detail,
-        });
-        if self.link.snapshot_out.is_some() {
-            self.link.snapshot(&self.current[1..])?;
+        if Instant::now() >= deadline || ports.stop_requested() {
+            return Ok(None);
         }
-        Ok(())
-    }
-
-    /// With nobody in the roster there is nothing to tick: wait for join requests instead.
-    pub(super) fn wait_for_rejoins(&mut self) -> anyhow::Result<()> {
-        self.wait_signals(faults::LIVENESS_POLL)?;
-        while let Some(s) = self
-            .link
-            .poses_in
-            .receive()
-            .map_err(super::ipc("cannot receive poses"))?
-        {
-            if s.session == self.session {
-                self.note_request(&s);
-            }
-        }
-        self.admit_pending(self.step)
+        members.wait_signals(ports, CONFIRM_POLL)?;
     }
 }

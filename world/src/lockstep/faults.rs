@@ -5,79 +5,20 @@
 
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use super::Lockstep;
-use crate::summary::Event;
+use swarm_common::event::{Event, EventKind};
+use swarm_common::id::RobotId;
+use swarm_ipc::liveness::process_alive;
+use swarm_ipc::wire::{PoseMsg, Roster};
+
+use super::cleaner::Cleaner;
+use super::members::Members;
+use super::pidwatch::PidWatch;
 
 /// How often the world checks that the robots it waits for still live.
 pub(super) const LIVENESS_POLL: Duration = Duration::from_millis(2);
 
-/// A process descriptor per robot (Linux `pidfd`): it becomes readable the moment the process
-/// exits, so the world can sleep between ticks and still hear a death at once, without reading
-/// `/proc` in a loop (which costs CPU in an idle swarm).
-pub(super) struct PidWatch {
-    fds: Vec<Option<std::os::fd::OwnedFd>>,
-}
-
-impl PidWatch {
-    pub(super) fn new(robots: usize) -> Self {
-        Self {
-            fds: (0..=robots).map(|_| None).collect(),
-        }
-    }
-
-    /// Watches robot `id`'s process (if the kernel has pidfds; else the `/proc` poll covers it).
-    pub(super) fn watch(&mut self, id: u32, pid: u32) {
-        let fd = i32::try_from(pid)
-            .ok()
-            .and_then(rustix::process::Pid::from_raw)
-            .and_then(|p| {
-                rustix::process::pidfd_open(p, rustix::process::PidfdFlags::empty()).ok()
-            });
-        if let Some(slot) = self.fds.get_mut(id as usize) {
-            *slot = fd;
-        }
-    }
-
-    /// Stops watching robot `id`.
-    pub(super) fn forget(&mut self, id: u32) {
-        if let Some(slot) = self.fds.get_mut(id as usize) {
-            *slot = None;
-        }
-    }
-
-    /// Whether every robot watched has a descriptor (else the world polls `/proc`).
-    pub(super) fn complete(&self, roster: &swarm_common::wire::Roster) -> bool {
-        roster
-            .ids()
-            .all(|id| self.fds.get(id as usize).is_some_and(Option::is_some))
-    }
-
-    /// Sleeps up to `timeout`, waking the moment a watched process exits; true if one did.
-    pub(super) fn sleep(&self, timeout: Duration) -> bool {
-        let mut polls: Vec<rustix::event::PollFd<'_>> = self
-            .fds
-            .iter()
-            .flatten()
-            .map(|fd| rustix::event::PollFd::new(fd, rustix::event::PollFlags::IN))
-            .collect();
-        let t = rustix::event::Timespec {
-            tv_sec: i64::try_from(timeout.as_secs()).unwrap_or(i64::MAX),
-            tv_nsec: i64::from(timeout.subsec_nanos()),
-        };
-        // An error is a signal interrupting the sleep: the caller's loop checks what it must.
-        rustix::event::poll(&mut polls, Some(&t)).is_ok_and(|n| n > 0)
-    }
-}
-
 /// A coordinate beyond this is not a robot on a plane (metres, radians).
 const ABSURD: f64 = 1e9;
-
-/// Whether `pid` is a live process (not a zombie): reading `/proc` is a few microseconds.
-pub(super) fn process_alive(pid: u32) -> bool {
-    pid != 0
-        && std::fs::read_to_string(format!("/proc/{pid}/stat"))
-            .is_ok_and(|s| swarm_common::procstat::alive(&s))
-}
 
 /// Milliseconds since the Unix epoch, to line detections up with faults injected elsewhere.
 pub(super) fn unix_ms() -> f64 {
@@ -87,10 +28,7 @@ pub(super) fn unix_ms() -> f64 {
 }
 
 /// Why a pose cannot be taken, if it cannot.
-pub(super) fn implausible(
-    p: &swarm_common::wire::PoseMsg,
-    previous: &swarm_common::wire::PoseMsg,
-) -> Option<String> {
+pub(super) fn implausible(p: &PoseMsg, previous: &PoseMsg) -> Option<String> {
     if !p.is_finite() {
         return Some(format!("non-finite pose ({}, {}, {})", p.x, p.y, p.theta));
     }
@@ -107,83 +45,126 @@ pub(super) fn implausible(
     None
 }
 
-impl Lockstep<'_> {
-    /// Takes robot `id` out of the roster for `kind` (`died`, `hung`, `quarantined`).
-    pub(super) fn evict(&mut self, tick: u64, id: u32, kind: &str, detail: String) {
-        if !self.roster.contains(id) {
-            return;
-        }
-        self.roster.remove(id);
-        self.pidfds.forget(id);
-        eprintln!(
-            "swarm-world: '{}' tick {tick}: robot {id} {kind} ({detail}); evicted",
-            self.opts.swarm
-        );
-        self.events.push(Event {
-            tick,
-            id,
-            kind: kind.to_owned(),
-            detail,
-        });
-        self.events.push(Event {
-            tick,
-            id,
-            kind: "evicted".to_owned(),
-            detail: format!("{kind}; out of the roster from tick {}", tick + 1),
-        });
-        if kind == "died" {
-            // Its stale iceoryx2 resources go in the background: removing them takes 3–30 ms
-            // (research/iceoryx2.md §3.2), which would stall the whole swarm for a tick.
-            let swarm = self.opts.swarm.clone();
-            self.cleanups.push(std::thread::spawn(move || {
-                let _ = crate::clean::inspect(&swarm, true);
-            }));
+/// How the world watches its robots and takes out the ones that fail.
+pub(super) struct Faults {
+    swarm: String,
+    pidfds: PidWatch,
+    cleaner: Cleaner,
+    /// What happened to robots, in order.
+    pub(super) events: Vec<Event>,
+}
+
+impl Faults {
+    pub(super) fn new(swarm: &str, robots: usize) -> Self {
+        Self {
+            swarm: swarm.to_owned(),
+            pidfds: PidWatch::new(robots),
+            cleaner: Cleaner::new(swarm),
+            events: Vec::new(),
         }
     }
 
-    /// Evicts every roster robot that has not answered tick `tick` and whose process is gone;
-    /// returns how many.
+    /// Notes an event.
+    pub(super) fn log(&mut self, tick: u64, id: RobotId, kind: EventKind, detail: String) {
+        self.events.push(Event {
+            tick,
+            id,
+            kind,
+            detail,
+        });
+    }
+
+    /// Watches robot `id`'s agent from now on.
+    pub(super) fn watch(&mut self, id: RobotId, pid: u32) {
+        self.pidfds.watch(id, pid);
+    }
+
+    /// Whether every roster robot's process has a descriptor.
+    pub(super) fn all_watched(&self, roster: &Roster) -> bool {
+        self.pidfds.complete(roster)
+    }
+
+    /// Sleeps up to `timeout`, waking if a watched agent dies; true if one did.
+    pub(super) fn sleep(&self, timeout: Duration) -> bool {
+        self.pidfds.sleep(timeout)
+    }
+
+    /// Takes robot `id` out of the roster for `kind` (`died`, `hung`, `quarantined`).
+    pub(super) fn evict(
+        &mut self,
+        members: &mut Members,
+        tick: u64,
+        id: RobotId,
+        kind: EventKind,
+        detail: String,
+    ) {
+        if !members.roster.contains(id) {
+            return;
+        }
+        members.roster.remove(id);
+        self.pidfds.forget(id);
+        eprintln!(
+            "swarm-world: '{}' tick {tick}: robot {id} {kind} ({detail}); evicted",
+            self.swarm
+        );
+        self.log(tick, id, kind, detail);
+        self.log(
+            tick,
+            id,
+            EventKind::Evicted,
+            format!("{kind}; out of the roster from tick {}", tick + 1),
+        );
+        if kind == EventKind::Died {
+            self.cleaner.request();
+        }
+    }
+
+    /// Evicts every roster robot (that has not signalled this tick, if `only_silent`) whose
+    /// process is gone; returns how many.
     pub(super) fn evict_dead(
         &mut self,
+        members: &mut Members,
         tick: u64,
         tick_start: Instant,
-        only_unanswered: bool,
+        only_silent: bool,
     ) -> usize {
-        let dead: Vec<u32> = self
+        let dead: Vec<RobotId> = members
             .roster
             .ids()
-            .filter(|&id| !only_unanswered || self.answered[id as usize] & super::DONE_IN == 0)
-            .filter(|&id| !process_alive(self.pids[id as usize]))
+            .filter(|&id| !only_silent || !members.signalled(id))
+            .filter(|&id| !process_alive(members.pids[id]))
             .collect();
         for &id in &dead {
-            let pid = self.pids[id as usize];
             let detail = format!(
-                "process {pid} gone; noticed {:.1} ms into the tick, liveness polled every {} ms; unix_ms={:.1}",
+                "process {} gone; noticed {:.1} ms into the tick, liveness polled every {} ms; unix_ms={:.1}",
+                members.pids[id],
                 tick_start.elapsed().as_secs_f64() * 1e3,
                 LIVENESS_POLL.as_millis(),
                 unix_ms()
             );
-            self.evict(tick, id, "died", detail);
+            self.evict(members, tick, id, EventKind::Died, detail);
         }
         dead.len()
     }
 
     /// At the tick deadline: robots still silent are dead or hung.
-    pub(super) fn evict_late(&mut self, tick: u64, tick_start: Instant, budget: Duration) {
-        self.evict_dead(tick, tick_start, true);
-        let hung: Vec<u32> = self
-            .roster
-            .ids()
-            .filter(|&id| self.answered[id as usize] & super::DONE_IN == 0)
-            .collect();
+    pub(super) fn evict_late(
+        &mut self,
+        members: &mut Members,
+        tick: u64,
+        tick_start: Instant,
+        budget: Duration,
+    ) {
+        self.evict_dead(members, tick, tick_start, true);
+        let hung: Vec<RobotId> = members.silent().collect();
         for id in hung {
             let detail = format!(
                 "process {} alive but silent for {} ms (the tick deadline); unix_ms={:.1}",
-                self.pids[id as usize],
+                members.pids[id],
                 budget.as_millis(),
                 unix_ms()
             );
-            self.evict(tick, id, "hung", detail);
+            self.evict(members, tick, id, EventKind::Hung, detail);
         }
     }
 }

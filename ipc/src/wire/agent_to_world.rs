@@ -1,9 +1,8 @@
 //! Agent → world, peers and monitor: the pose sample each agent publishes every step.
 
-use crate::potential::Separation;
-use crate::state::{Behaviour, Command, Pose, RobotState};
-#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
+use swarm_common::potential::Separation;
+use swarm_common::state::{Behaviour, Command, Pose, RobotState};
 
 /// Bits of [`PoseMsg::flags`].
 pub mod flags {
@@ -23,8 +22,7 @@ pub mod flags {
 
 /// One robot's pose at one step, with what it decided and its own counters.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 pub struct PoseMsg {
     /// The world's session this pose belongs to.
     pub session: u64,

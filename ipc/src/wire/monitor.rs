@@ -1,6 +1,5 @@
 //! World ⇄ monitor: the world's status, and the monitor's control requests (pause, pace, stop).
 
-#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// What the world is doing.
@@ -17,8 +16,7 @@ pub mod world_state {
 
 /// World → monitors, on every change and at most every 100 ms while running.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 pub struct StatusMsg {
     /// The world's session.
     pub session: u64,
@@ -54,8 +52,7 @@ pub mod control {
 
 /// Monitor → world.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 pub struct ControlMsg {
     /// The world session this request is for (requests for another are ignored).
     pub session: u64,

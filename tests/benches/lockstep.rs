@@ -4,7 +4,7 @@
 //! ticks/s for a bare mesh at N = 4, 16, 64 on this machine kind).
 //!
 //! `scripts/bench.sh` builds the release binaries and runs this; alone:
-//! `cargo build --release -p swarm-world -p swarm-agent && cargo bench -p swarm-world --bench lockstep`.
+//! `cargo build --release -p swarm-world -p swarm-agent && cargo bench -p swarm-tests --bench lockstep`.
 //! The bench re-executes itself as the bare barrier's agents (`--bare-agent`).
 
 use std::path::PathBuf;
@@ -13,7 +13,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::port::update_connections::UpdateConnections as _;
 use iceoryx2::prelude::*;
-use swarm_common::wire::PoseMsg;
+use swarm_ipc::wire::PoseMsg;
 
 const STOP: usize = 0;
 

@@ -1,26 +1,16 @@
-//! The run summary every backend prints (`--json` and the human table): the fields DESIGN.md §5
-//! lists, plus cohesion and Article 2's per-start comparison.
+//! The run summary every backend prints (`--json` and the human table): the contract's fields
+//! (README, "The summary"), plus cohesion and Article 2's per-start comparison.
 
 use std::fmt::Write as _;
 
 use serde::Serialize;
-use swarm_common::config::Config;
-use swarm_common::digest::TrajectoryDigest;
-use swarm_common::metrics::{CohesionSummary, RobotSummary, SwarmMetrics};
-use swarm_common::sim::{ApfStart, Simulation, model_behaviours};
 
-/// Something that happened to a robot during a run.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Event {
-    /// Tick (step) at which it was observed.
-    pub tick: u64,
-    /// Robot id.
-    pub id: u32,
-    /// `joined`, `died`, `hung`, `evicted`, `rejoined` or `quarantined`.
-    pub kind: String,
-    /// Free text: reason and detection latency.
-    pub detail: String,
-}
+use crate::config::Config;
+use crate::digest::TrajectoryDigest;
+use crate::event::Event;
+use crate::id::RobotId;
+use crate::metrics::{CohesionSummary, RobotSummary, SwarmMetrics};
+use crate::sim::{ApfStart, Simulation, model_behaviours};
 
 /// The summary of one run.
 #[derive(Clone, Debug, Serialize)]
@@ -104,8 +94,8 @@ impl RunSummary {
             } else {
                 0.0
             },
-            per_robot: (0..cfg.robots.len())
-                .map(|i| metrics.robot_summary(i, names, interacting))
+            per_robot: RobotId::all(cfg.robots.len())
+                .map(|id| metrics.robot_summary(id, names, interacting))
                 .collect(),
             cohesion: interacting.then(|| metrics.cohesion_summary()),
             apf: Vec::new(),

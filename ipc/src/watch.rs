@@ -3,29 +3,25 @@
 
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use swarm_common::wire::{StatusMsg, service_names};
 
-use crate::world_link::ipc;
+use crate::error::Result;
+use crate::node::{Role, SwarmNode};
+use crate::services::{self, Service};
+use crate::wire::StatusMsg;
 
 /// A subscriber to one swarm's status.
 pub struct StatusWatch {
-    node: Node<ipc::Service>,
     status: Option<Subscriber<ipc::Service, StatusMsg, ()>>,
-    swarm: String,
     latest: Option<StatusMsg>,
+    node: SwarmNode,
 }
 
 impl StatusWatch {
     /// Watches `swarm` (the world may appear later).
-    pub fn new(swarm: &str) -> anyhow::Result<Self> {
-        let node = NodeBuilder::new()
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(ipc("cannot create a node"))?;
+    pub fn new(swarm: &str) -> Result<Self> {
         Ok(Self {
-            node,
+            node: SwarmNode::create(swarm, Role::Observer)?,
             status: None,
-            swarm: swarm.to_owned(),
             latest: None,
         })
     }
@@ -33,12 +29,7 @@ impl StatusWatch {
     /// The newest status seen so far.
     pub fn latest(&mut self) -> Option<StatusMsg> {
         if self.status.is_none() {
-            let name = ServiceName::new(&service_names::status(&self.swarm)).ok()?;
-            self.status = self
-                .node
-                .service_builder(&name)
-                .publish_subscribe::<StatusMsg>()
-                .open()
+            self.status = services::open::<StatusMsg>(&self.node, Service::Status)
                 .ok()
                 .and_then(|s| s.subscriber_builder().create().ok());
         }

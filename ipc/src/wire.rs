@@ -1,9 +1,8 @@
 //! What crosses process boundaries between the world, the agents and the monitor: fixed-size
 //! `#[repr(C)]` samples (iceoryx2 payload rules: `Copy`, no heap), grouped by direction, and the
 //! service names, built in one place.
-//!
-//! With the `ipc` feature the samples derive iceoryx2's `ZeroCopySend`; without it the model
-//! and its tests never build iceoryx2.
+//! Robot ids travel as plain `u32`s (a sample is plain data) and become
+//! [`swarm_common::id::RobotId`]s the moment they are read.
 
 pub mod agent_to_world;
 pub mod monitor;
@@ -15,4 +14,4 @@ pub use monitor::{ControlMsg, StatusMsg};
 pub use world_to_agent::{AdmitMsg, Announcement, Roster, TickMsg, Topology};
 
 /// Robot ids fit in the roster bit set and in the event ids of the `done` service.
-pub const MAX_WIRE_ROBOTS: usize = crate::config::MAX_ROBOTS;
+pub const MAX_WIRE_ROBOTS: usize = swarm_common::config::MAX_ROBOTS;

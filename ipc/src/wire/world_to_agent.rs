@@ -1,11 +1,12 @@
 //! World → agent: the run announcement and the tick.
 
-#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
+use swarm_common::id::RobotId;
+
 use super::MAX_WIRE_ROBOTS;
-use crate::config::Config;
+use swarm_common::config::Config;
 
 /// How agents read their peers' poses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -64,8 +65,7 @@ pub const ROSTER_WORDS: usize = MAX_WIRE_ROBOTS.div_ceil(64);
 
 /// The set of robot ids taking part in a tick.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
 pub struct Roster {
     bits: [u64; ROSTER_WORDS],
 }
@@ -82,29 +82,34 @@ impl Roster {
     /// Robots `1..=count`.
     pub fn full(count: usize) -> Self {
         let mut r = Self::default();
-        for id in 1..=count {
-            r.insert(u32::try_from(id).expect("count fits u32"));
+        for id in RobotId::all(count.min(MAX_WIRE_ROBOTS)) {
+            r.insert(id);
         }
         r
     }
 
-    /// Adds `id` (ids outside `1..=MAX` are ignored).
-    pub fn insert(&mut self, id: u32) {
+    /// Adds `id` (ids beyond the bit set are ignored).
+    pub fn insert(&mut self, id: RobotId) {
         if let Some((w, b)) = Self::slot(id) {
             self.bits[w] |= 1 << b;
         }
     }
 
     /// Removes `id`.
-    pub fn remove(&mut self, id: u32) {
+    pub fn remove(&mut self, id: RobotId) {
         if let Some((w, b)) = Self::slot(id) {
             self.bits[w] &= !(1 << b);
         }
     }
 
     /// Whether `id` takes part.
-    pub fn contains(&self, id: u32) -> bool {
+    pub fn contains(&self, id: RobotId) -> bool {
         Self::slot(id).is_some_and(|(w, b)| self.bits[w] & (1 << b) != 0)
+    }
+
+    /// Whether the robot numbered `raw` (as it came off the wire) takes part; 0 never does.
+    pub fn contains_raw(&self, raw: u32) -> bool {
+        RobotId::new(raw).is_some_and(|id| self.contains(id))
     }
 
     /// Number of robots in the roster.
@@ -114,31 +119,30 @@ impl Roster {
 
     /// Whether nobody takes part.
     pub fn is_empty(&self) -> bool {
-        self.len() == 0
+        self.bits.iter().all(|&w| w == 0)
     }
 
     /// Ids in ascending order. Walks set bits only: agents call this every tick.
-    pub fn ids(&self) -> impl Iterator<Item = u32> + '_ {
+    pub fn ids(&self) -> impl Iterator<Item = RobotId> + '_ {
         self.bits
             .iter()
             .enumerate()
             .filter(|(_, w)| **w != 0)
             .flat_map(|(w, &word)| {
-                let base = u32::try_from(w).expect("word index fits u32") * 64 + 1;
                 let mut rest = word;
                 std::iter::from_fn(move || {
                     (rest != 0).then(|| {
-                        let b = rest.trailing_zeros();
+                        let b = rest.trailing_zeros() as usize;
                         rest &= rest - 1;
-                        base + b
+                        RobotId::from_index(w * 64 + b)
                     })
                 })
             })
     }
 
-    fn slot(id: u32) -> Option<(usize, u32)> {
-        let i = usize::try_from(id).ok()?.checked_sub(1)?;
-        (i < MAX_WIRE_ROBOTS).then_some((i / 64, u32::try_from(i % 64).expect("< 64")))
+    fn slot(id: RobotId) -> Option<(usize, u32)> {
+        let i = id.index();
+        (i < MAX_WIRE_ROBOTS).then_some((i / 64, (i % 64).try_into().ok()?))
     }
 }
 
@@ -152,8 +156,7 @@ pub mod command {
 
 /// World → agents, once per tick (and once to stop).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, ZeroCopySend)]
 pub struct TickMsg {
     /// The world's session.
     pub session: u64,
@@ -170,21 +173,22 @@ pub struct TickMsg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::preset;
+    use swarm_common::preset;
 
     #[test]
     fn roster_ids_round_trip() {
+        let id = |raw| RobotId::new(raw).unwrap();
         let mut r = Roster::full(70);
-        r.remove(3);
-        r.remove(65);
+        r.remove(id(3));
+        r.remove(id(65));
         assert_eq!(r.len(), 68);
-        assert!(!r.contains(3) && r.contains(64) && !r.contains(65) && r.contains(70));
-        assert!(!r.contains(0) && !r.contains(71));
-        let ids: Vec<u32> = r.ids().collect();
+        assert!(!r.contains(id(3)) && r.contains(id(64)) && !r.contains(id(65)));
+        assert!(r.contains(id(70)) && !r.contains(id(71)));
+        assert!(!r.contains_raw(0) && r.contains_raw(70));
+        let ids: Vec<RobotId> = r.ids().collect();
         assert_eq!(ids.len(), 68);
         assert!(ids.windows(2).all(|w| w[0] < w[1]));
-        r.insert(0);
-        r.insert(u32::MAX);
+        r.insert(id(u32::MAX));
         assert_eq!(r.len(), 68);
     }
 
@@ -206,8 +210,7 @@ mod tests {
 /// World → a restarted agent: it is admitted at `tick` and resumes from `resume`, the last pose
 /// the world recorded for it (with its BSRT counters).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-#[cfg_attr(feature = "ipc", derive(ZeroCopySend))]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
 pub struct AdmitMsg {
     /// The world's session.
     pub session: u64,

@@ -1,0 +1,253 @@
+//! An agent's ports: how a robot joins a swarm, hears ticks and admissions, reads its peers
+//! (from their publishers in the mesh, from the world's snapshot in the relay) and publishes
+//! its pose. The world created every service; the agent only opens them.
+
+use std::cell::Cell;
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use swarm_common::id::RobotId;
+
+use crate::error::{IpcError, Result, port};
+use crate::liveness;
+use crate::node::{Role, StopFlag, SwarmNode};
+use crate::services::{self, Service};
+use crate::wire::{AdmitMsg, Announcement, PoseMsg, TickMsg, Topology};
+
+/// The ports of one agent.
+pub struct AgentPorts {
+    announcement: Announcement,
+    id: RobotId,
+    world_seen: bool,
+    tick: Subscriber<ipc::Service, TickMsg, ()>,
+    wake: Listener<ipc::Service>,
+    done: Notifier<ipc::Service>,
+    pose_out: Publisher<ipc::Service, PoseMsg, ()>,
+    peers_in: PeersIn,
+    admit: Subscriber<ipc::Service, AdmitMsg, ()>,
+    last_sent: Cell<Option<PoseMsg>>,
+    /// Dropped last: dropping the node removes the agent's shared-memory resources.
+    node: SwarmNode,
+}
+
+/// Where peers' poses come from: the seam between the topologies.
+enum PeersIn {
+    Mesh(Subscriber<ipc::Service, PoseMsg, ()>),
+    Relay(Subscriber<ipc::Service, [PoseMsg], ()>),
+}
+
+impl AgentPorts {
+    /// Joins `swarm` as robot `id`, waiting up to `wait` for a world to announce a run.
+    pub fn join(swarm: &str, id: RobotId, wait: Duration) -> Result<Self> {
+        let node = SwarmNode::create(swarm, Role::Agent(id))?;
+        let announcement = wait_for_announcement(&node, id, wait)?;
+        let robots = announcement.config.robots.len();
+        if id.index() >= robots {
+            return Err(IpcError::NotInRun {
+                swarm: swarm.to_owned(),
+                id: id.get(),
+                robots,
+            });
+        }
+        let world_seen = node.world_pid()?.is_some();
+        let pose = services::open::<PoseMsg>(&node, Service::Pose)?;
+        let peers_in = match announcement.topology {
+            Topology::Mesh => PeersIn::Mesh(
+                pose.subscriber_builder()
+                    .create()
+                    .map_err(port("subscribe to poses"))?,
+            ),
+            Topology::Relay => PeersIn::Relay(
+                services::open_slice::<PoseMsg>(&node, Service::Snapshot)?
+                    .subscriber_builder()
+                    .create()
+                    .map_err(port("subscribe to snapshots"))?,
+            ),
+        };
+        Ok(Self {
+            tick: services::open::<TickMsg>(&node, Service::Tick)?
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to ticks"))?,
+            wake: services::open_event(&node, Service::Wake)?
+                .listener_builder()
+                .create()
+                .map_err(port("listen for ticks"))?,
+            done: services::open_event(&node, Service::Done)?
+                .notifier_builder()
+                .default_event_id(EventId::new(id.get() as usize))
+                .create()
+                .map_err(port("create the done notifier"))?,
+            admit: services::open::<AdmitMsg>(&node, Service::Admit)?
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to admissions"))?,
+            pose_out: pose
+                .publisher_builder()
+                .create()
+                .map_err(port("publish poses"))?,
+            peers_in,
+            announcement,
+            id,
+            world_seen,
+            last_sent: Cell::new(None),
+            node,
+        })
+    }
+
+    /// The run as the world announced it.
+    pub fn announcement(&self) -> &Announcement {
+        &self.announcement
+    }
+
+    /// This robot's id.
+    pub fn id(&self) -> RobotId {
+        self.id
+    }
+
+    /// The swarm's name.
+    pub fn swarm(&self) -> &str {
+        self.node.swarm()
+    }
+
+    /// Whether SIGINT or SIGTERM arrived.
+    pub fn stop_requested(&self) -> bool {
+        self.node.stop_requested()
+    }
+
+    /// The newest tick of this session, if one arrived since the last call.
+    pub fn latest_tick(&self) -> Result<Option<TickMsg>> {
+        let mut latest = None;
+        while let Some(s) = self.tick.receive().map_err(port("receive ticks"))? {
+            if s.session == self.announcement.session {
+                latest = Some(*s);
+            }
+        }
+        Ok(latest)
+    }
+
+    /// An admission of this robot, if the world sent one.
+    pub fn admission(&self) -> Result<Option<AdmitMsg>> {
+        let mut found = None;
+        while let Some(s) = self.admit.receive().map_err(port("receive admissions"))? {
+            if s.session == self.announcement.session && s.id == self.id.get() {
+                found = Some(*s);
+            }
+        }
+        Ok(found)
+    }
+
+    /// Blocks until the world wakes the agents or `timeout` passes. A signal that interrupts
+    /// the wait (SIGCONT after a SIGSTOP, say) is a spurious wake-up, not a failure.
+    pub fn wait_for_wake(&self, timeout: Duration) -> Result<()> {
+        match self.wake.timed_wait(|_| {}, timeout) {
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+            Err(e) => Err(port("wait for ticks")(e)),
+        }
+    }
+
+    /// Calls `on` with every peer pose that arrived.
+    pub fn drain_peers(&self, mut on: impl FnMut(&PoseMsg)) -> Result<()> {
+        match &self.peers_in {
+            PeersIn::Mesh(sub) => {
+                while let Some(s) = sub.receive().map_err(port("receive poses"))? {
+                    on(&s);
+                }
+            }
+            PeersIn::Relay(sub) => {
+                while let Some(s) = sub.receive().map_err(port("receive snapshots"))? {
+                    s.payload().iter().for_each(&mut on);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Publishes this robot's pose, then tells the world. The `done` follows the send, which
+    /// has delivered the pose to every subscriber: when the world holds every `done`, every
+    /// peer holds every pose.
+    pub fn publish(&self, msg: &PoseMsg) -> Result<()> {
+        self.last_sent.set(Some(*msg));
+        self.pose_out
+            .loan_uninit()
+            .map_err(port("loan a pose sample"))?
+            .write_payload(*msg)
+            .send()
+            .map_err(port("send the pose"))?;
+        self.done.notify().map_err(port("notify the world"))?;
+        Ok(())
+    }
+
+    /// While the ticks stop, sends the last pose again (without a `done`: it answers nothing),
+    /// so a monitor that attaches to a paused swarm sees every robot. Peers and the world take
+    /// poses only for the step they need, so a repeat changes nothing for them.
+    pub fn repeat_last_pose(&self) {
+        if let Some(last) = self.last_sent.get() {
+            let _ = self.pose_out.send_copy(last);
+        }
+    }
+
+    /// Whether the world's process lives. It reads `/proc` rather than listing iceoryx2
+    /// nodes, which costs milliseconds per call and would make an idle swarm use measurable CPU.
+    pub fn world_alive(&self) -> bool {
+        self.world_seen && liveness::process_alive(self.announcement.world_pid)
+    }
+}
+
+fn wait_for_announcement(node: &SwarmNode, id: RobotId, wait: Duration) -> Result<Announcement> {
+    let started = Instant::now();
+    let deadline = started + wait;
+    let stop: &StopFlag = node.stop_flag();
+    let no_world = || IpcError::NoWorld {
+        swarm: node.swarm().to_owned(),
+        waited_s: wait.as_secs_f64(),
+    };
+    let mut said_waiting = false;
+    let subscriber = loop {
+        match services::open_slice::<u8>(node, Service::Config) {
+            Ok(service) => {
+                break service
+                    .subscriber_builder()
+                    .create()
+                    .map_err(port("subscribe to the run announcement"))?;
+            }
+            Err(_) if Instant::now() < deadline => {
+                // A script starts the world and its agents together; say something only when
+                // the world is really not there.
+                if !said_waiting && started.elapsed() > Duration::from_millis(500) {
+                    eprintln!(
+                        "swarm-agent {id}: waiting for a world on swarm '{}' (up to {:.1} s)",
+                        node.swarm(),
+                        wait.as_secs_f64()
+                    );
+                    said_waiting = true;
+                }
+                std::thread::sleep(Duration::from_millis(20));
+                if stop.is_raised() {
+                    return Err(IpcError::Interrupted("a world"));
+                }
+            }
+            Err(_) => return Err(no_world()),
+        }
+    };
+    // The world's publisher delivers its history to new subscribers on its own schedule.
+    loop {
+        if let Some(sample) = subscriber
+            .receive()
+            .map_err(port("receive the run announcement"))?
+        {
+            return Announcement::from_bytes(sample.payload()).map_err(IpcError::BadAnnouncement);
+        }
+        if Instant::now() >= deadline {
+            return Err(no_world());
+        }
+        std::thread::sleep(Duration::from_millis(5));
+        if stop.is_raised() {
+            return Err(IpcError::Interrupted("a world"));
+        }
+    }
+}

@@ -1,0 +1,272 @@
+//! The second layer: the swarm's services, named, sized and created in one place. The world
+//! creates every service with limits for its robots plus slack for restarts and monitors;
+//! agents, monitors and observers only open them, so a sizing lives here and nowhere else.
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use iceoryx2::service::builder::event::EventCreateError;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError;
+use iceoryx2::service::port_factory::{event, publish_subscribe};
+
+use crate::error::{IpcError, Result, port};
+use crate::node::SwarmNode;
+use crate::wire::{AdmitMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg, service_names};
+
+/// A publish-subscribe service of the swarm carrying `T`.
+pub(crate) type PubSub<T> = publish_subscribe::PortFactory<ipc::Service, T, ()>;
+/// An event service of the swarm.
+pub(crate) type Event = event::PortFactory<ipc::Service>;
+
+/// How many monitors may attach at once.
+pub const MONITORS: usize = 8;
+
+/// The swarm's services, each by role.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Service {
+    /// The run announcement, world → everyone, with history.
+    Config,
+    /// Ticks, world → agents.
+    Tick,
+    /// The event that wakes agents for a tick.
+    Wake,
+    /// The event agents signal when their pose is out.
+    Done,
+    /// Every robot's pose.
+    Pose,
+    /// The relay topology's snapshot of all poses.
+    Snapshot,
+    /// Admissions of restarted agents.
+    Admit,
+    /// The world's status, for monitors.
+    Status,
+    /// Control requests from monitors.
+    Control,
+}
+
+impl Service {
+    /// The word used in messages.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Config => "config",
+            Self::Tick => "tick",
+            Self::Wake => "wake",
+            Self::Done => "done",
+            Self::Pose => "pose",
+            Self::Snapshot => "snapshot",
+            Self::Admit => "admit",
+            Self::Status => "status",
+            Self::Control => "control",
+        }
+    }
+
+    fn name(self, swarm: &str) -> String {
+        match self {
+            Self::Config => service_names::config(swarm),
+            Self::Tick => service_names::tick(swarm),
+            Self::Wake => service_names::wake(swarm),
+            Self::Done => service_names::done(swarm),
+            Self::Pose => service_names::pose(swarm),
+            Self::Snapshot => service_names::snapshot(swarm),
+            Self::Admit => service_names::admit(swarm),
+            Self::Status => service_names::status(swarm),
+            Self::Control => service_names::control(swarm),
+        }
+    }
+
+    fn service_name(self, swarm: &str) -> Result<ServiceName> {
+        self.name(swarm)
+            .as_str()
+            .try_into()
+            .map_err(port("name a service"))
+    }
+}
+
+/// Port and node limits of every service of one swarm.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Sizing {
+    robots: usize,
+    ports: usize,
+    nodes: usize,
+}
+
+impl Sizing {
+    pub(crate) fn for_robots(robots: usize) -> Self {
+        // Slack for agents restarting before their dead predecessors are cleaned up, and for
+        // monitors attaching.
+        let slack = 4 + robots / 8;
+        Self {
+            robots,
+            ports: robots + slack,
+            nodes: robots + slack + MONITORS,
+        }
+    }
+
+    fn pubsub<T: std::fmt::Debug + IceoryxSend + ?Sized>(
+        self,
+        node: &SwarmNode,
+        service: &ServiceName,
+        publishers: usize,
+        buffer: usize,
+    ) -> iceoryx2::service::builder::publish_subscribe::Builder<T, (), ipc::Service> {
+        node.raw()
+            .service_builder(service)
+            .publish_subscribe::<T>()
+            .max_publishers(publishers)
+            .max_subscribers(self.ports + MONITORS)
+            .max_nodes(self.nodes)
+            .history_size(1)
+            .subscriber_max_buffer_size(buffer)
+    }
+}
+
+/// Every service of one swarm, as the world creates them.
+pub(crate) struct Created {
+    pub config: PubSub<[u8]>,
+    pub tick: PubSub<TickMsg>,
+    pub wake: Event,
+    pub done: Event,
+    pub pose: PubSub<PoseMsg>,
+    pub snapshot: Option<PubSub<[PoseMsg]>>,
+    pub status: PubSub<StatusMsg>,
+    pub control: PubSub<ControlMsg>,
+    pub admit: PubSub<AdmitMsg>,
+}
+
+/// Whether a create failed only because the service exists.
+trait AlreadyExists {
+    fn already_exists(&self) -> bool;
+}
+
+impl AlreadyExists for PublishSubscribeCreateError {
+    fn already_exists(&self) -> bool {
+        *self == Self::AlreadyExists
+    }
+}
+
+impl AlreadyExists for EventCreateError {
+    fn already_exists(&self) -> bool {
+        *self == Self::AlreadyExists
+    }
+}
+
+/// Creates one service, retrying while a crashed world's agents still hold it: they exit within
+/// a second of noticing their world is gone.
+fn create<S, E>(
+    node: &SwarmNode,
+    service: Service,
+    mut attempt: impl FnMut(&ServiceName) -> Result<S, E>,
+) -> Result<S>
+where
+    E: AlreadyExists + std::error::Error + Send + Sync + 'static,
+{
+    let name = service.service_name(node.swarm())?;
+    let deadline = Instant::now() + Duration::from_secs(3);
+    loop {
+        match attempt(&name) {
+            Ok(s) => return Ok(s),
+            Err(e) if e.already_exists() && Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            Err(e) if e.already_exists() => {
+                return Err(IpcError::SwarmInUse {
+                    swarm: node.swarm().to_owned(),
+                    service: service.label(),
+                });
+            }
+            Err(e) => {
+                return Err(port(&format!("create the {} service", service.label()))(e));
+            }
+        }
+    }
+}
+
+impl Created {
+    /// Creates every service of the swarm of `node`, sized for `s.robots` robots.
+    pub(crate) fn all(node: &SwarmNode, s: Sizing, relay: bool) -> Result<Self> {
+        let raw = node.raw();
+        Ok(Self {
+            config: create(node, Service::Config, |n| {
+                s.pubsub::<[u8]>(node, n, 1, 1).create()
+            })?,
+            tick: create(node, Service::Tick, |n| {
+                s.pubsub::<TickMsg>(node, n, 1, 2).create()
+            })?,
+            wake: create(node, Service::Wake, |n| {
+                raw.service_builder(n)
+                    .event()
+                    .max_notifiers(2)
+                    .max_listeners(s.ports + 4)
+                    .max_nodes(s.nodes)
+                    .create()
+            })?,
+            done: create(node, Service::Done, |n| {
+                raw.service_builder(n)
+                    .event()
+                    .max_notifiers(s.ports)
+                    .max_listeners(2)
+                    .event_id_max_value(s.robots + 1)
+                    .max_nodes(s.nodes)
+                    .create()
+            })?,
+            // No history (it costs the lockstep ~5% at 16 robots): agents send their last pose
+            // again while the ticks stop, for monitors that attach to a paused swarm.
+            pose: create(node, Service::Pose, |n| {
+                s.pubsub::<PoseMsg>(node, n, s.ports, 4)
+                    .history_size(0)
+                    .create()
+            })?,
+            status: create(node, Service::Status, |n| {
+                s.pubsub::<StatusMsg>(node, n, 1, 2).create()
+            })?,
+            control: create(node, Service::Control, |n| {
+                s.pubsub::<ControlMsg>(node, n, MONITORS, 8)
+                    .history_size(0)
+                    .create()
+            })?,
+            admit: create(node, Service::Admit, |n| {
+                s.pubsub::<AdmitMsg>(node, n, 1, 4).history_size(0).create()
+            })?,
+            snapshot: if relay {
+                Some(create(node, Service::Snapshot, |n| {
+                    s.pubsub::<[PoseMsg]>(node, n, 1, 2).create()
+                })?)
+            } else {
+                None
+            },
+        })
+    }
+}
+
+/// Opens the swarm's publish-subscribe service `service` carrying one `T` a sample.
+pub(crate) fn open<T: std::fmt::Debug + ZeroCopySend>(
+    node: &SwarmNode,
+    service: Service,
+) -> Result<PubSub<T>> {
+    node.raw()
+        .service_builder(&service.service_name(node.swarm())?)
+        .publish_subscribe::<T>()
+        .open()
+        .map_err(port(&format!("open the {} service", service.label())))
+}
+
+/// Opens the swarm's publish-subscribe service `service` carrying a slice of `T` a sample.
+pub(crate) fn open_slice<T: std::fmt::Debug + ZeroCopySend>(
+    node: &SwarmNode,
+    service: Service,
+) -> Result<PubSub<[T]>> {
+    node.raw()
+        .service_builder(&service.service_name(node.swarm())?)
+        .publish_subscribe::<[T]>()
+        .open()
+        .map_err(port(&format!("open the {} service", service.label())))
+}
+
+/// Opens the swarm's event service `service`.
+pub(crate) fn open_event(node: &SwarmNode, service: Service) -> Result<Event> {
+    node.raw()
+        .service_builder(&service.service_name(node.swarm())?)
+        .event()
+        .open()
+        .map_err(port(&format!("open the {} service", service.label())))
+}

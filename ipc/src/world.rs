@@ -1,0 +1,240 @@
+//! The world's ports: it creates every service of its swarm, announces the run, ticks and
+//! wakes the agents, hears their `done`s and poses, and talks to monitors. The ports are
+//! private; the world uses them through what it means to do.
+
+use std::time::Duration;
+
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::port::update_connections::UpdateConnections as _;
+use iceoryx2::prelude::*;
+use swarm_common::id::RobotId;
+
+use crate::error::{Result, port};
+use crate::node::{Role, SwarmNode};
+use crate::services::{Created, PubSub, Sizing};
+use crate::wire::{AdmitMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg, Topology};
+
+/// The world's ports.
+pub struct WorldPorts {
+    config_out: Publisher<ipc::Service, [u8], ()>,
+    tick_out: Publisher<ipc::Service, TickMsg, ()>,
+    wake: Notifier<ipc::Service>,
+    done: Listener<ipc::Service>,
+    poses_in: Subscriber<ipc::Service, PoseMsg, ()>,
+    snapshot_out: Option<Publisher<ipc::Service, [PoseMsg], ()>>,
+    status_out: Publisher<ipc::Service, StatusMsg, ()>,
+    pose_service: PubSub<PoseMsg>,
+    admit_out: Publisher<ipc::Service, AdmitMsg, ()>,
+    control_in: Subscriber<ipc::Service, ControlMsg, ()>,
+    /// Dropped last: dropping the node removes the world's shared-memory resources, which the
+    /// ports above still use.
+    node: SwarmNode,
+}
+
+impl WorldPorts {
+    /// Creates the world's node and every service of `swarm` sized for `robots`, and publishes
+    /// `announcement` (with history, so late agents and monitors read it).
+    pub fn create(
+        swarm: &str,
+        robots: usize,
+        announcement: &[u8],
+        topology: Topology,
+    ) -> Result<Self> {
+        let node = SwarmNode::create(swarm, Role::World)?;
+        let services = Created::all(
+            &node,
+            Sizing::for_robots(robots),
+            topology == Topology::Relay,
+        )?;
+        let snapshot_out = match &services.snapshot {
+            Some(snap) => Some(
+                snap.publisher_builder()
+                    .initial_max_slice_len(robots)
+                    .create()
+                    .map_err(port("create the snapshot publisher"))?,
+            ),
+            None => None,
+        };
+        let config_out = services
+            .config
+            .publisher_builder()
+            .initial_max_slice_len(announcement.len())
+            .create()
+            .map_err(port("create the config publisher"))?;
+        config_out
+            .loan_slice_uninit(announcement.len())
+            .map_err(port("loan the announcement"))?
+            .write_from_slice(announcement)
+            .send()
+            .map_err(port("send the announcement"))?;
+        Ok(Self {
+            tick_out: services
+                .tick
+                .publisher_builder()
+                .create()
+                .map_err(port("create the tick publisher"))?,
+            wake: services
+                .wake
+                .notifier_builder()
+                .create()
+                .map_err(port("create the wake notifier"))?,
+            done: services
+                .done
+                .listener_builder()
+                .create()
+                .map_err(port("create the done listener"))?,
+            poses_in: services
+                .pose
+                .subscriber_builder()
+                .buffer_size(4)
+                .create()
+                .map_err(port("subscribe to poses"))?,
+            status_out: services
+                .status
+                .publisher_builder()
+                .create()
+                .map_err(port("create the status publisher"))?,
+            control_in: services
+                .control
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to control requests"))?,
+            admit_out: services
+                .admit
+                .publisher_builder()
+                .create()
+                .map_err(port("create the admit publisher"))?,
+            pose_service: services.pose,
+            config_out,
+            snapshot_out,
+            node,
+        })
+    }
+
+    /// Whether SIGINT or SIGTERM arrived.
+    pub fn stop_requested(&self) -> bool {
+        self.node.stop_requested()
+    }
+
+    /// Whether the run relays poses (the relay topology).
+    pub fn relays(&self) -> bool {
+        self.snapshot_out.is_some()
+    }
+
+    /// Lets late subscribers of the announcement receive it (history goes out on the
+    /// publisher's connection updates).
+    pub fn serve_announcement(&self) {
+        let _ = self.config_out.update_connections();
+    }
+
+    /// Publishes a tick and wakes the agents.
+    pub fn tick(&self, msg: &TickMsg) -> Result<()> {
+        self.tick_out
+            .loan_uninit()
+            .map_err(port("loan a tick"))?
+            .write_payload(*msg)
+            .send()
+            .map_err(port("send the tick"))?;
+        self.wake.notify().map_err(port("wake the agents"))?;
+        Ok(())
+    }
+
+    /// A publisher on the pose service, for a world that speaks for its robots (replay).
+    pub fn pose_publisher(&self) -> Result<PosePublisher> {
+        Ok(PosePublisher(
+            self.pose_service
+                .publisher_builder()
+                .create()
+                .map_err(port("create a pose publisher"))?,
+        ))
+    }
+
+    /// Tells a restarted agent it is admitted, and where it resumes.
+    pub fn admit(&self, msg: &AdmitMsg) -> Result<()> {
+        self.admit_out
+            .loan_uninit()
+            .map_err(port("loan an admission"))?
+            .write_payload(*msg)
+            .send()
+            .map_err(port("send the admission"))?;
+        // The newcomer sleeps in its wait for ticks; wake everyone (the others find no new
+        // tick and go back to sleep).
+        self.wake.notify().map_err(port("wake the agents"))?;
+        Ok(())
+    }
+
+    /// Publishes the world's status for monitors.
+    pub fn status(&self, msg: &StatusMsg) {
+        // A monitor is a guest: failing to inform it never fails the run.
+        if let Ok(s) = self.status_out.loan_uninit() {
+            let _ = s.write_payload(*msg).send();
+        }
+        let _ = self.status_out.update_connections();
+    }
+
+    /// Control requests from monitors since the last call.
+    pub fn controls(&self) -> Vec<ControlMsg> {
+        let mut out = Vec::new();
+        while let Ok(Some(s)) = self.control_in.receive() {
+            out.push(*s);
+        }
+        out
+    }
+
+    /// Publishes the relay snapshot (no-op in the mesh).
+    pub fn snapshot(&self, poses: &[PoseMsg]) -> Result<()> {
+        if let Some(p) = &self.snapshot_out {
+            p.loan_slice_uninit(poses.len())
+                .map_err(port("loan a snapshot"))?
+                .write_from_slice(poses)
+                .send()
+                .map_err(port("send the snapshot"))?;
+        }
+        Ok(())
+    }
+
+    /// Calls `on` with every pose received since the last call.
+    pub fn drain_poses(&self, mut on: impl FnMut(&PoseMsg)) -> Result<()> {
+        while let Some(s) = self.poses_in.receive().map_err(port("receive poses"))? {
+            on(&s);
+        }
+        Ok(())
+    }
+
+    /// Blocks until an agent signals or `timeout` passes (returns may be spurious), calling
+    /// `on` with every robot that signalled. A signal interrupting the wait is a spurious
+    /// wake-up: a stop request is a flag the caller checks.
+    pub fn wait_done(&self, timeout: Duration, mut on: impl FnMut(RobotId)) -> Result<()> {
+        let waited = self.done.timed_wait(
+            |a| {
+                if let Some(id) = u32::try_from(a.id.as_value()).ok().and_then(RobotId::new) {
+                    on(id);
+                }
+            },
+            timeout,
+        );
+        match waited {
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+            Err(e) => Err(port("wait for agents")(e)),
+        }
+    }
+}
+
+/// A publisher of robots' poses on behalf of the robots (replay).
+pub struct PosePublisher(Publisher<ipc::Service, PoseMsg, ()>);
+
+impl PosePublisher {
+    /// Sends one pose.
+    pub fn send(&self, msg: &PoseMsg) -> Result<()> {
+        self.0
+            .loan_uninit()
+            .map_err(port("loan a pose"))?
+            .write_payload(*msg)
+            .send()
+            .map_err(port("send a pose"))?;
+        Ok(())
+    }
+}
