@@ -17,7 +17,7 @@ case "$which" in
     *) echo "bench.sh: unknown benchmark '$which' (see --help)" >&2; exit 2 ;;
 esac
 if [[ "$which" == all || "$which" == in_process ]]; then
-    cargo bench -p swarm-world --bench in_process
+    cargo bench -p swarm-lab --bench in_process
 fi
 if [[ "$which" == all || "$which" == lockstep ]]; then
     # The lockstep bench runs the release binaries as separate processes.

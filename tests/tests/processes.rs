@@ -970,3 +970,54 @@ fn the_monitor_survives_a_resize_and_a_dead_world_and_attaches_to_the_next() {
     let _ = swarm_ipc::clean::inspect(&swarm, true);
     assert_swarm_clean(&swarm);
 }
+
+#[test]
+fn issue_9_an_experiment_on_processes_prints_the_in_process_table_to_the_digit() {
+    let args = [
+        "experiment",
+        "table-4-1",
+        "--runs",
+        "1",
+        "--seed0",
+        "2",
+        "--json",
+    ];
+    let child = ChildGuard::spawn(
+        world(&[&args[..], &["--backend", "processes"]].concat()),
+        "experiment on processes",
+    );
+    let pid = child.pid();
+    let multi = summary(&child.wait(LONG));
+    let single = summary(&world(&args).output().unwrap());
+    assert_eq!(multi["backend"], "processes");
+    assert_eq!(single["backend"], "in-process");
+    assert_eq!(multi["columns"].as_array().map(Vec::len), Some(4));
+    assert_eq!(multi["columns"], single["columns"]);
+    for run in 0..4 {
+        assert_swarm_clean(&format!("experiment-{pid}-{run}"));
+    }
+}
+
+#[test]
+fn issue_9_a_backend_that_cannot_run_an_experiment_refuses_in_one_line() {
+    let out = world(&[
+        "experiment",
+        "table-4-1",
+        "--runs",
+        "1",
+        "--backend",
+        "processes",
+        "--rng",
+        "dissertation",
+    ])
+    .output()
+    .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(err.contains("per-robot"), "{err}");
+    assert!(
+        out.stdout.is_empty(),
+        "a refused experiment printed a table"
+    );
+}

@@ -147,7 +147,7 @@ impl From<CenterArg> for CenterMode {
 pub enum Backend {
     /// Every robot stepped in this process (the reference simulator).
     InProcess,
-    /// One `swarm-agent` OS process per robot, in lockstep over iceoryx2.
+    /// One `swarm-agent` OS process per robot, in lockstep over shared memory.
     Processes,
 }
 

@@ -1,298 +1,75 @@
-//! `swarm-world experiment`: the dissertation's Tables 2.2, 4.1 and 4.2 over many seeds, robot
-//! 1's numbers beside the published ones. Runs go in parallel on all cores; the result does not
-//! depend on how they are scheduled.
+//! `swarm-world experiment`: the lab's reproduction of a table, with its runs on the backend
+//! the user asked for. With `--backend processes` every run is a real multi-process swarm (one
+//! `swarm-agent` per robot, started by the world), so the table is the multi-process system's.
 
-use std::fmt::Write as _;
-use std::time::Instant;
+use std::time::Duration;
 
-use serde::Serialize;
 use swarm_common::config::Config;
 use swarm_common::metrics::RobotSummary;
-use swarm_common::preset;
-use swarm_common::sim::Simulation;
+use swarm_ipc::wire::Topology;
+use swarm_lab::experiment::{self, ExperimentSpec, InProcess, Runner, TableResult};
 
-use crate::cli::{ExperimentArgs, Table};
+use crate::cli::{Backend, ExperimentArgs, Table};
+use crate::lockstep::{ProcessOptions, run_processes};
 
-/// One quantity over the runs, beside its published value.
-#[derive(Clone, Debug, Serialize)]
-pub struct Stat {
-    /// What it is.
-    pub name: &'static str,
-    /// The dissertation's value.
-    pub published: f64,
-    /// Mean over the runs.
-    pub mean: f64,
-    /// Smallest run.
-    pub min: f64,
-    /// Largest run.
-    pub max: f64,
-    /// Sample standard deviation over the runs (0 for one run).
-    pub sd: f64,
+/// Every run as its own swarm of agent processes, one swarm at a time (a swarm already keeps
+/// every core busy).
+#[derive(Clone, Debug)]
+pub struct Processes {
+    /// How agents read their peers.
+    pub topology: Topology,
 }
 
-/// One simulation (column) of a table.
-#[derive(Clone, Debug, Serialize)]
-pub struct Column {
-    /// Simulation label, e.g. `2a`.
-    pub sim: &'static str,
-    /// Preset run.
-    pub preset: &'static str,
-    /// The quantities.
-    pub stats: Vec<Stat>,
-}
+impl Runner for Processes {
+    fn name(&self) -> &'static str {
+        "processes"
+    }
 
-/// A reproduced table.
-#[derive(Clone, Debug, Serialize)]
-pub struct TableResult {
-    /// `table-4-1` or `table-2-2`.
-    pub table: &'static str,
-    /// Runs per simulation.
-    pub runs: u64,
-    /// First seed.
-    pub seed0: u64,
-    /// RNG mode.
-    pub rng: &'static str,
-    /// Centre mode.
-    pub center: &'static str,
-    /// Backend.
-    pub backend: &'static str,
-    /// Wall time for all runs, seconds.
-    pub wall_seconds: f64,
-    /// Columns.
-    pub columns: Vec<Column>,
-}
-
-type Extract = fn(&RobotSummary) -> f64;
-
-struct Spec {
-    sim: &'static str,
-    preset: &'static str,
-    published: &'static [f64],
-}
-
-fn pct(v: Option<f64>) -> f64 {
-    v.unwrap_or(f64::NAN)
-}
-
-const T41_NAMES: [&str; 7] = [
-    "repulsion %",
-    "attraction %",
-    "free action %",
-    "overall min r",
-    "post-delay min r",
-    "post-delay max r",
-    "overall max r",
-];
-const T41_EXTRACT: [Extract; 7] = [
-    |r| pct(r.bsrt_percent.repulsion),
-    |r| pct(r.bsrt_percent.attraction),
-    |r| pct(r.bsrt_percent.free),
-    |r| pct(r.r_min),
-    |r| pct(r.r_min_post),
-    |r| pct(r.r_max_post),
-    |r| pct(r.r_max),
-];
-// Tables 4.1 and 4.2 as printed.
-const T41: [Spec; 4] = [
-    Spec {
-        sim: "2a",
-        preset: "flock-2a",
-        published: &[79.54, 20.44, 0.02, 14.14, 16.56, 25.33, 25.33],
-    },
-    Spec {
-        sim: "2b",
-        preset: "flock-2b",
-        published: &[64.35, 13.22, 22.43, 14.14, 16.08, 23.87, 23.87],
-    },
-    Spec {
-        sim: "2c",
-        preset: "flock-2c",
-        published: &[33.19, 4.89, 61.92, 14.14, 15.84, 24.04, 24.04],
-    },
-    Spec {
-        sim: "2d",
-        preset: "flock-2d",
-        published: &[11.11, 0.28, 88.61, 14.14, 14.54, 24.90, 24.90],
-    },
-];
-const T22_NAMES: [&str; 2] = ["convergence %", "free action %"];
-const T22_EXTRACT: [Extract; 2] = [
-    |r| pct(r.bsrt_percent.convergence),
-    |r| pct(r.bsrt_percent.free),
-];
-// Table 2.2 as printed.
-const T22: [Spec; 5] = [
-    Spec {
-        sim: "1a",
-        preset: "pair-1a",
-        published: &[59.84, 40.16],
-    },
-    Spec {
-        sim: "1b",
-        preset: "pair-1b",
-        published: &[35.71, 64.29],
-    },
-    Spec {
-        sim: "1c",
-        preset: "pair-1c",
-        published: &[22.61, 77.39],
-    },
-    Spec {
-        sim: "1d",
-        preset: "pair-1d",
-        published: &[15.35, 84.65],
-    },
-    Spec {
-        sim: "1e",
-        preset: "pair-1e",
-        published: &[11.15, 88.85],
-    },
-];
-
-/// Runs every configuration in `cfgs` (in parallel) and returns robot 1's summary of each.
-pub fn run_all(cfgs: &[Config]) -> Vec<RobotSummary> {
-    let workers = std::thread::available_parallelism()
-        .map_or(1, std::num::NonZeroUsize::get)
-        .min(cfgs.len().max(1));
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let mut out: Vec<Option<RobotSummary>> = vec![None; cfgs.len()];
-    let results = std::sync::Mutex::new(&mut out);
-    std::thread::scope(|s| {
-        for _ in 0..workers {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    let Some(cfg) = cfgs.get(i) else { break };
-                    let mut sim = Simulation::new(cfg).expect("experiment presets are valid");
-                    sim.run_with(|_| {});
-                    let r1 = sim.robot_summaries().swap_remove(0);
-                    results
-                        .lock()
-                        .expect("no worker panics while holding the lock")[i] = Some(r1);
-                }
-            });
-        }
-    });
-    out.into_iter()
-        .map(|r| r.expect("every run finished"))
-        .collect()
-}
-
-fn stat(name: &'static str, published: f64, xs: &[f64]) -> Stat {
-    let n = xs.len() as f64;
-    let mean = xs.iter().sum::<f64>() / n;
-    let var = if xs.len() > 1 {
-        xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)
-    } else {
-        0.0
-    };
-    Stat {
-        name,
-        published,
-        mean,
-        min: xs.iter().copied().fold(f64::INFINITY, f64::min),
-        max: xs.iter().copied().fold(f64::NEG_INFINITY, f64::max),
-        sd: var.sqrt(),
+    fn run_all(&self, cfgs: &[Config]) -> anyhow::Result<Vec<Vec<RobotSummary>>> {
+        cfgs.iter()
+            .enumerate()
+            .map(|(i, cfg)| {
+                let opts = ProcessOptions {
+                    swarm: format!("experiment-{}-{i}", std::process::id()),
+                    topology: self.topology,
+                    spawn_agents: true,
+                    rate: None,
+                    bounded: true,
+                    tick_deadline: Duration::from_millis(250),
+                    join_timeout: Duration::from_secs(60),
+                    progress: false,
+                    record: None,
+                };
+                Ok(run_processes(cfg, &opts)?.per_robot)
+            })
+            .collect()
     }
 }
 
-/// Reproduces the table `args` names.
-pub fn reproduce(args: &ExperimentArgs) -> TableResult {
-    let (specs, names, extract): (&[Spec], &[&'static str], &[Extract]) = match args.table {
-        Table::Table4_1 => (&T41, &T41_NAMES, &T41_EXTRACT),
-        Table::Table2_2 => (&T22, &T22_NAMES, &T22_EXTRACT),
-    };
-    let mut cfgs = Vec::new();
-    for spec in specs {
-        for i in 0..args.runs {
-            let mut cfg = preset::by_name(spec.preset).expect("table presets exist");
-            cfg.seed = args.seed0 + i;
-            cfg.rng = args.rng.into();
-            cfg.center = args.center.into();
-            cfgs.push(cfg);
-        }
-    }
-    let start = Instant::now();
-    let results = run_all(&cfgs);
-    let wall_seconds = start.elapsed().as_secs_f64();
-    let runs = usize::try_from(args.runs).expect("runs fits usize");
-    let columns = specs
-        .iter()
-        .zip(results.chunks(runs))
-        .map(|(spec, rs)| Column {
-            sim: spec.sim,
-            preset: spec.preset,
-            stats: names
-                .iter()
-                .zip(extract)
-                .zip(spec.published)
-                .map(|((name, f), &published)| {
-                    stat(name, published, &rs.iter().map(f).collect::<Vec<_>>())
-                })
-                .collect(),
-        })
-        .collect();
-    let cfg0 = &cfgs[0];
-    TableResult {
+/// The lab's description of what `args` asks for.
+pub fn spec(args: &ExperimentArgs) -> ExperimentSpec {
+    ExperimentSpec {
         table: match args.table {
-            Table::Table4_1 => "table-4-1",
-            Table::Table2_2 => "table-2-2",
+            Table::Table2_2 => experiment::Table::Table2_2,
+            Table::Table4_1 => experiment::Table::Table4_1,
         },
         runs: args.runs,
         seed0: args.seed0,
-        rng: cfg0.rng.name(),
-        center: cfg0.center.name(),
-        backend: args.backend.name(),
-        wall_seconds,
-        columns,
+        rng: args.rng.into(),
+        center: args.center.into(),
     }
 }
 
-impl TableResult {
-    /// The table as text: one row per quantity, for each simulation the published value and the
-    /// mean [min..max] of the runs.
-    pub fn to_text(&self) -> String {
-        let mut s = String::new();
-        let title = match self.table {
-            "table-4-1" => {
-                "Tables 4.1 and 4.2: robot 1, behavioural state residency time (%) and r_ik (m)"
-            }
-            _ => "Table 2.2: robot 1, behavioural state residency time (%)",
-        };
-        let _ = writeln!(s, "{title}");
-        let _ = writeln!(
-            s,
-            "{} runs per simulation, seeds {}..{}, rng {}, center {}, {:.3} s wall\n",
-            self.runs,
-            self.seed0,
-            self.seed0 + self.runs - 1,
-            self.rng,
-            self.center,
-            self.wall_seconds
-        );
-        let _ = write!(s, "{:<18}", "");
-        for c in &self.columns {
-            let _ = write!(
-                s,
-                "| {:>8} {:>8} {:>16} ",
-                format!("{} pub.", c.sim),
-                "mean",
-                "[min..max]"
-            );
-        }
-        let _ = writeln!(s);
-        for (row, name) in self.columns[0].stats.iter().map(|st| st.name).enumerate() {
-            let _ = write!(s, "{name:<18}");
-            for c in &self.columns {
-                let st = &c.stats[row];
-                let _ = write!(
-                    s,
-                    "| {:>8.2} {:>8.2} [{:>6.2}..{:>6.2}] ",
-                    st.published, st.mean, st.min, st.max
-                );
-            }
-            let _ = writeln!(s);
-        }
-        s
+/// Reproduces the table on the backend `args` names.
+pub fn reproduce(args: &ExperimentArgs) -> anyhow::Result<TableResult> {
+    let spec = spec(args);
+    match args.backend {
+        Backend::InProcess => experiment::reproduce(&spec, &InProcess),
+        Backend::Processes => experiment::reproduce(
+            &spec,
+            &Processes {
+                topology: Topology::Mesh,
+            },
+        ),
     }
 }

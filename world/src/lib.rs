@@ -12,16 +12,15 @@
 
 pub mod clean;
 pub mod cli;
+#[cfg(feature = "lab")]
 pub mod experiment;
-pub mod experiment_report;
+mod lab;
 pub mod lockstep;
 pub mod pace;
 pub mod recorder;
 pub mod replay;
-pub mod report;
 pub mod run;
 pub mod spawn;
-pub mod sweep;
 
 use std::process::ExitCode;
 
@@ -43,60 +42,15 @@ pub fn ipc_error(e: swarm_ipc::IpcError) -> anyhow::Error {
 pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
     match &cli.command {
         cli::Command::Run(args) => run::run(args),
-        cli::Command::Experiment(args) => {
-            let result = experiment::reproduce(args);
-            if let Some(dir) = &args.report {
-                experiment_report::write(&result, dir)?;
-            }
-            if args.json {
-                println!("{}", serde_json::to_string(&result)?);
-            } else {
-                print!("{}", result.to_text());
-            }
-            Ok(())
-        }
+        cmd @ (cli::Command::Experiment(_)
+        | cli::Command::Export { .. }
+        | cli::Command::Report { .. }
+        | cli::Command::Sweep { .. }) => lab::dispatch(cmd),
         cli::Command::Clean {
             swarm,
             dry_run,
             json,
         } => clean::command(swarm, *dry_run, *json),
-        cli::Command::Export { record, csv, mcap } => {
-            let rec = recorder::read(record)?;
-            eprintln!("swarm-world: {}: {}", record.display(), rec.ending());
-            if let Some(csv) = csv {
-                let digest = recorder::export_csv(&rec, csv)?;
-                let rows: usize = rec.steps().map(|(_, r)| r.len()).sum();
-                println!(
-                    "{rows} rows written to {}; trajectory digest {digest}",
-                    csv.display()
-                );
-            }
-            if let Some(path) = mcap {
-                let n = recorder::export_mcap(&rec, path)?;
-                println!("{n} messages written to {}", path.display());
-            }
-            Ok(())
-        }
-        cli::Command::Report { record, out } => {
-            let rec = recorder::read(record)?;
-            let files = report::write(&rec, out)?;
-            println!("report written to {}: {}", out.display(), files.join(", "));
-            Ok(())
-        }
-        cli::Command::Sweep {
-            preset,
-            param,
-            seeds,
-            steps,
-            out,
-        } => {
-            let axes = param
-                .iter()
-                .map(|p| sweep::parse_axis(p))
-                .collect::<Result<Vec<_>, _>>()?;
-            println!("{}", sweep::run(preset, &axes, *seeds, *steps, out)?);
-            Ok(())
-        }
         cli::Command::Replay {
             record,
             swarm,

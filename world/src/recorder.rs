@@ -1,24 +1,37 @@
-//! Writing run records (`--record FILE`) and exporting them (`swarm-world export`). The format
-//! is `swarm_common::record`; this is the file side of it.
+//! Writing run records (`--record FILE`). The format is `swarm_common::record`; this is the
+//! file side of it. Frames are encoded and written by one writer thread fed through a bounded
+//! crossbeam channel, so the tick path never waits on the disk (unless the disk falls a whole
+//! channel behind). Every [`FLUSH_EVERY`] steps the writer flushes: a crash loses at most that
+//! many steps, and never misreads a torn frame.
 
 use std::fs::File;
 use std::io::{BufWriter, Write as _};
-use std::path::{Path, PathBuf};
+use std::path::Path;
+use std::thread::JoinHandle;
 
-use anyhow::Context as _;
+use anyhow::{Context as _, anyhow};
+use crossbeam::channel::{Receiver, Sender, bounded};
 use swarm_common::config::Config;
 use swarm_common::event::Event;
 use swarm_common::id::RobotId;
-use swarm_common::record::{Frame, MAGIC, Record, RobotRecord, VERSION, encode};
+use swarm_common::record::{Frame, MAGIC, RobotRecord, VERSION, encode};
 use swarm_common::state::Behaviour;
 
 /// Steps between two flushes: a crash loses at most this many.
 pub const FLUSH_EVERY: u64 = 100;
 
+/// Frames the writer may fall behind before the run waits for it: four flush periods.
+const BACKLOG: usize = 400;
+
+enum Msg {
+    Frame(Frame),
+    Flush,
+}
+
 /// A record being written.
 pub struct Recorder {
-    out: BufWriter<File>,
-    path: PathBuf,
+    tx: Option<Sender<Msg>>,
+    writer: Option<JoinHandle<anyhow::Result<()>>>,
     unflushed: u64,
     events_written: usize,
 }
@@ -28,65 +41,76 @@ impl Recorder {
     pub fn create(path: &Path, cfg: &Config, backend: &str) -> anyhow::Result<Self> {
         let file = File::create(path)
             .with_context(|| format!("cannot create the record {}", path.display()))?;
+        let (tx, rx) = bounded(BACKLOG);
+        let path = path.to_owned();
+        let writer = std::thread::Builder::new()
+            .name("swarm-recorder".into())
+            .spawn(move || write_all(BufWriter::new(file), &path, &rx))
+            .context("cannot start the record writer")?;
         let mut r = Self {
-            out: BufWriter::new(file),
-            path: path.to_owned(),
+            tx: Some(tx),
+            writer: Some(writer),
             unflushed: 0,
             events_written: 0,
         };
-        r.write(MAGIC)?;
-        r.frame(&Frame::Header {
+        r.send(Msg::Frame(Frame::Header {
             version: VERSION,
             config_toml: cfg.to_toml(),
             backend: backend.to_owned(),
-        })?;
-        r.flush()?;
+        }))?;
+        r.send(Msg::Flush)?;
         Ok(r)
     }
 
-    fn write(&mut self, bytes: &[u8]) -> anyhow::Result<()> {
-        self.out
-            .write_all(bytes)
-            .with_context(|| format!("cannot write the record {}", self.path.display()))
+    /// Hands `msg` to the writer; if the writer has stopped, its error.
+    fn send(&mut self, msg: Msg) -> anyhow::Result<()> {
+        let sent = self.tx.as_ref().is_some_and(|tx| tx.send(msg).is_ok());
+        if sent {
+            Ok(())
+        } else {
+            Err(self
+                .join()
+                .err()
+                .unwrap_or_else(|| anyhow!("the record writer stopped")))
+        }
     }
 
-    fn frame(&mut self, f: &Frame) -> anyhow::Result<()> {
-        self.write(&encode(f))
-    }
-
-    fn flush(&mut self) -> anyhow::Result<()> {
-        self.out
-            .flush()
-            .with_context(|| format!("cannot write the record {}", self.path.display()))?;
-        self.unflushed = 0;
-        Ok(())
+    /// Closes the channel and waits for the writer, which flushes and syncs what it has.
+    fn join(&mut self) -> anyhow::Result<()> {
+        self.tx = None;
+        match self.writer.take() {
+            Some(w) => w
+                .join()
+                .map_err(|_| anyhow!("the record writer panicked"))?,
+            None => Ok(()),
+        }
     }
 
     /// Records the robots present at `step`.
     pub fn step(&mut self, step: u64, robots: Vec<RobotRecord>) -> anyhow::Result<()> {
-        self.frame(&Frame::Step { step, robots })?;
+        self.send(Msg::Frame(Frame::Step { step, robots }))?;
         self.unflushed += 1;
         if self.unflushed >= FLUSH_EVERY {
-            self.flush()?;
+            self.unflushed = 0;
+            self.send(Msg::Flush)?;
         }
         Ok(())
     }
 
     /// Records the APF models' ideal points at `step`.
     pub fn ideal(&mut self, step: u64, points: Vec<(f64, f64)>) -> anyhow::Result<()> {
-        self.frame(&Frame::Ideal { step, points })
+        self.send(Msg::Frame(Frame::Ideal { step, points }))
     }
 
     /// Records the events of `all` not yet written.
     pub fn events(&mut self, all: &[Event]) -> anyhow::Result<()> {
         for e in &all[self.events_written.min(all.len())..] {
-            let f = Frame::Event {
+            self.send(Msg::Frame(Frame::Event {
                 tick: e.tick,
                 id: e.id,
                 kind: e.kind.name().to_owned(),
                 detail: e.detail.clone(),
-            };
-            self.frame(&f)?;
+            }))?;
         }
         self.events_written = all.len();
         Ok(())
@@ -100,16 +124,33 @@ impl Recorder {
         trajectory_digest: &str,
     ) -> anyhow::Result<()> {
         self.events(all)?;
-        self.frame(&Frame::End {
+        self.send(Msg::Frame(Frame::End {
             steps,
             trajectory_digest: trajectory_digest.to_owned(),
-        })?;
-        self.flush()?;
-        self.out
-            .get_ref()
-            .sync_all()
-            .with_context(|| format!("cannot sync the record {}", self.path.display()))
+        }))?;
+        self.join()
     }
+}
+
+impl Drop for Recorder {
+    /// A run that fails still leaves every frame it recorded on disk.
+    fn drop(&mut self) {
+        let _ = self.join();
+    }
+}
+
+/// The writer thread: every frame in order, flushed on request, synced at the end.
+fn write_all(mut out: BufWriter<File>, path: &Path, rx: &Receiver<Msg>) -> anyhow::Result<()> {
+    let io = |e: std::io::Error| anyhow!("cannot write the record {}: {e}", path.display());
+    out.write_all(MAGIC).map_err(io)?;
+    for msg in rx {
+        match msg {
+            Msg::Frame(f) => out.write_all(&encode(&f)).map_err(io)?,
+            Msg::Flush => out.flush().map_err(io)?,
+        }
+    }
+    out.flush().map_err(io)?;
+    out.get_ref().sync_all().map_err(io)
 }
 
 /// A robot's record entry.
@@ -119,168 +160,14 @@ pub fn robot(id: RobotId, x: f64, y: f64, theta: f64, behaviour: Behaviour) -> R
         x,
         y,
         theta,
-        behaviour: u8::try_from(behaviour.index()).expect("4 behaviours"),
+        behaviour: behaviour as u8,
     }
 }
 
-/// Reads a record file.
-pub fn read(path: &Path) -> anyhow::Result<Record> {
+/// Reads the record at `path`; a file that is not a record is the user's error.
+pub fn read(path: &Path) -> anyhow::Result<swarm_common::record::Record> {
     let bytes = std::fs::read(path)
         .with_context(|| format!("cannot read the record {}", path.display()))?;
-    Record::decode(&bytes).map_err(|e| crate::UsageError(format!("{}: {e}", path.display())).into())
-}
-
-/// Writes `rec` as CSV, one row per robot per step; returns the digest of what was written.
-/// Doubles are printed in Rust's shortest round-trip form, so the CSV gives the same digest.
-pub fn export_csv(rec: &Record, path: &Path) -> anyhow::Result<String> {
-    let two_state = rec
-        .config_toml()
-        .and_then(|t| Config::from_toml(t, "record").ok())
-        .is_some_and(|c| c.model == swarm_common::config::Model::Pair);
-    let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    let mut out = BufWriter::new(file);
-    let io = |e: std::io::Error| anyhow::anyhow!("cannot write {}: {e}", path.display());
-    writeln!(out, "step,id,x,y,theta,state,behaviour").map_err(io)?;
-    for (step, robots) in rec.steps() {
-        for r in robots {
-            let b = Behaviour::from_index(r.behaviour).unwrap_or(Behaviour::Free);
-            writeln!(
-                out,
-                "{step},{},{:?},{:?},{:?},{},{}",
-                r.id,
-                r.x,
-                r.y,
-                r.theta,
-                b.dissertation_code(two_state),
-                b.name()
-            )
-            .map_err(io)?;
-        }
-    }
-    out.flush().map_err(io)?;
-    Ok(rec.digest().hex())
-}
-
-/// Writes `rec` as MCAP, which Foxglove and Rerun open: one channel per robot
-/// (`/robot/<id>/pose`) and one for events (`/events`), JSON messages described by JSON
-/// schemas, log time = simulated time. Returns the number of messages written.
-pub fn export_mcap(rec: &Record, path: &Path) -> anyhow::Result<u64> {
-    let dt = rec
-        .config_toml()
-        .and_then(|t| Config::from_toml(t, "record").ok())
-        .map_or(0.01, |c| c.dt_s);
-    let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-    let mcap_err = |e: mcap::McapError| anyhow::anyhow!("cannot write {}: {e}", path.display());
-    let mut w = mcap::WriteOptions::new()
-        .compression(None)
-        .profile("")
-        .create(BufWriter::new(file))
-        .map_err(mcap_err)?;
-    let (pose_schema, event_schema) = mcap_schemas();
-    let pose_id = w
-        .add_schema(
-            "swarm.Pose",
-            "jsonschema",
-            pose_schema.to_string().as_bytes(),
-        )
-        .map_err(mcap_err)?;
-    let event_id = w
-        .add_schema(
-            "swarm.Event",
-            "jsonschema",
-            event_schema.to_string().as_bytes(),
-        )
-        .map_err(mcap_err)?;
-    let meta = std::collections::BTreeMap::new();
-    let events = w
-        .add_channel(event_id, "/events", "json", &meta)
-        .map_err(mcap_err)?;
-    let mut channels = std::collections::BTreeMap::new();
-    let mut sequence = 0u32;
-    let mut written = 0u64;
-    // One JSON message on `channel` at simulated time `t` (ns), numbered in file order.
-    let mut emit =
-        |w: &mut mcap::Writer<BufWriter<File>>, channel: u16, t: u64, msg: &serde_json::Value| {
-            sequence += 1;
-            written += 1;
-            let header = mcap::records::MessageHeader {
-                channel_id: channel,
-                sequence,
-                log_time: t,
-                publish_time: t,
-            };
-            w.write_to_known_channel(&header, msg.to_string().as_bytes())
-                .map_err(mcap_err)
-        };
-    let nanos = |step: u64| -> u64 {
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let ns = (step as f64 * dt * 1e9).round() as u64;
-        ns
-    };
-    for f in &rec.frames {
-        let (channel, time, data) = match f {
-            Frame::Step { step, robots } => {
-                for r in robots {
-                    let ch = if let Some(&c) = channels.get(&r.id) {
-                        c
-                    } else {
-                        let topic = format!("/robot/{}/pose", r.id);
-                        let c = w
-                            .add_channel(pose_id, &topic, "json", &meta)
-                            .map_err(mcap_err)?;
-                        channels.insert(r.id, c);
-                        c
-                    };
-                    let t = nanos(*step);
-                    let msg = serde_json::json!({
-                        "timestamp": {"sec": t / 1_000_000_000, "nsec": t % 1_000_000_000},
-                        "step": step, "id": r.id, "x": r.x, "y": r.y, "theta": r.theta,
-                        "behaviour": Behaviour::from_index(r.behaviour).unwrap_or(Behaviour::Free).name(),
-                    });
-                    emit(&mut w, ch, t, &msg)?;
-                }
-                continue;
-            }
-            Frame::Event {
-                tick,
-                id,
-                kind,
-                detail,
-            } => (
-                events,
-                nanos(*tick),
-                serde_json::json!({"tick": tick, "id": id, "kind": kind, "detail": detail}),
-            ),
-            _ => continue,
-        };
-        emit(&mut w, channel, time, &data)?;
-    }
-    w.finish().map_err(mcap_err)?;
-    Ok(written)
-}
-
-/// JSON schemas of the MCAP pose and event messages.
-fn mcap_schemas() -> (serde_json::Value, serde_json::Value) {
-    let pose_schema = serde_json::json!({
-        "title": "swarm.Pose",
-        "type": "object",
-        "properties": {
-            "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}},
-            "step": {"type": "integer"},
-            "id": {"type": "integer"},
-            "x": {"type": "number", "description": "metres"},
-            "y": {"type": "number", "description": "metres"},
-            "theta": {"type": "number", "description": "radians, unwrapped"},
-            "behaviour": {"type": "string", "enum": ["repulsion", "attraction", "free", "convergence"]}
-        }
-    });
-    let event_schema = serde_json::json!({
-        "title": "swarm.Event",
-        "type": "object",
-        "properties": {
-            "tick": {"type": "integer"}, "id": {"type": "integer"},
-            "kind": {"type": "string"}, "detail": {"type": "string"}
-        }
-    });
-    (pose_schema, event_schema)
+    swarm_common::record::Record::decode(&bytes)
+        .map_err(|e| crate::UsageError(format!("{}: {e}", path.display())).into())
 }

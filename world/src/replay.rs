@@ -20,11 +20,10 @@ use swarm_ipc::wire::{Announcement, PoseMsg, Roster, StatusMsg, TickMsg, Topolog
 use swarm_ipc::world::{PosePublisher, WorldPorts};
 
 use crate::pace::Pace;
-use crate::recorder;
 
 /// Plays `path` into swarm `swarm` at `rate` steps per second (100 = real time at 0.01 s).
 pub fn replay(path: &Path, swarm: &str, rate: f64) -> anyhow::Result<u64> {
-    let rec = recorder::read(path)?;
+    let rec = crate::recorder::read(path)?;
     let cfg = Config::from_toml(
         rec.config_toml()
             .ok_or_else(|| anyhow!("{}: no header", path.display()))?,

@@ -72,6 +72,9 @@ fn usage(e: ConfigError) -> anyhow::Error {
 /// Runs `args` and prints the summary.
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let cfg = args.to_config()?;
+    if args.report.is_some() {
+        crate::lab::require()?;
+    }
     let mut args = args.clone();
     if let Some(dir) = &args.report {
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
@@ -105,7 +108,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         }
     };
     if let (Some(dir), Some(rec)) = (&args.report, &args.record) {
-        crate::report::write(&recorder::read(rec)?, dir)?;
+        crate::lab::report(&crate::recorder::read(rec)?, dir)?;
     }
     if args.json {
         println!(

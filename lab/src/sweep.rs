@@ -3,19 +3,18 @@
 //! where interstate chattering sets in, which chapter 4.14 only argues about), beside the
 //! geometric feasibility of the free-action region.
 
-use std::fmt::Write as _;
-use std::io::Write as _;
 use std::path::Path;
-use std::sync::Mutex;
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::{Context as _, anyhow};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plotters::prelude::*;
 use swarm_common::config::{Config, Model};
 use swarm_common::preset;
 use swarm_common::sim::Simulation;
 
-use crate::UsageError;
+use swarm_common::usage::UsageError;
+
+use crate::pool;
 
 /// One swept parameter and its values.
 #[derive(Clone, Debug, PartialEq)]
@@ -166,42 +165,19 @@ pub fn run(
         .iter()
         .flat_map(|p| (1..=seeds).map(move |s| (p.clone(), s)))
         .collect();
-    let done = AtomicUsize::new(0);
-    let next = AtomicUsize::new(0);
-    let rows = Mutex::new(Vec::with_capacity(jobs.len()));
     let total = jobs.len();
-    let workers = std::thread::available_parallelism()
-        .map_or(1, std::num::NonZeroUsize::get)
-        .min(total.max(1));
-    std::thread::scope(|s| {
-        for _ in 0..workers {
-            s.spawn(|| {
-                loop {
-                    let i = next.fetch_add(1, Ordering::Relaxed);
-                    let Some((values, seed)) = jobs.get(i) else {
-                        break;
-                    };
-                    let outcome = run_one(&base_cfg, axes, values, *seed, steps);
-                    rows.lock()
-                        .expect("no worker panics holding the lock")
-                        .push((
-                            i,
-                            Row {
-                                values: values.clone(),
-                                seed: *seed,
-                                outcome,
-                            },
-                        ));
-                    let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                    progress(d, total);
-                }
-            });
-        }
-    });
-    eprintln!();
-    let mut rows = rows.into_inner().expect("workers finished");
-    rows.sort_by_key(|(i, _)| *i);
-    let rows: Vec<Row> = rows.into_iter().map(|(_, r)| r).collect();
+    let bar = progress_bar(total);
+    let rows = pool::map(
+        &jobs,
+        pool::workers_for(total),
+        |(values, seed)| Row {
+            values: values.clone(),
+            seed: *seed,
+            outcome: run_one(&base_cfg, axes, values, *seed, steps),
+        },
+        |done| bar.set_position(done as u64),
+    );
+    bar.finish_and_clear();
     let m = base_cfg.robots.len();
     let csv = write_csv(&rows, axes, m, &base_cfg, &out.join("sweep.csv"))?;
     let mut made = vec![csv];
@@ -218,17 +194,15 @@ pub fn run(
     ))
 }
 
-fn progress(done: usize, total: usize) {
-    const WIDTH: usize = 40;
-    let filled = done * WIDTH / total.max(1);
-    let mut err = std::io::stderr().lock();
-    let _ = write!(
-        err,
-        "\rsweep [{}{}] {done}/{total}",
-        "#".repeat(filled),
-        ".".repeat(WIDTH - filled)
-    );
-    let _ = err.flush();
+/// A progress bar on stderr; drawn only when stderr is a terminal, so a log file gets none of
+/// its updates.
+fn progress_bar(total: usize) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(total as u64), ProgressDrawTarget::stderr());
+    if let Ok(style) = ProgressStyle::with_template("sweep [{bar:40}] {pos}/{len} runs, {eta} left")
+    {
+        bar.set_style(style.progress_chars("#>."));
+    }
+    bar
 }
 
 fn band_of(axes: &[Axis], values: &[f64], base: &Config) -> (f64, f64) {
@@ -248,43 +222,43 @@ fn write_csv(
     base: &Config,
     path: &Path,
 ) -> anyhow::Result<String> {
-    let mut s = String::new();
-    let names: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
-    let _ = writeln!(
-        s,
-        "{},seed,trajectory_digest,free_pct_mean,free_pct_robot1,switches_mean,r_min,free_region,error",
-        names.join(",")
-    );
+    let csv_err = |e: csv::Error| anyhow!("cannot write {}: {e}", path.display());
+    let mut w = csv::Writer::from_path(path).map_err(csv_err)?;
+    let mut header: Vec<&str> = axes.iter().map(|a| a.name.as_str()).collect();
+    header.extend([
+        "seed",
+        "trajectory_digest",
+        "free_pct_mean",
+        "free_pct_robot1",
+        "switches_mean",
+        "r_min",
+        "free_region",
+        "error",
+    ]);
+    w.write_record(&header).map_err(csv_err)?;
     for r in rows {
-        let vals: Vec<String> = r.values.iter().map(|v| format!("{v}")).collect();
+        let mut record: Vec<String> = r.values.iter().map(|v| format!("{v}")).collect();
         let (rep, att) = band_of(axes, &r.values, base);
-        let feas = feasibility(m, rep, att);
+        record.push(r.seed.to_string());
         match &r.outcome {
-            Ok(st) => {
-                let _ = writeln!(
-                    s,
-                    "{},{},{},{},{},{},{},{feas},",
-                    vals.join(","),
-                    r.seed,
-                    st.digest,
-                    st.free_mean,
-                    st.free_robot1,
-                    st.switches_mean,
-                    st.r_min
-                );
-            }
+            Ok(st) => record.extend([
+                st.digest.clone(),
+                st.free_mean.to_string(),
+                st.free_robot1.to_string(),
+                st.switches_mean.to_string(),
+                st.r_min.to_string(),
+                feasibility(m, rep, att).to_owned(),
+                String::new(),
+            ]),
             Err(e) => {
-                let _ = writeln!(
-                    s,
-                    "{},{},,,,,,{feas},\"{}\"",
-                    vals.join(","),
-                    r.seed,
-                    e.replace('"', "'")
-                );
+                record.extend(std::iter::repeat_n(String::new(), 5));
+                record.extend([feasibility(m, rep, att).to_owned(), e.clone()]);
             }
         }
+        w.write_record(&record).map_err(csv_err)?;
     }
-    std::fs::write(path, s).with_context(|| format!("cannot write {}", path.display()))?;
+    w.flush()
+        .with_context(|| format!("cannot write {}", path.display()))?;
     Ok("sweep.csv".to_owned())
 }
 
@@ -335,8 +309,7 @@ fn heat_map(
     base: &Config,
     path: &Path,
 ) -> anyhow::Result<()> {
-    plotters::style::register_font("sans-serif", FontStyle::Normal, crate::report::FONT)
-        .map_err(|_| anyhow!("the embedded font is invalid"))?;
+    crate::figures::register_font()?;
     let (ax, ay) = (&axes[0], &axes[1]);
     let (nx, ny) = (ax.values.len(), ay.values.len());
     let mut sum = vec![vec![(0.0, 0usize); ny]; nx];

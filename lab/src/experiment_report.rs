@@ -6,8 +6,6 @@ use std::path::Path;
 use anyhow::{Context as _, anyhow};
 use plotters::prelude::*;
 
-use crate::report::FONT;
-
 const COLORS: [RGBColor; 3] = [RED, BLUE, GREEN];
 
 /// `experiment … --report DIR`: the reproduced table in Markdown, and robot 1's mean BSRT per
@@ -20,8 +18,7 @@ const COLORS: [RGBColor; 3] = [RED, BLUE, GREEN];
 )]
 pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| anyhow!("the embedded font is invalid"))?;
+    crate::figures::register_font()?;
     let mut md = String::new();
     let _ = writeln!(
         md,
@@ -133,6 +130,6 @@ pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Res
         });
         chart.draw_series(published).map_err(|e| anyhow!("{e}"))?;
     }
-    crate::report::legend(&mut chart)?;
+    crate::figures::legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }

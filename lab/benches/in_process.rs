@@ -1,7 +1,7 @@
 //! Steps per second of the in-process reference simulator, beside the original MATLAB code under
 //! Octave (~2,000 steps/s for the 4-robot run, 131 s for the 40 runs of Table 4.1; ORACLE.md §6).
 //!
-//! `cargo bench -p swarm-world --bench in_process` (or `scripts/bench.sh`). Each figure is the
+//! `cargo bench -p swarm-lab --bench in_process` (or `scripts/bench.sh`). Each figure is the
 //! best of several repetitions, so a busy machine inflates it least.
 
 use std::time::Instant;
@@ -9,6 +9,7 @@ use std::time::Instant;
 use swarm_common::config::RngMode;
 use swarm_common::preset;
 use swarm_common::sim::Simulation;
+use swarm_lab::experiment::Runner as _;
 
 /// The original's speed for the 4-robot, 6,000-step run (ORACLE.md §6).
 const OCTAVE_STEPS_PER_S: f64 = 2_000.0;
@@ -67,7 +68,11 @@ fn main() {
             })
         })
         .collect();
-    std::hint::black_box(swarm_world::experiment::run_all(&cfgs));
+    std::hint::black_box(
+        swarm_lab::experiment::InProcess
+            .run_all(&cfgs)
+            .expect("table presets run"),
+    );
     let secs = t.elapsed().as_secs_f64();
     println!(
         "table 4.1, {runs} runs of 6,000 steps on {} threads: {secs:.3} s (original {OCTAVE_TABLE_4_1_S:.0} s, {:.0}x)",

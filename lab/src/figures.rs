@@ -1,0 +1,102 @@
+//! What every figure of the lab shares: the embedded font, one colour per robot, square plots
+//! in metres, legends, circles. Figures need no system font or graphics library.
+
+use anyhow::anyhow;
+use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
+use swarm_common::id::RobotId;
+
+/// The `DejaVu Sans` font, embedded so drawing needs no system font.
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+
+/// Makes the embedded font the `sans-serif` of every figure; call before drawing.
+pub fn register_font() -> anyhow::Result<()> {
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| anyhow!("the embedded font is invalid"))
+}
+
+/// A chart in metres on a bitmap.
+pub type Chart<'a, 'b> =
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// A drawing area of a bitmap.
+pub type Area<'b> = DrawingArea<BitMapBackend<'b>, Shift>;
+
+const COLORS: [RGBColor; 8] = [
+    RED,
+    BLUE,
+    GREEN,
+    CYAN,
+    MAGENTA,
+    RGBColor(230, 140, 0),
+    RGBColor(120, 60, 20),
+    BLACK,
+];
+
+/// The colour of robot `id`, the same in every figure.
+pub fn color(id: RobotId) -> RGBColor {
+    COLORS[id.index() % COLORS.len()]
+}
+
+/// A square plot of `extent` metres around the origin, axes in metres.
+pub fn square<'a, 'b>(
+    root: &'a Area<'b>,
+    title: &str,
+    extent: f64,
+) -> anyhow::Result<Chart<'a, 'b>> {
+    square_at(root, title, (0.0, 0.0), extent)
+}
+
+/// A square plot of `extent` metres around `centre`, axes in metres.
+pub fn square_at<'a, 'b>(
+    root: &'a Area<'b>,
+    title: &str,
+    centre: (f64, f64),
+    extent: f64,
+) -> anyhow::Result<Chart<'a, 'b>> {
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(title, ("sans-serif", 22))
+        .margin(14)
+        .x_label_area_size(44)
+        .y_label_area_size(56)
+        .build_cartesian_2d(
+            centre.0 - extent..centre.0 + extent,
+            centre.1 - extent..centre.1 + extent,
+        )
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .configure_mesh()
+        .x_desc("x (m)")
+        .y_desc("y (m)")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    Ok(chart)
+}
+
+/// The series legend, in the upper right corner.
+pub fn legend<'a, 'b: 'a>(chart: &mut Chart<'a, 'b>) -> anyhow::Result<()> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))
+}
+
+/// A circle of radius `r` around the origin, as a closed path.
+pub fn circle(r: f64) -> Vec<(f64, f64)> {
+    (0..=360)
+        .map(|d| f64::from(d).to_radians())
+        .map(|a| (r * a.cos(), r * a.sin()))
+        .collect()
+}
+
+/// The half-width of a square plot that holds every point (and at least `at_least`).
+pub fn extent_of<'a>(points: impl Iterator<Item = &'a (f64, f64)>, at_least: f64) -> f64 {
+    points.fold(at_least, |e, &(x, y)| e.max(x.abs()).max(y.abs())) * 1.08
+}

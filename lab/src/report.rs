@@ -1,0 +1,158 @@
+//! `swarm-world report RECORD --out DIR` (and `run --report DIR`): a Markdown report with the
+//! dissertation's tables, in the layout of its output file C.3, and PNG figures: trajectories in
+//! the inertial frame, all robots relative to the swarm centre with the `r_conv` circle
+//! (Fig. 4.3), the others relative to robot 1 with `r_rep` and `r_att` (Fig. 4.2), the
+//! swarm-centre path (Fig. 2.6) and BSRT bars. Drawing uses an embedded font, so it needs no
+//! system library.
+
+use std::path::Path;
+
+use anyhow::{Context as _, anyhow};
+use swarm_common::config::{Config, Model};
+use swarm_common::id::{IdVec, RobotId};
+use swarm_common::metrics::{Observation, SwarmMetrics};
+use swarm_common::potential::Separation;
+use swarm_common::record::{Record, RobotRecord};
+use swarm_common::state::{Behaviour, Pose};
+use swarm_common::summary::RunSummary;
+
+mod markdown;
+mod plots;
+
+use self::markdown::markdown;
+use self::plots::{
+    bsrt_bars, centre_path, f3_curve, relative_to_centre, relative_to_robot, star, trajectories,
+};
+
+/// Per robot, its positions at every recorded step (`None` while absent).
+pub(crate) struct Tracks {
+    pub(crate) steps: Vec<u64>,
+    /// `tracks[id][s]`: robot `id` at the s-th recorded step.
+    pub(crate) tracks: IdVec<Vec<Option<(f64, f64)>>>,
+}
+
+fn tracks(rec: &Record, n: usize) -> Tracks {
+    let mut t = Tracks {
+        steps: Vec::new(),
+        tracks: IdVec::filled(n, Vec::new()),
+    };
+    for (step, robots) in rec.steps() {
+        t.steps.push(step);
+        for track in t.tracks.values_mut() {
+            track.push(None);
+        }
+        for r in robots {
+            if let Some(track) = t.tracks.get_mut(r.id) {
+                *track.last_mut().expect("pushed above") = Some((r.x, r.y));
+            }
+        }
+    }
+    t
+}
+
+/// The metrics of a recorded run, recomputed from its poses exactly as a run computes them.
+pub fn metrics(rec: &Record, cfg: &Config) -> SwarmMetrics {
+    let n = cfg.robots.len();
+    let mut m = SwarmMetrics::new(n, cfg.r_conv());
+    let steps: Vec<(u64, &[RobotRecord])> = rec.steps().collect();
+    for w in steps.windows(2) {
+        let ((k, now), (_, next)) = (w[0], w[1]);
+        let at = |robots: &[RobotRecord], id: RobotId| robots.iter().find(|r| r.id == id).copied();
+        let obs = IdVec::from_fn(n, |id| {
+            let (me, moved) = (at(now, id)?, at(next, id)?);
+            let separation = cfg.model.is_interacting().then(|| {
+                Separation::scan(
+                    (me.x, me.y),
+                    now.iter().filter(|p| p.id != id).map(|p| (p.x, p.y)),
+                )
+            });
+            Some(Observation {
+                pose: Pose {
+                    x: me.x,
+                    y: me.y,
+                    theta: me.theta,
+                },
+                separation: separation.flatten(),
+                behaviour: Behaviour::from_index(moved.behaviour).unwrap_or(Behaviour::Free),
+            })
+        });
+        m.observe_partial(k, &obs);
+    }
+    m
+}
+
+/// Writes `report.md` and the figures into `dir`.
+pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
+    let cfg = Config::from_toml(
+        rec.config_toml()
+            .ok_or_else(|| anyhow!("the record has no header"))?,
+        "record",
+    )
+    .map_err(|e| anyhow!("the record's configuration does not parse: {e}"))?;
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    crate::figures::register_font()?;
+    let n = cfg.robots.len();
+    let t = tracks(rec, n);
+    let m = metrics(rec, &cfg);
+    let steps = t.steps.last().copied().unwrap_or(0);
+    let summary = RunSummary::from_metrics(&cfg, steps, rec.digest(), &m, "record", 0.0);
+    let mut files = vec!["report.md".to_owned()];
+    let mut figures = Vec::new();
+    let mut fig = |name: &str,
+                   title: &str,
+                   draw: &dyn Fn(&Path) -> anyhow::Result<()>|
+     -> anyhow::Result<()> {
+        draw(&dir.join(name)).with_context(|| format!("cannot draw {name}"))?;
+        figures.push((name.to_owned(), title.to_owned()));
+        Ok(())
+    };
+    fig(
+        "trajectories.png",
+        "Trajectories in the inertial frame",
+        &|p| trajectories(p, &t),
+    )?;
+    if cfg.model.is_interacting() {
+        fig(
+            "centre.png",
+            "All robots relative to the swarm centre (Fig. 4.3)",
+            &|p| relative_to_centre(p, &t, cfg.r_conv()),
+        )?;
+        let (inner, outer) = bands(&cfg);
+        fig(
+            "robot1.png",
+            "The other robots relative to robot 1 (Fig. 4.2)",
+            &|p| relative_to_robot(p, &t, RobotId::FIRST, inner, outer),
+        )?;
+        fig(
+            "centre_path.png",
+            "Path of the swarm centre (Fig. 2.6)",
+            &|p| centre_path(p, &t),
+        )?;
+    }
+    if !cfg.model.is_interacting() {
+        let title = "Ideal (dashed) against actual (solid) paths from every start (Fig. 3.2/3.4)";
+        fig("star.png", title, &|p| star(p, rec, &t))?;
+        if cfg.model == Model::ApfRepulse {
+            let title = "The repulsive function f3 (Fig. 3.3, code B.3)";
+            fig("f3.png", title, &|p| f3_curve(p, cfg.k3, cfg.r_rep))?;
+        }
+    }
+    fig(
+        "bsrt.png",
+        "Behavioural state residency time per robot",
+        &|p| bsrt_bars(p, &summary, &cfg),
+    )?;
+    let md = markdown(rec, &cfg, &summary, &figures);
+    std::fs::write(dir.join("report.md"), md)
+        .with_context(|| format!("cannot write {}", dir.join("report.md").display()))?;
+    files.extend(figures.into_iter().map(|(f, _)| f));
+    Ok(files)
+}
+
+fn bands(cfg: &Config) -> (f64, f64) {
+    if cfg.model == Model::Pair {
+        (cfg.r_desired - cfg.epsilon, cfg.r_desired + cfg.epsilon)
+    } else {
+        (cfg.r_rep, cfg.r_att)
+    }
+}

@@ -1,0 +1,161 @@
+//! `report.md`: the dissertation's tables in the layout of its output file C.3, then the
+//! events and the figures. One function per section, in the order a reader reads them.
+
+use std::fmt::Write as _;
+
+use swarm_common::config::Config;
+use swarm_common::event::EventKind;
+use swarm_common::metrics::{BsrtCounts, BsrtPercent};
+use swarm_common::record::Record;
+use swarm_common::sim::model_behaviours;
+use swarm_common::state::Behaviour;
+use swarm_common::summary::RunSummary;
+
+/// The whole document.
+pub(super) fn markdown(
+    rec: &Record,
+    cfg: &Config,
+    s: &RunSummary,
+    figures: &[(String, String)],
+) -> String {
+    let mut md = String::new();
+    header(&mut md, rec, cfg, s);
+    state_tables(&mut md, cfg, s);
+    if cfg.model.is_interacting() {
+        separations(&mut md, cfg, s);
+    }
+    events(&mut md, rec);
+    let _ = writeln!(md, "\n## Figures\n");
+    for (file, title) in figures {
+        let _ = writeln!(md, "### {title}\n\n![{title}]({file})\n");
+    }
+    md
+}
+
+fn header(md: &mut String, rec: &Record, cfg: &Config, s: &RunSummary) {
+    let _ = writeln!(
+        md,
+        "# Swarm run report: {} ({})\n",
+        cfg.preset,
+        cfg.model.name()
+    );
+    let _ = writeln!(
+        md,
+        "{} robots, {} steps of {} s, seed {}, rng {}, centre {}. Trajectory digest `{}`. Record: {}.\n",
+        s.robots,
+        s.steps,
+        cfg.dt_s,
+        cfg.seed,
+        cfg.rng.name(),
+        cfg.center.name(),
+        s.trajectory_digest,
+        rec.ending()
+    );
+    let _ = writeln!(
+        md,
+        "Gains K1 = {}, K2 = {}, K3 = {}, K_random = {}; r_rep = {}, r_att = {}.\n",
+        cfg.k1, cfg.k2, cfg.k3, cfg.k_random, cfg.r_rep, cfg.r_att
+    );
+}
+
+fn percent_of(b: &BsrtPercent, of: Behaviour) -> Option<f64> {
+    match of {
+        Behaviour::Repulsion => b.repulsion,
+        Behaviour::Attraction => b.attraction,
+        Behaviour::Convergence => b.convergence,
+        Behaviour::Free => b.free,
+    }
+}
+
+fn count_of(b: &BsrtCounts, of: Behaviour) -> Option<u64> {
+    match of {
+        Behaviour::Repulsion => b.repulsion,
+        Behaviour::Attraction => b.attraction,
+        Behaviour::Convergence => b.convergence,
+        Behaviour::Free => b.free,
+    }
+}
+
+/// C.3's "State Time" and "State Count" tables.
+fn state_tables(md: &mut String, cfg: &Config, s: &RunSummary) {
+    let behaviours = model_behaviours(cfg.model);
+    let names: Vec<&str> = behaviours.iter().map(|b| b.name()).collect();
+    let _ = writeln!(md, "## State Time ({}), per cent\n", names.join("—"));
+    let _ = writeln!(md, "| robot | {} |", names.join(" | "));
+    let _ = writeln!(md, "|---|{}", "---:|".repeat(names.len()));
+    for r in &s.per_robot {
+        let cells: Vec<String> = behaviours
+            .iter()
+            .map(|&b| format!("{:.4}", percent_of(&r.bsrt_percent, b).unwrap_or(0.0)))
+            .collect();
+        let _ = writeln!(md, "| {} | {} |", r.id, cells.join(" | "));
+    }
+    let _ = writeln!(md, "\n## State Count ({})\n", names.join("—"));
+    let _ = writeln!(md, "| robot | {} | switches |", names.join(" | "));
+    let _ = writeln!(md, "|---|{}---:|", "---:|".repeat(names.len()));
+    for r in &s.per_robot {
+        let cells: Vec<String> = behaviours
+            .iter()
+            .map(|&b| count_of(&r.bsrt_counts, b).unwrap_or(0).to_string())
+            .collect();
+        let _ = writeln!(md, "| {} | {} | {} |", r.id, cells.join(" | "), r.switches);
+    }
+}
+
+/// C.3's `r_ik` table and the swarm radius.
+fn separations(md: &mut String, cfg: &Config, s: &RunSummary) {
+    let f = |v: Option<f64>| v.map_or_else(|| "–".to_owned(), |x| format!("{x:.4}"));
+    let _ = writeln!(md, "\n## r_ik (min, delay_min, delay_max, max), metres\n");
+    let _ = writeln!(
+        md,
+        "Ratt = {:.2}, Rrep = {:.2}. The delay window is C.1's: from the last robot's first free action.\n",
+        cfg.r_att, cfg.r_rep
+    );
+    let _ = writeln!(
+        md,
+        "| robot | min | delay min | delay max | max | min after own first free | max after own first free |"
+    );
+    let _ = writeln!(md, "|---|---:|---:|---:|---:|---:|---:|");
+    for r in &s.per_robot {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} |",
+            r.id,
+            f(r.r_min),
+            f(r.r_min_post),
+            f(r.r_max_post),
+            f(r.r_max),
+            f(r.r_min_own_post),
+            f(r.r_max_own_post)
+        );
+    }
+    if let Some(c) = &s.cohesion {
+        let _ = writeln!(
+            md,
+            "\nSwarm radius: max {:.3} m, mean {:.3} m, final {:.3} m against r_conv = {:.3} m; all robots within r_conv on {:.1}% of the steps.",
+            c.max_radius,
+            c.mean_radius,
+            c.final_radius,
+            c.r_conv,
+            100.0 * c.fraction_within_r_conv
+        );
+    }
+}
+
+/// Every event but the joins, which every run has.
+fn events(md: &mut String, rec: &Record) {
+    let events: Vec<_> = rec
+        .events()
+        .filter(|e| e.kind != EventKind::Joined)
+        .collect();
+    if events.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "\n## Events\n\n| tick | robot | kind | detail |\n|---:|---:|---|---|"
+    );
+    for e in events {
+        let _ = writeln!(md, "| {} | {} | {} | {} |", e.tick, e.id, e.kind, e.detail);
+    }
+}

@@ -1,0 +1,100 @@
+//! The lab's commands (`experiment`, `export`, `report`, `sweep`), dispatched by the world's
+//! CLI. A world built without the `lab` feature is the clock alone, with no plotting or MCAP
+//! code in it, and refuses these commands in one line.
+
+use crate::cli::Command;
+
+/// Runs one of the lab's commands.
+#[cfg(feature = "lab")]
+pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
+    match cmd {
+        Command::Experiment(args) => {
+            let result = crate::experiment::reproduce(args)?;
+            if let Some(dir) = &args.report {
+                swarm_lab::experiment_report::write(&result, dir)?;
+            }
+            if args.json {
+                println!("{}", serde_json::to_string(&result)?);
+            } else {
+                print!("{}", result.to_text());
+            }
+            Ok(())
+        }
+        Command::Export { record, csv, mcap } => {
+            let rec = crate::recorder::read(record)?;
+            eprintln!("swarm-world: {}: {}", record.display(), rec.ending());
+            if let Some(csv) = csv {
+                let digest = swarm_lab::export::export_csv(&rec, csv)?;
+                let rows: usize = rec.steps().map(|(_, r)| r.len()).sum();
+                println!(
+                    "{rows} rows written to {}; trajectory digest {digest}",
+                    csv.display()
+                );
+            }
+            if let Some(path) = mcap {
+                let n = swarm_lab::export::export_mcap(&rec, path)?;
+                println!("{n} messages written to {}", path.display());
+            }
+            Ok(())
+        }
+        Command::Report { record, out } => {
+            let rec = crate::recorder::read(record)?;
+            let files = swarm_lab::report::write(&rec, out)?;
+            println!("report written to {}: {}", out.display(), files.join(", "));
+            Ok(())
+        }
+        Command::Sweep {
+            preset,
+            param,
+            seeds,
+            steps,
+            out,
+        } => {
+            let axes = param
+                .iter()
+                .map(|p| swarm_lab::sweep::parse_axis(p))
+                .collect::<Result<Vec<_>, _>>()?;
+            println!(
+                "{}",
+                swarm_lab::sweep::run(preset, &axes, *seeds, *steps, out)?
+            );
+            Ok(())
+        }
+        _ => unreachable!("the world dispatches only the lab's commands here"),
+    }
+}
+
+/// Refuses the lab's commands: this build has no lab.
+#[cfg(not(feature = "lab"))]
+pub fn dispatch(_: &Command) -> anyhow::Result<()> {
+    Err(no_lab())
+}
+
+#[cfg(not(feature = "lab"))]
+fn no_lab() -> anyhow::Error {
+    crate::UsageError(
+        "this swarm-world was built without the lab (experiment, export, report, sweep); build it with the default features".into(),
+    )
+    .into()
+}
+
+/// Fails unless this build has the lab (`run --report` needs it).
+#[allow(clippy::unnecessary_wraps)] // it fails in the build without the lab
+pub fn require() -> anyhow::Result<()> {
+    #[cfg(not(feature = "lab"))]
+    return Err(no_lab());
+    #[cfg(feature = "lab")]
+    Ok(())
+}
+
+/// Writes the report of `rec` into `dir` (`run --report`).
+#[cfg(feature = "lab")]
+pub fn report(rec: &swarm_common::record::Record, dir: &std::path::Path) -> anyhow::Result<()> {
+    swarm_lab::report::write(rec, dir).map(|_| ())
+}
+
+/// Without the lab there is no report; [`require`] refused the run before it started.
+#[cfg(not(feature = "lab"))]
+pub fn report(_: &swarm_common::record::Record, _: &std::path::Path) -> anyhow::Result<()> {
+    Err(no_lab())
+}
