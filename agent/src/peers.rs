@@ -1,6 +1,7 @@
 //! The agent's view of its peers: the latest pose of every robot, checked against the step it
 //! must be for. Both topologies fill the same table, which keeps the topology behind one seam.
 
+use swarm_common::geometry::Position;
 use swarm_common::id::{IdVec, RobotId};
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::{Announcement, PoseMsg, Roster};
@@ -12,7 +13,7 @@ pub struct PeerTable {
     /// Steps that can be true right now: the agent's own and the next.
     window: (u64, u64),
     latest: IdVec<[PoseMsg; 2]>,
-    positions: Vec<(f64, f64)>,
+    positions: Vec<Position>,
 }
 
 impl PeerTable {
@@ -68,7 +69,7 @@ impl PeerTable {
         roster: &Roster,
         me: RobotId,
         step: u64,
-    ) -> Result<&[(f64, f64)], String> {
+    ) -> Result<&[Position], String> {
         self.positions.clear();
         for id in roster.ids().filter(|&j| j != me) {
             let Some(slots) = self.latest.get(id) else {
@@ -89,7 +90,7 @@ impl PeerTable {
             if p.flags & flags::PEER_FAULT != 0 || !p.is_finite() {
                 return Err(format!("pose of robot {id} for step {step} is not valid"));
             }
-            self.positions.push((p.x, p.y));
+            self.positions.push(Position::new(p.x, p.y));
         }
         Ok(&self.positions)
     }
@@ -120,7 +121,8 @@ mod tests {
     fn step_zero_comes_from_the_configuration() {
         let mut t = table();
         let p = t.positions(&Roster::full(4), RobotId::FIRST, 0).unwrap();
-        assert_eq!(p, &[(10.0, 0.0), (0.0, -10.0), (-10.0, 0.0)]);
+        let want = [(10.0, 0.0), (0.0, -10.0), (-10.0, 0.0)].map(|(x, y)| Position::new(x, y));
+        assert_eq!(p, &want);
     }
 
     #[test]

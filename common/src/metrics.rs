@@ -9,6 +9,7 @@
 use serde::Serialize;
 
 use crate::controller::norm;
+use crate::geometry::Position;
 use crate::id::{IdVec, RobotId};
 use crate::potential::Separation;
 use crate::state::{Behaviour, Pose};
@@ -158,7 +159,7 @@ struct Cohesion {
     first_within: Option<u64>,
     max_after_first_within: f64,
     last_radius: f64,
-    last_center: (f64, f64),
+    last_center: Position,
 }
 
 /// The metrics of a whole swarm.
@@ -224,12 +225,12 @@ impl SwarmMetrics {
         if m == 0.0 {
             return;
         }
-        let center = (sx / m, sy / m);
+        let center = Position::new(sx / m, sy / m);
         let mut radius = 0.0f64;
         for (id, r) in self.robots.iter_mut() {
             let Some(o) = obs(id) else { continue };
             r.record(k, o.separation, o.behaviour, window);
-            let d = norm(o.pose.x - center.0, o.pose.y - center.1);
+            let d = norm(o.pose.x - center.x, o.pose.y - center.y);
             r.max_center_distance = r.max_center_distance.max(d);
             radius = radius.max(d);
         }
@@ -319,7 +320,7 @@ impl SwarmMetrics {
             fraction_within_r_conv: c.within as f64 / c.steps.max(1) as f64,
             first_step_within_r_conv: c.first_within,
             max_radius_after_first_within: c.first_within.map(|_| c.max_after_first_within),
-            final_center: [c.last_center.0, c.last_center.1],
+            final_center: [c.last_center.x, c.last_center.y],
         }
     }
 }

@@ -3,14 +3,15 @@
 //! within `ε` of it.
 
 use crate::controller::{Velocity, norm, track};
+use crate::geometry::{Position, distance};
 use crate::params::ModelParams;
 use crate::potential::{Separation, free_delta};
 use crate::rng::Mt19937;
 use crate::state::{Behaviour, Command, Pose};
 
 /// The behaviour and command of a pair robot at `me` whose peer is at `peer`.
-pub fn decide(p: &ModelParams, me: Pose, peer: (f64, f64), rng: &mut Mt19937) -> Command {
-    let (xk, yk) = peer;
+pub fn decide(p: &ModelParams, me: Pose, peer: Position, rng: &mut Mt19937) -> Command {
+    let (xk, yk) = (peer.x, peer.y);
     let psi = (me.y - yk).atan2(me.x - xk);
     let xd_conv = xk + p.r_desired * psi.cos();
     let yd_conv = yk + p.r_desired * psi.sin();
@@ -20,8 +21,8 @@ pub fn decide(p: &ModelParams, me: Pose, peer: (f64, f64), rng: &mut Mt19937) ->
     } else {
         // A.1 adds the random step (target x + Δ), unlike C.1's x − Δ; the difference is
         // computed as written, not simplified, to keep the rounding of the original.
-        let (dx, dy) = free_delta(p.k_random, rng);
-        (Behaviour::Free, me.x + dx, me.y + dy)
+        let d = free_delta(p.k_random, rng);
+        (Behaviour::Free, me.x + d.x, me.y + d.y)
     };
     let Velocity { v, omega } = track(p.k1, p.k2, me.theta, me.x - xd, me.y - yd);
     Command {
@@ -32,8 +33,8 @@ pub fn decide(p: &ModelParams, me: Pose, peer: (f64, f64), rng: &mut Mt19937) ->
 }
 
 /// Distance to the peer, for the separation metrics.
-pub fn separation(me: Pose, peer: (f64, f64)) -> Separation {
-    let r = norm(peer.0 - me.x, peer.1 - me.y);
+pub fn separation(me: Pose, peer: Position) -> Separation {
+    let r = distance(me.position(), peer);
     Separation {
         nearest: r,
         farthest: r,
@@ -55,7 +56,7 @@ mod tests {
             theta: 0.0,
         };
         assert_eq!(
-            decide(&p, me, (0.0, 0.0), &mut rng).behaviour,
+            decide(&p, me, Position::origin(), &mut rng).behaviour,
             Behaviour::Convergence
         );
         let in_band = Pose {
@@ -64,7 +65,7 @@ mod tests {
             theta: 0.0,
         };
         assert_eq!(
-            decide(&p, in_band, (0.0, 0.0), &mut rng).behaviour,
+            decide(&p, in_band, Position::origin(), &mut rng).behaviour,
             Behaviour::Free
         );
     }

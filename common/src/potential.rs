@@ -3,6 +3,7 @@
 
 use crate::config::CenterMode;
 use crate::controller::{Velocity, norm, track};
+use crate::geometry::{Displacement, Position, distance};
 use crate::params::ModelParams;
 use crate::rng::Mt19937;
 use crate::state::{Behaviour, Command, Pose};
@@ -20,10 +21,10 @@ impl Separation {
     /// The nearest and farthest of `peers` from `me`; `None` without peers. Distances are the
     /// model's own [`norm`], so a report or a monitor that recomputes separations from poses
     /// gets the numbers a run computed, to the bit.
-    pub fn scan(me: (f64, f64), peers: impl IntoIterator<Item = (f64, f64)>) -> Option<Self> {
+    pub fn scan(me: Position, peers: impl IntoIterator<Item = Position>) -> Option<Self> {
         let mut scan = SeparationScan::default();
-        for (x, y) in peers {
-            scan.add(norm(x - me.0, y - me.1));
+        for peer in peers {
+            scan.add(distance(me, peer));
         }
         scan.finish()
     }
@@ -67,11 +68,11 @@ impl SeparationScan {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Subswarms {
     /// Centre of the peers within `r_rep` (meaningful when `n_rep > 0`).
-    pub rep: (f64, f64),
+    pub rep: Position,
     /// Number of peers within `r_rep`.
     pub n_rep: u32,
     /// Centre of the peers at or beyond `r_att` (meaningful when `n_att > 0`).
-    pub att: (f64, f64),
+    pub att: Position,
     /// Number of peers at or beyond `r_att`.
     pub n_att: u32,
     /// Nearest and farthest peer; `None` without peers.
@@ -82,7 +83,7 @@ pub struct Subswarms {
 pub fn subswarms(
     p: &ModelParams,
     me: Pose,
-    peers: impl IntoIterator<Item = (f64, f64)>,
+    peers: impl IntoIterator<Item = Position>,
 ) -> Subswarms {
     // C.1 starts both sums at the robot's own position and divides by the peer count; the
     // equations' mean of the peers starts from zero (ORACLE.md §2).
@@ -93,7 +94,8 @@ pub fn subswarms(
     let (mut rx, mut ry, mut ax, mut ay) = (x0, y0, x0, y0);
     let (mut n_rep, mut n_att) = (0u32, 0u32);
     let mut scan = SeparationScan::default();
-    for (xk, yk) in peers {
+    for peer in peers {
+        let (xk, yk) = (peer.x, peer.y);
         let r = norm(xk - me.x, yk - me.y);
         scan.add(r);
         if r <= p.r_rep {
@@ -109,9 +111,9 @@ pub fn subswarms(
     }
     let mean = |sx: f64, sy: f64, n: u32| {
         if n > 0 {
-            (sx / f64::from(n), sy / f64::from(n))
+            Position::new(sx / f64::from(n), sy / f64::from(n))
         } else {
-            (sx, sy)
+            Position::new(sx, sy)
         }
     };
     let separation = scan.finish();
@@ -126,7 +128,7 @@ pub fn subswarms(
 
 /// Four draws per free-action step, in the original's order: `|Δx|`, `|Δy|`, sign of Δx, sign
 /// of Δy.
-pub fn free_delta(k_random: f64, rng: &mut Mt19937) -> (f64, f64) {
+pub fn free_delta(k_random: f64, rng: &mut Mt19937) -> Displacement {
     let mut dx = k_random * rng.next_f64();
     let mut dy = k_random * rng.next_f64();
     if rng.next_f64() < 0.5 {
@@ -135,22 +137,22 @@ pub fn free_delta(k_random: f64, rng: &mut Mt19937) -> (f64, f64) {
     if rng.next_f64() < 0.5 {
         dy = -dy;
     }
-    (dx, dy)
+    Displacement::new(dx, dy)
 }
 
 /// Selects the behaviour (eq. 4.13) and the command for a robot at `me`.
 pub fn decide(p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
     let (behaviour, ex, ey) = if s.n_rep > 0 {
         // Eq. 4.15: desired position x + (K3/K1)(x − x̄_rep).
-        let xd = me.x + (p.k3 / p.k1) * (me.x - s.rep.0);
-        let yd = me.y + (p.k3 / p.k1) * (me.y - s.rep.1);
+        let xd = me.x + (p.k3 / p.k1) * (me.x - s.rep.x);
+        let yd = me.y + (p.k3 / p.k1) * (me.y - s.rep.y);
         (Behaviour::Repulsion, me.x - xd, me.y - yd)
     } else if s.n_att > 0 {
-        (Behaviour::Attraction, me.x - s.att.0, me.y - s.att.1)
+        (Behaviour::Attraction, me.x - s.att.x, me.y - s.att.y)
     } else {
         // The tracking vector x − x_d is the random step itself: the target is x − Δ.
-        let (dx, dy) = free_delta(p.k_random, rng);
-        (Behaviour::Free, dx, dy)
+        let d = free_delta(p.k_random, rng);
+        (Behaviour::Free, d.x, d.y)
     };
     let Velocity { v, omega } = track(p.k1, p.k2, me.theta, ex, ey);
     Command {
@@ -163,6 +165,7 @@ pub fn decide(p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Co
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::position;
     use crate::preset;
 
     fn params() -> ModelParams {
@@ -180,9 +183,9 @@ mod tests {
             ..params()
         };
         let me = me_at(0.0, 0.0);
-        let s = subswarms(&p, me, [(5.0, 0.0), (20.0, 0.0)]);
+        let s = subswarms(&p, me, [position(5.0, 0.0), position(20.0, 0.0)]);
         assert_eq!((s.n_rep, s.n_att), (1, 0));
-        let xd = me.x + (p.k3 / p.k1) * (me.x - s.rep.0);
+        let xd = me.x + (p.k3 / p.k1) * (me.x - s.rep.x);
         assert!(
             xd < me.x,
             "repulsion target {xd} must be on the far side of the peer at +5"
@@ -197,9 +200,17 @@ mod tests {
             center: CenterMode::Peers,
             ..params()
         };
-        let s = subswarms(&p, me_at(0.0, 0.0), [(30.0, 0.0), (0.0, 40.0), (20.0, 0.0)]);
+        let s = subswarms(
+            &p,
+            me_at(0.0, 0.0),
+            [
+                position(30.0, 0.0),
+                position(0.0, 40.0),
+                position(20.0, 0.0),
+            ],
+        );
         assert_eq!((s.n_rep, s.n_att), (0, 2));
-        assert_eq!(s.att, (15.0, 20.0));
+        assert_eq!(s.att, position(15.0, 20.0));
         let c = decide(&p, me_at(0.0, 0.0), &s, &mut Mt19937::dissertation(1));
         assert_eq!(c.behaviour, Behaviour::Attraction);
     }
@@ -212,7 +223,7 @@ mod tests {
             y: 0.0,
             theta: 0.0,
         };
-        let peer = [(40.0, 0.0)];
+        let peer = [position(40.0, 0.0)];
         let d0 = 40.0;
         for _ in 0..200 {
             let s = subswarms(&p, me, peer);
@@ -235,7 +246,11 @@ mod tests {
     #[test]
     fn repulsion_wins_over_attraction() {
         let p = params();
-        let s = subswarms(&p, me_at(0.0, 0.0), [(1.0, 0.0), (100.0, 0.0)]);
+        let s = subswarms(
+            &p,
+            me_at(0.0, 0.0),
+            [position(1.0, 0.0), position(100.0, 0.0)],
+        );
         assert_eq!((s.n_rep, s.n_att), (1, 1));
         assert_eq!(
             decide(&p, me_at(0.0, 0.0), &s, &mut Mt19937::dissertation(1)).behaviour,
@@ -246,7 +261,7 @@ mod tests {
     #[test]
     fn free_action_between_the_radii_draws_four_numbers() {
         let p = params();
-        let s = subswarms(&p, me_at(0.0, 0.0), [(20.0, 0.0)]);
+        let s = subswarms(&p, me_at(0.0, 0.0), [position(20.0, 0.0)]);
         let mut rng = Mt19937::dissertation(3);
         let c = decide(&p, me_at(0.0, 0.0), &s, &mut rng);
         assert_eq!(c.behaviour, Behaviour::Free);
@@ -260,15 +275,19 @@ mod tests {
     #[test]
     fn radii_are_inclusive_as_in_the_original() {
         let p = params();
-        let s = subswarms(&p, me_at(0.0, 0.0), [(15.0, 0.0), (25.0, 0.0)]);
+        let s = subswarms(
+            &p,
+            me_at(0.0, 0.0),
+            [position(15.0, 0.0), position(25.0, 0.0)],
+        );
         assert_eq!((s.n_rep, s.n_att), (1, 1));
     }
 
     #[test]
     fn dissertation_centre_counts_the_robot_itself() {
         let p = params();
-        let s = subswarms(&p, me_at(2.0, 0.0), [(10.0, 0.0)]);
+        let s = subswarms(&p, me_at(2.0, 0.0), [position(10.0, 0.0)]);
         // (x_i + x_k) / M with M = 1.
-        assert_eq!(s.rep, (12.0, 0.0));
+        assert_eq!(s.rep, position(12.0, 0.0));
     }
 }

@@ -35,6 +35,13 @@ pub struct RobotRecord {
     pub behaviour: u8,
 }
 
+impl RobotRecord {
+    /// Where the robot was.
+    pub fn position(&self) -> crate::geometry::Position {
+        crate::geometry::position(self.x, self.y)
+    }
+}
+
 /// One frame of a record.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Frame {

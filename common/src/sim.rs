@@ -6,6 +6,7 @@ use serde::Serialize;
 use crate::config::{Config, ConfigError, Model, RngMode};
 use crate::controller::norm;
 use crate::digest::TrajectoryDigest;
+use crate::geometry::Position;
 use crate::id::RobotId;
 use crate::metrics::{Observation, RobotSummary, SwarmMetrics};
 use crate::params::ModelParams;
@@ -51,7 +52,7 @@ pub struct Simulation {
     streams: Streams,
     metrics: SwarmMetrics,
     digest: TrajectoryDigest,
-    positions: Vec<(f64, f64)>,
+    positions: Vec<Position>,
     apf: Vec<ApfTrack>,
 }
 
@@ -151,7 +152,7 @@ impl Simulation {
         let k = self.step;
         self.positions.clear();
         self.positions
-            .extend(self.robots.iter().map(|r| (r.pose.x, r.pose.y)));
+            .extend(self.robots.iter().map(|r| r.pose.position()));
         let interacting = self.cfg.model.is_interacting();
         let mut obs = Vec::with_capacity(self.robots.len());
         for i in 0..self.robots.len() {

@@ -2,6 +2,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::Position;
+
 /// A planar pose in the inertial frame.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Pose {
@@ -14,6 +16,20 @@ pub struct Pose {
 }
 
 impl Pose {
+    /// A pose at `position` heading `theta` radians.
+    pub fn at(position: Position, theta: f64) -> Self {
+        Self {
+            x: position.x,
+            y: position.y,
+            theta,
+        }
+    }
+
+    /// Where the robot is.
+    pub fn position(&self) -> Position {
+        Position::new(self.x, self.y)
+    }
+
     /// Whether every coordinate is finite.
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()

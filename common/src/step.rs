@@ -3,6 +3,7 @@
 
 use crate::config::Model;
 use crate::controller::Velocity;
+use crate::geometry::Position;
 use crate::kinematics::{step_heading_first, step_heading_last};
 use crate::params::ModelParams;
 use crate::potential::{self, Separation};
@@ -30,7 +31,7 @@ pub fn step_robot(
     p: &ModelParams,
     k: u64,
     me: &RobotState,
-    peers: impl IntoIterator<Item = (f64, f64)>,
+    peers: impl IntoIterator<Item = Position>,
     rng: &mut Mt19937,
 ) -> StepOutcome {
     // Sample on step counts, never on float time: MATLAB's mod(t, Ts) snaps to 0 where C's
@@ -106,7 +107,7 @@ mod tests {
             let p = ModelParams::from(&preset::by_name(name).unwrap());
             let me = RobotState::at(Pose { x, y, theta: th });
             let mut rng = Mt19937::per_robot(seed, crate::id::RobotId::FIRST);
-            let out = step_robot(&p, 0, &me, [(px, py)], &mut rng);
+            let out = step_robot(&p, 0, &me, [Position::new(px, py)], &mut rng);
             prop_assert!(out.next.pose.is_finite(), "{:?}", out.next);
         }
     }
@@ -123,9 +124,9 @@ mod tests {
             y: 10.0,
             theta: 0.0,
         });
-        let first = step_robot(&p, 0, &me, [(10.0, 0.0)], &mut rng);
+        let first = step_robot(&p, 0, &me, [Position::new(10.0, 0.0)], &mut rng);
         assert!(first.sampled);
-        let second = step_robot(&p, 1, &first.next, [(-50.0, 0.0)], &mut rng);
+        let second = step_robot(&p, 1, &first.next, [Position::new(-50.0, 0.0)], &mut rng);
         assert!(!second.sampled);
         assert_eq!(second.next.command, first.next.command);
         assert_eq!(first.next.command.behaviour, Behaviour::Repulsion);

@@ -62,8 +62,8 @@ pub fn metrics(rec: &Record, cfg: &Config) -> SwarmMetrics {
             let (me, moved) = (at(now, id)?, at(next, id)?);
             let separation = cfg.model.is_interacting().then(|| {
                 Separation::scan(
-                    (me.x, me.y),
-                    now.iter().filter(|p| p.id != id).map(|p| (p.x, p.y)),
+                    me.position(),
+                    now.iter().filter(|p| p.id != id).map(RobotRecord::position),
                 )
             });
             Some(Observation {

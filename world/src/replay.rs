@@ -149,8 +149,11 @@ impl Player {
             roster.insert(r.id);
             let b = Behaviour::from_index(r.behaviour).unwrap_or(Behaviour::Free);
             let sep = Separation::scan(
-                (r.x, r.y),
-                robots.iter().filter(|p| p.id != r.id).map(|p| (p.x, p.y)),
+                r.position(),
+                robots
+                    .iter()
+                    .filter(|p| p.id != r.id)
+                    .map(RobotRecord::position),
             );
             let Some(m) = metrics.get_mut(r.id) else {
                 continue;
