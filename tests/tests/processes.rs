@@ -72,6 +72,14 @@ fn sixteen_robots_as_processes_give_the_in_process_trajectory_in_mesh_and_relay(
 }
 
 #[test]
+fn sixty_four_robots_as_processes_give_the_in_process_trajectory() {
+    let args = [
+        "--preset", "flock-2d", "--robots", "64", "--steps", "150", "--seed", "2",
+    ];
+    assert_same_as_in_process("relay64", &args, "relay");
+}
+
+#[test]
 fn the_pair_model_as_processes_gives_the_in_process_trajectory() {
     assert_same_as_in_process("pair", &["--preset", "pair-1c", "--steps", "3000"], "mesh");
 }
