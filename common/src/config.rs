@@ -207,7 +207,7 @@ pub enum ConfigError {
     #[error("robot {id} initial pose ({x}, {y}, {theta}) is not finite")]
     PoseNotFinite {
         /// Robot id.
-        id: usize,
+        id: crate::id::RobotId,
         /// x.
         x: f64,
         /// y.
@@ -401,7 +401,7 @@ impl Config {
         for (i, p) in self.robots.iter().enumerate() {
             if !(p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()) {
                 return Err(ConfigError::PoseNotFinite {
-                    id: i + 1,
+                    id: crate::id::RobotId::from_index(i),
                     x: p.x,
                     y: p.y,
                     theta: p.theta,

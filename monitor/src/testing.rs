@@ -27,7 +27,7 @@ pub fn synthetic(robots: usize) -> App {
             app.ingest_pose(&PoseMsg {
                 session: 7,
                 step: frame as u64 + 1,
-                id: u32::try_from(i + 1).expect("id fits"),
+                id: swarm_common::id::RobotId::from_index(i).get(),
                 pid: 1000 + u32::try_from(i).expect("fits"),
                 behaviour,
                 flags: 2,
