@@ -338,7 +338,13 @@ pub fn main_entry() -> std::process::ExitCode {
     match run(&args) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("swarm-agent {}: {e}", args.id);
+            let mut line = e.to_string();
+            let mut cause = std::error::Error::source(&e);
+            while let Some(c) = cause {
+                line = format!("{line}: {c}");
+                cause = c.source();
+            }
+            eprintln!("swarm-agent {}: {line}", args.id);
             std::process::ExitCode::from(e.exit_code())
         }
     }

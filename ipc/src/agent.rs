@@ -41,10 +41,16 @@ enum PeersIn {
 }
 
 impl AgentPorts {
-    /// Joins `swarm` as robot `id`, waiting up to `wait` for a world to announce a run.
+    /// Joins `swarm` as robot `id`, waiting up to `wait` for a world to announce a run. With
+    /// `SWARM_TRACE_JOIN` set in the environment the agent prints when each phase of the join
+    /// ended, counted from its start (how the start-up time of a large swarm was profiled).
     pub fn join(swarm: &str, id: RobotId, wait: Duration) -> Result<Self> {
+        let t0 = Instant::now();
+        let trace = std::env::var_os("SWARM_TRACE_JOIN").is_some();
         let node = SwarmNode::create(swarm, Role::Agent(id))?;
+        let t_node = t0.elapsed();
         let announcement = wait_for_announcement(&node, id, wait)?;
+        let t_ann = t0.elapsed();
         let robots = announcement.config.robots.len();
         if id.index() >= robots {
             return Err(IpcError::NotInRun {
@@ -53,7 +59,9 @@ impl AgentPorts {
                 robots,
             });
         }
-        let world_seen = node.world_pid()?.is_some();
+        // The announcement names its world's pid; only the process that holds the world's name
+        // is that world (a stale announcement of a dead world, or a forged one, is not).
+        let world_seen = node.world_pid() == Some(announcement.world_pid);
         let pose = services::open::<PoseMsg>(&node, Service::Pose)?;
         let peers_in = match announcement.topology {
             Topology::Mesh => PeersIn::Mesh(
@@ -68,7 +76,8 @@ impl AgentPorts {
                     .map_err(port("subscribe to snapshots"))?,
             ),
         };
-        Ok(Self {
+        let t_world = t0.elapsed();
+        let me = Self {
             tick: services::open::<TickMsg>(&node, Service::Tick)?
                 .subscriber_builder()
                 .create()
@@ -96,7 +105,18 @@ impl AgentPorts {
             world_seen,
             last_sent: Cell::new(None),
             node,
-        })
+        };
+        if trace {
+            let ms = |d: Duration| d.as_secs_f64() * 1e3;
+            eprintln!(
+                "swarm-agent {id}: join trace: node {:.1} ms, announcement {:.1} ms, world checked {:.1} ms, ports {:.1} ms",
+                ms(t_node),
+                ms(t_ann),
+                ms(t_world),
+                ms(t0.elapsed())
+            );
+        }
+        Ok(me)
     }
 
     /// The run as the world announced it.

@@ -17,6 +17,7 @@
 //! ```
 
 pub mod agent;
+pub mod claim;
 pub mod clean;
 pub mod error;
 pub mod liveness;

@@ -4,10 +4,10 @@
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use iceoryx2::node::NodeView as _;
 use iceoryx2::prelude::*;
 use swarm_common::id::RobotId;
 
+use crate::claim::Claim;
 use crate::error::{IpcError, Result, port};
 use crate::wire::service_names;
 
@@ -46,19 +46,36 @@ impl StopFlag {
     }
 }
 
+/// iceoryx2's configuration for a process of `role`.
+///
+/// iceoryx2 scans every node of the host for dead ones whenever a node is created or dropped
+/// and whenever a service is opened (about 130 µs per node). A swarm of N agents that start
+/// together then does O(N²) scans: at 256 agents that was most of the 16 s from the command to
+/// the first tick. Only the world keeps the scan on creation, which removes what a crashed
+/// predecessor left; dead agents are cleaned by the world's cleanup worker, which knows when one
+/// died, and by `swarm-world clean`.
+fn iceoryx2_config(role: Role) -> iceoryx2::config::Config {
+    let mut config = iceoryx2::config::Config::global_config().clone();
+    let global = &mut config.global;
+    global.node.cleanup_dead_nodes_on_creation = role == Role::World;
+    global.node.cleanup_dead_nodes_on_destruction = false;
+    global.service.cleanup_dead_nodes_on_open = false;
+    config
+}
+
 /// A process's node in one swarm.
 pub struct SwarmNode {
     node: Node<ipc::Service>,
     swarm: String,
-    name: Option<String>,
     stop: StopFlag,
+    /// Held for the node's life: the world's name or the robot id (see [`crate::claim`]).
+    _claim: Option<Claim>,
 }
 
 impl SwarmNode {
-    /// Creates the node of `role` in `swarm`. A world or an agent that finds a live namesake
-    /// (another world on the name, another agent with the id) leaves at once, so the process
-    /// already running keeps it. (If both start in the same instant both may leave; never do
-    /// both stay.)
+    /// Creates the node of `role` in `swarm`. A world or an agent first claims its name (the
+    /// swarm's world, the robot id); one that finds the name held by a live process leaves
+    /// before it creates anything, so the process already running keeps it.
     pub fn create(swarm: &str, role: Role) -> Result<Self> {
         service_names::validate(swarm)?;
         let name = match role {
@@ -67,11 +84,33 @@ impl SwarmNode {
             Role::Monitor => Some(service_names::monitor_node(swarm)),
             Role::Observer => None,
         };
+        let claim =
+            match role {
+                Role::World => Some(Claim::take(&service_names::world_node(swarm)).map_err(
+                    |pid| IpcError::WorldRunning {
+                        swarm: swarm.to_owned(),
+                        pid,
+                    },
+                )?),
+                Role::Agent(id) => Some(
+                    Claim::take(&service_names::agent_node(swarm, id.get())).map_err(|pid| {
+                        IpcError::IdTaken {
+                            swarm: swarm.to_owned(),
+                            id: id.get(),
+                            pid,
+                        }
+                    })?,
+                ),
+                Role::Monitor | Role::Observer => None,
+            };
         let stop = match role {
             Role::World | Role::Agent(_) => StopFlag::on_signals()?,
             Role::Monitor | Role::Observer => StopFlag::default(),
         };
-        let mut builder = NodeBuilder::new().signal_handling_mode(SignalHandlingMode::Disabled);
+        let config = iceoryx2_config(role);
+        let mut builder = NodeBuilder::new()
+            .config(&config)
+            .signal_handling_mode(SignalHandlingMode::Disabled);
         if let Some(n) = &name {
             let node_name: NodeName = n.as_str().try_into().map_err(port("name a node"))?;
             builder = builder.name(&node_name);
@@ -79,33 +118,12 @@ impl SwarmNode {
         let node = builder
             .create::<ipc::Service>()
             .map_err(port("create an iceoryx2 node"))?;
-        let me = Self {
+        Ok(Self {
             node,
             swarm: swarm.to_owned(),
-            name,
             stop,
-        };
-        match role {
-            Role::World => {
-                if let Some(pid) = me.namesake()? {
-                    return Err(IpcError::WorldRunning {
-                        swarm: swarm.to_owned(),
-                        pid,
-                    });
-                }
-            }
-            Role::Agent(id) => {
-                if let Some(pid) = me.namesake()? {
-                    return Err(IpcError::IdTaken {
-                        swarm: swarm.to_owned(),
-                        id: id.get(),
-                        pid,
-                    });
-                }
-            }
-            Role::Monitor | Role::Observer => {}
-        }
-        Ok(me)
+            _claim: claim,
+        })
     }
 
     /// The swarm's name.
@@ -127,33 +145,9 @@ impl SwarmNode {
         &self.node
     }
 
-    /// The pid of another live node named like this one.
-    fn namesake(&self) -> Result<Option<u32>> {
-        let Some(name) = &self.name else {
-            return Ok(None);
-        };
-        self.find_alive(name, true)
-    }
-
-    /// The pid of a live node named `name` (other than this one, if `others_only`).
-    pub(crate) fn find_alive(&self, name: &str, others_only: bool) -> Result<Option<u32>> {
-        let mut found = None;
-        Node::<ipc::Service>::list(self.node.config(), |state| {
-            if let NodeState::Alive(view) = &state
-                && (!others_only || view.id() != self.node.id())
-                && let Some(d) = view.details()
-                && d.name().as_str() == name
-            {
-                found = Some(u32::try_from(d.process_id().value()).unwrap_or(0));
-            }
-            CallbackProgression::Continue
-        })
-        .map_err(port("list iceoryx2 nodes"))?;
-        Ok(found)
-    }
-
-    /// The pid of the swarm's live world node, if there is one.
-    pub fn world_pid(&self) -> Result<Option<u32>> {
-        self.find_alive(&service_names::world_node(&self.swarm), false)
+    /// The pid of the process that holds the swarm's world name, if a live one does; the
+    /// kernel says whose it is, so it is the world's real pid.
+    pub fn world_pid(&self) -> Option<u32> {
+        crate::claim::holder(&service_names::world_node(&self.swarm))
     }
 }
