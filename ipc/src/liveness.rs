@@ -35,3 +35,92 @@ mod tests {
         assert!(!process_alive(0));
     }
 }
+
+/// What the kernel says a process is doing, for telling a hung process from a busy one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Activity {
+    /// The state letter of `/proc/<pid>/stat`: `R` running or runnable, `S`/`D` sleeping,
+    /// `T`/`t` stopped or traced, `Z`/`X` gone.
+    pub state: char,
+    /// CPU time the process has run, nanoseconds (`/proc/<pid>/schedstat`; with no schedstat,
+    /// `utime + stime` from `stat` in clock ticks of 10 ms).
+    pub cpu_ns: u64,
+}
+
+impl Activity {
+    /// Whether the process is stopped (SIGSTOP) or stopped under a tracer.
+    pub fn stopped(self) -> bool {
+        matches!(self.state, 'T' | 't')
+    }
+
+    /// Whether the process waits for the CPU or has it: it is working, however slowly.
+    pub fn runnable(self) -> bool {
+        self.state == 'R'
+    }
+}
+
+/// Parses the state and the CPU time from `/proc/<pid>/stat` text.
+fn parse_stat(stat: &str) -> Option<(char, u64)> {
+    let (_, rest) = stat.rsplit_once(')')?;
+    let mut fields = rest.split_whitespace();
+    let state = fields.next()?.chars().next()?;
+    // After the state: ppid pgrp session tty_nr tpgid flags minflt cminflt majflt cmajflt utime
+    // stime — utime is the 11th field after the state.
+    let utime: u64 = fields.nth(10)?.parse().ok()?;
+    let stime: u64 = fields.next()?.parse().ok()?;
+    Some((state, (utime + stime) * 10_000_000))
+}
+
+/// What process `pid` is doing, if it exists.
+pub fn activity(pid: u32) -> Option<Activity> {
+    if pid == 0 {
+        return None;
+    }
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
+    let (state, stat_cpu_ns) = parse_stat(&stat)?;
+    let cpu_ns = std::fs::read_to_string(format!("/proc/{pid}/schedstat"))
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse().ok())
+        .unwrap_or(stat_cpu_ns);
+    Some(Activity { state, cpu_ns })
+}
+
+#[cfg(test)]
+mod activity_tests {
+    use super::*;
+
+    #[test]
+    fn the_state_and_cpu_time_are_read_after_the_command_name() {
+        let stat = "42 (a (b) c) S 1 42 42 0 -1 4194560 100 0 0 0 7 3 0 0 20 0 1 0";
+        assert_eq!(parse_stat(stat), Some(('S', 100_000_000)));
+        assert_eq!(parse_stat("42 (x) T"), None);
+    }
+
+    #[test]
+    fn a_sleeping_process_is_not_stopped_until_sigstop() {
+        let mut child = std::process::Command::new("sleep")
+            .arg("30")
+            .spawn()
+            .unwrap();
+        let pid = child.id();
+        let sleeping = activity(pid).unwrap();
+        assert!(!sleeping.stopped(), "{sleeping:?}");
+        let stop = |sig: &str| {
+            std::process::Command::new("kill")
+                .args([sig, &pid.to_string()])
+                .status()
+                .unwrap()
+        };
+        stop("-STOP");
+        let deadline = std::time::Instant::now() + std::time::Duration::from_secs(5);
+        while !activity(pid).unwrap().stopped() && std::time::Instant::now() < deadline {
+            std::thread::yield_now();
+        }
+        assert!(activity(pid).unwrap().stopped());
+        let _ = child.kill();
+        let _ = child.wait();
+        assert_eq!(activity(pid), None);
+        assert_eq!(activity(0), None);
+        assert!(activity(std::process::id()).unwrap().cpu_ns > 0);
+    }
+}

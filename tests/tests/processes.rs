@@ -1029,3 +1029,43 @@ fn issue_9_a_backend_that_cannot_run_an_experiment_refuses_in_one_line() {
         "a refused experiment printed a table"
     );
 }
+
+#[test]
+fn issue_10_ticks_longer_than_the_deadline_evict_nobody_and_keep_the_trajectory() {
+    // 48 robots in the mesh tick in several milliseconds on the test machine (debug build,
+    // 2 cores, other tests running): far longer than a 1 ms deadline. Robots that are slow but
+    // working must not be taken for hung.
+    let swarm = unique_swarm("slowticks");
+    let args = [
+        "--preset", "flock-2d", "--robots", "48", "--steps", "150", "--seed", "4",
+    ];
+    let mut all = vec![
+        "run",
+        "--backend",
+        "processes",
+        "--spawn-agents",
+        "--swarm",
+        &swarm,
+        "--topology",
+        "mesh",
+        "--tick-deadline-ms",
+        "1",
+        "--json",
+    ];
+    all.extend_from_slice(&args);
+    let s = summary(&ChildGuard::spawn(world(&all), "world").wait(LONG));
+    let wall_per_tick_ms = s["wall_seconds"].as_f64().unwrap() * 1e3 / 150.0;
+    assert!(
+        wall_per_tick_ms > 1.0,
+        "ticks took {wall_per_tick_ms:.2} ms: the test no longer exceeds its deadline"
+    );
+    let not_joins: Vec<&serde_json::Value> = s["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] != "joined")
+        .collect();
+    assert!(not_joins.is_empty(), "{not_joins:?}");
+    assert_eq!(s["trajectory_digest"], in_process_digest(&args).as_str());
+    assert_swarm_clean(&swarm);
+}

@@ -220,8 +220,11 @@ pub struct RunArgs {
     /// How agents read their peers' poses (processes backend).
     #[arg(long, value_enum, default_value_t = TopologyArg::Mesh)]
     pub topology: TopologyArg,
-    /// Robots that have not answered a tick after this long are evicted as hung (processes
-    /// backend); the first three ticks get at least 20 s while connections form.
+    /// How long a robot may stay silent in a tick before the world looks at it (processes
+    /// backend). It is evicted as hung only on evidence: stopped (SIGSTOP) at that look, or
+    /// asleep using no CPU until the next look; a robot that is working is waited for up to 40
+    /// deadlines (at least 10 s). The look moves out to 8x the median tick on a slow machine,
+    /// and the first three ticks get at least 20 s while connections form.
     #[arg(long, value_name = "MS", default_value_t = 250, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
     pub tick_deadline_ms: u64,
     /// How long to wait for all agents to join (processes backend), seconds.

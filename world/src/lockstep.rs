@@ -53,7 +53,8 @@ pub struct ProcessOptions {
     pub rate: Option<f64>,
     /// Stop after `config.steps` (else run until SIGINT/SIGTERM).
     pub bounded: bool,
-    /// How long a tick may take before the robots that did not answer are evicted as hung.
+    /// How long a robot may stay silent in a tick before the world looks at what it is doing
+    /// (and evicts it as hung only if it is stopped or idle).
     pub tick_deadline: Duration,
     /// How long to wait for every agent to join.
     pub join_timeout: Duration,
@@ -66,6 +67,12 @@ pub struct ProcessOptions {
 /// Extra time the first ticks get: connections between N publishers and N subscribers form on
 /// the first sends, which takes about a second at N = 64.
 const FIRST_TICKS_GRACE: Duration = Duration::from_secs(20);
+
+/// The longest a robot that is working (using or waiting for a CPU) may stay silent in one tick
+/// before it is evicted anyway: forty tick deadlines, and never less than 10 s.
+fn hard_ceiling(tick_deadline: Duration) -> Duration {
+    (tick_deadline * 40).max(Duration::from_secs(10))
+}
 
 /// How often the world tells monitors how it is doing.
 const STATUS_PERIOD: Duration = Duration::from_millis(100);
@@ -432,13 +439,16 @@ impl<'a> Lockstep<'a> {
         self.admit_pending(k)?;
         self.members.begin_tick();
         self.ports.tick(&self.tick_msg(command::STEP))?;
-        let budget = if k < 3 {
+        let first_look = if k < 3 {
+            // Connections between the ports form on the first sends.
             self.opts.tick_deadline.max(FIRST_TICKS_GRACE)
         } else {
-            self.opts.tick_deadline
+            self.faults.soft_deadline(self.opts.tick_deadline)
         };
+        let hard = hard_ceiling(self.opts.tick_deadline).max(first_look);
+        self.faults.begin_tick();
         let tick_start = Instant::now();
-        let deadline = tick_start + budget;
+        let mut next_look = tick_start + first_look;
         let mut signalled = 0;
         let mut last_check = tick_start;
         while signalled < self.members.roster.len() {
@@ -446,20 +456,22 @@ impl<'a> Lockstep<'a> {
                 return Ok(false);
             }
             let now = Instant::now();
-            if now >= deadline {
+            if now >= next_look {
                 self.faults
-                    .evict_late(&mut self.members, k, tick_start, budget);
-                break;
+                    .judge_silent(&mut self.members, k, tick_start, hard);
+                next_look = now + first_look.min(hard.saturating_sub(tick_start.elapsed()));
+                continue;
             }
             signalled += self
                 .members
-                .wait_signals(&self.ports, (deadline - now).min(LIVENESS_POLL))?;
+                .wait_signals(&self.ports, (next_look - now).min(LIVENESS_POLL))?;
             if last_check.elapsed() >= LIVENESS_POLL {
                 last_check = Instant::now();
                 self.faults
                     .evict_dead(&mut self.members, k, tick_start, true);
             }
         }
+        self.faults.tick_took(tick_start.elapsed());
         self.take_poses(k + 1, &format!("answered tick {k}"))?;
         self.record(k);
         self.write_record(k + 1)?;

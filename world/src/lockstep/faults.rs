@@ -3,11 +3,12 @@
 //! counts it as a peer and its data never enters another robot's decision; each is recorded as
 //! an event with how it was detected.
 
+use std::collections::VecDeque;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
 use swarm_common::event::{Event, EventKind};
-use swarm_common::id::RobotId;
-use swarm_ipc::liveness::process_alive;
+use swarm_common::id::{IdVec, RobotId};
+use swarm_ipc::liveness::{Activity, activity, process_alive};
 use swarm_ipc::wire::{PoseMsg, Roster};
 
 use super::cleaner::Cleaner;
@@ -50,9 +51,16 @@ pub(super) struct Faults {
     swarm: String,
     pidfds: PidWatch,
     cleaner: Cleaner,
+    /// What each robot silent in this tick was doing when last looked at.
+    suspects: IdVec<Option<Activity>>,
+    /// How long the recent ticks took.
+    tick_times: VecDeque<Duration>,
     /// What happened to robots, in order.
     pub(super) events: Vec<Event>,
 }
+
+/// Ticks whose median sets the soft deadline.
+const RECENT_TICKS: usize = 31;
 
 impl Faults {
     pub(super) fn new(swarm: &str, robots: usize) -> Self {
@@ -60,6 +68,8 @@ impl Faults {
             swarm: swarm.to_owned(),
             pidfds: PidWatch::new(robots),
             cleaner: Cleaner::new(swarm),
+            suspects: IdVec::filled(robots, None),
+            tick_times: VecDeque::with_capacity(RECENT_TICKS),
             events: Vec::new(),
         }
     }
@@ -147,24 +157,82 @@ impl Faults {
         dead.len()
     }
 
-    /// At the tick deadline: robots still silent are dead or hung.
-    pub(super) fn evict_late(
+    /// The first look at silent robots comes this long into a tick: the deadline the user gave,
+    /// or eight times the median of the recent ticks if that is longer, so a slow machine or a
+    /// big swarm moves the first look out instead of evicting robots that are merely slow.
+    pub(super) fn soft_deadline(&self, base: Duration) -> Duration {
+        let mut recent: Vec<Duration> = self.tick_times.iter().copied().collect();
+        if recent.is_empty() {
+            return base;
+        }
+        recent.sort_unstable();
+        base.max(recent[recent.len() / 2] * 8)
+    }
+
+    /// Notes how long a tick took.
+    pub(super) fn tick_took(&mut self, d: Duration) {
+        if self.tick_times.len() == RECENT_TICKS {
+            self.tick_times.pop_front();
+        }
+        self.tick_times.push_back(d);
+    }
+
+    /// Forgets what the silent robots of the last tick were doing.
+    pub(super) fn begin_tick(&mut self) {
+        self.suspects.fill(None);
+    }
+
+    /// Looks at every roster robot still silent in tick `tick` and evicts it as hung only on
+    /// evidence that it is not working: it is stopped (SIGSTOP, a tracer), or it slept without
+    /// using any CPU since the last look, or it has been silent past `hard` (a process spinning
+    /// without answering). A robot that waits for a CPU, or uses one, is working: it is waited
+    /// for. A process that is gone is evicted as dead.
+    pub(super) fn judge_silent(
         &mut self,
         members: &mut Members,
         tick: u64,
         tick_start: Instant,
-        budget: Duration,
+        hard: Duration,
     ) {
-        self.evict_dead(members, tick, tick_start, true);
-        let hung: Vec<RobotId> = members.silent().collect();
-        for id in hung {
-            let detail = format!(
-                "process {} alive but silent for {} ms (the tick deadline); unix_ms={:.1}",
-                members.pids[id],
-                budget.as_millis(),
-                unix_ms()
-            );
-            self.evict(members, tick, id, EventKind::Hung, detail);
+        let silent: Vec<RobotId> = members.silent().collect();
+        let waited_ms = tick_start.elapsed().as_secs_f64() * 1e3;
+        for id in silent {
+            let pid = members.pids[id];
+            let Some(now) = activity(pid) else {
+                let detail = format!(
+                    "process {pid} gone; noticed {waited_ms:.1} ms into the tick; unix_ms={:.1}",
+                    unix_ms()
+                );
+                self.evict(members, tick, id, EventKind::Died, detail);
+                continue;
+            };
+            let before = self.suspects[id].replace(now);
+            let why = if now.stopped() {
+                Some(format!("process {pid} stopped (state {})", now.state))
+            } else if let Some(b) = before
+                && !now.runnable()
+                && now.cpu_ns == b.cpu_ns
+            {
+                Some(format!(
+                    "process {pid} asleep (state {}) and using no CPU since the last look",
+                    now.state
+                ))
+            } else if tick_start.elapsed() >= hard {
+                Some(format!(
+                    "process {pid} working (state {}) but silent past the {:.0} s ceiling",
+                    now.state,
+                    hard.as_secs_f64()
+                ))
+            } else {
+                None
+            };
+            if let Some(why) = why {
+                let detail = format!(
+                    "{why}; silent {waited_ms:.0} ms into the tick; unix_ms={:.1}",
+                    unix_ms()
+                );
+                self.evict(members, tick, id, EventKind::Hung, detail);
+            }
         }
     }
 }
