@@ -7,14 +7,60 @@
 
 use std::f64::consts::PI;
 
-/// MATLAB's `x^2`, which is the C library's `pow(x, 2)`.
+/// MATLAB's `x^2`, which is the C library's `pow(x, 2)`, to the bit, at the cost of a multiply
+/// in nine cases out of ten.
 ///
 /// glibc's `pow(x, 2)` differs from the correctly rounded `x * x` in about one case in 1,200,
-/// and the original trajectories depend on it (ORACLE.md §5). LLVM rewrites `powf(2.0)` with a
-/// constant exponent into a multiply, so the exponent is hidden from the optimizer.
+/// and the original trajectories depend on it. But glibc's `pow` is within 0.52 ULP of the exact
+/// result, so it can differ from `x * x` only when the exact square lies within 0.48 ULP of the
+/// midpoint between two doubles. The exact rounding error of `x * x` is computed without FMA
+/// (Dekker's product); when it is below 0.45 ULP, `pow` cannot return anything but `x * x`, and
+/// `x * x` is the answer. Otherwise, and outside the range where the error is exact, `pow`
+/// itself is called. A test compares the two over millions of values; the golden trajectories
+/// check it end to end.
 #[inline]
 pub fn sq(x: f64) -> f64 {
+    let hi = x * x;
+    if let Some(lo) = square_rounding_error(x, hi)
+        && let Some(ulp) = ulp_within_binade(hi)
+        && lo.abs() < 0.45 * ulp
+    {
+        return hi;
+    }
+    libm_sq(x)
+}
+
+/// `pow(x, 2)` from the C library; LLVM rewrites `powf(2.0)` with a constant exponent into a
+/// multiply, so the exponent is hidden from the optimizer.
+#[inline]
+pub fn libm_sq(x: f64) -> f64 {
     x.powf(std::hint::black_box(2.0))
+}
+
+/// `x·x − hi` exactly, for `hi = x * x` (Dekker's split product), where it is exact: `|x|` in
+/// `[2^-400, 2^400]`, far from overflow and underflow.
+#[inline]
+fn square_rounding_error(x: f64, hi: f64) -> Option<f64> {
+    const SPLIT: f64 = 134_217_729.0; // 2^27 + 1
+    let a = x.abs();
+    if !(1e-120..=1e120).contains(&a) {
+        return None;
+    }
+    let c = SPLIT * a;
+    let xh = c - (c - a);
+    let xl = a - xh;
+    Some(((xh * xh - hi) + 2.0 * xh * xl) + xl * xl)
+}
+
+/// The spacing of doubles at `v` (positive and normal), if both neighbours of `v` are that far
+/// from it: not at a power of two, where the spacing below is half.
+#[inline]
+fn ulp_within_binade(v: f64) -> Option<f64> {
+    let bits = v.to_bits();
+    let exponent = (bits >> 52) & 0x7ff;
+    let mantissa = bits & ((1 << 52) - 1);
+    (mantissa != 0 && exponent > 53 && exponent < 0x7ff)
+        .then(|| f64::from_bits((exponent - 52) << 52))
 }
 
 /// MATLAB's `x^3` (`pow(x, 3)`), kept opaque for the same reason as [`sq`].
@@ -52,6 +98,58 @@ pub fn track(k1: f64, k2: f64, theta_rad: f64, ex: f64, ey: f64) -> Velocity {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_fast_square_is_libm_pow_to_the_bit() {
+        // A small xorshift: the test must not depend on the model's own RNG.
+        let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        let (mut fast, mut differs) = (0u32, 0u32);
+        for i in 0..4_000_000u32 {
+            // Values across every scale the model meets (1e-9 m to 1e9 m), either sign, and the
+            // raw bit patterns of arbitrary doubles.
+            let r = next();
+            let x = if i % 4 == 3 {
+                f64::from_bits(r)
+            } else {
+                let mag = 10f64.powf((r >> 11) as f64 / (1u64 << 53) as f64 * 18.0 - 9.0);
+                if r & 1 == 0 { mag } else { -mag }
+            };
+            let (a, b) = (sq(x), libm_sq(x));
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "sq({x:e}) = {a:e}, pow = {b:e}"
+            );
+            fast += u32::from(square_rounding_error(x, x * x).is_some());
+            differs += u32::from(b.is_finite() && b.to_bits() != (x * x).to_bits());
+        }
+        assert!(fast > 2_000_000, "the fast path was taken {fast} times");
+        // The cases that matter: where libm's pow is not x * x. There must be many, or the test
+        // would pass without having met one.
+        assert!(differs > 500, "pow and x * x differed only {differs} times");
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            2.0,
+            0.5,
+            f64::INFINITY,
+            f64::NAN,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+        ] {
+            let (a, b) = (sq(x), libm_sq(x));
+            assert!(
+                a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
+                "{x}"
+            );
+        }
+    }
     use proptest::prelude::*;
 
     /// Integrates the closed loop toward a fixed goal with the old-heading Euler step.

@@ -2,7 +2,7 @@
 //! priority repulsion > attraction > free action (eq. 4.13) and the desired position each implies.
 
 use crate::config::CenterMode;
-use crate::controller::{Velocity, norm, track};
+use crate::controller::{Velocity, track};
 use crate::geometry::{Displacement, Position, distance};
 use crate::params::ModelParams;
 use crate::rng::Mt19937;
@@ -19,7 +19,7 @@ pub struct Separation {
 
 impl Separation {
     /// The nearest and farthest of `peers` from `me`; `None` without peers. Distances are the
-    /// model's own [`norm`], so a report or a monitor that recomputes separations from poses
+    /// model's own [`distance`], so a report or a monitor that recomputes separations from poses
     /// gets the numbers a run computed, to the bit.
     pub fn scan(me: Position, peers: impl IntoIterator<Item = Position>) -> Option<Self> {
         let mut scan = SeparationScan::default();
@@ -85,6 +85,17 @@ pub fn subswarms(
     me: Pose,
     peers: impl IntoIterator<Item = Position>,
 ) -> Subswarms {
+    let at = me.position();
+    subswarms_measured(p, me, peers.into_iter().map(move |q| (q, distance(at, q))))
+}
+
+/// [`subswarms`] with each peer's distance from `me` already known (as [`distance`] computes
+/// it): the in-process simulator measures every pair once per step, not twice.
+pub fn subswarms_measured(
+    p: &ModelParams,
+    me: Pose,
+    peers: impl IntoIterator<Item = (Position, f64)>,
+) -> Subswarms {
     // C.1 starts both sums at the robot's own position and divides by the peer count; the
     // equations' mean of the peers starts from zero (ORACLE.md §2).
     let (x0, y0) = match p.center {
@@ -94,9 +105,8 @@ pub fn subswarms(
     let (mut rx, mut ry, mut ax, mut ay) = (x0, y0, x0, y0);
     let (mut n_rep, mut n_att) = (0u32, 0u32);
     let mut scan = SeparationScan::default();
-    for peer in peers {
+    for (peer, r) in peers {
         let (xk, yk) = (peer.x, peer.y);
-        let r = norm(xk - me.x, yk - me.y);
         scan.add(r);
         if r <= p.r_rep {
             rx += xk;
@@ -165,6 +175,7 @@ pub fn decide(p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Co
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::controller::norm;
     use crate::geometry::position;
     use crate::preset;
 

@@ -6,13 +6,13 @@ use serde::Serialize;
 use crate::config::{Config, ConfigError, Model, RngMode};
 use crate::controller::norm;
 use crate::digest::TrajectoryDigest;
-use crate::geometry::Position;
+use crate::geometry::{Position, distance};
 use crate::id::RobotId;
 use crate::metrics::{Observation, RobotSummary, SwarmMetrics};
 use crate::params::ModelParams;
 use crate::rng::Mt19937;
 use crate::state::{Behaviour, Pose, RobotState};
-use crate::step::step_robot;
+use crate::step::step_robot_measured;
 use crate::{apf, metrics::CohesionSummary};
 
 /// The random streams of a run.
@@ -53,6 +53,10 @@ pub struct Simulation {
     metrics: SwarmMetrics,
     digest: TrajectoryDigest,
     positions: Vec<Position>,
+    /// `distances[i * n + j]`: from robot i to robot j at this step.
+    distances: Vec<f64>,
+    /// This step's observations, kept to reuse the allocation.
+    obs: Vec<Observation>,
     apf: Vec<ApfTrack>,
 }
 
@@ -104,6 +108,8 @@ impl Simulation {
                 Vec::new()
             },
             positions: Vec::with_capacity(robots.len()),
+            distances: Vec::new(),
+            obs: Vec::with_capacity(robots.len()),
             metrics: SwarmMetrics::new(robots.len(), cfg.r_conv()),
             robots,
             streams,
@@ -154,24 +160,31 @@ impl Simulation {
         self.positions
             .extend(self.robots.iter().map(|r| r.pose.position()));
         let interacting = self.cfg.model.is_interacting();
-        let mut obs = Vec::with_capacity(self.robots.len());
-        for i in 0..self.robots.len() {
+        let n = self.robots.len();
+        if interacting {
+            self.measure_pairs();
+        }
+        self.obs.clear();
+        for i in 0..n {
             let me = self.robots[i];
+            // Models without interaction have no peers and no distances.
+            let row = self.distances.get(i * n..(i + 1) * n).unwrap_or_default();
             let positions = &self.positions;
             let peers = positions
                 .iter()
+                .zip(row)
                 .enumerate()
                 .filter(move |&(j, _)| interacting && j != i)
-                .map(|(_, &p)| p);
-            let out = step_robot(&self.params, k, &me, peers, self.streams.get(i));
-            obs.push(Observation {
+                .map(|(_, (&p, &d))| (p, d));
+            let out = step_robot_measured(&self.params, k, &me, peers, self.streams.get(i));
+            self.obs.push(Observation {
                 pose: me.pose,
                 separation: out.separation,
                 behaviour: out.next.command.behaviour,
             });
             self.robots[i] = out.next;
         }
-        self.metrics.observe(k, &obs);
+        self.metrics.observe(k, &self.obs);
         for (i, ideal) in self.ideals.iter_mut().enumerate() {
             *ideal = apf::step_ideal(&self.params, *ideal);
             let p = self.robots[i].pose;
@@ -189,6 +202,21 @@ impl Simulation {
                 r.pose.y,
                 r.pose.theta,
             );
+        }
+    }
+
+    /// Every pair's distance at this step, each measured once: the distance from i to j is the
+    /// distance from j to i to the bit (the differences only change sign, and a square does not
+    /// see the sign), so robot j reads what robot i's measurement found.
+    fn measure_pairs(&mut self) {
+        let n = self.positions.len();
+        self.distances.resize(n * n, 0.0);
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = distance(self.positions[i], self.positions[j]);
+                self.distances[i * n + j] = d;
+                self.distances[j * n + i] = d;
+            }
         }
     }
 

@@ -3,7 +3,7 @@
 
 use crate::config::Model;
 use crate::controller::Velocity;
-use crate::geometry::Position;
+use crate::geometry::{Position, distance};
 use crate::kinematics::{step_heading_first, step_heading_last};
 use crate::params::ModelParams;
 use crate::potential::{self, Separation};
@@ -34,13 +34,33 @@ pub fn step_robot(
     peers: impl IntoIterator<Item = Position>,
     rng: &mut Mt19937,
 ) -> StepOutcome {
+    let at = me.pose.position();
+    step_robot_measured(
+        p,
+        k,
+        me,
+        peers.into_iter().map(move |q| (q, distance(at, q))),
+        rng,
+    )
+}
+
+/// [`step_robot`] with each peer's distance from the robot already known, as
+/// [`crate::geometry::distance`] computes it (the distance is symmetric to the bit, so a caller
+/// that steps every robot can measure each pair once).
+pub fn step_robot_measured(
+    p: &ModelParams,
+    k: u64,
+    me: &RobotState,
+    peers: impl IntoIterator<Item = (Position, f64)>,
+    rng: &mut Mt19937,
+) -> StepOutcome {
     // Sample on step counts, never on float time: MATLAB's mod(t, Ts) snaps to 0 where C's
     // fmod would hold on almost every step (ORACLE.md §2).
     let sampled = k.is_multiple_of(p.hold_steps);
     let pose = me.pose;
     let (command, separation) = match p.model {
         Model::Flock => {
-            let s = potential::subswarms(p, pose, peers);
+            let s = potential::subswarms_measured(p, pose, peers);
             let c = if sampled {
                 potential::decide(p, pose, &s, rng)
             } else {
@@ -49,7 +69,7 @@ pub fn step_robot(
             (c, s.separation)
         }
         Model::Pair => {
-            let peer = peers.into_iter().next();
+            let peer = peers.into_iter().next().map(|(q, _)| q);
             let separation = peer.map(|q| pair::separation(pose, q));
             let c = match peer {
                 Some(q) if sampled => pair::decide(p, pose, q, rng),
