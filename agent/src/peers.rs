@@ -6,13 +6,24 @@ use swarm_common::id::{IdVec, RobotId};
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::{Announcement, PoseMsg, Roster};
 
+/// What the table keeps of a peer's pose: the step, the position and whether it may be used.
+/// (A whole `PoseMsg` is 168 bytes; copying 256 of them per tick was a tenth of an agent's
+/// time in a 256-robot relay.)
+#[derive(Clone, Copy, Debug)]
+struct Heard {
+    step: u64,
+    at: Position,
+    /// Neither flagged as a peer fault nor non-finite.
+    valid: bool,
+}
+
 /// The two latest poses per robot id, by step parity: during tick `k` a fast peer may already
 /// publish its pose for `k + 1` before a slow agent has read the one for `k`.
 pub struct PeerTable {
     session: u64,
     /// Steps that can be true right now: the agent's own and the next.
     window: (u64, u64),
-    latest: IdVec<[PoseMsg; 2]>,
+    latest: IdVec<[Option<Heard>; 2]>,
     positions: Vec<Position>,
 }
 
@@ -23,15 +34,12 @@ impl PeerTable {
         let robots = &a.config.robots;
         let latest = IdVec::from_fn(robots.len(), |id| {
             let p = robots[id.index()];
-            let at_start = PoseMsg {
-                session: a.session,
-                id: id.get(),
-                x: p.x,
-                y: p.y,
-                theta: p.theta,
-                ..PoseMsg::default()
+            let at_start = Heard {
+                step: 0,
+                at: Position::new(p.x, p.y),
+                valid: true,
             };
-            [at_start, PoseMsg::default()]
+            [Some(at_start), None]
         });
         Self {
             session: a.session,
@@ -58,8 +66,12 @@ impl PeerTable {
             return;
         };
         let slot = &mut slots[parity(msg.step)];
-        if slot.id == 0 || msg.step >= slot.step {
-            *slot = *msg;
+        if slot.is_none_or(|h| msg.step >= h.step) {
+            *slot = Some(Heard {
+                step: msg.step,
+                at: Position::new(msg.x, msg.y),
+                valid: msg.flags & flags::PEER_FAULT == 0 && msg.is_finite(),
+            });
         }
     }
 
@@ -75,9 +87,8 @@ impl PeerTable {
             let Some(slots) = self.latest.get(id) else {
                 return Err(format!("robot {id} in the roster is not in this run"));
             };
-            let p = &slots[parity(step)];
-            if p.id == 0 || p.step != step {
-                let newest = slots.iter().filter(|s| s.id != 0).map(|s| s.step).max();
+            let Some(p) = slots[parity(step)].filter(|h| h.step == step) else {
+                let newest = slots.iter().flatten().map(|s| s.step).max();
                 return Err(match newest {
                     Some(n) => format!(
                         "pose of robot {id} for step {step} is missing (latest is for step {n})"
@@ -86,11 +97,11 @@ impl PeerTable {
                         format!("pose of robot {id} for step {step} is missing (none received)")
                     }
                 });
-            }
-            if p.flags & flags::PEER_FAULT != 0 || !p.is_finite() {
+            };
+            if !p.valid {
                 return Err(format!("pose of robot {id} for step {step} is not valid"));
             }
-            self.positions.push(Position::new(p.x, p.y));
+            self.positions.push(p.at);
         }
         Ok(&self.positions)
     }
