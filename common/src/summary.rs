@@ -49,6 +49,26 @@ pub struct RunSummary {
     pub apf: Vec<ApfStart>,
     /// Robot events (faults, joins).
     pub events: Vec<Event>,
+    /// What a multi-process run cost the machine (processes backend only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub resources: Option<Resources>,
+}
+
+/// What a multi-process run cost the machine, measured by the world.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Resources {
+    /// From the world's start to the first tick (every agent joined), seconds.
+    pub startup_seconds: f64,
+    /// The world's CPU time per tick over the ticks, milliseconds.
+    pub world_cpu_ms_per_tick: f64,
+    /// One agent's CPU time per tick over the ticks, mean over the agents, milliseconds.
+    pub agent_cpu_ms_per_tick: f64,
+    /// Resident memory of one agent at the end, mean, KiB.
+    pub agent_rss_kib: f64,
+    /// Open file descriptors of one agent at the end, mean.
+    pub agent_fds: f64,
+    /// Files in `/dev/shm` at the end (every swarm on the host).
+    pub shm_files: usize,
 }
 
 impl RunSummary {
@@ -100,6 +120,7 @@ impl RunSummary {
             cohesion: interacting.then(|| metrics.cohesion_summary()),
             apf: Vec::new(),
             events: Vec::new(),
+            resources: None,
         }
     }
 

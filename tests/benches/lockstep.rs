@@ -1,9 +1,12 @@
-//! Ticks per second of the multi-process lockstep against a bare iceoryx2 barrier measured in
-//! the same run: the world notifies N processes, each reads its peers' poses, publishes one
-//! sample and notifies back (research/iceoryx2.md §6.2 measured about 14k, 3k and 250–340
-//! ticks/s for a bare mesh at N = 4, 16, 64 on this machine kind).
+//! The scaling table: ticks per second of the multi-process lockstep at N = 4 … 1,024 in both
+//! topologies, each against a bare iceoryx2 barrier of the same topology measured in the same
+//! run, with what the world reports of its cost (start-up, CPU per tick of the world and of one
+//! agent, an agent's memory and file descriptors, files in `/dev/shm`).
 //!
-//! `scripts/bench.sh` builds the release binaries and runs this; alone:
+//! The bare barriers: the world notifies N processes; each reads the poses (mesh: every peer's
+//! publisher; star: one snapshot the world publishes), publishes one sample and notifies back.
+//!
+//! `scripts/bench.sh lockstep` builds the release binaries and runs this; alone:
 //! `cargo build --release -p swarm-world -p swarm-agent && cargo bench -p swarm-tests --bench lockstep`.
 //! The bench re-executes itself as the bare barrier's agents (`--bare-agent`).
 
@@ -17,13 +20,20 @@ use swarm_ipc::wire::PoseMsg;
 
 const STOP: usize = 0;
 
-fn names(swarm: &str) -> (ServiceName, ServiceName, ServiceName) {
+fn names(swarm: &str) -> (ServiceName, ServiceName, ServiceName, ServiceName) {
     let n = |s: String| ServiceName::new(&s).expect("valid name");
     (
         n(format!("bench/{swarm}/pose")),
         n(format!("bench/{swarm}/wake")),
         n(format!("bench/{swarm}/done")),
+        n(format!("bench/{swarm}/snapshot")),
     )
+}
+
+/// Where a bare agent reads the poses from.
+enum PosesIn {
+    Mesh(iceoryx2::port::subscriber::Subscriber<ipc::Service, PoseMsg, ()>),
+    Star(iceoryx2::port::subscriber::Subscriber<ipc::Service, [PoseMsg], ()>),
 }
 
 fn node() -> Node<ipc::Service> {
@@ -34,16 +44,28 @@ fn node() -> Node<ipc::Service> {
 }
 
 /// One bare agent: wake → drain peers → publish → notify.
-fn bare_agent(swarm: &str, id: usize) {
+fn bare_agent(swarm: &str, id: usize, star: bool) {
     let node = node();
-    let (pose, wake, done) = names(swarm);
+    let (pose, wake, done, snapshot) = names(swarm);
     let pose = node
         .service_builder(&pose)
         .publish_subscribe::<PoseMsg>()
         .open()
         .expect("pose");
     let publisher = pose.publisher_builder().create().expect("publisher");
-    let subscriber = pose.subscriber_builder().create().expect("subscriber");
+    let poses_in = if star {
+        PosesIn::Star(
+            node.service_builder(&snapshot)
+                .publish_subscribe::<[PoseMsg]>()
+                .open()
+                .expect("snapshot")
+                .subscriber_builder()
+                .create()
+                .expect("subscriber"),
+        )
+    } else {
+        PosesIn::Mesh(pose.subscriber_builder().create().expect("subscriber"))
+    };
     let listener = node
         .service_builder(&wake)
         .event()
@@ -84,8 +106,17 @@ fn bare_agent(swarm: &str, id: usize) {
             continue;
         }
         let mut seen = 0u64;
-        while let Some(s) = subscriber.receive().expect("receive") {
-            seen += s.step;
+        match &poses_in {
+            PosesIn::Mesh(sub) => {
+                while let Some(s) = sub.receive().expect("receive") {
+                    seen += s.step;
+                }
+            }
+            PosesIn::Star(sub) => {
+                while let Some(s) = sub.receive().expect("receive") {
+                    seen += s.payload().iter().map(|p| p.step).sum::<u64>();
+                }
+            }
         }
         std::hint::black_box(seen);
         step += 1;
@@ -105,10 +136,10 @@ fn bare_agent(swarm: &str, id: usize) {
 }
 
 /// The bare barrier's world: ticks/s over `ticks` ticks with `n` agents.
-fn bare_barrier(n: usize, ticks: u64) -> f64 {
-    let swarm = format!("bare{}-{n}", std::process::id());
+fn bare_barrier(n: usize, ticks: u64, star: bool) -> f64 {
+    let swarm = format!("bare{}-{n}-{star}", std::process::id());
     let node = node();
-    let (pose_name, wake_name, done_name) = names(&swarm);
+    let (pose_name, wake_name, done_name, snapshot_name) = names(&swarm);
     let pose = node
         .service_builder(&pose_name)
         .publish_subscribe::<PoseMsg>()
@@ -119,6 +150,20 @@ fn bare_barrier(n: usize, ticks: u64) -> f64 {
         .create()
         .expect("pose");
     let subscriber = pose.subscriber_builder().create().expect("subscriber");
+    let snapshot = star.then(|| {
+        node.service_builder(&snapshot_name)
+            .publish_subscribe::<[PoseMsg]>()
+            .max_subscribers(n + 4)
+            .max_nodes(n + 4)
+            .subscriber_max_buffer_size(2)
+            .create()
+            .expect("snapshot")
+            .publisher_builder()
+            .initial_max_slice_len(n)
+            .create()
+            .expect("snapshot publisher")
+    });
+    let mut poses = vec![PoseMsg::default(); n];
     let wake = node
         .service_builder(&wake_name)
         .event()
@@ -144,7 +189,12 @@ fn bare_barrier(n: usize, ticks: u64) -> f64 {
     let mut children: Vec<Child> = (1..=n)
         .map(|id| {
             Command::new(&exe)
-                .args(["--bare-agent", &swarm, &id.to_string()])
+                .args([
+                    "--bare-agent",
+                    &swarm,
+                    &id.to_string(),
+                    if star { "star" } else { "mesh" },
+                ])
                 .stdin(Stdio::null())
                 .spawn()
                 .expect("spawn bare agent")
@@ -165,7 +215,18 @@ fn bare_barrier(n: usize, ticks: u64) -> f64 {
         wake.notify_with_custom_event_id(EventId::new(1))
             .expect("wake");
         wait_round(k + 2);
-        while subscriber.receive().expect("receive").is_some() {}
+        while let Some(s) = subscriber.receive().expect("receive") {
+            if let Some(slot) = poses.get_mut(s.id as usize - 1) {
+                *slot = *s;
+            }
+        }
+        if let Some(p) = &snapshot {
+            p.loan_slice_uninit(n)
+                .expect("loan")
+                .write_from_slice(&poses)
+                .send()
+                .expect("send");
+        }
     }
     let rate = ticks as f64 / start.elapsed().as_secs_f64();
     wake.notify_with_custom_event_id(EventId::new(STOP))
@@ -184,8 +245,8 @@ fn release_bin(name: &str) -> PathBuf {
         .join(name)
 }
 
-/// The project's lockstep: steps/s that `swarm-world --backend processes` reports.
-fn project(n: usize, ticks: u64, topology: &str) -> f64 {
+/// The project's lockstep: the summary `swarm-world --backend processes --json` prints.
+fn project(n: usize, ticks: u64, topology: &str) -> serde_json::Value {
     let out = Command::new(release_bin("swarm-world"))
         .args([
             "run",
@@ -196,14 +257,7 @@ fn project(n: usize, ticks: u64, topology: &str) -> f64 {
             "--topology",
             topology,
         ])
-        .args([
-            "--robots",
-            &n.to_string(),
-            "--steps",
-            &ticks.to_string(),
-            "--tick-deadline-ms",
-            "5000",
-        ])
+        .args(["--robots", &n.to_string(), "--steps", &ticks.to_string()])
         .args([
             "--swarm",
             &format!("bench{}-{n}-{topology}", std::process::id()),
@@ -217,14 +271,7 @@ fn project(n: usize, ticks: u64, topology: &str) -> f64 {
         "swarm-world failed: {}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let text = String::from_utf8_lossy(&out.stdout);
-    let key = "\"steps_per_second\":";
-    let at = text.find(key).expect("steps_per_second in the summary") + key.len();
-    text[at..]
-        .split([',', '}'])
-        .next()
-        .and_then(|v| v.trim().parse().ok())
-        .expect("a number")
+    serde_json::from_slice(&out.stdout).expect("one JSON summary")
 }
 
 /// Best of the repetitions: on a 2-core machine running N + 1 processes, interference only
@@ -233,52 +280,89 @@ fn best(v: &[f64]) -> f64 {
     v.iter().copied().fold(0.0, f64::max)
 }
 
+/// The sizes, with the ticks each topology runs (bounded so a size takes seconds, not minutes;
+/// 0: not run — a 1,024-robot mesh is a million connections).
+const SIZES: [(usize, u64, u64); 6] = [
+    (4, 20_000, 20_000),
+    (16, 5_000, 5_000),
+    (64, 500, 2_000),
+    (128, 100, 600),
+    (256, 30, 300),
+    (1_024, 0, 30),
+];
+
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     set_log_level(LogLevel::Fatal);
     if args.get(1).map(String::as_str) == Some("--bare-agent") {
-        bare_agent(&args[2], args[3].parse().expect("id"));
+        bare_agent(
+            &args[2],
+            args[3].parse().expect("id"),
+            args.get(4).is_some_and(|t| t == "star"),
+        );
         return;
     }
-    set_log_level(LogLevel::Fatal);
     let quick = !args.iter().any(|a| a == "--bench");
     if !release_bin("swarm-agent").is_file() {
         eprintln!("lockstep bench: build the binaries first (scripts/bench.sh does)");
         return;
     }
-    let reps = if quick { 1 } else { 5 };
+    let reps = if quick { 1 } else { 3 };
     println!(
-        "lockstep ticks/s: the project's world + N swarm-agent processes against a bare iceoryx2 barrier"
+        "lockstep scaling: the project's world + N swarm-agent processes against a bare iceoryx2 barrier of the same topology"
     );
     println!(
-        "(best of {reps}, interleaved; bare = notify N, each reads peers, publishes one sample, notifies back)"
+        "(best of {reps}; ratio = ours / bare in the same run; CPU in ms per tick; start = command to first tick)"
     );
     println!(
-        "{:>5} {:>8} {:>12} {:>12} {:>8} {:>12} {:>8}",
-        "N", "ticks", "bare mesh", "ours mesh", "ratio", "ours relay", "ratio"
+        "{:>5} {:>6} {:>7} {:>9} {:>9} {:>6} {:>7} {:>8} {:>9} {:>8} {:>5} {:>6}",
+        "N",
+        "topo",
+        "ticks",
+        "bare t/s",
+        "ours t/s",
+        "ratio",
+        "start s",
+        "world ms",
+        "agent ms",
+        "RSS KiB",
+        "fds",
+        "shm"
     );
     // SWARM_BENCH_N=16 runs one size only (for profiling).
     let only: Option<usize> = std::env::var("SWARM_BENCH_N")
         .ok()
         .and_then(|v| v.parse().ok());
-    for (n, ticks) in [(4usize, 20_000u64), (16, 5_000), (64, 500)] {
+    for (n, mesh_ticks, relay_ticks) in SIZES {
         if only.is_some_and(|o| o != n) {
             continue;
         }
-        let ticks = if quick { ticks / 20 } else { ticks };
-        let mut bare = Vec::new();
-        let mut mesh = Vec::new();
-        let mut relay = Vec::new();
-        for _ in 0..reps {
-            bare.push(bare_barrier(n, ticks));
-            mesh.push(project(n, ticks, "mesh"));
-            relay.push(project(n, ticks, "relay"));
+        for (topology, ticks) in [("mesh", mesh_ticks), ("relay", relay_ticks)] {
+            if ticks == 0 {
+                println!("{n:>5} {topology:>6}  not run (N² connections)");
+                continue;
+            }
+            let ticks = if quick { (ticks / 10).max(10) } else { ticks };
+            let (mut bare, mut ours, mut last) = (Vec::new(), Vec::new(), None);
+            for _ in 0..reps {
+                bare.push(bare_barrier(n, ticks, topology == "relay"));
+                let s = project(n, ticks, topology);
+                ours.push(s["steps_per_second"].as_f64().unwrap_or(0.0));
+                last = Some(s);
+            }
+            let (b, o) = (best(&bare), best(&ours));
+            let r = &last.expect("one run")["resources"];
+            let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+            println!(
+                "{n:>5} {topology:>6} {ticks:>7} {b:>9.0} {o:>9.0} {:>5.0}% {:>7.2} {:>8.3} {:>9.4} {:>8.0} {:>5.0} {:>6.0}",
+                100.0 * o / b,
+                f("startup_seconds"),
+                f("world_cpu_ms_per_tick"),
+                f("agent_cpu_ms_per_tick"),
+                f("agent_rss_kib"),
+                f("agent_fds"),
+                f("shm_files"),
+            );
         }
-        let (b, m, r) = (best(&bare), best(&mesh), best(&relay));
-        println!(
-            "{n:>5} {ticks:>8} {b:>12.0} {m:>12.0} {:>7.0}% {r:>12.0} {:>7.0}%",
-            100.0 * m / b,
-            100.0 * r / b
-        );
     }
 }

@@ -31,10 +31,12 @@ mod cleaner;
 mod faults;
 mod members;
 mod pidwatch;
+mod usage;
 
 use self::admission::Admission;
 use self::faults::{Faults, LIVENESS_POLL};
 use self::members::Members;
+use self::usage::UsageProbe;
 use crate::UsageError;
 use crate::pace::Pace;
 use crate::recorder::{self, Recorder};
@@ -89,6 +91,7 @@ pub fn session_id() -> u64 {
 
 /// Runs `cfg` with one `swarm-agent` process per robot.
 pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunSummary> {
+    let started = Instant::now();
     if cfg.rng != RngMode::PerRobot {
         return Err(UsageError(
             "--backend processes needs --rng per-robot: the dissertation's shared stream exists only in-process".into(),
@@ -123,6 +126,7 @@ pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunS
         None => None,
     };
     let mut run = Lockstep::new(cfg, announcement.session, ports, opts, recorder);
+    run.started = started;
     let result = run.join(&mut agents).and_then(|()| run.run());
     run.stop();
     agents.reap(Duration::from_secs(2));
@@ -161,6 +165,12 @@ struct Lockstep<'a> {
     digest: TrajectoryDigest,
     step: u64,
     wall: Duration,
+    started: Instant,
+    usage: Option<UsageProbe>,
+    /// The poses of a tick as they arrive, kept to reuse the allocation.
+    inbox: Vec<swarm_ipc::wire::PoseMsg>,
+    /// Each robot's observation of a tick, kept to reuse the allocation.
+    obs: IdVec<Option<Observation>>,
 }
 
 impl<'a> Lockstep<'a> {
@@ -191,6 +201,10 @@ impl<'a> Lockstep<'a> {
             digest,
             step: 0,
             wall: Duration::ZERO,
+            started: Instant::now(),
+            usage: None,
+            inbox: Vec::with_capacity(4 * n),
+            obs: IdVec::filled(n, None),
         }
     }
 
@@ -236,7 +250,7 @@ impl<'a> Lockstep<'a> {
                 .members
                 .wait_signals(&self.ports, Duration::from_millis(20))?;
         }
-        self.take_poses(0, "joined")?;
+        self.take_poses(0, None)?;
         for id in RobotId::all(n) {
             let pid = self.members.next[id].map_or(0, |p| p.pid);
             self.members.pids[id] = pid;
@@ -245,6 +259,7 @@ impl<'a> Lockstep<'a> {
             self.faults
                 .log(0, id, EventKind::Joined, format!("process {pid}"));
         }
+        self.usage = Some(UsageProbe::after_join(self.started, &self.members.pids));
         self.write_record(0)
     }
 
@@ -252,14 +267,16 @@ impl<'a> Lockstep<'a> {
     /// after its send has delivered the pose to every subscriber, so after the last `done` all
     /// poses are in, here and at every peer; draining earlier would only repeat the work (and
     /// would see poses the peers may not have yet).
-    fn take_poses(&mut self, step: u64, what: &str) -> anyhow::Result<()> {
-        let mut incoming = Vec::new();
+    /// `tick` is the tick the poses answer (`None`: the join).
+    fn take_poses(&mut self, step: u64, tick: Option<u64>) -> anyhow::Result<()> {
+        let mut inbox = std::mem::take(&mut self.inbox);
+        inbox.clear();
         self.ports.drain_poses(|s| {
             if s.session == self.session {
-                incoming.push(*s);
+                inbox.push(*s);
             }
         })?;
-        for s in incoming {
+        for &s in &inbox {
             let Some(id) = RobotId::new(s.id).filter(|&id| self.members.current.contains(id))
             else {
                 continue;
@@ -288,17 +305,19 @@ impl<'a> Lockstep<'a> {
             }
             self.members.accept(id, s);
         }
+        self.inbox = inbox;
         let silent: Vec<RobotId> = self.members.unanswered().collect();
+        let what = || tick.map_or_else(|| "joined".to_owned(), |k| format!("answered tick {k}"));
         for id in silent {
             if step == 0 {
-                bail!("robot {id} {what} without a pose for step 0");
+                bail!("robot {id} {} without a pose for step 0", what());
             }
             self.faults.evict(
                 &mut self.members,
                 self.step,
                 id,
                 EventKind::Quarantined,
-                format!("{what} without a pose for step {step}"),
+                format!("{} without a pose for step {step}", what()),
             );
         }
         Ok(())
@@ -447,6 +466,7 @@ impl<'a> Lockstep<'a> {
         };
         let hard = hard_ceiling(self.opts.tick_deadline).max(first_look);
         self.faults.begin_tick();
+        let watched = self.faults.all_watched(&self.members.roster);
         let tick_start = Instant::now();
         let mut next_look = tick_start + first_look;
         let mut signalled = 0;
@@ -465,14 +485,19 @@ impl<'a> Lockstep<'a> {
             signalled += self
                 .members
                 .wait_signals(&self.ports, (next_look - now).min(LIVENESS_POLL))?;
+            // With every robot's pidfd, one poll over them says whether any died; only then is
+            // /proc read (reading it for every silent robot every 2 ms was a third of the
+            // world's time per tick at 64 robots).
             if last_check.elapsed() >= LIVENESS_POLL {
                 last_check = Instant::now();
-                self.faults
-                    .evict_dead(&mut self.members, k, tick_start, true);
+                if !watched || self.faults.sleep(Duration::ZERO) {
+                    self.faults
+                        .evict_dead(&mut self.members, k, tick_start, true);
+                }
             }
         }
         self.faults.tick_took(tick_start.elapsed());
-        self.take_poses(k + 1, &format!("answered tick {k}"))?;
+        self.take_poses(k + 1, Some(k))?;
         self.record(k);
         self.write_record(k + 1)?;
         Ok(true)
@@ -534,17 +559,20 @@ impl<'a> Lockstep<'a> {
 
     fn record(&mut self, k: u64) {
         let members = &mut self.members;
-        let obs = IdVec::from_fn(members.current.len(), |id| {
+        for (id, o) in self.obs.iter_mut() {
             // Robots out of the roster (evicted, not yet back) neither moved nor decided.
-            let next = members.next[id].filter(|_| members.roster.contains(id))?;
-            let prev = std::mem::replace(&mut members.current[id], next);
-            Some(Observation {
-                pose: prev.state().pose,
-                separation: next.separation(),
-                behaviour: next.behaviour(),
-            })
-        });
-        self.metrics.observe_partial(k, &obs);
+            *o = members.next[id]
+                .filter(|_| members.roster.contains(id))
+                .map(|next| {
+                    let prev = std::mem::replace(&mut members.current[id], next);
+                    Observation {
+                        pose: prev.state().pose,
+                        separation: next.separation(),
+                        behaviour: next.behaviour(),
+                    }
+                });
+        }
+        self.metrics.observe_partial(k, &self.obs);
         self.step = k + 1;
         for id in self.members.roster.ids() {
             let p = &self.members.current[id];
@@ -602,13 +630,18 @@ impl<'a> Lockstep<'a> {
     }
 
     fn summary(&self) -> RunSummary {
-        RunSummary::from_metrics(
+        let mut s = RunSummary::from_metrics(
             self.cfg,
             self.step,
             self.digest,
             &self.metrics,
             "processes",
             self.wall.as_secs_f64(),
-        )
+        );
+        s.resources = self
+            .usage
+            .as_ref()
+            .map(|u| u.finish(self.step, &self.members.roster, &self.members.pids));
+        s
     }
 }
