@@ -81,6 +81,27 @@ use peers::PeerTable;
 /// How long an agent waits for a world to appear, unless `SWARM_AGENT_WAIT_S` says otherwise.
 pub const DEFAULT_WAIT_S: f64 = 10.0;
 
+/// The longest an agent waits for its world: a day.
+pub const MAX_WAIT_S: f64 = 86_400.0;
+
+/// How long to wait for a world, from `SWARM_AGENT_WAIT_S` (`None`: unset): a number of
+/// seconds from 0 to [`MAX_WAIT_S`], or a one-line usage error naming the value.
+fn wait_from_env(value: Option<&str>) -> Result<Duration, AgentError> {
+    let Some(text) = value else {
+        return Ok(Duration::from_secs_f64(DEFAULT_WAIT_S));
+    };
+    text.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| (0.0..=MAX_WAIT_S).contains(v))
+        .map(Duration::from_secs_f64)
+        .ok_or_else(|| {
+            AgentError::Usage(format!(
+                "SWARM_AGENT_WAIT_S={text}: the wait must be a number of seconds from 0 to {MAX_WAIT_S}"
+            ))
+        })
+}
+
 /// Silence after which the agent checks that the world still lives.
 const LIVENESS_CHECK: Duration = Duration::from_millis(200);
 
@@ -108,12 +129,8 @@ pub fn run_with_fault(args: &AgentArgs, fault: Option<Fault>) -> Result<(), Agen
     service_names::validate(&args.swarm).map_err(IpcError::from)?;
     let id = RobotId::new(args.id)
         .ok_or_else(|| AgentError::Usage("--id 0: robot ids start at 1".into()))?;
-    let wait = std::env::var("SWARM_AGENT_WAIT_S")
-        .ok()
-        .and_then(|v| v.parse::<f64>().ok())
-        .filter(|v| v.is_finite() && *v >= 0.0)
-        .unwrap_or(DEFAULT_WAIT_S);
-    let link = AgentPorts::join(&args.swarm, id, Duration::from_secs_f64(wait))?;
+    let wait = wait_from_env(std::env::var("SWARM_AGENT_WAIT_S").ok().as_deref())?;
+    let link = AgentPorts::join(&args.swarm, id, wait)?;
     let mut robot = Robot::new(link)?;
     robot.fault = fault;
     robot.run()
@@ -346,6 +363,28 @@ pub fn main_entry() -> std::process::ExitCode {
             }
             eprintln!("swarm-agent {}: {line}", args.id);
             std::process::ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn issue_11_the_wait_for_a_world_is_checked_not_defaulted() {
+        assert_eq!(
+            wait_from_env(None).unwrap(),
+            Duration::from_secs_f64(DEFAULT_WAIT_S)
+        );
+        assert_eq!(
+            wait_from_env(Some("2.5")).unwrap(),
+            Duration::from_millis(2500)
+        );
+        for bad in ["1e20", "-1", "NaN", "inf", "soon", ""] {
+            let err = wait_from_env(Some(bad)).unwrap_err();
+            assert_eq!(err.exit_code(), 2, "{bad}");
+            assert!(err.to_string().contains("SWARM_AGENT_WAIT_S"), "{err}");
         }
     }
 }

@@ -138,6 +138,13 @@ pub struct Config {
 /// The largest swarm a configuration may describe.
 pub const MAX_ROBOTS: usize = 4096;
 
+/// Most steps a run may have: 10^9 (115 days of simulated time at `T = 0.01 s`); more is a
+/// typo, not an experiment, and would run for years.
+pub const MAX_STEPS: u64 = 1_000_000_000;
+
+/// Largest configuration text read (a 4,096-robot configuration is about 300 KiB).
+pub const MAX_CONFIG_BYTES: usize = 4 << 20;
+
 /// A configuration that breaks a rule; each message names the value and the rule.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ConfigError {
@@ -195,6 +202,17 @@ pub enum ConfigError {
     /// `steps = 0`.
     #[error("steps = 0: a run needs at least 1 step")]
     ZeroSteps,
+    /// More steps than [`MAX_STEPS`].
+    #[error("steps = {0}: a run has at most {MAX_STEPS} steps")]
+    TooManySteps(f64),
+    /// A configuration text larger than [`MAX_CONFIG_BYTES`].
+    #[error("{origin}: {bytes} bytes is not a configuration (at most {MAX_CONFIG_BYTES} bytes)")]
+    TooLarge {
+        /// Where the text came from.
+        origin: String,
+        /// Its size.
+        bytes: usize,
+    },
     /// A robot count the model cannot take.
     #[error("robots = {count}: {rule}")]
     RobotCount {
@@ -253,6 +271,12 @@ impl Config {
     /// Parses a TOML config: an optional `preset` key picks the base, every other key overrides
     /// it. `origin` names the text in error messages (usually the file path).
     pub fn from_toml(text: &str, origin: &str) -> Result<Self, ConfigError> {
+        if text.len() > MAX_CONFIG_BYTES {
+            return Err(ConfigError::TooLarge {
+                origin: origin.to_owned(),
+                bytes: text.len(),
+            });
+        }
         let file: ConfigFile = toml::from_str(text).map_err(|e| ConfigError::Parse {
             origin: origin.to_owned(),
             message: e.message().replace('\n', " "),
@@ -342,6 +366,9 @@ impl Config {
                 dt: self.dt_s,
             });
         }
+        if steps > MAX_STEPS as f64 {
+            return Err(ConfigError::TooManySteps(steps));
+        }
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         {
             self.steps = steps as u64;
@@ -361,6 +388,9 @@ impl Config {
     pub fn validate(&self) -> Result<(), ConfigError> {
         if self.steps == 0 {
             return Err(ConfigError::ZeroSteps);
+        }
+        if self.steps > MAX_STEPS {
+            return Err(ConfigError::TooManySteps(self.steps as f64));
         }
         positive("dt_s", self.dt_s)?;
         positive("sampling_period_s", self.sampling_period_s)?;

@@ -17,11 +17,39 @@ use crate::id::RobotId;
 pub const MAGIC: &[u8; 8] = b"SWARMREC";
 /// The version this code writes and reads.
 pub const VERSION: u32 = 1;
-/// Frames larger than this are refused as corrupt (a step of 4096 robots is ~150 KiB).
-pub const MAX_FRAME: u32 = 64 << 20;
+/// Frames larger than this are refused as corrupt: a step of 4,096 robots is about 150 KiB and
+/// a header holds at most a configuration of [`crate::config::MAX_CONFIG_BYTES`].
+pub const MAX_FRAME: u32 = 8 << 20;
+
+/// Decodes one frame's payload. Every length inside it (a string, a list of robots) is checked
+/// against a limit that is the payload's own size rounded up to a power of four, before
+/// anything is allocated: a forged length cannot make the reader allocate more than a few
+/// times what it read.
+fn decode_frame(payload: &[u8]) -> Result<Frame, bincode::error::DecodeError> {
+    use bincode::config::standard;
+    macro_rules! within {
+        ($($limit:literal),*) => {
+            $(
+                if payload.len() <= $limit {
+                    return bincode::decode_from_slice::<Frame, _>(
+                        payload,
+                        standard().with_limit::<$limit>(),
+                    )
+                    .map(|(f, _)| f);
+                }
+            )*
+        };
+    }
+    within!(
+        1024, 4096, 16_384, 65_536, 262_144, 1_048_576, 4_194_304, 16_777_216
+    );
+    Err(bincode::error::DecodeError::LimitExceeded)
+}
 
 /// One robot at one step.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Serialize, Deserialize, bincode::Encode, bincode::Decode,
+)]
 pub struct RobotRecord {
     /// Robot id (a 0 on file is corrupt and fails to decode).
     pub id: RobotId,
@@ -42,8 +70,9 @@ impl RobotRecord {
     }
 }
 
-/// One frame of a record.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// One frame of a record. Frames are bincode's own encoding (its derive, not serde's), whose
+/// decoder checks every length against the limit before it allocates.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, bincode::Encode, bincode::Decode)]
 pub enum Frame {
     /// The run: format version, configuration (as `--print-config` writes it), backend.
     Header {
@@ -92,8 +121,8 @@ pub enum Frame {
 
 /// Encodes one frame with its length and checksum.
 pub fn encode(frame: &Frame) -> Vec<u8> {
-    let payload = bincode::serde::encode_to_vec(frame, bincode::config::standard())
-        .expect("frames always encode");
+    let payload =
+        bincode::encode_to_vec(frame, bincode::config::standard()).expect("frames always encode");
     let len = u32::try_from(payload.len()).expect("frames are far below 4 GiB");
     let mut out = Vec::with_capacity(payload.len() + 8);
     out.extend_from_slice(&len.to_le_bytes());
@@ -131,6 +160,49 @@ pub enum RecordError {
     Version(u32),
 }
 
+/// A record whose frames read back but whose content cannot be a run.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RecordInvalid {
+    /// The header did not survive.
+    #[error("the record has no header")]
+    NoHeader,
+    /// The configuration does not parse or breaks a rule.
+    #[error("the record's configuration is not valid: {0}")]
+    Config(#[from] crate::config::ConfigError),
+    /// A step names a robot the run does not have.
+    #[error("step {step} has robot {id}, but the run has {robots} robots")]
+    UnknownRobot {
+        /// The step.
+        step: u64,
+        /// The robot.
+        id: RobotId,
+        /// Robots of the run.
+        robots: usize,
+    },
+    /// A step has a pose that is not finite.
+    #[error("step {step}: robot {id} has a non-finite pose ({x}, {y}, {theta})")]
+    NotFinite {
+        /// The step.
+        step: u64,
+        /// The robot.
+        id: RobotId,
+        /// x.
+        x: f64,
+        /// y.
+        y: f64,
+        /// θ.
+        theta: f64,
+    },
+    /// Steps out of order, or more than the configuration allows.
+    #[error("step {step} follows step {previous}: steps must increase")]
+    StepOrder {
+        /// The step.
+        step: u64,
+        /// The step before it.
+        previous: u64,
+    },
+}
+
 impl Record {
     /// Reads `bytes`, taking every whole, intact frame.
     pub fn decode(bytes: &[u8]) -> Result<Self, RecordError> {
@@ -165,11 +237,8 @@ impl Record {
                 rec.stop = stop("checksum mismatch".to_owned());
                 break;
             }
-            match bincode::serde::decode_from_slice::<Frame, _>(
-                payload,
-                bincode::config::standard(),
-            ) {
-                Ok((frame, _)) => {
+            match decode_frame(payload) {
+                Ok(frame) => {
                     if let Frame::Header { version, .. } = &frame
                         && *version != VERSION
                     {
@@ -229,7 +298,47 @@ impl Record {
         })
     }
 
-    /// The trajectory digest of the steps read (DESIGN.md §5).
+    /// Checks that the record describes a run that can be replayed, reported and exported: a
+    /// header with a valid configuration, steps in increasing order, only robots of the run,
+    /// finite poses. Returns the configuration.
+    pub fn validate(&self) -> Result<crate::config::Config, RecordInvalid> {
+        let cfg = crate::config::Config::from_toml(
+            self.config_toml().ok_or(RecordInvalid::NoHeader)?,
+            "record",
+        )?;
+        cfg.validate()?;
+        let robots = cfg.robots.len();
+        let mut previous: Option<u64> = None;
+        for (step, rs) in self.steps() {
+            if let Some(p) = previous
+                && step <= p
+            {
+                return Err(RecordInvalid::StepOrder { step, previous: p });
+            }
+            previous = Some(step);
+            for r in rs {
+                if r.id.index() >= robots {
+                    return Err(RecordInvalid::UnknownRobot {
+                        step,
+                        id: r.id,
+                        robots,
+                    });
+                }
+                if !(r.x.is_finite() && r.y.is_finite() && r.theta.is_finite()) {
+                    return Err(RecordInvalid::NotFinite {
+                        step,
+                        id: r.id,
+                        x: r.x,
+                        y: r.y,
+                        theta: r.theta,
+                    });
+                }
+            }
+        }
+        Ok(cfg)
+    }
+
+    /// The trajectory digest of the steps read (the digest of `run --json`).
     pub fn digest(&self) -> crate::digest::TrajectoryDigest {
         let mut d = crate::digest::TrajectoryDigest::default();
         for (step, robots) in self.steps() {
@@ -284,6 +393,35 @@ mod tests {
             bytes.extend(encode(&Frame::Step { step, robots }));
         }
         bytes
+    }
+
+    #[test]
+    fn frames_written_through_serde_by_earlier_builds_still_read() {
+        for f in [
+            Frame::Header {
+                version: VERSION,
+                config_toml: "seed = 1\n".into(),
+                backend: "processes".into(),
+            },
+            Frame::Step {
+                step: 7,
+                robots: vec![RobotRecord {
+                    id: RobotId::from_index(300),
+                    x: -1.5,
+                    y: 2.0e9,
+                    theta: 0.1,
+                    behaviour: 1,
+                }],
+            },
+            Frame::Ideal {
+                step: 3,
+                points: vec![(1.0, 2.0)],
+            },
+        ] {
+            let old = bincode::serde::encode_to_vec(&f, bincode::config::standard()).unwrap();
+            assert_eq!(old, encode(&f)[8..]);
+            assert_eq!(decode_frame(&old).unwrap(), f);
+        }
     }
 
     #[test]

@@ -7,17 +7,15 @@ use std::io::{BufWriter, Write as _};
 use std::path::Path;
 
 use anyhow::Context as _;
-use swarm_common::config::Config;
 use swarm_common::record::{Frame, Record};
 use swarm_common::state::Behaviour;
+use swarm_common::usage::UsageError;
 
 /// Writes `rec` as CSV, one row per robot per step; returns the digest of what was written.
 /// Doubles are printed in Rust's shortest round-trip form, so the CSV gives the same digest.
 pub fn export_csv(rec: &Record, path: &Path) -> anyhow::Result<String> {
-    let two_state = rec
-        .config_toml()
-        .and_then(|t| Config::from_toml(t, "record").ok())
-        .is_some_and(|c| c.model == swarm_common::config::Model::Pair);
+    let two_state = rec.validate().map_err(|e| UsageError(e.to_string()))?.model
+        == swarm_common::config::Model::Pair;
     let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
     let mut out = BufWriter::new(file);
     let io = |e: std::io::Error| anyhow::anyhow!("cannot write {}: {e}", path.display());
@@ -46,10 +44,8 @@ pub fn export_csv(rec: &Record, path: &Path) -> anyhow::Result<String> {
 /// (`/robot/<id>/pose`) and one for events (`/events`), JSON messages described by JSON
 /// schemas, log time = simulated time. Returns the number of messages written.
 pub fn export_mcap(rec: &Record, path: &Path) -> anyhow::Result<u64> {
-    let dt = rec
-        .config_toml()
-        .and_then(|t| Config::from_toml(t, "record").ok())
-        .map_or(0.01, |c| c.dt_s);
+    // The record's own step, never a default: a record without a valid header is refused.
+    let dt = rec.validate().map_err(|e| UsageError(e.to_string()))?.dt_s;
     let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
     let mcap_err = |e: mcap::McapError| anyhow::anyhow!("cannot write {}: {e}", path.display());
     let mut w = mcap::WriteOptions::new()

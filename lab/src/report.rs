@@ -7,7 +7,7 @@
 
 use std::path::Path;
 
-use anyhow::{Context as _, anyhow};
+use anyhow::Context as _;
 use swarm_common::config::{Config, Model};
 use swarm_common::id::{IdVec, RobotId};
 use swarm_common::metrics::{Observation, SwarmMetrics};
@@ -15,6 +15,7 @@ use swarm_common::potential::Separation;
 use swarm_common::record::{Record, RobotRecord};
 use swarm_common::state::{Behaviour, Pose};
 use swarm_common::summary::RunSummary;
+use swarm_common::usage::UsageError;
 
 mod markdown;
 mod plots;
@@ -83,12 +84,7 @@ pub fn metrics(rec: &Record, cfg: &Config) -> SwarmMetrics {
 
 /// Writes `report.md` and the figures into `dir`.
 pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
-    let cfg = Config::from_toml(
-        rec.config_toml()
-            .ok_or_else(|| anyhow!("the record has no header"))?,
-        "record",
-    )
-    .map_err(|e| anyhow!("the record's configuration does not parse: {e}"))?;
+    let cfg: Config = rec.validate().map_err(|e| UsageError(e.to_string()))?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     crate::figures::register_font()?;
     let n = cfg.robots.len();

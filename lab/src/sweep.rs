@@ -137,6 +137,9 @@ struct RunStats {
     r_min: f64,
 }
 
+/// Most runs one sweep may have (grid points × seeds).
+pub const MAX_RUNS: u64 = 100_000;
+
 /// Runs the sweep and writes `sweep.csv` and (for two or more parameters) `free_bsrt.png`.
 pub fn run(
     base: &str,
@@ -150,6 +153,19 @@ pub fn run(
         return Err(UsageError(format!(
             "sweep runs the flock model; preset '{base}' is {}",
             base_cfg.model.name()
+        ))
+        .into());
+    }
+    // The grid's size is known before anything runs: refuse one too large to finish.
+    let runs = axes
+        .iter()
+        .try_fold(seeds, |n, a| n.checked_mul(a.values.len() as u64))
+        .filter(|&n| n <= MAX_RUNS);
+    if runs.is_none() {
+        let sizes: Vec<String> = axes.iter().map(|a| a.values.len().to_string()).collect();
+        return Err(UsageError(format!(
+            "a grid of {} values × {seeds} seeds is more runs than a sweep takes (at most {MAX_RUNS}); sweep a coarser grid",
+            sizes.join(" × ")
         ))
         .into());
     }

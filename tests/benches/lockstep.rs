@@ -36,8 +36,15 @@ enum PosesIn {
     Star(iceoryx2::port::subscriber::Subscriber<ipc::Service, [PoseMsg], ()>),
 }
 
+/// A node with iceoryx2's dead-node scans off, as the project's own agents have them: with the
+/// scans, 1,024 bare agents starting together spend minutes scanning each other.
 fn node() -> Node<ipc::Service> {
+    let mut config = iceoryx2::config::Config::global_config().clone();
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    config.global.service.cleanup_dead_nodes_on_open = false;
     NodeBuilder::new()
+        .config(&config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .expect("node")
@@ -202,7 +209,7 @@ fn bare_barrier(n: usize, ticks: u64, star: bool) -> f64 {
         .collect();
     let mut seen = vec![0u64; n + 1];
     let mut wait_round = |target: u64| {
-        let deadline = Instant::now() + Duration::from_secs(30);
+        let deadline = Instant::now() + Duration::from_secs(120);
         while seen[1..].iter().any(|&c| c < target) {
             assert!(Instant::now() < deadline, "bare agents stopped answering");
             done.timed_wait(|a| seen[a.id.as_value()] += 1, Duration::from_millis(100))

@@ -56,9 +56,7 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
             swarm,
             rate,
         } => {
-            if !(rate.is_finite() && *rate > 0.0) {
-                return Err(UsageError(format!("--rate {rate}: the pace must be a finite number of steps per second greater than 0")).into());
-            }
+            pace::check_rate("--rate", *rate).map_err(UsageError)?;
             swarm_ipc::wire::service_names::validate(swarm)
                 .map_err(|e| UsageError(e.to_string()))?;
             let shown = replay::replay(record, swarm, *rate)?;

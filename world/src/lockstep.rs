@@ -416,7 +416,14 @@ impl<'a> Lockstep<'a> {
             match c.command {
                 control::PAUSE => self.pace.pause(),
                 control::RESUME => self.pace.resume(self.step),
-                control::SET_RATE => self.pace.set_rate(c.rate_hz, self.step),
+                control::SET_RATE => {
+                    if let Err(why) = self.pace.set_rate(c.rate_hz, self.step) {
+                        eprintln!(
+                            "swarm-world: '{}': a monitor asked for {why}; ignored",
+                            self.opts.swarm
+                        );
+                    }
+                }
                 control::STOP => return false,
                 _ => {}
             }

@@ -12,8 +12,23 @@ pub struct Pace {
     paused_total: Duration,
 }
 
-/// The fastest pace a monitor can set; above it the swarm runs unpaced.
+/// The fastest pace that can be set (a monitor's 0 means unpaced).
 pub const MAX_RATE_HZ: f64 = 100_000.0;
+
+/// The slowest pace that can be set: one tick every 100 s.
+pub const MIN_RATE_HZ: f64 = 0.01;
+
+/// Checks a pace where it enters (a flag, a control message): finite and within
+/// [`MIN_RATE_HZ`]..=[`MAX_RATE_HZ`], or a one-line reason naming the value and the range.
+pub fn check_rate(what: &str, rate_hz: f64) -> Result<f64, String> {
+    if rate_hz.is_finite() && (MIN_RATE_HZ..=MAX_RATE_HZ).contains(&rate_hz) {
+        Ok(rate_hz)
+    } else {
+        Err(format!(
+            "{what} {rate_hz:?}: the pace must be between {MIN_RATE_HZ} and {MAX_RATE_HZ} steps per second"
+        ))
+    }
+}
 
 impl Pace {
     /// Ticks at `rate_hz` per second (`None`: as fast as possible), from tick `step` on.
@@ -41,12 +56,16 @@ impl Pace {
         self.paused_total + self.paused_since.map_or(Duration::ZERO, |t| t.elapsed())
     }
 
-    /// Changes the pace from tick `step` on; a rate that is not finite and positive, or above
-    /// [`MAX_RATE_HZ`], means unpaced.
-    pub fn set_rate(&mut self, rate_hz: f64, step: u64) {
-        self.rate_hz =
-            (rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= MAX_RATE_HZ).then_some(rate_hz);
+    /// Changes the pace from tick `step` on; 0 means unpaced. Any other rate outside
+    /// [`check_rate`]'s range is refused and the pace stays as it was.
+    pub fn set_rate(&mut self, rate_hz: f64, step: u64) -> Result<(), String> {
+        self.rate_hz = if rate_hz == 0.0 {
+            None
+        } else {
+            Some(check_rate("a pace of", rate_hz)?)
+        };
         self.origin = (Instant::now(), step);
+        Ok(())
     }
 
     /// Pauses (idempotent).
@@ -67,7 +86,8 @@ impl Pace {
         let Some(hz) = self.rate_hz else {
             return Duration::ZERO;
         };
-        let due = Duration::from_secs_f64(step.saturating_sub(self.origin.1) as f64 / hz);
+        let due = Duration::try_from_secs_f64(step.saturating_sub(self.origin.1) as f64 / hz)
+            .unwrap_or(Duration::MAX);
         due.saturating_sub(self.origin.0.elapsed())
     }
 }
@@ -91,12 +111,26 @@ mod tests {
     #[test]
     fn changing_the_rate_restarts_the_count_from_that_tick() {
         let mut p = Pace::new(Some(1.0), 0);
-        p.set_rate(1000.0, 50);
+        p.set_rate(1000.0, 50).unwrap();
         assert!(p.wait_for(51) <= Duration::from_millis(1));
-        p.set_rate(f64::NAN, 51);
+        p.set_rate(0.0, 51).unwrap();
         assert_eq!(p.rate_hz(), None);
-        p.set_rate(1e9, 51);
-        assert_eq!(p.rate_hz(), None);
+        p.set_rate(10.0, 51).unwrap();
+        assert_eq!(p.rate_hz(), Some(10.0));
+    }
+
+    #[test]
+    fn issue_11_a_pace_out_of_range_is_refused_and_never_panics() {
+        let mut p = Pace::new(Some(10.0), 0);
+        for bad in [f64::NAN, f64::INFINITY, -1.0, 1e-20, 1e-300, 1e9] {
+            let err = p.set_rate(bad, 5).unwrap_err();
+            assert!(err.contains("between"), "{err}");
+            assert_eq!(p.rate_hz(), Some(10.0), "{bad} changed the pace");
+        }
+        assert!(check_rate("--rate", 1e-20).is_err());
+        // The smallest pace allowed, far in the future: no overflow.
+        let p = Pace::new(Some(MIN_RATE_HZ), 0);
+        assert!(p.wait_for(u64::MAX) > Duration::from_secs(1_000_000));
     }
 
     #[test]

@@ -164,10 +164,54 @@ pub fn robot(id: RobotId, x: f64, y: f64, theta: f64, behaviour: Behaviour) -> R
     }
 }
 
-/// Reads the record at `path`; a file that is not a record is the user's error.
+/// Largest record read: 4 GiB (a 6,000-step run of 4,096 robots is about 750 MiB).
+pub const MAX_RECORD_BYTES: u64 = 4 << 30;
+
+/// Reads the regular file at `path` if it has at most `max` bytes; a device, a directory or a
+/// larger file is refused with one line before anything is read.
+pub fn read_bounded(path: &Path, max: u64, what: &str) -> anyhow::Result<Vec<u8>> {
+    use std::io::Read as _;
+    // The path is the user's: a file that is not there is bad input, not a failure.
+    let meta = std::fs::metadata(path).map_err(|e| {
+        crate::UsageError(format!("cannot read the {what} {}: {e}", path.display()))
+    })?;
+    if !meta.is_file() {
+        return Err(crate::UsageError(format!(
+            "{}: not a regular file, so not a {what}",
+            path.display()
+        ))
+        .into());
+    }
+    if meta.len() > max {
+        return Err(crate::UsageError(format!(
+            "{}: {} bytes is too large for a {what} (at most {max})",
+            path.display(),
+            meta.len()
+        ))
+        .into());
+    }
+    let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
+    File::open(path)
+        .and_then(|f| f.take(max + 1).read_to_end(&mut bytes))
+        .with_context(|| format!("cannot read the {what} {}", path.display()))?;
+    if bytes.len() as u64 > max {
+        return Err(crate::UsageError(format!(
+            "{}: grew past {max} bytes while being read",
+            path.display()
+        ))
+        .into());
+    }
+    Ok(bytes)
+}
+
+/// Reads and checks the record at `path`: a file that is not a record, or a record that
+/// cannot be a run (no header, an invalid configuration, unknown robots, non-finite poses), is
+/// the user's error, reported in one line.
 pub fn read(path: &Path) -> anyhow::Result<swarm_common::record::Record> {
-    let bytes = std::fs::read(path)
-        .with_context(|| format!("cannot read the record {}", path.display()))?;
-    swarm_common::record::Record::decode(&bytes)
-        .map_err(|e| crate::UsageError(format!("{}: {e}", path.display())).into())
+    let bytes = read_bounded(path, MAX_RECORD_BYTES, "record")?;
+    let rec = swarm_common::record::Record::decode(&bytes)
+        .map_err(|e| crate::UsageError(format!("{}: {e}", path.display())))?;
+    rec.validate()
+        .map_err(|e| crate::UsageError(format!("{}: {e}", path.display())))?;
+    Ok(rec)
 }

@@ -6,7 +6,6 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use anyhow::anyhow;
 use swarm_common::config::Config;
 use swarm_common::id::IdVec;
 use swarm_common::metrics::RobotMetrics;
@@ -24,12 +23,9 @@ use crate::pace::Pace;
 /// Plays `path` into swarm `swarm` at `rate` steps per second (100 = real time at 0.01 s).
 pub fn replay(path: &Path, swarm: &str, rate: f64) -> anyhow::Result<u64> {
     let rec = crate::recorder::read(path)?;
-    let cfg = Config::from_toml(
-        rec.config_toml()
-            .ok_or_else(|| anyhow!("{}: no header", path.display()))?,
-        "record",
-    )
-    .map_err(|e| anyhow!("the record's configuration does not parse: {e}"))?;
+    let cfg: Config = rec
+        .validate()
+        .map_err(|e| crate::UsageError(format!("{}: {e}", path.display())))?;
     let n = cfg.robots.len();
     let session = crate::lockstep::session_id();
     let ann = Announcement {
@@ -114,7 +110,11 @@ impl Player {
             match c.command {
                 control::PAUSE => pace.pause(),
                 control::RESUME => pace.resume(step),
-                control::SET_RATE => pace.set_rate(c.rate_hz, step),
+                control::SET_RATE => {
+                    if let Err(why) = pace.set_rate(c.rate_hz, step) {
+                        eprintln!("swarm-world: replay: a monitor asked for {why}; ignored");
+                    }
+                }
                 control::STOP => return false,
                 _ => {}
             }

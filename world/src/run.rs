@@ -20,8 +20,17 @@ impl RunArgs {
     /// The effective configuration: preset or file, then the flags, then every rule checked.
     pub fn to_config(&self) -> anyhow::Result<Config> {
         let mut cfg = if let Some(path) = &self.config {
-            let text = std::fs::read_to_string(path)
-                .map_err(|e| UsageError(format!("cannot read config {}: {e}", path.display())))?;
+            let bytes = crate::recorder::read_bounded(
+                path,
+                swarm_common::config::MAX_CONFIG_BYTES as u64,
+                "configuration",
+            )?;
+            let text = String::from_utf8(bytes).map_err(|_| {
+                UsageError(format!(
+                    "{}: the configuration is not UTF-8 text",
+                    path.display()
+                ))
+            })?;
             Config::from_toml(&text, &path.display().to_string()).map_err(usage)?
         } else {
             preset::by_name(self.preset.as_deref().unwrap_or(preset::DEFAULT))
@@ -51,13 +60,8 @@ impl RunArgs {
         if let Some(c) = self.center {
             cfg.center = c.into();
         }
-        if let Some(rate) = self.rate
-            && !(rate.is_finite() && rate > 0.0)
-        {
-            return Err(UsageError(format!(
-                "--rate {rate}: the pace must be a finite number of steps per second greater than 0"
-            ))
-            .into());
+        if let Some(rate) = self.rate {
+            crate::pace::check_rate("--rate", rate).map_err(UsageError)?;
         }
         cfg.validate().map_err(usage)?;
         Ok(cfg)
@@ -156,7 +160,8 @@ pub fn run_in_process(
         }
     }
     let start = Instant::now();
-    let period = rate.map(|hz| Duration::from_secs_f64(1.0 / hz));
+    // The rate was checked where it entered (1/hz is at most 100 s).
+    let period = rate.map(|hz| Duration::try_from_secs_f64(1.0 / hz).unwrap_or(Duration::MAX));
     while !sim.is_done() {
         sim.advance();
         if let Some(r) = &mut rec {

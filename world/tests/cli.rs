@@ -588,3 +588,100 @@ fn an_experiment_report_has_the_table_and_its_figure() {
     let png = std::fs::read(dir.path().join("experiment.png")).unwrap();
     assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
 }
+
+#[test]
+fn issue_11_numbers_out_of_range_are_refused_where_they_enter() {
+    assert_usage_error(
+        &["run", "--rate", "1e-20", "--steps", "5"],
+        &["1e-20", "between"],
+    );
+    assert_usage_error(&["run", "--tmax", "1e300"], &["steps", "at most"]);
+    assert_usage_error(
+        &["run", "--steps", "2000000000"],
+        &["2000000000", "at most"],
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.rec");
+    let rec = rec.to_str().unwrap();
+    json(&[
+        "run", "--preset", "flock-2d", "--steps", "20", "--record", rec, "--json",
+    ]);
+    assert_usage_error(&["replay", rec, "--rate", "1e-300"], &["1e-300", "between"]);
+    let out = dir.path().join("sweep");
+    assert_usage_error(
+        &[
+            "sweep",
+            "--param",
+            "r_att=20:30:1000",
+            "--param",
+            "r_rep=10:15:1000",
+            "--param",
+            "k1=1:3:1000",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        &["1000 × 1000 × 1000", "at most", "100000"],
+    );
+    assert!(!out.exists(), "a refused sweep created its directory");
+}
+
+#[test]
+fn issue_11_devices_and_huge_files_are_refused_before_they_are_read() {
+    assert_usage_error(
+        &["run", "--config", "/dev/zero"],
+        &["/dev/zero", "regular file"],
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("x.csv");
+    assert_usage_error(
+        &["export", "/dev/zero", "--csv", csv.to_str().unwrap()],
+        &["/dev/zero", "regular file"],
+    );
+    let big = dir.path().join("big.toml");
+    std::fs::write(&big, "#".repeat(5 << 20)).unwrap();
+    assert_usage_error(&["run", "--config", big.to_str().unwrap()], &["too large"]);
+}
+
+/// A record of `robots` (each `(id, x)`) at one step, with a valid header.
+fn record_with(path: &std::path::Path, robots: &[(u32, f64)]) {
+    use swarm_common::record::{Frame, MAGIC, RobotRecord, VERSION, encode};
+    let mut bytes = MAGIC.to_vec();
+    let cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+    bytes.extend(encode(&Frame::Header {
+        version: VERSION,
+        config_toml: cfg.to_toml(),
+        backend: "in-process".into(),
+    }));
+    bytes.extend(encode(&Frame::Step {
+        step: 0,
+        robots: robots
+            .iter()
+            .map(|&(id, x)| RobotRecord {
+                id: swarm_common::id::RobotId::new(id).unwrap(),
+                x,
+                y: 0.0,
+                theta: 0.0,
+                behaviour: 2,
+            })
+            .collect(),
+    }));
+    std::fs::write(path, bytes).unwrap();
+}
+
+#[test]
+fn issue_11_a_record_that_cannot_be_a_run_is_refused_by_report_export_and_replay() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, robots, needle) in [
+        ("nan.rec", vec![(1, f64::NAN), (2, 0.0)], "non-finite"),
+        ("stranger.rec", vec![(1, 0.0), (9, 1.0)], "robot 9"),
+    ] {
+        let path = dir.path().join(name);
+        record_with(&path, &robots);
+        let p = path.to_str().unwrap();
+        let out = dir.path().join("out");
+        assert_usage_error(&["report", p, "--out", out.to_str().unwrap()], &[needle]);
+        let csv = dir.path().join("x.csv");
+        assert_usage_error(&["export", p, "--csv", csv.to_str().unwrap()], &[needle]);
+        assert_usage_error(&["replay", p, "--swarm", "never-used"], &[needle]);
+    }
+}

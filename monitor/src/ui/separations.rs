@@ -53,62 +53,111 @@ pub fn separations(app: &App) -> Paragraph<'static> {
             lines.push(Line::from(row));
         }
     } else {
-        let mut all: Vec<(f64, RobotId, RobotId)> = Vec::with_capacity(n * (n - 1) / 2);
+        // One pass over the pairs into fixed-size tallies: nothing is allocated per pair,
+        // which at 1,024 robots would be half a million entries every frame.
+        let mut tally = PairTally::new(2.0 * outer);
         for i in RobotId::all(n) {
             for j in RobotId::all(n).skip(i.index() + 1) {
                 if let Some(d) = dist(i, j) {
-                    all.push((d, i, j));
+                    tally.add(d, i, j, inner, outer);
                 }
             }
         }
-        let below = all.iter().filter(|p| p.0 < inner).count();
-        let beyond = all.iter().filter(|p| p.0 >= outer).count();
         lines.push(Line::from(vec![
-            Span::raw(format!("{} pairs: ", all.len())),
+            Span::raw(format!("{} pairs: ", tally.pairs)),
             Span::styled(
-                format!("{below} < r_rep  "),
+                format!("{} < r_rep  ", tally.below),
                 Style::default().fg(Color::Red),
             ),
             Span::styled(
-                format!("{} between  ", all.len() - below - beyond),
+                format!("{} between  ", tally.pairs - tally.below - tally.beyond),
                 Style::default().fg(Color::Green),
             ),
             Span::styled(
-                format!("{beyond} >= r_att"),
+                format!("{} >= r_att", tally.beyond),
                 Style::default().fg(Color::Blue),
             ),
         ]));
-        lines.push(histogram(&all, inner, outer));
-        all.sort_by(|a, b| a.0.total_cmp(&b.0));
+        lines.push(histogram(&tally, inner, outer));
         let fmt = |v: &[(f64, RobotId, RobotId)]| {
             v.iter()
                 .map(|(d, i, j)| format!("{i}-{j} {d:.2}"))
                 .collect::<Vec<_>>()
                 .join("  ")
         };
-        lines.push(Line::from(format!(
-            "closest:  {}",
-            fmt(&all[..all.len().min(5)])
-        )));
-        let far: Vec<_> = all.iter().rev().take(5).copied().collect();
-        lines.push(Line::from(format!("farthest: {}", fmt(&far))));
+        lines.push(Line::from(format!("closest:  {}", fmt(&tally.closest))));
+        lines.push(Line::from(format!("farthest: {}", fmt(&tally.farthest))));
     }
     Paragraph::new(lines).block(Block::bordered().title(title))
 }
 
-/// A one-line histogram of the distances from 0 to twice the outer band, in block characters.
-fn histogram(all: &[(f64, RobotId, RobotId)], inner: f64, outer: f64) -> Line<'static> {
-    const BINS: usize = 48;
-    const BARS: [char; 8] = ['▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
-    let top = (2.0 * outer).max(1e-9);
-    let mut counts = [0usize; BINS];
-    for (d, _, _) in all {
+/// Bins of the distance histogram.
+const BINS: usize = 48;
+/// Pairs listed as closest and as farthest.
+const LISTED: usize = 5;
+
+/// What the separations widget shows of all pairs, gathered in one pass with fixed storage.
+struct PairTally {
+    pairs: usize,
+    below: usize,
+    beyond: usize,
+    /// Histogram from 0 to `top`, metres.
+    top: f64,
+    counts: [usize; BINS],
+    /// The closest pairs, nearest first.
+    closest: Vec<(f64, RobotId, RobotId)>,
+    /// The farthest pairs, farthest first.
+    farthest: Vec<(f64, RobotId, RobotId)>,
+}
+
+impl PairTally {
+    fn new(top: f64) -> Self {
+        Self {
+            pairs: 0,
+            below: 0,
+            beyond: 0,
+            top: top.max(1e-9),
+            counts: [0; BINS],
+            closest: Vec::with_capacity(LISTED + 1),
+            farthest: Vec::with_capacity(LISTED + 1),
+        }
+    }
+
+    fn add(&mut self, d: f64, i: RobotId, j: RobotId, inner: f64, outer: f64) {
+        self.pairs += 1;
+        self.below += usize::from(d < inner);
+        self.beyond += usize::from(d >= outer);
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        let b = ((d / top) * BINS as f64)
+        let b = ((d / self.top) * BINS as f64)
             .floor()
             .clamp(0.0, (BINS - 1) as f64) as usize;
-        counts[b] += 1;
+        self.counts[b] += 1;
+        keep(&mut self.closest, (d, i, j), |a, b| a < b);
+        keep(&mut self.farthest, (d, i, j), |a, b| a > b);
     }
+}
+
+/// Inserts `pair` into `list` (ordered by `before`) if it ranks among the first [`LISTED`].
+fn keep(
+    list: &mut Vec<(f64, RobotId, RobotId)>,
+    pair: (f64, RobotId, RobotId),
+    before: impl Fn(f64, f64) -> bool,
+) {
+    if list.len() == LISTED && !list.last().is_some_and(|l| before(pair.0, l.0)) {
+        return;
+    }
+    let at = list
+        .iter()
+        .position(|l| before(pair.0, l.0))
+        .unwrap_or(list.len());
+    list.insert(at, pair);
+    list.truncate(LISTED);
+}
+
+/// A one-line histogram of the distances from 0 to twice the outer band, in block characters.
+fn histogram(tally: &PairTally, inner: f64, outer: f64) -> Line<'static> {
+    const BARS: [char; 8] = ['▁', '▂', '▃', '▄', '▅', '▆', '▇', '█'];
+    let (top, counts) = (tally.top, &tally.counts);
     let max = counts.iter().copied().max().unwrap_or(0).max(1);
     let mut spans = vec![Span::raw("0 ")];
     for (b, &c) in counts.iter().enumerate() {
