@@ -14,11 +14,12 @@
 # With the monitor, q asks whether to stop the swarm (y) or leave it running (n); the world's and
 # agents' output goes to ${TMPDIR:-/tmp}/run-swarm-NAME.log.
 #
-# Ctrl-C stops everything within a second and leaves no process and no shared-memory file of
-# the swarm behind. Builds what is missing first (cargo).
+# Ctrl-C (in the monitor too) stops everything within a second and leaves no process and no
+# shared-memory file of the swarm behind. A swarm left running survives its terminal. Builds
+# what is missing first (cargo; the first build takes a few minutes).
 set -euo pipefail
 
-usage() { sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; }
+usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
 
 n=""
 preset=demo
@@ -49,12 +50,14 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 packages=(-p swarm-world -p swarm-agent)
 [[ -d "$root/monitor" ]] || monitor=no
 [[ "$monitor" == yes ]] && packages+=(-p swarm-monitor)
-if [[ "$profile" == release ]]; then
-    cargo build --quiet --release --manifest-path "$root/Cargo.toml" "${packages[@]}"
-else
-    cargo build --quiet --manifest-path "$root/Cargo.toml" "${packages[@]}"
-fi
 bin="${CARGO_TARGET_DIR:-$root/target}/$profile"
+[[ -x "$bin/swarm-world" ]] ||
+    echo "run-swarm.sh: building the swarm ($profile); the first build takes a few minutes" >&2
+release=(); [[ "$profile" == release ]] && release=(--release)
+# cargo's own progress shows while it builds, and nothing once everything is built.
+cargo build "${release[@]}" --manifest-path "$root/Cargo.toml" "${packages[@]}" 2>&1 |
+    grep -v -E '^ *Finished ' >&2 || true
+[[ ${PIPESTATUS[0]} -eq 0 ]] || { echo "run-swarm.sh: the build failed" >&2; exit 1; }
 
 pids=()
 stop_all() {
@@ -83,18 +86,26 @@ if [[ "$monitor" == yes ]]; then
 fi
 
 world_args=(run --backend processes --swarm "$swarm" --preset "$preset" --robots "$n")
+# The world checks its arguments before anything starts: a bad preset or flag is its own
+# one-line error on this terminal, with its exit code, not a log line behind a monitor.
+check=0
+"$bin/swarm-world" "${world_args[@]}" "$@" --print-config >/dev/null || check=$?
+(( check == 0 )) || exit "$check"
 # A live swarm runs until stopped, unless the world args give it a length.
 case " $* " in *" --steps "*|*" --tmax "*|*" --steps="*|*" --tmax="*) ;; *) world_args+=(--live) ;; esac
 [[ "$monitor" == yes ]] || world_args+=(--progress)
+# The swarm's processes get a session of their own, so closing the terminal (SIGHUP) does not
+# kill a swarm the user left running; Ctrl-C still reaches them through this script's trap.
+detach=(); command -v setsid >/dev/null && detach=(setsid)
 if [[ "$monitor" == yes ]]; then
-    "$bin/swarm-world" "${world_args[@]}" "$@" >>"$log" 2>&1 &
+    "${detach[@]}" "$bin/swarm-world" "${world_args[@]}" "$@" >>"$log" 2>&1 &
 else
-    "$bin/swarm-world" "${world_args[@]}" "$@" &
+    "${detach[@]}" "$bin/swarm-world" "${world_args[@]}" "$@" &
 fi
 world=$!
 pids+=("$world")
 for ((i = 1; i <= n; i++)); do
-    "$bin/swarm-agent" --swarm "$swarm" --id "$i" 2>>"$log" &
+    "${detach[@]}" "$bin/swarm-agent" --swarm "$swarm" --id "$i" 2>>"$log" &
     pids+=("$!")
 done
 

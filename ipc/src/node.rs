@@ -24,16 +24,22 @@ pub enum Role {
     Observer,
 }
 
-/// A flag that SIGINT and SIGTERM set. iceoryx2's own signal handling stays off: its
-/// `termination_requested` consumes the signal, so any library call could swallow a Ctrl-C.
+/// A flag that SIGINT, SIGTERM and SIGHUP set: each is a request to stop cleanly (a closed
+/// terminal included), so the process removes its shared memory on the way out. iceoryx2's own
+/// signal handling stays off: its `termination_requested` consumes the signal, so any library
+/// call could swallow a Ctrl-C.
 #[derive(Clone, Debug, Default)]
 pub struct StopFlag(Arc<AtomicBool>);
 
 impl StopFlag {
-    /// A flag raised by SIGINT and SIGTERM from now on.
+    /// A flag raised by SIGINT, SIGTERM and SIGHUP from now on.
     pub fn on_signals() -> Result<Self> {
         let flag = Self::default();
-        for signal in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        for signal in [
+            signal_hook::consts::SIGINT,
+            signal_hook::consts::SIGTERM,
+            signal_hook::consts::SIGHUP,
+        ] {
             signal_hook::flag::register(signal, Arc::clone(&flag.0))
                 .map_err(|source| IpcError::Signal { signal, source })?;
         }

@@ -161,6 +161,11 @@ pub struct App {
     pub out_since: IdVec<Option<u64>>,
     /// Per robot: the tick it came back, once it rejoined.
     pub rejoined_at: IdVec<Option<u64>>,
+    /// The pace last asked for, until the world's status shows it: every key press acts on
+    /// what the previous one asked, however fast they come.
+    pub pending_rate: Option<f64>,
+    /// Whether the swarm was last asked to pause (true) or resume, until the status shows it.
+    pub pending_pause: Option<bool>,
 }
 
 /// A robot's liveness as the monitor sees it.
@@ -195,6 +200,8 @@ impl App {
             roster: None,
             out_since: IdVec::default(),
             rejoined_at: IdVec::default(),
+            pending_rate: None,
+            pending_pause: None,
         }
     }
 
@@ -246,6 +253,8 @@ impl App {
         self.selected = self.selected.min(RobotId::from_index(n.saturating_sub(1)));
         self.status = None;
         self.state = WorldState::Waiting;
+        self.pending_rate = None;
+        self.pending_pause = None;
         self.announcement = Some(a);
     }
 
@@ -270,6 +279,12 @@ impl App {
             .is_some_and(|a| a.session == s.session)
         {
             self.state = WorldState::from_code(s.state);
+            if self.pending_rate == Some(s.rate_hz) {
+                self.pending_rate = None;
+            }
+            if self.pending_pause == Some(self.state == WorldState::Paused) {
+                self.pending_pause = None;
+            }
             self.status = Some(*s);
         }
     }
@@ -340,6 +355,9 @@ impl App {
         let ctrl_c =
             key.code == KeyCode::Char('c') && key.modifiers.contains(KeyModifiers::CONTROL);
         match key.code {
+            // In a raw terminal Ctrl-C is a key, not a signal: it does what it does everywhere
+            // else, stop the swarm (a script's Ctrl-C stops every process).
+            _ if ctrl_c && self.state.is_live() => Action::StopAndQuit,
             _ if ctrl_c || key.code == KeyCode::Char('q') => {
                 if self.state.is_live() {
                     self.asking_quit = true;
@@ -383,21 +401,38 @@ impl App {
                 self.move_selection(-10);
                 Action::None
             }
-            KeyCode::Char('p' | ' ') if self.state.is_live() => Action::Send(match self.state {
-                WorldState::Paused => Request::Resume,
-                _ => Request::Pause,
-            }),
-            KeyCode::Char('+' | '=') if self.state.is_live() => match self.rate() {
+            KeyCode::Char('p' | ' ') if self.state.is_live() => {
+                let pause = !self
+                    .pending_pause
+                    .unwrap_or(self.state == WorldState::Paused);
+                self.pending_pause = Some(pause);
+                Action::Send(if pause {
+                    Request::Pause
+                } else {
+                    Request::Resume
+                })
+            }
+            KeyCode::Char('+' | '=') if self.state.is_live() => match self.requested_rate() {
                 0.0 => Action::None,
-                r if r * 2.0 > MAX_RATE => Action::Send(Request::SetRate(0.0)),
-                r => Action::Send(Request::SetRate(r * 2.0)),
+                r if r * 2.0 > MAX_RATE => self.ask_rate(0.0),
+                r => self.ask_rate(r * 2.0),
             },
-            KeyCode::Char('-' | '_') if self.state.is_live() => match self.rate() {
-                0.0 => Action::Send(Request::SetRate(REAL_TIME_HZ)),
-                r => Action::Send(Request::SetRate((r / 2.0).max(MIN_RATE))),
+            KeyCode::Char('-' | '_') if self.state.is_live() => match self.requested_rate() {
+                0.0 => self.ask_rate(REAL_TIME_HZ),
+                r => self.ask_rate((r / 2.0).max(MIN_RATE)),
             },
             _ => Action::None,
         }
+    }
+
+    /// The pace the next key acts on: the one last asked for, or the world's.
+    fn requested_rate(&self) -> f64 {
+        self.pending_rate.unwrap_or_else(|| self.rate())
+    }
+
+    fn ask_rate(&mut self, rate: f64) -> Action {
+        self.pending_rate = Some(rate);
+        Action::Send(Request::SetRate(rate))
     }
 
     /// The world's pace, ticks/s (0 = as fast as possible).
@@ -541,10 +576,53 @@ mod tests {
             app.handle_key(key('+')),
             Action::Send(Request::SetRate(200.0))
         );
+        // The next key acts on what was asked, not on the status that has not caught up.
         assert_eq!(
             app.handle_key(key('-')),
-            Action::Send(Request::SetRate(50.0))
+            Action::Send(Request::SetRate(100.0))
         );
+    }
+
+    #[test]
+    fn issue_12_every_key_press_is_one_action_however_fast_they_come() {
+        let mut app = attached(4);
+        app.ingest_status(&StatusMsg {
+            session: 1,
+            state: world_state::RUNNING,
+            rate_hz: 100.0,
+            ..StatusMsg::default()
+        });
+        let asked: Vec<Action> = (0..3).map(|_| app.handle_key(key('-'))).collect();
+        assert_eq!(
+            asked,
+            [50.0, 25.0, 12.5].map(|r| Action::Send(Request::SetRate(r)))
+        );
+        let asked: Vec<Action> = (0..3).map(|_| app.handle_key(key('+'))).collect();
+        assert_eq!(
+            asked,
+            [25.0, 50.0, 100.0].map(|r| Action::Send(Request::SetRate(r)))
+        );
+        assert_eq!(app.handle_key(key('p')), Action::Send(Request::Pause));
+        assert_eq!(app.handle_key(key('p')), Action::Send(Request::Resume));
+        // Once the world reports what was asked, its status is the truth again.
+        app.ingest_status(&StatusMsg {
+            session: 1,
+            state: world_state::RUNNING,
+            rate_hz: 100.0,
+            ..StatusMsg::default()
+        });
+        assert_eq!(app.pending_rate, None);
+        assert_eq!(app.pending_pause, None);
+    }
+
+    #[test]
+    fn issue_12_ctrl_c_stops_a_live_swarm_and_leaves_a_dead_one() {
+        let ctrl_c = KeyEvent::new(KeyCode::Char('c'), KeyModifiers::CONTROL);
+        let mut app = attached(4);
+        app.state = WorldState::Running;
+        assert_eq!(app.handle_key(ctrl_c), Action::StopAndQuit);
+        app.state = WorldState::Gone;
+        assert_eq!(app.handle_key(ctrl_c), Action::Quit);
     }
 
     #[test]

@@ -16,6 +16,7 @@ pub mod source;
 pub mod testing;
 pub mod ui;
 
+use std::io::IsTerminal as _;
 use std::time::{Duration, Instant};
 
 use clap::Parser;
@@ -113,6 +114,12 @@ pub fn main_entry() -> std::process::ExitCode {
     };
     if let Err(e) = swarm_ipc::wire::service_names::validate(&args.swarm) {
         eprintln!("swarm-monitor: {e}");
+        return std::process::ExitCode::from(2);
+    }
+    if !(std::io::stdout().is_terminal() && std::io::stdin().is_terminal()) {
+        eprintln!(
+            "swarm-monitor: needs a terminal (its input or output is not one); without one, start the swarm with `scripts/run-swarm.sh --no-monitor` or `swarm-world run … --progress`"
+        );
         return std::process::ExitCode::from(2);
     }
     swarm_ipc::quiet_logs();

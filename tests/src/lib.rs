@@ -348,3 +348,62 @@ pub fn finish(agents: Vec<ChildGuard>) {
         }
     }
 }
+
+/// Matches each injected fault `(robot id, unix ms)` with the first event of `kind` for that
+/// robot stamped at or after it (within 2 s), each event used once. Returns the latencies of
+/// the matched faults (ms) and the faults nothing matched, so a report can name them.
+pub fn match_faults(
+    injected: &[(u64, f64)],
+    events: &[serde_json::Value],
+    kind: &str,
+) -> (Vec<f64>, Vec<(u64, f64)>) {
+    let stamp = |e: &serde_json::Value| {
+        e["detail"]
+            .as_str()
+            .and_then(|d| d.split("unix_ms=").nth(1))
+            .and_then(|t| t.split(|c: char| !(c.is_ascii_digit() || c == '.')).next())
+            .and_then(|t| t.parse::<f64>().ok())
+    };
+    let mut used = vec![false; events.len()];
+    let (mut latencies, mut missed) = (Vec::new(), Vec::new());
+    for &(id, at) in injected {
+        let hit = events.iter().enumerate().find(|(i, e)| {
+            !used[*i]
+                && e["kind"] == kind
+                && e["id"] == id
+                && stamp(e).is_some_and(|t| t >= at && t <= at + 2_000.0)
+        });
+        match hit {
+            Some((i, e)) => {
+                used[i] = true;
+                latencies.push(stamp(e).unwrap_or(at) - at);
+            }
+            None => missed.push((id, at)),
+        }
+    }
+    (latencies, missed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn issue_12_a_detection_just_after_the_kill_is_matched_and_a_miss_is_named() {
+        let ev = |id: u64, kind: &str, t: f64| serde_json::json!({"id": id, "kind": kind, "detail": format!("process gone; unix_ms={t:.1}")});
+        let events = [
+            ev(1, "died", 1000.4),
+            ev(2, "hung", 2000.0),
+            ev(1, "died", 5000.0),
+        ];
+        // The kill was timed before it was sent: a detection 0.4 ms later is its own.
+        let (lat, missed) = match_faults(&[(1, 1000.0), (3, 1500.0)], &events, "died");
+        assert_eq!(lat.len(), 1);
+        assert!((lat[0] - 0.4).abs() < 1e-9);
+        assert_eq!(missed, [(3, 1500.0)]);
+        // An event from before the fault is not its detection.
+        let (lat, missed) = match_faults(&[(2, 2000.5)], &events, "hung");
+        assert!(lat.is_empty());
+        assert_eq!(missed.len(), 1);
+    }
+}

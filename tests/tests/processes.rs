@@ -401,6 +401,37 @@ fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
     assert_swarm_clean(&swarm);
 }
 
+#[test]
+fn issue_12_the_launch_script_shows_the_worlds_own_error_for_bad_arguments_and_exits_2() {
+    let swarm = unique_swarm("script-bad");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    for args in [
+        vec!["--preset", "nope"],
+        vec!["--", "--rate", "-5"],
+        vec!["--", "--no-such-flag"],
+    ] {
+        let mut cmd = Command::new("bash");
+        cmd.arg(root.join("scripts/run-swarm.sh"))
+            .args(["--debug", "--swarm", &swarm])
+            .args(&args);
+        let out = ChildGuard::spawn(cmd, "run-swarm.sh").wait(Duration::from_secs(300));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        let last = err.trim_end().lines().last().unwrap_or("");
+        assert!(last.starts_with("swarm-world: "), "{args:?}: {err}");
+        assert!(processes_of(&swarm).is_empty());
+    }
+    let help = Command::new("bash")
+        .arg(root.join("scripts/run-swarm.sh"))
+        .arg("--help")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&help.stdout);
+    assert!(text.contains("-n N"), "{text}");
+    assert!(!text.contains("set -euo"), "{text}");
+    assert_swarm_clean(&swarm);
+}
+
 /// The tick number shown in the monitor's header.
 fn shown_tick(screen: &str) -> Option<u64> {
     let rest = &screen[screen.find(" tick ")? + 6..];
@@ -1068,4 +1099,21 @@ fn issue_10_ticks_longer_than_the_deadline_evict_nobody_and_keep_the_trajectory(
     assert!(not_joins.is_empty(), "{not_joins:?}");
     assert_eq!(s["trajectory_digest"], in_process_digest(&args).as_str());
     assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn issue_12_the_monitor_without_a_terminal_says_so_in_one_line() {
+    let out = Command::new(swarm_tests::bin("swarm-monitor"))
+        .args(["--swarm", &unique_swarm("noterm")])
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("terminal") && err.contains("--no-monitor"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
 }

@@ -41,16 +41,6 @@ fn arg(args: &[String], name: &str, default: u64) -> Result<u64, String> {
     }
 }
 
-fn unix_ms_of(detail: &str) -> Option<f64> {
-    detail
-        .split("unix_ms=")
-        .nth(1)?
-        .split(|c: char| c != '.' && !c.is_ascii_digit())
-        .next()?
-        .parse()
-        .ok()
-}
-
 fn count_files() -> usize {
     let n = |p: &str| std::fs::read_dir(p).map_or(0, |d| d.filter_map(Result::ok).count());
     n("/dev/shm") + n("/tmp/iceoryx2/nodes") + n("/tmp/iceoryx2/services")
@@ -195,15 +185,18 @@ fn main() -> ExitCode {
             continue;
         };
         if rng.below(3) == 0 {
+            // Timed before it is sent: the world may see it before `kill` returns.
+            let at = unix_ms();
             let _ = Command::new("kill")
                 .args(["-STOP", &c.id().to_string()])
                 .stderr(Stdio::null())
                 .status();
-            hangs.push((id, unix_ms()));
+            hangs.push((id, at));
             stopped.push((id, now + Duration::from_millis(400)));
         } else {
+            let at = unix_ms();
             let _ = c.kill();
-            kills.push((id, unix_ms()));
+            kills.push((id, at));
             let _ = c.wait();
             down.push((id, now + Duration::from_millis(50 + rng.below(300))));
         }
@@ -247,28 +240,16 @@ fn main() -> ExitCode {
             .cloned()
             .collect::<Vec<_>>()
     };
-    // Match each injection with the first event of its kind for that robot after it.
-    let latency = |injected: &[(u64, f64)], kind: &str| -> (usize, Vec<f64>) {
-        let mut used = vec![false; events.len()];
-        let mut lat = Vec::new();
-        for &(id, at) in injected {
-            let hit = events.iter().enumerate().find(|(i, e)| {
-                !used[*i]
-                    && e["kind"] == kind
-                    && e["id"] == id
-                    && unix_ms_of(e["detail"].as_str().unwrap_or(""))
-                        .is_some_and(|t| t >= at - 1.0 && t <= at + 2_000.0)
-            });
-            if let Some((i, e)) = hit {
-                used[i] = true;
-                lat.push(unix_ms_of(e["detail"].as_str().unwrap_or("")).unwrap_or(at) - at);
-            }
+    let (died_lat, died_missed) = swarm_tests::match_faults(&kills, &events, "died");
+    let (hung_lat, hung_missed) = swarm_tests::match_faults(&hangs, &events, "hung");
+    let (rejoin_lat, _) = swarm_tests::match_faults(&restarts, &events, "rejoined");
+    let (died_found, hung_found, rejoined) = (died_lat.len(), hung_lat.len(), rejoin_lat.len());
+    let (mut died_lat, mut hung_lat, mut rejoin_lat) = (died_lat, hung_lat, rejoin_lat);
+    for (what, missed) in [("kill", &died_missed), ("hang", &hung_missed)] {
+        for (id, at) in missed {
+            println!("missed: {what} of robot {id} at unix_ms={at:.1} has no matching event");
         }
-        (lat.len(), lat)
-    };
-    let (died_found, mut died_lat) = latency(&kills, "died");
-    let (hung_found, mut hung_lat) = latency(&hangs, "hung");
-    let (rejoined, mut rejoin_lat) = latency(&restarts, "rejoined");
+    }
     let steps = summary["steps"].as_u64().unwrap_or(0);
     let left = swarm_ipc::clean::inspect(&swarm, false).map_or(usize::MAX, |l| {
         l.alive_nodes.len() + l.dead_nodes.len() + l.services.len()
