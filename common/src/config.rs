@@ -138,6 +138,9 @@ pub struct Config {
 /// The largest swarm a configuration may describe.
 pub const MAX_ROBOTS: usize = 4096;
 
+/// The preset name of a configuration that is no preset.
+pub const CUSTOM: &str = "custom";
+
 /// Most steps a run may have: 10^9 (115 days of simulated time at `T = 0.01 s`); more is a
 /// typo, not an experiment, and would run for years.
 pub const MAX_STEPS: u64 = 1_000_000_000;
@@ -281,7 +284,15 @@ impl Config {
             origin: origin.to_owned(),
             message: e.message().replace('\n', " "),
         })?;
-        let mut cfg = preset::by_name(file.preset.as_deref().unwrap_or(preset::DEFAULT))?;
+        // `custom` is what `to_toml` writes for a configuration that is no preset: every key is
+        // given, so the base hardly matters; it is the default one.
+        let custom = file.preset.as_deref().is_none_or(|p| p == CUSTOM);
+        let base = if custom {
+            preset::DEFAULT
+        } else {
+            file.preset.as_deref().unwrap_or(preset::DEFAULT)
+        };
+        let mut cfg = preset::by_name(base)?;
         macro_rules! apply {
             ($($field:ident),*) => { $( if let Some(v) = file.$field { cfg.$field = v; } )* };
         }
@@ -303,8 +314,8 @@ impl Config {
             epsilon,
             robots
         );
-        if file.preset.is_none() && cfg.preset == preset::DEFAULT {
-            "custom".clone_into(&mut cfg.preset);
+        if custom {
+            CUSTOM.clone_into(&mut cfg.preset);
         }
         Ok(cfg)
     }

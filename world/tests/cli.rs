@@ -685,3 +685,50 @@ fn issue_11_a_record_that_cannot_be_a_run_is_refused_by_report_export_and_replay
         assert_usage_error(&["replay", p, "--swarm", "never-used"], &[needle]);
     }
 }
+
+#[test]
+fn issue_11_a_printed_custom_configuration_reads_back_to_the_same_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = dir.path().join("first.toml");
+    // No preset key: the configuration is "custom", and so is what --print-config writes.
+    std::fs::write(
+        &first,
+        "r_att = 24.0\nr_rep = 14.5\nseed = 9\nsteps = 300\n",
+    )
+    .unwrap();
+    let printed = world(&["run", "--config", first.to_str().unwrap(), "--print-config"]);
+    assert!(printed.status.success());
+    let text = String::from_utf8(printed.stdout).unwrap();
+    assert!(text.contains("preset = \"custom\""), "{text}");
+    let second = dir.path().join("second.toml");
+    std::fs::write(&second, &text).unwrap();
+    let again = world(&[
+        "run",
+        "--config",
+        second.to_str().unwrap(),
+        "--print-config",
+    ]);
+    assert_eq!(String::from_utf8(again.stdout).unwrap(), text);
+    assert_eq!(
+        digest(&["run", "--config", first.to_str().unwrap(), "--json"]),
+        digest(&["run", "--config", second.to_str().unwrap(), "--json"])
+    );
+    // And a record of it can be reported.
+    let rec = dir.path().join("run.rec");
+    json(&[
+        "run",
+        "--config",
+        second.to_str().unwrap(),
+        "--record",
+        rec.to_str().unwrap(),
+        "--json",
+    ]);
+    let out = dir.path().join("report");
+    let r = world(&[
+        "report",
+        rec.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}
