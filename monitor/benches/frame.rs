@@ -18,7 +18,7 @@ fn main() {
         "{:>7} {:>10} {:>10} {:>12}",
         "robots", "mean ms", "max ms", "of budget"
     );
-    for robots in [4usize, 64, 256] {
+    for robots in [4usize, 64, 256, 1024] {
         let mut app = synthetic(robots);
         let mut terminal = Terminal::new(TestBackend::new(200, 60)).expect("test backend");
         let mut worst = 0.0f64;

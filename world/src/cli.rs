@@ -217,8 +217,10 @@ pub struct RunArgs {
     /// Swarm name (processes backend): its services live under `swarm/<NAME>/`.
     #[arg(long, value_name = "NAME", default_value = "swarm", env = "SWARM_NAME")]
     pub swarm: String,
-    /// How agents read their peers' poses (processes backend).
-    #[arg(long, value_enum, default_value_t = TopologyArg::Mesh)]
+    /// How agents read their peers' poses (processes backend). The relay is the default: it
+    /// was faster than the mesh at every size measured (`scripts/bench.sh lockstep`: 4 to
+    /// 1,024 robots) and needs N connections instead of N².
+    #[arg(long, value_enum, default_value_t = TopologyArg::Relay)]
     pub topology: TopologyArg,
     /// How long a robot may stay silent in a tick before the world looks at it (processes
     /// backend). It is evicted as hung only on evidence: stopped (SIGSTOP) at that look, or

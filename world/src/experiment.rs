@@ -68,7 +68,7 @@ pub fn reproduce(args: &ExperimentArgs) -> anyhow::Result<TableResult> {
         Backend::Processes => experiment::reproduce(
             &spec,
             &Processes {
-                topology: Topology::Mesh,
+                topology: Topology::Relay,
             },
         ),
     }
