@@ -86,6 +86,17 @@ if [[ "$monitor" == yes ]]; then
 fi
 
 world_args=(run --backend processes --swarm "$swarm" --preset "$preset" --robots "$n")
+# The original code's subswarm centre (the robot itself plus its peers, divided by the number of
+# peers) reproduces the dissertation's four-robot tables, but drags a larger flock onto one
+# point (every robot stacked within centimetres). A flock of another size than four gets the
+# equations' centre (the mean of the peers), which flocks, unless the world args choose.
+case "$preset $*" in
+    pair-*|apf-*|*--center*) ;;
+    *) if (( n != 4 )); then
+           world_args+=(--center peers)
+           echo "run-swarm.sh: $n robots flock with --center peers (the original code's centre collapses a flock of more than four; pass --center dissertation to see it)" >&2
+       fi ;;
+esac
 # The world checks its arguments before anything starts: a bad preset or flag is its own
 # one-line error on this terminal, with its exit code, not a log line behind a monitor.
 check=0

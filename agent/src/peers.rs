@@ -121,6 +121,7 @@ mod tests {
         let config = preset::by_name("flock-2d").unwrap();
         PeerTable::new(&Announcement {
             session: 9,
+            replay: false,
             world_pid: 1,
             topology: Topology::Mesh,
             bounded: true,

@@ -326,7 +326,7 @@ impl Config {
     }
 
     /// Re-lays the swarm for `count` robots (the `--robots` flag). Keeps the preset's poses when
-    /// the count is unchanged; otherwise the flock model uses [`ring_layout`], the APF models
+    /// the count is unchanged; otherwise the flock model uses [`sunflower_layout`], the APF models
     /// spread the starts evenly on the preset's circle, and the pair model refuses.
     pub fn set_robot_count(&mut self, count: usize) -> Result<(), ConfigError> {
         if count == 0 {
@@ -345,7 +345,7 @@ impl Config {
             return Ok(());
         }
         self.robots = match self.model {
-            Model::Flock => ring_layout(count, preset::DISSERTATION_SPACING_M),
+            Model::Flock => sunflower_layout(count, 0.5 * (self.r_rep + self.r_att)),
             Model::Pair => {
                 return Err(ConfigError::RobotCount {
                     count,
@@ -467,6 +467,30 @@ impl Config {
 /// `count` robots on a circle, robot 1 at north and the others clockwise (the order of the
 /// dissertation's north/east/south/west start), adjacent robots `spacing_m` apart, heading 0.
 /// A single robot sits at the origin.
+/// `count` robots on a sunflower (Vogel's spiral: robot k at radius `c·√(k + ½)`, turned by the
+/// golden angle from the one before), headings turned by the golden angle too. With
+/// `c = 0.6 · spacing_m` every robot's nearest neighbour is 0.93 to 1.09 `spacing_m` away, whatever
+/// the count: with the spacing in the middle of the free-action band, a flock of any size
+/// starts with every robot free, none stacked in repulsion and no symmetry that holds it
+/// still (a ring at the dissertation's `√200 m` put every robot of 16 inside `r_rep = 15`).
+pub fn sunflower_layout(count: usize, spacing_m: f64) -> Vec<InitialPose> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let c = 0.6 * spacing_m;
+    (0..count)
+        .map(|k| {
+            let (r, a) = (c * (k as f64 + 0.5).sqrt(), golden * k as f64);
+            InitialPose {
+                x: r * a.cos(),
+                y: r * a.sin(),
+                theta: (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+                    - std::f64::consts::PI,
+            }
+        })
+        .collect()
+}
+
+/// `count` robots on a ring with neighbours `spacing_m` apart, robot 1 at north, the others
+/// clockwise, heading 0 (the dissertation's four-robot start for `count = 4`, `spacing_m = √200`).
 pub fn ring_layout(count: usize, spacing_m: f64) -> Vec<InitialPose> {
     if count == 1 {
         return vec![InitialPose {
@@ -571,6 +595,25 @@ mod tests {
         assert!(cfg.validate().unwrap_err().to_string().contains("k2 = -1"));
         cfg.k2 = f64::NAN;
         assert!(cfg.validate().unwrap_err().to_string().contains("k2 = NaN"));
+    }
+
+    #[test]
+    fn issue_12_a_sunflower_start_puts_every_nearest_neighbour_in_the_free_band() {
+        for n in [2, 3, 5, 6, 16, 64, 256, 1024] {
+            let pts = sunflower_layout(n, 20.0);
+            for (i, p) in pts.iter().enumerate() {
+                let nearest = pts
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != i)
+                    .map(|(_, q)| (p.x - q.x).hypot(p.y - q.y))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(
+                    (15.0..25.0).contains(&nearest),
+                    "{n} robots: robot {i}'s nearest neighbour is {nearest} m away"
+                );
+            }
+        }
     }
 
     #[test]

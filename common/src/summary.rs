@@ -180,6 +180,19 @@ impl RunSummary {
                 r.switches
             );
         }
+        let out: Vec<String> = self
+            .events
+            .iter()
+            .filter(|e| e.kind == crate::event::EventKind::Evicted)
+            .map(|e| e.id.to_string())
+            .collect();
+        if !out.is_empty() {
+            let _ = writeln!(
+                s,
+                "(robots {} left the roster during the run: their rows cover only the steps they took part in)",
+                out.join(", ")
+            );
+        }
         if let Some(c) = &self.cohesion {
             let _ = writeln!(
                 s,
@@ -191,28 +204,34 @@ impl RunSummary {
                 100.0 * c.fraction_within_r_conv
             );
         }
-        if !self.apf.is_empty() {
-            let _ = writeln!(
-                s,
-                "\n{:>5}  {:>21}  {:>21}  {:>21}  {:>12} {:>12}",
-                "start", "from", "ideal end", "actual end", "max dev", "final dev"
-            );
-            for a in &self.apf {
-                let _ = writeln!(
-                    s,
-                    "{:>5}  {:>10.4},{:>10.4}  {:>10.4},{:>10.4}  {:>10.4},{:>10.4}  {:>12.6} {:>12.6}",
-                    a.id,
-                    a.start[0],
-                    a.start[1],
-                    a.ideal_end[0],
-                    a.ideal_end[1],
-                    a.actual_end[0],
-                    a.actual_end[1],
-                    a.max_deviation,
-                    a.final_deviation
-                );
-            }
-        }
+        self.apf_table(&mut s);
         s
+    }
+
+    /// Article 2's per-start comparison, for the APF models.
+    fn apf_table(&self, s: &mut String) {
+        if self.apf.is_empty() {
+            return;
+        }
+        let _ = writeln!(
+            *s,
+            "\n{:>5}  {:>21}  {:>21}  {:>21}  {:>12} {:>12}",
+            "start", "from", "ideal end", "actual end", "max dev", "final dev"
+        );
+        for a in &self.apf {
+            let _ = writeln!(
+                *s,
+                "{:>5}  {:>10.4},{:>10.4}  {:>10.4},{:>10.4}  {:>10.4},{:>10.4}  {:>12.6} {:>12.6}",
+                a.id,
+                a.start[0],
+                a.start[1],
+                a.ideal_end[0],
+                a.ideal_end[1],
+                a.actual_end[0],
+                a.actual_end[1],
+                a.max_deviation,
+                a.final_deviation
+            );
+        }
     }
 }

@@ -507,6 +507,7 @@ mod tests {
         let mut app = App::new("t");
         app.attach(Announcement {
             session: 1,
+            replay: false,
             world_pid: 1,
             topology: Topology::Mesh,
             bounded: false,

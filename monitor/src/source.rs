@@ -85,7 +85,8 @@ impl Source {
         at.ports.drain(app);
         let gone = !process_alive(at.world_pid);
         if gone || app.state == WorldState::Finished {
-            if gone {
+            // A world that said it finished and then exited is finished, not gone.
+            if gone && app.state != WorldState::Finished {
                 app.state = WorldState::Gone;
             }
             // Let go of the old world's services so the next world can have the name.

@@ -13,6 +13,7 @@ pub fn synthetic(robots: usize) -> App {
     let mut app = App::new("synthetic");
     app.attach(Announcement {
         session: 7,
+        replay: false,
         world_pid: 1,
         topology: Topology::Relay,
         bounded: false,

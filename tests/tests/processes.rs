@@ -1117,3 +1117,52 @@ fn issue_12_the_monitor_without_a_terminal_says_so_in_one_line() {
     );
     assert!(!err.contains("panicked"), "{err}");
 }
+
+#[test]
+fn issue_12_a_paused_replay_waits_for_its_monitor() {
+    let swarm = unique_swarm("replay-paused");
+    let dir = std::env::temp_dir().join(format!("swarm-replay-{swarm}"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.rec");
+    let out = world(&[
+        "run",
+        "--preset",
+        "flock-2b",
+        "--steps",
+        "50",
+        "--record",
+        path.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    assert!(out.status.success());
+    let player = ChildGuard::spawn(
+        world(&[
+            "replay",
+            path.to_str().unwrap(),
+            "--swarm",
+            &swarm,
+            "--paused",
+        ]),
+        "replay",
+    );
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    assert!(
+        wait_until(Duration::from_secs(30), || watch
+            .latest()
+            .is_some_and(|s| s.state == 2)),
+        "the replay did not report itself paused"
+    );
+    // Paused means no step is played, however long nobody presses p.
+    assert!(!wait_until(Duration::from_millis(500), || watch.tick() > 0));
+    player.signal("TERM");
+    let out = player.wait(Duration::from_secs(10));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    drop(watch);
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_swarm_clean(&swarm);
+}

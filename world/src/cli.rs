@@ -90,6 +90,9 @@ pub enum Command {
             allow_negative_numbers = true
         )]
         rate: f64,
+        /// Start paused, so a monitor can attach first; its p starts the playback.
+        #[arg(long)]
+        paused: bool,
     },
     /// Remove what crashed processes of a swarm left in shared memory and list what remains
     /// (exit code 1 if anything of the swarm is still there).

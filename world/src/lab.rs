@@ -90,7 +90,13 @@ pub fn require() -> anyhow::Result<()> {
 /// Writes the report of `rec` into `dir` (`run --report`).
 #[cfg(feature = "lab")]
 pub fn report(rec: &swarm_common::record::Record, dir: &std::path::Path) -> anyhow::Result<()> {
-    swarm_lab::report::write(rec, dir).map(|_| ())
+    let files = swarm_lab::report::write(rec, dir)?;
+    eprintln!(
+        "swarm-world: report written to {}: {}",
+        dir.display(),
+        files.join(", ")
+    );
+    Ok(())
 }
 
 /// Without the lab there is no report; [`require`] refused the run before it started.

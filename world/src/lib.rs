@@ -55,11 +55,12 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
             record,
             swarm,
             rate,
+            paused,
         } => {
             pace::check_rate("--rate", *rate).map_err(UsageError)?;
             swarm_ipc::wire::service_names::validate(swarm)
                 .map_err(|e| UsageError(e.to_string()))?;
-            let shown = replay::replay(record, swarm, *rate)?;
+            let shown = replay::replay(record, swarm, *rate, *paused)?;
             eprintln!(
                 "swarm-world: replayed {} up to step {shown} on swarm '{swarm}'",
                 record.display()

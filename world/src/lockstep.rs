@@ -112,6 +112,7 @@ pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunS
         world_pid: std::process::id(),
         topology: opts.topology,
         bounded: opts.bounded,
+        replay: false,
         config: cfg.clone(),
     };
     let ports = WorldPorts::create(&opts.swarm, n, &announcement.to_bytes(), opts.topology)

@@ -21,7 +21,7 @@ use swarm_ipc::world::{PosePublisher, WorldPorts};
 use crate::pace::Pace;
 
 /// Plays `path` into swarm `swarm` at `rate` steps per second (100 = real time at 0.01 s).
-pub fn replay(path: &Path, swarm: &str, rate: f64) -> anyhow::Result<u64> {
+pub fn replay(path: &Path, swarm: &str, rate: f64, paused: bool) -> anyhow::Result<u64> {
     let rec = crate::recorder::read(path)?;
     let cfg: Config = rec
         .validate()
@@ -33,6 +33,7 @@ pub fn replay(path: &Path, swarm: &str, rate: f64) -> anyhow::Result<u64> {
         world_pid: std::process::id(),
         topology: Topology::Mesh,
         bounded: true,
+        replay: true,
         config: cfg.clone(),
     };
     let ports =
@@ -45,6 +46,10 @@ pub fn replay(path: &Path, swarm: &str, rate: f64) -> anyhow::Result<u64> {
         dt_s: cfg.dt_s,
     };
     let mut pace = Pace::new(Some(rate), 0);
+    if paused {
+        // As a bag player does: wait for a monitor to attach and press p.
+        pace.pause();
+    }
     let mut metrics = IdVec::filled(n, RobotMetrics::default());
     let mut last_status: Option<Instant> = None;
     let steps: Vec<_> = rec.steps().collect();

@@ -267,8 +267,11 @@ fn robots_flag_lays_a_ring_and_apf_reports_every_start() {
         "run", "--preset", "demo", "--robots", "16", "--steps", "1", "--json",
     ]);
     assert_eq!(v["per_robot"].as_array().unwrap().len(), 16);
-    // Step 0 is the ring itself: the nearest peer is the neighbour at the dissertation's spacing.
-    assert!((v["per_robot"][0]["r_min"].as_f64().unwrap() - 200f64.sqrt()).abs() < 1e-9);
+    // Step 0 is the sunflower itself: every robot's nearest peer is in the free-action band.
+    for r in v["per_robot"].as_array().unwrap() {
+        let near = r["r_min"].as_f64().unwrap();
+        assert!(near > 15.0 && near < 25.0, "{r}");
+    }
     for name in ["apf-attract", "apf-repulse"] {
         let v = json(&["run", "--preset", name, "--json"]);
         let starts = v["apf"].as_array().unwrap();

@@ -41,6 +41,9 @@ pub struct Announcement {
     pub topology: Topology,
     /// Whether the run stops after `config.steps` (false: runs until stopped).
     pub bounded: bool,
+    /// A replay of a record, not a live swarm: no agent takes part.
+    #[serde(default)]
+    pub replay: bool,
     /// The run's configuration.
     pub config: Config,
 }
@@ -201,6 +204,7 @@ mod tests {
             world_pid: 1,
             topology: Topology::Mesh,
             bounded: true,
+            replay: false,
             config: cfg,
         };
         assert_eq!(Announcement::from_bytes(&a.to_bytes()).unwrap(), a);

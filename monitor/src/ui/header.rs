@@ -26,7 +26,12 @@ pub fn header(app: &App) -> Paragraph<'static> {
     ];
     if let Some(a) = &app.announcement {
         let c = &a.config;
-        spans.push(format!("  {} ({}, {})", c.preset, c.model.name(), a.topology.name()).into());
+        let how = if a.replay {
+            "replay"
+        } else {
+            a.topology.name()
+        };
+        spans.push(format!("  {} ({}, {how})", c.preset, c.model.name()).into());
     }
     let mut second = Vec::new();
     if let Some(s) = &app.status {

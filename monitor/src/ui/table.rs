@@ -46,7 +46,12 @@ pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
         };
         Row::new(vec![
             Cell::from(id.to_string()),
-            Cell::from(p.pid.to_string()),
+            // A replay speaks for robots that have no process.
+            Cell::from(if p.pid == 0 {
+                "-".to_owned()
+            } else {
+                p.pid.to_string()
+            }),
             Cell::from(Span::styled(
                 b.name(),
                 Style::default().fg(behaviour_color(b)),
