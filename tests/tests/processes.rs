@@ -1166,3 +1166,48 @@ fn issue_12_a_paused_replay_waits_for_its_monitor() {
     let _ = std::fs::remove_dir_all(&dir);
     assert_swarm_clean(&swarm);
 }
+
+#[test]
+fn issue_12_the_status_rate_is_the_pace_not_ten_percent_more() {
+    let swarm = unique_swarm("rate");
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--spawn-agents",
+            "--swarm",
+            &swarm,
+            "--rate",
+            "100",
+            "--steps",
+            "200",
+            "--json",
+        ]),
+        "world",
+    );
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    let mut rates = Vec::new();
+    let mut last_tick = 0;
+    wait_until(Duration::from_secs(60), || {
+        if let Some(s) = watch.latest()
+            && s.state == 1
+            && s.tick > 30
+            && s.tick != last_tick
+        {
+            last_tick = s.tick;
+            rates.push(s.ticks_per_s);
+        }
+        last_tick >= 180
+    });
+    let _ = summary(&w.wait(LONG));
+    assert!(rates.len() >= 5, "{rates:?}");
+    rates.sort_by(f64::total_cmp);
+    let median = rates[rates.len() / 2];
+    assert!(
+        (95.0..=103.0).contains(&median),
+        "median {median} of {rates:?}"
+    );
+    drop(watch);
+    assert_swarm_clean(&swarm);
+}

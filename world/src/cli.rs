@@ -238,7 +238,7 @@ pub struct RunArgs {
     /// Run until stopped (SIGINT/SIGTERM) instead of for the preset's steps (processes backend).
     #[arg(long, conflicts_with_all = ["steps", "tmax"])]
     pub live: bool,
-    /// Print a status line to stderr once a second (processes backend).
+    /// Print a status line to stderr once a second.
     #[arg(long)]
     pub progress: bool,
     /// Random streams.

@@ -332,7 +332,12 @@ impl<'a> Lockstep<'a> {
             LIVENESS_POLL.max(Duration::from_micros(20 * self.cfg.robots.len() as u64));
         let mut idle_check = Instant::now();
         let mut last_print = Instant::now();
-        let mut last_status = (Instant::now(), 0u64);
+        let mut last_status = Instant::now();
+        // The rate is ticks over the time between tick completions: counted from a status
+        // sent just before a tick to one sent just after, ticks over wall time read 110 at a
+        // pace of 100.
+        let mut rate_from = (Instant::now(), self.step);
+        let mut last_tick_at = Instant::now();
         self.publish_status(world_state::RUNNING, 0.0);
         let result = loop {
             if self.opts.bounded && self.step >= self.cfg.steps {
@@ -351,11 +356,19 @@ impl<'a> Lockstep<'a> {
             }
             // Whatever the world is doing (ticking, pacing, paused, waiting for rejoins), the
             // monitors hear from it every status period.
-            let since = last_status.0.elapsed();
-            if since >= STATUS_PERIOD {
-                let rate = (self.step - last_status.1) as f64 / since.as_secs_f64();
+            if last_status.elapsed() >= STATUS_PERIOD {
+                let ticks = self.step - rate_from.1;
+                let span = last_tick_at.saturating_duration_since(rate_from.0);
+                let rate = if ticks > 0 && !span.is_zero() {
+                    ticks as f64 / span.as_secs_f64()
+                } else {
+                    0.0
+                };
                 self.publish_status(self.state(), rate);
-                last_status = (Instant::now(), self.step);
+                last_status = Instant::now();
+                if ticks > 0 {
+                    rate_from = (last_tick_at, self.step);
+                }
             }
             if self.members.roster.is_empty() {
                 // Every robot is gone: no tick until one comes back.
@@ -373,7 +386,7 @@ impl<'a> Lockstep<'a> {
                 continue;
             }
             match self.tick() {
-                Ok(true) => {}
+                Ok(true) => last_tick_at = Instant::now(),
                 Ok(false) => break Ok(()),
                 Err(e) => break Err(e),
             }

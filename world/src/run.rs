@@ -95,7 +95,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         return Err(UsageError("--live needs --backend processes".into()).into());
     }
     let summary = match args.backend {
-        Backend::InProcess => run_in_process(&cfg, args.rate, args.record.as_deref())?,
+        Backend::InProcess => {
+            run_in_process(&cfg, args.rate, args.record.as_deref(), args.progress)?
+        }
         Backend::Processes => {
             let opts = ProcessOptions {
                 swarm: args.swarm.clone(),
@@ -131,6 +133,7 @@ pub fn run_in_process(
     cfg: &Config,
     rate: Option<f64>,
     record: Option<&Path>,
+    progress: bool,
 ) -> anyhow::Result<RunSummary> {
     let mut sim = Simulation::new(cfg).map_err(usage)?;
     let mut rec = record
@@ -162,8 +165,19 @@ pub fn run_in_process(
     let start = Instant::now();
     // The rate was checked where it entered (1/hz is at most 100 s).
     let period = rate.map(|hz| Duration::try_from_secs_f64(1.0 / hz).unwrap_or(Duration::MAX));
+    let mut last_print = Instant::now();
     while !sim.is_done() {
         sim.advance();
+        if progress && last_print.elapsed() >= Duration::from_secs(1) {
+            last_print = Instant::now();
+            let k = sim.step_index();
+            eprintln!(
+                "swarm-world: step {k} of {} (t = {:.2} s), {:.0} steps/s",
+                cfg.steps,
+                k as f64 * cfg.dt_s,
+                k as f64 / start.elapsed().as_secs_f64().max(1e-9)
+            );
+        }
         if let Some(r) = &mut rec {
             r.step(sim.step_index(), snapshot(&sim))?;
             if !sim.ideals().is_empty() {
