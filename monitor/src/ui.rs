@@ -154,6 +154,26 @@ mod tests {
     }
 
     #[test]
+    fn issue_12_the_whole_screen_never_cuts_a_number_at_80_or_120_columns() {
+        let app = synthetic(4);
+        for width in [80u16, 120] {
+            let (text, _) = screen(&app, width, 30);
+            for id in swarm_common::id::RobotId::all(4) {
+                let p = app.robots[id].unwrap();
+                let bsrt: Vec<String> = app
+                    .bsrt(&p)
+                    .iter()
+                    .map(|(_, v)| format!("{v:.0}"))
+                    .collect();
+                assert!(text.contains(&bsrt.join("/")), "{width}:\n{text}");
+                if text.contains(" x ") {
+                    assert!(text.contains(&format!("{:.2}", p.x)), "{width}:\n{text}");
+                }
+            }
+        }
+    }
+
+    #[test]
     fn four_robots_show_states_bsrt_the_matrix_and_the_plot() {
         let app = synthetic(4);
         let (text, buf) = screen(&app, 160, 40);

@@ -1,88 +1,124 @@
 //! The table of robots: state in colour, pose, command, live BSRT, peers, switches, liveness.
+//! Every column is as wide as its widest value, so no number is ever cut; when the terminal is
+//! too narrow for all of them, whole columns go, least useful first, and the ones that stay
+//! spread over the width there is.
 
 use ratatui::Frame;
-use ratatui::layout::{Constraint, Rect};
+use ratatui::layout::{Constraint, Flex, Rect};
 use ratatui::style::{Modifier, Style};
-use ratatui::text::Span;
 use ratatui::widgets::{Block, Cell, Row, Table, TableState};
 
 use super::behaviour_color;
 use crate::app::{App, Liveness};
 
+/// Column names, in display order.
+const HEADERS: [&str; 13] = [
+    "id", "pid", "state", "x", "y", "θ", "v", "ω", "BSRT %", "near", "far", "sw", "live",
+];
+
+/// The order in which columns are dropped when the table does not fit (index into
+/// [`HEADERS`]): the process id first, the robot id and its state never.
+const DROP_ORDER: [usize; 11] = [1, 5, 7, 6, 10, 11, 4, 3, 12, 9, 8];
+
+/// One robot's cells as text, with the style of each.
+fn cells(app: &App, id: swarm_common::id::RobotId, tick: u64) -> Vec<(String, Style)> {
+    let plain = |s: String| (s, Style::default());
+    let Some(p) = app.robots[id] else {
+        let mut row = vec![
+            plain(id.to_string()),
+            plain("-".into()),
+            plain("not seen".into()),
+        ];
+        row.resize(HEADERS.len(), plain(String::new()));
+        return row;
+    };
+    let b = p.behaviour();
+    let bsrt: Vec<String> = app
+        .bsrt(&p)
+        .iter()
+        .map(|(_, v)| format!("{v:.0}"))
+        .collect();
+    let live = match app.liveness(id) {
+        Liveness::OutSince(t) => format!("out since {t}"),
+        Liveness::Rejoined(t) => format!("rejoined {t}"),
+        _ if p.step + 1 < tick => format!("quiet since {}", p.step),
+        _ => "alive".to_owned(),
+    };
+    let sep = |v: f64| {
+        if p.separation().is_some() {
+            format!("{v:.1}")
+        } else {
+            "-".to_owned()
+        }
+    };
+    vec![
+        plain(id.to_string()),
+        // A replay speaks for robots that have no process.
+        plain(if p.pid == 0 {
+            "-".to_owned()
+        } else {
+            p.pid.to_string()
+        }),
+        (b.name().to_owned(), Style::default().fg(behaviour_color(b))),
+        plain(format!("{:.2}", p.x)),
+        plain(format!("{:.2}", p.y)),
+        plain(format!("{:.1}", p.theta)),
+        plain(format!("{:.1}", p.v)),
+        plain(format!("{:.1}", p.omega)),
+        plain(bsrt.join("/")),
+        plain(sep(p.nearest)),
+        plain(sep(p.farthest)),
+        plain(p.switches.to_string()),
+        plain(live),
+    ]
+}
+
+/// The columns to show in `width` cells and the width of each: every column its widest value,
+/// dropping whole columns in [`DROP_ORDER`] until the rest fit (one cell between columns).
+pub fn fit_columns(needs: &[u16; 13], width: u16) -> Vec<usize> {
+    let mut shown: Vec<usize> = (0..HEADERS.len()).collect();
+    let total = |shown: &[usize]| -> u32 {
+        shown.iter().map(|&c| u32::from(needs[c])).sum::<u32>()
+            + u32::try_from(shown.len().saturating_sub(1)).unwrap_or(u32::MAX)
+    };
+    for &drop in &DROP_ORDER {
+        if total(&shown) <= u32::from(width) {
+            break;
+        }
+        shown.retain(|&c| c != drop);
+    }
+    shown
+}
+
 /// Draws the table into `area`, keeping the selected robot in view.
 pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
     let tick = app.status.map_or(0, |s| s.tick);
-    let header = Row::new([
-        "id", "pid", "state", "x", "y", "θ", "v", "ω", "BSRT %", "near", "far", "sw", "live",
-    ])
-    .style(Style::default().add_modifier(Modifier::BOLD));
     let order = app.order();
-    let rows = order.iter().map(|&id| {
-        let Some(p) = app.robots[id] else {
-            return Row::new(vec![
-                Cell::from(id.to_string()),
-                Cell::from("-"),
-                Cell::from("not seen"),
-            ]);
-        };
-        let b = p.behaviour();
-        let bsrt: Vec<String> = app
-            .bsrt(&p)
+    let rows: Vec<Vec<(String, Style)>> = order.iter().map(|&id| cells(app, id, tick)).collect();
+    let mut needs = [0u16; 13];
+    for (c, h) in HEADERS.iter().enumerate() {
+        let widest = rows
             .iter()
-            .map(|(_, v)| format!("{v:.0}"))
-            .collect();
-        let live = match app.liveness(id) {
-            Liveness::OutSince(t) => format!("out since {t}"),
-            Liveness::Rejoined(t) => format!("rejoined {t}"),
-            _ if p.step + 1 < tick => format!("quiet since {}", p.step),
-            _ => "alive".to_owned(),
-        };
-        let sep = |v: f64| {
-            if p.separation().is_some() {
-                format!("{v:.1}")
-            } else {
-                "-".to_owned()
-            }
-        };
-        Row::new(vec![
-            Cell::from(id.to_string()),
-            // A replay speaks for robots that have no process.
-            Cell::from(if p.pid == 0 {
-                "-".to_owned()
-            } else {
-                p.pid.to_string()
-            }),
-            Cell::from(Span::styled(
-                b.name(),
-                Style::default().fg(behaviour_color(b)),
-            )),
-            Cell::from(format!("{:.2}", p.x)),
-            Cell::from(format!("{:.2}", p.y)),
-            Cell::from(format!("{:.1}", p.theta)),
-            Cell::from(format!("{:.1}", p.v)),
-            Cell::from(format!("{:.1}", p.omega)),
-            Cell::from(bsrt.join("/")),
-            Cell::from(sep(p.nearest)),
-            Cell::from(sep(p.farthest)),
-            Cell::from(p.switches.to_string()),
-            Cell::from(live),
-        ])
+            .map(|r| r[c].0.chars().count())
+            .max()
+            .unwrap_or(0);
+        needs[c] = u16::try_from(widest.max(h.chars().count())).unwrap_or(u16::MAX);
+    }
+    let shown = fit_columns(&needs, area.width.saturating_sub(2));
+    let header = Row::new(shown.iter().map(|&c| HEADERS[c]))
+        .style(Style::default().add_modifier(Modifier::BOLD));
+    let body = rows.into_iter().map(|r| {
+        Row::new(
+            shown
+                .iter()
+                .map(|&c| Cell::from(r[c].0.clone()).style(r[c].1))
+                .collect::<Vec<_>>(),
+        )
     });
-    let widths = [
-        Constraint::Length(4),
-        Constraint::Length(6),
-        Constraint::Length(11),
-        Constraint::Length(7),
-        Constraint::Length(7),
-        Constraint::Length(6),
-        Constraint::Length(6),
-        Constraint::Length(6),
-        Constraint::Length(9),
-        Constraint::Length(5),
-        Constraint::Length(5),
-        Constraint::Length(5),
-        Constraint::Min(5),
-    ];
+    let widths: Vec<Constraint> = shown
+        .iter()
+        .map(|&c| Constraint::Length(needs[c]))
+        .collect();
     let legend = app
         .model()
         .map(|m| {
@@ -94,10 +130,74 @@ pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
         })
         .unwrap_or_default();
     let title = format!(" robots (sorted by {}; BSRT {legend}) ", app.sort.label());
-    let table = Table::new(rows, widths)
+    let table = Table::new(body, widths)
         .header(header)
+        .flex(Flex::SpaceBetween)
         .block(Block::bordered().title(title))
         .row_highlight_style(Style::default().add_modifier(Modifier::REVERSED));
     let mut state = TableState::default().with_selected(Some(app.selected_row()));
     frame.render_stateful_widget(table, area, &mut state);
+}
+
+#[cfg(test)]
+mod tests {
+    use ratatui::Terminal;
+    use ratatui::backend::TestBackend;
+
+    use super::*;
+
+    fn screen(app: &App, width: u16) -> String {
+        let mut t = Terminal::new(TestBackend::new(width, 12)).unwrap();
+        t.draw(|f| robot_table(f, app, f.area())).unwrap();
+        let buf = t.backend().buffer();
+        (0..buf.area.height)
+            .map(|y| {
+                (0..buf.area.width)
+                    .map(|x| buf[(x, y)].symbol().to_owned())
+                    .collect::<String>()
+            })
+            .collect::<Vec<_>>()
+            .join("\n")
+    }
+
+    #[test]
+    fn issue_12_columns_fit_their_values_or_go_whole() {
+        let app = crate::testing::synthetic(4);
+        for width in [60u16, 80, 120, 200] {
+            let text = screen(&app, width);
+            for id in swarm_common::id::RobotId::all(4) {
+                let p = app.robots[id].unwrap();
+                let x = format!("{:.2}", p.x);
+                let bsrt: Vec<String> = app
+                    .bsrt(&p)
+                    .iter()
+                    .map(|(_, v)| format!("{v:.0}"))
+                    .collect();
+                // A column is either shown whole or not at all.
+                if text.contains(" x ") || width >= 80 {
+                    assert!(text.contains(&x), "{width} cols: x {x} cut:\n{text}");
+                }
+                assert!(
+                    text.contains(&bsrt.join("/")),
+                    "{width} cols: BSRT {} cut:\n{text}",
+                    bsrt.join("/")
+                );
+            }
+        }
+        // The narrowest loses the pid column, the widest keeps every column.
+        assert!(!screen(&app, 60).contains("pid"));
+        let wide = screen(&app, 200);
+        for h in HEADERS {
+            assert!(wide.contains(h), "{h} missing at 200 columns");
+        }
+    }
+
+    #[test]
+    fn dropping_goes_in_order_and_keeps_the_id_and_state() {
+        let needs = [3, 7, 10, 7, 7, 5, 5, 5, 9, 5, 5, 4, 11];
+        assert_eq!(fit_columns(&needs, 500).len(), 13);
+        let few = fit_columns(&needs, 20);
+        assert!(few.contains(&0) && few.contains(&2), "{few:?}");
+        assert!(!fit_columns(&needs, 85).contains(&1));
+    }
 }
