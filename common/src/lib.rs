@@ -24,6 +24,7 @@ pub mod id;
 pub mod kinematics;
 pub mod metrics;
 pub mod pair;
+pub mod palette;
 pub mod params;
 pub mod potential;
 pub mod preset;

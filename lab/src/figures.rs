@@ -23,20 +23,24 @@ pub type Chart<'a, 'b> =
 /// A drawing area of a bitmap.
 pub type Area<'b> = DrawingArea<BitMapBackend<'b>, Shift>;
 
-const COLORS: [RGBColor; 8] = [
-    RED,
-    BLUE,
-    GREEN,
-    CYAN,
-    MAGENTA,
-    RGBColor(230, 140, 0),
-    RGBColor(120, 60, 20),
-    BLACK,
-];
+/// An RGB triple of the shared palette as a plotters colour.
+pub fn rgb((r, g, b): (u8, u8, u8)) -> RGBColor {
+    RGBColor(r, g, b)
+}
 
-/// The colour of robot `id`, the same in every figure.
+/// The colour of robot `id`, the same in every figure and in the monitor.
 pub fn color(id: RobotId) -> RGBColor {
-    COLORS[id.index() % COLORS.len()]
+    rgb(swarm_common::palette::robot(id))
+}
+
+/// The colour of a behaviour, the same in every figure and in the monitor.
+pub fn behaviour_color(b: swarm_common::state::Behaviour) -> RGBColor {
+    rgb(swarm_common::palette::behaviour(b))
+}
+
+/// The colour of reference circles, which is never a robot's.
+pub fn reference_color() -> RGBColor {
+    rgb(swarm_common::palette::REFERENCE)
 }
 
 /// A square plot of `extent` metres around the origin, axes in metres.

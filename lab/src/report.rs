@@ -117,7 +117,7 @@ pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
         fig(
             "robot1.png",
             "The other robots relative to robot 1 (Fig. 4.2)",
-            &|p| relative_to_robot(p, &t, RobotId::FIRST, inner, outer),
+            &|p| relative_to_robot(p, &t, RobotId::FIRST, (inner, outer), band_names(cfg.model)),
         )?;
         fig(
             "centre_path.png",
@@ -143,6 +143,15 @@ pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
         .with_context(|| format!("cannot write {}", dir.join("report.md").display()))?;
     files.extend(figures.into_iter().map(|(f, _)| f));
     Ok(files)
+}
+
+/// What the two band circles are called: `r_rep`/`r_att`, or `r_d ∓ ε` for the pair model.
+fn band_names(model: Model) -> (&'static str, &'static str) {
+    if model == Model::Pair {
+        ("r_d − ε", "r_d + ε")
+    } else {
+        ("r_rep", "r_att")
+    }
 }
 
 fn bands(cfg: &Config) -> (f64, f64) {

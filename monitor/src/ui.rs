@@ -21,12 +21,8 @@ pub use table::robot_table;
 
 /// The colour of a behaviour, everywhere.
 pub fn behaviour_color(b: Behaviour) -> Color {
-    match b {
-        Behaviour::Repulsion => Color::Red,
-        Behaviour::Attraction => Color::Blue,
-        Behaviour::Free => Color::Green,
-        Behaviour::Convergence => Color::Yellow,
-    }
+    let (r, g, bl) = swarm_common::palette::behaviour(b);
+    Color::Rgb(r, g, bl)
 }
 
 /// Draws the whole screen.
@@ -133,7 +129,6 @@ fn quit_question(frame: &mut Frame, area: Rect) {
 mod tests {
     use ratatui::Terminal;
     use ratatui::backend::TestBackend;
-    use ratatui::style::Color;
 
     use super::*;
     use crate::testing::synthetic;
@@ -197,7 +192,7 @@ mod tests {
             .expect("matrix row of robot 1");
         let y = u16::try_from(row).unwrap();
         let x = (0..160u16)
-            .find(|&x| buf[(x, y)].fg == Color::Green)
+            .find(|&x| buf[(x, y)].fg == behaviour_color(Behaviour::Free))
             .expect("a green cell");
         assert!(x > 5);
     }

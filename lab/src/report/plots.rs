@@ -12,7 +12,9 @@ use swarm_common::state::Behaviour;
 use swarm_common::summary::RunSummary;
 
 use super::Tracks;
-use crate::figures::{circle, color, extent_of, legend, square, square_at};
+use crate::figures::{
+    behaviour_color, circle, color, extent_of, legend, reference_color, square, square_at,
+};
 
 pub(super) fn trajectories(path: &Path, t: &Tracks) -> anyhow::Result<()> {
     let all: Vec<(f64, f64)> = t
@@ -37,12 +39,25 @@ pub(super) fn trajectories(path: &Path, t: &Tracks) -> anyhow::Result<()> {
     let mut chart = square_at(&root, "Trajectories in the inertial frame", (cx, cy), e)?;
     for (id, track) in t.tracks.iter() {
         let pts: Vec<(f64, f64)> = track.iter().flatten().copied().collect();
+        let (first, last) = (pts.first().copied(), pts.last().copied());
         chart
             .draw_series(LineSeries::new(pts, color(id)))
             .map_err(|e| anyhow!("{e}"))?
             .label(format!("robot {id}"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color(id)));
+        // Where each robot started (an open circle) and ended (a filled triangle).
+        chart
+            .draw_series(first.map(|p| Circle::new(p, 6, color(id).stroke_width(2))))
+            .map_err(|e| anyhow!("{e}"))?;
+        chart
+            .draw_series(last.map(|p| TriangleMarker::new(p, 7, color(id).filled())))
+            .map_err(|e| anyhow!("{e}"))?;
     }
+    chart
+        .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
+        .map_err(|e| anyhow!("{e}"))?
+        .label("start ○, end ▲")
+        .legend(|(x, y)| Circle::new((x + 9, y), 4, BLACK.stroke_width(1)));
     if t.tracks.len() <= 16 {
         legend(&mut chart)?;
     }
@@ -90,10 +105,15 @@ pub(super) fn relative_to_centre(path: &Path, t: &Tracks, r_conv: f64) -> anyhow
             .map_err(|e| anyhow!("{e}"))?;
     }
     chart
-        .draw_series(LineSeries::new(circle(r_conv), BLACK.stroke_width(2)))
+        .draw_series(DashedLineSeries::new(
+            circle(r_conv),
+            8,
+            5,
+            reference_color().stroke_width(2),
+        ))
         .map_err(|e| anyhow!("{e}"))?
         .label(format!("r_conv = {r_conv:.2} m"))
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK));
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], reference_color()));
     legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }
@@ -102,8 +122,8 @@ pub(super) fn relative_to_robot(
     path: &Path,
     t: &Tracks,
     me: RobotId,
-    inner: f64,
-    outer: f64,
+    (inner, outer): (f64, f64),
+    names: (&str, &str),
 ) -> anyhow::Result<()> {
     let rel: Vec<(RobotId, Vec<(f64, f64)>)> = t
         .tracks
@@ -128,9 +148,11 @@ pub(super) fn relative_to_robot(
             .draw_series(LineSeries::new(pts, color(i).mix(0.7)))
             .map_err(|e| anyhow!("{e}"))?;
     }
-    for (r, name, c) in [(inner, "r_rep", RED), (outer, "r_att", BLUE)] {
+    // Both bands grey, told apart by their dashes and their labels, never by a robot's colour.
+    for (r, name, dash) in [(inner, names.0, 4), (outer, names.1, 12)] {
+        let c = reference_color();
         chart
-            .draw_series(LineSeries::new(circle(r), c.stroke_width(2)))
+            .draw_series(DashedLineSeries::new(circle(r), dash, 5, c.stroke_width(2)))
             .map_err(|e| anyhow!("{e}"))?
             .label(format!("{name} = {r:.2} m"))
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
@@ -181,12 +203,7 @@ pub(super) fn bsrt_bars(path: &Path, s: &RunSummary, cfg: &Config) -> anyhow::Re
         .map_err(|e| anyhow!("{e}"))?;
     let width = 0.8 / behaviours.len() as f64;
     for (j, b) in behaviours.iter().enumerate() {
-        let c = match b {
-            Behaviour::Repulsion => RED,
-            Behaviour::Attraction => BLUE,
-            Behaviour::Free => GREEN,
-            Behaviour::Convergence => RGBColor(220, 160, 0),
-        };
+        let c = behaviour_color(*b);
         let bars = s.per_robot.iter().enumerate().map(|(i, r)| {
             let p = &r.bsrt_percent;
             let v = match b {

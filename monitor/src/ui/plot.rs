@@ -54,8 +54,9 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
         extent = extent.max(x.abs()).max(y.abs());
     }
     let circles: Vec<(f64, Color)> = match app.view {
-        View::Swarm => vec![(r_conv, Color::Yellow)],
-        View::Relative => vec![(inner, Color::Red), (outer, Color::Blue)],
+        View::Swarm => vec![(r_conv, Color::Gray)],
+        // Reference circles are grey, never a robot's or a behaviour's colour.
+        View::Relative => vec![(inner, Color::DarkGray), (outer, Color::Gray)],
     };
     for (r, _) in &circles {
         extent = extent.max(*r);

@@ -5,21 +5,25 @@ use ratatui::style::{Color, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph};
 
+use super::behaviour_color;
 use crate::app::App;
 use swarm_common::controller::norm;
 use swarm_common::id::RobotId;
+use swarm_common::state::Behaviour;
 
 /// Largest swarm shown as a matrix.
 pub const MATRIX_MAX: usize = 16;
 
+/// A distance coloured as the behaviour it causes: repulsion, attraction or free action, in the
+/// colours the table and the figures give those behaviours.
 fn band_color(d: f64, inner: f64, outer: f64) -> Color {
-    if d < inner {
-        Color::Red
+    behaviour_color(if d < inner {
+        Behaviour::Repulsion
     } else if d >= outer {
-        Color::Blue
+        Behaviour::Attraction
     } else {
-        Color::Green
-    }
+        Behaviour::Free
+    })
 }
 
 /// The separations widget.
@@ -67,15 +71,15 @@ pub fn separations(app: &App) -> Paragraph<'static> {
             Span::raw(format!("{} pairs: ", tally.pairs)),
             Span::styled(
                 format!("{} < r_rep  ", tally.below),
-                Style::default().fg(Color::Red),
+                Style::default().fg(behaviour_color(Behaviour::Repulsion)),
             ),
             Span::styled(
                 format!("{} between  ", tally.pairs - tally.below - tally.beyond),
-                Style::default().fg(Color::Green),
+                Style::default().fg(behaviour_color(Behaviour::Free)),
             ),
             Span::styled(
                 format!("{} >= r_att", tally.beyond),
-                Style::default().fg(Color::Blue),
+                Style::default().fg(behaviour_color(Behaviour::Attraction)),
             ),
         ]));
         lines.push(histogram(&tally, inner, outer));

@@ -1,0 +1,55 @@
+//! One colour code for the monitor, the figures and the tables: a robot keeps its colour
+//! everywhere, a behaviour keeps its own, and reference circles are grey, never a robot's
+//! colour. The colours are Okabe and Ito's palette, which stays distinct under the common forms
+//! of colour blindness. (Plain RGB triples: each front end makes its own colour type of them.)
+
+use crate::id::RobotId;
+use crate::state::Behaviour;
+
+/// Okabe–Ito, in their order: orange, sky blue, bluish green, yellow, blue, vermillion,
+/// reddish purple, black.
+pub const OKABE_ITO: [(u8, u8, u8); 8] = [
+    (230, 159, 0),
+    (86, 180, 233),
+    (0, 158, 115),
+    (240, 228, 66),
+    (0, 114, 178),
+    (213, 94, 0),
+    (204, 121, 167),
+    (0, 0, 0),
+];
+
+/// Reference circles and bands (`r_conv`, `r_rep`, `r_att`, `r_d ± ε`): grey, dashed where the
+/// medium allows.
+pub const REFERENCE: (u8, u8, u8) = (110, 110, 110);
+
+/// Robot `id`'s colour.
+pub fn robot(id: RobotId) -> (u8, u8, u8) {
+    OKABE_ITO[id.index() % OKABE_ITO.len()]
+}
+
+/// A behaviour's colour: repulsion vermillion, attraction blue, free action bluish green,
+/// convergence orange.
+pub fn behaviour(b: Behaviour) -> (u8, u8, u8) {
+    match b {
+        Behaviour::Repulsion => OKABE_ITO[5],
+        Behaviour::Attraction => OKABE_ITO[4],
+        Behaviour::Free => OKABE_ITO[2],
+        Behaviour::Convergence => OKABE_ITO[0],
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn behaviours_are_distinct_and_circles_are_no_robots_colour() {
+        let b: Vec<_> = Behaviour::ALL.iter().map(|&b| behaviour(b)).collect();
+        for (i, x) in b.iter().enumerate() {
+            assert!(!b[i + 1..].contains(x));
+        }
+        assert!(!OKABE_ITO.contains(&REFERENCE));
+        assert_eq!(robot(RobotId::FIRST), robot(RobotId::from_index(8)));
+    }
+}
