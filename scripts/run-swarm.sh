@@ -6,6 +6,7 @@
 #   -n N            robots (default 4; 2 for the pair presets)
 #   --preset NAME   a preset of `swarm-world presets` (default demo)
 #   --swarm NAME    swarm name, so a monitor can attach (default swarm, or $SWARM_NAME)
+#   --domain NAME   iceoryx2 domain (default the host's single one, or $SWARM_DOMAIN)
 #   --debug         use the debug build instead of the release build
 #   --no-monitor    no monitor: the world prints a status line every second
 #   -- …            more `swarm-world run` flags, e.g. -- --rate 100 --steps 6000
@@ -31,6 +32,7 @@ while [[ $# -gt 0 ]]; do
         -n) n=${2:?-n needs a number}; shift 2 ;;
         --preset) preset=${2:?--preset needs a name}; shift 2 ;;
         --swarm) swarm=${2:?--swarm needs a name}; shift 2 ;;
+        --domain) export SWARM_DOMAIN=${2:?--domain needs a name}; shift 2 ;;
         --debug) profile=debug; shift ;;
         --no-monitor) monitor=no; shift ;;
         -h|--help) usage; exit 0 ;;

@@ -6,7 +6,7 @@
 //!
 //! ```no_run
 //! # fn main() -> anyhow::Result<()> {
-//! let args = swarm_agent::AgentArgs { swarm: "demo".into(), id: 1 };
+//! let args = swarm_agent::AgentArgs { swarm: "demo".into(), id: 1, domain: None };
 //! swarm_agent::run(&args)?;
 //! # Ok(())
 //! # }
@@ -117,6 +117,9 @@ pub struct AgentArgs {
     /// This robot's id, from 1.
     #[arg(long, value_name = "I")]
     pub id: u32,
+    /// The shared-memory domain of the swarm (default: the host's single domain).
+    #[arg(long, value_name = "NAME", env = "SWARM_DOMAIN")]
+    pub domain: Option<String>,
 }
 
 /// Runs the robot until the world stops the run.
@@ -127,6 +130,7 @@ pub fn run(args: &AgentArgs) -> Result<(), AgentError> {
 /// [`run`], committing `fault` on the way.
 pub fn run_with_fault(args: &AgentArgs, fault: Option<Fault>) -> Result<(), AgentError> {
     service_names::validate(&args.swarm).map_err(IpcError::from)?;
+    swarm_ipc::domain::select(args.domain.as_deref())?;
     let id = RobotId::new(args.id)
         .ok_or_else(|| AgentError::Usage("--id 0: robot ids start at 1".into()))?;
     let wait = wait_from_env(std::env::var("SWARM_AGENT_WAIT_S").ok().as_deref())?;

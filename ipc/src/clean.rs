@@ -29,7 +29,7 @@ impl Leftovers {
 pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
     service_names::validate(swarm)?;
     let root = service_names::root(swarm);
-    let config = iceoryx2::config::Config::global_config();
+    let config = &crate::domain::iceoryx2_config();
     let mut out = Leftovers::default();
     let mut dead = Vec::new();
     let ours = |name: &str| name.starts_with(&root);

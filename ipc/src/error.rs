@@ -11,6 +11,9 @@ pub enum IpcError {
     /// A swarm name that cannot be used.
     #[error(transparent)]
     BadName(#[from] crate::wire::service_names::SwarmNameError),
+    /// A domain name that cannot be used, or a second domain for one process.
+    #[error("{0}")]
+    BadDomain(String),
     /// A live world already runs under this swarm name.
     #[error(
         "swarm '{swarm}' is already in use by a running world (pid {pid}); pick another --swarm name"
@@ -94,7 +97,7 @@ impl IpcError {
     pub fn is_usage(&self) -> bool {
         matches!(
             self,
-            Self::BadName(_) | Self::IdTaken { .. } | Self::NotInRun { .. }
+            Self::BadName(_) | Self::BadDomain(_) | Self::IdTaken { .. } | Self::NotInRun { .. }
         )
     }
 }

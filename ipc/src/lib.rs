@@ -19,6 +19,7 @@
 pub mod agent;
 pub mod claim;
 pub mod clean;
+pub mod domain;
 pub mod error;
 pub mod liveness;
 pub mod monitor;

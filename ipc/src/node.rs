@@ -8,6 +8,7 @@ use iceoryx2::prelude::*;
 use swarm_common::id::RobotId;
 
 use crate::claim::Claim;
+use crate::domain::claim_name;
 use crate::error::{IpcError, Result, port};
 use crate::wire::service_names;
 
@@ -61,7 +62,7 @@ impl StopFlag {
 /// predecessor left; dead agents are cleaned by the world's cleanup worker, which knows when one
 /// died, and by `swarm-world clean`.
 fn iceoryx2_config(role: Role) -> iceoryx2::config::Config {
-    let mut config = iceoryx2::config::Config::global_config().clone();
+    let mut config = crate::domain::iceoryx2_config();
     let global = &mut config.global;
     global.node.cleanup_dead_nodes_on_creation = role == Role::World;
     global.node.cleanup_dead_nodes_on_destruction = false;
@@ -90,25 +91,26 @@ impl SwarmNode {
             Role::Monitor => Some(service_names::monitor_node(swarm)),
             Role::Observer => None,
         };
-        let claim =
-            match role {
-                Role::World => Some(Claim::take(&service_names::world_node(swarm)).map_err(
-                    |pid| IpcError::WorldRunning {
+        let claim = match role {
+            Role::World => Some(
+                Claim::take(&claim_name(&service_names::world_node(swarm))).map_err(|pid| {
+                    IpcError::WorldRunning {
                         swarm: swarm.to_owned(),
                         pid,
+                    }
+                })?,
+            ),
+            Role::Agent(id) => Some(
+                Claim::take(&claim_name(&service_names::agent_node(swarm, id.get()))).map_err(
+                    |pid| IpcError::IdTaken {
+                        swarm: swarm.to_owned(),
+                        id: id.get(),
+                        pid,
                     },
-                )?),
-                Role::Agent(id) => Some(
-                    Claim::take(&service_names::agent_node(swarm, id.get())).map_err(|pid| {
-                        IpcError::IdTaken {
-                            swarm: swarm.to_owned(),
-                            id: id.get(),
-                            pid,
-                        }
-                    })?,
-                ),
-                Role::Monitor | Role::Observer => None,
-            };
+                )?,
+            ),
+            Role::Monitor | Role::Observer => None,
+        };
         let stop = match role {
             Role::World | Role::Agent(_) => StopFlag::on_signals()?,
             Role::Monitor | Role::Observer => StopFlag::default(),
@@ -154,6 +156,6 @@ impl SwarmNode {
     /// The pid of the process that holds the swarm's world name, if a live one does; the
     /// kernel says whose it is, so it is the world's real pid.
     pub fn world_pid(&self) -> Option<u32> {
-        crate::claim::holder(&service_names::world_node(&self.swarm))
+        crate::claim::holder(&claim_name(&service_names::world_node(&self.swarm)))
     }
 }

@@ -5,7 +5,7 @@
 //!
 //! ```no_run
 //! # fn main() -> anyhow::Result<()> {
-//! let outcome = swarm_monitor::run(&swarm_monitor::MonitorArgs { swarm: "demo".into(), fps: 20 })?;
+//! let outcome = swarm_monitor::run(&swarm_monitor::MonitorArgs { swarm: "demo".into(), fps: 20, domain: None })?;
 //! # let _ = outcome;
 //! # Ok(())
 //! # }
@@ -38,6 +38,9 @@ pub struct MonitorArgs {
     /// The swarm to watch.
     #[arg(long, value_name = "NAME", default_value = "swarm", env = "SWARM_NAME")]
     pub swarm: String,
+    /// The shared-memory domain of the swarm (default: the host's single domain).
+    #[arg(long, value_name = "NAME", env = "SWARM_DOMAIN")]
+    pub domain: Option<String>,
     /// Frames per second at most.
     #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=60))]
     pub fps: u32,
@@ -113,6 +116,10 @@ pub fn main_entry() -> std::process::ExitCode {
         }
     };
     if let Err(e) = swarm_ipc::wire::service_names::validate(&args.swarm) {
+        eprintln!("swarm-monitor: {e}");
+        return std::process::ExitCode::from(2);
+    }
+    if let Err(e) = swarm_ipc::domain::select(args.domain.as_deref()) {
         eprintln!("swarm-monitor: {e}");
         return std::process::ExitCode::from(2);
     }

@@ -1211,3 +1211,73 @@ fn issue_12_the_status_rate_is_the_pace_not_ten_percent_more() {
     drop(watch);
     assert_swarm_clean(&swarm);
 }
+
+#[test]
+fn issue_13_two_domains_on_one_machine_never_see_each_other() {
+    let swarm = unique_swarm("domains");
+    let (a, b) = (
+        format!("a{}", std::process::id()),
+        format!("b{}", std::process::id()),
+    );
+    let run = |domain: &str| {
+        ChildGuard::spawn(
+            world(&[
+                "run",
+                "--backend",
+                "processes",
+                "--spawn-agents",
+                "--swarm",
+                &swarm,
+                "--domain",
+                domain,
+                "--preset",
+                "flock-2d",
+                "--steps",
+                "300",
+                "--seed",
+                "6",
+                "--json",
+            ]),
+            "world",
+        )
+    };
+    // The same swarm name at the same time: in one domain the second world would be refused.
+    let (wa, wb) = (run(&a), run(&b));
+    let (sa, sb) = (summary(&wa.wait(LONG)), summary(&wb.wait(LONG)));
+    let single = in_process_digest(&["--preset", "flock-2d", "--steps", "300", "--seed", "6"]);
+    assert_eq!(sa["trajectory_digest"], single.as_str());
+    assert_eq!(sb["trajectory_digest"], single.as_str());
+    for d in [&a, &b] {
+        let out = world(&["clean", "--swarm", &swarm, "--domain", d])
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let bad = world(&["clean", "--swarm", &swarm, "--domain", "no/slash"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert_eq!(
+        String::from_utf8_lossy(&bad.stderr)
+            .trim_end()
+            .lines()
+            .count(),
+        1
+    );
+    assert_swarm_clean(&swarm);
+    // Each domain leaves iceoryx2's per-prefix management segment, which outlives its
+    // swarms; nothing of these test domains runs any more, so it goes too.
+    for entry in std::fs::read_dir("/dev/shm").unwrap().flatten() {
+        let name = entry.file_name().to_string_lossy().into_owned();
+        if [&a, &b]
+            .iter()
+            .any(|d| name.starts_with(&format!("iox2-{d}_")))
+        {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}

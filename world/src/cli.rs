@@ -16,6 +16,10 @@ pub struct Cli {
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
+    /// The shared-memory domain to live in (default: the host's single domain). Processes of
+    /// different domains never see each other's shared memory.
+    #[arg(long, global = true, value_name = "NAME", env = "SWARM_DOMAIN")]
+    pub domain: Option<String>,
 }
 
 /// Subcommands.

@@ -93,6 +93,10 @@ pub fn main_entry() -> ExitCode {
         }
     };
     swarm_ipc::quiet_logs();
+    if let Err(e) = swarm_ipc::domain::select(cli.domain.as_deref()) {
+        eprintln!("swarm-world: {e}");
+        return ExitCode::from(2);
+    }
     match dispatch(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<UsageError>().is_some() => {

@@ -34,8 +34,13 @@ impl Agents {
         let exe = agent_executable()?;
         let mut agents = Self::default();
         for id in ids {
-            let child = Command::new(&exe)
-                .args(["--swarm", swarm, "--id", &id.to_string()])
+            let mut cmd = Command::new(&exe);
+            cmd.args(["--swarm", swarm, "--id", &id.to_string()]);
+            let domain = swarm_ipc::domain::current();
+            if !domain.is_empty() {
+                cmd.args(["--domain", domain]);
+            }
+            let child = cmd
                 .stdin(Stdio::null())
                 .stdout(Stdio::null())
                 .spawn()

@@ -25,6 +25,7 @@ fn main() -> ExitCode {
     let args = swarm_agent::AgentArgs {
         swarm: swarm.clone(),
         id,
+        domain: None,
     };
     match swarm_agent::run_with_fault(&args, Some(fault)) {
         Ok(()) => ExitCode::SUCCESS,
