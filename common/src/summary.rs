@@ -49,6 +49,9 @@ pub struct RunSummary {
     pub apf: Vec<ApfStart>,
     /// Robot events (faults, joins).
     pub events: Vec<Event>,
+    /// Poses the world ignored because they came from a publisher not bound to their robot
+    /// (processes backend; 0 in-process).
+    pub ignored_poses: u64,
     /// What a multi-process run cost the machine (processes backend only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resources: Option<Resources>,
@@ -121,6 +124,7 @@ impl RunSummary {
             apf: Vec::new(),
             events: Vec::new(),
             resources: None,
+            ignored_poses: 0,
         }
     }
 

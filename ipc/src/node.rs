@@ -153,6 +153,15 @@ impl SwarmNode {
         &self.node
     }
 
+    /// The pid of the process that holds robot `id`'s agent name in this swarm, if a live one
+    /// does; the kernel says whose it is, so a pose's claimed pid can be checked against it.
+    pub fn agent_pid(&self, id: RobotId) -> Option<u32> {
+        crate::claim::holder(&claim_name(&service_names::agent_node(
+            &self.swarm,
+            id.get(),
+        )))
+    }
+
     /// The pid of the process that holds the swarm's world name, if a live one does; the
     /// kernel says whose it is, so it is the world's real pid.
     pub fn world_pid(&self) -> Option<u32> {

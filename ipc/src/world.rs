@@ -119,6 +119,11 @@ impl WorldPorts {
         self.node.stop_requested()
     }
 
+    /// The pid of the process that holds robot `id`'s name (see [`SwarmNode::agent_pid`]).
+    pub fn agent_pid(&self, id: RobotId) -> Option<u32> {
+        self.node.agent_pid(id)
+    }
+
     /// Whether the run relays poses (the relay topology).
     pub fn relays(&self) -> bool {
         self.snapshot_out.is_some()
@@ -196,10 +201,10 @@ impl WorldPorts {
         Ok(())
     }
 
-    /// Calls `on` with every pose received since the last call.
-    pub fn drain_poses(&self, mut on: impl FnMut(&PoseMsg)) -> Result<()> {
+    /// Calls `on` with every pose received since the last call and the publisher it came from.
+    pub fn drain_poses(&self, mut on: impl FnMut(&PoseMsg, SenderId)) -> Result<()> {
         while let Some(s) = self.poses_in.receive().map_err(port("receive poses"))? {
-            on(&s);
+            on(&s, SenderId(s.header().publisher_id().value()));
         }
         Ok(())
     }
@@ -222,6 +227,11 @@ impl WorldPorts {
         }
     }
 }
+
+/// The publisher a sample came from, as iceoryx2 stamps it on every sample: a process cannot
+/// send under another publisher's id.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct SenderId(u128);
 
 /// A publisher of robots' poses on behalf of the robots (replay).
 pub struct PosePublisher(Publisher<ipc::Service, PoseMsg, ()>);

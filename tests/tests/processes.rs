@@ -1281,3 +1281,46 @@ fn issue_13_two_domains_on_one_machine_never_see_each_other() {
         }
     }
 }
+
+#[test]
+fn issue_11_poses_forged_in_another_robots_name_are_ignored_and_counted() {
+    let swarm = unique_swarm("forged");
+    let mut cmd = Command::new(swarm_tests::bin("forger"));
+    cmd.args([swarm.as_str(), "2", "4"]);
+    let forger = ChildGuard::spawn(cmd, "forger");
+    let args = ["--preset", "flock-2d", "--steps", "400", "--seed", "8"];
+    let mut all = vec![
+        "run",
+        "--backend",
+        "processes",
+        "--spawn-agents",
+        "--swarm",
+        &swarm,
+        "--rate",
+        "200",
+        "--json",
+    ];
+    all.extend_from_slice(&args);
+    let s = summary(&ChildGuard::spawn(world(&all), "world").wait(LONG));
+    let forged: u64 = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
+        .trim()
+        .parse()
+        .unwrap_or(0);
+    assert!(forged > 20, "the forger sent only {forged} poses");
+    // Not one forged NaN or peer fault reached the lockstep: nobody quarantined, the honest
+    // robot 2 kept its place, and the trajectory is the in-process one.
+    let not_joins: Vec<&serde_json::Value> = s["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] != "joined")
+        .collect();
+    assert!(not_joins.is_empty(), "{not_joins:?}");
+    assert!(
+        s["ignored_poses"].as_u64().unwrap() > 0,
+        "{}",
+        s["ignored_poses"]
+    );
+    assert_eq!(s["trajectory_digest"], in_process_digest(&args).as_str());
+    assert_swarm_clean(&swarm);
+}

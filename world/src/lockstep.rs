@@ -169,7 +169,9 @@ struct Lockstep<'a> {
     started: Instant,
     usage: Option<UsageProbe>,
     /// The poses of a tick as they arrive, kept to reuse the allocation.
-    inbox: Vec<swarm_ipc::wire::PoseMsg>,
+    inbox: Vec<(swarm_ipc::wire::PoseMsg, swarm_ipc::world::SenderId)>,
+    /// Poses ignored because they came from a publisher not bound to their robot.
+    ignored_poses: u64,
     /// Each robot's observation of a tick, kept to reuse the allocation.
     obs: IdVec<Option<Observation>>,
 }
@@ -205,6 +207,7 @@ impl<'a> Lockstep<'a> {
             started: Instant::now(),
             usage: None,
             inbox: Vec::with_capacity(4 * n),
+            ignored_poses: 0,
             obs: IdVec::filled(n, None),
         }
     }
@@ -272,12 +275,12 @@ impl<'a> Lockstep<'a> {
     fn take_poses(&mut self, step: u64, tick: Option<u64>) -> anyhow::Result<()> {
         let mut inbox = std::mem::take(&mut self.inbox);
         inbox.clear();
-        self.ports.drain_poses(|s| {
+        self.ports.drain_poses(|s, from| {
             if s.session == self.session {
-                inbox.push(*s);
+                inbox.push((*s, from));
             }
         })?;
-        for &s in &inbox {
+        for &(s, from) in &inbox {
             let Some(id) = RobotId::new(s.id).filter(|&id| self.members.current.contains(id))
             else {
                 continue;
@@ -287,6 +290,20 @@ impl<'a> Lockstep<'a> {
                 continue;
             }
             if s.step != step {
+                continue;
+            }
+            // A pose counts only from the publisher bound to its robot: at the join, the one
+            // whose process the kernel says holds the robot's name; later, that same publisher.
+            let bound = match self.members.senders[id] {
+                Some(b) => b == from,
+                None if step == 0 && self.ports.agent_pid(id) == Some(s.pid) => {
+                    self.members.senders[id] = Some(from);
+                    true
+                }
+                None => false,
+            };
+            if !bound {
+                self.ignored_poses += 1;
                 continue;
             }
             if s.flags & flags::PEER_FAULT != 0 {
@@ -528,21 +545,23 @@ impl<'a> Lockstep<'a> {
     fn admit_pending(&mut self, k: u64) -> anyhow::Result<()> {
         let ready = self.admission.take_ready(k, self.members.roster.is_empty());
         for (id, request) in ready {
-            if !swarm_ipc::liveness::process_alive(request.pid) {
+            // The kernel, not the request, says which process holds the robot's name.
+            if self.ports.agent_pid(id) != Some(request.pid) {
                 continue;
             }
             let resumed_from = self.members.current[id].step;
-            let Some(p) = admission::confirm(
+            let Some((p, from)) = admission::confirm(
                 &self.ports,
                 &mut self.members,
                 &mut self.admission,
-                self.session,
+                (self.session, request.pid),
                 id,
                 k,
             )?
             else {
                 continue;
             };
+            self.members.senders[id] = Some(from);
             self.members.roster.insert(id);
             self.members.current[id] = p;
             self.members.pids[id] = p.pid;
@@ -570,7 +589,7 @@ impl<'a> Lockstep<'a> {
         self.members.wait_signals(&self.ports, LIVENESS_POLL)?;
         let (admission, members, session, step) =
             (&mut self.admission, &self.members, self.session, self.step);
-        self.ports.drain_poses(|s| {
+        self.ports.drain_poses(|s, _| {
             if s.session == session {
                 admission.note(s, &members.roster, step);
             }
@@ -659,6 +678,7 @@ impl<'a> Lockstep<'a> {
             "processes",
             self.wall.as_secs_f64(),
         );
+        s.ignored_poses = self.ignored_poses;
         s.resources = self
             .usage
             .as_ref()

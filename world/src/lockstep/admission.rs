@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use swarm_common::id::{IdVec, RobotId};
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::{AdmitMsg, PoseMsg, Roster};
-use swarm_ipc::world::WorldPorts;
+use swarm_ipc::world::{SenderId, WorldPorts};
 
 use super::members::Members;
 
@@ -78,10 +78,10 @@ pub(super) fn confirm(
     ports: &WorldPorts,
     members: &mut Members,
     admission: &mut Admission,
-    session: u64,
+    (session, pid): (u64, u32),
     id: RobotId,
     k: u64,
-) -> anyhow::Result<Option<PoseMsg>> {
+) -> anyhow::Result<Option<(PoseMsg, SenderId)>> {
     members.forget_answer(id);
     ports.admit(&AdmitMsg {
         session,
@@ -91,14 +91,16 @@ pub(super) fn confirm(
         resume: members.current[id],
     })?;
     let deadline = Instant::now() + CONFIRM_WITHIN;
-    let mut confirmed: Option<PoseMsg> = None;
+    let mut confirmed: Option<(PoseMsg, SenderId)> = None;
     loop {
-        ports.drain_poses(|s| {
+        ports.drain_poses(|s, from| {
             if s.session != session {
                 return;
             }
-            if s.id == id.get() && s.step == k && s.flags & flags::ADMITTED != 0 {
-                confirmed = Some(*s);
+            // Only the process admitted (the kernel-verified holder of the robot's name)
+            // confirms; its publisher is the one bound to the robot from now on.
+            if s.id == id.get() && s.step == k && s.flags & flags::ADMITTED != 0 && s.pid == pid {
+                confirmed = Some((*s, from));
             } else {
                 admission.note(s, &members.roster, k);
             }

@@ -27,6 +27,8 @@ pub(super) struct Members {
     pub(super) next: IdVec<Option<PoseMsg>>,
     /// Each robot's agent process.
     pub(super) pids: IdVec<u32>,
+    /// The publisher each robot's poses must come from, once bound.
+    pub(super) senders: IdVec<Option<swarm_ipc::world::SenderId>>,
     answered: IdVec<u8>,
 }
 
@@ -51,6 +53,7 @@ impl Members {
             }),
             next: IdVec::filled(n, None),
             pids: IdVec::filled(n, 0),
+            senders: IdVec::filled(n, None),
             answered: IdVec::filled(n, 0),
         }
     }
