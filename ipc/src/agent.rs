@@ -62,6 +62,12 @@ impl AgentPorts {
         // The announcement names its world's pid; only the process that holds the world's name
         // is that world (a stale announcement of a dead world, or a forged one, is not).
         let world_seen = node.world_pid() == Some(announcement.world_pid);
+        if !world_seen {
+            return Err(IpcError::BadAnnouncement(format!(
+                "the announcement names world process {}, which does not hold swarm '{swarm}'",
+                announcement.world_pid
+            )));
+        }
         let pose = services::open::<PoseMsg>(&node, Service::Pose)?;
         let peers_in = match announcement.topology {
             Topology::Mesh => PeersIn::Mesh(

@@ -56,10 +56,23 @@ impl Announcement {
             .into_bytes()
     }
 
-    /// Decodes, with a one-line reason on failure.
+    /// Decodes and checks, with a one-line reason on failure: an announcement is believed only
+    /// if its configuration keeps every rule (no NaN gain, no million robots) and it names a
+    /// world process.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
+        if bytes.len() > swarm_common::config::MAX_CONFIG_BYTES + 4096 {
+            return Err(format!(
+                "{} bytes is too long for an announcement",
+                bytes.len()
+            ));
+        }
         let text = std::str::from_utf8(bytes).map_err(|e| e.to_string())?;
-        toml::from_str(text).map_err(|e| e.message().replace('\n', " "))
+        let a: Self = toml::from_str(text).map_err(|e| e.message().replace('\n', " "))?;
+        a.config.validate().map_err(|e| e.to_string())?;
+        if a.world_pid == 0 {
+            return Err("world_pid = 0 names no process".into());
+        }
+        Ok(a)
     }
 }
 
@@ -226,4 +239,32 @@ pub struct AdmitMsg {
     pub reserved: u32,
     /// Where it resumes.
     pub resume: crate::wire::PoseMsg,
+}
+
+#[cfg(test)]
+mod announcement_checks {
+    use super::*;
+    use swarm_common::preset;
+
+    fn with(edit: impl FnOnce(&mut Announcement)) -> Result<Announcement, String> {
+        let mut a = Announcement {
+            session: 7,
+            world_pid: 42,
+            topology: Topology::Relay,
+            bounded: true,
+            replay: false,
+            config: preset::by_name("flock-2d").unwrap(),
+        };
+        edit(&mut a);
+        Announcement::from_bytes(&a.to_bytes())
+    }
+
+    #[test]
+    fn issue_11_an_announcement_that_cannot_be_a_run_is_refused() {
+        assert!(with(|_| {}).is_ok());
+        assert!(with(|a| a.config.k1 = f64::NAN).is_err());
+        assert!(with(|a| a.config.r_rep = 30.0).is_err());
+        assert!(with(|a| a.world_pid = 0).is_err());
+        assert!(Announcement::from_bytes(&vec![b'#'; 8 << 20]).is_err());
+    }
 }
