@@ -883,9 +883,8 @@ fn a_record_survives_a_kill_of_the_world_up_to_its_last_flush() {
     assert_swarm_clean(&swarm);
 }
 
-#[test]
-fn a_replay_plays_the_record_into_the_swarms_services_as_if_live() {
-    let swarm = unique_swarm("replay");
+/// A recorded in-process run of flock-2b for `steps` steps, in a directory of its own.
+fn recorded_run(swarm: &str, steps: &str) -> (std::path::PathBuf, std::path::PathBuf) {
     let dir = std::env::temp_dir().join(format!("swarm-replay-{swarm}"));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("run.rec");
@@ -894,13 +893,24 @@ fn a_replay_plays_the_record_into_the_swarms_services_as_if_live() {
         "--preset",
         "flock-2b",
         "--steps",
-        "400",
+        steps,
         "--record",
         path.to_str().unwrap(),
     ])
     .output()
     .unwrap();
-    assert!(out.status.success());
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    (dir, path)
+}
+
+#[test]
+fn a_replay_plays_the_record_into_the_swarms_services_as_if_live() {
+    let swarm = unique_swarm("replay");
+    let (dir, path) = recorded_run(&swarm, "400");
     let player = ChildGuard::spawn(
         world(&[
             "replay",
@@ -1121,21 +1131,7 @@ fn issue_12_the_monitor_without_a_terminal_says_so_in_one_line() {
 #[test]
 fn issue_12_a_paused_replay_waits_for_its_monitor() {
     let swarm = unique_swarm("replay-paused");
-    let dir = std::env::temp_dir().join(format!("swarm-replay-{swarm}"));
-    std::fs::create_dir_all(&dir).unwrap();
-    let path = dir.join("run.rec");
-    let out = world(&[
-        "run",
-        "--preset",
-        "flock-2b",
-        "--steps",
-        "50",
-        "--record",
-        path.to_str().unwrap(),
-    ])
-    .output()
-    .unwrap();
-    assert!(out.status.success());
+    let (dir, path) = recorded_run(&swarm, "50");
     let player = ChildGuard::spawn(
         world(&[
             "replay",
