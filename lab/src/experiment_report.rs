@@ -6,7 +6,20 @@ use std::path::Path;
 use anyhow::{Context as _, anyhow};
 use plotters::prelude::*;
 
-const COLORS: [RGBColor; 3] = [RED, BLUE, GREEN];
+/// The behaviour a table row measures, for its colour (the shared code of every figure).
+fn row_colour(name: &str) -> RGBColor {
+    use swarm_common::state::Behaviour;
+    let b = if name.starts_with("repulsion") {
+        Behaviour::Repulsion
+    } else if name.starts_with("attraction") {
+        Behaviour::Attraction
+    } else if name.starts_with("convergence") {
+        Behaviour::Convergence
+    } else {
+        Behaviour::Free
+    };
+    crate::figures::behaviour_color(b)
+}
 
 /// `experiment … --report DIR`: the reproduced table in Markdown, and robot 1's mean BSRT per
 /// simulation beside the published values as a figure.
@@ -107,8 +120,8 @@ pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Res
         .map_err(|e| anyhow!("{e}"))?;
     let width = 0.8 / rows.len().max(1) as f64;
     for (j, &row) in rows.iter().enumerate() {
-        let c = COLORS[j % COLORS.len()];
         let name = result.columns[0].stats[row].name;
+        let c = row_colour(name);
         let ours = result.columns.iter().enumerate().map(|(i, col)| {
             let x = i as f64 - 0.4 + j as f64 * width;
             Rectangle::new(
@@ -129,7 +142,24 @@ pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Res
             )
         });
         chart.draw_series(published).map_err(|e| anyhow!("{e}"))?;
+        // The spread over the runs: a bar from the smallest run to the largest, with caps.
+        let spread = result.columns.iter().enumerate().flat_map(|(i, col)| {
+            let st = &col.stats[row];
+            let x = i as f64 - 0.4 + j as f64 * width + width * 0.45;
+            let cap = width * 0.2;
+            [
+                PathElement::new(vec![(x, st.min), (x, st.max)], BLACK.stroke_width(1)),
+                PathElement::new(vec![(x - cap, st.min), (x + cap, st.min)], BLACK),
+                PathElement::new(vec![(x - cap, st.max), (x + cap, st.max)], BLACK),
+            ]
+        });
+        chart.draw_series(spread).map_err(|e| anyhow!("{e}"))?;
     }
+    chart
+        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
+        .map_err(|e| anyhow!("{e}"))?
+        .label("outline: published; whisker: min-max of the runs")
+        .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], BLACK.stroke_width(2)));
     crate::figures::legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }
