@@ -345,9 +345,11 @@ fn heat_map(
             sum[ix][iy].1 += 1;
         }
     }
-    let root = BitMapBackend::new(path, (1000, 900)).into_drawing_area();
+    let root = BitMapBackend::new(path, (1100, 900)).into_drawing_area();
     let (root, footer) = root.split_vertically(860);
+    let (root, bar) = root.split_horizontally(980);
     root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    colour_bar(&bar)?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
             format!("Free-action BSRT (mean over robots and seeds), {m} robots"),
@@ -358,15 +360,17 @@ fn heat_map(
         .y_label_area_size(64)
         .build_cartesian_2d(-0.5..nx as f64 - 0.5, -0.5..ny as f64 - 0.5)
         .map_err(|e| anyhow!("{e}"))?;
+    // Plain numbers: 23.5, not 23.500.
+    let plain = |v: f64| format!("{}", (v * 1000.0).round() / 1000.0);
     let xl = |v: &f64| {
         ax.values
             .get(v.round().max(0.0) as usize)
-            .map_or(String::new(), |x| format!("{x:.3}"))
+            .map_or(String::new(), |x| plain(*x))
     };
     let yl = |v: &f64| {
         ay.values
             .get(v.round().max(0.0) as usize)
-            .map_or(String::new(), |y| format!("{y:.3}"))
+            .map_or(String::new(), |y| plain(*y))
     };
     chart
         .configure_mesh()
@@ -391,13 +395,7 @@ fn heat_map(
                 continue;
             }
             let v = total / n as f64;
-            let t = (v / 100.0).clamp(0.0, 1.0);
-            #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-            let c = RGBColor(
-                (255.0 * (1.0 - t)) as u8,
-                (90.0 + 150.0 * t) as u8,
-                (255.0 * (1.0 - t) * 0.6) as u8,
-            );
+            let c = free_colour(v);
             chart
                 .draw_series([Rectangle::new(cell, c.filled())])
                 .map_err(|e| anyhow!("{e}"))?;
@@ -408,11 +406,13 @@ fn heat_map(
             } else {
                 ""
             };
+            // Light text on the dark end of the scale, dark text on the light end.
+            let ink = if v < 55.0 { WHITE } else { BLACK };
             chart
                 .draw_series([Text::new(
                     format!("{v:.1}{mark}"),
                     (x - 0.3, y + 0.1),
-                    ("sans-serif", 13),
+                    ("sans-serif", 13).into_font().color(&ink),
                 )])
                 .map_err(|e| anyhow!("{e}"))?;
         }
@@ -426,6 +426,57 @@ fn heat_map(
         .draw(&Text::new(note, (20, 12), ("sans-serif", 14)))
         .map_err(|e| anyhow!("{e}"))?;
     root.present().map_err(|e| anyhow!("{e}"))
+}
+
+/// The heat map's colour of `percent` free action (0 to 100): viridis's purple, teal and
+/// yellow, which read the same to colour-blind eyes and in grey.
+fn free_colour(percent: f64) -> RGBColor {
+    const STOPS: [(f64, f64, f64); 3] = [
+        (68.0, 1.0, 84.0),
+        (33.0, 145.0, 140.0),
+        (253.0, 231.0, 37.0),
+    ];
+    let t = (percent / 100.0).clamp(0.0, 1.0) * 2.0;
+    let (a, b, f) = if t <= 1.0 {
+        (STOPS[0], STOPS[1], t)
+    } else {
+        (STOPS[1], STOPS[2], t - 1.0)
+    };
+    let mix = |x: f64, y: f64| x + (y - x) * f;
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    RGBColor(
+        mix(a.0, b.0) as u8,
+        mix(a.1, b.1) as u8,
+        mix(a.2, b.2) as u8,
+    )
+}
+
+/// The colour bar beside the heat map: what each colour means, in per cent of free action.
+fn colour_bar(area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> anyhow::Result<()> {
+    area.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let (top, bottom, x0) = (80i32, 790i32, 20i32);
+    let span = f64::from(bottom - top);
+    for py in top..bottom {
+        let percent = 100.0 * f64::from(bottom - py) / span;
+        area.draw(&Rectangle::new(
+            [(x0, py), (x0 + 26, py + 1)],
+            free_colour(percent).filled(),
+        ))
+        .map_err(|e| anyhow!("{e}"))?;
+    }
+    for percent in [0i32, 25, 50, 75, 100] {
+        #[allow(clippy::cast_possible_truncation)]
+        let py = bottom - (f64::from(percent) / 100.0 * span) as i32;
+        area.draw(&Text::new(
+            format!("{percent} %"),
+            (x0 + 32, py - 7),
+            ("sans-serif", 14),
+        ))
+        .map_err(|e| anyhow!("{e}"))?;
+    }
+    area.draw(&Text::new("free %", (x0 - 4, top - 30), ("sans-serif", 15)))
+        .map_err(|e| anyhow!("{e}"))?;
+    Ok(())
 }
 
 #[cfg(test)]
