@@ -168,9 +168,19 @@ pub(super) fn centre_path(path: &Path, t: &Tracks) -> anyhow::Result<()> {
     let e = extent_of(shifted.iter(), 0.5);
     let root = BitMapBackend::new(path, (900, 900)).into_drawing_area();
     let mut chart = square_at(&root, "Path of the swarm centre", (x0, y0), e)?;
+    let (first, last) = (c.first().copied(), c.last().copied());
     chart
         .draw_series(LineSeries::new(c, BLACK))
+        .map_err(|e| anyhow!("{e}"))?
+        .label("swarm centre (start ○, end ▲)")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK));
+    chart
+        .draw_series(first.map(|p| Circle::new(p, 6, BLACK.stroke_width(2))))
         .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .draw_series(last.map(|p| TriangleMarker::new(p, 7, BLACK.filled())))
+        .map_err(|e| anyhow!("{e}"))?;
+    legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }
 
@@ -260,8 +270,11 @@ pub(super) fn star(path: &Path, rec: &Record, t: &Tracks) -> anyhow::Result<()> 
     for (id, pts) in actual.iter() {
         chart
             .draw_series(LineSeries::new(pts.clone(), color(id).stroke_width(2)))
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(|e| anyhow!("{e}"))?
+            .label(format!("start {id}"))
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color(id)));
     }
+    legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }
 
@@ -294,6 +307,16 @@ pub(super) fn f3_curve(path: &Path, k3: f64, r0: f64) -> anyhow::Result<()> {
         .map_err(|e| anyhow!("{e}"))?;
     chart
         .draw_series(LineSeries::new(pts, BLACK.stroke_width(2)))
+        .map_err(|e| anyhow!("{e}"))?
+        .label("f3(r), code B.3")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
         .map_err(|e| anyhow!("{e}"))?;
     root.present().map_err(|e| anyhow!("{e}"))
 }

@@ -66,10 +66,12 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
         .iter()
         .filter_map(|&(i, x, y)| app.robots[i].map(|p| (x, y, behaviour_color(p.behaviour()))))
         .collect();
+    // The scale: the plot spans ±extent metres on both axes. (Robots are rings, trails dots.)
     let title = match app.view {
-        View::Swarm => format!(" relative to the swarm centre, r_conv = {r_conv:.2} m "),
-        View::Relative => format!(" relative to robot {selected}, r_rep / r_att "),
+        View::Swarm => format!(" relative to the swarm centre (±{extent:.0} m) "),
+        View::Relative => format!(" relative to robot {selected} (±{extent:.0} m) "),
     };
+
     Canvas::default()
         .block(Block::bordered().title(title))
         .marker(Marker::Braille)
@@ -89,7 +91,15 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
                 color: Color::DarkGray,
             });
             ctx.layer();
+            // A robot is a small ring in its behaviour's colour with a dot at its centre, so it
+            // stands out from the grey dots of the trails.
             for &(x, y, color) in &behaviours {
+                ctx.draw(&Circle {
+                    x,
+                    y,
+                    radius: extent / 60.0,
+                    color,
+                });
                 ctx.draw(&Points {
                     coords: &[(x, y)],
                     color,
