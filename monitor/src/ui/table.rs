@@ -51,8 +51,13 @@ fn cells(app: &App, id: swarm_common::id::RobotId, tick: u64) -> Vec<(String, St
             "-".to_owned()
         }
     };
+    let (r, g, bl) = swarm_common::palette::robot(id);
     vec![
-        plain(id.to_string()),
+        // The robot's own colour, as in every figure.
+        (
+            id.to_string(),
+            Style::default().fg(ratatui::style::Color::Rgb(r, g, bl)),
+        ),
         // A replay speaks for robots that have no process.
         plain(if p.pid == 0 {
             "-".to_owned()
