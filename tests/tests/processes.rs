@@ -15,8 +15,8 @@ use swarm_tests::{
 
 const LONG: Duration = Duration::from_secs(120);
 
-/// Runs `args` on the processes backend with spawned agents and returns the summary.
-fn spawned_run(swarm: &str, args: &[&str]) -> serde_json::Value {
+/// Starts `swarm-world run` on the processes backend with spawned agents, `args` and `--json`.
+fn spawned_world(swarm: &str, args: &[&str]) -> ChildGuard {
     let mut all = vec![
         "run",
         "--backend",
@@ -26,9 +26,15 @@ fn spawned_run(swarm: &str, args: &[&str]) -> serde_json::Value {
         swarm,
     ];
     all.extend_from_slice(args);
-    all.extend_from_slice(&["--json", "--tick-deadline-ms", "10000"]);
-    let out = ChildGuard::spawn(world(&all), "world").wait(LONG);
-    summary(&out)
+    all.push("--json");
+    ChildGuard::spawn(world(&all), "world")
+}
+
+/// Runs `args` on the processes backend with spawned agents and returns the summary.
+fn spawned_run(swarm: &str, args: &[&str]) -> serde_json::Value {
+    let mut all = args.to_vec();
+    all.extend_from_slice(&["--tick-deadline-ms", "10000"]);
+    summary(&spawned_world(swarm, &all).wait(LONG))
 }
 
 fn assert_same_as_in_process(tag: &str, args: &[&str], topology: &str) {
@@ -1080,21 +1086,9 @@ fn issue_10_ticks_longer_than_the_deadline_evict_nobody_and_keep_the_trajectory(
     let args = [
         "--preset", "flock-2d", "--robots", "48", "--steps", "150", "--seed", "4",
     ];
-    let mut all = vec![
-        "run",
-        "--backend",
-        "processes",
-        "--spawn-agents",
-        "--swarm",
-        &swarm,
-        "--topology",
-        "mesh",
-        "--tick-deadline-ms",
-        "1",
-        "--json",
-    ];
+    let mut all = vec!["--topology", "mesh", "--tick-deadline-ms", "1"];
     all.extend_from_slice(&args);
-    let s = summary(&ChildGuard::spawn(world(&all), "world").wait(LONG));
+    let s = summary(&spawned_world(&swarm, &all).wait(LONG));
     let wall_per_tick_ms = s["wall_seconds"].as_f64().unwrap() * 1e3 / 150.0;
     assert!(
         wall_per_tick_ms > 1.0,
@@ -1166,22 +1160,7 @@ fn issue_12_a_paused_replay_waits_for_its_monitor() {
 #[test]
 fn issue_12_the_status_rate_is_the_pace_not_ten_percent_more() {
     let swarm = unique_swarm("rate");
-    let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--spawn-agents",
-            "--swarm",
-            &swarm,
-            "--rate",
-            "100",
-            "--steps",
-            "200",
-            "--json",
-        ]),
-        "world",
-    );
+    let w = spawned_world(&swarm, &["--rate", "100", "--steps", "200"]);
     let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
     let mut rates = Vec::new();
     let mut last_tick = 0;
@@ -1216,25 +1195,11 @@ fn issue_13_two_domains_on_one_machine_never_see_each_other() {
         format!("b{}", std::process::id()),
     );
     let run = |domain: &str| {
-        ChildGuard::spawn(
-            world(&[
-                "run",
-                "--backend",
-                "processes",
-                "--spawn-agents",
-                "--swarm",
-                &swarm,
-                "--domain",
-                domain,
-                "--preset",
-                "flock-2d",
-                "--steps",
-                "300",
-                "--seed",
-                "6",
-                "--json",
-            ]),
-            "world",
+        spawned_world(
+            &swarm,
+            &[
+                "--domain", domain, "--preset", "flock-2d", "--steps", "300", "--seed", "6",
+            ],
         )
     };
     // The same swarm name at the same time: in one domain the second world would be refused.
@@ -1285,19 +1250,9 @@ fn issue_11_poses_forged_in_another_robots_name_are_ignored_and_counted() {
     cmd.args([swarm.as_str(), "2", "4"]);
     let forger = ChildGuard::spawn(cmd, "forger");
     let args = ["--preset", "flock-2d", "--steps", "400", "--seed", "8"];
-    let mut all = vec![
-        "run",
-        "--backend",
-        "processes",
-        "--spawn-agents",
-        "--swarm",
-        &swarm,
-        "--rate",
-        "200",
-        "--json",
-    ];
+    let mut all = vec!["--rate", "200"];
     all.extend_from_slice(&args);
-    let s = summary(&ChildGuard::spawn(world(&all), "world").wait(LONG));
+    let s = summary(&spawned_world(&swarm, &all).wait(LONG));
     let forged: u64 = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
         .trim()
         .parse()

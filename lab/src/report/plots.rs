@@ -310,13 +310,6 @@ pub(super) fn f3_curve(path: &Path, k3: f64, r0: f64) -> anyhow::Result<()> {
         .map_err(|e| anyhow!("{e}"))?
         .label("f3(r), code B.3")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK));
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+    legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }
