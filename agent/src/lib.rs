@@ -223,6 +223,7 @@ impl Robot {
         // a member that drops out of the roster was evicted.
         let mut member = false;
         let mut last_heard = Instant::now();
+        let mut asked = Instant::now();
         let mut fault_reported = false;
         loop {
             if self.link.stop_requested() {
@@ -267,8 +268,14 @@ impl Robot {
                     Err(e.into())
                 };
             }
+            if !member && asked.elapsed() >= LIVENESS_CHECK {
+                self.link.ask_to_join(&self.pose_msg(flags::JOIN, None));
+                asked = Instant::now();
+            }
             if last_heard.elapsed() >= LIVENESS_CHECK {
-                self.link.repeat_last_pose();
+                if member {
+                    self.link.repeat_last_pose();
+                }
                 if !self.link.world_alive() {
                     return Err(AgentError::WorldGone {
                         swarm: self.link.swarm().to_owned(),

@@ -217,6 +217,14 @@ impl AgentPorts {
         }
     }
 
+    /// Asks again to join, without a `done` (it answers no tick). An agent out of the roster
+    /// repeats its request until it is a member: an admission can lapse (the world gave up
+    /// waiting for the confirmation on a loaded machine) and the world forgets the request then.
+    pub fn ask_to_join(&self, msg: &PoseMsg) {
+        self.last_sent.set(Some(*msg));
+        let _ = self.pose_out.send_copy(*msg);
+    }
+
     /// Whether the world's process lives. It reads `/proc` rather than listing iceoryx2
     /// nodes, which costs milliseconds per call and would make an idle swarm use measurable CPU.
     pub fn world_alive(&self) -> bool {

@@ -543,7 +543,7 @@ impl<'a> Lockstep<'a> {
 
     /// Admits every robot whose join request is ready, before tick `k`.
     fn admit_pending(&mut self, k: u64) -> anyhow::Result<()> {
-        let ready = self.admission.take_ready(k, self.members.roster.is_empty());
+        let ready = self.admission.take_ready(k, &self.members.roster);
         for (id, request) in ready {
             // The kernel, not the request, says which process holds the robot's name.
             if self.ports.agent_pid(id) != Some(request.pid) {

@@ -59,11 +59,17 @@ impl Admission {
 
     /// Takes, at the boundary before tick `k`, every request old enough to admit: it must
     /// predate the whole previous tick, so that the peers' poses for `k` were sent after the
-    /// newcomer subscribed. With nobody in the roster there are no peers to wait for.
-    pub(super) fn take_ready(&mut self, k: u64, roster_empty: bool) -> Vec<(RobotId, Request)> {
+    /// newcomer subscribed. With nobody in the roster there are no peers to wait for. A request
+    /// from a robot that has joined since (an agent repeats its request until it is a member) is
+    /// dropped.
+    pub(super) fn take_ready(&mut self, k: u64, roster: &Roster) -> Vec<(RobotId, Request)> {
+        let roster_empty = roster.is_empty();
         self.requests
             .iter_mut()
             .filter_map(|(id, slot)| {
+                if roster.contains(id) {
+                    *slot = None;
+                }
                 slot.filter(|r| roster_empty || k >= r.seen + 2)?;
                 slot.take().map(|r| (id, r))
             })
