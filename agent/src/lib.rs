@@ -105,6 +105,31 @@ fn wait_from_env(value: Option<&str>) -> Result<Duration, AgentError> {
 /// Silence after which the agent checks that the world still lives.
 const LIVENESS_CHECK: Duration = Duration::from_millis(200);
 
+/// Where a tick puts this robot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Place {
+    /// Out of the swarm until admitted.
+    Waiting,
+    /// Takes part in the tick.
+    Member,
+    /// Was a member and is no longer.
+    Evicted,
+}
+
+/// Where `tick` puts robot `id`, which is at `step` and has (`member`) or has not yet taken part
+/// in a tick. A newcomer takes part from the tick it joined at: step 0 at the start of a run,
+/// the tick of its admission after a restart. Its id in any other tick is its predecessor's
+/// place: the world's last tick (kept as history) from before it noticed the death.
+fn place(tick: &TickMsg, id: RobotId, member: bool, step: u64) -> Place {
+    let listed = tick.roster.contains(id);
+    match (member, listed) {
+        (true, true) => Place::Member,
+        (true, false) => Place::Evicted,
+        (false, true) if tick.tick == step => Place::Member,
+        (false, _) => Place::Waiting,
+    }
+}
+
 /// `swarm-agent`: one robot. Everything else comes from the world.
 #[derive(Debug, Clone, Parser)]
 #[command(name = "swarm-agent", version, about, long_about = None, after_help =
@@ -237,17 +262,19 @@ impl Robot {
                 if tick.command == command::STOP {
                     return Ok(());
                 }
-                if !tick.roster.contains(self.id) && !member {
+                match place(&tick, self.id, member, self.step) {
                     // Not admitted yet: keep waiting (a restart asks to rejoin with its JOIN).
-                } else if !tick.roster.contains(self.id) {
-                    return Err(AgentError::Evicted(format!(
-                        "robot {} is no longer in swarm '{}' (evicted by tick {}); exiting",
-                        self.id,
-                        self.link.swarm(),
-                        tick.tick
-                    )));
+                    Place::Waiting => {}
+                    Place::Member => member = true,
+                    Place::Evicted => {
+                        return Err(AgentError::Evicted(format!(
+                            "robot {} is no longer in swarm '{}' (evicted by tick {}); exiting",
+                            self.id,
+                            self.link.swarm(),
+                            tick.tick
+                        )));
+                    }
                 }
-                member |= tick.roster.contains(self.id);
                 if member && tick.tick > self.step {
                     return Err(AgentError::Protocol(format!(
                         "robot {} is at step {} but the world is at tick {}: it missed ticks",
@@ -397,5 +424,26 @@ mod tests {
             assert_eq!(err.exit_code(), 2, "{bad}");
             assert!(err.to_string().contains("SWARM_AGENT_WAIT_S"), "{err}");
         }
+    }
+
+    #[test]
+    fn a_restart_does_not_take_its_predecessors_place_in_a_stale_tick() {
+        use swarm_ipc::wire::Roster;
+        let id = RobotId::new(3).unwrap();
+        let tick = |tick| TickMsg {
+            tick,
+            roster: Roster::full(4),
+            ..TickMsg::default()
+        };
+        // The restarted agent (step 0, never a member) reads the world's last tick, 63, which
+        // still lists robot 3: it waits for its admission instead of "missing ticks".
+        assert_eq!(place(&tick(63), id, false, 0), Place::Waiting);
+        // Admitted at 66, it takes part from 66 on.
+        assert_eq!(place(&tick(66), id, false, 66), Place::Member);
+        assert_eq!(place(&tick(0), id, false, 0), Place::Member);
+        let mut without = tick(70);
+        without.roster.remove(id);
+        assert_eq!(place(&without, id, true, 70), Place::Evicted);
+        assert_eq!(place(&without, id, false, 0), Place::Waiting);
     }
 }

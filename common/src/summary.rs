@@ -52,6 +52,9 @@ pub struct RunSummary {
     /// Poses the world ignored because they came from a publisher not bound to their robot
     /// (processes backend; 0 in-process).
     pub ignored_poses: u64,
+    /// `done` signals the world did not believe because they came before their robot's pose (a
+    /// `done` names only a robot id, so anyone may send one; processes backend; 0 in-process).
+    pub ignored_signals: u64,
     /// What a multi-process run cost the machine (processes backend only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resources: Option<Resources>,
@@ -125,6 +128,7 @@ impl RunSummary {
             events: Vec::new(),
             resources: None,
             ignored_poses: 0,
+            ignored_signals: 0,
         }
     }
 

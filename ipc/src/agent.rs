@@ -2,7 +2,7 @@
 //! (from their publishers in the mesh, from the world's snapshot in the relay) and publishes
 //! its pose. The world created every service; the agent only opens them.
 
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::time::{Duration, Instant};
 
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
@@ -15,8 +15,9 @@ use swarm_common::id::RobotId;
 use crate::error::{IpcError, Result, port};
 use crate::liveness;
 use crate::node::{Role, StopFlag, SwarmNode};
+use crate::sender::{PeerBindings, SenderId};
 use crate::services::{self, Service};
-use crate::wire::{AdmitMsg, Announcement, PoseMsg, TickMsg, Topology};
+use crate::wire::{AdmitMsg, Announcement, BindingMsg, PoseMsg, TickMsg, Topology};
 
 /// The ports of one agent.
 pub struct AgentPorts {
@@ -36,7 +37,13 @@ pub struct AgentPorts {
 
 /// Where peers' poses come from: the seam between the topologies.
 enum PeersIn {
-    Mesh(Subscriber<ipc::Service, PoseMsg, ()>),
+    /// From every peer's publisher, each taken only from the publisher the world bound to it.
+    Mesh {
+        poses: Subscriber<ipc::Service, PoseMsg, ()>,
+        bindings: Subscriber<ipc::Service, [BindingMsg], ()>,
+        bound: RefCell<PeerBindings>,
+    },
+    /// From the world's snapshot (the world is its one publisher).
     Relay(Subscriber<ipc::Service, [PoseMsg], ()>),
 }
 
@@ -70,11 +77,17 @@ impl AgentPorts {
         }
         let pose = services::open::<PoseMsg>(&node, Service::Pose)?;
         let peers_in = match announcement.topology {
-            Topology::Mesh => PeersIn::Mesh(
-                pose.subscriber_builder()
+            Topology::Mesh => PeersIn::Mesh {
+                poses: pose
+                    .subscriber_builder()
                     .create()
                     .map_err(port("subscribe to poses"))?,
-            ),
+                bindings: services::open_slice::<BindingMsg>(&node, Service::Bindings)?
+                    .subscriber_builder()
+                    .create()
+                    .map_err(port("subscribe to bindings"))?,
+                bound: RefCell::new(PeerBindings::new(announcement.session, robots)),
+            },
             Topology::Relay => PeersIn::Relay(
                 services::open_slice::<PoseMsg>(&node, Service::Snapshot)?
                     .subscriber_builder()
@@ -176,12 +189,26 @@ impl AgentPorts {
         }
     }
 
-    /// Calls `on` with every peer pose that arrived.
+    /// Calls `on` with every peer pose that arrived from the publisher that speaks for its robot.
     pub fn drain_peers(&self, mut on: impl FnMut(&PoseMsg)) -> Result<()> {
         match &self.peers_in {
-            PeersIn::Mesh(sub) => {
-                while let Some(s) = sub.receive().map_err(port("receive poses"))? {
-                    on(&s);
+            PeersIn::Mesh {
+                poses,
+                bindings,
+                bound,
+            } => {
+                let mut bound = bound.borrow_mut();
+                // Bindings first: the world sent them before the tick, so before any pose sent
+                // in answer to it.
+                while let Some(b) = bindings.receive().map_err(port("receive bindings"))? {
+                    bound.rebind(b.payload(), &mut on);
+                }
+                while let Some(s) = poses.receive().map_err(port("receive poses"))? {
+                    bound.offer(
+                        &s,
+                        SenderId::new(s.header().publisher_id().value()),
+                        &mut on,
+                    );
                 }
             }
             PeersIn::Relay(sub) => {

@@ -11,7 +11,7 @@ use iceoryx2::service::port_factory::{event, publish_subscribe};
 
 use crate::error::{IpcError, Result, port};
 use crate::node::SwarmNode;
-use crate::wire::{AdmitMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg, service_names};
+use crate::wire::{AdmitMsg, BindingMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg, service_names};
 
 /// A publish-subscribe service of the swarm carrying `T`.
 pub(crate) type PubSub<T> = publish_subscribe::PortFactory<ipc::Service, T, ()>;
@@ -38,6 +38,8 @@ pub enum Service {
     Snapshot,
     /// Admissions of restarted agents.
     Admit,
+    /// The mesh's bindings of robots to publishers.
+    Bindings,
     /// The world's status, for monitors.
     Status,
     /// Control requests from monitors.
@@ -55,6 +57,7 @@ impl Service {
             Self::Pose => "pose",
             Self::Snapshot => "snapshot",
             Self::Admit => "admit",
+            Self::Bindings => "bindings",
             Self::Status => "status",
             Self::Control => "control",
         }
@@ -69,6 +72,7 @@ impl Service {
             Self::Pose => service_names::pose(swarm),
             Self::Snapshot => service_names::snapshot(swarm),
             Self::Admit => service_names::admit(swarm),
+            Self::Bindings => service_names::bindings(swarm),
             Self::Status => service_names::status(swarm),
             Self::Control => service_names::control(swarm),
         }
@@ -128,6 +132,7 @@ pub(crate) struct Created {
     pub done: Event,
     pub pose: PubSub<PoseMsg>,
     pub snapshot: Option<PubSub<[PoseMsg]>>,
+    pub bindings: Option<PubSub<[BindingMsg]>>,
     pub status: PubSub<StatusMsg>,
     pub control: PubSub<ControlMsg>,
     pub admit: PubSub<AdmitMsg>,
@@ -233,6 +238,14 @@ impl Created {
                 })?)
             } else {
                 None
+            },
+            // The world is the one publisher: while it lives, nobody else can bind a robot.
+            bindings: if relay {
+                None
+            } else {
+                Some(create(node, Service::Bindings, |n| {
+                    s.pubsub::<[BindingMsg]>(node, n, 1, 4).create()
+                })?)
             },
         })
     }

@@ -15,7 +15,7 @@ use swarm_common::id::RobotId;
 use crate::error::{Result, port};
 use crate::node::{Role, SwarmNode};
 use crate::services::{Created, PubSub, Sizing};
-use crate::wire::{AdmitMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg, Topology};
+use crate::wire::{AdmitMsg, BindingMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg, Topology};
 
 /// The world's ports.
 pub struct WorldPorts {
@@ -25,6 +25,7 @@ pub struct WorldPorts {
     done: Listener<ipc::Service>,
     poses_in: Subscriber<ipc::Service, PoseMsg, ()>,
     snapshot_out: Option<Publisher<ipc::Service, [PoseMsg], ()>>,
+    bindings_out: Option<Publisher<ipc::Service, [BindingMsg], ()>>,
     status_out: Publisher<ipc::Service, StatusMsg, ()>,
     pose_service: PubSub<PoseMsg>,
     admit_out: Publisher<ipc::Service, AdmitMsg, ()>,
@@ -55,6 +56,15 @@ impl WorldPorts {
                     .initial_max_slice_len(robots)
                     .create()
                     .map_err(port("create the snapshot publisher"))?,
+            ),
+            None => None,
+        };
+        let bindings_out = match &services.bindings {
+            Some(b) => Some(
+                b.publisher_builder()
+                    .initial_max_slice_len(robots)
+                    .create()
+                    .map_err(port("create the bindings publisher"))?,
             ),
             None => None,
         };
@@ -110,6 +120,7 @@ impl WorldPorts {
             pose_service: services.pose,
             config_out,
             snapshot_out,
+            bindings_out,
             node,
         })
     }
@@ -189,6 +200,27 @@ impl WorldPorts {
         out
     }
 
+    /// Tells the mesh's agents which publisher speaks for each robot, in id order (no-op in the
+    /// relay, where agents read only the world's snapshot). Sent before the tick that needs it:
+    /// an agent reads it before its peers' poses.
+    pub fn bindings(&self, session: u64, senders: &[Option<SenderId>]) -> Result<()> {
+        if let Some(p) = &self.bindings_out {
+            let all: Vec<BindingMsg> = senders
+                .iter()
+                .map(|s| BindingMsg {
+                    session,
+                    publisher: s.map_or([0, 0], SenderId::to_wire),
+                })
+                .collect();
+            p.loan_slice_uninit(all.len())
+                .map_err(port("loan the bindings"))?
+                .write_from_slice(&all)
+                .send()
+                .map_err(port("send the bindings"))?;
+        }
+        Ok(())
+    }
+
     /// Publishes the relay snapshot (no-op in the mesh).
     pub fn snapshot(&self, poses: &[PoseMsg]) -> Result<()> {
         if let Some(p) = &self.snapshot_out {
@@ -204,7 +236,7 @@ impl WorldPorts {
     /// Calls `on` with every pose received since the last call and the publisher it came from.
     pub fn drain_poses(&self, mut on: impl FnMut(&PoseMsg, SenderId)) -> Result<()> {
         while let Some(s) = self.poses_in.receive().map_err(port("receive poses"))? {
-            on(&s, SenderId(s.header().publisher_id().value()));
+            on(&s, SenderId::new(s.header().publisher_id().value()));
         }
         Ok(())
     }
@@ -228,10 +260,7 @@ impl WorldPorts {
     }
 }
 
-/// The publisher a sample came from, as iceoryx2 stamps it on every sample: a process cannot
-/// send under another publisher's id.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct SenderId(u128);
+pub use crate::sender::SenderId;
 
 /// A publisher of robots' poses on behalf of the robots (replay).
 pub struct PosePublisher(Publisher<ipc::Service, PoseMsg, ()>);

@@ -583,6 +583,15 @@ fn a_frozen_or_killed_monitor_changes_neither_the_trajectory_nor_the_pace() {
 
 /// A world with `robots` script-started agents, paced so faults land mid-run.
 fn fault_run(swarm: &str, robots: u32, steps: &str) -> (ChildGuard, Vec<ChildGuard>) {
+    fault_run_on(swarm, robots, steps, "relay")
+}
+
+fn fault_run_on(
+    swarm: &str,
+    robots: u32,
+    steps: &str,
+    topology: &str,
+) -> (ChildGuard, Vec<ChildGuard>) {
     let w = ChildGuard::spawn(
         world(&[
             "run",
@@ -596,6 +605,8 @@ fn fault_run(swarm: &str, robots: u32, steps: &str) -> (ChildGuard, Vec<ChildGua
             steps,
             "--rate",
             "200",
+            "--topology",
+            topology,
             "--json",
         ]),
         "world",
@@ -711,8 +722,16 @@ fn a_hung_agent_is_evicted_and_exits_when_it_wakes() {
 
 #[test]
 fn restarted_agents_rejoin_with_their_counters_even_in_a_storm() {
+    // In the mesh a newcomer's resume pose reaches its peers before the world has bound its
+    // publisher: they must keep it until the binding comes.
+    for topology in ["relay", "mesh"] {
+        storm(topology);
+    }
+}
+
+fn storm(topology: &str) {
     let swarm = unique_swarm("rejoin");
-    let (mut w, mut agents) = fault_run(&swarm, 4, "1500");
+    let (mut w, mut agents) = fault_run_on(&swarm, 4, "1500", topology);
     let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
     for round in 0..3u64 {
         let at = watch.tick() + 60;
@@ -725,29 +744,52 @@ fn restarted_agents_rejoin_with_their_counters_even_in_a_storm() {
             wait_until(Duration::from_secs(30), || watch
                 .latest()
                 .is_some_and(|s| s.alive == 0)),
-            "round {round}: the deaths were not noticed"
+            "{topology} round {round}: the deaths were not noticed"
         );
         agents = (1..=4)
             .map(|i| ChildGuard::spawn(agent(&swarm, i), &format!("agent {i} round {round}")))
             .collect();
-        assert!(
-            wait_until(Duration::from_secs(30), || watch
-                .latest()
-                .is_some_and(|s| s.alive == 4 && s.tick > at + 5)),
-            "round {round}: not everyone came back"
-        );
+        let mut last = None;
+        let back = wait_until(Duration::from_secs(30), || {
+            last = watch.latest().or(last);
+            last.is_some_and(|s| s.alive == 4 && s.tick > at + 5)
+        });
+        if !back {
+            w.signal("TERM");
+            let world_err =
+                String::from_utf8_lossy(&w.wait(Duration::from_secs(10)).stderr).into_owned();
+            let agent_err: Vec<String> = agents
+                .into_iter()
+                .map(|a| {
+                    a.signal("TERM");
+                    String::from_utf8_lossy(&a.wait(Duration::from_secs(10)).stderr).into_owned()
+                })
+                .collect();
+            panic!(
+                "{topology} round {round}: not everyone came back (last status {last:?})\nworld: {world_err}\nagents: {agent_err:#?}"
+            );
+        }
     }
     let s = summary(&w.wait(LONG));
-    assert_eq!(s["steps"], 1500);
-    assert_eq!(events_of(&s, "rejoined").len(), 12, "{}", s["events"]);
-    assert_eq!(events_of(&s, "died").len(), 12);
+    assert_eq!(s["steps"], 1500, "{topology}");
+    assert_eq!(
+        events_of(&s, "rejoined").len(),
+        12,
+        "{topology}: {}",
+        s["events"]
+    );
+    assert_eq!(events_of(&s, "died").len(), 12, "{topology}");
     // Counters resumed: every robot counted nearly every step across its three restarts.
     for r in s["per_robot"].as_array().unwrap() {
         let c: u64 = ["repulsion", "attraction", "free"]
             .iter()
             .map(|k| r["bsrt_counts"][k].as_u64().unwrap())
             .sum();
-        assert!(c > 1000, "robot {} counted only {c} of 1500 steps", r["id"]);
+        assert!(
+            c > 1000,
+            "{topology}: robot {} counted only {c} of 1500 steps",
+            r["id"]
+        );
     }
     drop(watch);
     finish(agents);
@@ -1244,34 +1286,48 @@ fn issue_13_two_domains_on_one_machine_never_see_each_other() {
 }
 
 #[test]
-fn issue_11_poses_forged_in_another_robots_name_are_ignored_and_counted() {
-    let swarm = unique_swarm("forged");
-    let mut cmd = Command::new(swarm_tests::bin("forger"));
-    cmd.args([swarm.as_str(), "2", "4"]);
-    let forger = ChildGuard::spawn(cmd, "forger");
-    let args = ["--preset", "flock-2d", "--steps", "400", "--seed", "8"];
-    let mut all = vec!["--rate", "200"];
-    all.extend_from_slice(&args);
-    let s = summary(&spawned_world(&swarm, &all).wait(LONG));
-    let forged: u64 = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
-        .trim()
-        .parse()
-        .unwrap_or(0);
-    assert!(forged > 20, "the forger sent only {forged} poses");
-    // Not one forged NaN or peer fault reached the lockstep: nobody quarantined, the honest
-    // robot 2 kept its place, and the trajectory is the in-process one.
-    let not_joins: Vec<&serde_json::Value> = s["events"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|e| e["kind"] != "joined")
-        .collect();
-    assert!(not_joins.is_empty(), "{not_joins:?}");
-    assert!(
-        s["ignored_poses"].as_u64().unwrap() > 0,
-        "{}",
-        s["ignored_poses"]
-    );
-    assert_eq!(s["trajectory_digest"], in_process_digest(&args).as_str());
-    assert_swarm_clean(&swarm);
+fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted() {
+    // The mesh run adds random noise on the pose and control services: the wire fuzz of the
+    // world and of every agent, a few thousand messages of every shape.
+    for (topology, noise) in [("relay", None), ("mesh", Some("11"))] {
+        let swarm = unique_swarm("forged");
+        let mut cmd = Command::new(swarm_tests::bin("forger"));
+        cmd.args([swarm.as_str(), "2", "4"]);
+        if let Some(seed) = noise {
+            cmd.args(["--noise", seed]);
+        }
+        let forger = ChildGuard::spawn(cmd, "forger");
+        let args = ["--preset", "flock-2d", "--steps", "400", "--seed", "8"];
+        let mut all = vec!["--rate", "200", "--topology", topology];
+        all.extend_from_slice(&args);
+        let s = summary(&spawned_world(&swarm, &all).wait(LONG));
+        let forged: u64 = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
+            .trim()
+            .parse()
+            .unwrap_or(0);
+        assert!(
+            forged > 20,
+            "{topology}: the forger sent only {forged} poses"
+        );
+        // Not one forged NaN, peer fault or early `done` reached the lockstep or a peer: nobody
+        // quarantined, the honest robot 2 kept its place, and the trajectory is the in-process one.
+        let not_joins: Vec<&serde_json::Value> = s["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|e| e["kind"] != "joined")
+            .collect();
+        assert!(not_joins.is_empty(), "{topology}: {not_joins:?}");
+        assert!(
+            s["ignored_poses"].as_u64().unwrap() > 0,
+            "{topology}: {}",
+            s["ignored_poses"]
+        );
+        assert_eq!(
+            s["trajectory_digest"],
+            in_process_digest(&args).as_str(),
+            "{topology}"
+        );
+        assert_swarm_clean(&swarm);
+    }
 }

@@ -172,6 +172,8 @@ struct Lockstep<'a> {
     inbox: Vec<(swarm_ipc::wire::PoseMsg, swarm_ipc::world::SenderId)>,
     /// Poses ignored because they came from a publisher not bound to their robot.
     ignored_poses: u64,
+    /// `done`s that arrived before their robot's pose, and were not believed.
+    ignored_signals: u64,
     /// Each robot's observation of a tick, kept to reuse the allocation.
     obs: IdVec<Option<Observation>>,
 }
@@ -208,6 +210,7 @@ impl<'a> Lockstep<'a> {
             usage: None,
             inbox: Vec::with_capacity(4 * n),
             ignored_poses: 0,
+            ignored_signals: 0,
             obs: IdVec::filled(n, None),
         }
     }
@@ -253,6 +256,9 @@ impl<'a> Lockstep<'a> {
             count += self
                 .members
                 .wait_signals(&self.ports, Duration::from_millis(20))?;
+            if count == n {
+                count = self.confirm_signals(0)?;
+            }
         }
         self.take_poses(0, None)?;
         for id in RobotId::all(n) {
@@ -263,6 +269,8 @@ impl<'a> Lockstep<'a> {
             self.faults
                 .log(0, id, EventKind::Joined, format!("process {pid}"));
         }
+        self.ports
+            .bindings(self.session, self.members.senders.values())?;
         self.usage = Some(UsageProbe::after_join(self.started, &self.members.pids));
         self.write_record(0)
     }
@@ -273,6 +281,36 @@ impl<'a> Lockstep<'a> {
     /// would see poses the peers may not have yet).
     /// `tick` is the tick the poses answer (`None`: the join).
     fn take_poses(&mut self, step: u64, tick: Option<u64>) -> anyhow::Result<()> {
+        self.gather_poses(step)?;
+        let silent: Vec<RobotId> = self.members.unanswered().collect();
+        let what = || tick.map_or_else(|| "joined".to_owned(), |k| format!("answered tick {k}"));
+        for id in silent {
+            if step == 0 {
+                bail!("robot {id} {} without a pose for step 0", what());
+            }
+            self.faults.evict(
+                &mut self.members,
+                self.step,
+                id,
+                EventKind::Quarantined,
+                format!("{} without a pose for step {step}", what()),
+            );
+        }
+        Ok(())
+    }
+
+    /// Once every roster robot has signalled: takes the poses for `step` and the `done`s back
+    /// that came before their poses (forged: see [`Members::retract_unposed`]). Returns how many
+    /// roster robots have truly answered.
+    fn confirm_signals(&mut self, step: u64) -> anyhow::Result<usize> {
+        self.gather_poses(step)?;
+        let early = self.members.retract_unposed();
+        self.ignored_signals += early as u64;
+        Ok(self.members.signalled_in_roster())
+    }
+
+    /// Takes every pose received for `step` from the publisher bound to its robot.
+    fn gather_poses(&mut self, step: u64) -> anyhow::Result<()> {
         let mut inbox = std::mem::take(&mut self.inbox);
         inbox.clear();
         self.ports.drain_poses(|s, from| {
@@ -289,14 +327,11 @@ impl<'a> Lockstep<'a> {
                 self.admission.note(&s, &self.members.roster, self.step);
                 continue;
             }
-            if s.step != step {
-                continue;
-            }
             // A pose counts only from the publisher bound to its robot: at the join, the one
             // whose process the kernel says holds the robot's name; later, that same publisher.
             let bound = match self.members.senders[id] {
                 Some(b) => b == from,
-                None if step == 0 && self.ports.agent_pid(id) == Some(s.pid) => {
+                None if step == 0 && s.step == 0 && self.ports.agent_pid(id) == Some(s.pid) => {
                     self.members.senders[id] = Some(from);
                     true
                 }
@@ -304,6 +339,20 @@ impl<'a> Lockstep<'a> {
             };
             if !bound {
                 self.ignored_poses += 1;
+                continue;
+            }
+            if s.step != step {
+                // The step before is the robot's last pose sent again while the ticks paused;
+                // any other step is a robot that lost count, and its `done` answers nothing.
+                if s.step + 1 != step {
+                    self.faults.evict(
+                        &mut self.members,
+                        self.step,
+                        id,
+                        EventKind::Quarantined,
+                        format!("sent a pose for step {} in the tick to step {step}", s.step),
+                    );
+                }
                 continue;
             }
             if s.flags & flags::PEER_FAULT != 0 {
@@ -324,20 +373,6 @@ impl<'a> Lockstep<'a> {
             self.members.accept(id, s);
         }
         self.inbox = inbox;
-        let silent: Vec<RobotId> = self.members.unanswered().collect();
-        let what = || tick.map_or_else(|| "joined".to_owned(), |k| format!("answered tick {k}"));
-        for id in silent {
-            if step == 0 {
-                bail!("robot {id} {} without a pose for step 0", what());
-            }
-            self.faults.evict(
-                &mut self.members,
-                self.step,
-                id,
-                EventKind::Quarantined,
-                format!("{} without a pose for step {step}", what()),
-            );
-        }
         Ok(())
     }
 
@@ -523,6 +558,9 @@ impl<'a> Lockstep<'a> {
             signalled += self
                 .members
                 .wait_signals(&self.ports, (next_look - now).min(LIVENESS_POLL))?;
+            if signalled >= self.members.roster.len() {
+                signalled = self.confirm_signals(k + 1)?;
+            }
             // With every robot's pidfd, one poll over them says whether any died; only then is
             // /proc read (reading it for every silent robot every 2 ms was a third of the
             // world's time per tick at 64 robots).
@@ -562,6 +600,10 @@ impl<'a> Lockstep<'a> {
                 continue;
             };
             self.members.senders[id] = Some(from);
+            // Before the tick the newcomer first takes part in: its peers take its resume pose
+            // once they know its publisher.
+            self.ports
+                .bindings(self.session, self.members.senders.values())?;
             self.members.roster.insert(id);
             self.members.current[id] = p;
             self.members.pids[id] = p.pid;
@@ -679,6 +721,7 @@ impl<'a> Lockstep<'a> {
             self.wall.as_secs_f64(),
         );
         s.ignored_poses = self.ignored_poses;
+        s.ignored_signals = self.ignored_signals;
         s.resources = self
             .usage
             .as_ref()

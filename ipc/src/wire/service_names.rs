@@ -65,6 +65,11 @@ pub fn admit(swarm: &str) -> String {
     format!("swarm/{swarm}/admit")
 }
 
+/// Which publisher speaks for each robot, world → the mesh's agents.
+pub fn bindings(swarm: &str) -> String {
+    format!("swarm/{swarm}/bindings")
+}
+
 /// The world's status, world → monitors.
 pub fn status(swarm: &str) -> String {
     format!("swarm/{swarm}/status")

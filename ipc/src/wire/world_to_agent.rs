@@ -224,6 +224,17 @@ mod tests {
     }
 }
 
+/// World → the mesh's agents: which publisher speaks for a robot (one per robot, in id order;
+/// published at the join and after every admission, with history, by the world alone).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, ZeroCopySend)]
+pub struct BindingMsg {
+    /// The world's session.
+    pub session: u64,
+    /// The publisher's id as iceoryx2 stamps it on samples, high word first; zero: unbound.
+    pub publisher: [u64; 2],
+}
+
 /// World → a restarted agent: it is admitted at `tick` and resumes from `resume`, the last pose
 /// the world recorded for it (with its BSRT counters).
 #[repr(C)]

@@ -1,16 +1,170 @@
 //! A hostile neighbour for the trust tests: a process of the same user that knows a swarm's name
 //! and publishes poses in another robot's name on the swarm's pose service, a non-finite one for
-//! every tick it sees, plus a join in that robot's name. It holds no claim on the robot's name,
-//! so the world must ignore all of it.
+//! every tick it sees, plus a join in that robot's name, and a `done` in every robot's name as
+//! soon as it sees a tick (before the honest robots have answered it). It holds no claim on the
+//! robot's name, so the world and the peers must ignore all of it.
 //!
-//! `forger SWARM ID SECONDS`
+//! With `--noise SEED` it also sends, for every tick, poses whose every field is drawn at random
+//! (the session right or wrong, ids in and out of the run, steps near the tick or anywhere,
+//! non-finite and absurd numbers, any flags) and control requests the world must refuse (another
+//! session, or a rate out of range): the wire fuzz of the processes that read those services.
+//!
+//! `forger SWARM ID SECONDS [--noise SEED]`
+
+#![allow(clippy::cast_possible_truncation)] // noise: truncating random words is the point
 
 use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use swarm_ipc::wire::agent_to_world::flags;
-use swarm_ipc::wire::{Announcement, PoseMsg, TickMsg, service_names};
+use swarm_ipc::wire::monitor::control;
+use swarm_ipc::wire::{Announcement, ControlMsg, PoseMsg, TickMsg, service_names};
+
+/// xorshift64: the same noise for the same seed.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0
+    }
+
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n.max(1)
+    }
+
+    /// A number from the values that break arithmetic, or an ordinary one.
+    fn number(&mut self) -> f64 {
+        const NASTY: [f64; 8] = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            -0.0,
+            1e300,
+            -1e-300,
+        ];
+        match self.below(3) {
+            0 => NASTY[self.below(8) as usize],
+            1 => f64::from_bits(self.next()),
+            _ => (self.below(2000) as f64 - 1000.0) / 10.0,
+        }
+    }
+
+    fn pose(&mut self, session: u64, robots: u64, tick: u64) -> PoseMsg {
+        PoseMsg {
+            session: if self.below(4) == 0 {
+                self.next()
+            } else {
+                session
+            },
+            step: match self.below(3) {
+                0 => self.next(),
+                _ => tick + self.below(3),
+            },
+            id: u32::try_from(self.below(robots + 2)).unwrap_or(0),
+            pid: u32::try_from(self.below(1 << 22)).unwrap_or(0),
+            behaviour: self.next() as u8,
+            flags: self.next() as u8,
+            reserved: [0; 6],
+            x: self.number(),
+            y: self.number(),
+            theta: self.number(),
+            v: self.number(),
+            omega: self.number(),
+            nearest: self.number(),
+            farthest: self.number(),
+            bsrt: [self.next(), self.next(), self.next(), self.next()],
+            switches: self.next(),
+        }
+    }
+
+    /// A request the world must not act on.
+    fn control(&mut self, session: u64) -> ControlMsg {
+        let bad_rates = [f64::NAN, -1.0, 1e-300, 1e300, f64::INFINITY];
+        if self.below(2) == 0 {
+            ControlMsg {
+                session: session ^ (1 + self.below(u64::MAX - 1)),
+                command: u32::try_from(self.below(6)).unwrap_or(0),
+                reserved: 0,
+                rate_hz: self.number(),
+            }
+        } else {
+            ControlMsg {
+                session,
+                command: control::SET_RATE,
+                reserved: 0,
+                rate_hz: bad_rates[self.below(5) as usize],
+            }
+        }
+    }
+}
+
+/// The forger's ports on the swarm's services.
+struct Ports {
+    config: iceoryx2::port::subscriber::Subscriber<ipc::Service, [u8], ()>,
+    ticks: iceoryx2::port::subscriber::Subscriber<ipc::Service, TickMsg, ()>,
+    poses: iceoryx2::port::publisher::Publisher<ipc::Service, PoseMsg, ()>,
+    done: iceoryx2::port::notifier::Notifier<ipc::Service>,
+    controls: iceoryx2::port::publisher::Publisher<ipc::Service, ControlMsg, ()>,
+}
+
+impl Ports {
+    fn open(node: &Node<ipc::Service>, swarm: &str) -> Option<Self> {
+        let name = |s: String| ServiceName::new(&s).expect("a service name");
+        let config = node
+            .service_builder(&name(service_names::config(swarm)))
+            .publish_subscribe::<[u8]>()
+            .open()
+            .ok()?
+            .subscriber_builder()
+            .create()
+            .ok()?;
+        let ticks = node
+            .service_builder(&name(service_names::tick(swarm)))
+            .publish_subscribe::<TickMsg>()
+            .open()
+            .ok()?
+            .subscriber_builder()
+            .create()
+            .ok()?;
+        let poses = node
+            .service_builder(&name(service_names::pose(swarm)))
+            .publish_subscribe::<PoseMsg>()
+            .open()
+            .ok()?
+            .publisher_builder()
+            .create()
+            .ok()?;
+        let done = node
+            .service_builder(&name(service_names::done(swarm)))
+            .event()
+            .open()
+            .ok()?
+            .notifier_builder()
+            .create()
+            .ok()?;
+        let controls = node
+            .service_builder(&name(service_names::control(swarm)))
+            .publish_subscribe::<ControlMsg>()
+            .open()
+            .ok()?
+            .publisher_builder()
+            .create()
+            .ok()?;
+        Some(Self {
+            config,
+            ticks,
+            poses,
+            done,
+            controls,
+        })
+    }
+}
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
@@ -19,8 +173,16 @@ fn main() -> ExitCode {
         args.get(2).and_then(|a| a.parse::<u32>().ok()),
         args.get(3).and_then(|a| a.parse::<f64>().ok()),
     ) else {
-        eprintln!("usage: forger SWARM ID SECONDS");
+        eprintln!("usage: forger SWARM ID SECONDS [--noise SEED]");
         return ExitCode::from(2);
+    };
+    let mut noise = match (args.get(4).map(String::as_str), args.get(5)) {
+        (None, _) => None,
+        (Some("--noise"), Some(seed)) => match seed.parse::<u64>() {
+            Ok(seed) => Some(Rng(seed | 1)),
+            Err(_) => return ExitCode::from(2),
+        },
+        _ => return ExitCode::from(2),
     };
     set_log_level(LogLevel::Fatal);
     let deadline = Instant::now() + Duration::from_secs_f64(secs);
@@ -28,37 +190,15 @@ fn main() -> ExitCode {
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .expect("a node");
-    let name = |s: String| ServiceName::new(&s).expect("a service name");
     // Wait for the world's announcement: it names the session to forge.
-    let (config, ticks, poses) = loop {
-        let open = || -> Option<_> {
-            let config = node
-                .service_builder(&name(service_names::config(swarm)))
-                .publish_subscribe::<[u8]>()
-                .open()
-                .ok()?
-                .subscriber_builder()
-                .create()
-                .ok()?;
-            let ticks = node
-                .service_builder(&name(service_names::tick(swarm)))
-                .publish_subscribe::<TickMsg>()
-                .open()
-                .ok()?
-                .subscriber_builder()
-                .create()
-                .ok()?;
-            let poses = node
-                .service_builder(&name(service_names::pose(swarm)))
-                .publish_subscribe::<PoseMsg>()
-                .open()
-                .ok()?
-                .publisher_builder()
-                .create()
-                .ok()?;
-            Some((config, ticks, poses))
-        };
-        if let Some(p) = open() {
+    let Ports {
+        config,
+        ticks,
+        poses,
+        done,
+        controls,
+    } = loop {
+        if let Some(p) = Ports::open(&node, swarm) {
             break p;
         }
         if Instant::now() > deadline {
@@ -66,11 +206,11 @@ fn main() -> ExitCode {
         }
         std::thread::sleep(Duration::from_millis(10));
     };
-    let session = loop {
+    let (session, robots) = loop {
         if let Ok(Some(s)) = config.receive()
             && let Ok(a) = Announcement::from_bytes(s.payload())
         {
-            break a.session;
+            break (a.session, a.config.robots.len());
         }
         if Instant::now() > deadline {
             return ExitCode::from(1);
@@ -93,7 +233,17 @@ fn main() -> ExitCode {
             if t.session == session {
                 let _ = poses.send_copy(forged(t.tick + 1, 0));
                 let _ = poses.send_copy(forged(t.tick + 1, flags::PEER_FAULT));
+                for r in 1..=robots {
+                    let _ = done.notify_with_custom_event_id(EventId::new(r));
+                }
                 sent += 2;
+                if let Some(rng) = &mut noise {
+                    for _ in 0..8 {
+                        let _ = poses.send_copy(rng.pose(session, robots as u64, t.tick));
+                    }
+                    let _ = controls.send_copy(rng.control(session));
+                    sent += 9;
+                }
             }
         }
         std::thread::sleep(Duration::from_micros(200));

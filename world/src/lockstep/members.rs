@@ -89,6 +89,27 @@ impl Members {
             .count()
     }
 
+    /// Takes back the `done` of every roster robot whose pose has not arrived, and returns how
+    /// many. A `done` carries nothing but a robot's id, and an agent signals only after its pose
+    /// is delivered, so a `done` ahead of its pose was sent by someone else: believing it would
+    /// close the tick early and evict the robots that had not answered yet.
+    pub(super) fn retract_unposed(&mut self) -> usize {
+        let mut retracted = 0;
+        for id in self.roster.ids() {
+            let a = &mut self.answered[id];
+            if *a == DONE_IN {
+                *a = 0;
+                retracted += 1;
+            }
+        }
+        retracted
+    }
+
+    /// Roster robots that signalled `done` this tick.
+    pub(super) fn signalled_in_roster(&self) -> usize {
+        self.roster.ids().filter(|&id| self.signalled(id)).count()
+    }
+
     /// Roster robots that have not sent both their pose and their `done`.
     pub(super) fn unanswered(&self) -> impl Iterator<Item = RobotId> + '_ {
         self.roster

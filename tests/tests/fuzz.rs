@@ -1,7 +1,9 @@
-//! Mutation fuzzing of what the project reads from outside: run records and TOML
-//! configurations. Every case must be read or refused without a panic, and the record reader
-//! must never allocate more than a few times what it was given, whatever lengths a forged frame
-//! claims (frames with valid checksums, so the decoder itself is exercised).
+//! Mutation fuzzing of what the project reads from outside: run records, TOML configurations
+//! and the run announcement agents and monitors decode. Every case must be read or refused
+//! without a panic, and the readers must never allocate more than a few times what they were
+//! given, whatever lengths a forged frame claims (frames with valid checksums, so the decoder
+//! itself is exercised). The fixed-size wire samples (poses, dones, control requests) are fuzzed
+//! against live processes by the `forger` fixture's `--noise` (see `processes.rs`).
 
 // A counting allocator needs `unsafe impl GlobalAlloc`; see the SAFETY comment below.
 #![allow(unsafe_code)]
@@ -239,5 +241,59 @@ fn issue_11_no_mutated_configuration_panics() {
     assert!(
         accepted > 100,
         "only {accepted} mutated configurations were valid"
+    );
+}
+
+#[test]
+fn issue_11_no_mutated_announcement_panics_or_allocates_far_beyond_its_size() {
+    use swarm_ipc::wire::{Announcement, Topology};
+    let mut config = swarm_common::preset::by_name("flock-2c").unwrap();
+    config.set_robot_count(12).unwrap();
+    let bytes = Announcement {
+        session: 0x1234_5678,
+        world_pid: 4242,
+        topology: Topology::Mesh,
+        bounded: true,
+        replay: false,
+        config,
+    }
+    .to_bytes();
+    assert!(Announcement::from_bytes(&bytes).is_ok());
+    let mut rng = Rng(0x6a09_e667_f3bc_c909);
+    let mut accepted = 0;
+    for case in 0..100_000 {
+        let mut b = bytes.clone();
+        for _ in 0..=rng.below(4) {
+            let at = rng.below(b.len());
+            match rng.below(5) {
+                0 => b[at] = (rng.next() & 0xff) as u8,
+                1 => {
+                    b.remove(at);
+                }
+                2 => b.insert(at, b"0123456789.e-+=[]{}\n\"x,#"[rng.below(24)]),
+                3 => b.truncate(at),
+                _ => {
+                    let digits: Vec<u8> = (0..rng.below(40)).map(|_| b'9').collect();
+                    b.splice(at..at, digits);
+                }
+            }
+            if b.is_empty() {
+                break;
+            }
+        }
+        LARGEST.store(0, Ordering::Relaxed);
+        if Announcement::from_bytes(&b).is_ok() {
+            accepted += 1;
+        }
+        let largest = LARGEST.load(Ordering::Relaxed);
+        assert!(
+            largest <= 8 * b.len() + 64 * 1024,
+            "case {case}: {} bytes made the decoder allocate {largest} bytes at once",
+            b.len()
+        );
+    }
+    assert!(
+        accepted > 1000,
+        "only {accepted} mutated announcements decoded: the cases were refused too early to test the checks"
     );
 }
