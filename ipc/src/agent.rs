@@ -56,7 +56,7 @@ impl AgentPorts {
         let trace = std::env::var_os("SWARM_TRACE_JOIN").is_some();
         let node = SwarmNode::create(swarm, Role::Agent(id))?;
         let t_node = t0.elapsed();
-        let announcement = wait_for_announcement(&node, id, wait)?;
+        let announcement = wait_for_announcement(&node, &format!("swarm-agent {id}"), wait)?;
         let t_ann = t0.elapsed();
         let robots = announcement.config.robots.len();
         if id.index() >= robots {
@@ -259,7 +259,15 @@ impl AgentPorts {
     }
 }
 
-fn wait_for_announcement(node: &SwarmNode, id: RobotId, wait: Duration) -> Result<Announcement> {
+pub(crate) fn wait_for_announcement(
+    node: &SwarmNode,
+    who: &str,
+    wait: Duration,
+) -> Result<Announcement> {
+    /// How long a subscription may stay silent before it is dropped and made again: the
+    /// service may be a crashed world's, which no publisher serves and which a new world can
+    /// create only once nobody holds it.
+    const SILENT_FOR: Duration = Duration::from_secs(1);
     let started = Instant::now();
     let deadline = started + wait;
     let stop: &StopFlag = node.stop_flag();
@@ -268,47 +276,48 @@ fn wait_for_announcement(node: &SwarmNode, id: RobotId, wait: Duration) -> Resul
         waited_s: wait.as_secs_f64(),
     };
     let mut said_waiting = false;
-    let subscriber = loop {
-        match services::open_slice::<u8>(node, Service::Config) {
-            Ok(service) => {
-                break service
-                    .subscriber_builder()
-                    .create()
-                    .map_err(port("subscribe to the run announcement"))?;
-            }
-            Err(_) if Instant::now() < deadline => {
-                // A script starts the world and its agents together; say something only when
-                // the world is really not there.
-                if !said_waiting && started.elapsed() > Duration::from_millis(500) {
-                    eprintln!(
-                        "swarm-agent {id}: waiting for a world on swarm '{}' (up to {:.1} s)",
-                        node.swarm(),
-                        wait.as_secs_f64()
-                    );
-                    said_waiting = true;
-                }
-                std::thread::sleep(Duration::from_millis(20));
-                if stop.is_raised() {
-                    return Err(IpcError::Interrupted("a world"));
-                }
-            }
-            Err(_) => return Err(no_world()),
-        }
-    };
-    // The world's publisher delivers its history to new subscribers on its own schedule.
     loop {
-        if let Some(sample) = subscriber
-            .receive()
-            .map_err(port("receive the run announcement"))?
-        {
-            return Announcement::from_bytes(sample.payload()).map_err(IpcError::BadAnnouncement);
+        if stop.is_raised() {
+            return Err(IpcError::Interrupted("a world"));
         }
         if Instant::now() >= deadline {
             return Err(no_world());
         }
-        std::thread::sleep(Duration::from_millis(5));
-        if stop.is_raised() {
-            return Err(IpcError::Interrupted("a world"));
+        // Only a live world's announcement is worth opening (a dead one's service may linger).
+        let opened = if node.world_pid().is_some() {
+            services::open_slice::<u8>(node, Service::Config).ok()
+        } else {
+            None
+        };
+        let Some(service) = opened else {
+            // A script starts the world and its agents together; say something only when the
+            // world is really not there.
+            if !said_waiting && started.elapsed() > Duration::from_millis(500) {
+                eprintln!(
+                    "{who}: waiting for a world on swarm '{}' (up to {:.1} s)",
+                    node.swarm(),
+                    wait.as_secs_f64()
+                );
+                said_waiting = true;
+            }
+            std::thread::sleep(Duration::from_millis(20));
+            continue;
+        };
+        let subscriber = service
+            .subscriber_builder()
+            .create()
+            .map_err(port("subscribe to the run announcement"))?;
+        // The world's publisher delivers its history to new subscribers on its own schedule.
+        let silent_until = Instant::now() + SILENT_FOR;
+        while Instant::now() < silent_until.min(deadline) && !stop.is_raised() {
+            if let Some(sample) = subscriber
+                .receive()
+                .map_err(port("receive the run announcement"))?
+            {
+                return Announcement::from_bytes(sample.payload())
+                    .map_err(IpcError::BadAnnouncement);
+            }
+            std::thread::sleep(Duration::from_millis(5));
         }
     }
 }

@@ -26,13 +26,15 @@ pub enum IpcError {
     },
     /// The services of a swarm exist and the processes holding them did not let go.
     #[error(
-        "swarm '{swarm}' is still in use: its {service} service exists and the processes holding it did not exit"
+        "swarm '{swarm}' is still in use: its {service} service exists and the processes holding it did not exit ({holders})"
     )]
     SwarmInUse {
         /// The swarm.
         swarm: String,
         /// The service that exists.
         service: &'static str,
+        /// Who holds the swarm, as far as iceoryx2 can tell.
+        holders: String,
     },
     /// Another live agent holds this robot id.
     #[error("robot id {id} of swarm '{swarm}' is already taken by process {pid}")]

@@ -24,6 +24,7 @@ pub mod error;
 pub mod liveness;
 pub mod monitor;
 pub mod node;
+pub mod proxy;
 pub mod sender;
 pub mod services;
 pub mod watch;

@@ -21,6 +21,9 @@ pub enum Role {
     Agent(RobotId),
     /// A monitor: any number, and Ctrl-C is a key press to it (its terminal is raw).
     Monitor,
+    /// A bridge on the world's host, speaking for robots on other hosts (it claims their ids
+    /// one by one as hosts connect).
+    Bridge,
     /// A process that only watches (scripts, tests, `clean`): unnamed.
     Observer,
 }
@@ -89,8 +92,15 @@ impl SwarmNode {
             Role::World => Some(service_names::world_node(swarm)),
             Role::Agent(id) => Some(service_names::agent_node(swarm, id.get())),
             Role::Monitor => Some(service_names::monitor_node(swarm)),
+            Role::Bridge => Some(service_names::bridge_node(swarm)),
             Role::Observer => None,
         };
+        if role == Role::World {
+            // What a crashed predecessor left goes before the name is taken: agents open the
+            // swarm's services as soon as a live process holds the world's name, and one that
+            // opened a dead world's service would keep it from being made anew.
+            let _ = crate::clean::inspect(swarm, true);
+        }
         let claim = match role {
             Role::World => Some(
                 Claim::take(&claim_name(&service_names::world_node(swarm))).map_err(|pid| {
@@ -109,10 +119,10 @@ impl SwarmNode {
                     },
                 )?,
             ),
-            Role::Monitor | Role::Observer => None,
+            Role::Monitor | Role::Bridge | Role::Observer => None,
         };
         let stop = match role {
-            Role::World | Role::Agent(_) => StopFlag::on_signals()?,
+            Role::World | Role::Agent(_) | Role::Bridge => StopFlag::on_signals()?,
             Role::Monitor | Role::Observer => StopFlag::default(),
         };
         let config = iceoryx2_config(role);

@@ -171,12 +171,29 @@ where
         match attempt(&name) {
             Ok(s) => return Ok(s),
             Err(e) if e.already_exists() && Instant::now() < deadline => {
+                // A predecessor that crashed holds it until its resources are removed; iceoryx2's
+                // own scan at node creation can miss it while other nodes of the domain come and
+                // go, so remove what this swarm's dead nodes left, then try again.
+                let _ = crate::clean::inspect(node.swarm(), true);
                 std::thread::sleep(Duration::from_millis(50));
             }
             Err(e) if e.already_exists() => {
+                let holders = match crate::clean::inspect(node.swarm(), false) {
+                    Ok(left) if left.alive_nodes.is_empty() && left.dead_nodes.is_empty() => {
+                        "no node of the swarm is left; `swarm-world clean` removes its services"
+                            .to_owned()
+                    }
+                    Ok(left) => {
+                        let mut all = left.alive_nodes;
+                        all.extend(left.dead_nodes.into_iter().map(|d| format!("{d} (dead)")));
+                        all.join(", ")
+                    }
+                    Err(e) => e.to_string(),
+                };
                 return Err(IpcError::SwarmInUse {
                     swarm: node.swarm().to_owned(),
                     service: service.label(),
+                    holders,
                 });
             }
             Err(e) => {

@@ -39,6 +39,8 @@ pub fn bin(name: &str) -> PathBuf {
             "-p",
             "swarm-monitor",
             "-p",
+            "swarm-bridge",
+            "-p",
             "swarm-tests",
             "--bins",
         ]);
@@ -382,6 +384,39 @@ pub fn match_faults(
         }
     }
     (latencies, missed)
+}
+
+/// Waits until the world of `swarm` is past `tick`; fails the test with the world's stderr if
+/// it exits first.
+pub fn wait_for_tick(swarm: &str, tick: u64, w: &mut ChildGuard) {
+    let mut watch = swarm_ipc::watch::StatusWatch::new(swarm).expect("watch the status");
+    let reached = wait_until(Duration::from_secs(60), || {
+        watch.tick() > tick || !w.is_running()
+    });
+    if !w.is_running() {
+        let w = std::mem::replace(w, ChildGuard::spawn(Command::new("true"), "placeholder"));
+        let out = w.wait(Duration::from_secs(1));
+        panic!(
+            "the world exited before tick {tick} ({}): {}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    assert!(
+        reached,
+        "the world never reached tick {tick} (last status {:?})",
+        watch.latest()
+    );
+}
+
+/// The events of `kind` in a run summary.
+pub fn events_of<'a>(s: &'a serde_json::Value, kind: &str) -> Vec<&'a serde_json::Value> {
+    s["events"]
+        .as_array()
+        .expect("a summary lists its events")
+        .iter()
+        .filter(|e| e["kind"] == kind)
+        .collect()
 }
 
 #[cfg(test)]

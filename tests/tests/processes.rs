@@ -9,8 +9,8 @@ use std::process::Command;
 use std::time::Duration;
 
 use swarm_tests::{
-    ChildGuard, Tmux, agent, assert_swarm_clean, cpu_time, finish, in_process_digest, processes_of,
-    summary, unique_swarm, wait_until, world,
+    ChildGuard, Tmux, agent, assert_swarm_clean, cpu_time, events_of, finish, in_process_digest,
+    processes_of, summary, unique_swarm, wait_for_tick, wait_until, world,
 };
 
 const LONG: Duration = Duration::from_secs(120);
@@ -617,36 +617,7 @@ fn fault_run_on(
     (w, agents)
 }
 
-fn events_of<'a>(s: &'a serde_json::Value, kind: &str) -> Vec<&'a serde_json::Value> {
-    s["events"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|e| e["kind"] == kind)
-        .collect()
-}
-
 /// Waits until the world is past tick `tick`; if the world exits first, fails with what it said.
-fn wait_for_tick(swarm: &str, tick: u64, w: &mut ChildGuard) {
-    let mut watch = swarm_ipc::watch::StatusWatch::new(swarm).unwrap();
-    let reached = wait_until(Duration::from_secs(60), || {
-        watch.tick() > tick || !w.is_running()
-    });
-    if !w.is_running() {
-        let w = std::mem::replace(w, ChildGuard::spawn(Command::new("true"), "placeholder"));
-        let out = w.wait(Duration::from_secs(1));
-        panic!(
-            "the world exited before tick {tick} ({}): {}",
-            out.status,
-            String::from_utf8_lossy(&out.stderr)
-        );
-    }
-    assert!(
-        reached,
-        "the world never reached tick {tick} (last status {:?})",
-        watch.latest()
-    );
-}
 
 #[test]
 fn a_killed_agent_is_evicted_and_the_swarm_goes_on_without_it() {

@@ -355,6 +355,25 @@ impl<'a> Lockstep<'a> {
                 }
                 continue;
             }
+            if s.flags & flags::GONE != 0 {
+                // A bridge speaks for robots on another host; it watches their agents there.
+                let detail = if s.flags & flags::HOST_LOST != 0 {
+                    format!(
+                        "lost with host '{}': its bridge or the connection to it is gone (reported by the bridge, process {})",
+                        s.gone_host(),
+                        s.pid
+                    )
+                } else {
+                    format!(
+                        "its agent on host '{}' is gone (reported by the bridge, process {})",
+                        s.gone_host(),
+                        s.pid
+                    )
+                };
+                self.faults
+                    .evict(&mut self.members, self.step, id, EventKind::Died, detail);
+                continue;
+            }
             if s.flags & flags::PEER_FAULT != 0 {
                 bail!(
                     "robot {id} could not step to {step}: a peer's pose was missing or for the wrong step"

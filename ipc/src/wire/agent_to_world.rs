@@ -18,11 +18,21 @@ pub mod flags {
     pub const JOIN: u8 = 8;
     /// The agent's answer to an admission: its resume pose for the admission tick.
     pub const ADMITTED: u8 = 16;
+    /// A bridge's report, in the name of a robot on another host: its agent died there. The
+    /// pose carries no state; see [`super::PoseMsg::gone`].
+    pub const GONE: u8 = 32;
+    /// With [`GONE`]: the whole host is lost (its bridge or the connection to it).
+    pub const HOST_LOST: u8 = 64;
 }
+
+/// Longest host name a bridge's report carries.
+pub const MAX_HOST_NAME: usize = 32;
 
 /// One robot's pose at one step, with what it decided and its own counters.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, bincode::Encode, bincode::Decode,
+)]
 pub struct PoseMsg {
     /// The world's session this pose belongs to.
     pub session: u64,
@@ -88,10 +98,65 @@ impl PoseMsg {
         })
     }
 
+    /// A bridge's report that robot `id`'s agent on host `host` is gone (`host_lost`: with the
+    /// whole host), answering the tick to `step`. A report has no state, so its counter words
+    /// carry the host's name (UTF-8, at most [`MAX_HOST_NAME`] bytes, zero-padded).
+    pub fn gone(
+        id: u32,
+        step: u64,
+        (session, pid): (u64, u32),
+        host: &str,
+        host_lost: bool,
+    ) -> Self {
+        let mut name = [0u8; MAX_HOST_NAME];
+        let mut cut = host.len().min(MAX_HOST_NAME);
+        while !host.is_char_boundary(cut) {
+            cut -= 1;
+        }
+        name[..cut].copy_from_slice(&host.as_bytes()[..cut]);
+        let mut bsrt = [0u64; 4];
+        for (w, chunk) in bsrt.iter_mut().zip(name.chunks_exact(8)) {
+            *w = u64::from_le_bytes(chunk.try_into().unwrap_or([0; 8]));
+        }
+        Self {
+            session,
+            step,
+            id,
+            pid,
+            flags: flags::GONE | if host_lost { flags::HOST_LOST } else { 0 },
+            bsrt,
+            ..Self::default()
+        }
+    }
+
+    /// The host named by a [`flags::GONE`] report.
+    pub fn gone_host(&self) -> String {
+        let bytes: Vec<u8> = self.bsrt.iter().flat_map(|w| w.to_le_bytes()).collect();
+        let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+        String::from_utf8_lossy(&bytes[..end]).into_owned()
+    }
+
     /// Whether every number is finite (rogue data is not).
     pub fn is_finite(&self) -> bool {
         [self.x, self.y, self.theta, self.v, self.omega]
             .iter()
             .all(|v| v.is_finite())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_gone_report_names_its_host() {
+        let p = PoseMsg::gone(5, 40, (9, 100), "lab-pc-2", true);
+        assert_eq!(p.gone_host(), "lab-pc-2");
+        assert_eq!(p.flags, flags::GONE | flags::HOST_LOST);
+        let long = "ü".repeat(40);
+        assert_eq!(
+            PoseMsg::gone(5, 40, (9, 100), &long, false).gone_host(),
+            "ü".repeat(16)
+        );
     }
 }

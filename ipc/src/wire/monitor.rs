@@ -16,7 +16,9 @@ pub mod world_state {
 
 /// World → monitors, on every change and at most every 100 ms while running.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, bincode::Encode, bincode::Decode,
+)]
 pub struct StatusMsg {
     /// The world's session.
     pub session: u64,
@@ -52,7 +54,9 @@ pub mod control {
 
 /// Monitor → world.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, bincode::Encode, bincode::Decode,
+)]
 pub struct ControlMsg {
     /// The world session this request is for (requests for another are ignored).
     pub session: u64,

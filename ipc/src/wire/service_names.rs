@@ -70,6 +70,11 @@ pub fn bindings(swarm: &str) -> String {
     format!("swarm/{swarm}/bindings")
 }
 
+/// The node of a bridge on the world's host.
+pub fn bridge_node(swarm: &str) -> String {
+    format!("swarm/{swarm}/bridge")
+}
+
 /// The world's status, world → monitors.
 pub fn status(swarm: &str) -> String {
     format!("swarm/{swarm}/status")

@@ -81,7 +81,7 @@ pub const ROSTER_WORDS: usize = MAX_WIRE_ROBOTS.div_ceil(64);
 
 /// The set of robot ids taking part in a tick.
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ZeroCopySend, bincode::Encode, bincode::Decode)]
 pub struct Roster {
     bits: [u64; ROSTER_WORDS],
 }
@@ -172,7 +172,9 @@ pub mod command {
 
 /// World → agents, once per tick (and once to stop).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Default, ZeroCopySend, bincode::Encode, bincode::Decode,
+)]
 pub struct TickMsg {
     /// The world's session.
     pub session: u64,
@@ -238,7 +240,9 @@ pub struct BindingMsg {
 /// World → a restarted agent: it is admitted at `tick` and resumes from `resume`, the last pose
 /// the world recorded for it (with its BSRT counters).
 #[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, bincode::Encode, bincode::Decode,
+)]
 pub struct AdmitMsg {
     /// The world's session.
     pub session: u64,

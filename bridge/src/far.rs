@@ -1,0 +1,273 @@
+//! The bridge on a far host. To the agents of its host it is their world: it takes the world's
+//! name in the host's domain, republishes the run's announcement (naming itself, the process
+//! they watch), each snapshot and tick, and admissions; it passes up their poses, their `done`s
+//! (after the poses), its monitors' requests, and the deaths of its agents, which it watches.
+//! When the world's host is gone it leaves, and its agents follow within a second.
+
+use std::time::{Duration, Instant};
+
+use swarm_common::id::{IdVec, RobotId};
+use swarm_ipc::liveness;
+use swarm_ipc::wire::world_to_agent::command;
+use swarm_ipc::wire::{Announcement, Topology};
+use swarm_ipc::world::{PosePublisher, WorldPorts};
+
+use crate::hop::{Down, PROTOCOL, Up};
+use crate::link::{Link, Side};
+use crate::{BridgeError, FarArgs};
+
+/// How often the agents' processes are looked at.
+const LIVENESS_POLL: Duration = Duration::from_millis(2);
+
+/// How long, after the run's last tick, the agents have to exit before the bridge leaves.
+const LINGER: Duration = Duration::from_secs(3);
+
+/// Runs a far bridge until the run ends, it is stopped, or the world's host is gone.
+pub fn run(args: &FarArgs) -> Result<(), BridgeError> {
+    let link = Link::open(
+        &Side::Connect(args.connect.clone()),
+        &args.swarm,
+        &args.host,
+        args.wait,
+    )?;
+    let announcement = match hello(&link, args) {
+        Ok(a) => a,
+        Err(e) => {
+            link.close();
+            return Err(e);
+        }
+    };
+    let result = serve(&link, args, &announcement);
+    link.close();
+    result
+}
+
+/// Introduces this host until the world's host answers; returns the run's announcement.
+fn hello(link: &Link, args: &FarArgs) -> Result<Announcement, BridgeError> {
+    let deadline = Instant::now() + args.wait;
+    let mut asked: Option<Instant> = None;
+    loop {
+        if asked.is_none_or(|at| at.elapsed() >= Duration::from_millis(500)) {
+            let mut hello = vec![Up::Hello {
+                protocol: PROTOCOL,
+                host: args.host.clone(),
+                first: args.robots.0,
+                last: args.robots.1,
+                session: None,
+            }];
+            link.send(&mut hello)?;
+            asked = Some(Instant::now());
+        }
+        if let Some((_, batch)) = link.recv::<Down>(Duration::from_millis(20))? {
+            for d in batch {
+                match d {
+                    Down::Welcome { host, announcement } if host == args.host => {
+                        return Announcement::from_bytes(&announcement).map_err(|why| {
+                            BridgeError::Runtime(format!(
+                                "the world's host sent an announcement this bridge cannot use: {why}"
+                            ))
+                        });
+                    }
+                    Down::Refused { host, reason } if host == args.host => {
+                        return Err(BridgeError::Refused(reason));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        if Instant::now() >= deadline {
+            return Err(BridgeError::Runtime(format!(
+                "no bridge of swarm '{}' answered at {} within {:.1} s",
+                args.swarm,
+                args.connect,
+                args.wait.as_secs_f64()
+            )));
+        }
+    }
+}
+
+/// A far bridge at work: the world's ports of its host, its agents, what goes up.
+struct Far<'a> {
+    link: &'a Link,
+    args: &'a FarArgs,
+    session: u64,
+    ports: WorldPorts,
+    /// One publisher per robot of the other hosts, as their agents have: a monitor keeps a few
+    /// samples per publisher.
+    others: IdVec<Option<PosePublisher>>,
+    first: u32,
+    last: u32,
+    /// Each local robot's agent process, once the kernel confirmed it holds the robot's name.
+    pids: IdVec<u32>,
+    up: Vec<Up>,
+    ended: Option<Instant>,
+}
+
+fn serve(link: &Link, args: &FarArgs, world: &Announcement) -> Result<(), BridgeError> {
+    let n = world.config.robots.len();
+    if args.robots.1 as usize > n {
+        return Err(BridgeError::Refused(format!(
+            "robots {}-{} are not robots of this run (1-{n})",
+            args.robots.0, args.robots.1
+        )));
+    }
+    // To its agents this bridge is the world: the announcement names it.
+    let mine = Announcement {
+        world_pid: std::process::id(),
+        ..world.clone()
+    };
+    let ports = WorldPorts::create(&args.swarm, n, &mine.to_bytes(), Topology::Relay)?;
+    eprintln!(
+        "swarm-bridge: host '{}' carries robots {}-{} of swarm '{}' (session {})",
+        args.host, args.robots.0, args.robots.1, args.swarm, world.session
+    );
+    let mut far = Far {
+        link,
+        args,
+        session: world.session,
+        ports,
+        others: IdVec::from_fn(n, |_| None),
+        first: args.robots.0,
+        last: args.robots.1,
+        pids: IdVec::filled(n, 0),
+        up: Vec::new(),
+        ended: None,
+    };
+    far.serve()
+}
+
+impl Far<'_> {
+    fn has(&self, raw: u32) -> bool {
+        (self.first..=self.last).contains(&raw)
+    }
+
+    fn serve(&mut self) -> Result<(), BridgeError> {
+        let mut looked = Instant::now();
+        loop {
+            if self.ports.stop_requested() {
+                return Ok(());
+            }
+            if let Some(at) = self.ended {
+                let running = self
+                    .pids
+                    .values()
+                    .iter()
+                    .any(|&p| p != 0 && liveness::process_alive(p));
+                if !running || at.elapsed() > LINGER {
+                    return Ok(());
+                }
+            }
+            self.ports.serve_announcement();
+            while let Some((_, batch)) = self.link.recv::<Down>(Duration::ZERO)? {
+                for d in batch {
+                    self.take(d)?;
+                }
+            }
+            self.hear_agents()?;
+            if looked.elapsed() >= LIVENESS_POLL {
+                looked = Instant::now();
+                self.watch_agents();
+            }
+            self.link.send(&mut self.up)?;
+            for (name, present) in self.link.presence() {
+                if name == "world" && !present && self.ended.is_none() {
+                    return Err(BridgeError::Runtime(format!(
+                        "the world's host of swarm '{}' is gone; this host's agents stop",
+                        self.args.swarm
+                    )));
+                }
+            }
+        }
+    }
+
+    /// Passes on what came down from the world's host.
+    fn take(&mut self, d: Down) -> Result<(), BridgeError> {
+        match d {
+            Down::Tick { snapshot, tick } => {
+                if !snapshot.is_empty() {
+                    self.ports.snapshot(&snapshot)?;
+                    // Far monitors see the robots of the other hosts too.
+                    for p in &snapshot {
+                        if self.has(p.id) {
+                            continue;
+                        }
+                        let Some(slot) = RobotId::new(p.id).and_then(|id| self.others.get_mut(id))
+                        else {
+                            continue;
+                        };
+                        if slot.is_none() {
+                            *slot = Some(self.ports.pose_publisher()?);
+                        }
+                        if let Some(publisher) = slot {
+                            publisher.send(p)?;
+                        }
+                    }
+                }
+                self.ports.tick(&tick)?;
+                if tick.command == command::STOP {
+                    self.ended = Some(Instant::now());
+                }
+            }
+            Down::Admit(a) if self.has(a.id) => self.ports.admit(&a)?,
+            Down::Status(s) => self.ports.status(&s),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    /// Collects the agents' poses, then their `done`s, and the monitors' requests.
+    fn hear_agents(&mut self) -> Result<(), BridgeError> {
+        let mut dones: Vec<RobotId> = Vec::new();
+        self.ports
+            .wait_done(Duration::from_micros(100), |id| dones.push(id))?;
+        // Poses first: an agent signals only after its pose is out, so every pose a `done`
+        // stands for is drained here, and goes up ahead of it.
+        let (session, first, last, up) = (self.session, self.first, self.last, &mut self.up);
+        self.ports.drain_poses(|p, _| {
+            if p.session == session && (first..=last).contains(&p.id) {
+                up.push(Up::Pose(*p));
+            }
+        })?;
+        for id in dones {
+            if self.has(id.get()) {
+                self.up.push(Up::Done(id.get()));
+            }
+        }
+        for c in self.ports.controls() {
+            self.up.push(Up::Control(c));
+        }
+        for item in &self.up {
+            if let Up::Pose(p) = item
+                && let Some(id) = RobotId::new(p.id)
+                && self.pids[id] != p.pid
+                && self.ports.agent_pid(id) == Some(p.pid)
+            {
+                // The kernel says this process holds the robot's name: watch it from now on.
+                self.pids[id] = p.pid;
+            }
+        }
+        Ok(())
+    }
+
+    /// Reports the agents whose process is gone (after the run's end, they leave as they should).
+    fn watch_agents(&mut self) {
+        let mut died = false;
+        for (id, pid) in self.pids.iter_mut() {
+            if *pid == 0 || liveness::process_alive(*pid) {
+                continue;
+            }
+            if self.ended.is_none() {
+                eprintln!(
+                    "swarm-bridge: host '{}': robot {id}'s agent (process {pid}) is gone",
+                    self.args.host
+                );
+                self.up.push(Up::Gone(id.get()));
+                died = true;
+            }
+            *pid = 0;
+        }
+        if died {
+            let _ = swarm_ipc::clean::inspect(&self.args.swarm, true);
+        }
+    }
+}

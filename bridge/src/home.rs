@@ -1,0 +1,351 @@
+//! The bridge on the world's host. It speaks for the far robots: it holds their names, passes
+//! each tick (after its snapshot) and each admission down, and publishes what comes up (poses,
+//! then `done`s) as their agents would. A far agent that dies, or a far host that is lost, is
+//! answered for with a `GONE` report, so the world evicts it within the tick, and the run goes
+//! on.
+
+use std::collections::HashMap;
+use std::time::{Duration, Instant};
+
+use swarm_common::id::{IdVec, RobotId};
+use swarm_ipc::claim::Claim;
+use swarm_ipc::proxy::ProxyPorts;
+use swarm_ipc::wire::agent_to_world::flags;
+use swarm_ipc::wire::world_to_agent::command;
+use swarm_ipc::wire::{PoseMsg, TickMsg};
+
+use crate::hop::{Down, PROTOCOL, Up};
+use crate::link::{Link, Side};
+use crate::{BridgeError, HomeArgs};
+
+/// How long the bridge waits on the world's wake-up before it looks at the network again.
+const POLL: Duration = Duration::from_micros(100);
+
+/// How long, after the run's last tick, the far hosts have to finish before this bridge leaves.
+const LINGER: Duration = Duration::from_secs(3);
+
+/// A far host and the robots it runs.
+struct FarHost {
+    first: u32,
+    last: u32,
+    present: bool,
+    _claims: Vec<Claim>,
+}
+
+/// Why a far robot is answered for by the bridge.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Gone {
+    /// Its agent died on its host.
+    Agent,
+    /// Its host is lost.
+    Host,
+}
+
+struct Home {
+    swarm: String,
+    ports: ProxyPorts,
+    link: Link,
+    hosts: HashMap<String, FarHost>,
+    owner: IdVec<Option<String>>,
+    gone: IdVec<Option<Gone>>,
+    /// Far robots answered for in the tick under way.
+    answered: IdVec<bool>,
+    tick: Option<TickMsg>,
+    down: Vec<Down>,
+}
+
+/// Runs the world-host bridge until the world's run ends, it is stopped, or the world dies.
+pub fn run(args: &HomeArgs) -> Result<(), BridgeError> {
+    // Listen first: far bridges may start before the world, and their hellos wait in the
+    // inbox until the world has announced its run.
+    let link = Link::open(
+        &Side::Listen(args.listen.clone()),
+        &args.swarm,
+        "world",
+        args.wait,
+    )?;
+    let ports = match ProxyPorts::attach(&args.swarm, args.wait) {
+        Ok(p) => p,
+        Err(e) => {
+            link.close();
+            return Err(e.into());
+        }
+    };
+    let n = ports.announcement().config.robots.len();
+    eprintln!(
+        "swarm-bridge: swarm '{}' ({n} robots, world process {}) open to far hosts on {}",
+        args.swarm,
+        ports.announcement().world_pid,
+        args.listen
+    );
+    let mut home = Home {
+        swarm: args.swarm.clone(),
+        ports,
+        link,
+        hosts: HashMap::new(),
+        owner: IdVec::filled(n, None),
+        gone: IdVec::filled(n, None),
+        answered: IdVec::filled(n, false),
+        tick: None,
+        down: Vec::new(),
+    };
+    let result = home.serve();
+    home.link.close();
+    result
+}
+
+impl Home {
+    fn serve(&mut self) -> Result<(), BridgeError> {
+        let mut world_checked = Instant::now();
+        let mut ended: Option<Instant> = None;
+        loop {
+            if self.ports.stop_requested() {
+                return Ok(());
+            }
+            if let Some(at) = ended {
+                // The run is over: leave once every far host has gone (or a while passed).
+                self.follow_presence();
+                if self.hosts.values().all(|h| !h.present) || at.elapsed() > LINGER {
+                    return Ok(());
+                }
+                std::thread::sleep(Duration::from_millis(10));
+                continue;
+            }
+            self.ports.wait_for_wake(POLL)?;
+            if let Some(t) = self.ports.latest_tick()? {
+                let snapshot = self.ports.latest_snapshot()?.unwrap_or_default();
+                self.down.push(Down::Tick {
+                    snapshot,
+                    tick: Box::new(t),
+                });
+                self.link.send(&mut self.down)?;
+                self.tick = Some(t);
+                self.answered.fill(false);
+                if t.command == command::STOP {
+                    ended = Some(Instant::now());
+                    continue;
+                }
+                self.answer_for_gone()?;
+            }
+            for a in self.ports.admissions()? {
+                if self.owner.get_raw(a.id).is_some_and(Option::is_some) {
+                    self.down.push(Down::Admit(Box::new(a)));
+                }
+            }
+            if let Some(s) = self.ports.latest_status() {
+                self.down.push(Down::Status(s));
+            }
+            self.link.send(&mut self.down)?;
+            while let Some((host, batch)) = self.link.recv::<Up>(Duration::ZERO)? {
+                for up in batch {
+                    self.take(&host, up)?;
+                }
+            }
+            self.link.send(&mut self.down)?;
+            self.follow_presence();
+            self.answer_for_gone()?;
+            if world_checked.elapsed() > Duration::from_millis(200) {
+                if !self.ports.world_alive() {
+                    return Err(BridgeError::Runtime(format!(
+                        "the world of swarm '{}' (process {}) is gone",
+                        self.swarm,
+                        self.ports.announcement().world_pid
+                    )));
+                }
+                world_checked = Instant::now();
+            }
+        }
+    }
+
+    /// Whether `id` is one of `host`'s robots.
+    fn owned_by(&self, id: RobotId, host: &str) -> bool {
+        self.owner
+            .get(id)
+            .is_some_and(|o| o.as_deref() == Some(host))
+    }
+
+    fn take(&mut self, host: &str, up: Up) -> Result<(), BridgeError> {
+        match up {
+            Up::Hello {
+                protocol,
+                host: named,
+                first,
+                last,
+                session,
+            } => {
+                let reply = if named == host {
+                    self.welcome(host, protocol, (first, last), session)
+                } else {
+                    Err(format!(
+                        "a bridge publishing as '{host}' calls itself '{named}'"
+                    ))
+                };
+                self.down.push(match reply {
+                    Ok(()) => Down::Welcome {
+                        host: host.to_owned(),
+                        announcement: self.ports.announcement().to_bytes(),
+                    },
+                    Err(reason) => {
+                        eprintln!("swarm-bridge: refused host '{host}': {reason}");
+                        Down::Refused {
+                            host: host.to_owned(),
+                            reason,
+                        }
+                    }
+                });
+            }
+            Up::Pose(p) => {
+                let Some(id) = RobotId::new(p.id).filter(|&id| self.owned_by(id, host)) else {
+                    return Ok(());
+                };
+                if p.flags & flags::JOIN != 0 {
+                    // A restarted agent: it answers for itself again once admitted.
+                    self.gone[id] = None;
+                }
+                self.ports.publish_pose(&p)?;
+            }
+            Up::Done(raw) => {
+                if let Some(id) = RobotId::new(raw).filter(|&id| self.owned_by(id, host)) {
+                    self.answered[id] = true;
+                    self.ports.signal_done(id)?;
+                }
+            }
+            Up::Gone(raw) => {
+                if let Some(id) = RobotId::new(raw).filter(|&id| self.owned_by(id, host)) {
+                    self.gone[id] = Some(Gone::Agent);
+                }
+            }
+            Up::Control(c) => self.ports.control(&c)?,
+        }
+        Ok(())
+    }
+
+    /// Takes `host` in with its robots `first..=last`, or says why not.
+    fn welcome(
+        &mut self,
+        host: &str,
+        protocol: u32,
+        (first, last): (u32, u32),
+        session: Option<u64>,
+    ) -> Result<(), String> {
+        let a = self.ports.announcement();
+        if protocol != PROTOCOL {
+            return Err(format!(
+                "bridge protocol {protocol}, but the world's host speaks {PROTOCOL}: use the same release on every host"
+            ));
+        }
+        if let Some(s) = session.filter(|&s| s != a.session) {
+            return Err(format!(
+                "it served session {s}, but the world now runs session {}: restart its agents and its bridge",
+                a.session
+            ));
+        }
+        let n = a.config.robots.len();
+        if first == 0 || first > last || last as usize > n {
+            return Err(format!(
+                "robots {first}-{last} are not robots of this run (1-{n})"
+            ));
+        }
+        if let Some(h) = self.hosts.get(host) {
+            // The same host again (a bridge that came back): it must bring the same robots.
+            return if (h.first, h.last) == (first, last) {
+                self.present(host, true);
+                Ok(())
+            } else {
+                Err(format!(
+                    "host '{host}' ran robots {}-{} and now names {first}-{last}",
+                    h.first, h.last
+                ))
+            };
+        }
+        if let Some((other, h)) = self
+            .hosts
+            .iter()
+            .find(|(_, h)| first <= h.last && h.first <= last)
+        {
+            return Err(format!(
+                "robots {}-{} are already bridged from host '{other}'",
+                first.max(h.first),
+                last.min(h.last)
+            ));
+        }
+        let mut claims = Vec::new();
+        for raw in first..=last {
+            let id = RobotId::new(raw).ok_or("robot 0 does not exist")?;
+            claims.push(self.ports.claim(id).map_err(|pid| {
+                format!("robot {raw} already has an agent (process {pid}) on the world's host")
+            })?);
+        }
+        for id in RobotId::all(n).filter(|id| (first..=last).contains(&id.get())) {
+            self.owner[id] = Some(host.to_owned());
+            self.gone[id] = None;
+        }
+        self.hosts.insert(
+            host.to_owned(),
+            FarHost {
+                first,
+                last,
+                present: true,
+                _claims: claims,
+            },
+        );
+        eprintln!("swarm-bridge: host '{host}' joined with robots {first}-{last}");
+        Ok(())
+    }
+
+    fn present(&mut self, host: &str, present: bool) {
+        let Some(h) = self.hosts.get_mut(host) else {
+            return;
+        };
+        if h.present == present {
+            return;
+        }
+        h.present = present;
+        let (first, last) = (h.first, h.last);
+        if present {
+            eprintln!("swarm-bridge: host '{host}' is back (robots {first}-{last})");
+        } else {
+            eprintln!(
+                "swarm-bridge: host '{host}' is lost (robots {first}-{last}): its robots leave the swarm"
+            );
+            for raw in first..=last {
+                if let Some(g) = RobotId::new(raw).and_then(|id| self.gone.get_mut(id)) {
+                    *g = Some(Gone::Host);
+                }
+            }
+        }
+    }
+
+    fn follow_presence(&mut self) {
+        for (host, present) in self.link.presence() {
+            self.present(&host, present);
+        }
+    }
+
+    /// Answers the tick under way for every far robot that cannot: a `GONE` report and a
+    /// `done`, which the world takes as the robot's death.
+    fn answer_for_gone(&mut self) -> Result<(), BridgeError> {
+        let Some(t) = self.tick.filter(|t| t.command == command::STEP) else {
+            return Ok(());
+        };
+        let session = self.ports.announcement().session;
+        for (id, why) in self.gone.iter() {
+            let Some(why) = *why else { continue };
+            if !t.roster.contains(id) || self.answered[id] {
+                continue;
+            }
+            let host = self.owner[id].clone().unwrap_or_default();
+            let report = PoseMsg::gone(
+                id.get(),
+                t.tick + 1,
+                (session, std::process::id()),
+                &host,
+                why == Gone::Host,
+            );
+            self.ports.publish_pose(&report)?;
+            self.ports.signal_done(id)?;
+            self.answered[id] = true;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,191 @@
+//! `swarm-bridge`: carries one swarm's lockstep between hosts over zenoh. One runs on the
+//! world's host (`--listen`) and one on every other host (`--connect`, with the robots whose
+//! agents run there). Agents and the world keep talking only to their local iceoryx2 services;
+//! the bridges are the only processes that know there is a network.
+
+mod far;
+mod home;
+mod hop;
+mod link;
+
+use std::process::ExitCode;
+use std::time::Duration;
+
+use clap::Parser;
+
+/// The longest a bridge waits for its world.
+const MAX_WAIT_S: f64 = 86_400.0;
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "swarm-bridge",
+    version,
+    about = "Carries a swarm's lockstep between hosts (iceoryx2 domains) over zenoh",
+    after_help = "On the world's host:  swarm-bridge --swarm demo --listen tcp/0.0.0.0:7447\n\
+On every other host:  swarm-bridge --swarm demo --connect tcp/WORLD-HOST:7447 --robots 3-4\n\
+Only the relay topology crosses hosts. Exit codes: 0 the run ended or the bridge was stopped, \
+1 runtime failure (unreachable, refused, the other side gone), 2 bad usage."
+)]
+struct Args {
+    /// Name of the swarm.
+    #[arg(long, value_name = "NAME")]
+    swarm: String,
+    /// On the world's host: where far hosts connect (tcp/ADDR:PORT).
+    #[arg(long, value_name = "ENDPOINT", conflicts_with = "connect")]
+    listen: Option<String>,
+    /// On a far host: the world's host's bridge (tcp/ADDR:PORT).
+    #[arg(long, value_name = "ENDPOINT", requires = "robots")]
+    connect: Option<String>,
+    /// On a far host: the robots whose agents run here, FIRST-LAST.
+    #[arg(long, value_name = "FIRST-LAST")]
+    robots: Option<String>,
+    /// This host's name on the swarm (default: its domain, else the machine's host name).
+    #[arg(long, value_name = "NAME")]
+    host: Option<String>,
+    /// The iceoryx2 domain of this host's processes (default: the host's single domain).
+    #[arg(long, value_name = "NAME", env = "SWARM_DOMAIN")]
+    domain: Option<String>,
+    /// How long to wait for the other side: on the world's host for the world to announce its
+    /// run, on a far host for the world's host to answer.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    wait_s: f64,
+}
+
+/// What the world-host bridge needs.
+pub struct HomeArgs {
+    swarm: String,
+    listen: String,
+    wait: Duration,
+}
+
+/// What a far bridge needs.
+pub struct FarArgs {
+    swarm: String,
+    wait: Duration,
+    connect: String,
+    robots: (u32, u32),
+    host: String,
+}
+
+/// How a bridge fails.
+#[derive(Debug, thiserror::Error)]
+pub enum BridgeError {
+    /// Bad usage (exit 2).
+    #[error("{0}")]
+    Usage(String),
+    /// The world's host refused this host (exit 1).
+    #[error("refused by the world's host: {0}")]
+    Refused(String),
+    /// Anything else at run time (exit 1).
+    #[error("{0}")]
+    Runtime(String),
+    /// The network side.
+    #[error(transparent)]
+    Link(#[from] link::LinkError),
+    /// The local iceoryx2 side.
+    #[error(transparent)]
+    Ipc(#[from] swarm_ipc::IpcError),
+}
+
+impl BridgeError {
+    fn exit_code(&self) -> u8 {
+        match self {
+            Self::Usage(_) => 2,
+            Self::Ipc(e) if e.is_usage() => 2,
+            _ => 1,
+        }
+    }
+}
+
+fn parse_range(s: &str) -> Result<(u32, u32), String> {
+    let bad = || format!("--robots '{s}': expected FIRST-LAST, robot ids from 1 (e.g. 3-4)");
+    let (a, b) = s.split_once('-').unwrap_or((s, s));
+    let (first, last) = (
+        a.trim().parse::<u32>().map_err(|_| bad())?,
+        b.trim().parse::<u32>().map_err(|_| bad())?,
+    );
+    if first == 0 || first > last {
+        return Err(bad());
+    }
+    Ok((first, last))
+}
+
+fn machine_host_name() -> String {
+    let n = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
+    let clean: String = n
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+        .take(32)
+        .collect();
+    if clean.is_empty() {
+        "host".into()
+    } else {
+        clean
+    }
+}
+
+fn run(args: &Args) -> Result<(), BridgeError> {
+    swarm_ipc::wire::service_names::validate(&args.swarm)
+        .map_err(|e| BridgeError::Usage(e.to_string()))?;
+    swarm_ipc::domain::select(args.domain.as_deref())?;
+    swarm_ipc::quiet_logs();
+    if !(0.0..=MAX_WAIT_S).contains(&args.wait_s) {
+        return Err(BridgeError::Usage(format!(
+            "--wait-s {}: expected 0 to {MAX_WAIT_S} s",
+            args.wait_s
+        )));
+    }
+    let wait = Duration::from_secs_f64(args.wait_s);
+    match (&args.listen, &args.connect) {
+        (Some(listen), None) => {
+            link::check_endpoint(listen).map_err(BridgeError::Usage)?;
+            if args.robots.is_some() {
+                return Err(BridgeError::Usage(
+                    "--robots names a far host's robots; the world's host bridges every robot it is asked for".into(),
+                ));
+            }
+            home::run(&HomeArgs {
+                swarm: args.swarm.clone(),
+                listen: listen.clone(),
+                wait,
+            })
+        }
+        (None, Some(connect)) => {
+            link::check_endpoint(connect).map_err(BridgeError::Usage)?;
+            let robots = parse_range(args.robots.as_deref().unwrap_or_default())
+                .map_err(BridgeError::Usage)?;
+            let host = args.host.clone().unwrap_or_else(|| {
+                args.domain.clone().unwrap_or_else(machine_host_name)
+            });
+            link::check_host(&host).map_err(BridgeError::Usage)?;
+            far::run(&FarArgs {
+                swarm: args.swarm.clone(),
+                wait,
+                connect: connect.clone(),
+                robots,
+                host,
+            })
+        }
+        _ => Err(BridgeError::Usage(
+            "give --listen ENDPOINT (on the world's host) or --connect ENDPOINT --robots FIRST-LAST (on another host)".into(),
+        )),
+    }
+}
+
+fn main() -> ExitCode {
+    let args = match Args::try_parse() {
+        Ok(a) => a,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(&args) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("swarm-bridge: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}

@@ -1,0 +1,217 @@
+//! The ports of a bridge on the world's host: it speaks for robots whose agents run on another
+//! host. It holds their names (so the world's kernel check of who speaks for a robot names the
+//! bridge), hears ticks, snapshots, admissions and status like an agent and a monitor do, and
+//! publishes the far robots' poses and `done`s as their agents would. The world cannot tell a
+//! bridged robot from a local one, which is what keeps one lockstep across hosts.
+
+use std::cell::RefCell;
+use std::time::Duration;
+
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use swarm_common::id::{IdVec, RobotId};
+
+use crate::claim::Claim;
+use crate::domain::claim_name;
+use crate::error::{IpcError, Result, port};
+use crate::liveness;
+use crate::node::{Role, SwarmNode};
+use crate::services::{self, Service};
+use crate::wire::{
+    AdmitMsg, Announcement, ControlMsg, PoseMsg, StatusMsg, TickMsg, Topology, service_names,
+};
+
+/// The world-host bridge's ports.
+pub struct ProxyPorts {
+    announcement: Announcement,
+    tick: Subscriber<ipc::Service, TickMsg, ()>,
+    wake: Listener<ipc::Service>,
+    snapshot: Subscriber<ipc::Service, [PoseMsg], ()>,
+    admit: Subscriber<ipc::Service, AdmitMsg, ()>,
+    status: Subscriber<ipc::Service, StatusMsg, ()>,
+    /// The pose service, for one publisher per far robot.
+    pose_service: services::PubSub<PoseMsg>,
+    /// Each far robot's publisher, as its agent would have one: the world keeps a few samples
+    /// per publisher, and binds each robot to its own.
+    pose_out: RefCell<IdVec<Option<Publisher<ipc::Service, PoseMsg, ()>>>>,
+    done: Notifier<ipc::Service>,
+    control_out: Publisher<ipc::Service, ControlMsg, ()>,
+    /// Dropped last: dropping the node removes the bridge's shared-memory resources.
+    node: SwarmNode,
+}
+
+impl ProxyPorts {
+    /// Attaches to `swarm`'s world, waiting up to `wait` for its announcement. Only a relay run
+    /// can be bridged: its agents read one snapshot per tick, which crosses as one message.
+    pub fn attach(swarm: &str, wait: Duration) -> Result<Self> {
+        let node = SwarmNode::create(swarm, Role::Bridge)?;
+        let announcement = crate::agent::wait_for_announcement(&node, "swarm-bridge", wait)?;
+        if node.world_pid() != Some(announcement.world_pid) {
+            return Err(IpcError::BadAnnouncement(format!(
+                "the announcement names world process {}, which does not hold swarm '{swarm}'",
+                announcement.world_pid
+            )));
+        }
+        if announcement.topology != Topology::Relay {
+            return Err(IpcError::BadAnnouncement(format!(
+                "swarm '{swarm}' runs in the {} topology; a bridge carries the relay only (start the world with --topology relay)",
+                announcement.topology.name()
+            )));
+        }
+        Ok(Self {
+            tick: services::open::<TickMsg>(&node, Service::Tick)?
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to ticks"))?,
+            wake: services::open_event(&node, Service::Wake)?
+                .listener_builder()
+                .create()
+                .map_err(port("listen for ticks"))?,
+            snapshot: services::open_slice::<PoseMsg>(&node, Service::Snapshot)?
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to snapshots"))?,
+            admit: services::open::<AdmitMsg>(&node, Service::Admit)?
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to admissions"))?,
+            status: services::open::<StatusMsg>(&node, Service::Status)?
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to the status"))?,
+            pose_service: services::open::<PoseMsg>(&node, Service::Pose)?,
+            pose_out: RefCell::new(IdVec::from_fn(announcement.config.robots.len(), |_| None)),
+            done: services::open_event(&node, Service::Done)?
+                .notifier_builder()
+                .create()
+                .map_err(port("create the done notifier"))?,
+            control_out: services::open::<ControlMsg>(&node, Service::Control)?
+                .publisher_builder()
+                .create()
+                .map_err(port("publish control requests"))?,
+            announcement,
+            node,
+        })
+    }
+
+    /// The run as the world announced it.
+    pub fn announcement(&self) -> &Announcement {
+        &self.announcement
+    }
+
+    /// Whether SIGINT, SIGTERM or SIGHUP arrived.
+    pub fn stop_requested(&self) -> bool {
+        self.node.stop_requested()
+    }
+
+    /// Takes robot `id`'s name for this bridge; `Err(pid)` names the live process that holds it.
+    pub fn claim(&self, id: RobotId) -> std::result::Result<Claim, u32> {
+        Claim::take(&claim_name(&service_names::agent_node(
+            self.node.swarm(),
+            id.get(),
+        )))
+    }
+
+    /// Whether the world's process lives.
+    pub fn world_alive(&self) -> bool {
+        liveness::process_alive(self.announcement.world_pid)
+    }
+
+    /// Blocks until the world wakes its agents or `timeout` passes.
+    pub fn wait_for_wake(&self, timeout: Duration) -> Result<()> {
+        match self.wake.timed_wait(|_| {}, timeout) {
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+            Err(e) => Err(port("wait for ticks")(e)),
+        }
+    }
+
+    /// The newest tick of this session, if one arrived since the last call.
+    pub fn latest_tick(&self) -> Result<Option<TickMsg>> {
+        let mut latest = None;
+        while let Some(s) = self.tick.receive().map_err(port("receive ticks"))? {
+            if s.session == self.announcement.session {
+                latest = Some(*s);
+            }
+        }
+        Ok(latest)
+    }
+
+    /// The newest relay snapshot, if one arrived since the last call. The world publishes it
+    /// before the tick that uses it, so after a tick arrived this is that tick's snapshot.
+    pub fn latest_snapshot(&self) -> Result<Option<Vec<PoseMsg>>> {
+        let mut latest = None;
+        while let Some(s) = self.snapshot.receive().map_err(port("receive snapshots"))? {
+            latest = Some(s.payload().to_vec());
+        }
+        Ok(latest)
+    }
+
+    /// Admissions of this session since the last call.
+    pub fn admissions(&self) -> Result<Vec<AdmitMsg>> {
+        let mut out = Vec::new();
+        while let Some(s) = self.admit.receive().map_err(port("receive admissions"))? {
+            if s.session == self.announcement.session {
+                out.push(*s);
+            }
+        }
+        Ok(out)
+    }
+
+    /// The world's newest status, if one arrived since the last call.
+    pub fn latest_status(&self) -> Option<StatusMsg> {
+        let mut latest = None;
+        while let Ok(Some(s)) = self.status.receive() {
+            if s.session == self.announcement.session {
+                latest = Some(*s);
+            }
+        }
+        latest
+    }
+
+    /// Publishes a far robot's pose. The bridge holds the robot's name, so its pose says so:
+    /// the world checks a pose's pid against the holder the kernel reports.
+    pub fn publish_pose(&self, msg: &PoseMsg) -> Result<()> {
+        let mut p = *msg;
+        p.pid = std::process::id();
+        let Some(id) = RobotId::new(p.id) else {
+            return Ok(());
+        };
+        let mut out = self.pose_out.borrow_mut();
+        let Some(slot) = out.get_mut(id) else {
+            return Ok(());
+        };
+        if slot.is_none() {
+            *slot = Some(
+                self.pose_service
+                    .publisher_builder()
+                    .create()
+                    .map_err(port("publish a far robot's poses"))?,
+            );
+        }
+        if let Some(publisher) = slot {
+            publisher
+                .send_copy(p)
+                .map_err(port("send a far robot's pose"))?;
+        }
+        Ok(())
+    }
+
+    /// Signals `done` for far robot `id`.
+    pub fn signal_done(&self, id: RobotId) -> Result<()> {
+        self.done
+            .notify_with_custom_event_id(EventId::new(id.index() + 1))
+            .map_err(port("notify the world"))?;
+        Ok(())
+    }
+
+    /// Passes a far monitor's control request to the world.
+    pub fn control(&self, msg: &ControlMsg) -> Result<()> {
+        self.control_out
+            .send_copy(*msg)
+            .map_err(port("send a control request"))?;
+        Ok(())
+    }
+}

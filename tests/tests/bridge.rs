@@ -1,0 +1,419 @@
+//! A swarm across hosts: two iceoryx2 domains on this machine (they share no memory, as two
+//! machines would not), joined by two `swarm-bridge` processes over TCP on 127.0.0.1.
+
+use std::process::Command;
+use std::sync::atomic::{AtomicU16, Ordering};
+use std::time::{Duration, Instant};
+
+use swarm_tests::{
+    ChildGuard, agent, assert_swarm_clean, bin, events_of, finish, in_process_digest, summary,
+    unique_swarm, wait_for_tick, wait_until, world,
+};
+
+const LONG: Duration = Duration::from_secs(180);
+
+/// The far host's domain: one name for every test (each test has its own swarm in it), so
+/// iceoryx2's per-domain management file is one file, not one per run.
+const FAR: &str = "t-far-host";
+
+/// A TCP port for this test's bridges.
+fn port() -> u16 {
+    static NEXT: AtomicU16 = AtomicU16::new(0);
+    let base = 20_000 + u16::try_from(std::process::id() % 20_000).unwrap_or(0);
+    base + NEXT.fetch_add(1, Ordering::Relaxed)
+}
+
+fn home_bridge(swarm: &str, port: u16) -> ChildGuard {
+    let mut cmd = Command::new(bin("swarm-bridge"));
+    cmd.args([
+        "--swarm",
+        swarm,
+        "--listen",
+        &format!("tcp/127.0.0.1:{port}"),
+    ]);
+    ChildGuard::spawn(cmd, "bridge on the world's host")
+}
+
+fn far_bridge(swarm: &str, port: u16, robots: &str) -> ChildGuard {
+    let mut cmd = Command::new(bin("swarm-bridge"));
+    cmd.args([
+        "--swarm",
+        swarm,
+        "--connect",
+        &format!("tcp/127.0.0.1:{port}"),
+        "--robots",
+        robots,
+        "--domain",
+        FAR,
+        "--host",
+        "far",
+    ]);
+    ChildGuard::spawn(cmd, "bridge on the far host")
+}
+
+fn far_agent(swarm: &str, id: u32) -> ChildGuard {
+    let mut cmd = agent(swarm, id);
+    cmd.args(["--domain", FAR]);
+    ChildGuard::spawn(cmd, &format!("far agent {id}"))
+}
+
+/// A world waiting for `robots` agents, with `extra` run flags.
+fn waiting_world(swarm: &str, robots: u32, extra: &[&str]) -> ChildGuard {
+    let n = robots.to_string();
+    let mut args = vec![
+        "run",
+        "--backend",
+        "processes",
+        "--swarm",
+        swarm,
+        "--robots",
+        &n,
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    ChildGuard::spawn(world(&args), "world")
+}
+
+/// World, both bridges and every agent: robots 1..=local on the world's host, the rest far.
+struct Split {
+    world: ChildGuard,
+    home: ChildGuard,
+    far: ChildGuard,
+    near_agents: Vec<ChildGuard>,
+    far_agents: Vec<ChildGuard>,
+    port: u16,
+}
+
+fn split(swarm: &str, robots: u32, local: u32, extra: &[&str]) -> Split {
+    let port = port();
+    let world = waiting_world(swarm, robots, extra);
+    let home = home_bridge(swarm, port);
+    let near_agents = (1..=local)
+        .map(|i| ChildGuard::spawn(agent(swarm, i), &format!("agent {i}")))
+        .collect();
+    let far = far_bridge(swarm, port, &format!("{}-{robots}", local + 1));
+    let far_agents = (local + 1..=robots).map(|i| far_agent(swarm, i)).collect();
+    Split {
+        world,
+        home,
+        far,
+        near_agents,
+        far_agents,
+        port,
+    }
+}
+
+/// Asserts that the far domain holds nothing of `swarm`.
+fn assert_far_clean(swarm: &str) {
+    let mut last = String::new();
+    let clean = wait_until(Duration::from_secs(5), || {
+        let out = world(&["clean", "--swarm", swarm, "--domain", FAR, "--dry-run"])
+            .output()
+            .expect("swarm-world clean runs");
+        last = String::from_utf8_lossy(&out.stdout).into_owned();
+        out.status.success()
+    });
+    assert!(clean, "the far domain kept resources of '{swarm}': {last}");
+}
+
+fn end(s: Split) {
+    let _ = s.home.wait(Duration::from_secs(10));
+    let _ = s.far.wait(Duration::from_secs(10));
+    finish(s.near_agents);
+    finish(s.far_agents);
+}
+
+#[test]
+fn issue_13_a_swarm_over_two_hosts_gives_the_in_process_trajectory() {
+    for (robots, local) in [(8u32, 4u32), (64, 32)] {
+        let swarm = unique_swarm("two-hosts");
+        let steps = if robots == 8 { "600" } else { "200" };
+        let mut s = split(&swarm, robots, local, &["--steps", steps]);
+        let out = std::mem::replace(
+            &mut s.world,
+            ChildGuard::spawn(Command::new("true"), "placeholder"),
+        )
+        .wait(LONG);
+        let got = summary(&out);
+        let n = robots.to_string();
+        assert_eq!(
+            got["trajectory_digest"],
+            in_process_digest(&["--robots", &n, "--steps", steps]).as_str(),
+            "{robots} robots over two hosts"
+        );
+        end(s);
+        assert_swarm_clean(&swarm);
+        assert_far_clean(&swarm);
+    }
+}
+
+#[test]
+fn issue_13_the_script_runs_two_hosts_on_one_machine_and_ends_with_the_worlds_json() {
+    let swarm = unique_swarm("script");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut cmd = Command::new("bash");
+    cmd.arg(root.join("scripts/two-hosts.sh"));
+    if !swarm_tests::bin_dir().ends_with("release") {
+        cmd.arg("--debug");
+    }
+    let port = port().to_string();
+    cmd.args(["-n", "6", "--port", &port, "--swarm", &swarm, "--"]);
+    cmd.args(["--steps", "300", "--json"]);
+    let _ = bin("swarm-bridge");
+    let out = ChildGuard::spawn(cmd, "two-hosts.sh").wait(Duration::from_secs(600));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got = summary(&out);
+    assert_eq!(
+        got["trajectory_digest"],
+        in_process_digest(&["--robots", "6", "--steps", "300"]).as_str()
+    );
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn issue_13_a_killed_far_agent_is_evicted_at_once_and_its_restart_rejoins() {
+    let swarm = unique_swarm("far-kill");
+    let mut s = split(&swarm, 4, 2, &["--steps", "900", "--rate", "200"]);
+    wait_for_tick(&swarm, 100, &mut s.world);
+    let killed_at = Instant::now();
+    s.far_agents[1].signal("KILL");
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    assert!(
+        wait_until(Duration::from_secs(10), || watch
+            .latest()
+            .is_some_and(|st| st.alive == 3)),
+        "the far robot 4 was not evicted"
+    );
+    let took = killed_at.elapsed();
+    s.far_agents[1] = far_agent(&swarm, 4);
+    assert!(
+        wait_until(Duration::from_secs(30), || watch
+            .latest()
+            .is_some_and(|st| st.alive == 4)),
+        "the far robot 4 did not rejoin"
+    );
+    drop(watch);
+    let out = std::mem::replace(
+        &mut s.world,
+        ChildGuard::spawn(Command::new("true"), "placeholder"),
+    )
+    .wait(LONG);
+    let got = summary(&out);
+    assert_eq!(got["steps"], 900);
+    let died = events_of(&got, "died");
+    assert!(died.len() == 1 && died[0]["id"] == 4, "{}", got["events"]);
+    assert!(
+        died[0]["detail"].as_str().unwrap().contains("host 'far'"),
+        "{}",
+        died[0]["detail"]
+    );
+    assert_eq!(events_of(&got, "rejoined").len(), 1, "{}", got["events"]);
+    // As fast as a local death: the far bridge watches its agents every 2 ms.
+    assert!(took < Duration::from_secs(5), "eviction took {took:?}");
+    end(s);
+    assert_swarm_clean(&swarm);
+    assert_far_clean(&swarm);
+}
+
+#[test]
+fn issue_13_a_lost_far_host_is_evicted_the_run_goes_on_and_a_bridge_that_comes_back_rejoins() {
+    let swarm = unique_swarm("far-lost");
+    let mut s = split(&swarm, 4, 2, &["--steps", "1200", "--rate", "200"]);
+    wait_for_tick(&swarm, 100, &mut s.world);
+    s.far.signal("KILL");
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    assert!(
+        wait_until(Duration::from_secs(10), || watch
+            .latest()
+            .is_some_and(|st| st.alive == 2)),
+        "the far host's robots were not evicted"
+    );
+    // Their world (the far bridge) is gone: the far agents leave within about a second.
+    let since = Instant::now();
+    for a in std::mem::take(&mut s.far_agents) {
+        let out = a.wait(Duration::from_secs(5));
+        assert_eq!(out.status.code(), Some(1));
+    }
+    assert!(since.elapsed() < Duration::from_secs(3));
+    // The host comes back: a new bridge, new agents. The old bridge is reaped first, as its
+    // shell would: iceoryx2 takes an unreaped (zombie) process for a live one.
+    let _ = std::mem::replace(
+        &mut s.far,
+        ChildGuard::spawn(Command::new("true"), "placeholder"),
+    )
+    .wait(Duration::from_secs(5));
+    s.far = far_bridge(&swarm, s.port, "3-4");
+    s.far_agents = (3..=4).map(|i| far_agent(&swarm, i)).collect();
+    if !wait_until(Duration::from_secs(30), || {
+        watch.latest().is_some_and(|st| st.alive == 4)
+    }) {
+        let text = |g: ChildGuard| {
+            g.signal("TERM");
+            String::from_utf8_lossy(&g.wait(Duration::from_secs(10)).stderr).into_owned()
+        };
+        let far = text(s.far);
+        let agents: Vec<String> = s.far_agents.into_iter().map(text).collect();
+        let home = text(s.home);
+        panic!(
+            "the far host's robots did not rejoin\nfar bridge: {far}\nfar agents: {agents:?}\nhome bridge: {home}\nworld: {}",
+            text(s.world)
+        );
+    }
+    drop(watch);
+    let out = std::mem::replace(
+        &mut s.world,
+        ChildGuard::spawn(Command::new("true"), "placeholder"),
+    )
+    .wait(LONG);
+    let got = summary(&out);
+    assert_eq!(got["steps"], 1200, "the run went on");
+    let died = events_of(&got, "died");
+    assert_eq!(died.len(), 2, "{}", got["events"]);
+    for d in &died {
+        assert!(
+            d["detail"]
+                .as_str()
+                .unwrap()
+                .contains("lost with host 'far'"),
+            "{d}"
+        );
+    }
+    assert_eq!(events_of(&got, "rejoined").len(), 2, "{}", got["events"]);
+    end(s);
+    assert_swarm_clean(&swarm);
+    assert_far_clean(&swarm);
+}
+
+#[test]
+fn issue_13_when_the_world_dies_the_far_agents_exit_within_about_a_second() {
+    let swarm = unique_swarm("far-orphan");
+    let mut s = split(&swarm, 4, 2, &["--steps", "100000", "--rate", "200"]);
+    wait_for_tick(&swarm, 50, &mut s.world);
+    s.world.signal("KILL");
+    let since = Instant::now();
+    for a in std::mem::take(&mut s.far_agents) {
+        let out = a.wait(Duration::from_secs(5));
+        assert_eq!(
+            out.status.code(),
+            Some(1),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let took = since.elapsed();
+    assert!(
+        took < Duration::from_millis(2500),
+        "far agents took {took:?}"
+    );
+    let far = std::mem::replace(
+        &mut s.far,
+        ChildGuard::spawn(Command::new("true"), "placeholder"),
+    )
+    .wait(Duration::from_secs(5));
+    assert!(String::from_utf8_lossy(&far.stderr).contains("gone"));
+    end(s);
+    let _ = world(&["clean", "--swarm", &swarm]).output();
+    assert_far_clean(&swarm);
+}
+
+#[test]
+fn issue_13_bad_endpoints_unreachable_hosts_and_a_second_bridge_for_the_same_robots_are_refused() {
+    let run = |args: &[&str]| {
+        let mut cmd = Command::new(bin("swarm-bridge"));
+        cmd.args(args);
+        ChildGuard::spawn(cmd, "bridge").wait(Duration::from_secs(30))
+    };
+    for (args, code, needle) in [
+        (
+            vec!["--swarm", "x", "--listen", "127.0.0.1:7447"],
+            2,
+            "not valid",
+        ),
+        (
+            vec!["--swarm", "x", "--listen", "udp/127.0.0.1:7447"],
+            2,
+            "only tcp",
+        ),
+        (
+            vec![
+                "--swarm",
+                "x",
+                "--connect",
+                "tcp/127.0.0.1:7447",
+                "--robots",
+                "4-3",
+            ],
+            2,
+            "FIRST-LAST",
+        ),
+        (vec!["--swarm", "x"], 2, "--listen"),
+        (
+            vec![
+                "--swarm",
+                "x",
+                "--connect",
+                "tcp/127.0.0.1:1",
+                "--robots",
+                "3-4",
+            ],
+            1,
+            "cannot reach",
+        ),
+    ] {
+        let out = run(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    }
+    // A second far bridge naming robots another far host already runs.
+    let swarm = unique_swarm("dup");
+    let s = split(&swarm, 4, 2, &["--steps", "100000", "--rate", "100"]);
+    let mut w = s.world;
+    wait_for_tick(&swarm, 20, &mut w);
+    let port = format!("tcp/127.0.0.1:{}", s.port);
+    let out = run(&[
+        "--swarm",
+        &swarm,
+        "--connect",
+        &port,
+        "--robots",
+        "4-4",
+        "--domain",
+        FAR,
+        "--host",
+        "other",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("already bridged from host 'far'"), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    // And one naming a robot whose agent runs on the world's host.
+    let out = run(&[
+        "--swarm",
+        &swarm,
+        "--connect",
+        &port,
+        "--robots",
+        "2-2",
+        "--domain",
+        FAR,
+        "--host",
+        "third",
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("already has an agent"), "{err}");
+    w.signal("TERM");
+    let _ = w.wait(Duration::from_secs(10));
+    let _ = s.home.wait(Duration::from_secs(10));
+    let _ = s.far.wait(Duration::from_secs(10));
+    finish(s.near_agents);
+    finish(s.far_agents);
+    assert_swarm_clean(&swarm);
+    assert_far_clean(&swarm);
+}
