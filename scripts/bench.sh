@@ -4,16 +4,17 @@
 #   scripts/bench.sh in_process   the in-process simulator against the original's speed
 #   scripts/bench.sh lockstep     multi-process ticks/s against a bare iceoryx2 barrier
 #   scripts/bench.sh monitor      the monitor's frame time with 4, 64 and 256 robots
+#   scripts/bench.sh two_hosts    one relay swarm in one domain against two domains and bridges
 #   scripts/bench.sh --help       this text
 set -euo pipefail
 if [[ "${1:-}" == "--help" || "${1:-}" == "-h" ]]; then
-    sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,8p' "$0" | sed 's/^# \{0,1\}//'
     exit 0
 fi
 cd "$(dirname "$0")/.."
 which=${1:-all}
 case "$which" in
-    all|in_process|lockstep|monitor) ;;
+    all|in_process|lockstep|monitor|two_hosts) ;;
     *) echo "bench.sh: unknown benchmark '$which' (see --help)" >&2; exit 2 ;;
 esac
 if [[ "$which" == all || "$which" == in_process ]]; then
@@ -23,6 +24,10 @@ if [[ "$which" == all || "$which" == lockstep ]]; then
     # The lockstep bench runs the release binaries as separate processes.
     cargo build --release -p swarm-world -p swarm-agent
     cargo bench -p swarm-tests --bench lockstep
+fi
+if [[ "$which" == all || "$which" == two_hosts ]]; then
+    cargo build --release -p swarm-world -p swarm-agent -p swarm-bridge
+    cargo bench -p swarm-tests --bench two_hosts
 fi
 if [[ "$which" == all || "$which" == monitor ]]; then
     cargo bench -p swarm-monitor --bench frame

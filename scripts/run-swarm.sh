@@ -64,6 +64,10 @@ cargo build "${release[@]}" --manifest-path "$root/Cargo.toml" "${packages[@]}" 
 pids=()
 stop_all() {
     trap - INT TERM EXIT
+    # Every background job too: a signal that lands between starting a process and noting its
+    # pid must not leave that process behind.
+    local job
+    for job in $(jobs -p); do pids+=("$job"); done
     kill -TERM "${pids[@]}" 2>/dev/null || true
     # Every process exits on SIGTERM at its next check (at most 200 ms); give them a second.
     for _ in $(seq 20); do

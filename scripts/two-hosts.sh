@@ -64,6 +64,10 @@ world_args=(run --backend processes --swarm "$swarm" --robots "$n" --topology re
 pids=()
 stop_all() {
     trap - INT TERM EXIT
+    # Every background job too: a signal that lands between starting a process and noting its
+    # pid must not leave that process behind.
+    local job
+    for job in $(jobs -p); do pids+=("$job"); done
     kill -TERM "${pids[@]}" 2>/dev/null || true
     for _ in $(seq 40); do
         alive=0

@@ -201,7 +201,7 @@ impl Robot {
             theta: start.theta,
         });
         Ok(Self {
-            params: ModelParams::from(cfg),
+            params: cfg.params_of(id),
             rng: Mt19937::per_robot(cfg.seed, id),
             peers: PeerTable::new(link.announcement()),
             metrics: RobotMetrics::default(),

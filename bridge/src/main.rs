@@ -1,6 +1,6 @@
 //! `swarm-bridge`: carries one swarm's lockstep between hosts over zenoh. One runs on the
 //! world's host (`--listen`) and one on every other host (`--connect`, with the robots whose
-//! agents run there). Agents and the world keep talking only to their local iceoryx2 services;
+//! agents run there). Agents and the world keep talking only to their local shared-memory services;
 //! the bridges are the only processes that know there is a network.
 
 mod far;
@@ -20,7 +20,7 @@ const MAX_WAIT_S: f64 = 86_400.0;
 #[command(
     name = "swarm-bridge",
     version,
-    about = "Carries a swarm's lockstep between hosts (iceoryx2 domains) over zenoh",
+    about = "Carries a swarm's lockstep between hosts (shared-memory domains) over zenoh",
     after_help = "On the world's host:  swarm-bridge --swarm demo --listen tcp/0.0.0.0:7447\n\
 On every other host:  swarm-bridge --swarm demo --connect tcp/WORLD-HOST:7447 --robots 3-4\n\
 Only the relay topology crosses hosts. Exit codes: 0 the run ended or the bridge was stopped, \
@@ -42,7 +42,7 @@ struct Args {
     /// This host's name on the swarm (default: its domain, else the machine's host name).
     #[arg(long, value_name = "NAME")]
     host: Option<String>,
-    /// The iceoryx2 domain of this host's processes (default: the host's single domain).
+    /// The shared-memory domain of this host's processes (default: the host's single domain).
     #[arg(long, value_name = "NAME", env = "SWARM_DOMAIN")]
     domain: Option<String>,
     /// How long to wait for the other side: on the world's host for the world to announce its
@@ -82,7 +82,7 @@ pub enum BridgeError {
     /// The network side.
     #[error(transparent)]
     Link(#[from] link::LinkError),
-    /// The local iceoryx2 side.
+    /// The local shared-memory side.
     #[error(transparent)]
     Ipc(#[from] swarm_ipc::IpcError),
 }

@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::params::ModelParams;
 use crate::preset::{self, PresetError};
 
 /// Which of the dissertation's models a run simulates.
@@ -83,7 +84,7 @@ impl CenterMode {
 }
 
 /// A robot's starting pose, metres and radians in the inertial frame.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InitialPose {
     /// x, metres.
@@ -93,6 +94,50 @@ pub struct InitialPose {
     /// Heading, radians, counter-clockwise from +x.
     #[serde(default)]
     pub theta: f64,
+    /// This robot's `K1`, where it differs from the swarm's (a heterogeneous swarm, §5.1).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k1: Option<f64>,
+    /// This robot's `K2`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k2: Option<f64>,
+    /// This robot's `K3`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k3: Option<f64>,
+    /// This robot's `K_random`, metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub k_random: Option<f64>,
+    /// This robot's `r_rep`, metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_rep: Option<f64>,
+    /// This robot's `r_att`, metres.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub r_att: Option<f64>,
+}
+
+impl InitialPose {
+    /// A robot at `(x, y)` heading `theta`, with the swarm's parameters.
+    pub fn at(x: f64, y: f64, theta: f64) -> Self {
+        Self {
+            x,
+            y,
+            theta,
+            ..Self::default()
+        }
+    }
+
+    /// Whether this robot overrides any of the swarm's parameters.
+    pub fn overrides(&self) -> bool {
+        [
+            self.k1,
+            self.k2,
+            self.k3,
+            self.k_random,
+            self.r_rep,
+            self.r_att,
+        ]
+        .iter()
+        .any(Option::is_some)
+    }
 }
 
 /// The full, effective configuration of one run.
@@ -161,6 +206,14 @@ pub enum ConfigError {
         origin: String,
         /// The parser's one-line reason.
         message: String,
+    },
+    /// A robot's own parameters break a rule.
+    #[error("robot {id}: {source}")]
+    Robot {
+        /// The robot.
+        id: crate::id::RobotId,
+        /// The rule.
+        source: Box<Self>,
     },
     /// A number that must be finite and is not.
     #[error("{name} = {value} is not a finite number")]
@@ -412,20 +465,9 @@ impl Config {
                 dt: self.dt_s,
             });
         }
-        positive("k1", self.k1)?;
-        non_negative("k2", self.k2)?;
-        non_negative("k3", self.k3)?;
-        non_negative("k_random", self.k_random)?;
-        positive("r_rep", self.r_rep)?;
-        positive("r_att", self.r_att)?;
+        check_gains(&ModelParams::from(self))?;
         positive("r_desired", self.r_desired)?;
         non_negative("epsilon", self.epsilon)?;
-        if self.model == Model::Flock && self.r_rep > self.r_att {
-            return Err(ConfigError::RepulsionBeyondAttraction {
-                r_rep: self.r_rep,
-                r_att: self.r_att,
-            });
-        }
         let count = self.robots.len();
         if count == 0 || count > MAX_ROBOTS {
             return Err(ConfigError::RobotCount {
@@ -440,16 +482,42 @@ impl Config {
             });
         }
         for (i, p) in self.robots.iter().enumerate() {
+            let id = crate::id::RobotId::from_index(i);
             if !(p.x.is_finite() && p.y.is_finite() && p.theta.is_finite()) {
                 return Err(ConfigError::PoseNotFinite {
-                    id: crate::id::RobotId::from_index(i),
+                    id,
                     x: p.x,
                     y: p.y,
                     theta: p.theta,
                 });
             }
+            if p.overrides() {
+                check_gains(&self.params_of(id)).map_err(|e| ConfigError::Robot {
+                    id,
+                    source: Box::new(e),
+                })?;
+            }
         }
         Ok(())
+    }
+
+    /// The parameters robot `id` steps with: the swarm's, with the robot's own overrides.
+    pub fn params_of(&self, id: crate::id::RobotId) -> ModelParams {
+        let mut p = ModelParams::from(self);
+        if let Some(r) = self.robots.get(id.index()) {
+            p.k1 = r.k1.unwrap_or(p.k1);
+            p.k2 = r.k2.unwrap_or(p.k2);
+            p.k3 = r.k3.unwrap_or(p.k3);
+            p.k_random = r.k_random.unwrap_or(p.k_random);
+            p.r_rep = r.r_rep.unwrap_or(p.r_rep);
+            p.r_att = r.r_att.unwrap_or(p.r_att);
+        }
+        p
+    }
+
+    /// Whether any robot overrides the swarm's parameters.
+    pub fn is_heterogeneous(&self) -> bool {
+        self.robots.iter().any(InitialPose::overrides)
     }
 
     /// The swarm's convergence radius `r_conv = (M−1)/M · r_att` (chapter 4), or for the pair
@@ -464,9 +532,6 @@ impl Config {
     }
 }
 
-/// `count` robots on a circle, robot 1 at north and the others clockwise (the order of the
-/// dissertation's north/east/south/west start), adjacent robots `spacing_m` apart, heading 0.
-/// A single robot sits at the origin.
 /// `count` robots on a sunflower (Vogel's spiral: robot k at radius `c·√(k + ½)`, turned by the
 /// golden angle from the one before), headings turned by the golden angle too. With
 /// `c = 0.6 · spacing_m` every robot's nearest neighbour is 0.93 to 1.09 `spacing_m` away, whatever
@@ -479,12 +544,12 @@ pub fn sunflower_layout(count: usize, spacing_m: f64) -> Vec<InitialPose> {
     (0..count)
         .map(|k| {
             let (r, a) = (c * (k as f64 + 0.5).sqrt(), golden * k as f64);
-            InitialPose {
-                x: r * a.cos(),
-                y: r * a.sin(),
-                theta: (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+            InitialPose::at(
+                r * a.cos(),
+                r * a.sin(),
+                (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
                     - std::f64::consts::PI,
-            }
+            )
         })
         .collect()
 }
@@ -493,24 +558,33 @@ pub fn sunflower_layout(count: usize, spacing_m: f64) -> Vec<InitialPose> {
 /// clockwise, heading 0 (the dissertation's four-robot start for `count = 4`, `spacing_m = √200`).
 pub fn ring_layout(count: usize, spacing_m: f64) -> Vec<InitialPose> {
     if count == 1 {
-        return vec![InitialPose {
-            x: 0.0,
-            y: 0.0,
-            theta: 0.0,
-        }];
+        return vec![InitialPose::at(0.0, 0.0, 0.0)];
     }
     let n = count as f64;
     let radius = spacing_m / (2.0 * (std::f64::consts::PI / n).sin());
     (0..count)
         .map(|i| {
             let a = std::f64::consts::FRAC_PI_2 - 2.0 * std::f64::consts::PI * i as f64 / n;
-            InitialPose {
-                x: radius * a.cos(),
-                y: radius * a.sin(),
-                theta: 0.0,
-            }
+            InitialPose::at(radius * a.cos(), radius * a.sin(), 0.0)
         })
         .collect()
+}
+
+/// The rules every set of gains and radii keeps, the swarm's and each robot's.
+fn check_gains(p: &ModelParams) -> Result<(), ConfigError> {
+    positive("k1", p.k1)?;
+    non_negative("k2", p.k2)?;
+    non_negative("k3", p.k3)?;
+    non_negative("k_random", p.k_random)?;
+    positive("r_rep", p.r_rep)?;
+    positive("r_att", p.r_att)?;
+    if p.model == Model::Flock && p.r_rep > p.r_att {
+        return Err(ConfigError::RepulsionBeyondAttraction {
+            r_rep: p.r_rep,
+            r_att: p.r_att,
+        });
+    }
+    Ok(())
 }
 
 fn finite(name: &'static str, value: f64) -> Result<(), ConfigError> {

@@ -306,6 +306,7 @@ impl SwarmMetrics {
             r_min_own_post: pick(own, false),
             r_max_own_post: pick(own, true),
             max_center_distance: r.max_center_distance,
+            params: None,
         }
     }
 
@@ -408,6 +409,40 @@ pub struct RobotSummary {
     pub r_max_own_post: Option<f64>,
     /// Farthest distance from the swarm centre, metres.
     pub max_center_distance: f64,
+    /// The robot's own parameters, in a heterogeneous swarm (absent when all robots share the
+    /// swarm's).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub params: Option<RobotParams>,
+}
+
+/// The gains and radii one robot stepped with.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct RobotParams {
+    /// `K1`, 1/s.
+    pub k1: f64,
+    /// `K2`, 1/s.
+    pub k2: f64,
+    /// `K3`.
+    pub k3: f64,
+    /// `K_random`, metres.
+    pub k_random: f64,
+    /// `r_rep`, metres.
+    pub r_rep: f64,
+    /// `r_att`, metres.
+    pub r_att: f64,
+}
+
+impl From<&crate::params::ModelParams> for RobotParams {
+    fn from(p: &crate::params::ModelParams) -> Self {
+        Self {
+            k1: p.k1,
+            k2: p.k2,
+            k3: p.k3,
+            k_random: p.k_random,
+            r_rep: p.r_rep,
+            r_att: p.r_att,
+        }
+    }
 }
 
 /// The swarm's cohesion summary.

@@ -172,7 +172,7 @@ fn pair(epsilon: f64) -> Config {
 
 fn poses(xy: &[(f64, f64)]) -> Vec<InitialPose> {
     xy.iter()
-        .map(|&(x, y)| InitialPose { x, y, theta: 0.0 })
+        .map(|&(x, y)| InitialPose::at(x, y, 0.0))
         .collect()
 }
 
@@ -211,11 +211,7 @@ pub fn circle_starts(count: usize, radius: f64) -> Vec<InitialPose> {
         .map(|i| {
             let deg = 360.0 * i as f64 / count as f64;
             let a = deg * (PI / 180.0);
-            InitialPose {
-                x: radius * a.cos(),
-                y: radius * a.sin(),
-                theta: 0.0,
-            }
+            InitialPose::at(radius * a.cos(), radius * a.sin(), 0.0)
         })
         .collect()
 }

@@ -45,7 +45,8 @@ pub fn model_behaviours(model: Model) -> &'static [Behaviour] {
 #[derive(Clone, Debug)]
 pub struct Simulation {
     cfg: Config,
-    params: ModelParams,
+    /// Each robot's parameters (a heterogeneous swarm's differ).
+    params: Vec<ModelParams>,
     step: u64,
     robots: Vec<RobotState>,
     ideals: Vec<Pose>,
@@ -95,7 +96,9 @@ impl Simulation {
         }
         let is_apf = !cfg.model.is_interacting();
         Ok(Self {
-            params: ModelParams::from(cfg),
+            params: RobotId::all(robots.len())
+                .map(|id| cfg.params_of(id))
+                .collect(),
             step: 0,
             ideals: if is_apf {
                 robots.iter().map(|r| r.pose).collect()
@@ -176,7 +179,7 @@ impl Simulation {
                 .enumerate()
                 .filter(move |&(j, _)| interacting && j != i)
                 .map(|(_, (&p, &d))| (p, d));
-            let out = step_robot_measured(&self.params, k, &me, peers, self.streams.get(i));
+            let out = step_robot_measured(&self.params[i], k, &me, peers, self.streams.get(i));
             self.obs.push(Observation {
                 pose: me.pose,
                 separation: out.separation,
@@ -186,7 +189,7 @@ impl Simulation {
         }
         self.metrics.observe(k, &self.obs);
         for (i, ideal) in self.ideals.iter_mut().enumerate() {
-            *ideal = apf::step_ideal(&self.params, *ideal);
+            *ideal = apf::step_ideal(&self.params[i], *ideal);
             let p = self.robots[i].pose;
             let d = norm(p.x - ideal.x, p.y - ideal.y);
             let t = &mut self.apf[i];

@@ -121,7 +121,13 @@ impl RunSummary {
                 0.0
             },
             per_robot: RobotId::all(cfg.robots.len())
-                .map(|id| metrics.robot_summary(id, names, interacting))
+                .map(|id| {
+                    let mut r = metrics.robot_summary(id, names, interacting);
+                    r.params = cfg
+                        .is_heterogeneous()
+                        .then(|| crate::metrics::RobotParams::from(&cfg.params_of(id)));
+                    r
+                })
                 .collect(),
             cohesion: interacting.then(|| metrics.cohesion_summary()),
             apf: Vec::new(),
@@ -187,6 +193,22 @@ impl RunSummary {
                 f(r.r_max),
                 r.switches
             );
+        }
+        if self.per_robot.iter().any(|r| r.params.is_some()) {
+            let _ = writeln!(
+                s,
+                "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}   (a heterogeneous swarm: each robot's own parameters)",
+                "robot", "K1", "K2", "K3", "K_random", "r_rep", "r_att"
+            );
+            for r in &self.per_robot {
+                if let Some(p) = r.params {
+                    let _ = writeln!(
+                        s,
+                        "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}",
+                        r.id, p.k1, p.k2, p.k3, p.k_random, p.r_rep, p.r_att
+                    );
+                }
+            }
         }
         let out: Vec<String> = self
             .events

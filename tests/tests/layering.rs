@@ -50,6 +50,7 @@ fn imports_point_down() {
     assert_eq!(swarm_deps("lab"), ["swarm-common"]);
     assert_eq!(swarm_deps("agent"), ["swarm-common", "swarm-ipc"]);
     assert_eq!(swarm_deps("monitor"), ["swarm-common", "swarm-ipc"]);
+    assert_eq!(swarm_deps("bridge"), ["swarm-common", "swarm-ipc"]);
     assert_eq!(
         swarm_deps("world"),
         ["swarm-common", "swarm-ipc", "swarm-lab"]
@@ -67,6 +68,7 @@ fn the_model_is_pure_and_the_lab_never_touches_the_transport() {
         ("world", ["plotters", "mcap", "iceoryx2"].as_slice()),
         ("agent", ["iceoryx2", "plotters"].as_slice()),
         ("monitor", ["iceoryx2", "plotters"].as_slice()),
+        ("bridge", ["iceoryx2", "plotters", "mcap"].as_slice()),
     ] {
         let deps = all_deps(folder);
         for b in banned {
@@ -89,7 +91,7 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 #[test]
 fn only_the_transport_and_the_cross_process_tests_name_iceoryx2() {
     let mut files = Vec::new();
-    for folder in ["common", "lab", "agent", "world", "monitor"] {
+    for folder in ["common", "lab", "agent", "world", "monitor", "bridge"] {
         rust_files(&root().join(folder), &mut files);
     }
     assert!(files.len() > 20, "found only {} files", files.len());
@@ -98,4 +100,15 @@ fn only_the_transport_and_the_cross_process_tests_name_iceoryx2() {
         .filter(|f| std::fs::read_to_string(f).unwrap().contains("iceoryx2"))
         .collect();
     assert!(naming.is_empty(), "{naming:?} name iceoryx2");
+}
+
+#[test]
+fn only_the_bridge_depends_on_the_network_engine() {
+    for folder in ["common", "ipc", "lab", "agent", "world", "monitor", "tests"] {
+        assert!(
+            !all_deps(folder).iter().any(|d| d == "zenoh"),
+            "{folder} depends on zenoh"
+        );
+    }
+    assert!(all_deps("bridge").iter().any(|d| d == "zenoh"));
 }

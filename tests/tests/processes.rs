@@ -1302,3 +1302,42 @@ fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted
         assert_swarm_clean(&swarm);
     }
 }
+
+#[test]
+fn issue_14_a_heterogeneous_swarm_as_processes_gives_the_in_process_trajectory() {
+    // Each agent steps with its own gains and radii, which it reads from the announcement.
+    let mut cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+    cfg.set_robot_count(8).unwrap();
+    cfg.robots[1].r_rep = Some(6.0);
+    cfg.robots[1].k3 = Some(25.0);
+    cfg.robots[4].k1 = Some(0.6);
+    cfg.robots[6].r_att = Some(40.0);
+    let path = std::env::temp_dir().join(format!("hetero-{}.toml", std::process::id()));
+    std::fs::write(&path, cfg.to_toml()).unwrap();
+    let file = path.to_string_lossy().into_owned();
+    let args = ["--config", file.as_str(), "--steps", "400"];
+    let swarm = unique_swarm("hetero");
+    let multi = spawned_run(&swarm, &args);
+    let plain = in_process_digest(&["--preset", "flock-2d", "--robots", "8", "--steps", "400"]);
+    let _ = std::fs::remove_file(&path);
+    assert_eq!(
+        multi["trajectory_digest"],
+        in_process_digest_of(&cfg, 400).as_str()
+    );
+    assert_ne!(
+        multi["trajectory_digest"],
+        plain.as_str(),
+        "the overrides changed nothing"
+    );
+    assert_eq!(multi["per_robot"][1]["params"]["r_rep"], 6.0);
+    assert_swarm_clean(&swarm);
+}
+
+/// The in-process digest of `cfg` run for `steps`.
+fn in_process_digest_of(cfg: &swarm_common::config::Config, steps: u64) -> String {
+    let mut cfg = cfg.clone();
+    cfg.steps = steps;
+    let mut sim = swarm_common::sim::Simulation::new(&cfg).unwrap();
+    sim.run_with(|_| {});
+    sim.digest().hex()
+}

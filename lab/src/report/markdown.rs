@@ -76,8 +76,40 @@ fn count_of(b: &BsrtCounts, of: Behaviour) -> Option<u64> {
     }
 }
 
+/// A heterogeneous swarm's robots and the parameters each stepped with, beside its BSRT.
+fn robot_parameters(md: &mut String, cfg: &Config, s: &RunSummary) {
+    if !cfg.is_heterogeneous() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "## Robot parameters (a heterogeneous swarm)\n\n| robot | K1 | K2 | K3 | K_random | r_rep | r_att | repulsion % | attraction % | free % |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+    );
+    for r in &s.per_robot {
+        let p = cfg.params_of(r.id);
+        let b =
+            |of| percent_of(&r.bsrt_percent, of).map_or_else(|| "–".into(), |v| format!("{v:.2}"));
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.id,
+            p.k1,
+            p.k2,
+            p.k3,
+            p.k_random,
+            p.r_rep,
+            p.r_att,
+            b(Behaviour::Repulsion),
+            b(Behaviour::Attraction),
+            b(Behaviour::Free)
+        );
+    }
+    let _ = writeln!(md);
+}
+
 /// C.3's "State Time" and "State Count" tables.
 fn state_tables(md: &mut String, cfg: &Config, s: &RunSummary) {
+    robot_parameters(md, cfg, s);
     let behaviours = model_behaviours(cfg.model);
     let names: Vec<&str> = behaviours.iter().map(|b| b.name()).collect();
     let _ = writeln!(md, "## State Time ({}), per cent\n", names.join("—"));
