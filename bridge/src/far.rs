@@ -16,6 +16,10 @@ use crate::hop::{Down, PROTOCOL, Up};
 use crate::link::{Link, Side};
 use crate::{BridgeError, FarArgs};
 
+/// How long the bridge waits on the network before it looks at its agents again (it polls, at
+/// the cost of some CPU: a socket timeout shorter than a scheduler tick is rounded up to one).
+const POLL: Duration = Duration::from_micros(50);
+
 /// How often the agents' processes are looked at.
 const LIVENESS_POLL: Duration = Duration::from_millis(2);
 
@@ -158,10 +162,13 @@ impl Far<'_> {
                 }
             }
             self.ports.serve_announcement();
-            while let Some((_, batch)) = self.link.recv::<Down>(Duration::ZERO)? {
+            // The one wait of the loop: on the network, which wakes within microseconds.
+            let mut wait = POLL;
+            while let Some((_, batch)) = self.link.recv::<Down>(wait)? {
                 for d in batch {
                     self.take(d)?;
                 }
+                wait = Duration::ZERO;
             }
             self.hear_agents()?;
             if looked.elapsed() >= LIVENESS_POLL {
@@ -218,8 +225,7 @@ impl Far<'_> {
     /// Collects the agents' poses, then their `done`s, and the monitors' requests.
     fn hear_agents(&mut self) -> Result<(), BridgeError> {
         let mut dones: Vec<RobotId> = Vec::new();
-        self.ports
-            .wait_done(Duration::from_micros(100), |id| dones.push(id))?;
+        self.ports.wait_done(Duration::ZERO, |id| dones.push(id))?;
         // Poses first: an agent signals only after its pose is out, so every pose a `done`
         // stands for is drained here, and goes up ahead of it.
         let (session, first, last, up) = (self.session, self.first, self.last, &mut self.up);

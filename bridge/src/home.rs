@@ -18,8 +18,9 @@ use crate::hop::{Down, PROTOCOL, Up};
 use crate::link::{Link, Side};
 use crate::{BridgeError, HomeArgs};
 
-/// How long the bridge waits on the world's wake-up before it looks at the network again.
-const POLL: Duration = Duration::from_micros(100);
+/// How long the bridge waits on the network before it looks at the world's services again: the
+/// delay a tick can take to leave this host (the bridge polls, at the cost of some CPU).
+const POLL: Duration = Duration::from_micros(50);
 
 /// How long, after the run's last tick, the far hosts have to finish before this bridge leaves.
 const LINGER: Duration = Duration::from_secs(3);
@@ -111,7 +112,7 @@ impl Home {
                 std::thread::sleep(Duration::from_millis(10));
                 continue;
             }
-            self.ports.wait_for_wake(POLL)?;
+            self.ports.take_wakes()?;
             if let Some(t) = self.ports.latest_tick()? {
                 let snapshot = self.ports.latest_snapshot()?.unwrap_or_default();
                 self.down.push(Down::Tick {
@@ -136,10 +137,13 @@ impl Home {
                 self.down.push(Down::Status(s));
             }
             self.link.send(&mut self.down)?;
-            while let Some((host, batch)) = self.link.recv::<Up>(Duration::ZERO)? {
+            // The one wait of the loop: on the network, which wakes within microseconds.
+            let mut wait = POLL;
+            while let Some((host, batch)) = self.link.recv::<Up>(wait)? {
                 for up in batch {
                     self.take(&host, up)?;
                 }
+                wait = Duration::ZERO;
             }
             self.link.send(&mut self.down)?;
             self.follow_presence();

@@ -176,8 +176,20 @@ pub struct Config {
     pub r_desired: f64,
     /// Tolerance `ε`, metres (pair: free action inside `r_d ± ε`; apf-attract: goal precision).
     pub epsilon: f64,
+    /// The largest linear speed a robot can drive, m/s: commands beyond it are saturated
+    /// (a real robot's limit, §5.1). 0: unlimited, the dissertation's pure kinematics.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub v_max: f64,
+    /// The largest turn rate, rad/s; 0: unlimited.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub omega_max: f64,
     /// Initial poses, robot ids 1, 2, … in order.
     pub robots: Vec<InitialPose>,
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// The largest swarm a configuration may describe.
@@ -320,6 +332,8 @@ struct ConfigFile {
     r_att: Option<f64>,
     r_desired: Option<f64>,
     epsilon: Option<f64>,
+    v_max: Option<f64>,
+    omega_max: Option<f64>,
     robots: Option<Vec<InitialPose>>,
 }
 
@@ -365,6 +379,8 @@ impl Config {
             r_att,
             r_desired,
             epsilon,
+            v_max,
+            omega_max,
             robots
         );
         if custom {
@@ -468,6 +484,8 @@ impl Config {
         check_gains(&ModelParams::from(self))?;
         positive("r_desired", self.r_desired)?;
         non_negative("epsilon", self.epsilon)?;
+        non_negative("v_max", self.v_max)?;
+        non_negative("omega_max", self.omega_max)?;
         let count = self.robots.len();
         if count == 0 || count > MAX_ROBOTS {
             return Err(ConfigError::RobotCount {

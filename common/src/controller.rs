@@ -186,7 +186,7 @@ mod tests {
 
     #[test]
     fn sq_is_libm_pow_not_a_multiply() {
-        // The case ORACLE.md §5 gives: glibc pow(x, 2) is not the rounded product here.
+        // The case docs/ORIGINAL.md §5 gives: glibc pow(x, 2) is not the rounded product here.
         let x = -3.479_226_211_016_481_3_f64;
         assert_eq!(sq(x).to_bits(), x.powf(std::hint::black_box(2.0)).to_bits());
         assert_ne!(sq(x).to_bits(), (x * x).to_bits());

@@ -1,4 +1,4 @@
-//! The trajectory digest of DESIGN.md §5: FNV-1a 64 over the little-endian bytes of
+//! The trajectory digest of docs/ORIGINAL.md §7: FNV-1a 64 over the little-endian bytes of
 //! `(step: u64, id: u32, x: f64, y: f64, theta: f64)` for every robot at every step, in step
 //! order then id order. Anyone can recompute it from the CSV export.
 

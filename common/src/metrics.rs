@@ -1,7 +1,7 @@
 //! Run metrics, accumulated step by step so a live swarm can show them and a finished run can
 //! report them: behavioural-state residency time (BSRT), separations, switching and cohesion.
 //!
-//! Counting follows the original code (ORACLE.md §2–3) so the numbers compare with the
+//! Counting follows the original code (docs/ORIGINAL.md §2–3) so the numbers compare with the
 //! dissertation's tables: BSRT counts the stored state of steps `0..steps` (a placeholder "free"
 //! at step 0, then the decisions of steps `0..steps-1`, the last decision not counted), and
 //! separations are measured at the positions of steps `0..steps` (the final pose never).
@@ -9,7 +9,7 @@
 use serde::Serialize;
 
 use crate::controller::norm;
-use crate::geometry::Position;
+use crate::geometry::{Position, distance};
 use crate::id::{IdVec, RobotId};
 use crate::potential::Separation;
 use crate::state::{Behaviour, Pose};
@@ -56,6 +56,12 @@ pub struct RobotMetrics {
     own_post: MinMax,
     dissertation_post: MinMax,
     max_center_distance: f64,
+    /// Largest commanded linear speed, m/s (unknown when rebuilt from a record).
+    max_commanded_v: Option<f64>,
+    /// Largest distance moved in one step, metres.
+    max_step: f64,
+    /// The last pose observed, and its step.
+    last: Option<(u64, Position)>,
 }
 
 impl Default for RobotMetrics {
@@ -70,6 +76,9 @@ impl Default for RobotMetrics {
             own_post: MinMax::default(),
             dissertation_post: MinMax::default(),
             max_center_distance: 0.0,
+            max_commanded_v: None,
+            max_step: 0.0,
+            last: None,
         }
     }
 }
@@ -147,6 +156,20 @@ impl RobotMetrics {
     pub fn max_center_distance(&self) -> f64 {
         self.max_center_distance
     }
+
+    /// Notes the robot at `at` at step `k`, moving on at commanded speed `commanded_v`: the
+    /// actual speed is measured from consecutive poses, whatever the robot claims.
+    fn track_speed(&mut self, k: u64, at: Position, commanded_v: Option<f64>) {
+        if let Some(v) = commanded_v {
+            self.max_commanded_v = Some(self.max_commanded_v.unwrap_or(0.0).max(v.abs()));
+        }
+        if let Some((prev_k, prev)) = self.last
+            && prev_k + 1 == k
+        {
+            self.max_step = self.max_step.max(distance(prev, at));
+        }
+        self.last = Some((k, at));
+    }
 }
 
 /// Swarm cohesion against the convergence radius.
@@ -167,6 +190,7 @@ struct Cohesion {
 pub struct SwarmMetrics {
     robots: IdVec<RobotMetrics>,
     r_conv: f64,
+    dt_s: f64,
     cohesion: Cohesion,
     steps: u64,
 }
@@ -181,14 +205,19 @@ pub struct Observation {
     pub separation: Option<Separation>,
     /// Behaviour that moved it from `k` to `k + 1`.
     pub behaviour: Behaviour,
+    /// The linear speed commanded from `k` to `k + 1` (before any limit), m/s; `None` where
+    /// it is not known (a record keeps poses, not commands).
+    pub commanded_v: Option<f64>,
 }
 
 impl SwarmMetrics {
-    /// Empty metrics for `count` robots and convergence radius `r_conv`.
-    pub fn new(count: usize, r_conv: f64) -> Self {
+    /// Empty metrics for `count` robots, convergence radius `r_conv` and integration step
+    /// `dt_s` (speeds are measured from the poses of consecutive steps).
+    pub fn new(count: usize, r_conv: f64, dt_s: f64) -> Self {
         Self {
             robots: IdVec::filled(count, RobotMetrics::default()),
             r_conv,
+            dt_s,
             cohesion: Cohesion::default(),
             steps: 0,
         }
@@ -209,7 +238,7 @@ impl SwarmMetrics {
 
     fn observe_with(&mut self, k: u64, obs: impl Fn(RobotId) -> Option<Observation>) {
         // C.1's "post-delay" window belongs to the LAST robot's first free action, for every
-        // robot (ORACLE.md §2); it opens at the step after that decision.
+        // robot (docs/ORIGINAL.md §2); it opens at the step after that decision.
         let window = self
             .robots
             .values()
@@ -230,6 +259,7 @@ impl SwarmMetrics {
         for (id, r) in self.robots.iter_mut() {
             let Some(o) = obs(id) else { continue };
             r.record(k, o.separation, o.behaviour, window);
+            r.track_speed(k, o.pose.position(), o.commanded_v);
             let d = norm(o.pose.x - center.x, o.pose.y - center.y);
             r.max_center_distance = r.max_center_distance.max(d);
             radius = radius.max(d);
@@ -306,6 +336,8 @@ impl SwarmMetrics {
             r_min_own_post: pick(own, false),
             r_max_own_post: pick(own, true),
             max_center_distance: r.max_center_distance,
+            speed_commanded_max: r.max_commanded_v,
+            speed_actual_max: r.max_step / self.dt_s,
             params: None,
         }
     }
@@ -409,6 +441,11 @@ pub struct RobotSummary {
     pub r_max_own_post: Option<f64>,
     /// Farthest distance from the swarm centre, metres.
     pub max_center_distance: f64,
+    /// Largest linear speed the controller commanded, m/s (the dissertation's "excessive
+    /// speeds" of the repulsive APF close to a peer, §5.1).
+    pub speed_commanded_max: Option<f64>,
+    /// Largest speed the robot moved at, m/s, measured from its poses (after `v_max`).
+    pub speed_actual_max: f64,
     /// The robot's own parameters, in a heterogeneous swarm (absent when all robots share the
     /// swarm's).
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -472,6 +509,7 @@ mod tests {
 
     fn obs(x: f64, b: Behaviour, d: f64) -> Observation {
         Observation {
+            commanded_v: None,
             pose: Pose {
                 x,
                 y: 0.0,
@@ -487,7 +525,7 @@ mod tests {
 
     #[test]
     fn counts_include_the_placeholder_and_not_the_last_decision() {
-        let mut m = SwarmMetrics::new(1, 10.0);
+        let mut m = SwarmMetrics::new(1, 10.0, 0.01);
         m.observe(0, &[obs(0.0, Behaviour::Repulsion, 1.0)]);
         m.observe(1, &[obs(0.0, Behaviour::Attraction, 1.0)]);
         m.observe(2, &[obs(0.0, Behaviour::Attraction, 1.0)]);
@@ -500,7 +538,7 @@ mod tests {
 
     #[test]
     fn post_window_opens_after_the_last_robots_first_free_decision() {
-        let mut m = SwarmMetrics::new(2, 10.0);
+        let mut m = SwarmMetrics::new(2, 10.0, 0.01);
         m.observe(
             0,
             &[
@@ -534,7 +572,7 @@ mod tests {
 
     #[test]
     fn a_last_robot_never_free_makes_the_window_the_whole_run() {
-        let mut m = SwarmMetrics::new(2, 10.0);
+        let mut m = SwarmMetrics::new(2, 10.0, 0.01);
         m.observe(
             0,
             &[
@@ -560,7 +598,7 @@ mod tests {
 
     #[test]
     fn cohesion_measures_the_farthest_robot_from_the_centre() {
-        let mut m = SwarmMetrics::new(2, 4.0);
+        let mut m = SwarmMetrics::new(2, 4.0, 0.01);
         m.observe(
             0,
             &[

@@ -29,6 +29,10 @@ pub struct ModelParams {
     pub r_desired: f64,
     /// Pair model tolerance / APF goal precision, metres.
     pub epsilon: f64,
+    /// Largest linear speed, m/s (0: unlimited).
+    pub v_max: f64,
+    /// Largest turn rate, rad/s (0: unlimited).
+    pub omega_max: f64,
 }
 
 impl From<&Config> for ModelParams {
@@ -46,6 +50,8 @@ impl From<&Config> for ModelParams {
             r_att: c.r_att,
             r_desired: c.r_desired,
             epsilon: c.epsilon,
+            v_max: c.v_max,
+            omega_max: c.omega_max,
         }
     }
 }

@@ -97,7 +97,7 @@ pub fn subswarms_measured(
     peers: impl IntoIterator<Item = (Position, f64)>,
 ) -> Subswarms {
     // C.1 starts both sums at the robot's own position and divides by the peer count; the
-    // equations' mean of the peers starts from zero (ORACLE.md §2).
+    // equations' mean of the peers starts from zero (docs/ORIGINAL.md §2).
     let (x0, y0) = match p.center {
         CenterMode::Dissertation => (me.x, me.y),
         CenterMode::Peers => (0.0, 0.0),

@@ -151,6 +151,8 @@ fn flock(r_att: f64, r_rep: f64) -> Config {
         r_att,
         r_desired: 50.0,
         epsilon: 1.0,
+        v_max: 0.0,
+        omega_max: 0.0,
         robots: poses(&[(0.0, 10.0), (10.0, 0.0), (0.0, -10.0), (-10.0, 0.0)]),
     }
 }
@@ -161,7 +163,7 @@ fn pair(epsilon: f64) -> Config {
         k1: 20.0,
         k2: 20.0,
         k3: 0.0,
-        // Table 2.1's text says 10; the listing's 5 does not reproduce Table 2.2 (ORACLE.md §3).
+        // Table 2.1's text says 10; the listing's 5 does not reproduce Table 2.2 (docs/ORIGINAL.md §3).
         k_random: 10.0,
         r_desired: 50.0,
         epsilon,

@@ -3,7 +3,7 @@
 //! The original programs draw their free-action steps from MATLAB's Mersenne Twister; Octave
 //! seeds it with the reference `init_by_array` and makes each double from two 32-bit words
 //! (`genrand_res53`). This is the same stream as `CPython`'s `random.seed(s); random.random()`,
-//! which is how the check values in the tests were confirmed (`ORACLE.md` §1).
+//! which is how the check values in the tests were confirmed (docs/ORIGINAL.md §1).
 
 use crate::id::RobotId;
 

@@ -113,7 +113,7 @@ impl Simulation {
             positions: Vec::with_capacity(robots.len()),
             distances: Vec::new(),
             obs: Vec::with_capacity(robots.len()),
-            metrics: SwarmMetrics::new(robots.len(), cfg.r_conv()),
+            metrics: SwarmMetrics::new(robots.len(), cfg.r_conv(), cfg.dt_s),
             robots,
             streams,
             digest,
@@ -184,6 +184,7 @@ impl Simulation {
                 pose: me.pose,
                 separation: out.separation,
                 behaviour: out.next.command.behaviour,
+                commanded_v: Some(out.next.command.v),
             });
             self.robots[i] = out.next;
         }

@@ -104,7 +104,7 @@ pub struct Command {
 
 impl Command {
     /// The original's initial row: state "free" with `v = ω = 0`, a placeholder that the BSRT
-    /// count includes (ORACLE.md §2).
+    /// count includes (docs/ORIGINAL.md §2).
     pub const PLACEHOLDER: Self = Self {
         behaviour: Behaviour::Free,
         v: 0.0,

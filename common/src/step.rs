@@ -55,7 +55,7 @@ pub fn step_robot_measured(
     rng: &mut Mt19937,
 ) -> StepOutcome {
     // Sample on step counts, never on float time: MATLAB's mod(t, Ts) snaps to 0 where C's
-    // fmod would hold on almost every step (ORACLE.md §2).
+    // fmod would hold on almost every step (docs/ORIGINAL.md §2).
     let sampled = k.is_multiple_of(p.hold_steps);
     let pose = me.pose;
     let (command, separation) = match p.model {
@@ -92,9 +92,11 @@ pub fn step_robot_measured(
             (c, None)
         }
     };
+    // The robot drives what its motors can: the command saturated at the limits (the command
+    // itself, and the behaviour, stay as decided).
     let u = Velocity {
-        v: command.v,
-        omega: command.omega,
+        v: saturate(command.v, p.v_max),
+        omega: saturate(command.omega, p.omega_max),
     };
     let next_pose = match p.model {
         Model::Flock => step_heading_first(pose, u, p.dt_s),
@@ -107,6 +109,15 @@ pub fn step_robot_measured(
         },
         separation,
         sampled,
+    }
+}
+
+/// `x` limited to `[-limit, limit]`; a limit of 0 is none.
+fn saturate(x: f64, limit: f64) -> f64 {
+    if limit > 0.0 {
+        x.clamp(-limit, limit)
+    } else {
+        x
     }
 }
 

@@ -1,4 +1,4 @@
-//! Golden tests against the original MATLAB programs, as run under GNU Octave (ORACLE.md):
+//! Golden tests against the original MATLAB programs, as run under GNU Octave (docs/ORIGINAL.md):
 //! every double of every robot at every step, and every per-robot BSRT count and separation.
 
 #![allow(clippy::unwrap_used, clippy::cast_possible_truncation)] // test helpers: a failed unwrap is a failed test

@@ -120,9 +120,10 @@ impl ProxyPorts {
         liveness::process_alive(self.announcement.world_pid)
     }
 
-    /// Blocks until the world wakes its agents or `timeout` passes.
-    pub fn wait_for_wake(&self, timeout: Duration) -> Result<()> {
-        match self.wake.timed_wait(|_| {}, timeout) {
+    /// Takes the world's wake-ups that came (without waiting: the bridge waits on the network,
+    /// and a socket timeout shorter than a scheduler tick would be rounded up to one).
+    pub fn take_wakes(&self) -> Result<()> {
+        match self.wake.try_wait(|_| {}) {
             Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
             Err(e) => Err(port("wait for ticks")(e)),
         }

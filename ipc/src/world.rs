@@ -245,14 +245,18 @@ impl WorldPorts {
     /// `on` with every robot that signalled. A signal interrupting the wait is a spurious
     /// wake-up: a stop request is a flag the caller checks.
     pub fn wait_done(&self, timeout: Duration, mut on: impl FnMut(RobotId)) -> Result<()> {
-        let waited = self.done.timed_wait(
-            |a| {
-                if let Some(id) = u32::try_from(a.id.as_value()).ok().and_then(RobotId::new) {
-                    on(id);
-                }
-            },
-            timeout,
-        );
+        let mut each = |a: iceoryx2::port::EventActivation| {
+            if let Some(id) = u32::try_from(a.id.as_value()).ok().and_then(RobotId::new) {
+                on(id);
+            }
+        };
+        // A zero timeout only looks: the kernel rounds a socket timeout up to a scheduler tick
+        // (4 ms here), which a loop that also waits on something else cannot afford.
+        let waited = if timeout.is_zero() {
+            self.done.try_wait(&mut each)
+        } else {
+            self.done.timed_wait(&mut each, timeout)
+        };
         match waited {
             Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
             Err(e) => Err(port("wait for agents")(e)),

@@ -1,5 +1,5 @@
 //! Steps per second of the in-process reference simulator, beside the original MATLAB code under
-//! Octave (~2,000 steps/s for the 4-robot run, 131 s for the 40 runs of Table 4.1; ORACLE.md §6).
+//! Octave (~2,000 steps/s for the 4-robot run, 131 s for the 40 runs of Table 4.1; docs/ORIGINAL.md §6).
 //!
 //! `cargo bench -p swarm-lab --bench in_process` (or `scripts/bench.sh`). Each figure is the
 //! best of several repetitions, so a busy machine inflates it least.
@@ -11,7 +11,7 @@ use swarm_common::preset;
 use swarm_common::sim::Simulation;
 use swarm_lab::experiment::Runner as _;
 
-/// The original's speed for the 4-robot, 6,000-step run (ORACLE.md §6).
+/// The original's speed for the 4-robot, 6,000-step run (docs/ORIGINAL.md §6).
 const OCTAVE_STEPS_PER_S: f64 = 2_000.0;
 /// The original's time for Table 4.1's 40 runs, seconds.
 const OCTAVE_TABLE_4_1_S: f64 = 131.0;

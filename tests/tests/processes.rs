@@ -1305,13 +1305,15 @@ fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted
 
 #[test]
 fn issue_14_a_heterogeneous_swarm_as_processes_gives_the_in_process_trajectory() {
-    // Each agent steps with its own gains and radii, which it reads from the announcement.
+    // Each agent steps with its own gains and radii, which it reads from the announcement,
+    // and drives within the swarm's speed limit.
     let mut cfg = swarm_common::preset::by_name("flock-2d").unwrap();
     cfg.set_robot_count(8).unwrap();
     cfg.robots[1].r_rep = Some(6.0);
     cfg.robots[1].k3 = Some(25.0);
     cfg.robots[4].k1 = Some(0.6);
     cfg.robots[6].r_att = Some(40.0);
+    cfg.v_max = 3.0;
     let path = std::env::temp_dir().join(format!("hetero-{}.toml", std::process::id()));
     std::fs::write(&path, cfg.to_toml()).unwrap();
     let file = path.to_string_lossy().into_owned();
@@ -1330,6 +1332,10 @@ fn issue_14_a_heterogeneous_swarm_as_processes_gives_the_in_process_trajectory()
         "the overrides changed nothing"
     );
     assert_eq!(multi["per_robot"][1]["params"]["r_rep"], 6.0);
+    // The world measures the speed from the poses it received, not from what agents claim.
+    for r in multi["per_robot"].as_array().unwrap() {
+        assert!(r["speed_actual_max"].as_f64().unwrap() <= 3.0 + 1e-9, "{r}");
+    }
     assert_swarm_clean(&swarm);
 }
 

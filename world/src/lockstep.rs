@@ -202,7 +202,7 @@ impl<'a> Lockstep<'a> {
             faults: Faults::new(&opts.swarm, n),
             pace: Pace::new(opts.rate, 0),
             recorder,
-            metrics: SwarmMetrics::new(n, cfg.r_conv()),
+            metrics: SwarmMetrics::new(n, cfg.r_conv(), cfg.dt_s),
             digest,
             step: 0,
             wall: Duration::ZERO,
@@ -670,6 +670,9 @@ impl<'a> Lockstep<'a> {
                         pose: prev.state().pose,
                         separation: next.separation(),
                         behaviour: next.behaviour(),
+                        // What the agent says it commanded; the actual speed is measured from
+                        // the poses.
+                        commanded_v: Some(next.v),
                     }
                 });
         }

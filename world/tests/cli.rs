@@ -167,7 +167,7 @@ fn table_4_1_with_the_dissertation_rng_equals_the_original_means() {
         "dissertation",
         "--json",
     ]);
-    // ORACLE.md §4: rep %, att %, free %, post-delay min, max r_ik (2 decimals as published there).
+    // docs/ORIGINAL.md §4: rep %, att %, free %, post-delay min, max r_ik (2 decimals as published there).
     let oracle = [
         ("2a", [79.54, 20.45, 0.0167, 16.56, 25.36]),
         ("2b", [64.35, 13.53, 22.12, 16.07, 23.86]),
@@ -212,7 +212,7 @@ fn table_2_2_with_the_dissertation_rng_equals_the_original_means() {
 
 #[test]
 fn per_robot_streams_reproduce_the_tables_within_the_run_to_run_spread() {
-    // ORACLE.md §4: over 50 seeds robot 1's percentages vary with a standard deviation of about
+    // docs/ORIGINAL.md §4: over 50 seeds robot 1's percentages vary with a standard deviation of about
     // 0.7 (2a), 1 (2b), 3.4 (2c) and 2.6 (2d) points. A different but fair stream must land its
     // ten-run mean within one such deviation of the original code's ten-run mean.
     let v = json(&["experiment", "table-4-1", "--runs", "10", "--json"]);
@@ -330,7 +330,7 @@ fn bad_input_gets_one_line_and_exit_code_2() {
     assert_usage_error(&["experiment", "table-9-9"], &["table-9-9"]);
 }
 
-/// The digest of a CSV export, computed here from the text alone (DESIGN.md §5).
+/// The digest of a CSV export, computed here from the text alone (docs/ORIGINAL.md §7).
 fn digest_of_csv(text: &str) -> String {
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     let mut eat = |bytes: &[u8]| {
