@@ -3,15 +3,18 @@
 # number of ticks; then it stops by itself and prints faults injected and detected, detection
 # and rejoin latency, ticks lost (must be 0) and files left (must be 0).
 #
-#   scripts/chaos.sh [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS]
+#   scripts/chaos.sh [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS] [--far F]
+#
+# --far F puts the last F robots on a second "host" (their own domain, behind a bridge pair)
+# and adds host losses: the far bridge is killed and comes back.
 #
 # Defaults: 8 robots, 6000 ticks at 200 Hz (30 s), a fault every ~400 ms, seed 1.
 # Exit code 0 when every fault was detected, no tick was lost and nothing was left behind.
 set -euo pipefail
 if [[ "${1:-}" == "--help" || "${1:-}" == "-h" ]]; then
-    sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'
+    sed -n '2,12p' "$0" | sed 's/^# \{0,1\}//'
     exit 0
 fi
 cd "$(dirname "$0")/.."
-cargo build --quiet --release -p swarm-world -p swarm-agent -p swarm-tests --bins
+cargo build --quiet --release -p swarm-world -p swarm-agent -p swarm-bridge -p swarm-tests --bins
 exec target/release/chaos "$@"

@@ -359,15 +359,17 @@ impl<'a> Lockstep<'a> {
                 // A bridge speaks for robots on another host; it watches their agents there.
                 let detail = if s.flags & flags::HOST_LOST != 0 {
                     format!(
-                        "lost with host '{}': its bridge or the connection to it is gone (reported by the bridge, process {})",
+                        "lost with host '{}': its bridge or the connection to it is gone (reported by the bridge, process {}); unix_ms={:.1}",
                         s.gone_host(),
-                        s.pid
+                        s.pid,
+                        faults::unix_ms()
                     )
                 } else {
                     format!(
-                        "its agent on host '{}' is gone (reported by the bridge, process {})",
+                        "its agent on host '{}' is gone (reported by the bridge, process {}); unix_ms={:.1}",
                         s.gone_host(),
-                        s.pid
+                        s.pid,
+                        faults::unix_ms()
                     )
                 };
                 self.faults

@@ -2,7 +2,12 @@
 //! ticks; then it stops by itself and reports faults injected and detected, detection and rejoin
 //! latency, ticks lost and files left. Run it with `scripts/chaos.sh` (release binaries).
 //!
-//! `chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS]`
+//! With `--far F` the last F robots run on a second "host" (an iceoryx2 domain of their own,
+//! joined by two `swarm-bridge` processes over TCP on 127.0.0.1), and one fault in four kills
+//! that host's bridge: its robots must be evicted as lost with their host, and they rejoin when
+//! the bridge and their agents come back.
+//!
+//! `chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS] [--far F]`
 
 use std::collections::HashMap;
 use std::process::{Child, Command, ExitCode, Stdio};
@@ -41,8 +46,16 @@ fn arg(args: &[String], name: &str, default: u64) -> Result<u64, String> {
     }
 }
 
+/// Files of swarms in shared memory. iceoryx2's management segment of each domain
+/// (`…global_mgmt`) outlives every swarm by design, and is not counted.
 fn count_files() -> usize {
-    let n = |p: &str| std::fs::read_dir(p).map_or(0, |d| d.filter_map(Result::ok).count());
+    let n = |p: &str| {
+        std::fs::read_dir(p).map_or(0, |d| {
+            d.filter_map(Result::ok)
+                .filter(|e| !e.file_name().to_string_lossy().ends_with("global_mgmt"))
+                .count()
+        })
+    };
     n("/dev/shm") + n("/tmp/iceoryx2/nodes") + n("/tmp/iceoryx2/services")
 }
 
@@ -63,7 +76,7 @@ fn quantiles(v: &mut [f64]) -> String {
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     if args.iter().any(|a| a == "--help" || a == "-h") {
-        println!("chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS]");
+        println!("chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS] [--far F]");
         return ExitCode::SUCCESS;
     }
     let parsed = (|| -> Result<_, String> {
@@ -73,15 +86,26 @@ fn main() -> ExitCode {
             arg(&args, "--rate", 200)?,
             arg(&args, "--seed", 1)?,
             arg(&args, "--every", 400)?,
+            if args.iter().any(|a| a == "--far") {
+                arg(&args, "--far", 1)?
+            } else {
+                0
+            },
         ))
     })();
-    let (robots, ticks, rate, seed, every) = match parsed {
+    let (robots, ticks, rate, seed, every, far) = match parsed {
         Ok(v) => v,
         Err(e) => {
             eprintln!("chaos: {e}");
             return ExitCode::from(2);
         }
     };
+    if far >= robots {
+        eprintln!("chaos: --far {far} leaves no robot on the world's host (--robots {robots})");
+        return ExitCode::from(2);
+    }
+    // Robots first_far..=robots run on the far host.
+    let first_far = robots - far + 1;
     // Next to this binary: target/<profile>/.
     iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Fatal);
     let bin = std::env::current_exe()
@@ -112,10 +136,38 @@ fn main() -> ExitCode {
         .stderr(std::fs::File::create(&log).map_or_else(|_| Stdio::null(), Stdio::from))
         .spawn()
         .expect("swarm-world starts");
-    let spawn = |id: u64| -> Child {
-        Command::new(bin.join("swarm-agent"))
-            .args(["--swarm", &swarm, "--id", &id.to_string()])
+    let port = format!("tcp/127.0.0.1:{}", 30_000 + std::process::id() % 20_000);
+    // One name for every soak: iceoryx2 keeps one management file per domain.
+    let far_domain = "chaos-far".to_owned();
+    let bridge = |side: &[&str]| -> Child {
+        Command::new(bin.join("swarm-bridge"))
+            .args(["--swarm", &swarm])
+            .args(side)
             .stdin(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("swarm-bridge starts")
+    };
+    let far_range = format!("{first_far}-{robots}");
+    let far_side = [
+        "--connect",
+        port.as_str(),
+        "--robots",
+        far_range.as_str(),
+        "--domain",
+        far_domain.as_str(),
+        "--host",
+        "far",
+    ];
+    let mut bridges: Option<(Child, Child)> =
+        (far > 0).then(|| (bridge(&["--listen", &port]), bridge(&far_side)));
+    let spawn = |id: u64| -> Child {
+        let mut cmd = Command::new(bin.join("swarm-agent"));
+        cmd.args(["--swarm", &swarm, "--id", &id.to_string()]);
+        if id >= first_far {
+            cmd.args(["--domain", &far_domain]);
+        }
+        cmd.stdin(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
             .expect("swarm-agent starts")
@@ -125,6 +177,10 @@ fn main() -> ExitCode {
     let mut kills: Vec<(u64, f64)> = Vec::new();
     let mut hangs: Vec<(u64, f64)> = Vec::new();
     let mut restarts: Vec<(u64, f64)> = Vec::new();
+    // Far hosts lost (the far bridge killed): one entry per far robot, and when to bring the
+    // bridge back.
+    let mut host_losses: Vec<(u64, f64)> = Vec::new();
+    let mut bridge_back: Option<Instant> = None;
     // Stopped agents: when to let them go (after the tick deadline has evicted them).
     let mut stopped: Vec<(u64, Instant)> = Vec::new();
     // Killed or evicted agents: when to start them again.
@@ -149,6 +205,14 @@ fn main() -> ExitCode {
             } else {
                 stopped.push((id, at));
             }
+        }
+        if bridge_back.is_some_and(|at| now >= at)
+            && let Some((_, far_bridge)) = &mut bridges
+        {
+            let _ = far_bridge.kill();
+            let _ = far_bridge.wait();
+            *far_bridge = bridge(&far_side);
+            bridge_back = None;
         }
         for (id, at) in std::mem::take(&mut down) {
             if now >= at {
@@ -180,11 +244,29 @@ fn main() -> ExitCode {
         if candidates.is_empty() {
             continue;
         }
+        let far_all_up = (first_far..=robots).all(|id| candidates.contains(&id));
+        if far > 0 && far_all_up && bridge_back.is_none() && rng.below(4) == 0 {
+            // The far host is lost: its bridge dies, its agents follow their world out; the
+            // bridge and then its agents come back.
+            if let Some((_, far_bridge)) = &mut bridges {
+                let at = unix_ms();
+                let _ = far_bridge.kill();
+                let _ = far_bridge.wait();
+                for id in first_far..=robots {
+                    host_losses.push((id, at));
+                    down.push((id, now + Duration::from_millis(900)));
+                }
+                bridge_back = Some(now + Duration::from_millis(600));
+            }
+            continue;
+        }
         let id = candidates[usize::try_from(rng.below(candidates.len() as u64)).expect("fits")];
         let Some(c) = agents.get_mut(&id) else {
             continue;
         };
-        if rng.below(3) == 0 {
+        // A far robot's hang is seen only at the hard ceiling (its bridge is busy for it), so
+        // the far host gets kills and host losses only.
+        if id < first_far && rng.below(3) == 0 {
             // Timed before it is sent: the world may see it before `kill` returns.
             let at = unix_ms();
             let _ = Command::new("kill")
@@ -215,8 +297,25 @@ fn main() -> ExitCode {
         let _ = c.kill();
         let _ = c.wait();
     }
+    if let Some((mut home, mut far_bridge)) = bridges.take() {
+        for b in [&mut home, &mut far_bridge] {
+            let deadline = Instant::now() + Duration::from_secs(3);
+            while matches!(b.try_wait(), Ok(None)) && Instant::now() < deadline {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            let _ = b.kill();
+            let _ = b.wait();
+        }
+    }
     drop(watch);
     let _ = swarm_ipc::clean::inspect(&swarm, true);
+    let far_left = far > 0
+        && !Command::new(bin.join("swarm-world"))
+            .args(["clean", "--swarm", &swarm, "--domain", &far_domain])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success());
     let summary: serde_json::Value = match serde_json::from_slice(&out.stdout) {
         Ok(v) => v,
         Err(e) => {
@@ -240,7 +339,18 @@ fn main() -> ExitCode {
             .cloned()
             .collect::<Vec<_>>()
     };
-    let (died_lat, died_missed) = swarm_tests::match_faults(&kills, &events, "died");
+    let mut all_kills = kills.clone();
+    all_kills.extend_from_slice(&host_losses);
+    let (died_lat, died_missed) = swarm_tests::match_faults(&all_kills, &events, "died");
+    let lost_events = events
+        .iter()
+        .filter(|e| {
+            e["kind"] == "died"
+                && e["detail"]
+                    .as_str()
+                    .is_some_and(|d| d.contains("lost with host"))
+        })
+        .count();
     let (hung_lat, hung_missed) = swarm_tests::match_faults(&hangs, &events, "hung");
     let (rejoin_lat, _) = swarm_tests::match_faults(&restarts, &events, "rejoined");
     let (died_found, hung_found, rejoined) = (died_lat.len(), hung_lat.len(), rejoin_lat.len());
@@ -265,9 +375,16 @@ fn main() -> ExitCode {
         hangs.len(),
         restarts.len()
     );
+    if far > 0 {
+        println!(
+            "far host: robots {first_far}-{robots} behind a bridge; {} host losses ({} robots), {lost_events} died events naming the lost host",
+            host_losses.len() / usize::try_from(far).unwrap_or(1),
+            host_losses.len()
+        );
+    }
     println!(
-        "faults detected: {died_found}/{} kills as died, {hung_found}/{} hangs as hung ({} died, {} hung events)",
-        kills.len(),
+        "faults detected: {died_found}/{} kills and host losses as died, {hung_found}/{} hangs as hung ({} died, {} hung events)",
+        all_kills.len(),
         hangs.len(),
         of("died").len(),
         of("hung").len()
@@ -292,8 +409,10 @@ fn main() -> ExitCode {
     let _ = std::fs::remove_file(&log);
     let ok = steps == ticks
         && left == 0
+        && !far_left
+        && lost_events >= host_losses.len()
         && files_after <= files_before
-        && died_found == kills.len()
+        && died_found == all_kills.len()
         && hung_found == hangs.len();
     if ok {
         ExitCode::SUCCESS
