@@ -183,6 +183,13 @@ pub struct Config {
     /// The largest turn rate, rad/s; 0: unlimited.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub omega_max: f64,
+    /// A robot's radius for counting collisions (two robots closer than twice it touch),
+    /// metres; the model's robots are points, so it changes no trajectory.
+    #[serde(
+        default = "default_robot_radius",
+        skip_serializing_if = "is_default_robot_radius"
+    )]
+    pub robot_radius_m: f64,
     /// Initial poses, robot ids 1, 2, … in order.
     pub robots: Vec<InitialPose>,
 }
@@ -190,6 +197,19 @@ pub struct Config {
 #[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
 fn is_zero(v: &f64) -> bool {
     *v == 0.0
+}
+
+/// The robot radius collisions are counted with unless a configuration says otherwise: a small
+/// laboratory robot.
+pub const DEFAULT_ROBOT_RADIUS_M: f64 = 0.5;
+
+fn default_robot_radius() -> f64 {
+    DEFAULT_ROBOT_RADIUS_M
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_default_robot_radius(v: &f64) -> bool {
+    *v == DEFAULT_ROBOT_RADIUS_M
 }
 
 /// The largest swarm a configuration may describe.
@@ -334,6 +354,7 @@ struct ConfigFile {
     epsilon: Option<f64>,
     v_max: Option<f64>,
     omega_max: Option<f64>,
+    robot_radius_m: Option<f64>,
     robots: Option<Vec<InitialPose>>,
 }
 
@@ -381,6 +402,7 @@ impl Config {
             epsilon,
             v_max,
             omega_max,
+            robot_radius_m,
             robots
         );
         if custom {
@@ -486,6 +508,7 @@ impl Config {
         non_negative("epsilon", self.epsilon)?;
         non_negative("v_max", self.v_max)?;
         non_negative("omega_max", self.omega_max)?;
+        non_negative("robot_radius_m", self.robot_radius_m)?;
         let count = self.robots.len();
         if count == 0 || count > MAX_ROBOTS {
             return Err(ConfigError::RobotCount {
@@ -531,6 +554,23 @@ impl Config {
             p.r_att = r.r_att.unwrap_or(p.r_att);
         }
         p
+    }
+
+    /// The metrics of a run of this configuration: the dissertation's, and for the interacting
+    /// models the flocking metrics, with `r_att` as the link radius (the distance up to which a
+    /// robot is held by its peers; the pair model's is its outer band).
+    pub fn swarm_metrics(&self) -> crate::metrics::SwarmMetrics {
+        let m = crate::metrics::SwarmMetrics::new(self.robots.len(), self.r_conv(), self.dt_s);
+        let link = if self.model == Model::Pair {
+            self.r_desired + self.epsilon
+        } else {
+            self.r_att
+        };
+        if self.model.is_interacting() {
+            m.with_flocking(link, self.robot_radius_m)
+        } else {
+            m
+        }
     }
 
     /// Whether any robot overrides the swarm's parameters.

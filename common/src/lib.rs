@@ -19,6 +19,7 @@ pub mod config;
 pub mod controller;
 pub mod digest;
 pub mod event;
+pub mod flocking;
 pub mod geometry;
 pub mod id;
 pub mod kinematics;

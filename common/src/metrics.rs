@@ -191,6 +191,10 @@ pub struct SwarmMetrics {
     robots: IdVec<RobotMetrics>,
     r_conv: f64,
     dt_s: f64,
+    /// Order, collisions, separation and components (interacting models).
+    flocking: Option<crate::flocking::FlockingTrack>,
+    /// The robots present at the step being observed (kept for its allocation).
+    present: Vec<(RobotId, Pose)>,
     cohesion: Cohesion,
     steps: u64,
 }
@@ -218,15 +222,37 @@ impl SwarmMetrics {
             robots: IdVec::filled(count, RobotMetrics::default()),
             r_conv,
             dt_s,
+            flocking: None,
+            present: Vec::with_capacity(count),
             cohesion: Cohesion::default(),
             steps: 0,
         }
+    }
+
+    /// Also measures the flocking metrics ([`crate::flocking`]): links up to `link_radius_m`,
+    /// robots of radius `robot_radius_m`.
+    #[must_use]
+    pub fn with_flocking(mut self, link_radius_m: f64, robot_radius_m: f64) -> Self {
+        self.flocking = Some(crate::flocking::FlockingTrack::new(
+            link_radius_m,
+            robot_radius_m,
+        ));
+        self
     }
 
     /// Adds step `k`; `obs` holds every robot in id order.
     pub fn observe(&mut self, k: u64, obs: &[Observation]) {
         debug_assert_eq!(obs.len(), self.robots.len());
         self.observe_with(k, |id| obs.get(id.index()).copied());
+        self.observe_flocking(None);
+    }
+
+    /// [`Self::observe`] with every pair's distance already measured: `distances[i * n + j]`
+    /// between robots `i` and `j` (0-based), as the in-process simulator keeps them.
+    pub fn observe_measured(&mut self, k: u64, obs: &[Observation], distances: &[f64]) {
+        debug_assert_eq!(obs.len(), self.robots.len());
+        self.observe_with(k, |id| obs.get(id.index()).copied());
+        self.observe_flocking(Some(distances).filter(|d| d.len() == obs.len() * obs.len()));
     }
 
     /// Adds step `k` of a swarm some of whose robots were absent (evicted, not yet rejoined):
@@ -234,9 +260,32 @@ impl SwarmMetrics {
     pub fn observe_partial(&mut self, k: u64, obs: &IdVec<Option<Observation>>) {
         debug_assert_eq!(obs.len(), self.robots.len());
         self.observe_with(k, |id| obs.get(id).copied().flatten());
+        self.observe_flocking(None);
+    }
+
+    /// The flocking metrics of the robots [`Self::observe_with`] found present.
+    fn observe_flocking(&mut self, distances: Option<&[f64]>) {
+        let Some(f) = &mut self.flocking else { return };
+        let present = &self.present;
+        let n = self.robots.len();
+        match distances {
+            // Every robot is present: the i-th present robot is robot i.
+            Some(d) => f.observe(present, |i, j| d[i * n + j]),
+            None => f.observe(present, |i, j| {
+                distance(present[i].1.position(), present[j].1.position())
+            }),
+        }
+    }
+
+    /// The flocking metrics, if measured.
+    pub fn flocking_summary(&self) -> Option<crate::flocking::FlockingSummary> {
+        self.flocking
+            .as_ref()
+            .and_then(crate::flocking::FlockingTrack::summary)
     }
 
     fn observe_with(&mut self, k: u64, obs: impl Fn(RobotId) -> Option<Observation>) {
+        self.present.clear();
         // C.1's "post-delay" window belongs to the LAST robot's first free action, for every
         // robot (docs/ORIGINAL.md §2); it opens at the step after that decision.
         let window = self
@@ -258,6 +307,7 @@ impl SwarmMetrics {
         let mut radius = 0.0f64;
         for (id, r) in self.robots.iter_mut() {
             let Some(o) = obs(id) else { continue };
+            self.present.push((id, o.pose));
             r.record(k, o.separation, o.behaviour, window);
             r.track_speed(k, o.pose.position(), o.commanded_v);
             let d = norm(o.pose.x - center.x, o.pose.y - center.y);

@@ -153,6 +153,7 @@ fn flock(r_att: f64, r_rep: f64) -> Config {
         epsilon: 1.0,
         v_max: 0.0,
         omega_max: 0.0,
+        robot_radius_m: crate::config::DEFAULT_ROBOT_RADIUS_M,
         robots: poses(&[(0.0, 10.0), (10.0, 0.0), (0.0, -10.0), (-10.0, 0.0)]),
     }
 }

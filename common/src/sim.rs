@@ -113,7 +113,7 @@ impl Simulation {
             positions: Vec::with_capacity(robots.len()),
             distances: Vec::new(),
             obs: Vec::with_capacity(robots.len()),
-            metrics: SwarmMetrics::new(robots.len(), cfg.r_conv(), cfg.dt_s),
+            metrics: cfg.swarm_metrics(),
             robots,
             streams,
             digest,
@@ -188,7 +188,11 @@ impl Simulation {
             });
             self.robots[i] = out.next;
         }
-        self.metrics.observe(k, &self.obs);
+        if interacting {
+            self.metrics.observe_measured(k, &self.obs, &self.distances);
+        } else {
+            self.metrics.observe(k, &self.obs);
+        }
         for (i, ideal) in self.ideals.iter_mut().enumerate() {
             *ideal = apf::step_ideal(&self.params[i], *ideal);
             let p = self.robots[i].pose;

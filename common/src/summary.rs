@@ -44,6 +44,10 @@ pub struct RunSummary {
     /// Cohesion against `r_conv` (interacting models).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub cohesion: Option<CohesionSummary>,
+    /// Flocking metrics (interacting models): `order_parameter_mean`, `collisions`,
+    /// `min_separation`, `components_max` and their companions, at the top level.
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub flocking: Option<crate::flocking::FlockingSummary>,
     /// Article 2: ideal versus actual, per start.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub apf: Vec<ApfStart>,
@@ -130,6 +134,7 @@ impl RunSummary {
                 })
                 .collect(),
             cohesion: interacting.then(|| metrics.cohesion_summary()),
+            flocking: metrics.flocking_summary(),
             apf: Vec::new(),
             events: Vec::new(),
             resources: None,
@@ -194,22 +199,7 @@ impl RunSummary {
                 r.switches
             );
         }
-        if self.per_robot.iter().any(|r| r.params.is_some()) {
-            let _ = writeln!(
-                s,
-                "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}   (a heterogeneous swarm: each robot's own parameters)",
-                "robot", "K1", "K2", "K3", "K_random", "r_rep", "r_att"
-            );
-            for r in &self.per_robot {
-                if let Some(p) = r.params {
-                    let _ = writeln!(
-                        s,
-                        "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}",
-                        r.id, p.k1, p.k2, p.k3, p.k_random, p.r_rep, p.r_att
-                    );
-                }
-            }
-        }
+        self.flocking_and_parameter_lines(&mut s);
         let out: Vec<String> = self
             .events
             .iter()
@@ -236,6 +226,41 @@ impl RunSummary {
         }
         self.apf_table(&mut s);
         s
+    }
+
+    /// The text summary's flocking line and, in a heterogeneous swarm, each robot's parameters.
+    fn flocking_and_parameter_lines(&self, s: &mut String) {
+        if let Some(f) = &self.flocking {
+            let _ = writeln!(
+                s,
+                "flocking: order parameter mean {:.3} (min {:.3}), {} collisions (radius {} m), min separation {}, components max {} (mean {:.2}, link {} m)",
+                f.order_parameter_mean,
+                f.order_parameter_min,
+                f.collisions,
+                f.robot_radius_m,
+                f.min_separation
+                    .map_or_else(|| "-".to_owned(), |m| format!("{m:.3} m")),
+                f.components_max,
+                f.components_mean,
+                f.link_radius_m
+            );
+        }
+        if self.per_robot.iter().any(|r| r.params.is_some()) {
+            let _ = writeln!(
+                s,
+                "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}   (a heterogeneous swarm: each robot's own parameters)",
+                "robot", "K1", "K2", "K3", "K_random", "r_rep", "r_att"
+            );
+            for r in &self.per_robot {
+                if let Some(p) = r.params {
+                    let _ = writeln!(
+                        s,
+                        "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}",
+                        r.id, p.k1, p.k2, p.k3, p.k_random, p.r_rep, p.r_att
+                    );
+                }
+            }
+        }
     }
 
     /// Article 2's per-start comparison, for the APF models.

@@ -54,7 +54,7 @@ fn tracks(rec: &Record, n: usize) -> Tracks {
 /// The metrics of a recorded run, recomputed from its poses exactly as a run computes them.
 pub fn metrics(rec: &Record, cfg: &Config) -> SwarmMetrics {
     let n = cfg.robots.len();
-    let mut m = SwarmMetrics::new(n, cfg.r_conv(), cfg.dt_s);
+    let mut m = cfg.swarm_metrics();
     let steps: Vec<(u64, &[RobotRecord])> = rec.steps().collect();
     for w in steps.windows(2) {
         let ((k, now), (_, next)) = (w[0], w[1]);

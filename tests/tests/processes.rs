@@ -1332,6 +1332,26 @@ fn issue_14_a_heterogeneous_swarm_as_processes_gives_the_in_process_trajectory()
         "the overrides changed nothing"
     );
     assert_eq!(multi["per_robot"][1]["params"]["r_rep"], 6.0);
+    // The flocking metrics come from the poses the world received: the in-process values.
+    let mut c = cfg.clone();
+    c.steps = 400;
+    let mut sim = swarm_common::sim::Simulation::new(&c).unwrap();
+    sim.run_with(|_| {});
+    let alone = serde_json::to_value(swarm_common::summary::RunSummary::from_simulation(
+        &sim,
+        "in-process",
+        0.0,
+    ))
+    .unwrap();
+    for k in [
+        "order_parameter_mean",
+        "collisions",
+        "min_separation",
+        "components_max",
+    ] {
+        assert!(!multi[k].is_null(), "{k} missing");
+        assert_eq!(multi[k], alone[k], "{k}");
+    }
     // The world measures the speed from the poses it received, not from what agents claim.
     for r in multi["per_robot"].as_array().unwrap() {
         assert!(r["speed_actual_max"].as_f64().unwrap() <= 3.0 + 1e-9, "{r}");

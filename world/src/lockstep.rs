@@ -202,7 +202,7 @@ impl<'a> Lockstep<'a> {
             faults: Faults::new(&opts.swarm, n),
             pace: Pace::new(opts.rate, 0),
             recorder,
-            metrics: SwarmMetrics::new(n, cfg.r_conv(), cfg.dt_s),
+            metrics: cfg.swarm_metrics(),
             digest,
             step: 0,
             wall: Duration::ZERO,

@@ -1,0 +1,189 @@
+//! The flocking metrics swarm researchers compare swarms by (`SwarmLab`; Vásárhelyi et al. 2018):
+//! the order parameter (how aligned the headings are), collisions (pairs of robots of radius
+//! `robot_radius_m` that touch), the minimum separation, and the connected components of the
+//! graph of robots within the link radius (`r_att`: the distance up to which a robot is held
+//! by its peers). Measured at every step from the poses alone, in both backends.
+
+use std::collections::HashSet;
+
+use serde::Serialize;
+
+use crate::id::RobotId;
+use crate::state::Pose;
+
+/// The run's flocking metrics.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct FlockingSummary {
+    /// Mean over the steps of `|Σ (cos θ_i, sin θ_i)| / N`: 1 when every heading is the same,
+    /// about `1/√N` when they are random.
+    pub order_parameter_mean: f64,
+    /// Its smallest value at one step.
+    pub order_parameter_min: f64,
+    /// Contacts that began: a pair closer than two robot radii that was not at the step before.
+    pub collisions: u64,
+    /// The robot radius collisions are counted with, metres.
+    pub robot_radius_m: f64,
+    /// The smallest distance between two robots at any step, metres.
+    pub min_separation: Option<f64>,
+    /// The most connected components of the graph of pairs within `link_radius_m` at one step
+    /// (1: one flock).
+    pub components_max: usize,
+    /// Their mean over the steps.
+    pub components_mean: f64,
+    /// The link radius of that graph, metres.
+    pub link_radius_m: f64,
+}
+
+/// The metrics so far.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlockingTrack {
+    link: f64,
+    radius: f64,
+    steps: u64,
+    order_sum: f64,
+    order_min: f64,
+    collisions: u64,
+    min_separation: Option<f64>,
+    components_max: usize,
+    components_sum: u64,
+    touching: HashSet<(RobotId, RobotId)>,
+    touching_now: HashSet<(RobotId, RobotId)>,
+    parent: Vec<usize>,
+}
+
+impl FlockingTrack {
+    /// Metrics with links up to `link_radius_m` and robots of radius `robot_radius_m`.
+    pub fn new(link_radius_m: f64, robot_radius_m: f64) -> Self {
+        Self {
+            link: link_radius_m,
+            radius: robot_radius_m,
+            steps: 0,
+            order_sum: 0.0,
+            order_min: f64::INFINITY,
+            collisions: 0,
+            min_separation: None,
+            components_max: 0,
+            components_sum: 0,
+            touching: HashSet::new(),
+            touching_now: HashSet::new(),
+            parent: Vec::new(),
+        }
+    }
+
+    /// Adds one step: the robots present and their poses, and `distance(i, j)` between the
+    /// i-th and j-th of them.
+    pub fn observe(&mut self, robots: &[(RobotId, Pose)], distance: impl Fn(usize, usize) -> f64) {
+        let n = robots.len();
+        if n == 0 {
+            return;
+        }
+        let (c, s) = robots.iter().fold((0.0, 0.0), |(c, s), (_, p)| {
+            (c + p.theta.cos(), s + p.theta.sin())
+        });
+        let order = c.hypot(s) / n as f64;
+        self.order_sum += order;
+        self.order_min = self.order_min.min(order);
+        self.parent.clear();
+        self.parent.extend(0..n);
+        self.touching_now.clear();
+        let mut min = self.min_separation;
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = distance(i, j);
+                min = Some(min.map_or(d, |m: f64| m.min(d)));
+                if d < 2.0 * self.radius {
+                    self.touching_now.insert((robots[i].0, robots[j].0));
+                }
+                if d <= self.link {
+                    let (a, b) = (root(&mut self.parent, i), root(&mut self.parent, j));
+                    if a != b {
+                        self.parent[a] = b;
+                    }
+                }
+            }
+        }
+        self.min_separation = min;
+        self.collisions += self
+            .touching_now
+            .iter()
+            .filter(|p| !self.touching.contains(p))
+            .count() as u64;
+        std::mem::swap(&mut self.touching, &mut self.touching_now);
+        let components = (0..n).filter(|&i| root(&mut self.parent, i) == i).count();
+        self.components_max = self.components_max.max(components);
+        self.components_sum += components as u64;
+        self.steps += 1;
+    }
+
+    /// The summary, if any step was observed.
+    pub fn summary(&self) -> Option<FlockingSummary> {
+        (self.steps > 0).then(|| FlockingSummary {
+            order_parameter_mean: self.order_sum / self.steps as f64,
+            order_parameter_min: self.order_min,
+            collisions: self.collisions,
+            robot_radius_m: self.radius,
+            min_separation: self.min_separation,
+            components_max: self.components_max,
+            components_mean: self.components_sum as f64 / self.steps as f64,
+            link_radius_m: self.link,
+        })
+    }
+}
+
+/// Union-find root with path halving.
+fn root(parent: &mut [usize], mut i: usize) -> usize {
+    while parent[i] != i {
+        parent[i] = parent[parent[i]];
+        i = parent[i];
+    }
+    i
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(id: u32, x: f64, y: f64, theta: f64) -> (RobotId, Pose) {
+        (RobotId::new(id).unwrap(), Pose { x, y, theta })
+    }
+
+    fn observe(t: &mut FlockingTrack, robots: &[(RobotId, Pose)]) {
+        t.observe(robots, |i, j| {
+            let (a, b) = (robots[i].1, robots[j].1);
+            (a.x - b.x).hypot(a.y - b.y)
+        });
+    }
+
+    #[test]
+    fn aligned_headings_order_one_and_two_groups_are_two_components() {
+        let mut t = FlockingTrack::new(10.0, 0.5);
+        observe(
+            &mut t,
+            &[
+                at(1, 0.0, 0.0, 1.0),
+                at(2, 5.0, 0.0, 1.0),
+                at(3, 100.0, 0.0, 1.0),
+            ],
+        );
+        let s = t.summary().unwrap();
+        assert!((s.order_parameter_mean - 1.0).abs() < 1e-12);
+        assert_eq!(s.components_max, 2);
+        assert_eq!(s.min_separation, Some(5.0));
+        assert_eq!(s.collisions, 0);
+    }
+
+    #[test]
+    fn a_contact_counts_once_while_it_lasts() {
+        let mut t = FlockingTrack::new(10.0, 0.5);
+        let opposite = std::f64::consts::PI;
+        for _ in 0..3 {
+            observe(&mut t, &[at(1, 0.0, 0.0, 0.0), at(2, 0.8, 0.0, opposite)]);
+        }
+        observe(&mut t, &[at(1, 0.0, 0.0, 0.0), at(2, 5.0, 0.0, opposite)]);
+        observe(&mut t, &[at(1, 0.0, 0.0, 0.0), at(2, 0.5, 0.0, opposite)]);
+        let s = t.summary().unwrap();
+        assert_eq!(s.collisions, 2);
+        assert!(s.order_parameter_mean < 1e-12, "opposite headings cancel");
+        assert_eq!(s.components_max, 1);
+    }
+}
