@@ -264,10 +264,6 @@ pub(crate) fn wait_for_announcement(
     who: &str,
     wait: Duration,
 ) -> Result<Announcement> {
-    /// How long a subscription may stay silent before it is dropped and made again: the
-    /// service may be a crashed world's, which no publisher serves and which a new world can
-    /// create only once nobody holds it.
-    const SILENT_FOR: Duration = Duration::from_secs(1);
     let started = Instant::now();
     let deadline = started + wait;
     let stop: &StopFlag = node.stop_flag();
@@ -283,8 +279,10 @@ pub(crate) fn wait_for_announcement(
         if Instant::now() >= deadline {
             return Err(no_world());
         }
-        // Only a live world's announcement is worth opening (a dead one's service may linger).
-        let opened = if node.world_pid().is_some() {
+        // Only a live world's announcement is worth opening (a dead one's service may linger:
+        // a world removes what its dead predecessor left before it takes the name).
+        let holder = node.world_pid();
+        let opened = if holder.is_some() {
             services::open_slice::<u8>(node, Service::Config).ok()
         } else {
             None
@@ -308,8 +306,10 @@ pub(crate) fn wait_for_announcement(
             .create()
             .map_err(port("subscribe to the run announcement"))?;
         // The world's publisher delivers its history to new subscribers on its own schedule.
-        let silent_until = Instant::now() + SILENT_FOR;
-        while Instant::now() < silent_until.min(deadline) && !stop.is_raised() {
+        // Should the world that holds the name change meanwhile (it died, another came), the
+        // subscription is made again, on the new world's service.
+        let mut looked = Instant::now();
+        while Instant::now() < deadline && !stop.is_raised() {
             if let Some(sample) = subscriber
                 .receive()
                 .map_err(port("receive the run announcement"))?
@@ -318,6 +318,12 @@ pub(crate) fn wait_for_announcement(
                     .map_err(IpcError::BadAnnouncement);
             }
             std::thread::sleep(Duration::from_millis(5));
+            if looked.elapsed() >= Duration::from_millis(200) {
+                if node.world_pid() != holder {
+                    break;
+                }
+                looked = Instant::now();
+            }
         }
     }
 }

@@ -25,7 +25,7 @@ pub struct Axis {
     pub values: Vec<f64>,
 }
 
-const KEYS: [&str; 9] = [
+const KEYS: [&str; 12] = [
     "k1",
     "k2",
     "k3",
@@ -35,6 +35,9 @@ const KEYS: [&str; 9] = [
     "r_desired",
     "epsilon",
     "sampling_period_s",
+    "v_max",
+    "omega_max",
+    "robot_radius_m",
 ];
 
 /// Parses `name=a:b:n` (n values from a to b) or `name=v1,v2,…`.
@@ -92,6 +95,9 @@ fn set(cfg: &mut Config, key: &str, v: f64) {
         "r_att" => cfg.r_att = v,
         "r_desired" => cfg.r_desired = v,
         "epsilon" => cfg.epsilon = v,
+        "v_max" => cfg.v_max = v,
+        "omega_max" => cfg.omega_max = v,
+        "robot_radius_m" => cfg.robot_radius_m = v,
         _ => cfg.sampling_period_s = v,
     }
 }
@@ -135,6 +141,13 @@ struct RunStats {
     free_robot1: f64,
     switches_mean: f64,
     r_min: f64,
+    /// The fastest any robot was commanded and moved, m/s.
+    speed_commanded_max: f64,
+    speed_actual_max: f64,
+    /// The flocking metrics (see `swarm_common::flocking`).
+    collisions: u64,
+    order_parameter_mean: f64,
+    components_max: usize,
 }
 
 /// Most runs one sweep may have (grid points × seeds).
@@ -248,6 +261,11 @@ fn write_csv(
         "free_pct_robot1",
         "switches_mean",
         "r_min",
+        "speed_commanded_max",
+        "speed_actual_max",
+        "collisions",
+        "order_parameter_mean",
+        "components_max",
         "free_region",
         "error",
     ]);
@@ -263,11 +281,16 @@ fn write_csv(
                 st.free_robot1.to_string(),
                 st.switches_mean.to_string(),
                 st.r_min.to_string(),
+                st.speed_commanded_max.to_string(),
+                st.speed_actual_max.to_string(),
+                st.collisions.to_string(),
+                st.order_parameter_mean.to_string(),
+                st.components_max.to_string(),
                 feasibility(m, rep, att).to_owned(),
                 String::new(),
             ]),
             Err(e) => {
-                record.extend(std::iter::repeat_n(String::new(), 5));
+                record.extend(std::iter::repeat_n(String::new(), 10));
                 record.extend([feasibility(m, rep, att).to_owned(), e.clone()]);
             }
         }
@@ -298,7 +321,16 @@ fn run_one(
     sim.run_with(|_| {});
     let per = sim.robot_summaries();
     let n = per.len() as f64;
+    let flock = sim.metrics().flocking_summary();
     Ok(RunStats {
+        speed_commanded_max: per
+            .iter()
+            .filter_map(|r| r.speed_commanded_max)
+            .fold(0.0, f64::max),
+        speed_actual_max: per.iter().map(|r| r.speed_actual_max).fold(0.0, f64::max),
+        collisions: flock.map_or(0, |f| f.collisions),
+        order_parameter_mean: flock.map_or(f64::NAN, |f| f.order_parameter_mean),
+        components_max: flock.map_or(0, |f| f.components_max),
         digest: sim.digest().hex(),
         free_mean: per
             .iter()
@@ -492,6 +524,17 @@ mod tests {
         assert_eq!(parse_axis("k1=1,2.5").unwrap().values, vec![1.0, 2.5]);
         assert!(parse_axis("seed=1:2:2").is_err());
         assert!(parse_axis("r_att=23:25").is_err());
+        assert_eq!(parse_axis("v_max=0,2").unwrap().values, [0.0, 2.0]);
+        let mut cfg = preset::by_name("flock-2d").unwrap();
+        cfg.steps = 300;
+        let limited = run_one(&cfg, &[parse_axis("v_max=2").unwrap()], &[2.0], 1, None).unwrap();
+        let free = run_one(&cfg, &[parse_axis("v_max=0").unwrap()], &[0.0], 1, None).unwrap();
+        assert!(limited.speed_actual_max <= 2.0 + 1e-9);
+        assert!(free.speed_actual_max > 2.0);
+        assert!(
+            limited.speed_commanded_max > 2.0,
+            "the controller still asks for more"
+        );
         assert!(parse_axis("r_att=a,b").is_err());
     }
 
