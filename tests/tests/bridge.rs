@@ -417,3 +417,40 @@ fn issue_13_bad_endpoints_unreachable_hosts_and_a_second_bridge_for_the_same_rob
     assert_swarm_clean(&swarm);
     assert_far_clean(&swarm);
 }
+
+#[test]
+fn issue_13_a_monitor_on_the_far_host_sees_every_robot_and_stops_the_swarm() {
+    let swarm = unique_swarm("far-monitor");
+    let mut s = split(&swarm, 4, 2, &["--live", "--rate", "50"]);
+    let monitor = bin("swarm-monitor");
+    let tmux = swarm_tests::Tmux::start(
+        &format!("{} --swarm {swarm} --domain {FAR}", monitor.display()),
+        160,
+        45,
+    );
+    let mut screen = String::new();
+    // The far host's monitor reads the world's status and every robot's pose through its
+    // bridge: its own agents' and, republished, those of the world's host.
+    let ready = wait_until(Duration::from_secs(60), || {
+        screen = tmux.screen();
+        screen.contains("[running]")
+            && (1..=4).all(|id| screen.lines().any(|l| l.starts_with(&format!("│{id} "))))
+    });
+    assert!(ready, "the far monitor never showed the swarm:\n{screen}");
+    // Its stop request crosses to the world's host.
+    tmux.keys(&["q"]);
+    assert!(wait_until(Duration::from_secs(10), || tmux
+        .screen()
+        .contains("Stop the swarm too?")));
+    tmux.keys(&["y"]);
+    let out = std::mem::replace(
+        &mut s.world,
+        ChildGuard::spawn(Command::new("true"), "placeholder"),
+    )
+    .wait(Duration::from_secs(30));
+    assert!(summary(&out)["steps"].as_u64().unwrap() > 0);
+    drop(tmux);
+    end(s);
+    assert_swarm_clean(&swarm);
+    assert_far_clean(&swarm);
+}
