@@ -42,6 +42,69 @@ enum Gone {
     Host,
 }
 
+/// A far bridge's introduction, as far as the checks need it.
+struct Hello<'a> {
+    host: &'a str,
+    protocol: u32,
+    robots: (u32, u32),
+    session: Option<u64>,
+}
+
+/// What a hello that passes the checks is.
+#[derive(Debug, PartialEq, Eq)]
+enum Admit {
+    /// A host not seen before.
+    New,
+    /// A host seen before, back with the same robots.
+    Again,
+}
+
+/// The checks a far bridge's hello must pass, against the run (`session`, `robots`) and the
+/// hosts already known (name, robots): the same protocol, the same session if it served one,
+/// robots of the run, none carried by another host. One line says why not.
+fn check_hello(
+    h: &Hello<'_>,
+    (run_session, robots): (u64, usize),
+    known: &[(&str, (u32, u32))],
+) -> Result<Admit, String> {
+    let (first, last) = h.robots;
+    if h.protocol != PROTOCOL {
+        return Err(format!(
+            "bridge protocol {}, but the world's host speaks {PROTOCOL}: use the same release on every host",
+            h.protocol
+        ));
+    }
+    if let Some(s) = h.session.filter(|&s| s != run_session) {
+        return Err(format!(
+            "it served session {s}, but the world now runs session {run_session}: restart its agents and its bridge"
+        ));
+    }
+    if first == 0 || first > last || last as usize > robots {
+        return Err(format!(
+            "robots {first}-{last} are not robots of this run (1-{robots})"
+        ));
+    }
+    if let Some((_, had)) = known.iter().find(|(name, _)| *name == h.host) {
+        // The same host again (a bridge that came back): it must bring the same robots.
+        return if *had == h.robots {
+            Ok(Admit::Again)
+        } else {
+            Err(format!(
+                "host '{}' ran robots {}-{} and now names {first}-{last}",
+                h.host, had.0, had.1
+            ))
+        };
+    }
+    if let Some((other, (a, b))) = known.iter().find(|(_, (a, b))| first <= *b && *a <= last) {
+        return Err(format!(
+            "robots {}-{} are already bridged from host '{other}'",
+            first.max(*a),
+            last.min(*b)
+        ));
+    }
+    Ok(Admit::New)
+}
+
 struct Home {
     swarm: String,
     ports: ProxyPorts,
@@ -233,46 +296,28 @@ impl Home {
         session: Option<u64>,
     ) -> Result<(), String> {
         let a = self.ports.announcement();
-        if protocol != PROTOCOL {
-            return Err(format!(
-                "bridge protocol {protocol}, but the world's host speaks {PROTOCOL}: use the same release on every host"
-            ));
-        }
-        if let Some(s) = session.filter(|&s| s != a.session) {
-            return Err(format!(
-                "it served session {s}, but the world now runs session {}: restart its agents and its bridge",
-                a.session
-            ));
-        }
-        let n = a.config.robots.len();
-        if first == 0 || first > last || last as usize > n {
-            return Err(format!(
-                "robots {first}-{last} are not robots of this run (1-{n})"
-            ));
-        }
-        if let Some(h) = self.hosts.get(host) {
-            // The same host again (a bridge that came back): it must bring the same robots.
-            return if (h.first, h.last) == (first, last) {
-                self.present(host, true);
-                Ok(())
-            } else {
-                Err(format!(
-                    "host '{host}' ran robots {}-{} and now names {first}-{last}",
-                    h.first, h.last
-                ))
-            };
-        }
-        if let Some((other, h)) = self
+        let known: Vec<(&str, (u32, u32))> = self
             .hosts
             .iter()
-            .find(|(_, h)| first <= h.last && h.first <= last)
-        {
-            return Err(format!(
-                "robots {}-{} are already bridged from host '{other}'",
-                first.max(h.first),
-                last.min(h.last)
-            ));
+            .map(|(h, f)| (h.as_str(), (f.first, f.last)))
+            .collect();
+        match check_hello(
+            &Hello {
+                host,
+                protocol,
+                robots: (first, last),
+                session,
+            },
+            (a.session, a.config.robots.len()),
+            &known,
+        )? {
+            Admit::Again => {
+                self.present(host, true);
+                return Ok(());
+            }
+            Admit::New => {}
         }
+        let n = a.config.robots.len();
         let mut claims = Vec::new();
         for raw in first..=last {
             let id = RobotId::new(raw).ok_or("robot 0 does not exist")?;
@@ -351,5 +396,46 @@ impl Home {
             self.answered[id] = true;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hello(host: &str, protocol: u32, robots: (u32, u32), session: Option<u64>) -> Hello<'_> {
+        Hello {
+            host,
+            protocol,
+            robots,
+            session,
+        }
+    }
+
+    #[test]
+    fn a_hello_is_checked_against_the_protocol_the_session_the_run_and_the_other_hosts() {
+        let run = (77, 8);
+        let known = [("b", (5, 6))];
+        assert_eq!(
+            check_hello(&hello("c", PROTOCOL, (7, 8), None), run, &known),
+            Ok(Admit::New)
+        );
+        assert_eq!(
+            check_hello(&hello("b", PROTOCOL, (5, 6), Some(77)), run, &known),
+            Ok(Admit::Again)
+        );
+        let refused = |h: Hello<'_>, needle: &str| {
+            let why = check_hello(&h, run, &known).unwrap_err();
+            assert!(why.contains(needle), "{why}");
+            assert_eq!(why.lines().count(), 1);
+        };
+        refused(hello("c", PROTOCOL + 1, (7, 8), None), "bridge protocol");
+        refused(hello("c", PROTOCOL, (7, 8), Some(76)), "session 76");
+        refused(hello("c", PROTOCOL, (7, 9), None), "not robots of this run");
+        refused(
+            hello("c", PROTOCOL, (6, 7), None),
+            "already bridged from host 'b'",
+        );
+        refused(hello("b", PROTOCOL, (5, 7), None), "ran robots 5-6");
     }
 }

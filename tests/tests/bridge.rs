@@ -10,7 +10,7 @@ use swarm_tests::{
     unique_swarm, wait_for_tick, wait_until, world,
 };
 
-const LONG: Duration = Duration::from_secs(180);
+const LONG: Duration = Duration::from_secs(300);
 
 /// The far host's domain: one name for every test (each test has its own swarm in it), so
 /// iceoryx2's per-domain management file is one file, not one per run.
@@ -47,13 +47,21 @@ fn far_bridge(swarm: &str, port: u16, robots: &str) -> ChildGuard {
         FAR,
         "--host",
         "far",
+        "--wait-s",
+        "120",
     ]);
     ChildGuard::spawn(cmd, "bridge on the far host")
 }
 
+/// How long an agent of these tests waits for its world: a far host's world (its bridge) exists
+/// only once the world's host has answered, which on a loaded 2-core machine with 64 agents
+/// starting takes longer than an agent's default 10 s.
+const AGENT_WAIT_S: &str = "120";
+
 fn far_agent(swarm: &str, id: u32) -> ChildGuard {
     let mut cmd = agent(swarm, id);
-    cmd.args(["--domain", FAR]);
+    cmd.args(["--domain", FAR])
+        .env("SWARM_AGENT_WAIT_S", AGENT_WAIT_S);
     ChildGuard::spawn(cmd, &format!("far agent {id}"))
 }
 
@@ -69,6 +77,8 @@ fn waiting_world(swarm: &str, robots: u32, extra: &[&str]) -> ChildGuard {
         "--robots",
         &n,
         "--json",
+        "--join-timeout",
+        "180",
     ];
     args.extend_from_slice(extra);
     ChildGuard::spawn(world(&args), "world")
@@ -89,7 +99,11 @@ fn split(swarm: &str, robots: u32, local: u32, extra: &[&str]) -> Split {
     let world = waiting_world(swarm, robots, extra);
     let home = home_bridge(swarm, port);
     let near_agents = (1..=local)
-        .map(|i| ChildGuard::spawn(agent(swarm, i), &format!("agent {i}")))
+        .map(|i| {
+            let mut cmd = agent(swarm, i);
+            cmd.env("SWARM_AGENT_WAIT_S", AGENT_WAIT_S);
+            ChildGuard::spawn(cmd, &format!("agent {i}"))
+        })
         .collect();
     let far = far_bridge(swarm, port, &format!("{}-{robots}", local + 1));
     let far_agents = (local + 1..=robots).map(|i| far_agent(swarm, i)).collect();
@@ -159,6 +173,7 @@ fn issue_13_the_script_runs_two_hosts_on_one_machine_and_ends_with_the_worlds_js
     let port = port().to_string();
     cmd.args(["-n", "6", "--port", &port, "--swarm", &swarm, "--"]);
     cmd.args(["--steps", "300", "--json"]);
+    cmd.env("SWARM_AGENT_WAIT_S", AGENT_WAIT_S);
     let _ = bin("swarm-bridge");
     let out = ChildGuard::spawn(cmd, "two-hosts.sh").wait(Duration::from_secs(600));
     assert!(
