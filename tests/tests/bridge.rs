@@ -117,6 +117,17 @@ fn split(swarm: &str, robots: u32, local: u32, extra: &[&str]) -> Split {
     }
 }
 
+/// Waits for `guard`'s process to exit within `timeout` and returns its output, leaving a
+/// finished placeholder in its place (the rest of the split is still dropped, and reaped, as a
+/// whole).
+fn wait_out(guard: &mut ChildGuard, timeout: Duration) -> std::process::Output {
+    std::mem::replace(
+        guard,
+        ChildGuard::spawn(Command::new("true"), "placeholder"),
+    )
+    .wait(timeout)
+}
+
 /// Asserts that the far domain holds nothing of `swarm`.
 fn assert_far_clean(swarm: &str) {
     let mut last = String::new();
@@ -143,11 +154,7 @@ fn issue_13_a_swarm_over_two_hosts_gives_the_in_process_trajectory() {
         let swarm = unique_swarm("two-hosts");
         let steps = if robots == 8 { "600" } else { "200" };
         let mut s = split(&swarm, robots, local, &["--steps", steps]);
-        let out = std::mem::replace(
-            &mut s.world,
-            ChildGuard::spawn(Command::new("true"), "placeholder"),
-        )
-        .wait(LONG);
+        let out = wait_out(&mut s.world, LONG);
         let got = summary(&out);
         let n = robots.to_string();
         assert_eq!(
@@ -212,11 +219,7 @@ fn issue_13_a_killed_far_agent_is_evicted_at_once_and_its_restart_rejoins() {
         "the far robot 4 did not rejoin"
     );
     drop(watch);
-    let out = std::mem::replace(
-        &mut s.world,
-        ChildGuard::spawn(Command::new("true"), "placeholder"),
-    )
-    .wait(LONG);
+    let out = wait_out(&mut s.world, LONG);
     let got = summary(&out);
     assert_eq!(got["steps"], 900);
     let died = events_of(&got, "died");
@@ -256,11 +259,7 @@ fn issue_13_a_lost_far_host_is_evicted_the_run_goes_on_and_a_bridge_that_comes_b
     assert!(since.elapsed() < Duration::from_secs(3));
     // The host comes back: a new bridge, new agents. The old bridge is reaped first, as its
     // shell would: iceoryx2 takes an unreaped (zombie) process for a live one.
-    let _ = std::mem::replace(
-        &mut s.far,
-        ChildGuard::spawn(Command::new("true"), "placeholder"),
-    )
-    .wait(Duration::from_secs(5));
+    let _ = wait_out(&mut s.far, Duration::from_secs(5));
     s.far = far_bridge(&swarm, s.port, "3-4");
     s.far_agents = (3..=4).map(|i| far_agent(&swarm, i)).collect();
     if !wait_until(Duration::from_secs(30), || {
@@ -279,11 +278,7 @@ fn issue_13_a_lost_far_host_is_evicted_the_run_goes_on_and_a_bridge_that_comes_b
         );
     }
     drop(watch);
-    let out = std::mem::replace(
-        &mut s.world,
-        ChildGuard::spawn(Command::new("true"), "placeholder"),
-    )
-    .wait(LONG);
+    let out = wait_out(&mut s.world, LONG);
     let got = summary(&out);
     assert_eq!(got["steps"], 1200, "the run went on");
     let died = events_of(&got, "died");
@@ -324,11 +319,7 @@ fn issue_13_when_the_world_dies_the_far_agents_exit_within_about_a_second() {
         took < Duration::from_millis(2500),
         "far agents took {took:?}"
     );
-    let far = std::mem::replace(
-        &mut s.far,
-        ChildGuard::spawn(Command::new("true"), "placeholder"),
-    )
-    .wait(Duration::from_secs(5));
+    let far = wait_out(&mut s.far, Duration::from_secs(5));
     assert!(String::from_utf8_lossy(&far.stderr).contains("gone"));
     end(s);
     let _ = world(&["clean", "--swarm", &swarm]).output();
@@ -458,11 +449,7 @@ fn issue_13_a_monitor_on_the_far_host_sees_every_robot_and_stops_the_swarm() {
         .screen()
         .contains("Stop the swarm too?")));
     tmux.keys(&["y"]);
-    let out = std::mem::replace(
-        &mut s.world,
-        ChildGuard::spawn(Command::new("true"), "placeholder"),
-    )
-    .wait(Duration::from_secs(30));
+    let out = wait_out(&mut s.world, Duration::from_secs(30));
     assert!(summary(&out)["steps"].as_u64().unwrap() > 0);
     drop(tmux);
     end(s);
