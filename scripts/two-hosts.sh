@@ -52,8 +52,9 @@ cargo build "${release[@]}" --manifest-path "$root/Cargo.toml" \
     -p swarm-world -p swarm-agent -p swarm-bridge 2>&1 | grep -v -E '^ *Finished ' >&2 || true
 [[ ${PIPESTATUS[0]} -eq 0 ]] || { echo "two-hosts.sh: the build failed" >&2; exit 1; }
 
-# Host A is this machine's default domain; host B its own domain, named for this run.
-domain_b="hostb-$$"
+# Host A is this machine's default domain; host B its own, one name for every run (iceoryx2
+# keeps one management file per domain).
+domain_b="two-hosts-b"
 half=$(( (n + 1) / 2 ))
 log="${TMPDIR:-/tmp}/two-hosts-$swarm.log"
 : > "$log"
