@@ -10,7 +10,6 @@
 //! `cargo build --release -p swarm-world -p swarm-agent && cargo bench -p swarm-tests --bench lockstep`.
 //! The bench re-executes itself as the bare barrier's agents (`--bare-agent`).
 
-use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -244,17 +243,9 @@ fn bare_barrier(n: usize, ticks: u64, star: bool) -> f64 {
     rate
 }
 
-fn release_bin(name: &str) -> PathBuf {
-    let exe = std::env::current_exe().expect("bench exe");
-    exe.parent()
-        .and_then(|d| d.parent())
-        .expect("target dir")
-        .join(name)
-}
-
 /// The project's lockstep: the summary `swarm-world --backend processes --json` prints.
 fn project(n: usize, ticks: u64, topology: &str) -> serde_json::Value {
-    let out = Command::new(release_bin("swarm-world"))
+    let out = Command::new(swarm_tests::bin_dir().join("swarm-world"))
         .args([
             "run",
             "--backend",
@@ -310,7 +301,7 @@ fn main() {
         return;
     }
     let quick = !args.iter().any(|a| a == "--bench");
-    if !release_bin("swarm-agent").is_file() {
+    if !swarm_tests::bin_dir().join("swarm-agent").is_file() {
         eprintln!("lockstep bench: build the binaries first (scripts/bench.sh does)");
         return;
     }

@@ -3,20 +3,11 @@
 //! The per-tick overhead is the difference of the tick periods; a tick crosses the link twice
 //! (tick down, answers up). Run it with `scripts/bench.sh two_hosts` (release binaries).
 
-use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
-fn release_bin(name: &str) -> PathBuf {
-    let exe = std::env::current_exe().expect("bench exe");
-    exe.parent()
-        .and_then(|d| d.parent())
-        .expect("target dir")
-        .join(name)
-}
-
 fn spawn(name: &str, args: &[String]) -> Child {
-    Command::new(release_bin(name))
+    Command::new(swarm_tests::bin_dir().join(name))
         .args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::null())
@@ -36,7 +27,7 @@ fn steps_per_second(out: &std::process::Output) -> f64 {
 }
 
 fn world(swarm: &str, n: usize, ticks: u64, spawn_agents: bool) -> Command {
-    let mut cmd = Command::new(release_bin("swarm-world"));
+    let mut cmd = Command::new(swarm_tests::bin_dir().join("swarm-world"));
     cmd.args([
         "run",
         "--backend",
@@ -130,7 +121,7 @@ fn two_domains(n: usize, ticks: u64, port: u16) -> f64 {
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let quick = !args.iter().any(|a| a == "--bench");
-    if !release_bin("swarm-bridge").is_file() {
+    if !swarm_tests::bin_dir().join("swarm-bridge").is_file() {
         eprintln!("two_hosts bench: build the binaries first (scripts/bench.sh does)");
         return;
     }
