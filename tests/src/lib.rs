@@ -29,23 +29,14 @@ pub fn bin(name: &str) -> PathBuf {
     BUILD.call_once(|| {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
-        cmd.args([
-            "build",
-            "--quiet",
-            "-p",
-            "swarm-world",
-            "-p",
-            "swarm-agent",
-            "-p",
-            "swarm-monitor",
-            "-p",
-            "swarm-bridge",
-            "-p",
-            "swarm-tests",
-            "--bins",
-        ]);
+        // The same package set and dev-dependencies as `cargo test --workspace`, so cargo's
+        // feature unification matches and the binaries reuse every dependency the tests built
+        // (a narrower `-p` list resolved other features and rebuilt zenoh and its kin).
+        cmd.args(["build", "--quiet", "--workspace", "--bins"]);
         if bin_dir().ends_with("release") {
             cmd.arg("--release");
+        } else {
+            cmd.arg("--tests");
         }
         let status = cmd.status().expect("cargo runs");
         assert!(status.success(), "building the binaries failed");
