@@ -22,6 +22,7 @@ use swarm_common::id::RobotId;
 use swarm_common::metrics::RobotMetrics;
 use swarm_common::params::ModelParams;
 use swarm_common::rng::Mt19937;
+use swarm_common::sensing::Perception;
 use swarm_common::state::{Pose, RobotState};
 use swarm_common::step::step_robot;
 use swarm_ipc::IpcError;
@@ -175,6 +176,9 @@ struct Robot {
     rng: Mt19937,
     metrics: RobotMetrics,
     peers: PeerTable,
+    /// What the robot makes of the poses it receives (`[sensing]`): the delay and the losses
+    /// happen here, to what this process read, as they would in a robot's own sensing.
+    perception: Perception,
     pid: u32,
     fault: Option<Fault>,
 }
@@ -203,6 +207,7 @@ impl Robot {
         Ok(Self {
             params: cfg.params_of(id),
             rng: Mt19937::per_robot(cfg.seed, id),
+            perception: Perception::new(cfg.sensing, cfg.robots.len(), cfg.seed, id, 0),
             peers: PeerTable::new(link.announcement()),
             metrics: RobotMetrics::default(),
             pid: std::process::id(),
@@ -322,6 +327,8 @@ impl Robot {
         self.metrics = RobotMetrics::resume(r.bsrt, r.switches, r.behaviour());
         let cfg = &self.link.announcement().config;
         self.rng = Mt19937::per_robot_rejoined(cfg.seed, self.id, admit.tick);
+        self.perception =
+            Perception::new(cfg.sensing, cfg.robots.len(), cfg.seed, self.id, admit.tick);
         eprintln!(
             "swarm-agent {}: admitted at tick {}, resuming at ({:.3}, {:.3})",
             self.id, admit.tick, r.x, r.y
@@ -338,11 +345,19 @@ impl Robot {
         self.link.drain_peers(|p| peers.offer(p))?;
         match self.peers.positions(&tick.roster, self.id, self.step) {
             Ok(positions) => {
+                let seen = if self.perception.is_ideal() {
+                    positions
+                } else {
+                    let ids = tick.roster.ids().filter(|&j| j != self.id);
+                    let at = self.state.pose.position();
+                    self.perception
+                        .perceive(self.step, at, ids.zip(positions.iter().copied()))
+                };
                 let out = step_robot(
                     &self.params,
                     self.step,
                     &self.state,
-                    positions.iter().copied(),
+                    seen.iter().copied(),
                     &mut self.rng,
                 );
                 self.metrics

@@ -7,8 +7,10 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::law::{Law, LinearSchedule};
 use crate::params::ModelParams;
 use crate::preset::{self, PresetError};
+use crate::sensing::Sensing;
 
 /// Which of the dissertation's models a run simulates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -112,6 +114,9 @@ pub struct InitialPose {
     /// This robot's `r_att`, metres.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r_att: Option<f64>,
+    /// Its own control law.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller: Option<Law>,
 }
 
 impl InitialPose {
@@ -137,6 +142,7 @@ impl InitialPose {
         ]
         .iter()
         .any(Option::is_some)
+            || self.controller.is_some()
     }
 }
 
@@ -190,6 +196,15 @@ pub struct Config {
         skip_serializing_if = "is_default_robot_radius"
     )]
     pub robot_radius_m: f64,
+    /// The swarm's control law (flock model): `lee` (the dissertation's), `linear`, `additive`.
+    #[serde(default, skip_serializing_if = "Law::is_default")]
+    pub controller: Law,
+    /// The linear law's gains per behaviour (absent: `k1`, `k2` in every behaviour).
+    #[serde(default, skip_serializing_if = "LinearSchedule::is_empty")]
+    pub linear: LinearSchedule,
+    /// What robots perceive of their peers (absent: everything, exactly, at once).
+    #[serde(default, skip_serializing_if = "Sensing::is_ideal")]
+    pub sensing: Sensing,
     /// Initial poses, robot ids 1, 2, … in order.
     pub robots: Vec<InitialPose>,
 }
@@ -264,6 +279,16 @@ pub enum ConfigError {
         value: f64,
         /// The rule, e.g. "greater than 0".
         rule: &'static str,
+    },
+    /// A control law other than Lee's on a model that has no subswarms to steer by.
+    #[error(
+        "controller = \"{law}\" steers a flock; model {model} has only Lee's tracking controller"
+    )]
+    LawNeedsFlock {
+        /// The law asked for.
+        law: &'static str,
+        /// The model.
+        model: &'static str,
     },
     /// `r_rep > r_att`.
     #[error(
@@ -355,6 +380,9 @@ struct ConfigFile {
     v_max: Option<f64>,
     omega_max: Option<f64>,
     robot_radius_m: Option<f64>,
+    controller: Option<Law>,
+    linear: Option<LinearSchedule>,
+    sensing: Option<Sensing>,
     robots: Option<Vec<InitialPose>>,
 }
 
@@ -403,6 +431,9 @@ impl Config {
             v_max,
             omega_max,
             robot_radius_m,
+            controller,
+            linear,
+            sensing,
             robots
         );
         if custom {
@@ -504,11 +535,15 @@ impl Config {
             });
         }
         check_gains(&ModelParams::from(self))?;
+        for (name, value) in self.linear.given() {
+            positive(name, value)?;
+        }
         positive("r_desired", self.r_desired)?;
         non_negative("epsilon", self.epsilon)?;
         non_negative("v_max", self.v_max)?;
         non_negative("omega_max", self.omega_max)?;
         non_negative("robot_radius_m", self.robot_radius_m)?;
+        self.sensing.validate(self.steps)?;
         let count = self.robots.len();
         if count == 0 || count > MAX_ROBOTS {
             return Err(ConfigError::RobotCount {
@@ -552,17 +587,22 @@ impl Config {
             p.k_random = r.k_random.unwrap_or(p.k_random);
             p.r_rep = r.r_rep.unwrap_or(p.r_rep);
             p.r_att = r.r_att.unwrap_or(p.r_att);
+            p.law = r.controller.unwrap_or(p.law);
         }
         p
     }
 
     /// The metrics of a run of this configuration: the dissertation's, and for the interacting
     /// models the flocking metrics, with `r_att` as the link radius (the distance up to which a
-    /// robot is held by its peers; the pair model's is its outer band).
+    /// robot is held by its peers; the pair model's is its outer band), or the sensing range
+    /// when there is one.
     pub fn swarm_metrics(&self) -> crate::metrics::SwarmMetrics {
         let m = crate::metrics::SwarmMetrics::new(self.robots.len(), self.r_conv(), self.dt_s);
         let link = if self.model == Model::Pair {
             self.r_desired + self.epsilon
+        } else if self.sensing.range_m > 0.0 {
+            // Robots that cannot see each other are not linked, whatever the model would do.
+            self.sensing.range_m
         } else {
             self.r_att
         };
@@ -636,6 +676,12 @@ fn check_gains(p: &ModelParams) -> Result<(), ConfigError> {
     non_negative("k_random", p.k_random)?;
     positive("r_rep", p.r_rep)?;
     positive("r_att", p.r_att)?;
+    if p.model != Model::Flock && p.law != Law::Lee {
+        return Err(ConfigError::LawNeedsFlock {
+            law: p.law.name(),
+            model: p.model.name(),
+        });
+    }
     if p.model == Model::Flock && p.r_rep > p.r_att {
         return Err(ConfigError::RepulsionBeyondAttraction {
             r_rep: p.r_rep,

@@ -517,6 +517,8 @@ pub struct RobotParams {
     pub r_rep: f64,
     /// `r_att`, metres.
     pub r_att: f64,
+    /// The control law.
+    pub controller: &'static str,
 }
 
 impl From<&crate::params::ModelParams> for RobotParams {
@@ -528,6 +530,7 @@ impl From<&crate::params::ModelParams> for RobotParams {
             k_random: p.k_random,
             r_rep: p.r_rep,
             r_att: p.r_att,
+            controller: p.law.name(),
         }
     }
 }

@@ -1,6 +1,7 @@
 //! The parameters one robot's step needs, cut from a [`Config`] once per run.
 
 use crate::config::{CenterMode, Config, Model};
+use crate::law::{Law, LinearSchedule};
 
 /// Everything [`crate::step::step_robot`] reads: small, `Copy`, the same in every process.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -33,6 +34,10 @@ pub struct ModelParams {
     pub v_max: f64,
     /// Largest turn rate, rad/s (0: unlimited).
     pub omega_max: f64,
+    /// The control law (flock model).
+    pub law: Law,
+    /// The linear law's gains per behaviour.
+    pub linear: LinearSchedule,
 }
 
 impl From<&Config> for ModelParams {
@@ -52,6 +57,8 @@ impl From<&Config> for ModelParams {
             epsilon: c.epsilon,
             v_max: c.v_max,
             omega_max: c.omega_max,
+            law: c.controller,
+            linear: c.linear,
         }
     }
 }

@@ -75,6 +75,11 @@ pub struct Subswarms {
     pub att: Position,
     /// Number of peers at or beyond `r_att`.
     pub n_att: u32,
+    /// Sum of the positions of the peers within `r_rep` (no self term, whatever the centre
+    /// convention): what the additive law sums over.
+    pub rep_sum: Position,
+    /// Sum of the positions of the peers at or beyond `r_att`.
+    pub att_sum: Position,
     /// Nearest and farthest peer; `None` without peers.
     pub separation: Option<Separation>,
 }
@@ -104,6 +109,7 @@ pub fn subswarms_measured(
     };
     let (mut rx, mut ry, mut ax, mut ay) = (x0, y0, x0, y0);
     let (mut n_rep, mut n_att) = (0u32, 0u32);
+    let (mut rep_sum, mut att_sum) = (Position::origin(), Position::origin());
     let mut scan = SeparationScan::default();
     for (peer, r) in peers {
         let (xk, yk) = (peer.x, peer.y);
@@ -111,11 +117,15 @@ pub fn subswarms_measured(
         if r <= p.r_rep {
             rx += xk;
             ry += yk;
+            rep_sum.x += xk;
+            rep_sum.y += yk;
             n_rep += 1;
         }
         if r >= p.r_att {
             ax += xk;
             ay += yk;
+            att_sum.x += xk;
+            att_sum.y += yk;
             n_att += 1;
         }
     }
@@ -132,6 +142,8 @@ pub fn subswarms_measured(
         n_rep,
         att: mean(ax, ay, n_att),
         n_att,
+        rep_sum,
+        att_sum,
         separation,
     }
 }

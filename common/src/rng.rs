@@ -93,6 +93,21 @@ impl Mt19937 {
         Self::from_key(&[lo, hi, robot_id, 0x5357_524d])
     }
 
+    /// The stream of a robot's perception (`[sensing]`), from step `from`: apart from the
+    /// model's stream, so noise and loss never shift a free-action draw.
+    pub fn sensing(seed: u64, robot: RobotId, from: u64) -> Self {
+        let lo = |v: u64| (v & 0xffff_ffff) as u32;
+        let hi = |v: u64| (v >> 32) as u32;
+        Self::from_key(&[
+            lo(seed),
+            hi(seed),
+            robot.get(),
+            0x5345_4e53,
+            lo(from),
+            hi(from),
+        ])
+    }
+
     /// The stream of a robot that rejoined the run at `tick`: it cannot continue its old
     /// stream (that state died with its process), so it takes one derived from the rejoin.
     pub fn per_robot_rejoined(seed: u64, robot: RobotId, tick: u64) -> Self {

@@ -11,8 +11,9 @@ use crate::id::RobotId;
 use crate::metrics::{Observation, RobotSummary, SwarmMetrics};
 use crate::params::ModelParams;
 use crate::rng::Mt19937;
+use crate::sensing::Perception;
 use crate::state::{Behaviour, Pose, RobotState};
-use crate::step::step_robot_measured;
+use crate::step::{step_robot, step_robot_measured};
 use crate::{apf, metrics::CohesionSummary};
 
 /// The random streams of a run.
@@ -59,6 +60,8 @@ pub struct Simulation {
     /// This step's observations, kept to reuse the allocation.
     obs: Vec<Observation>,
     apf: Vec<ApfTrack>,
+    /// Each robot's perception of its peers; empty under perfect sensing.
+    perception: Vec<Perception>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -109,6 +112,13 @@ impl Simulation {
                 vec![ApfTrack::default(); robots.len()]
             } else {
                 Vec::new()
+            },
+            perception: if cfg.sensing.is_ideal() {
+                Vec::new()
+            } else {
+                RobotId::all(robots.len())
+                    .map(|id| Perception::new(cfg.sensing, robots.len(), cfg.seed, id, 0))
+                    .collect()
             },
             positions: Vec::with_capacity(robots.len()),
             distances: Vec::new(),
@@ -172,14 +182,31 @@ impl Simulation {
             let me = self.robots[i];
             // Models without interaction have no peers and no distances.
             let row = self.distances.get(i * n..(i + 1) * n).unwrap_or_default();
-            let positions = &self.positions;
-            let peers = positions
-                .iter()
-                .zip(row)
-                .enumerate()
-                .filter(move |&(j, _)| interacting && j != i)
-                .map(|(_, (&p, &d))| (p, d));
-            let out = step_robot_measured(&self.params[i], k, &me, peers, self.streams.get(i));
+            let out = if let Some(perception) = self.perception.get_mut(i) {
+                // Every robot perceives the same true positions in id order, as an agent is given
+                // them; what it perceives then has its own distances.
+                let at = me.pose.position();
+                let peers = (0..n)
+                    .filter(|&j| interacting && j != i)
+                    .map(|j| (RobotId::from_index(j), self.positions[j]));
+                let seen = perception.perceive(k, at, peers);
+                step_robot(
+                    &self.params[i],
+                    k,
+                    &me,
+                    seen.iter().copied(),
+                    self.streams.get(i),
+                )
+            } else {
+                let positions = &self.positions;
+                let peers = positions
+                    .iter()
+                    .zip(row)
+                    .enumerate()
+                    .filter(move |&(j, _)| interacting && j != i)
+                    .map(|(_, (&p, &d))| (p, d));
+                step_robot_measured(&self.params[i], k, &me, peers, self.streams.get(i))
+            };
             self.obs.push(Observation {
                 pose: me.pose,
                 separation: out.separation,

@@ -62,7 +62,7 @@ pub fn step_robot_measured(
         Model::Flock => {
             let s = potential::subswarms_measured(p, pose, peers);
             let c = if sampled {
-                potential::decide(p, pose, &s, rng)
+                p.law.get().decide(p, pose, &s, rng)
             } else {
                 me.command
             };

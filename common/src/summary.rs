@@ -39,6 +39,11 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     /// Steps per wall second.
     pub steps_per_second: f64,
+    /// The swarm's control law (a robot's own shows in its `params`).
+    pub controller: &'static str,
+    /// What the robots perceived of their peers, when not everything at once.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub sensing: Option<crate::sensing::Sensing>,
     /// Per-robot metrics.
     pub per_robot: Vec<RobotSummary>,
     /// Cohesion against `r_conv` (interacting models).
@@ -124,6 +129,8 @@ impl RunSummary {
             } else {
                 0.0
             },
+            controller: cfg.controller.name(),
+            sensing: (!cfg.sensing.is_ideal()).then_some(cfg.sensing),
             per_robot: RobotId::all(cfg.robots.len())
                 .map(|id| {
                     let mut r = metrics.robot_summary(id, names, interacting);
@@ -148,7 +155,7 @@ impl RunSummary {
         let mut s = String::new();
         let _ = writeln!(
             s,
-            "{} ({}), {} robots, {} steps ({:.2} s simulated), seed {}, rng {}, center {}, backend {}",
+            "{} ({}), {} robots, {} steps ({:.2} s simulated), seed {}, rng {}, center {}, controller {}, backend {}",
             self.preset,
             self.model,
             self.robots,
@@ -157,6 +164,7 @@ impl RunSummary {
             self.seed,
             self.rng,
             self.center,
+            self.controller,
             self.backend
         );
         let _ = writeln!(s, "trajectory digest {}", self.trajectory_digest);
@@ -230,6 +238,20 @@ impl RunSummary {
 
     /// The text summary's flocking line and, in a heterogeneous swarm, each robot's parameters.
     fn flocking_and_parameter_lines(&self, s: &mut String) {
+        if let Some(p) = &self.sensing {
+            let range = if p.range_m > 0.0 {
+                format!("{} m", p.range_m)
+            } else {
+                "unlimited".to_owned()
+            };
+            let _ = writeln!(
+                s,
+                "sensing: range {range}, noise sd {} m per axis, delay {} steps, loss {} %",
+                p.noise_sd_m,
+                p.delay_steps,
+                100.0 * p.loss
+            );
+        }
         if let Some(f) = &self.flocking {
             let _ = writeln!(
                 s,
@@ -248,15 +270,15 @@ impl RunSummary {
         if self.per_robot.iter().any(|r| r.params.is_some()) {
             let _ = writeln!(
                 s,
-                "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}   (a heterogeneous swarm: each robot's own parameters)",
-                "robot", "K1", "K2", "K3", "K_random", "r_rep", "r_att"
+                "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}  {:<10} (a heterogeneous swarm: each robot's own parameters)",
+                "robot", "K1", "K2", "K3", "K_random", "r_rep", "r_att", "controller"
             );
             for r in &self.per_robot {
                 if let Some(p) = r.params {
                     let _ = writeln!(
                         s,
-                        "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}",
-                        r.id, p.k1, p.k2, p.k3, p.k_random, p.r_rep, p.r_att
+                        "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}  {:<10}",
+                        r.id, p.k1, p.k2, p.k3, p.k_random, p.r_rep, p.r_att, p.controller
                     );
                 }
             }

@@ -7,9 +7,11 @@ use std::time::Instant;
 
 use serde::Serialize;
 use swarm_common::config::{CenterMode, Config, RngMode};
+use swarm_common::law::Law;
 use swarm_common::metrics::RobotSummary;
 use swarm_common::preset;
 use swarm_common::sim::Simulation;
+use swarm_common::usage::UsageError;
 
 use crate::pool;
 
@@ -45,6 +47,8 @@ pub struct ExperimentSpec {
     pub rng: RngMode,
     /// Subswarm centre convention.
     pub center: CenterMode,
+    /// The control law every robot steers by (flock tables).
+    pub controller: Law,
 }
 
 impl ExperimentSpec {
@@ -57,6 +61,7 @@ impl ExperimentSpec {
             seed0: 1,
             rng: RngMode::PerRobot,
             center: CenterMode::Dissertation,
+            controller: Law::Lee,
         }
     }
 }
@@ -134,6 +139,8 @@ pub struct TableResult {
     pub rng: &'static str,
     /// Centre mode.
     pub center: &'static str,
+    /// Control law.
+    pub controller: &'static str,
     /// Backend.
     pub backend: &'static str,
     /// Wall time for all runs, seconds.
@@ -260,6 +267,9 @@ pub fn reproduce(args: &ExperimentSpec, runner: &dyn Runner) -> anyhow::Result<T
             cfg.seed = args.seed0 + i;
             cfg.rng = args.rng;
             cfg.center = args.center;
+            cfg.controller = args.controller;
+            cfg.validate()
+                .map_err(|e| UsageError(format!("experiment {}: {e}", args.table.name())))?;
             cfgs.push(cfg);
         }
     }
@@ -294,6 +304,7 @@ pub fn reproduce(args: &ExperimentSpec, runner: &dyn Runner) -> anyhow::Result<T
         seed0: args.seed0,
         rng: cfg0.rng.name(),
         center: cfg0.center.name(),
+        controller: cfg0.controller.name(),
         backend: runner.name(),
         wall_seconds,
         columns,
@@ -314,12 +325,13 @@ impl TableResult {
         let _ = writeln!(s, "{title}");
         let _ = writeln!(
             s,
-            "{} runs per simulation, seeds {}..{}, rng {}, center {}, {:.3} s wall\n",
+            "{} runs per simulation, seeds {}..{}, rng {}, center {}, controller {}, {:.3} s wall\n",
             self.runs,
             self.seed0,
             self.seed0 + self.runs - 1,
             self.rng,
             self.center,
+            self.controller,
             self.wall_seconds
         );
         let _ = write!(s, "{:<18}", "");

@@ -25,7 +25,7 @@ pub struct Axis {
     pub values: Vec<f64>,
 }
 
-const KEYS: [&str; 12] = [
+const KEYS: [&str; 16] = [
     "k1",
     "k2",
     "k3",
@@ -38,6 +38,11 @@ const KEYS: [&str; 12] = [
     "v_max",
     "omega_max",
     "robot_radius_m",
+    // The `[sensing]` table's keys.
+    "range_m",
+    "noise_sd_m",
+    "delay_steps",
+    "loss",
 ];
 
 /// Parses `name=a:b:n` (n values from a to b) or `name=v1,v2,…`.
@@ -79,6 +84,9 @@ pub fn parse_axis(text: &str) -> Result<Axis, UsageError> {
             .map(|v| num(v).ok_or_else(|| bad("a value is not a number")))
             .collect::<Result<_, _>>()?
     };
+    if name == "delay_steps" && values.iter().any(|v| *v < 0.0 || v.fract() != 0.0) {
+        return Err(bad("delay_steps takes whole numbers of steps, 0 or more"));
+    }
     Ok(Axis {
         name: name.to_owned(),
         values,
@@ -98,6 +106,12 @@ fn set(cfg: &mut Config, key: &str, v: f64) {
         "v_max" => cfg.v_max = v,
         "omega_max" => cfg.omega_max = v,
         "robot_radius_m" => cfg.robot_radius_m = v,
+        "range_m" => cfg.sensing.range_m = v,
+        "noise_sd_m" => cfg.sensing.noise_sd_m = v,
+        // A whole number of 0 or more: `parse_axis` checked it.
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+        "delay_steps" => cfg.sensing.delay_steps = v as u64,
+        "loss" => cfg.sensing.loss = v,
         _ => cfg.sampling_period_s = v,
     }
 }

@@ -177,6 +177,40 @@ pub fn summary(out: &Output) -> serde_json::Value {
     })
 }
 
+/// The longest a test waits for a whole run.
+pub const LONG_RUN: Duration = Duration::from_secs(120);
+
+/// Starts `swarm-world run` on the processes backend with spawned agents, `args` and `--json`.
+pub fn spawned_world(swarm: &str, args: &[&str]) -> ChildGuard {
+    let mut all = vec![
+        "run",
+        "--backend",
+        "processes",
+        "--spawn-agents",
+        "--swarm",
+        swarm,
+    ];
+    all.extend_from_slice(args);
+    all.push("--json");
+    ChildGuard::spawn(world(&all), "world")
+}
+
+/// Runs `args` on the processes backend with spawned agents and returns the summary.
+pub fn spawned_run(swarm: &str, args: &[&str]) -> serde_json::Value {
+    let mut all = args.to_vec();
+    all.extend_from_slice(&["--tick-deadline-ms", "10000"]);
+    summary(&spawned_world(swarm, &all).wait(LONG_RUN))
+}
+
+/// The in-process digest of `cfg` run for `steps`.
+pub fn in_process_digest_of(cfg: &swarm_common::config::Config, steps: u64) -> String {
+    let mut cfg = cfg.clone();
+    cfg.steps = steps;
+    let mut sim = swarm_common::sim::Simulation::new(&cfg).expect("a valid configuration");
+    sim.run_with(|_| {});
+    sim.digest().hex()
+}
+
 /// The in-process digest of a run with `args` (a `run` subcommand line without `--json`).
 pub fn in_process_digest(args: &[&str]) -> String {
     let mut all = vec!["run"];

@@ -9,33 +9,10 @@ use std::process::Command;
 use std::time::Duration;
 
 use swarm_tests::{
-    ChildGuard, Tmux, agent, assert_swarm_clean, cpu_time, events_of, finish, in_process_digest,
-    processes_of, summary, unique_swarm, wait_for_tick, wait_until, world,
+    ChildGuard, LONG_RUN, Tmux, agent, assert_swarm_clean, cpu_time, events_of, finish,
+    in_process_digest, processes_of, spawned_run, spawned_world, summary, unique_swarm,
+    wait_for_tick, wait_until, world,
 };
-
-const LONG: Duration = Duration::from_secs(120);
-
-/// Starts `swarm-world run` on the processes backend with spawned agents, `args` and `--json`.
-fn spawned_world(swarm: &str, args: &[&str]) -> ChildGuard {
-    let mut all = vec![
-        "run",
-        "--backend",
-        "processes",
-        "--spawn-agents",
-        "--swarm",
-        swarm,
-    ];
-    all.extend_from_slice(args);
-    all.push("--json");
-    ChildGuard::spawn(world(&all), "world")
-}
-
-/// Runs `args` on the processes backend with spawned agents and returns the summary.
-fn spawned_run(swarm: &str, args: &[&str]) -> serde_json::Value {
-    let mut all = args.to_vec();
-    all.extend_from_slice(&["--tick-deadline-ms", "10000"]);
-    summary(&spawned_world(swarm, &all).wait(LONG))
-}
 
 fn assert_same_as_in_process(tag: &str, args: &[&str], topology: &str) {
     let swarm = unique_swarm(tag);
@@ -112,7 +89,7 @@ fn agents_started_by_a_script_and_before_the_world_join_it() {
         ]),
         "world",
     );
-    let multi = summary(&w.wait(LONG));
+    let multi = summary(&w.wait(LONG_RUN));
     assert_eq!(
         multi["trajectory_digest"],
         in_process_digest(&["--steps", "500"]).as_str()
@@ -179,7 +156,7 @@ fn an_agent_whose_id_the_run_does_not_have_is_refused() {
     let a: Vec<ChildGuard> = (1..=2)
         .map(|i| ChildGuard::spawn(agent(&swarm, i), "agent"))
         .collect();
-    assert_eq!(summary(&w.wait(LONG))["steps"], 200);
+    assert_eq!(summary(&w.wait(LONG_RUN))["steps"], 200);
     drop(a);
     assert_swarm_clean(&swarm);
 }
@@ -203,7 +180,7 @@ fn a_second_agent_with_a_taken_id_is_refused() {
     );
     assert!(first.is_running(), "the first agent 1 must be unaffected");
     let second = ChildGuard::spawn(agent(&swarm, 2), "agent 2");
-    assert_eq!(summary(&w.wait(LONG))["steps"], 200);
+    assert_eq!(summary(&w.wait(LONG_RUN))["steps"], 200);
     drop((first, second));
     assert_swarm_clean(&swarm);
 }
@@ -240,7 +217,7 @@ fn a_second_world_on_a_swarm_name_in_use_is_refused() {
         .map(|i| ChildGuard::spawn(agent(&swarm, i), "agent"))
         .collect();
     assert_eq!(
-        summary(&w.wait(LONG))["steps"],
+        summary(&w.wait(LONG_RUN))["steps"],
         200,
         "the first world must be unaffected"
     );
@@ -272,7 +249,7 @@ fn two_swarms_run_side_by_side_without_interfering() {
         )
     };
     let (wa, wb) = (start(&a, "flock-2a"), start(&b, "flock-2d"));
-    let (sa, sb) = (summary(&wa.wait(LONG)), summary(&wb.wait(LONG)));
+    let (sa, sb) = (summary(&wa.wait(LONG_RUN)), summary(&wb.wait(LONG_RUN)));
     assert_eq!(
         sa["trajectory_digest"],
         in_process_digest(&["--preset", "flock-2a", "--steps", "1500"]).as_str()
@@ -561,7 +538,7 @@ fn a_frozen_or_killed_monitor_changes_neither_the_trajectory_nor_the_pace() {
     let agents: Vec<ChildGuard> = (1..=4)
         .map(|i| ChildGuard::spawn(agent(&swarm, i), "agent"))
         .collect();
-    let run = summary(&w.wait(LONG));
+    let run = summary(&w.wait(LONG_RUN));
     sig("-CONT", pids[0]);
     drop(agents);
     assert_eq!(run["trajectory_digest"], baseline["trajectory_digest"]);
@@ -633,7 +610,7 @@ fn a_killed_agent_is_evicted_and_the_swarm_goes_on_without_it() {
         a.signal("KILL");
         a
     };
-    let s = summary(&w.wait(LONG));
+    let s = summary(&w.wait(LONG_RUN));
     assert_eq!(s["steps"], 800, "the swarm went on to the end");
     let died = events_of(&s, "died");
     assert_eq!(died.len(), 1, "{s}");
@@ -683,7 +660,7 @@ fn a_hung_agent_is_evicted_and_exits_when_it_wakes() {
     let err = String::from_utf8_lossy(&hung.stderr);
     assert_eq!(hung.status.code(), Some(1), "{err}");
     assert!(err.contains("no longer in swarm"), "{err}");
-    let s = summary(&w.wait(LONG));
+    let s = summary(&w.wait(LONG_RUN));
     assert_eq!(s["steps"], 600);
     assert_eq!(events_of(&s, "hung")[0]["id"], 2);
     drop(watch);
@@ -741,7 +718,7 @@ fn storm(topology: &str) {
             );
         }
     }
-    let s = summary(&w.wait(LONG));
+    let s = summary(&w.wait(LONG_RUN));
     assert_eq!(s["steps"], 1500, "{topology}");
     assert_eq!(
         events_of(&s, "rejoined").len(),
@@ -820,7 +797,7 @@ fn rogue_data_is_quarantined_and_never_used() {
         let mut rogue = Command::new(swarm_tests::bin("rogue_agent"));
         rogue.args(["--swarm", &swarm, "--id", "4", kind, "120"]);
         agents.push(ChildGuard::spawn(rogue, "rogue agent"));
-        let s = summary(&w.wait(LONG));
+        let s = summary(&w.wait(LONG_RUN));
         assert_eq!(s["steps"], 300, "{kind}: the honest robots went on");
         let q = events_of(&s, "quarantined");
         assert_eq!(q.len(), 1, "{kind}: {}", s["events"]);
@@ -1055,7 +1032,7 @@ fn issue_9_an_experiment_on_processes_prints_the_in_process_table_to_the_digit()
         "experiment on processes",
     );
     let pid = child.pid();
-    let multi = summary(&child.wait(LONG));
+    let multi = summary(&child.wait(LONG_RUN));
     let single = summary(&world(&args).output().unwrap());
     assert_eq!(multi["backend"], "processes");
     assert_eq!(single["backend"], "in-process");
@@ -1101,7 +1078,7 @@ fn issue_10_ticks_longer_than_the_deadline_evict_nobody_and_keep_the_trajectory(
     ];
     let mut all = vec!["--topology", "mesh", "--tick-deadline-ms", "1"];
     all.extend_from_slice(&args);
-    let s = summary(&spawned_world(&swarm, &all).wait(LONG));
+    let s = summary(&spawned_world(&swarm, &all).wait(LONG_RUN));
     let wall_per_tick_ms = s["wall_seconds"].as_f64().unwrap() * 1e3 / 150.0;
     assert!(
         wall_per_tick_ms > 1.0,
@@ -1188,7 +1165,7 @@ fn issue_12_the_status_rate_is_the_pace_not_ten_percent_more() {
         }
         last_tick >= 180
     });
-    let _ = summary(&w.wait(LONG));
+    let _ = summary(&w.wait(LONG_RUN));
     assert!(rates.len() >= 5, "{rates:?}");
     rates.sort_by(f64::total_cmp);
     let median = rates[rates.len() / 2];
@@ -1217,7 +1194,7 @@ fn issue_13_two_domains_on_one_machine_never_see_each_other() {
     };
     // The same swarm name at the same time: in one domain the second world would be refused.
     let (wa, wb) = (run(&a), run(&b));
-    let (sa, sb) = (summary(&wa.wait(LONG)), summary(&wb.wait(LONG)));
+    let (sa, sb) = (summary(&wa.wait(LONG_RUN)), summary(&wb.wait(LONG_RUN)));
     let single = in_process_digest(&["--preset", "flock-2d", "--steps", "300", "--seed", "6"]);
     assert_eq!(sa["trajectory_digest"], single.as_str());
     assert_eq!(sb["trajectory_digest"], single.as_str());
@@ -1271,7 +1248,7 @@ fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted
         let args = ["--preset", "flock-2d", "--steps", "400", "--seed", "8"];
         let mut all = vec!["--rate", "200", "--topology", topology];
         all.extend_from_slice(&args);
-        let s = summary(&spawned_world(&swarm, &all).wait(LONG));
+        let s = summary(&spawned_world(&swarm, &all).wait(LONG_RUN));
         let forged: u64 = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
             .trim()
             .parse()
@@ -1301,69 +1278,4 @@ fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted
         );
         assert_swarm_clean(&swarm);
     }
-}
-
-#[test]
-fn issue_14_a_heterogeneous_swarm_as_processes_gives_the_in_process_trajectory() {
-    // Each agent steps with its own gains and radii, which it reads from the announcement,
-    // and drives within the swarm's speed limit.
-    let mut cfg = swarm_common::preset::by_name("flock-2d").unwrap();
-    cfg.set_robot_count(8).unwrap();
-    cfg.robots[1].r_rep = Some(6.0);
-    cfg.robots[1].k3 = Some(25.0);
-    cfg.robots[4].k1 = Some(0.6);
-    cfg.robots[6].r_att = Some(40.0);
-    cfg.v_max = 3.0;
-    let path = std::env::temp_dir().join(format!("hetero-{}.toml", std::process::id()));
-    std::fs::write(&path, cfg.to_toml()).unwrap();
-    let file = path.to_string_lossy().into_owned();
-    let args = ["--config", file.as_str(), "--steps", "400"];
-    let swarm = unique_swarm("hetero");
-    let multi = spawned_run(&swarm, &args);
-    let plain = in_process_digest(&["--preset", "flock-2d", "--robots", "8", "--steps", "400"]);
-    let _ = std::fs::remove_file(&path);
-    assert_eq!(
-        multi["trajectory_digest"],
-        in_process_digest_of(&cfg, 400).as_str()
-    );
-    assert_ne!(
-        multi["trajectory_digest"],
-        plain.as_str(),
-        "the overrides changed nothing"
-    );
-    assert_eq!(multi["per_robot"][1]["params"]["r_rep"], 6.0);
-    // The flocking metrics come from the poses the world received: the in-process values.
-    let mut c = cfg.clone();
-    c.steps = 400;
-    let mut sim = swarm_common::sim::Simulation::new(&c).unwrap();
-    sim.run_with(|_| {});
-    let alone = serde_json::to_value(swarm_common::summary::RunSummary::from_simulation(
-        &sim,
-        "in-process",
-        0.0,
-    ))
-    .unwrap();
-    for k in [
-        "order_parameter_mean",
-        "collisions",
-        "min_separation",
-        "components_max",
-    ] {
-        assert!(!multi[k].is_null(), "{k} missing");
-        assert_eq!(multi[k], alone[k], "{k}");
-    }
-    // The world measures the speed from the poses it received, not from what agents claim.
-    for r in multi["per_robot"].as_array().unwrap() {
-        assert!(r["speed_actual_max"].as_f64().unwrap() <= 3.0 + 1e-9, "{r}");
-    }
-    assert_swarm_clean(&swarm);
-}
-
-/// The in-process digest of `cfg` run for `steps`.
-fn in_process_digest_of(cfg: &swarm_common::config::Config, steps: u64) -> String {
-    let mut cfg = cfg.clone();
-    cfg.steps = steps;
-    let mut sim = swarm_common::sim::Simulation::new(&cfg).unwrap();
-    sim.run_with(|_| {});
-    sim.digest().hex()
 }

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use swarm_common::config::{CenterMode, RngMode};
+use swarm_common::law::Law;
 use swarm_ipc::wire::Topology;
 
 const AFTER_HELP: &str = "Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad input.";
@@ -131,6 +132,27 @@ impl From<RngArg> for RngMode {
     }
 }
 
+/// `--controller`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ControllerArg {
+    /// Lee's tracking controller to the switched potential's targets (the dissertation's).
+    Lee,
+    /// A linear law in the polar error, gains scheduled by behaviour (`[linear]`).
+    Linear,
+    /// The additive social potential: every peer's component summed.
+    Additive,
+}
+
+impl From<ControllerArg> for Law {
+    fn from(a: ControllerArg) -> Self {
+        match a {
+            ControllerArg::Lee => Self::Lee,
+            ControllerArg::Linear => Self::Linear,
+            ControllerArg::Additive => Self::Additive,
+        }
+    }
+}
+
 /// `--center`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum CenterArg {
@@ -251,6 +273,10 @@ pub struct RunArgs {
     /// Subswarm centre convention.
     #[arg(long, value_enum)]
     pub center: Option<CenterArg>,
+    /// The control law of every robot (flock model; a robot's own `controller` in the
+    /// configuration still wins).
+    #[arg(long, value_enum)]
+    pub controller: Option<ControllerArg>,
     /// Pace steps to wall time, steps per second (100 = real time at T = 0.01 s).
     #[arg(long, value_name = "HZ", allow_negative_numbers = true)]
     pub rate: Option<f64>,
@@ -299,6 +325,9 @@ pub struct ExperimentArgs {
     /// Subswarm centre convention.
     #[arg(long, value_enum, default_value_t = CenterArg::Dissertation)]
     pub center: CenterArg,
+    /// The control law of every robot (table 4-1 only: the pair model has Lee's).
+    #[arg(long, value_enum, default_value_t = ControllerArg::Lee)]
+    pub controller: ControllerArg,
     /// Where the robots run.
     #[arg(long, value_enum, default_value_t = Backend::InProcess)]
     pub backend: Backend,

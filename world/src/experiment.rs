@@ -57,6 +57,7 @@ pub fn spec(args: &ExperimentArgs) -> ExperimentSpec {
         seed0: args.seed0,
         rng: args.rng.into(),
         center: args.center.into(),
+        controller: args.controller.into(),
     }
 }
 

@@ -60,6 +60,9 @@ impl RunArgs {
         if let Some(c) = self.center {
             cfg.center = c.into();
         }
+        if let Some(c) = self.controller {
+            cfg.controller = c.into();
+        }
         if let Some(rate) = self.rate {
             crate::pace::check_rate("--rate", rate).map_err(UsageError)?;
         }

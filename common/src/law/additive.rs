@@ -1,0 +1,87 @@
+//! The additive social potential (eqs. 4.8–4.11): every peer contributes its own component, and
+//! the components are summed, where the switched potential steers to one subswarm centre.
+//!
+//! Per peer `k`, eq. 4.9: `ẋ^{i,k} = K3 (x^i − x^k)` inside `r_rep` (repulsive),
+//! `−K1 (x^i − x^k)` at or beyond `r_att` (attractive), 0 between (m/s). The resultant desired
+//! velocity is the sum over all peers, repulsive and attractive together (eqs. 4.10 and 4.11
+//! superposed, as the conclusion of Article 1, §2.12, asks for: components "added up in order to produce a single resultant desired
+//! position"). The tracking controller (eq. 4.5) is driven to the position that velocity points
+//! at, `x_d = x + ẋ_d / K1` (so that `K1 (x_d − x) = ẋ_d`, as eq. 4.15 is derived). With no
+//! component the robot acts freely. The behaviour reported is the dominant priority: repulsion
+//! if any peer repels, else attraction, else free action, so BSRT means what it means for Lee.
+
+use super::ControlLaw;
+use crate::controller::{Velocity, track};
+use crate::params::ModelParams;
+use crate::potential::{Subswarms, free_delta};
+use crate::rng::Mt19937;
+use crate::state::{Behaviour, Command, Pose};
+
+/// The additive law.
+#[derive(Clone, Copy, Debug)]
+pub struct Additive;
+
+impl ControlLaw for Additive {
+    fn decide(&self, p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
+        let (nr, na) = (f64::from(s.n_rep), f64::from(s.n_att));
+        // Σ_k (x − x^k) = n x − Σ_k x^k over each subswarm.
+        let rep = (nr * me.x - s.rep_sum.x, nr * me.y - s.rep_sum.y);
+        let att = (na * me.x - s.att_sum.x, na * me.y - s.att_sum.y);
+        let (behaviour, ex, ey) = if s.n_rep + s.n_att > 0 {
+            let vx = p.k3 * rep.0 - p.k1 * att.0;
+            let vy = p.k3 * rep.1 - p.k1 * att.1;
+            let behaviour = if s.n_rep > 0 {
+                Behaviour::Repulsion
+            } else {
+                Behaviour::Attraction
+            };
+            // e = x − x_d = −ẋ_d / K1.
+            (behaviour, -vx / p.k1, -vy / p.k1)
+        } else {
+            let d = free_delta(p.k_random, rng);
+            (Behaviour::Free, d.x, d.y)
+        };
+        let Velocity { v, omega } = track(p.k1, p.k2, me.theta, ex, ey);
+        Command {
+            behaviour,
+            v,
+            omega,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Position;
+    use crate::potential::subswarms;
+
+    #[test]
+    fn two_repelling_peers_push_twice_as_hard_as_one_and_opposite_ones_cancel() {
+        let p = ModelParams::from(&crate::preset::by_name("flock-2d").unwrap());
+        let mut rng = Mt19937::from_u32(1);
+        let me = Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        };
+        let one = subswarms(&p, me, [Position::new(-5.0, 0.0)]);
+        let two = subswarms(&p, me, [Position::new(-5.0, 0.0), Position::new(-5.0, 0.0)]);
+        let (c1, c2) = (
+            Additive.decide(&p, me, &one, &mut rng),
+            Additive.decide(&p, me, &two, &mut rng),
+        );
+        assert_eq!(c1.behaviour, Behaviour::Repulsion);
+        assert!((c2.v - 2.0 * c1.v).abs() < 1e-9, "{} vs {}", c2.v, c1.v);
+        // Lee steers to the centre of the two, the same as one: the sum is what differs.
+        let lee = super::super::Lee;
+        let (l1, l2) = (
+            lee.decide(&p, me, &one, &mut rng),
+            lee.decide(&p, me, &two, &mut rng),
+        );
+        assert!(l2.v < 2.0 * l1.v);
+        let balanced = subswarms(&p, me, [Position::new(-5.0, 0.0), Position::new(5.0, 0.0)]);
+        let c = Additive.decide(&p, me, &balanced, &mut rng);
+        assert!(c.v.abs() < 1e-12, "{c:?}");
+    }
+}

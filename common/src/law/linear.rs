@@ -1,0 +1,196 @@
+//! A linear control law with gain scheduling, the alternative §5.1 proposes to the nonlinear
+//! tracking controller: "a linear controller with gain scheduling (of the controller
+//! constants)".
+//!
+//! The target is the one the switched potential picks (eq. 4.15 in repulsion, the attraction
+//! centre, the random step of free action). The law is the kinematic position controller of
+//! Siegwart, Nourbakhsh and Scaramuzza (*Introduction to Autonomous Mobile Robots*, 2nd ed.,
+//! §3.6.2.4), linear in the polar error without a goal heading:
+//!
+//! `ρ = ‖x_d − x‖` (m), `α = atan2(y_d − y, x_d − x) − θ` wrapped to (−π, π] (rad),
+//! `v = k_ρ ρ` (m/s), `ω = k_α α` (rad/s);
+//!
+//! with the target behind the robot (`|α| > π/2`) it reverses, `v = −k_ρ ρ` and `α` taken from
+//! the reversed heading, as Lee's law does through `cos φ`. Strong stability needs `k_ρ > 0` and
+//! `k_α > k_ρ`. Each behaviour has its own `(k_ρ, k_α)`; by default `(K1, K2)` in all three.
+
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
+
+use serde::{Deserialize, Serialize};
+
+use super::ControlLaw;
+use crate::controller::norm;
+use crate::params::ModelParams;
+use crate::potential::{Subswarms, free_delta};
+use crate::rng::Mt19937;
+use crate::state::{Behaviour, Command, Pose};
+
+/// The linear law.
+#[derive(Clone, Copy, Debug)]
+pub struct Linear;
+
+/// The gains of one behaviour.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gains {
+    /// Distance gain `k_ρ`, 1/s.
+    pub k_rho: f64,
+    /// Bearing gain `k_α`, 1/s.
+    pub k_alpha: f64,
+}
+
+/// The `[linear]` table: gains per behaviour, each optional.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LinearSchedule {
+    /// In repulsion.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub repulsion: Option<Gains>,
+    /// In attraction.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub attraction: Option<Gains>,
+    /// In free action.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub free: Option<Gains>,
+}
+
+impl LinearSchedule {
+    /// Whether no behaviour has gains of its own.
+    pub fn is_empty(&self) -> bool {
+        *self == Self::default()
+    }
+
+    /// The gains of `behaviour`, `(k1, k2)` where the table has none.
+    pub fn gains(&self, behaviour: Behaviour, k1: f64, k2: f64) -> Gains {
+        let own = match behaviour {
+            Behaviour::Repulsion => self.repulsion,
+            Behaviour::Attraction => self.attraction,
+            _ => self.free,
+        };
+        own.unwrap_or(Gains {
+            k_rho: k1,
+            k_alpha: k2,
+        })
+    }
+
+    /// Every gain given, with its name, for validation.
+    pub fn given(&self) -> impl Iterator<Item = (&'static str, f64)> {
+        [
+            ("linear.repulsion", self.repulsion),
+            ("linear.attraction", self.attraction),
+            ("linear.free", self.free),
+        ]
+        .into_iter()
+        .filter_map(|(n, g)| g.map(|g| (n, g)))
+        .flat_map(|(_, g)| [("linear.*.k_rho", g.k_rho), ("linear.*.k_alpha", g.k_alpha)])
+    }
+}
+
+impl ControlLaw for Linear {
+    fn decide(&self, p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
+        // The tracking error e = x − x_d of each behaviour, as the switched potential sets it.
+        let (behaviour, ex, ey) = if s.n_rep > 0 {
+            let g = p.k3 / p.k1;
+            (
+                Behaviour::Repulsion,
+                -g * (me.x - s.rep.x),
+                -g * (me.y - s.rep.y),
+            )
+        } else if s.n_att > 0 {
+            (Behaviour::Attraction, me.x - s.att.x, me.y - s.att.y)
+        } else {
+            let d = free_delta(p.k_random, rng);
+            (Behaviour::Free, d.x, d.y)
+        };
+        let Gains { k_rho, k_alpha } = p.linear.gains(behaviour, p.k1, p.k2);
+        let rho = norm(ex, ey);
+        let alpha = wrap((-ey).atan2(-ex) - me.theta);
+        let (v, omega) = if alpha.abs() <= FRAC_PI_2 {
+            (k_rho * rho, k_alpha * alpha)
+        } else {
+            (-k_rho * rho, k_alpha * wrap(alpha + PI))
+        };
+        Command {
+            behaviour,
+            v,
+            omega,
+        }
+    }
+}
+
+/// `a` wrapped to (−π, π].
+fn wrap(a: f64) -> f64 {
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w == -PI { PI } else { w }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Position;
+
+    fn params() -> ModelParams {
+        ModelParams::from(&crate::preset::by_name("flock-2d").unwrap())
+    }
+
+    fn attracted_to(x: f64, y: f64) -> Subswarms {
+        Subswarms {
+            rep: Position::origin(),
+            n_rep: 0,
+            att: Position::new(x, y),
+            n_att: 1,
+            rep_sum: Position::origin(),
+            att_sum: Position::new(x, y),
+            separation: None,
+        }
+    }
+
+    #[test]
+    fn a_target_ahead_is_driven_to_forwards_and_one_behind_backwards() {
+        let p = params();
+        let mut rng = Mt19937::from_u32(1);
+        let me = Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        };
+        let ahead = Linear.decide(&p, me, &attracted_to(10.0, 0.0), &mut rng);
+        assert_eq!((ahead.v, ahead.omega), (p.k1 * 10.0, 0.0));
+        let behind = Linear.decide(&p, me, &attracted_to(-10.0, 0.0), &mut rng);
+        assert_eq!((behind.v, behind.omega), (-p.k1 * 10.0, 0.0));
+        // A target to the left turns the robot left, in proportion to the bearing.
+        let left = Linear.decide(&p, me, &attracted_to(1.0, 1.0), &mut rng);
+        assert!((left.omega - p.k2 * std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn each_behaviour_takes_its_scheduled_gains() {
+        let mut p = params();
+        p.linear.attraction = Some(Gains {
+            k_rho: 0.5,
+            k_alpha: 3.0,
+        });
+        let mut rng = Mt19937::from_u32(1);
+        let me = Pose {
+            x: 0.0,
+            y: 0.0,
+            theta: 0.0,
+        };
+        let c = Linear.decide(&p, me, &attracted_to(10.0, 0.0), &mut rng);
+        assert_eq!(c.v, 5.0);
+        assert_eq!(p.linear.gains(Behaviour::Free, 2.0, 10.0).k_rho, 2.0);
+    }
+
+    #[test]
+    fn wrapping_keeps_bearings_in_the_half_open_circle() {
+        for (a, w) in [
+            (0.0, 0.0),
+            (PI, PI),
+            (-PI, PI),
+            (3.0 * PI, PI),
+            (TAU + 0.5, 0.5),
+        ] {
+            assert!((wrap(a) - w).abs() < 1e-12, "{a} -> {}", wrap(a));
+        }
+    }
+}

@@ -1,0 +1,200 @@
+//! Beyond the dissertation, on real processes: heterogeneous robots, speed limits, noisy, late
+//! and lossy sensing, and the other control laws, each against the in-process reference.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use swarm_common::config::Config;
+use swarm_common::sensing::Sensing;
+use swarm_tests::{
+    assert_swarm_clean, in_process_digest, in_process_digest_of, spawned_run, unique_swarm,
+};
+
+const STEPS: u64 = 400;
+
+/// An 8-robot flock-2d configuration to change.
+fn eight() -> Config {
+    let mut cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+    cfg.set_robot_count(8).unwrap();
+    cfg
+}
+
+/// Runs `cfg` as processes over `topology` and returns the summary; the configuration travels
+/// as a file, as a user would give it.
+fn as_processes(tag: &str, cfg: &Config, topology: &str) -> serde_json::Value {
+    let path = std::env::temp_dir().join(format!("{tag}-{}.toml", std::process::id()));
+    std::fs::write(&path, cfg.to_toml()).unwrap();
+    let file = path.to_string_lossy().into_owned();
+    let steps = STEPS.to_string();
+    let swarm = unique_swarm(tag);
+    let args = [
+        "--config",
+        file.as_str(),
+        "--steps",
+        steps.as_str(),
+        "--topology",
+        topology,
+    ];
+    let s = spawned_run(&swarm, &args);
+    let _ = std::fs::remove_file(&path);
+    assert_swarm_clean(&swarm);
+    s
+}
+
+fn plain_digest() -> String {
+    in_process_digest(&[
+        "--preset",
+        "flock-2d",
+        "--robots",
+        "8",
+        "--steps",
+        &STEPS.to_string(),
+    ])
+}
+
+#[test]
+fn issue_14_a_heterogeneous_swarm_as_processes_gives_the_in_process_trajectory() {
+    // Each agent steps with its own gains and radii, which it reads from the announcement,
+    // and drives within the swarm's speed limit.
+    let mut cfg = eight();
+    cfg.robots[1].r_rep = Some(6.0);
+    cfg.robots[1].k3 = Some(25.0);
+    cfg.robots[4].k1 = Some(0.6);
+    cfg.robots[6].r_att = Some(40.0);
+    cfg.v_max = 3.0;
+    let multi = as_processes("hetero", &cfg, "relay");
+    assert_eq!(
+        multi["trajectory_digest"],
+        in_process_digest_of(&cfg, STEPS).as_str()
+    );
+    assert_ne!(
+        multi["trajectory_digest"],
+        plain_digest().as_str(),
+        "the overrides changed nothing"
+    );
+    assert_eq!(multi["per_robot"][1]["params"]["r_rep"], 6.0);
+    // The flocking metrics come from the poses the world received: the in-process values.
+    let mut c = cfg.clone();
+    c.steps = STEPS;
+    let mut sim = swarm_common::sim::Simulation::new(&c).unwrap();
+    sim.run_with(|_| {});
+    let alone = serde_json::to_value(swarm_common::summary::RunSummary::from_simulation(
+        &sim,
+        "in-process",
+        0.0,
+    ))
+    .unwrap();
+    for k in [
+        "order_parameter_mean",
+        "collisions",
+        "min_separation",
+        "components_max",
+    ] {
+        assert!(!multi[k].is_null(), "{k} missing");
+        assert_eq!(multi[k], alone[k], "{k}");
+    }
+    // The world measures the speed from the poses it received, not from what agents claim.
+    for r in multi["per_robot"].as_array().unwrap() {
+        assert!(r["speed_actual_max"].as_f64().unwrap() <= 3.0 + 1e-9, "{r}");
+    }
+}
+
+#[test]
+fn issue_14_noisy_late_lossy_sensing_as_processes_gives_the_in_process_trajectory() {
+    let plain = plain_digest();
+    let all = Sensing {
+        range_m: 45.0,
+        noise_sd_m: 0.5,
+        delay_steps: 7,
+        loss: 0.25,
+    };
+    let cases = [
+        (
+            "delay",
+            Sensing {
+                delay_steps: 5,
+                ..Sensing::default()
+            },
+        ),
+        (
+            "noise",
+            Sensing {
+                noise_sd_m: 1.0,
+                ..Sensing::default()
+            },
+        ),
+        (
+            "loss",
+            Sensing {
+                loss: 0.4,
+                ..Sensing::default()
+            },
+        ),
+        (
+            "range",
+            Sensing {
+                range_m: 25.0,
+                ..Sensing::default()
+            },
+        ),
+        ("all", all),
+    ];
+    for (what, sensing) in cases {
+        let mut cfg = eight();
+        cfg.sensing = sensing;
+        let want = in_process_digest_of(&cfg, STEPS);
+        assert_ne!(want, plain, "{what}: sensing changed nothing");
+        let multi = as_processes(&format!("sense-{what}"), &cfg, "relay");
+        assert_eq!(
+            multi["trajectory_digest"],
+            want.as_str(),
+            "{what} over relay"
+        );
+    }
+    // The mesh reads its peers another way; the perception is the same.
+    let mut cfg = eight();
+    cfg.sensing = all;
+    let multi = as_processes("sense-mesh", &cfg, "mesh");
+    assert_eq!(
+        multi["trajectory_digest"],
+        in_process_digest_of(&cfg, STEPS).as_str(),
+        "all over mesh"
+    );
+}
+
+#[test]
+fn issue_14_every_control_law_as_processes_gives_the_in_process_trajectory() {
+    use swarm_common::law::{Gains, Law};
+    let mut digests = Vec::new();
+    for law in Law::ALL {
+        let mut cfg = eight();
+        cfg.controller = law;
+        if law == Law::Linear {
+            // A schedule: gentler in repulsion, the default elsewhere.
+            cfg.linear.repulsion = Some(Gains {
+                k_rho: 0.5,
+                k_alpha: 4.0,
+            });
+        }
+        let want = in_process_digest_of(&cfg, STEPS);
+        let multi = as_processes(&format!("law-{}", law.name()), &cfg, "relay");
+        assert_eq!(multi["trajectory_digest"], want.as_str(), "{}", law.name());
+        assert_eq!(multi["controller"], law.name());
+        digests.push(want);
+    }
+    assert_eq!(digests[0], plain_digest(), "lee is the dissertation's law");
+    assert!(
+        digests[0] != digests[1] && digests[1] != digests[2] && digests[0] != digests[2],
+        "{digests:?}"
+    );
+    // A robot's own law wins over the swarm's.
+    let mut mixed = eight();
+    mixed.robots[0].controller = Some(Law::Additive);
+    mixed.robots[5].controller = Some(Law::Linear);
+    let multi = as_processes("law-mixed", &mixed, "mesh");
+    assert_eq!(
+        multi["trajectory_digest"],
+        in_process_digest_of(&mixed, STEPS).as_str()
+    );
+    assert_eq!(multi["per_robot"][0]["params"]["controller"], "additive");
+    assert_eq!(multi["per_robot"][1]["params"]["controller"], "lee");
+}
