@@ -189,6 +189,16 @@ pub struct Config {
     /// The largest turn rate, rad/s; 0: unlimited.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub omega_max: f64,
+    /// Distance between a robot's wheels, metres (the wheel model).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub wheel_base_m: f64,
+    /// Largest speed of either wheel, m/s (0: no wheel model).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub wheel_speed_max: f64,
+    /// Time constant of the first-order velocity response, seconds (0: the robot drives its
+    /// command at once, as the dissertation's kinematics do).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub tau_s: f64,
     /// A robot's radius for counting collisions (two robots closer than twice it touch),
     /// metres; the model's robots are points, so it changes no trajectory.
     #[serde(
@@ -379,6 +389,9 @@ struct ConfigFile {
     epsilon: Option<f64>,
     v_max: Option<f64>,
     omega_max: Option<f64>,
+    wheel_base_m: Option<f64>,
+    wheel_speed_max: Option<f64>,
+    tau_s: Option<f64>,
     robot_radius_m: Option<f64>,
     controller: Option<Law>,
     linear: Option<LinearSchedule>,
@@ -430,6 +443,9 @@ impl Config {
             epsilon,
             v_max,
             omega_max,
+            wheel_base_m,
+            wheel_speed_max,
+            tau_s,
             robot_radius_m,
             controller,
             linear,
@@ -543,6 +559,16 @@ impl Config {
         non_negative("v_max", self.v_max)?;
         non_negative("omega_max", self.omega_max)?;
         non_negative("robot_radius_m", self.robot_radius_m)?;
+        non_negative("wheel_base_m", self.wheel_base_m)?;
+        non_negative("wheel_speed_max", self.wheel_speed_max)?;
+        non_negative("tau_s", self.tau_s)?;
+        if self.wheel_speed_max > 0.0 && self.wheel_base_m == 0.0 {
+            return Err(ConfigError::OutOfRange {
+                name: "wheel_base_m",
+                value: 0.0,
+                rule: "greater than 0 when wheel_speed_max is set (the wheel model needs it)",
+            });
+        }
         self.sensing.validate(self.steps)?;
         let count = self.robots.len();
         if count == 0 || count > MAX_ROBOTS {
@@ -598,18 +624,22 @@ impl Config {
     /// when there is one.
     pub fn swarm_metrics(&self) -> crate::metrics::SwarmMetrics {
         let m = crate::metrics::SwarmMetrics::new(self.robots.len(), self.r_conv(), self.dt_s);
-        let link = if self.model == Model::Pair {
+        if self.model.is_interacting() {
+            m.with_flocking(self.link_radius(), self.robot_radius_m)
+        } else {
+            m
+        }
+    }
+
+    /// The radius within which two robots count as linked in the flocking metrics.
+    pub fn link_radius(&self) -> f64 {
+        if self.model == Model::Pair {
             self.r_desired + self.epsilon
         } else if self.sensing.range_m > 0.0 {
             // Robots that cannot see each other are not linked, whatever the model would do.
             self.sensing.range_m
         } else {
             self.r_att
-        };
-        if self.model.is_interacting() {
-            m.with_flocking(link, self.robot_radius_m)
-        } else {
-            m
         }
     }
 

@@ -18,6 +18,7 @@ pub mod apf;
 pub mod config;
 pub mod controller;
 pub mod digest;
+pub mod drive;
 pub mod event;
 pub mod flocking;
 pub mod geometry;

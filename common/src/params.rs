@@ -34,6 +34,12 @@ pub struct ModelParams {
     pub v_max: f64,
     /// Largest turn rate, rad/s (0: unlimited).
     pub omega_max: f64,
+    /// Distance between the wheels, metres (the wheel model; 0: none).
+    pub wheel_base_m: f64,
+    /// Largest speed of either wheel, m/s (0: no wheel model).
+    pub wheel_speed_max: f64,
+    /// Time constant of the first-order velocity response, seconds (0: instant).
+    pub tau_s: f64,
     /// The control law (flock model).
     pub law: Law,
     /// The linear law's gains per behaviour.
@@ -57,6 +63,9 @@ impl From<&Config> for ModelParams {
             epsilon: c.epsilon,
             v_max: c.v_max,
             omega_max: c.omega_max,
+            wheel_base_m: c.wheel_base_m,
+            wheel_speed_max: c.wheel_speed_max,
+            tau_s: c.tau_s,
             law: c.controller,
             linear: c.linear,
         }

@@ -2,6 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::controller::Velocity;
 use crate::geometry::Position;
 
 /// A planar pose in the inertial frame.
@@ -119,6 +120,9 @@ pub struct RobotState {
     pub pose: Pose,
     /// The command that brought it here (the placeholder at step 0).
     pub command: Command,
+    /// The velocity it drove to get here: the command through the body's limits and response
+    /// (`crate::drive`); at rest at step 0.
+    pub driven: Velocity,
 }
 
 impl RobotState {
@@ -127,6 +131,7 @@ impl RobotState {
         Self {
             pose,
             command: Command::PLACEHOLDER,
+            driven: Velocity { v: 0.0, omega: 0.0 },
         }
     }
 }

@@ -3,6 +3,7 @@
 
 use crate::config::Model;
 use crate::controller::Velocity;
+use crate::drive::drive;
 use crate::geometry::{Position, distance};
 use crate::kinematics::{step_heading_first, step_heading_last};
 use crate::params::ModelParams;
@@ -92,12 +93,16 @@ pub fn step_robot_measured(
             (c, None)
         }
     };
-    // The robot drives what its motors can: the command saturated at the limits (the command
-    // itself, and the behaviour, stay as decided).
-    let u = Velocity {
-        v: saturate(command.v, p.v_max),
-        omega: saturate(command.omega, p.omega_max),
-    };
+    // The robot drives what its body can: the command itself, and the behaviour, stay as
+    // decided.
+    let u = drive(
+        p,
+        Velocity {
+            v: command.v,
+            omega: command.omega,
+        },
+        me.driven,
+    );
     let next_pose = match p.model {
         Model::Flock => step_heading_first(pose, u, p.dt_s),
         _ => step_heading_last(pose, u, p.dt_s),
@@ -106,18 +111,10 @@ pub fn step_robot_measured(
         next: RobotState {
             pose: next_pose,
             command,
+            driven: u,
         },
         separation,
         sampled,
-    }
-}
-
-/// `x` limited to `[-limit, limit]`; a limit of 0 is none.
-fn saturate(x: f64, limit: f64) -> f64 {
-    if limit > 0.0 {
-        x.clamp(-limit, limit)
-    } else {
-        x
     }
 }
 

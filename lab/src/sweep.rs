@@ -25,7 +25,7 @@ pub struct Axis {
     pub values: Vec<f64>,
 }
 
-const KEYS: [&str; 16] = [
+const KEYS: [&str; 19] = [
     "k1",
     "k2",
     "k3",
@@ -38,6 +38,9 @@ const KEYS: [&str; 16] = [
     "v_max",
     "omega_max",
     "robot_radius_m",
+    "wheel_base_m",
+    "wheel_speed_max",
+    "tau_s",
     // The `[sensing]` table's keys.
     "range_m",
     "noise_sd_m",
@@ -106,6 +109,9 @@ fn set(cfg: &mut Config, key: &str, v: f64) {
         "v_max" => cfg.v_max = v,
         "omega_max" => cfg.omega_max = v,
         "robot_radius_m" => cfg.robot_radius_m = v,
+        "wheel_base_m" => cfg.wheel_base_m = v,
+        "wheel_speed_max" => cfg.wheel_speed_max = v,
+        "tau_s" => cfg.tau_s = v,
         "range_m" => cfg.sensing.range_m = v,
         "noise_sd_m" => cfg.sensing.noise_sd_m = v,
         // A whole number of 0 or more: `parse_axis` checked it.

@@ -29,10 +29,11 @@ pub fn behaviour_color(b: Behaviour) -> Color {
 pub fn draw(frame: &mut Frame, app: &App) {
     let area = frame.area();
     let n = app.robots.len();
+    // Borders, the flocking line and the matrix's head (or the tallies' five lines).
     let sep_height = if n <= 16 {
-        u16::try_from(n).unwrap_or(16) + 3
+        u16::try_from(n).unwrap_or(16) + 4
     } else {
-        9
+        10
     };
     let [top, middle, bottom, keys] = Layout::vertical([
         Constraint::Length(3),

@@ -198,3 +198,24 @@ fn issue_14_every_control_law_as_processes_gives_the_in_process_trajectory() {
     assert_eq!(multi["per_robot"][0]["params"]["controller"], "additive");
     assert_eq!(multi["per_robot"][1]["params"]["controller"], "lee");
 }
+
+#[test]
+fn issue_14_a_wheel_model_and_a_first_order_response_as_processes_give_the_in_process_trajectory() {
+    let mut cfg = eight();
+    cfg.wheel_base_m = 0.4;
+    cfg.wheel_speed_max = 6.0;
+    cfg.tau_s = 0.25;
+    let multi = as_processes("body", &cfg, "relay");
+    assert_eq!(
+        multi["trajectory_digest"],
+        in_process_digest_of(&cfg, STEPS).as_str()
+    );
+    // The dissertation's "excessive speeds" as numbers: asked for far more than driven.
+    for r in multi["per_robot"].as_array().unwrap() {
+        let (asked, driven) = (
+            r["speed_commanded_max"].as_f64().unwrap(),
+            r["speed_actual_max"].as_f64().unwrap(),
+        );
+        assert!(driven <= 6.0 + 1e-9 && asked > driven, "{r}");
+    }
+}

@@ -450,7 +450,7 @@ fn an_mcap_export_reads_back_with_an_independent_reader() {
 fn a_report_has_the_dissertations_tables_and_figures_that_decode() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("report");
-    json(&[
+    let run = json(&[
         "run",
         "--preset",
         "flock-2d",
@@ -463,6 +463,16 @@ fn a_report_has_the_dissertations_tables_and_figures_that_decode() {
         "--json",
     ]);
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    // The flocking metrics, recomputed from the record, are the run's own.
+    let row = format!(
+        "| {:.4} | {:.4} | {} | {:.4} | {} |",
+        run["order_parameter_mean"].as_f64().unwrap(),
+        run["order_parameter_min"].as_f64().unwrap(),
+        run["collisions"],
+        run["min_separation"].as_f64().unwrap(),
+        run["components_max"]
+    );
+    assert!(md.contains(&row), "{row} not in {md}");
     // Robot 1 of flock-2d seed 1 in the original code: 748 / 12 / 5240 (oracle/flock_runs_seeds1-2.csv).
     assert!(md.contains("| 1 | 748 | 12 | 5240 |"), "{md}");
     assert!(
@@ -734,4 +744,65 @@ fn issue_11_a_printed_custom_configuration_reads_back_to_the_same_run() {
         out.to_str().unwrap(),
     ]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+}
+
+#[test]
+fn issue_14_bad_sensing_bodies_and_laws_get_one_line_and_exit_code_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases: [(&str, &[&str]); 9] = [
+        (
+            "[sensing]\nnoise_sd_m = -0.5\n",
+            &["sensing.noise_sd_m = -0.5", "0 or greater"],
+        ),
+        ("[sensing]\nloss = 1.0\n", &["sensing.loss = 1", "below 1"]),
+        ("[sensing]\nloss = -0.1\n", &["sensing.loss = -0.1"]),
+        (
+            "steps = 50\n[sensing]\ndelay_steps = 50\n",
+            &["sensing.delay_steps = 50", "shorter than the run"],
+        ),
+        ("[sensing]\nrange = 3.0\n", &["range", "unknown field"]),
+        (
+            "controller = \"pid\"\n",
+            &["pid", "lee", "linear", "additive"],
+        ),
+        (
+            "preset = \"pair-1a\"\ncontroller = \"additive\"\n",
+            &["additive", "pair"],
+        ),
+        (
+            "wheel_speed_max = 2.0\n",
+            &["wheel_base_m", "wheel_speed_max"],
+        ),
+        (
+            "controller = \"linear\"\n[linear]\nfree = { k_rho = 0.0, k_alpha = 1.0 }\n",
+            &["linear.free.k_rho = 0", "greater than 0"],
+        ),
+    ];
+    for (i, (text, needles)) in cases.iter().enumerate() {
+        let p = dir.path().join(format!("{i}.toml"));
+        std::fs::write(&p, text).unwrap();
+        assert_usage_error(&["run", "--config", p.to_str().unwrap()], needles);
+    }
+    assert_usage_error(
+        &[
+            "experiment",
+            "table-2-2",
+            "--controller",
+            "linear",
+            "--runs",
+            "1",
+        ],
+        &["linear", "pair"],
+    );
+    assert_usage_error(&["run", "--controller", "pid"], &["pid"]);
+    assert_usage_error(
+        &[
+            "sweep",
+            "--param",
+            "delay_steps=0,1.5",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ],
+        &["delay_steps", "whole"],
+    );
 }

@@ -76,13 +76,19 @@ impl LinearSchedule {
     /// Every gain given, with its name, for validation.
     pub fn given(&self) -> impl Iterator<Item = (&'static str, f64)> {
         [
-            ("linear.repulsion", self.repulsion),
-            ("linear.attraction", self.attraction),
-            ("linear.free", self.free),
+            (
+                self.repulsion,
+                ["linear.repulsion.k_rho", "linear.repulsion.k_alpha"],
+            ),
+            (
+                self.attraction,
+                ["linear.attraction.k_rho", "linear.attraction.k_alpha"],
+            ),
+            (self.free, ["linear.free.k_rho", "linear.free.k_alpha"]),
         ]
         .into_iter()
-        .filter_map(|(n, g)| g.map(|g| (n, g)))
-        .flat_map(|(_, g)| [("linear.*.k_rho", g.k_rho), ("linear.*.k_alpha", g.k_alpha)])
+        .filter_map(|(g, [rho, alpha])| g.map(|g| [(rho, g.k_rho), (alpha, g.k_alpha)]))
+        .flatten()
     }
 }
 

@@ -1,6 +1,7 @@
 //! Agent → world, peers and monitor: the pose sample each agent publishes every step.
 
 use iceoryx2::prelude::ZeroCopySend;
+use swarm_common::controller::Velocity;
 use swarm_common::potential::Separation;
 use swarm_common::state::{Behaviour, Command, Pose, RobotState};
 
@@ -79,6 +80,12 @@ impl PoseMsg {
             },
             command: Command {
                 behaviour: self.behaviour(),
+                v: self.v,
+                omega: self.omega,
+            },
+            // What the robot drove is not on the wire: a resumed robot takes it to be its
+            // command (exact without a first-order response, `tau_s`).
+            driven: Velocity {
                 v: self.v,
                 omega: self.omega,
             },

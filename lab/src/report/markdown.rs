@@ -23,6 +23,7 @@ pub(super) fn markdown(
     state_tables(&mut md, cfg, s);
     if cfg.model.is_interacting() {
         separations(&mut md, cfg, s);
+        flocking(&mut md, s);
     }
     events(&mut md, rec);
     let _ = writeln!(md, "\n## Figures\n");
@@ -53,8 +54,68 @@ fn header(md: &mut String, rec: &Record, cfg: &Config, s: &RunSummary) {
     );
     let _ = writeln!(
         md,
-        "Gains K1 = {}, K2 = {}, K3 = {}, K_random = {}; r_rep = {}, r_att = {}.\n",
-        cfg.k1, cfg.k2, cfg.k3, cfg.k_random, cfg.r_rep, cfg.r_att
+        "Gains K1 = {}, K2 = {}, K3 = {}, K_random = {}; r_rep = {}, r_att = {}; controller {}.\n",
+        cfg.k1,
+        cfg.k2,
+        cfg.k3,
+        cfg.k_random,
+        cfg.r_rep,
+        cfg.r_att,
+        cfg.controller.name()
+    );
+    body_and_sensing(md, cfg);
+}
+
+/// The robots' limits and what they perceive, where they are not the dissertation's.
+fn body_and_sensing(md: &mut String, cfg: &Config) {
+    let limits: Vec<String> = [
+        ("v_max", cfg.v_max, "m/s"),
+        ("omega_max", cfg.omega_max, "rad/s"),
+        ("wheel_base_m", cfg.wheel_base_m, "m"),
+        ("wheel_speed_max", cfg.wheel_speed_max, "m/s"),
+        ("tau_s", cfg.tau_s, "s"),
+    ]
+    .iter()
+    .filter(|(_, v, _)| *v > 0.0)
+    .map(|(name, v, unit)| format!("{name} = {v} {unit}"))
+    .collect();
+    if !limits.is_empty() {
+        let _ = writeln!(md, "Body: {}.\n", limits.join(", "));
+    }
+    if !cfg.sensing.is_ideal() {
+        let p = cfg.sensing;
+        let range = if p.range_m > 0.0 {
+            format!("{} m", p.range_m)
+        } else {
+            "unlimited".to_owned()
+        };
+        let _ = writeln!(
+            md,
+            "Sensing: range {range}, noise sd {} m per axis, delay {} steps, loss {} %.\n",
+            p.noise_sd_m,
+            p.delay_steps,
+            100.0 * p.loss
+        );
+    }
+}
+
+/// The flocking metrics of the run, as the summary gives them.
+fn flocking(md: &mut String, s: &RunSummary) {
+    let Some(f) = &s.flocking else {
+        return;
+    };
+    let _ = writeln!(
+        md,
+        "\n## Flocking\n\n| order parameter mean | order parameter min | collisions | min separation (m) | components max | components mean |\n|---:|---:|---:|---:|---:|---:|\n| {:.4} | {:.4} | {} | {} | {} | {:.3} |\n\nCollisions are contacts that began between robots of radius {} m; components are those of the graph of pairs within {} m.\n",
+        f.order_parameter_mean,
+        f.order_parameter_min,
+        f.collisions,
+        f.min_separation
+            .map_or_else(|| "–".to_owned(), |d| format!("{d:.4}")),
+        f.components_max,
+        f.components_mean,
+        f.robot_radius_m,
+        f.link_radius_m
     );
 }
 
@@ -83,7 +144,7 @@ fn robot_parameters(md: &mut String, cfg: &Config, s: &RunSummary) {
     }
     let _ = writeln!(
         md,
-        "## Robot parameters (a heterogeneous swarm)\n\n| robot | K1 | K2 | K3 | K_random | r_rep | r_att | repulsion % | attraction % | free % |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"
+        "## Robot parameters (a heterogeneous swarm)\n\n| robot | K1 | K2 | K3 | K_random | r_rep | r_att | controller | repulsion % | attraction % | free % |\n|---|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|"
     );
     for r in &s.per_robot {
         let p = cfg.params_of(r.id);
@@ -91,7 +152,7 @@ fn robot_parameters(md: &mut String, cfg: &Config, s: &RunSummary) {
             |of| percent_of(&r.bsrt_percent, of).map_or_else(|| "–".into(), |v| format!("{v:.2}"));
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.id,
             p.k1,
             p.k2,
@@ -99,6 +160,7 @@ fn robot_parameters(md: &mut String, cfg: &Config, s: &RunSummary) {
             p.k_random,
             p.r_rep,
             p.r_att,
+            p.law.name(),
             b(Behaviour::Repulsion),
             b(Behaviour::Attraction),
             b(Behaviour::Free)

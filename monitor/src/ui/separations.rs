@@ -8,8 +8,9 @@ use ratatui::widgets::{Block, Paragraph};
 use super::behaviour_color;
 use crate::app::App;
 use swarm_common::controller::norm;
+use swarm_common::flocking::FlockingTrack;
 use swarm_common::id::RobotId;
-use swarm_common::state::Behaviour;
+use swarm_common::state::{Behaviour, Pose};
 
 /// Largest swarm shown as a matrix.
 pub const MATRIX_MAX: usize = 16;
@@ -37,7 +38,7 @@ pub fn separations(app: &App) -> Paragraph<'static> {
     };
     let n = pos.len();
     let title = format!(" separations (red < {inner}, green between, blue >= {outer}) ");
-    let mut lines = Vec::new();
+    let mut lines = vec![flocking_line(app)];
     if n <= MATRIX_MAX {
         let mut head = vec![Span::raw("     ")];
         head.extend(RobotId::all(n).map(|j| Span::raw(format!("{j:>6}"))));
@@ -93,6 +94,37 @@ pub fn separations(app: &App) -> Paragraph<'static> {
         lines.push(Line::from(format!("farthest: {}", fmt(&tally.farthest))));
     }
     Paragraph::new(lines).block(Block::bordered().title(title))
+}
+
+/// The flocking metrics of the poses on screen: the order parameter, the connected components,
+/// the closest pair and the pairs in contact, as the run's summary measures them at every step.
+fn flocking_line(app: &App) -> Line<'static> {
+    let Some(cfg) = app.announcement.as_ref().map(|a| &a.config) else {
+        return Line::from("flocking: no world yet");
+    };
+    let robots: Vec<(RobotId, Pose)> = app
+        .robots
+        .iter()
+        .filter_map(|(id, p)| p.as_ref().map(|p| (id, p.state().pose)))
+        .collect();
+    let mut track = FlockingTrack::new(cfg.link_radius(), cfg.robot_radius_m);
+    track.observe(&robots, |i, j| {
+        let (a, b) = (robots[i].1, robots[j].1);
+        norm(a.x - b.x, a.y - b.y)
+    });
+    let Some(f) = track.summary() else {
+        return Line::from("flocking: no poses yet");
+    };
+    Line::from(format!(
+        "order {:.3}   components {} (link {} m)   closest {}   in contact {} (radius {} m)",
+        f.order_parameter_mean,
+        f.components_max,
+        f.link_radius_m,
+        f.min_separation
+            .map_or_else(|| "-".to_owned(), |d| format!("{d:.2} m")),
+        f.collisions,
+        f.robot_radius_m
+    ))
 }
 
 /// Bins of the distance histogram.
@@ -178,4 +210,41 @@ fn histogram(tally: &PairTally, inner: f64, outer: f64) -> Line<'static> {
     }
     spans.push(Span::raw(format!(" {top:.0} m")));
     Line::from(spans)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::synthetic;
+    use swarm_ipc::wire::PoseMsg;
+
+    fn line_text(app: &App) -> String {
+        flocking_line(app)
+            .spans
+            .iter()
+            .map(|s| s.content.as_ref())
+            .collect()
+    }
+
+    #[test]
+    fn issue_14_the_flocking_line_reads_the_poses_on_screen() {
+        let mut app = synthetic(4);
+        // Every robot heading the same way; robots 1 and 2 touching, 3 and 4 far off alone.
+        let at = [(0.0, 0.0), (0.6, 0.0), (100.0, 0.0), (-100.0, 0.0)];
+        for (i, (x, y)) in at.into_iter().enumerate() {
+            let id = RobotId::from_index(i);
+            let mut p: PoseMsg = app.robots[id].unwrap();
+            (p.x, p.y, p.theta, p.step) = (x, y, 0.7, p.step + 1);
+            app.ingest_pose(&p);
+        }
+        let text = line_text(&app);
+        for needle in [
+            "order 1.000",
+            "components 3 (link 25 m)",
+            "closest 0.60 m",
+            "in contact 1",
+        ] {
+            assert!(text.contains(needle), "{needle} not in {text}");
+        }
+    }
 }
