@@ -20,4 +20,5 @@ pub mod export;
 pub mod figures;
 pub mod pool;
 pub mod report;
+pub mod study;
 pub mod sweep;

@@ -74,6 +74,24 @@ pub enum Command {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+    /// Ask the dissertation's open questions (§5.1): run one study over seeds and write its CSV,
+    /// Markdown table and figure.
+    Study {
+        /// sensing (BSRT and collisions against delay and noise), heterogeneity (half the swarm
+        /// with another `r_att`), speed (largest speed without and with `v_max`) or laws (Lee,
+        /// linear and additive on Table 4.1's simulations).
+        #[arg(value_name = "NAME")]
+        name: String,
+        /// Seeds 1..=S per case (the dissertation averaged 10 runs).
+        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=1_000))]
+        seeds: u64,
+        /// Steps per run (default: the simulation's own, 6000).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: Option<u64>,
+        /// Directory for NAME.csv, NAME.md and NAME.png.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
     /// Play a record into a swarm's services as if it were live, for `swarm-monitor --swarm NAME`.
     Replay {
         /// The record.

@@ -1,4 +1,4 @@
-//! The lab's commands (`experiment`, `export`, `report`, `sweep`), dispatched by the world's
+//! The lab's commands (`experiment`, `export`, `report`, `sweep`, `study`), dispatched by the world's
 //! CLI. A world built without the `lab` feature is the clock alone, with no plotting or MCAP
 //! code in it, and refuses these commands in one line.
 
@@ -60,6 +60,15 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
             );
             Ok(())
         }
+        Command::Study {
+            name,
+            seeds,
+            steps,
+            out,
+        } => {
+            println!("{}", swarm_lab::study::run(name, *seeds, *steps, out)?);
+            Ok(())
+        }
         _ => unreachable!("the world dispatches only the lab's commands here"),
     }
 }
@@ -73,7 +82,7 @@ pub fn dispatch(_: &Command) -> anyhow::Result<()> {
 #[cfg(not(feature = "lab"))]
 fn no_lab() -> anyhow::Error {
     crate::UsageError(
-        "this swarm-world was built without the lab (experiment, export, report, sweep); build it with the default features".into(),
+        "this swarm-world was built without the lab (experiment, export, report, sweep, study); build it with the default features".into(),
     )
     .into()
 }

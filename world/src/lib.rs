@@ -45,7 +45,8 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
         cmd @ (cli::Command::Experiment(_)
         | cli::Command::Export { .. }
         | cli::Command::Report { .. }
-        | cli::Command::Sweep { .. }) => lab::dispatch(cmd),
+        | cli::Command::Sweep { .. }
+        | cli::Command::Study { .. }) => lab::dispatch(cmd),
         cli::Command::Clean {
             swarm,
             dry_run,

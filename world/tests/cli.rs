@@ -806,3 +806,59 @@ fn issue_14_bad_sensing_bodies_and_laws_get_one_line_and_exit_code_2() {
         &["delay_steps", "whole"],
     );
 }
+
+#[test]
+fn issue_14_every_study_writes_its_runs_table_and_figure() {
+    let dir = tempfile::tempdir().unwrap();
+    // Cases per study: 5 delays + 5 noises; 3 groups; 5 limits; 4 simulations × 3 laws.
+    for (name, cases) in [
+        ("sensing", 10),
+        ("heterogeneity", 3),
+        ("speed", 5),
+        ("laws", 12),
+    ] {
+        let out = world(&[
+            "study",
+            name,
+            "--seeds",
+            "2",
+            "--steps",
+            "300",
+            "--out",
+            dir.path().to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let csv = std::fs::read_to_string(dir.path().join(format!("{name}.csv"))).unwrap();
+        assert_eq!(csv.lines().count(), 1 + cases * 2, "{name}:\n{csv}");
+        let md = std::fs::read_to_string(dir.path().join(format!("{name}.md"))).unwrap();
+        assert!(md.contains(&format!("]({name}.png)")), "{md}");
+        let png = std::fs::read(dir.path().join(format!("{name}.png"))).unwrap();
+        assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n", "{name}");
+    }
+    // The laws differ, and a speed limit is kept: the studies measure what they say.
+    let laws = std::fs::read_to_string(dir.path().join("laws.csv")).unwrap();
+    let mut by_run: std::collections::HashMap<(&str, &str), std::collections::HashSet<&str>> =
+        std::collections::HashMap::new();
+    for l in laws.lines().skip(1) {
+        let f: Vec<&str> = l.split(',').collect();
+        by_run.entry((f[0], f[3])).or_default().insert(f[4]);
+    }
+    assert_eq!(by_run.len(), 8, "{laws}");
+    assert!(
+        by_run.values().all(|d| d.len() == 3),
+        "a law changed nothing: {laws}"
+    );
+    let speed = std::fs::read_to_string(dir.path().join("speed.md")).unwrap();
+    assert!(
+        speed.contains("| v_max 2 |") && speed.contains("| 2.00 [2.00..2.00] |"),
+        "{speed}"
+    );
+    assert_usage_error(
+        &["study", "wind", "--out", dir.path().to_str().unwrap()],
+        &["wind", "sensing", "laws"],
+    );
+}

@@ -1,0 +1,515 @@
+//! `swarm-world study NAME`: the dissertation's open questions (§5.1, "Further Research") asked
+//! of the model, each as a set of runs over seeds, a CSV of every run, a Markdown table and one
+//! figure. The studies are fixed so that a figure in the README is one command away:
+//!
+//! - `sensing`: BSRT and collisions against the perception delay and the position noise;
+//! - `heterogeneity`: a swarm whose half has another `r_att`, against the homogeneous one;
+//! - `speed`: the largest commanded and driven speed, without and with `v_max`;
+//! - `laws`: Lee's controller against the linear and additive laws on Table 4.1's simulations.
+
+mod plot;
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::{Context as _, anyhow};
+use swarm_common::config::Config;
+use swarm_common::flocking::FlockingSummary;
+use swarm_common::law::Law;
+use swarm_common::metrics::RobotSummary;
+use swarm_common::preset;
+use swarm_common::sensing::Sensing;
+use swarm_common::sim::Simulation;
+use swarm_common::state::Behaviour;
+use swarm_common::usage::UsageError;
+
+use crate::pool;
+use plot::{Panel, Series, Spread};
+
+/// The studies, by name.
+pub const NAMES: [&str; 4] = ["sensing", "heterogeneity", "speed", "laws"];
+
+/// Which robots of a run a case's numbers are about.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Robots {
+    All,
+    /// Robots 1, 3, 5, … (those that keep the swarm's parameters in `heterogeneity`).
+    Odd,
+    /// Robots 2, 4, 6, …
+    Even,
+}
+
+impl Robots {
+    fn takes(self, r: &RobotSummary) -> bool {
+        match self {
+            Self::All => true,
+            Self::Odd => r.id.get() % 2 == 1,
+            Self::Even => r.id.get().is_multiple_of(2),
+        }
+    }
+}
+
+/// One bar group of a panel: a configuration, run over the seeds, and the robots it is about.
+struct Case {
+    /// The panels it is drawn in (a run serves every panel of its case).
+    panels: &'static [usize],
+    label: String,
+    /// What tells apart cases of one label (a control law), drawn as series of their own.
+    variant: Option<&'static str>,
+    cfg: Config,
+    robots: Robots,
+}
+
+/// A quantity drawn as one series.
+#[derive(Clone, Copy, Debug)]
+enum Quantity {
+    Bsrt(Behaviour),
+    Collisions,
+    MinSeparation,
+    SpeedCommanded,
+    SpeedDriven,
+}
+
+impl Quantity {
+    fn name(self) -> String {
+        match self {
+            Self::Bsrt(b) => format!("{} %", b.name()),
+            Self::Collisions => "collisions (count)".into(),
+            Self::MinSeparation => "closest approach (m)".into(),
+            Self::SpeedCommanded => "largest commanded speed (m/s)".into(),
+            Self::SpeedDriven => "largest driven speed (m/s)".into(),
+        }
+    }
+
+    /// Its value in one run, over the case's robots.
+    fn of(self, run: &Outcome, robots: Robots) -> f64 {
+        let chosen = || run.robots.iter().filter(|r| robots.takes(r));
+        let mean = |f: &dyn Fn(&RobotSummary) -> f64| {
+            let (sum, n) = chosen().fold((0.0, 0.0), |(s, n), r| (s + f(r), n + 1.0));
+            sum / n
+        };
+        match self {
+            Self::Bsrt(b) => mean(&|r| {
+                let p = &r.bsrt_percent;
+                match b {
+                    Behaviour::Repulsion => p.repulsion,
+                    Behaviour::Attraction => p.attraction,
+                    Behaviour::Convergence => p.convergence,
+                    Behaviour::Free => p.free,
+                }
+                .unwrap_or(0.0)
+            }),
+            Self::Collisions => run.flocking.map_or(0.0, |f| f.collisions as f64),
+            Self::MinSeparation => run
+                .flocking
+                .and_then(|f| f.min_separation)
+                .unwrap_or(f64::NAN),
+            Self::SpeedCommanded => chosen()
+                .filter_map(|r| r.speed_commanded_max)
+                .fold(0.0, f64::max),
+            Self::SpeedDriven => chosen().map(|r| r.speed_actual_max).fold(0.0, f64::max),
+        }
+    }
+}
+
+/// What a study keeps of one run.
+struct Outcome {
+    seed: u64,
+    digest: String,
+    robots: Vec<RobotSummary>,
+    flocking: Option<FlockingSummary>,
+}
+
+/// A study: its panels (title, y axis, what each series is) and its cases.
+struct Plan {
+    title: &'static str,
+    panels: Vec<(String, &'static str, Vec<Quantity>)>,
+    cases: Vec<Case>,
+}
+
+const BSRT: [Quantity; 3] = [
+    Quantity::Bsrt(Behaviour::Repulsion),
+    Quantity::Bsrt(Behaviour::Attraction),
+    Quantity::Bsrt(Behaviour::Free),
+];
+
+/// The base of the studies: Table 4.1's simulation 2d (four robots, `r_rep` 15, `r_att` 25),
+/// at its own length unless asked otherwise. (Eight robots cannot all be free in that band, so
+/// a larger swarm would sit in repulsion and hide every effect.)
+fn base(steps: Option<u64>) -> Config {
+    let mut cfg = preset::by_name("flock-2d").expect("preset exists");
+    if let Some(k) = steps {
+        cfg.steps = k;
+    }
+    cfg
+}
+
+fn plan(name: &str, steps: Option<u64>) -> Result<Plan, UsageError> {
+    Ok(match name {
+        "sensing" => sensing(steps),
+        "heterogeneity" => heterogeneity(steps),
+        "speed" => speed(steps),
+        "laws" => laws(steps),
+        other => {
+            return Err(UsageError(format!(
+                "unknown study '{other}' (one of {})",
+                NAMES.join(", ")
+            )));
+        }
+    })
+}
+
+fn case(panels: &'static [usize], label: String, cfg: Config, robots: Robots) -> Case {
+    Case {
+        panels,
+        label,
+        variant: None,
+        cfg,
+        robots,
+    }
+}
+
+fn sensing(steps: Option<u64>) -> Plan {
+    let mut cases = Vec::new();
+    for delay in [0, 10, 50, 100, 200] {
+        let mut cfg = base(steps);
+        cfg.sensing.delay_steps = delay;
+        cases.push(case(&[0, 1], delay.to_string(), cfg, Robots::All));
+    }
+    for noise in [0.0, 0.5, 1.0, 2.0, 4.0] {
+        let mut cfg = base(steps);
+        cfg.sensing = Sensing {
+            noise_sd_m: noise,
+            ..Sensing::default()
+        };
+        cases.push(case(&[2, 3], format!("{noise}"), cfg, Robots::All));
+    }
+    Plan {
+        title: "Noisy and late peers: flock-2d (4 robots)",
+        panels: vec![
+            (
+                "BSRT against delay_steps".into(),
+                "time in state (%)",
+                BSRT.to_vec(),
+            ),
+            (
+                "closest approach and collisions against delay_steps".into(),
+                "metres / count",
+                vec![Quantity::MinSeparation, Quantity::Collisions],
+            ),
+            (
+                "BSRT against noise_sd_m (m)".into(),
+                "time in state (%)",
+                BSRT.to_vec(),
+            ),
+            (
+                "closest approach and collisions against noise_sd_m (m)".into(),
+                "metres / count",
+                vec![Quantity::MinSeparation, Quantity::Collisions],
+            ),
+        ],
+        cases,
+    }
+}
+
+fn heterogeneity(steps: Option<u64>) -> Plan {
+    let homogeneous = base(steps);
+    let mut mixed = base(steps);
+    for r in mixed.robots.iter_mut().skip(1).step_by(2) {
+        r.r_att = Some(20.0);
+    }
+    let cases = vec![
+        case(
+            &[0, 1],
+            "homogeneous, r_att 25".into(),
+            homogeneous,
+            Robots::All,
+        ),
+        case(
+            &[0, 1],
+            "mixed: the r_att 25 half".into(),
+            mixed.clone(),
+            Robots::Odd,
+        ),
+        case(
+            &[0, 1],
+            "mixed: the r_att 20 half".into(),
+            mixed,
+            Robots::Even,
+        ),
+    ];
+    Plan {
+        title: "Heterogeneous swarm: flock-2d with robots 2 and 4 at r_att 20 instead of 25",
+        panels: vec![
+            ("BSRT by robots".into(), "time in state (%)", BSRT.to_vec()),
+            (
+                "speeds by robots".into(),
+                "m/s",
+                vec![Quantity::SpeedCommanded, Quantity::SpeedDriven],
+            ),
+        ],
+        cases,
+    }
+}
+
+fn speed(steps: Option<u64>) -> Plan {
+    let mut cases = Vec::new();
+    for v_max in [0.0, 20.0, 10.0, 5.0, 2.0] {
+        let mut cfg = base(steps);
+        cfg.v_max = v_max;
+        let label = if v_max == 0.0 {
+            "no limit".into()
+        } else {
+            format!("v_max {v_max}")
+        };
+        cases.push(case(&[0, 1], label, cfg, Robots::All));
+    }
+    Plan {
+        title: "Excessive speeds: the largest speed without and with v_max, flock-2d",
+        panels: vec![
+            (
+                "largest speed of any robot".into(),
+                "m/s",
+                vec![Quantity::SpeedCommanded, Quantity::SpeedDriven],
+            ),
+            ("BSRT".into(), "time in state (%)", BSRT.to_vec()),
+        ],
+        cases,
+    }
+}
+
+fn laws(asked_steps: Option<u64>) -> Plan {
+    let mut cases = Vec::new();
+    // The table's simulations at their own length, unless asked otherwise.
+    for sim in ["flock-2a", "flock-2b", "flock-2c", "flock-2d"] {
+        for law in Law::ALL {
+            let mut cfg = preset::by_name(sim).expect("preset exists");
+            cfg.controller = law;
+            if let Some(k) = asked_steps {
+                cfg.steps = k;
+            }
+            let label = sim.trim_start_matches("flock-").to_owned();
+            cases.push(Case {
+                variant: Some(law.name()),
+                ..case(&[0, 1], label, cfg, Robots::All)
+            });
+        }
+    }
+    Plan {
+        title: "Control laws on Table 4.1's simulations (4 robots)",
+        panels: vec![
+            (
+                "free action".into(),
+                "time in state (%)",
+                vec![Quantity::Bsrt(Behaviour::Free)],
+            ),
+            (
+                "repulsion".into(),
+                "time in state (%)",
+                vec![Quantity::Bsrt(Behaviour::Repulsion)],
+            ),
+        ],
+        cases,
+    }
+}
+
+fn run_one(cfg: &Config) -> Result<Outcome, String> {
+    let mut sim = Simulation::new(cfg).map_err(|e| e.to_string())?;
+    sim.run_with(|_| {});
+    Ok(Outcome {
+        seed: cfg.seed,
+        digest: sim.digest().hex(),
+        robots: sim.robot_summaries(),
+        flocking: sim.metrics().flocking_summary(),
+    })
+}
+
+/// Runs study `name` over seeds 1..=`seeds` and writes `NAME.csv`, `NAME.md` and `NAME.png`
+/// into `out`; returns what it wrote.
+pub fn run(name: &str, seeds: u64, steps: Option<u64>, out: &Path) -> anyhow::Result<String> {
+    let plan = plan(name, steps)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let jobs: Vec<Config> = plan
+        .cases
+        .iter()
+        .flat_map(|c| {
+            (1..=seeds).map(move |seed| Config {
+                seed,
+                ..c.cfg.clone()
+            })
+        })
+        .collect();
+    let outcomes = pool::map(&jobs, pool::workers_for(jobs.len()), run_one, |_| {})
+        .into_iter()
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| anyhow!("study {name}: {e}"))?;
+    let per_case: Vec<&[Outcome]> = outcomes
+        .chunks(usize::try_from(seeds).expect("seeds fit usize"))
+        .collect();
+    let panels = panels(&plan, &per_case);
+    write_csv(&plan, &per_case, &out.join(format!("{name}.csv")))?;
+    let md = markdown(&plan, &panels, name, seeds);
+    std::fs::write(out.join(format!("{name}.md")), md)
+        .with_context(|| format!("cannot write {name}.md"))?;
+    plot::draw(plan.title, &panels, &out.join(format!("{name}.png")))?;
+    Ok(format!(
+        "study {name}: {} runs ({} cases × {seeds} seeds) written to {}: {name}.csv, {name}.md, {name}.png",
+        jobs.len(),
+        plan.cases.len(),
+        out.display()
+    ))
+}
+
+/// The panels' series: per category, the mean and range of each quantity over the seeds. Cases
+/// of one category that differ by their variant (a control law) are series of their own.
+fn panels(plan: &Plan, per_case: &[&[Outcome]]) -> Vec<Panel> {
+    plan.panels
+        .iter()
+        .enumerate()
+        .map(|(i, (title, y, quantities))| {
+            let cases: Vec<&Case> = plan
+                .cases
+                .iter()
+                .filter(|c| c.panels.contains(&i))
+                .collect();
+            let mut categories: Vec<String> = Vec::new();
+            let mut variants: Vec<Option<&'static str>> = Vec::new();
+            for c in &cases {
+                if !categories.contains(&c.label) {
+                    categories.push(c.label.clone());
+                }
+                if !variants.contains(&c.variant) {
+                    variants.push(c.variant);
+                }
+            }
+            let mut series = Vec::new();
+            for (k, q) in quantities.iter().enumerate() {
+                for (v, variant) in variants.iter().enumerate() {
+                    let values = categories
+                        .iter()
+                        .map(|label| {
+                            plan.cases
+                                .iter()
+                                .position(|c| {
+                                    c.panels.contains(&i)
+                                        && &c.label == label
+                                        && c.variant == *variant
+                                })
+                                .map_or(Spread::of(std::iter::empty()), |c| {
+                                    let robots = plan.cases[c].robots;
+                                    Spread::of(per_case[c].iter().map(|o| q.of(o, robots)))
+                                })
+                        })
+                        .collect();
+                    series.push(Series {
+                        name: variant
+                            .map_or_else(|| q.name(), |name| format!("{name}: {}", q.name())),
+                        colour: if variant.is_some() {
+                            ink(v)
+                        } else {
+                            colour(*q, k)
+                        },
+                        values,
+                    });
+                }
+            }
+            Panel {
+                title: title.clone(),
+                y_desc: y,
+                categories,
+                series,
+            }
+        })
+        .collect()
+}
+
+/// Behaviours keep their colours; other quantities take the neutral inks.
+fn colour(q: Quantity, k: usize) -> plotters::style::RGBColor {
+    match q {
+        Quantity::Bsrt(b) => crate::figures::behaviour_color(b),
+        _ => ink(k),
+    }
+}
+
+/// Neutral inks for series that are not behaviours: black, grey, light grey.
+fn ink(k: usize) -> plotters::style::RGBColor {
+    [
+        plotters::style::RGBColor(30, 30, 30),
+        plotters::style::RGBColor(120, 120, 120),
+        plotters::style::RGBColor(190, 190, 190),
+    ][k % 3]
+}
+
+fn write_csv(plan: &Plan, per_case: &[&[Outcome]], path: &Path) -> anyhow::Result<()> {
+    let err = |e: csv::Error| anyhow!("cannot write {}: {e}", path.display());
+    let mut w = csv::Writer::from_path(path).map_err(err)?;
+    w.write_record([
+        "case",
+        "variant",
+        "robots",
+        "seed",
+        "trajectory_digest",
+        "repulsion_pct",
+        "attraction_pct",
+        "free_pct",
+        "collisions",
+        "min_separation",
+        "order_parameter_mean",
+        "speed_commanded_max",
+        "speed_actual_max",
+    ])
+    .map_err(err)?;
+    for (case, outcomes) in plan.cases.iter().zip(per_case) {
+        for o in *outcomes {
+            let q = |q: Quantity| q.of(o, case.robots).to_string();
+            w.write_record([
+                case.label.clone(),
+                case.variant.unwrap_or_default().to_owned(),
+                format!("{:?}", case.robots).to_lowercase(),
+                o.seed.to_string(),
+                o.digest.clone(),
+                q(BSRT[0]),
+                q(BSRT[1]),
+                q(BSRT[2]),
+                q(Quantity::Collisions),
+                q(Quantity::MinSeparation),
+                o.flocking
+                    .map_or_else(String::new, |f| f.order_parameter_mean.to_string()),
+                q(Quantity::SpeedCommanded),
+                q(Quantity::SpeedDriven),
+            ])
+            .map_err(err)?;
+        }
+    }
+    w.flush()
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+fn markdown(plan: &Plan, panels: &[Panel], name: &str, seeds: u64) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# Study {name}: {}\n", plan.title);
+    let _ = writeln!(
+        md,
+        "Seeds 1..{seeds} per case; each cell is the mean over the seeds [min..max].\n"
+    );
+    for p in panels {
+        let _ = writeln!(md, "## {}\n", p.title);
+        let names: Vec<&str> = p.series.iter().map(|s| s.name.as_str()).collect();
+        let _ = writeln!(md, "| case | {} |", names.join(" | "));
+        let _ = writeln!(md, "|---|{}", "---:|".repeat(names.len()));
+        for (c, label) in p.categories.iter().enumerate() {
+            let cells: Vec<String> = p
+                .series
+                .iter()
+                .map(|s| {
+                    let v = s.values[c];
+                    format!("{:.2} [{:.2}..{:.2}]", v.mean, v.min, v.max)
+                })
+                .collect();
+            let _ = writeln!(md, "| {label} | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(md);
+    }
+    let _ = writeln!(md, "![{}]({name}.png)", plan.title);
+    md
+}

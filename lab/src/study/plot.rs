@@ -1,0 +1,164 @@
+//! A study's figure: panels side by side (two per row), each a group of bars per case with the
+//! mean over the seeds and a whisker from the smallest to the largest run.
+
+use std::path::Path;
+
+use anyhow::anyhow;
+use plotters::prelude::*;
+
+/// The mean and range of one quantity over the seeds of a case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spread {
+    /// Mean over the runs.
+    pub mean: f64,
+    /// Smallest run.
+    pub min: f64,
+    /// Largest run.
+    pub max: f64,
+}
+
+impl Spread {
+    /// The spread of `values` (all NaN for none).
+    pub fn of(values: impl Iterator<Item = f64>) -> Self {
+        let (mut sum, mut n, mut min, mut max) = (0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY);
+        for v in values {
+            sum += v;
+            n += 1.0;
+            min = min.min(v);
+            max = max.max(v);
+        }
+        if n == 0.0 {
+            return Self {
+                mean: f64::NAN,
+                min: f64::NAN,
+                max: f64::NAN,
+            };
+        }
+        Self {
+            mean: sum / n,
+            min,
+            max,
+        }
+    }
+}
+
+/// One quantity across a panel's cases.
+pub struct Series {
+    /// Legend text.
+    pub name: String,
+    /// Bar colour.
+    pub colour: RGBColor,
+    /// One value per case.
+    pub values: Vec<Spread>,
+}
+
+/// One chart of the figure.
+pub struct Panel {
+    /// Its caption.
+    pub title: String,
+    /// The y axis.
+    pub y_desc: &'static str,
+    /// The cases, left to right.
+    pub categories: Vec<String>,
+    /// The quantities, one bar each per case.
+    pub series: Vec<Series>,
+}
+
+/// Draws `panels` under `title` into `path`.
+pub fn draw(title: &str, panels: &[Panel], path: &Path) -> anyhow::Result<()> {
+    crate::figures::register_font()?;
+    let rows = panels.len().div_ceil(2);
+    let height = u32::try_from(60 + 460 * rows).unwrap_or(u32::MAX);
+    let root = BitMapBackend::new(path, (1400, height)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let root = root
+        .titled(title, ("sans-serif", 24))
+        .map_err(|e| anyhow!("{e}"))?;
+    let areas = root.split_evenly((rows, 2));
+    for (panel, area) in panels.iter().zip(&areas) {
+        draw_panel(panel, area)?;
+    }
+    root.present().map_err(|e| anyhow!("{e}"))
+}
+
+#[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)] // category index from a coordinate
+fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> {
+    let n = p.categories.len();
+    let top = p
+        .series
+        .iter()
+        .flat_map(|s| s.values.iter().map(|v| v.max))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    let top = if top > 0.0 { top * 1.25 } else { 1.0 };
+    let mut chart = ChartBuilder::on(area)
+        .caption(&p.title, ("sans-serif", 18))
+        .margin(14)
+        .x_label_area_size(if n > 6 { 70 } else { 40 })
+        .y_label_area_size(60)
+        .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..top)
+        .map_err(|e| anyhow!("{e}"))?;
+    let labels = &p.categories;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .y_desc(p.y_desc)
+        .x_labels(n)
+        .x_label_formatter(&|v| {
+            labels
+                .get(v.round().max(0.0) as usize)
+                .cloned()
+                .unwrap_or_default()
+        })
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    let width = 0.8 / p.series.len().max(1) as f64;
+    for (k, s) in p.series.iter().enumerate() {
+        let c = s.colour;
+        let x0 = |i: usize| i as f64 - 0.4 + k as f64 * width;
+        let bars = s
+            .values
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.mean.is_finite())
+            .map(|(i, v)| {
+                Rectangle::new([(x0(i), 0.0), (x0(i) + width * 0.9, v.mean)], c.filled())
+            });
+        chart
+            .draw_series(bars)
+            .map_err(|e| anyhow!("{e}"))?
+            .label(s.name.clone())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], c.filled()));
+        let whiskers = s
+            .values
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| v.max > v.min)
+            .map(|(i, v)| {
+                let x = x0(i) + width * 0.45;
+                PathElement::new(vec![(x, v.min), (x, v.max)], BLACK.stroke_width(2))
+            });
+        chart.draw_series(whiskers).map_err(|e| anyhow!("{e}"))?;
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(|e| anyhow!("{e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_spread_is_the_mean_and_the_range() {
+        let s = Spread::of([1.0, 4.0, 7.0].into_iter());
+        assert_eq!((s.mean, s.min, s.max), (4.0, 1.0, 7.0));
+        assert!(Spread::of(std::iter::empty()).mean.is_nan());
+    }
+}
