@@ -11,6 +11,7 @@ use swarm_common::law::Law;
 use swarm_common::metrics::RobotSummary;
 use swarm_common::preset;
 use swarm_common::sim::Simulation;
+use swarm_common::summary::RunSummary;
 use swarm_common::usage::UsageError;
 
 use crate::pool;
@@ -66,13 +67,13 @@ impl ExperimentSpec {
     }
 }
 
-/// Where an experiment's runs run: it returns every robot's summary of each configuration, in
-/// the order given.
+/// Where an experiment's or a study's runs run: it returns the summary of each configuration,
+/// in the order given.
 pub trait Runner: Sync {
     /// The backend's name in the output.
     fn name(&self) -> &'static str;
     /// Runs every configuration.
-    fn run_all(&self, cfgs: &[Config]) -> anyhow::Result<Vec<Vec<RobotSummary>>>;
+    fn run_all(&self, cfgs: &[Config]) -> anyhow::Result<Vec<RunSummary>>;
 }
 
 /// The in-process reference simulator, one run per core at a time.
@@ -84,18 +85,18 @@ impl Runner for InProcess {
         "in-process"
     }
 
-    fn run_all(&self, cfgs: &[Config]) -> anyhow::Result<Vec<Vec<RobotSummary>>> {
+    fn run_all(&self, cfgs: &[Config]) -> anyhow::Result<Vec<RunSummary>> {
         pool::map(cfgs, pool::workers_for(cfgs.len()), run_in_process, |_| {})
             .into_iter()
             .collect()
     }
 }
 
-/// One configuration on the in-process simulator: every robot's summary.
-pub fn run_in_process(cfg: &Config) -> anyhow::Result<Vec<RobotSummary>> {
+/// One configuration on the in-process simulator.
+pub fn run_in_process(cfg: &Config) -> anyhow::Result<RunSummary> {
     let mut sim = Simulation::new(cfg).map_err(|e| anyhow::anyhow!("{e}"))?;
     sim.run_with(|_| {});
-    Ok(sim.robot_summaries())
+    Ok(RunSummary::from_simulation(&sim, "in-process", 0.0))
 }
 
 /// One quantity over the runs, beside its published value.
@@ -277,7 +278,7 @@ pub fn reproduce(args: &ExperimentSpec, runner: &dyn Runner) -> anyhow::Result<T
     let results: Vec<RobotSummary> = runner
         .run_all(&cfgs)?
         .into_iter()
-        .map(|mut robots| robots.swap_remove(0))
+        .map(|mut run| run.per_robot.swap_remove(0))
         .collect();
     let wall_seconds = start.elapsed().as_secs_f64();
     let runs = usize::try_from(args.runs).expect("runs fits usize");

@@ -14,16 +14,15 @@ use std::path::Path;
 
 use anyhow::{Context as _, anyhow};
 use swarm_common::config::Config;
-use swarm_common::flocking::FlockingSummary;
 use swarm_common::law::Law;
 use swarm_common::metrics::RobotSummary;
 use swarm_common::preset;
 use swarm_common::sensing::Sensing;
-use swarm_common::sim::Simulation;
 use swarm_common::state::Behaviour;
+use swarm_common::summary::RunSummary;
 use swarm_common::usage::UsageError;
 
-use crate::pool;
+use crate::experiment::Runner;
 use plot::{Panel, Series, Spread};
 
 /// The studies, by name.
@@ -82,8 +81,8 @@ impl Quantity {
     }
 
     /// Its value in one run, over the case's robots.
-    fn of(self, run: &Outcome, robots: Robots) -> f64 {
-        let chosen = || run.robots.iter().filter(|r| robots.takes(r));
+    fn of(self, run: &RunSummary, robots: Robots) -> f64 {
+        let chosen = || run.per_robot.iter().filter(|r| robots.takes(r));
         let mean = |f: &dyn Fn(&RobotSummary) -> f64| {
             let (sum, n) = chosen().fold((0.0, 0.0), |(s, n), r| (s + f(r), n + 1.0));
             sum / n
@@ -110,14 +109,6 @@ impl Quantity {
             Self::SpeedDriven => chosen().map(|r| r.speed_actual_max).fold(0.0, f64::max),
         }
     }
-}
-
-/// What a study keeps of one run.
-struct Outcome {
-    seed: u64,
-    digest: String,
-    robots: Vec<RobotSummary>,
-    flocking: Option<FlockingSummary>,
 }
 
 /// A study: its panels (title, y axis, what each series is) and its cases.
@@ -313,20 +304,15 @@ fn laws(asked_steps: Option<u64>) -> Plan {
     }
 }
 
-fn run_one(cfg: &Config) -> Result<Outcome, String> {
-    let mut sim = Simulation::new(cfg).map_err(|e| e.to_string())?;
-    sim.run_with(|_| {});
-    Ok(Outcome {
-        seed: cfg.seed,
-        digest: sim.digest().hex(),
-        robots: sim.robot_summaries(),
-        flocking: sim.metrics().flocking_summary(),
-    })
-}
-
-/// Runs study `name` over seeds 1..=`seeds` and writes `NAME.csv`, `NAME.md` and `NAME.png`
-/// into `out`; returns what it wrote.
-pub fn run(name: &str, seeds: u64, steps: Option<u64>, out: &Path) -> anyhow::Result<String> {
+/// Runs study `name` over seeds 1..=`seeds` on `runner` and writes `NAME.csv`, `NAME.md` and
+/// `NAME.png` into `out`; returns what it wrote.
+pub fn run(
+    name: &str,
+    seeds: u64,
+    steps: Option<u64>,
+    out: &Path,
+    runner: &dyn Runner,
+) -> anyhow::Result<String> {
     let plan = plan(name, steps)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let jobs: Vec<Config> = plan
@@ -339,30 +325,30 @@ pub fn run(name: &str, seeds: u64, steps: Option<u64>, out: &Path) -> anyhow::Re
             })
         })
         .collect();
-    let outcomes = pool::map(&jobs, pool::workers_for(jobs.len()), run_one, |_| {})
-        .into_iter()
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| anyhow!("study {name}: {e}"))?;
-    let per_case: Vec<&[Outcome]> = outcomes
+    let outcomes = runner
+        .run_all(&jobs)
+        .with_context(|| format!("study {name}"))?;
+    let per_case: Vec<&[RunSummary]> = outcomes
         .chunks(usize::try_from(seeds).expect("seeds fit usize"))
         .collect();
     let panels = panels(&plan, &per_case);
     write_csv(&plan, &per_case, &out.join(format!("{name}.csv")))?;
-    let md = markdown(&plan, &panels, name, seeds);
+    let md = markdown(&plan, &panels, name, seeds, runner.name());
     std::fs::write(out.join(format!("{name}.md")), md)
         .with_context(|| format!("cannot write {name}.md"))?;
     plot::draw(plan.title, &panels, &out.join(format!("{name}.png")))?;
     Ok(format!(
-        "study {name}: {} runs ({} cases × {seeds} seeds) written to {}: {name}.csv, {name}.md, {name}.png",
+        "study {name}: {} runs ({} cases × {seeds} seeds, {}) written to {}: {name}.csv, {name}.md, {name}.png",
         jobs.len(),
         plan.cases.len(),
+        runner.name(),
         out.display()
     ))
 }
 
 /// The panels' series: per category, the mean and range of each quantity over the seeds. Cases
 /// of one category that differ by their variant (a control law) are series of their own.
-fn panels(plan: &Plan, per_case: &[&[Outcome]]) -> Vec<Panel> {
+fn panels(plan: &Plan, per_case: &[&[RunSummary]]) -> Vec<Panel> {
     plan.panels
         .iter()
         .enumerate()
@@ -440,7 +426,7 @@ fn ink(k: usize) -> plotters::style::RGBColor {
     ][k % 3]
 }
 
-fn write_csv(plan: &Plan, per_case: &[&[Outcome]], path: &Path) -> anyhow::Result<()> {
+fn write_csv(plan: &Plan, per_case: &[&[RunSummary]], path: &Path) -> anyhow::Result<()> {
     let err = |e: csv::Error| anyhow!("cannot write {}: {e}", path.display());
     let mut w = csv::Writer::from_path(path).map_err(err)?;
     w.write_record([
@@ -467,7 +453,7 @@ fn write_csv(plan: &Plan, per_case: &[&[Outcome]], path: &Path) -> anyhow::Resul
                 case.variant.unwrap_or_default().to_owned(),
                 format!("{:?}", case.robots).to_lowercase(),
                 o.seed.to_string(),
-                o.digest.clone(),
+                o.trajectory_digest.clone(),
                 q(BSRT[0]),
                 q(BSRT[1]),
                 q(BSRT[2]),
@@ -485,12 +471,12 @@ fn write_csv(plan: &Plan, per_case: &[&[Outcome]], path: &Path) -> anyhow::Resul
         .with_context(|| format!("cannot write {}", path.display()))
 }
 
-fn markdown(plan: &Plan, panels: &[Panel], name: &str, seeds: u64) -> String {
+fn markdown(plan: &Plan, panels: &[Panel], name: &str, seeds: u64, backend: &str) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Study {name}: {}\n", plan.title);
     let _ = writeln!(
         md,
-        "Seeds 1..{seeds} per case; each cell is the mean over the seeds [min..max].\n"
+        "Seeds 1..{seeds} per case, backend {backend}; each cell is the mean over the seeds [min..max].\n"
     );
     for p in panels {
         let _ = writeln!(md, "## {}\n", p.title);

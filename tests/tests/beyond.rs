@@ -219,3 +219,52 @@ fn issue_14_a_wheel_model_and_a_first_order_response_as_processes_give_the_in_pr
         assert!(driven <= 6.0 + 1e-9 && asked > driven, "{r}");
     }
 }
+
+#[test]
+fn issue_14_a_study_on_processes_gives_the_in_process_runs() {
+    // The laws study: 12 cases, one seed, every run a swarm of agent processes.
+    let dir = std::env::temp_dir().join(format!("study-{}", std::process::id()));
+    let (multi_dir, single_dir) = (dir.join("processes"), dir.join("in-process"));
+    let args = |out: &std::path::Path| {
+        vec![
+            "study".to_owned(),
+            "laws".into(),
+            "--seeds".into(),
+            "1".into(),
+            "--steps".into(),
+            "200".into(),
+            "--out".into(),
+            out.to_string_lossy().into_owned(),
+        ]
+    };
+    let mut multi_args = args(&multi_dir);
+    multi_args.extend(["--backend".into(), "processes".into()]);
+    let refs: Vec<&str> = multi_args.iter().map(String::as_str).collect();
+    let child = swarm_tests::ChildGuard::spawn(swarm_tests::world(&refs), "study on processes");
+    let pid = child.pid();
+    let out = child.wait(swarm_tests::LONG_RUN);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let refs: Vec<String> = args(&single_dir);
+    let refs: Vec<&str> = refs.iter().map(String::as_str).collect();
+    assert!(swarm_tests::world(&refs).status().unwrap().success());
+    let digests = |d: &std::path::Path| {
+        let csv = std::fs::read_to_string(d.join("laws.csv")).unwrap();
+        csv.lines()
+            .skip(1)
+            .map(|l| l.split(',').nth(4).unwrap().to_owned())
+            .collect::<Vec<_>>()
+    };
+    let multi = digests(&multi_dir);
+    assert_eq!(multi.len(), 12);
+    assert_eq!(multi, digests(&single_dir));
+    let md = std::fs::read_to_string(multi_dir.join("laws.md")).unwrap();
+    assert!(md.contains("backend processes"), "{md}");
+    let _ = std::fs::remove_dir_all(&dir);
+    for run in 0..12 {
+        assert_swarm_clean(&format!("experiment-{pid}-{run}"));
+    }
+}

@@ -88,6 +88,9 @@ pub enum Command {
         /// Steps per run (default: the simulation's own, 6000).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         steps: Option<u64>,
+        /// Where the runs run (processes: each run a swarm of agent processes, one at a time).
+        #[arg(long, value_enum, default_value_t = Backend::InProcess)]
+        backend: Backend,
         /// Directory for NAME.csv, NAME.md and NAME.png.
         #[arg(long, value_name = "DIR")]
         out: PathBuf,

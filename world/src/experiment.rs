@@ -5,7 +5,7 @@
 use std::time::Duration;
 
 use swarm_common::config::Config;
-use swarm_common::metrics::RobotSummary;
+use swarm_common::summary::RunSummary;
 use swarm_ipc::wire::Topology;
 use swarm_lab::experiment::{self, ExperimentSpec, InProcess, Runner, TableResult};
 
@@ -25,7 +25,7 @@ impl Runner for Processes {
         "processes"
     }
 
-    fn run_all(&self, cfgs: &[Config]) -> anyhow::Result<Vec<Vec<RobotSummary>>> {
+    fn run_all(&self, cfgs: &[Config]) -> anyhow::Result<Vec<RunSummary>> {
         cfgs.iter()
             .enumerate()
             .map(|(i, cfg)| {
@@ -40,7 +40,7 @@ impl Runner for Processes {
                     progress: false,
                     record: None,
                 };
-                Ok(run_processes(cfg, &opts)?.per_robot)
+                run_processes(cfg, &opts)
             })
             .collect()
     }
@@ -61,16 +61,17 @@ pub fn spec(args: &ExperimentArgs) -> ExperimentSpec {
     }
 }
 
+/// The runs of `backend`: in-process, or one relay swarm of agent processes per run.
+pub fn runner(backend: Backend) -> Box<dyn Runner> {
+    match backend {
+        Backend::InProcess => Box::new(InProcess),
+        Backend::Processes => Box::new(Processes {
+            topology: Topology::Relay,
+        }),
+    }
+}
+
 /// Reproduces the table on the backend `args` names.
 pub fn reproduce(args: &ExperimentArgs) -> anyhow::Result<TableResult> {
-    let spec = spec(args);
-    match args.backend {
-        Backend::InProcess => experiment::reproduce(&spec, &InProcess),
-        Backend::Processes => experiment::reproduce(
-            &spec,
-            &Processes {
-                topology: Topology::Relay,
-            },
-        ),
-    }
+    experiment::reproduce(&spec(args), runner(args.backend).as_ref())
 }

@@ -64,9 +64,14 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
             name,
             seeds,
             steps,
+            backend,
             out,
         } => {
-            println!("{}", swarm_lab::study::run(name, *seeds, *steps, out)?);
+            let runner = crate::experiment::runner(*backend);
+            println!(
+                "{}",
+                swarm_lab::study::run(name, *seeds, *steps, out, runner.as_ref())?
+            );
             Ok(())
         }
         _ => unreachable!("the world dispatches only the lab's commands here"),
