@@ -61,11 +61,16 @@ pub fn separations(app: &App) -> Paragraph<'static> {
         // One pass over the pairs into fixed-size tallies: nothing is allocated per pair,
         // which at 1,024 robots would be half a million entries every frame.
         let mut tally = PairTally::new(2.0 * outer);
-        for i in RobotId::all(n) {
-            for j in RobotId::all(n).skip(i.index() + 1) {
-                if let Some(d) = dist(i, j) {
-                    tally.add(d, i, j, inner, outer);
-                }
+        // A flat list of the robots on screen and a plain square root: at 1,024 robots the
+        // half a million pairs are most of a frame, and the last bit of the model's own
+        // distance does not show at two decimals.
+        let at: Vec<(RobotId, f64, f64)> = RobotId::all(n)
+            .filter_map(|id| pos[id].map(|(x, y)| (id, x, y)))
+            .collect();
+        for (k, &(i, xi, yi)) in at.iter().enumerate() {
+            for &(j, xj, yj) in &at[k + 1..] {
+                let (dx, dy) = (xi - xj, yi - yj);
+                tally.add((dx * dx + dy * dy).sqrt(), i, j, inner, outer);
             }
         }
         lines.push(Line::from(vec![
@@ -110,7 +115,8 @@ fn flocking_line(app: &App) -> Line<'static> {
     let mut track = FlockingTrack::new(cfg.link_radius(), cfg.robot_radius_m);
     track.observe(&robots, |i, j| {
         let (a, b) = (robots[i].1, robots[j].1);
-        norm(a.x - b.x, a.y - b.y)
+        let (dx, dy) = (a.x - b.x, a.y - b.y);
+        (dx * dx + dy * dy).sqrt()
     });
     let Some(f) = track.summary() else {
         return Line::from("flocking: no poses yet");
