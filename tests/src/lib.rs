@@ -54,25 +54,54 @@ pub fn unique_swarm(tag: &str) -> String {
     )
 }
 
-/// A child process that is killed and reaped when dropped, whatever the test did.
+/// A child process that is killed and reaped when dropped, whatever the test did. Its stdout
+/// and stderr are drained as it runs: a child that writes more than a pipe holds (a 256-robot
+/// summary is hundreds of kilobytes) would otherwise block before it could exit.
 pub struct ChildGuard {
     child: Option<Child>,
+    drains: Option<(Drain, Drain)>,
     /// What it was, for messages.
     pub label: String,
+}
+
+/// A thread reading one pipe to its end.
+type Drain = std::thread::JoinHandle<Vec<u8>>;
+
+fn drain(pipe: Option<impl std::io::Read + Send + 'static>) -> Drain {
+    std::thread::spawn(move || {
+        let mut bytes = Vec::new();
+        if let Some(mut p) = pipe {
+            let _ = p.read_to_end(&mut bytes);
+        }
+        bytes
+    })
 }
 
 impl ChildGuard {
     /// Starts `cmd`, stdout and stderr piped.
     pub fn spawn(mut cmd: Command, label: &str) -> Self {
-        let child = cmd
+        let mut child = cmd
             .stdin(Stdio::null())
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap_or_else(|e| panic!("cannot start {label}: {e}"));
+        let drains = (drain(child.stdout.take()), drain(child.stderr.take()));
         Self {
             child: Some(child),
+            drains: Some(drains),
             label: label.to_owned(),
+        }
+    }
+
+    /// The exit status and everything it wrote, once it has exited.
+    fn output(&mut self, mut child: Child) -> Output {
+        let status = child.wait().expect("wait");
+        let (out, err) = self.drains.take().expect("drained once");
+        Output {
+            status,
+            stdout: out.join().unwrap_or_default(),
+            stderr: err.join().unwrap_or_default(),
         }
     }
 
@@ -108,11 +137,11 @@ impl ChildGuard {
         let mut child = self.child.take().expect("waited once");
         loop {
             if child.try_wait().expect("try_wait").is_some() {
-                return child.wait_with_output().expect("output");
+                return self.output(child);
             }
             if Instant::now() >= deadline {
                 let _ = child.kill();
-                let out = child.wait_with_output().expect("output");
+                let out = self.output(child);
                 panic!(
                     "{} did not exit within {timeout:?}; stderr: {}",
                     self.label,

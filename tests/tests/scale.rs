@@ -1,0 +1,170 @@
+//! A large swarm, bounded in time: 256 agent processes with a monitor attached, a record being
+//! written and a robot killed, and the launch script at 256. What works at 4 robots must keep
+//! working here: no false evictions, the record's trajectory the run's, a clean exit.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use std::os::unix::process::CommandExt as _;
+use std::process::Command;
+use std::time::Duration;
+
+use swarm_tests::{
+    ChildGuard, LONG_RUN, Tmux, agent, assert_swarm_clean, events_of, finish, processes_of,
+    summary, unique_swarm, wait_for_tick, wait_until, world,
+};
+
+const N: u32 = 256;
+
+#[test]
+fn issue_10_a_256_robot_swarm_keeps_its_monitor_record_and_fault_detection() {
+    let swarm = unique_swarm("n256");
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.rec");
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            &swarm,
+            "--robots",
+            &N.to_string(),
+            "--center",
+            "peers",
+            "--steps",
+            "300",
+            "--rate",
+            "40",
+            "--join-timeout",
+            "300",
+            "--record",
+            rec.to_str().unwrap(),
+            "--json",
+        ]),
+        "world",
+    );
+    let mut w = w;
+    let mut agents: Vec<ChildGuard> = (1..=N)
+        .map(|i| {
+            let mut cmd = agent(&swarm, i);
+            cmd.env("SWARM_AGENT_WAIT_S", "300");
+            ChildGuard::spawn(cmd, &format!("agent {i}"))
+        })
+        .collect();
+    let monitor = swarm_tests::bin("swarm-monitor");
+    let tmux = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 200, 60);
+    wait_for_tick(&swarm, 60, &mut w);
+    let mut screen = String::new();
+    assert!(
+        wait_until(Duration::from_secs(60), || {
+            screen = tmux.screen();
+            screen.contains("[running]") && screen.contains(&format!("robots {N}/{N}"))
+        }),
+        "the monitor never showed {N} robots running:\n{screen}"
+    );
+    // Robot 77 dies mid-run; the other 255 go on, and none of them is taken for hung.
+    agents[76].signal("KILL");
+    assert!(
+        wait_until(Duration::from_secs(60), || tmux
+            .screen()
+            .contains(&format!("robots {}/{N}", N - 1))),
+        "the monitor never showed the death:\n{}",
+        tmux.screen()
+    );
+    let s = summary(&w.wait(LONG_RUN));
+    // The monitor outlives its world (it waits for the next); q ends it, which releases its node.
+    tmux.keys(&["q"]);
+    assert!(
+        wait_until(Duration::from_secs(20), || processes_of(&swarm).is_empty()),
+        "the monitor did not quit:\n{}",
+        tmux.screen()
+    );
+    drop(tmux);
+    assert_eq!(s["steps"], 300);
+    let died = events_of(&s, "died");
+    assert_eq!(died.len(), 1, "{s}");
+    assert_eq!(died[0]["id"], 77);
+    let evicted: Vec<_> = events_of(&s, "evicted")
+        .iter()
+        .map(|e| e["id"].clone())
+        .collect();
+    assert_eq!(evicted, [77], "only the killed robot leaves the roster");
+    assert!(events_of(&s, "hung").is_empty(), "{s}");
+    // The record holds the run: its trajectory is the one the world reported.
+    let csv = dir.path().join("run.csv");
+    let out = world(&[
+        "export",
+        rec.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let digest = s["trajectory_digest"].as_str().unwrap();
+    assert!(
+        said.contains(digest),
+        "export said {said}, the run {digest}"
+    );
+    agents.remove(76);
+    finish(agents);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn issue_10_the_launch_script_starts_and_stops_256_robots() {
+    let swarm = unique_swarm("script256");
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut cmd = Command::new("bash");
+    cmd.arg(root.join("scripts/run-swarm.sh"));
+    cmd.args([
+        "--debug",
+        "--no-monitor",
+        "-n",
+        &N.to_string(),
+        "--swarm",
+        &swarm,
+        "--",
+        "--rate",
+        "20",
+        "--join-timeout",
+        "300",
+    ]);
+    cmd.env("SWARM_AGENT_WAIT_S", "300");
+    // Its own process group, as a terminal's foreground job: Ctrl-C signals the whole group.
+    cmd.process_group(0);
+    let script = ChildGuard::spawn(cmd, "run-swarm.sh");
+    let all = usize::try_from(N).unwrap() + 1;
+    assert!(
+        wait_until(Duration::from_secs(300), || processes_of(&swarm).len()
+            == all),
+        "world and {N} agents did not start: {} processes",
+        processes_of(&swarm).len()
+    );
+    let group = format!("-{}", script.pid());
+    assert!(
+        Command::new("kill")
+            .args(["-INT", "--", &group])
+            .status()
+            .unwrap()
+            .success()
+    );
+    let out = script.wait(Duration::from_secs(30));
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        wait_until(Duration::from_secs(10), || processes_of(&swarm).is_empty()),
+        "{} processes left",
+        processes_of(&swarm).len()
+    );
+    assert_swarm_clean(&swarm);
+}
