@@ -9,8 +9,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::law::{Law, LinearSchedule};
 use crate::params::ModelParams;
-use crate::preset::{self, PresetError};
+use crate::preset;
 use crate::sensing::Sensing;
+
+mod error;
+mod layout;
+
+pub use error::ConfigError;
+pub use layout::{ring_layout, sunflower_layout};
 
 /// Which of the dissertation's models a run simulates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -249,122 +255,6 @@ pub const MAX_STEPS: u64 = 1_000_000_000;
 
 /// Largest configuration text read (a 4,096-robot configuration is about 300 KiB).
 pub const MAX_CONFIG_BYTES: usize = 4 << 20;
-
-/// A configuration that breaks a rule; each message names the value and the rule.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ConfigError {
-    /// A preset name that does not exist.
-    #[error(transparent)]
-    Preset(#[from] PresetError),
-    /// A TOML file that does not parse or names a key that does not exist.
-    #[error("config {origin}: {message}")]
-    Parse {
-        /// Where the text came from.
-        origin: String,
-        /// The parser's one-line reason.
-        message: String,
-    },
-    /// A robot's own parameters break a rule.
-    #[error("robot {id}: {source}")]
-    Robot {
-        /// The robot.
-        id: crate::id::RobotId,
-        /// The rule.
-        source: Box<Self>,
-    },
-    /// A number that must be finite and is not.
-    #[error("{name} = {value} is not a finite number")]
-    NotFinite {
-        /// The parameter.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-    },
-    /// A number below its allowed minimum.
-    #[error("{name} = {value} must be {rule}")]
-    OutOfRange {
-        /// The parameter.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-        /// The rule, e.g. "greater than 0".
-        rule: &'static str,
-    },
-    /// A control law other than Lee's on a model that has no subswarms to steer by.
-    #[error(
-        "controller = \"{law}\" steers a flock; model {model} has only Lee's tracking controller"
-    )]
-    LawNeedsFlock {
-        /// The law asked for.
-        law: &'static str,
-        /// The model.
-        model: &'static str,
-    },
-    /// `r_rep > r_att`.
-    #[error(
-        "r_rep = {r_rep} is greater than r_att = {r_att}: the repulsion radius must not exceed \
-         the attraction radius"
-    )]
-    RepulsionBeyondAttraction {
-        /// Repulsion radius.
-        r_rep: f64,
-        /// Attraction radius.
-        r_att: f64,
-    },
-    /// `T_sampling` not a whole multiple of `T`.
-    #[error(
-        "sampling_period_s = {sampling} is not a whole multiple (>= 1) of dt_s = {dt}: \
-         sample and hold works on step counts"
-    )]
-    SamplingNotMultiple {
-        /// The sampling period.
-        sampling: f64,
-        /// The step.
-        dt: f64,
-    },
-    /// `steps = 0`.
-    #[error("steps = 0: a run needs at least 1 step")]
-    ZeroSteps,
-    /// More steps than [`MAX_STEPS`].
-    #[error("steps = {0}: a run has at most {MAX_STEPS} steps")]
-    TooManySteps(f64),
-    /// A configuration text larger than [`MAX_CONFIG_BYTES`].
-    #[error("{origin}: {bytes} bytes is not a configuration (at most {MAX_CONFIG_BYTES} bytes)")]
-    TooLarge {
-        /// Where the text came from.
-        origin: String,
-        /// Its size.
-        bytes: usize,
-    },
-    /// A robot count the model cannot take.
-    #[error("robots = {count}: {rule}")]
-    RobotCount {
-        /// The count given.
-        count: usize,
-        /// The rule it breaks.
-        rule: String,
-    },
-    /// A non-finite initial pose.
-    #[error("robot {id} initial pose ({x}, {y}, {theta}) is not finite")]
-    PoseNotFinite {
-        /// Robot id.
-        id: crate::id::RobotId,
-        /// x.
-        x: f64,
-        /// y.
-        y: f64,
-        /// Heading.
-        theta: f64,
-    },
-    /// `--tmax` shorter than one step.
-    #[error("tmax = {tmax} s is shorter than one step of dt_s = {dt} s")]
-    TmaxTooShort {
-        /// The requested time.
-        tmax: f64,
-        /// The step.
-        dt: f64,
-    },
-}
 
 /// The subset of keys a TOML config file may set; everything is optional and applied on top of
 /// `preset` (or the default preset).
@@ -658,44 +548,6 @@ impl Config {
             (m - 1.0) / m * self.r_att
         }
     }
-}
-
-/// `count` robots on a sunflower (Vogel's spiral: robot k at radius `c·√(k + ½)`, turned by the
-/// golden angle from the one before), headings turned by the golden angle too. With
-/// `c = 0.6 · spacing_m` every robot's nearest neighbour is 0.93 to 1.09 `spacing_m` away, whatever
-/// the count: with the spacing in the middle of the free-action band, a flock of any size
-/// starts with every robot free, none stacked in repulsion and no symmetry that holds it
-/// still (a ring at the dissertation's `√200 m` put every robot of 16 inside `r_rep = 15`).
-pub fn sunflower_layout(count: usize, spacing_m: f64) -> Vec<InitialPose> {
-    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
-    let c = 0.6 * spacing_m;
-    (0..count)
-        .map(|k| {
-            let (r, a) = (c * (k as f64 + 0.5).sqrt(), golden * k as f64);
-            InitialPose::at(
-                r * a.cos(),
-                r * a.sin(),
-                (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
-                    - std::f64::consts::PI,
-            )
-        })
-        .collect()
-}
-
-/// `count` robots on a ring with neighbours `spacing_m` apart, robot 1 at north, the others
-/// clockwise, heading 0 (the dissertation's four-robot start for `count = 4`, `spacing_m = √200`).
-pub fn ring_layout(count: usize, spacing_m: f64) -> Vec<InitialPose> {
-    if count == 1 {
-        return vec![InitialPose::at(0.0, 0.0, 0.0)];
-    }
-    let n = count as f64;
-    let radius = spacing_m / (2.0 * (std::f64::consts::PI / n).sin());
-    (0..count)
-        .map(|i| {
-            let a = std::f64::consts::FRAC_PI_2 - 2.0 * std::f64::consts::PI * i as f64 / n;
-            InitialPose::at(radius * a.cos(), radius * a.sin(), 0.0)
-        })
-        .collect()
 }
 
 /// The rules every set of gains and radii keeps, the swarm's and each robot's.

@@ -1,0 +1,121 @@
+//! Why a configuration is refused: one variant per rule, each message naming the value and the
+//! rule, so a user reads one line and knows what to change.
+
+use super::{MAX_CONFIG_BYTES, MAX_STEPS};
+use crate::preset::PresetError;
+
+/// A configuration that breaks a rule; each message names the value and the rule.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A preset name that does not exist.
+    #[error(transparent)]
+    Preset(#[from] PresetError),
+    /// A TOML file that does not parse or names a key that does not exist.
+    #[error("config {origin}: {message}")]
+    Parse {
+        /// Where the text came from.
+        origin: String,
+        /// The parser's one-line reason.
+        message: String,
+    },
+    /// A robot's own parameters break a rule.
+    #[error("robot {id}: {source}")]
+    Robot {
+        /// The robot.
+        id: crate::id::RobotId,
+        /// The rule.
+        source: Box<Self>,
+    },
+    /// A number that must be finite and is not.
+    #[error("{name} = {value} is not a finite number")]
+    NotFinite {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A number below its allowed minimum.
+    #[error("{name} = {value} must be {rule}")]
+    OutOfRange {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The rule, e.g. "greater than 0".
+        rule: &'static str,
+    },
+    /// A control law other than Lee's on a model that has no subswarms to steer by.
+    #[error(
+        "controller = \"{law}\" steers a flock; model {model} has only Lee's tracking controller"
+    )]
+    LawNeedsFlock {
+        /// The law asked for.
+        law: &'static str,
+        /// The model.
+        model: &'static str,
+    },
+    /// `r_rep > r_att`.
+    #[error(
+        "r_rep = {r_rep} is greater than r_att = {r_att}: the repulsion radius must not exceed \
+         the attraction radius"
+    )]
+    RepulsionBeyondAttraction {
+        /// Repulsion radius.
+        r_rep: f64,
+        /// Attraction radius.
+        r_att: f64,
+    },
+    /// `T_sampling` not a whole multiple of `T`.
+    #[error(
+        "sampling_period_s = {sampling} is not a whole multiple (>= 1) of dt_s = {dt}: \
+         sample and hold works on step counts"
+    )]
+    SamplingNotMultiple {
+        /// The sampling period.
+        sampling: f64,
+        /// The step.
+        dt: f64,
+    },
+    /// `steps = 0`.
+    #[error("steps = 0: a run needs at least 1 step")]
+    ZeroSteps,
+    /// More steps than [`MAX_STEPS`].
+    #[error("steps = {0}: a run has at most {MAX_STEPS} steps")]
+    TooManySteps(f64),
+    /// A configuration text larger than [`MAX_CONFIG_BYTES`].
+    #[error("{origin}: {bytes} bytes is not a configuration (at most {MAX_CONFIG_BYTES} bytes)")]
+    TooLarge {
+        /// Where the text came from.
+        origin: String,
+        /// Its size.
+        bytes: usize,
+    },
+    /// A robot count the model cannot take.
+    #[error("robots = {count}: {rule}")]
+    RobotCount {
+        /// The count given.
+        count: usize,
+        /// The rule it breaks.
+        rule: String,
+    },
+    /// A non-finite initial pose.
+    #[error("robot {id} initial pose ({x}, {y}, {theta}) is not finite")]
+    PoseNotFinite {
+        /// Robot id.
+        id: crate::id::RobotId,
+        /// x.
+        x: f64,
+        /// y.
+        y: f64,
+        /// Heading.
+        theta: f64,
+    },
+    /// `--tmax` shorter than one step.
+    #[error("tmax = {tmax} s is shorter than one step of dt_s = {dt} s")]
+    TmaxTooShort {
+        /// The requested time.
+        tmax: f64,
+        /// The step.
+        dt: f64,
+    },
+}

@@ -1,0 +1,41 @@
+//! Where `--robots N` puts a swarm of N: the layouts of the flock and the APF starts.
+
+use super::InitialPose;
+
+/// `count` robots on a sunflower (Vogel's spiral: robot k at radius `c·√(k + ½)`, turned by the
+/// golden angle from the one before), headings turned by the golden angle too. With
+/// `c = 0.6 · spacing_m` every robot's nearest neighbour is 0.93 to 1.09 `spacing_m` away, whatever
+/// the count: with the spacing in the middle of the free-action band, a flock of any size
+/// starts with every robot free, none stacked in repulsion and no symmetry that holds it
+/// still (a ring at the dissertation's `√200 m` put every robot of 16 inside `r_rep = 15`).
+pub fn sunflower_layout(count: usize, spacing_m: f64) -> Vec<InitialPose> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    let c = 0.6 * spacing_m;
+    (0..count)
+        .map(|k| {
+            let (r, a) = (c * (k as f64 + 0.5).sqrt(), golden * k as f64);
+            InitialPose::at(
+                r * a.cos(),
+                r * a.sin(),
+                (a + std::f64::consts::PI).rem_euclid(2.0 * std::f64::consts::PI)
+                    - std::f64::consts::PI,
+            )
+        })
+        .collect()
+}
+
+/// `count` robots on a ring with neighbours `spacing_m` apart, robot 1 at north, the others
+/// clockwise, heading 0 (the dissertation's four-robot start for `count = 4`, `spacing_m = √200`).
+pub fn ring_layout(count: usize, spacing_m: f64) -> Vec<InitialPose> {
+    if count == 1 {
+        return vec![InitialPose::at(0.0, 0.0, 0.0)];
+    }
+    let n = count as f64;
+    let radius = spacing_m / (2.0 * (std::f64::consts::PI / n).sin());
+    (0..count)
+        .map(|i| {
+            let a = std::f64::consts::FRAC_PI_2 - 2.0 * std::f64::consts::PI * i as f64 / n;
+            InitialPose::at(radius * a.cos(), radius * a.sin(), 0.0)
+        })
+        .collect()
+}

@@ -1,0 +1,346 @@
+//! Faults against real processes: killed, hung and restarted agents, a crashed world, rogue
+//! and forged data, and a busy machine that must evict nobody. Every test uses its own swarm
+//! name, reaps every process it starts and checks the swarm left nothing behind.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use std::process::Command;
+use std::time::Duration;
+
+use swarm_tests::{
+    ChildGuard, LONG_RUN, agent, assert_swarm_clean, events_of, finish, in_process_digest,
+    spawned_run, spawned_world, summary, unique_swarm, wait_for_tick, wait_until, world,
+};
+
+/// A world with `robots` script-started agents, paced so faults land mid-run.
+fn fault_run(swarm: &str, robots: u32, steps: &str) -> (ChildGuard, Vec<ChildGuard>) {
+    fault_run_on(swarm, robots, steps, "relay")
+}
+
+fn fault_run_on(
+    swarm: &str,
+    robots: u32,
+    steps: &str,
+    topology: &str,
+) -> (ChildGuard, Vec<ChildGuard>) {
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            swarm,
+            "--robots",
+            &robots.to_string(),
+            "--steps",
+            steps,
+            "--rate",
+            "200",
+            "--topology",
+            topology,
+            "--json",
+        ]),
+        "world",
+    );
+    let agents = (1..=robots)
+        .map(|i| ChildGuard::spawn(agent(swarm, i), &format!("agent {i}")))
+        .collect();
+    (w, agents)
+}
+
+/// Waits until the world is past tick `tick`; if the world exits first, fails with what it said.
+
+#[test]
+fn a_killed_agent_is_evicted_and_the_swarm_goes_on_without_it() {
+    let swarm = unique_swarm("kill");
+    let (mut w, mut agents) = fault_run(&swarm, 5, "800");
+    wait_for_tick(&swarm, 100, &mut w);
+    agents[2] = {
+        let mut a = std::mem::replace(
+            &mut agents[2],
+            ChildGuard::spawn(Command::new("true"), "placeholder"),
+        );
+        assert!(a.is_running(), "agent 3 was alive before the kill");
+        a.signal("KILL");
+        a
+    };
+    let s = summary(&w.wait(LONG_RUN));
+    assert_eq!(s["steps"], 800, "the swarm went on to the end");
+    let died = events_of(&s, "died");
+    assert_eq!(died.len(), 1, "{s}");
+    assert_eq!(died[0]["id"], 3);
+    assert!(
+        died[0]["detail"]
+            .as_str()
+            .unwrap()
+            .contains("liveness polled"),
+        "{}",
+        died[0]
+    );
+    assert_eq!(events_of(&s, "evicted")[0]["id"], 3);
+    let tick = died[0]["tick"].as_u64().unwrap();
+    // Robot 3 stopped counting at its eviction; the survivors counted every step.
+    let counted = |i: usize| -> u64 {
+        ["repulsion", "attraction", "free"]
+            .iter()
+            .map(|k| s["per_robot"][i]["bsrt_counts"][k].as_u64().unwrap())
+            .sum()
+    };
+    assert_eq!(counted(0), 800);
+    assert!(
+        counted(2) <= tick && counted(2) > 90,
+        "robot 3 counted {} steps, died at {tick}",
+        counted(2)
+    );
+    finish(agents);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn a_hung_agent_is_evicted_and_exits_when_it_wakes() {
+    let swarm = unique_swarm("hang");
+    let (mut w, mut agents) = fault_run(&swarm, 4, "600");
+    wait_for_tick(&swarm, 100, &mut w);
+    agents[1].signal("STOP");
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    assert!(
+        wait_until(Duration::from_secs(30), || watch
+            .latest()
+            .is_some_and(|st| st.alive == 3)),
+        "robot 2 was not evicted"
+    );
+    agents[1].signal("CONT");
+    let hung = agents.remove(1).wait(Duration::from_secs(10));
+    let err = String::from_utf8_lossy(&hung.stderr);
+    assert_eq!(hung.status.code(), Some(1), "{err}");
+    assert!(err.contains("no longer in swarm"), "{err}");
+    let s = summary(&w.wait(LONG_RUN));
+    assert_eq!(s["steps"], 600);
+    assert_eq!(events_of(&s, "hung")[0]["id"], 2);
+    drop(watch);
+    finish(agents);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn restarted_agents_rejoin_with_their_counters_even_in_a_storm() {
+    // In the mesh a newcomer's resume pose reaches its peers before the world has bound its
+    // publisher: they must keep it until the binding comes.
+    for topology in ["relay", "mesh"] {
+        storm(topology);
+    }
+}
+
+fn storm(topology: &str) {
+    let swarm = unique_swarm("rejoin");
+    let (mut w, mut agents) = fault_run_on(&swarm, 4, "1500", topology);
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    for round in 0..3u64 {
+        let at = watch.tick() + 60;
+        wait_for_tick(&swarm, at, &mut w);
+        for a in &agents {
+            a.signal("KILL");
+        }
+        // A status from before the deaths were noticed must not count as the comeback.
+        assert!(
+            wait_until(Duration::from_secs(30), || watch
+                .latest()
+                .is_some_and(|s| s.alive == 0)),
+            "{topology} round {round}: the deaths were not noticed"
+        );
+        agents = (1..=4)
+            .map(|i| ChildGuard::spawn(agent(&swarm, i), &format!("agent {i} round {round}")))
+            .collect();
+        let mut last = None;
+        let back = wait_until(Duration::from_secs(30), || {
+            last = watch.latest().or(last);
+            last.is_some_and(|s| s.alive == 4 && s.tick > at + 5)
+        });
+        if !back {
+            w.signal("TERM");
+            let world_err =
+                String::from_utf8_lossy(&w.wait(Duration::from_secs(10)).stderr).into_owned();
+            let agent_err: Vec<String> = agents
+                .into_iter()
+                .map(|a| {
+                    a.signal("TERM");
+                    String::from_utf8_lossy(&a.wait(Duration::from_secs(10)).stderr).into_owned()
+                })
+                .collect();
+            panic!(
+                "{topology} round {round}: not everyone came back (last status {last:?})\nworld: {world_err}\nagents: {agent_err:#?}"
+            );
+        }
+    }
+    let s = summary(&w.wait(LONG_RUN));
+    assert_eq!(s["steps"], 1500, "{topology}");
+    assert_eq!(
+        events_of(&s, "rejoined").len(),
+        12,
+        "{topology}: {}",
+        s["events"]
+    );
+    assert_eq!(events_of(&s, "died").len(), 12, "{topology}");
+    // Counters resumed: every robot counted nearly every step across its three restarts.
+    for r in s["per_robot"].as_array().unwrap() {
+        let c: u64 = ["repulsion", "attraction", "free"]
+            .iter()
+            .map(|k| r["bsrt_counts"][k].as_u64().unwrap())
+            .sum();
+        assert!(
+            c > 1000,
+            "{topology}: robot {} counted only {c} of 1500 steps",
+            r["id"]
+        );
+    }
+    drop(watch);
+    finish(agents);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn agents_exit_within_a_second_of_a_world_crash_and_a_new_world_starts_cleanly() {
+    let swarm = unique_swarm("crash");
+    let (mut w, agents) = fault_run(&swarm, 3, "100000");
+    wait_for_tick(&swarm, 50, &mut w);
+    w.signal("KILL");
+    let started = std::time::Instant::now();
+    for a in agents {
+        let out = a.wait(Duration::from_secs(5));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{err}");
+        assert!(err.contains("is gone"), "{err}");
+    }
+    let took = started.elapsed();
+    assert!(
+        took < Duration::from_millis(1500),
+        "agents took {took:?} to notice"
+    );
+    drop(w);
+    let again = spawned_run(&swarm, &["--steps", "200"]);
+    assert_eq!(again["steps"], 200);
+    assert_eq!(
+        again["trajectory_digest"],
+        in_process_digest(&["--steps", "200"]).as_str()
+    );
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn rogue_data_is_quarantined_and_never_used() {
+    for kind in ["nan", "wrong-step"] {
+        let swarm = unique_swarm("rogue");
+        let w = ChildGuard::spawn(
+            world(&[
+                "run",
+                "--backend",
+                "processes",
+                "--swarm",
+                &swarm,
+                "--robots",
+                "4",
+                "--steps",
+                "300",
+                "--json",
+            ]),
+            "world",
+        );
+        let mut agents: Vec<ChildGuard> = (1..=3)
+            .map(|i| ChildGuard::spawn(agent(&swarm, i), "agent"))
+            .collect();
+        let mut rogue = Command::new(swarm_tests::bin("rogue_agent"));
+        rogue.args(["--swarm", &swarm, "--id", "4", kind, "120"]);
+        agents.push(ChildGuard::spawn(rogue, "rogue agent"));
+        let s = summary(&w.wait(LONG_RUN));
+        assert_eq!(s["steps"], 300, "{kind}: the honest robots went on");
+        let q = events_of(&s, "quarantined");
+        assert_eq!(q.len(), 1, "{kind}: {}", s["events"]);
+        assert_eq!(q[0]["id"], 4);
+        // Its pose for step 120 is sent in tick 119, where the world refuses it.
+        assert_eq!(q[0]["tick"], 119, "{kind}");
+        for r in &s["per_robot"].as_array().unwrap()[..3] {
+            assert!(
+                r["r_min"].as_f64().unwrap().is_finite(),
+                "{kind}: a NaN reached robot {}",
+                r["id"]
+            );
+        }
+        finish(agents);
+        assert_swarm_clean(&swarm);
+    }
+}
+
+#[test]
+fn issue_10_ticks_longer_than_the_deadline_evict_nobody_and_keep_the_trajectory() {
+    // 48 robots in the mesh tick in several milliseconds on the test machine (debug build,
+    // 2 cores, other tests running): far longer than a 1 ms deadline. Robots that are slow but
+    // working must not be taken for hung.
+    let swarm = unique_swarm("slowticks");
+    let args = [
+        "--preset", "flock-2d", "--robots", "48", "--steps", "150", "--seed", "4",
+    ];
+    let mut all = vec!["--topology", "mesh", "--tick-deadline-ms", "1"];
+    all.extend_from_slice(&args);
+    let s = summary(&spawned_world(&swarm, &all).wait(LONG_RUN));
+    let wall_per_tick_ms = s["wall_seconds"].as_f64().unwrap() * 1e3 / 150.0;
+    assert!(
+        wall_per_tick_ms > 1.0,
+        "ticks took {wall_per_tick_ms:.2} ms: the test no longer exceeds its deadline"
+    );
+    let not_joins: Vec<&serde_json::Value> = s["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["kind"] != "joined")
+        .collect();
+    assert!(not_joins.is_empty(), "{not_joins:?}");
+    assert_eq!(s["trajectory_digest"], in_process_digest(&args).as_str());
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted() {
+    // The mesh run adds random noise on the pose and control services: the wire fuzz of the
+    // world and of every agent, a few thousand messages of every shape.
+    for (topology, noise) in [("relay", None), ("mesh", Some("11"))] {
+        let swarm = unique_swarm("forged");
+        let mut cmd = Command::new(swarm_tests::bin("forger"));
+        cmd.args([swarm.as_str(), "2", "4"]);
+        if let Some(seed) = noise {
+            cmd.args(["--noise", seed]);
+        }
+        let forger = ChildGuard::spawn(cmd, "forger");
+        let args = ["--preset", "flock-2d", "--steps", "400", "--seed", "8"];
+        let mut all = vec!["--rate", "200", "--topology", topology];
+        all.extend_from_slice(&args);
+        let s = summary(&spawned_world(&swarm, &all).wait(LONG_RUN));
+        let forged: u64 = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
+            .trim()
+            .parse()
+            .unwrap_or(0);
+        assert!(
+            forged > 20,
+            "{topology}: the forger sent only {forged} poses"
+        );
+        // Not one forged NaN, peer fault or early `done` reached the lockstep or a peer: nobody
+        // quarantined, the honest robot 2 kept its place, and the trajectory is the in-process one.
+        let not_joins: Vec<&serde_json::Value> = s["events"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|e| e["kind"] != "joined")
+            .collect();
+        assert!(not_joins.is_empty(), "{topology}: {not_joins:?}");
+        assert!(
+            s["ignored_poses"].as_u64().unwrap() > 0,
+            "{topology}: {}",
+            s["ignored_poses"]
+        );
+        assert_eq!(
+            s["trajectory_digest"],
+            in_process_digest(&args).as_str(),
+            "{topology}"
+        );
+        assert_swarm_clean(&swarm);
+    }
+}
