@@ -52,6 +52,10 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 packages=(-p swarm-world -p swarm-agent)
 [[ -d "$root/monitor" ]] || monitor=no
 [[ "$monitor" == yes ]] && packages+=(-p swarm-monitor)
+# A debug build is what `cargo test --workspace` makes: build with its package set, so cargo
+# resolves the same features and finds everything built (a narrower set rebuilt dependencies
+# and replaced the binaries under running tests).
+[[ "$profile" == debug ]] && packages=(--workspace --bins --tests)
 bin="${CARGO_TARGET_DIR:-$root/target}/$profile"
 [[ -x "$bin/swarm-world" ]] ||
     echo "run-swarm.sh: building the swarm ($profile); the first build takes a few minutes" >&2

@@ -64,17 +64,34 @@ pub struct ChildGuard {
     pub label: String,
 }
 
-/// A thread reading one pipe to its end.
-type Drain = std::thread::JoinHandle<Vec<u8>>;
+/// What a thread reading one pipe has read so far, and whether it reached the end.
+type Drain = std::sync::Arc<(std::sync::Mutex<Vec<u8>>, std::sync::atomic::AtomicBool)>;
 
 fn drain(pipe: Option<impl std::io::Read + Send + 'static>) -> Drain {
+    let shared: Drain = Drain::default();
+    let out = shared.clone();
     std::thread::spawn(move || {
-        let mut bytes = Vec::new();
         if let Some(mut p) = pipe {
-            let _ = p.read_to_end(&mut bytes);
+            let mut chunk = [0u8; 8192];
+            while let Ok(n @ 1..) = p.read(&mut chunk) {
+                out.0
+                    .lock()
+                    .expect("drain lock")
+                    .extend_from_slice(&chunk[..n]);
+            }
         }
-        bytes
-    })
+        out.1.store(true, Ordering::Release);
+    });
+    shared
+}
+
+/// What `d` read, once its pipe ended or `by` passed: a grandchild that keeps the pipe open
+/// (a script's leftover process) must not hang the test.
+fn drained(d: &Drain, by: Instant) -> Vec<u8> {
+    while !d.1.load(Ordering::Acquire) && Instant::now() < by {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::mem::take(&mut *d.0.lock().expect("drain lock"))
 }
 
 impl ChildGuard {
@@ -98,10 +115,11 @@ impl ChildGuard {
     fn output(&mut self, mut child: Child) -> Output {
         let status = child.wait().expect("wait");
         let (out, err) = self.drains.take().expect("drained once");
+        let by = Instant::now() + Duration::from_secs(2);
         Output {
             status,
-            stdout: out.join().unwrap_or_default(),
-            stderr: err.join().unwrap_or_default(),
+            stdout: drained(&out, by),
+            stderr: drained(&err, by),
         }
     }
 
