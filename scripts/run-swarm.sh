@@ -72,6 +72,15 @@ stop_all() {
     # pid must not leave that process behind.
     local job
     for job in $(jobs -p); do pids+=("$job"); done
+    # And every process that names this swarm: a pid noted wrong, or a process started as the
+    # signal came, is found by what it runs, not by what this script remembers.
+    local proc args
+    for proc in /proc/[0-9]*; do
+        args=$(tr '\0' ' ' < "$proc/cmdline" 2>/dev/null) || continue
+        case "$args" in
+            "$bin/swarm-"*" --swarm $swarm "*) pids+=("${proc#/proc/}") ;;
+        esac
+    done
     kill -TERM "${pids[@]}" 2>/dev/null || true
     # Every process exits on SIGTERM at its next check (at most 200 ms); give them a second.
     for _ in $(seq 20); do

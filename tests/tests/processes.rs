@@ -369,6 +369,23 @@ fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
             .unwrap()
             .success()
     );
+    let mut script = script;
+    if !wait_until(Duration::from_secs(5), || !script.is_running()) {
+        // What the script was doing, for the failure message.
+        let ps = Command::new("ps")
+            .args(["-eo", "pid,ppid,pgid,stat,etime,args"])
+            .output()
+            .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+            .unwrap_or_default();
+        let related: Vec<&str> = ps
+            .lines()
+            .filter(|l| l.contains(&swarm) || l.contains("run-swarm"))
+            .collect();
+        panic!(
+            "run-swarm.sh still runs 5 s after Ctrl-C:\n{}",
+            related.join("\n")
+        );
+    }
     let out = script.wait(Duration::from_secs(5));
     assert_eq!(
         out.status.code(),
