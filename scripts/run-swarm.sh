@@ -76,7 +76,8 @@ stop_all() {
     # signal came, is found by what it runs, not by what this script remembers.
     local proc args
     for proc in /proc/[0-9]*; do
-        args=$(tr '\0' ' ' < "$proc/cmdline" 2>/dev/null) || continue
+        # A process may end between the glob and the read: say nothing of it.
+        args=$( (tr '\0' ' ' < "$proc/cmdline") 2>/dev/null) || continue
         case "$args" in
             "$bin/swarm-"*" --swarm $swarm "*) pids+=("${proc#/proc/}") ;;
         esac

@@ -343,7 +343,10 @@ fn the_processes_backend_refuses_what_it_cannot_run() {
 fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
     let swarm = unique_swarm("script-ctrlc");
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let mut cmd = Command::new("bash");
+    // SIGINT at its default: a shell that inherits it ignored (a job started in the background
+    // of a non-interactive shell) cannot trap it, and the test is about Ctrl-C.
+    let mut cmd = Command::new("env");
+    cmd.args(["--default-signal=INT", "bash"]);
     cmd.arg(root.join("scripts/run-swarm.sh"));
     cmd.args([
         "--debug",

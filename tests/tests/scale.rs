@@ -120,7 +120,10 @@ fn issue_10_a_256_robot_swarm_keeps_its_monitor_record_and_fault_detection() {
 fn issue_10_the_launch_script_starts_and_stops_256_robots() {
     let swarm = unique_swarm("script256");
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let mut cmd = Command::new("bash");
+    // SIGINT at its default: a shell that inherits it ignored (a job started in the background
+    // of a non-interactive shell) cannot trap it, and the test is about Ctrl-C.
+    let mut cmd = Command::new("env");
+    cmd.args(["--default-signal=INT", "bash"]);
     cmd.arg(root.join("scripts/run-swarm.sh"));
     cmd.args([
         "--debug",
