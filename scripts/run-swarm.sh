@@ -74,12 +74,13 @@ stop_all() {
     for job in $(jobs -p); do pids+=("$job"); done
     # And every process that names this swarm: a pid noted wrong, or a process started as the
     # signal came, is found by what it runs, not by what this script remembers.
-    local proc args
+    # Builtins only: a fork per process of the machine took seconds on a loaded one.
+    local proc argv
     for proc in /proc/[0-9]*; do
         # A process may end between the glob and the read: say nothing of it.
-        args=$( (tr '\0' ' ' < "$proc/cmdline") 2>/dev/null) || continue
-        case "$args" in
-            "$bin/swarm-"*" --swarm $swarm "*) pids+=("${proc#/proc/}") ;;
+        { mapfile -d '' -t argv < "$proc/cmdline"; } 2>/dev/null || continue
+        case " ${argv[*]} " in
+            " $bin/swarm-"*" --swarm $swarm "*) pids+=("${proc#/proc/}") ;;
         esac
     done
     kill -TERM "${pids[@]}" 2>/dev/null || true

@@ -180,6 +180,56 @@ impl Drop for ChildGuard {
     }
 }
 
+/// `scripts/run-swarm.sh` with `args`, as a terminal's foreground job: in a process group of
+/// its own (Ctrl-C signals the whole group) and with SIGINT at its default (a shell that
+/// inherits it ignored, as a job started in the background of a non-interactive shell does,
+/// cannot trap it).
+pub fn launch_script(args: &[&str], env: &[(&str, &str)]) -> ChildGuard {
+    use std::os::unix::process::CommandExt as _;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut cmd = Command::new("env");
+    cmd.args(["--default-signal=INT", "bash"]);
+    cmd.arg(root.join("scripts/run-swarm.sh")).args(args);
+    cmd.envs(env.iter().copied());
+    cmd.process_group(0);
+    ChildGuard::spawn(cmd, "run-swarm.sh")
+}
+
+/// Presses Ctrl-C on a script started by [`launch_script`] and asserts that it exits 130 and
+/// every process of `swarm` is gone within `within`, saying what still runs if not.
+pub fn ctrl_c(mut script: ChildGuard, swarm: &str, within: Duration) {
+    let group = format!("-{}", script.pid());
+    let sent = Command::new("kill").args(["-INT", "--", &group]).status();
+    assert!(sent.is_ok_and(|s| s.success()), "kill -INT {group} failed");
+    if !wait_until(within, || !script.is_running()) {
+        let ps = Command::new("ps")
+            .args(["-eo", "pid,ppid,pgid,stat,etime,args"])
+            .output()
+            .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
+            .unwrap_or_default();
+        let related: Vec<&str> = ps
+            .lines()
+            .filter(|l| l.contains(swarm) || l.contains("run-swarm"))
+            .collect();
+        panic!(
+            "run-swarm.sh still runs {within:?} after Ctrl-C:\n{}",
+            related.join("\n")
+        );
+    }
+    let out = script.wait(Duration::from_secs(5));
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        wait_until(within, || processes_of(swarm).is_empty()),
+        "{} processes of {swarm} left",
+        processes_of(swarm).len()
+    );
+}
+
 /// `swarm-world` with `args`.
 pub fn world(args: &[&str]) -> Command {
     let mut cmd = Command::new(bin("swarm-world"));

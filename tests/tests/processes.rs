@@ -5,7 +5,6 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use std::os::unix::process::CommandExt as _;
 use std::process::Command;
 use std::time::Duration;
 
@@ -342,13 +341,7 @@ fn the_processes_backend_refuses_what_it_cannot_run() {
 #[test]
 fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
     let swarm = unique_swarm("script-ctrlc");
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    // SIGINT at its default: a shell that inherits it ignored (a job started in the background
-    // of a non-interactive shell) cannot trap it, and the test is about Ctrl-C.
-    let mut cmd = Command::new("env");
-    cmd.args(["--default-signal=INT", "bash"]);
-    cmd.arg(root.join("scripts/run-swarm.sh"));
-    cmd.args([
+    let args = [
         "--debug",
         "--no-monitor",
         "--swarm",
@@ -356,51 +349,13 @@ fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
         "--",
         "--rate",
         "100",
-    ]);
-    // Its own process group, as a terminal's foreground job: Ctrl-C signals the whole group.
-    cmd.process_group(0);
-    let script = ChildGuard::spawn(cmd, "run-swarm.sh");
+    ];
+    let script = swarm_tests::launch_script(&args, &[]);
     assert!(
         wait_until(Duration::from_secs(120), || processes_of(&swarm).len() == 5),
         "world and 4 agents did not start"
     );
-    let group = format!("-{}", script.pid());
-    assert!(
-        Command::new("kill")
-            .args(["-INT", "--", &group])
-            .status()
-            .unwrap()
-            .success()
-    );
-    let mut script = script;
-    if !wait_until(Duration::from_secs(5), || !script.is_running()) {
-        // What the script was doing, for the failure message.
-        let ps = Command::new("ps")
-            .args(["-eo", "pid,ppid,pgid,stat,etime,args"])
-            .output()
-            .map(|o| String::from_utf8_lossy(&o.stdout).into_owned())
-            .unwrap_or_default();
-        let related: Vec<&str> = ps
-            .lines()
-            .filter(|l| l.contains(&swarm) || l.contains("run-swarm"))
-            .collect();
-        panic!(
-            "run-swarm.sh still runs 5 s after Ctrl-C:\n{}",
-            related.join("\n")
-        );
-    }
-    let out = script.wait(Duration::from_secs(5));
-    assert_eq!(
-        out.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        wait_until(Duration::from_secs(1), || processes_of(&swarm).is_empty()),
-        "{:?}",
-        processes_of(&swarm)
-    );
+    swarm_tests::ctrl_c(script, &swarm, Duration::from_secs(5));
     assert_swarm_clean(&swarm);
 }
 
@@ -413,11 +368,8 @@ fn issue_12_the_launch_script_shows_the_worlds_own_error_for_bad_arguments_and_e
         vec!["--", "--rate", "-5"],
         vec!["--", "--no-such-flag"],
     ] {
-        let mut cmd = Command::new("bash");
-        cmd.arg(root.join("scripts/run-swarm.sh"))
-            .args(["--debug", "--swarm", &swarm])
-            .args(&args);
-        let out = ChildGuard::spawn(cmd, "run-swarm.sh").wait(Duration::from_secs(300));
+        let all = [&["--debug", "--swarm", &swarm][..], &args].concat();
+        let out = swarm_tests::launch_script(&all, &[]).wait(Duration::from_secs(300));
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
         let last = err.trim_end().lines().last().unwrap_or("");

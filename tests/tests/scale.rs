@@ -4,8 +4,6 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use std::os::unix::process::CommandExt as _;
-use std::process::Command;
 use std::time::Duration;
 
 use swarm_tests::{
@@ -119,17 +117,12 @@ fn issue_10_a_256_robot_swarm_keeps_its_monitor_record_and_fault_detection() {
 #[test]
 fn issue_10_the_launch_script_starts_and_stops_256_robots() {
     let swarm = unique_swarm("script256");
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    // SIGINT at its default: a shell that inherits it ignored (a job started in the background
-    // of a non-interactive shell) cannot trap it, and the test is about Ctrl-C.
-    let mut cmd = Command::new("env");
-    cmd.args(["--default-signal=INT", "bash"]);
-    cmd.arg(root.join("scripts/run-swarm.sh"));
-    cmd.args([
+    let n = N.to_string();
+    let args = [
         "--debug",
         "--no-monitor",
         "-n",
-        &N.to_string(),
+        &n,
         "--swarm",
         &swarm,
         "--",
@@ -137,11 +130,8 @@ fn issue_10_the_launch_script_starts_and_stops_256_robots() {
         "20",
         "--join-timeout",
         "300",
-    ]);
-    cmd.env("SWARM_AGENT_WAIT_S", "300");
-    // Its own process group, as a terminal's foreground job: Ctrl-C signals the whole group.
-    cmd.process_group(0);
-    let script = ChildGuard::spawn(cmd, "run-swarm.sh");
+    ];
+    let script = swarm_tests::launch_script(&args, &[("SWARM_AGENT_WAIT_S", "300")]);
     let all = usize::try_from(N).unwrap() + 1;
     assert!(
         wait_until(Duration::from_secs(300), || processes_of(&swarm).len()
@@ -149,25 +139,7 @@ fn issue_10_the_launch_script_starts_and_stops_256_robots() {
         "world and {N} agents did not start: {} processes",
         processes_of(&swarm).len()
     );
-    let group = format!("-{}", script.pid());
-    assert!(
-        Command::new("kill")
-            .args(["-INT", "--", &group])
-            .status()
-            .unwrap()
-            .success()
-    );
-    let out = script.wait(Duration::from_secs(30));
-    assert_eq!(
-        out.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert!(
-        wait_until(Duration::from_secs(10), || processes_of(&swarm).is_empty()),
-        "{} processes left",
-        processes_of(&swarm).len()
-    );
+    // 257 processes to stop on a loaded 2-core machine, in a debug build.
+    swarm_tests::ctrl_c(script, &swarm, Duration::from_secs(30));
     assert_swarm_clean(&swarm);
 }
