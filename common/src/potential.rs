@@ -162,9 +162,16 @@ pub fn free_delta(k_random: f64, rng: &mut Mt19937) -> Displacement {
     Displacement::new(dx, dy)
 }
 
-/// Selects the behaviour (eq. 4.13) and the command for a robot at `me`.
-pub fn decide(p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
-    let (behaviour, ex, ey) = if s.n_rep > 0 {
+/// The switched potential's choice for a robot at `me` (eq. 4.13: repulsion > attraction > free
+/// action) and its tracking vector `x − x_d` (eq. 4.15 in repulsion, the attraction centre, the
+/// random step of free action), which a control law drives to zero.
+pub fn target(
+    p: &ModelParams,
+    me: Pose,
+    s: &Subswarms,
+    rng: &mut Mt19937,
+) -> (Behaviour, f64, f64) {
+    if s.n_rep > 0 {
         // Eq. 4.15: desired position x + (K3/K1)(x − x̄_rep).
         let xd = me.x + (p.k3 / p.k1) * (me.x - s.rep.x);
         let yd = me.y + (p.k3 / p.k1) * (me.y - s.rep.y);
@@ -172,16 +179,30 @@ pub fn decide(p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Co
     } else if s.n_att > 0 {
         (Behaviour::Attraction, me.x - s.att.x, me.y - s.att.y)
     } else {
-        // The tracking vector x − x_d is the random step itself: the target is x − Δ.
-        let d = free_delta(p.k_random, rng);
-        (Behaviour::Free, d.x, d.y)
-    };
+        free_action(p, rng)
+    }
+}
+
+/// Free action: the tracking vector `x − x_d` is the random step itself (the target is
+/// `x − Δ`).
+pub fn free_action(p: &ModelParams, rng: &mut Mt19937) -> (Behaviour, f64, f64) {
+    let d = free_delta(p.k_random, rng);
+    (Behaviour::Free, d.x, d.y)
+}
+
+/// Lee's tracking controller (eq. 4.5) on the tracking vector `(ex, ey)`, as `behaviour`.
+pub fn steer(p: &ModelParams, me: Pose, (behaviour, ex, ey): (Behaviour, f64, f64)) -> Command {
     let Velocity { v, omega } = track(p.k1, p.k2, me.theta, ex, ey);
     Command {
         behaviour,
         v,
         omega,
     }
+}
+
+/// Selects the behaviour (eq. 4.13) and the command for a robot at `me`: the dissertation's law.
+pub fn decide(p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
+    steer(p, me, target(p, me, s, rng))
 }
 
 #[cfg(test)]

@@ -11,9 +11,8 @@
 //! if any peer repels, else attraction, else free action, so BSRT means what it means for Lee.
 
 use super::ControlLaw;
-use crate::controller::{Velocity, track};
 use crate::params::ModelParams;
-use crate::potential::{Subswarms, free_delta};
+use crate::potential::{Subswarms, free_action, steer};
 use crate::rng::Mt19937;
 use crate::state::{Behaviour, Command, Pose};
 
@@ -27,7 +26,7 @@ impl ControlLaw for Additive {
         // Σ_k (x − x^k) = n x − Σ_k x^k over each subswarm.
         let rep = (nr * me.x - s.rep_sum.x, nr * me.y - s.rep_sum.y);
         let att = (na * me.x - s.att_sum.x, na * me.y - s.att_sum.y);
-        let (behaviour, ex, ey) = if s.n_rep + s.n_att > 0 {
+        let chosen = if s.n_rep + s.n_att > 0 {
             let vx = p.k3 * rep.0 - p.k1 * att.0;
             let vy = p.k3 * rep.1 - p.k1 * att.1;
             let behaviour = if s.n_rep > 0 {
@@ -38,15 +37,9 @@ impl ControlLaw for Additive {
             // e = x − x_d = −ẋ_d / K1.
             (behaviour, -vx / p.k1, -vy / p.k1)
         } else {
-            let d = free_delta(p.k_random, rng);
-            (Behaviour::Free, d.x, d.y)
+            free_action(p, rng)
         };
-        let Velocity { v, omega } = track(p.k1, p.k2, me.theta, ex, ey);
-        Command {
-            behaviour,
-            v,
-            omega,
-        }
+        steer(p, me, chosen)
     }
 }
 

@@ -21,7 +21,7 @@ use serde::{Deserialize, Serialize};
 use super::ControlLaw;
 use crate::controller::norm;
 use crate::params::ModelParams;
-use crate::potential::{Subswarms, free_delta};
+use crate::potential::{self, Subswarms};
 use crate::rng::Mt19937;
 use crate::state::{Behaviour, Command, Pose};
 
@@ -94,20 +94,8 @@ impl LinearSchedule {
 
 impl ControlLaw for Linear {
     fn decide(&self, p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
-        // The tracking error e = x − x_d of each behaviour, as the switched potential sets it.
-        let (behaviour, ex, ey) = if s.n_rep > 0 {
-            let g = p.k3 / p.k1;
-            (
-                Behaviour::Repulsion,
-                -g * (me.x - s.rep.x),
-                -g * (me.y - s.rep.y),
-            )
-        } else if s.n_att > 0 {
-            (Behaviour::Attraction, me.x - s.att.x, me.y - s.att.y)
-        } else {
-            let d = free_delta(p.k_random, rng);
-            (Behaviour::Free, d.x, d.y)
-        };
+        // The tracking vector e = x − x_d of each behaviour, as the switched potential sets it.
+        let (behaviour, ex, ey) = potential::target(p, me, s, rng);
         let Gains { k_rho, k_alpha } = p.linear.gains(behaviour, p.k1, p.k2);
         let rho = norm(ex, ey);
         let alpha = wrap((-ey).atan2(-ex) - me.theta);
