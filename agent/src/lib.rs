@@ -292,14 +292,7 @@ impl Robot {
                 }
                 // The next tick cannot come before the world has this answer: wait for it.
             }
-            if let Err(e) = self.link.wait_for_wake(LIVENESS_CHECK) {
-                // A signal interrupts the wait; that is a request to stop, not a failure.
-                return if self.link.stop_requested() {
-                    Ok(())
-                } else {
-                    Err(e.into())
-                };
-            }
+            self.link.wait_for_wake(LIVENESS_CHECK);
             if !member && asked.elapsed() >= LIVENESS_CHECK {
                 self.link.ask_to_join(&self.pose_msg(flags::JOIN, None));
                 asked = Instant::now();
@@ -371,7 +364,7 @@ impl Robot {
                     Some(Fault::WrongStepAt(s)) if s == self.step => msg.step += 7,
                     _ => {}
                 }
-                self.link.publish(&msg)?;
+                self.link.answer(&msg)?;
             }
             Err(reason) => {
                 // Never step on a pose that is not for this step: tell the world instead.
@@ -381,7 +374,7 @@ impl Robot {
                 }
                 let mut msg = self.pose_msg(flags::PEER_FAULT, None);
                 msg.step = self.step + 1;
-                self.link.publish(&msg)?;
+                self.link.answer(&msg)?;
             }
         }
         Ok(())

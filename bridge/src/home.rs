@@ -175,7 +175,6 @@ impl Home {
                 std::thread::sleep(Duration::from_millis(10));
                 continue;
             }
-            self.ports.take_wakes()?;
             if let Some(t) = self.ports.latest_tick()? {
                 let snapshot = self.ports.latest_snapshot()?.unwrap_or_default();
                 self.down.push(Down::Tick {
@@ -273,8 +272,12 @@ impl Home {
             }
             Up::Done(raw) => {
                 if let Some(id) = RobotId::new(raw).filter(|&id| self.owned_by(id, host)) {
+                    // Only the first `done` of a roster robot in this tick answers it (a
+                    // restarted agent's join or admission sends one too).
+                    let answer =
+                        self.tick.is_some_and(|t| t.roster.contains(id)) && !self.answered[id];
                     self.answered[id] = true;
-                    self.ports.signal_done(id)?;
+                    self.ports.signal_done(id, answer);
                 }
             }
             Up::Gone(raw) => {
@@ -392,7 +395,7 @@ impl Home {
                 why == Gone::Host,
             );
             self.ports.publish_pose(&report)?;
-            self.ports.signal_done(id)?;
+            self.ports.signal_done(id, true);
             self.answered[id] = true;
         }
         Ok(())

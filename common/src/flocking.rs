@@ -71,8 +71,27 @@ impl FlockingTrack {
     }
 
     /// Adds one step: the robots present and their poses, and `distance(i, j)` between the
-    /// i-th and j-th of them.
+    /// i-th and j-th of them (the distance between their positions, rounded as the caller
+    /// must have it; it is asked for only near a threshold).
     pub fn observe(&mut self, robots: &[(RobotId, Pose)], distance: impl Fn(usize, usize) -> f64) {
+        self.observe_pairs::<true>(robots, distance);
+    }
+
+    /// [`Self::observe`] with every distance at hand already (a lookup, cheaper than telling
+    /// the pairs apart by their square).
+    pub fn observe_measured(
+        &mut self,
+        robots: &[(RobotId, Pose)],
+        distance: impl Fn(usize, usize) -> f64,
+    ) {
+        self.observe_pairs::<false>(robots, distance);
+    }
+
+    fn observe_pairs<const SQUARES_FIRST: bool>(
+        &mut self,
+        robots: &[(RobotId, Pose)],
+        distance: impl Fn(usize, usize) -> f64,
+    ) {
         let n = robots.len();
         if n == 0 {
             return;
@@ -87,14 +106,33 @@ impl FlockingTrack {
         self.parent.extend(0..n);
         self.touching_now.clear();
         let mut min = self.min_separation;
+        // `distance` is the original's norm (libm `pow`), and the summary must be it to the bit;
+        // but most pairs are far from every threshold (the smallest separation so far, contact,
+        // the link radius), which the plain square tells apart. Only a pair whose square comes
+        // within a relative 1e-9 of one (rounding differs by a few ulps, 1e-16) is measured.
+        let (touch, link) = (2.0 * self.radius, self.link);
+        let near = |q: f64, t: f64| (q - t * t).abs() <= 1e-9 * q.max(t * t);
         for i in 0..n {
+            let pi = robots[i].1;
             for j in i + 1..n {
-                let d = distance(i, j);
-                min = Some(min.map_or(d, |m: f64| m.min(d)));
-                if d < 2.0 * self.radius {
+                let pj = robots[j].1;
+                let (dx, dy) = (pj.x - pi.x, pj.y - pi.y);
+                let q = dx * dx + dy * dy;
+                let exact = !SQUARES_FIRST
+                    || min.is_none_or(|m| q <= m * m || near(q, m))
+                    || near(q, touch)
+                    || near(q, link);
+                let (touching, linked) = if exact {
+                    let d = distance(i, j);
+                    min = Some(min.map_or(d, |m: f64| m.min(d)));
+                    (d < touch, d <= link)
+                } else {
+                    (q < touch * touch, q <= link * link)
+                };
+                if touching {
                     self.touching_now.insert((robots[i].0, robots[j].0));
                 }
-                if d <= self.link {
+                if linked {
                     let (a, b) = (root(&mut self.parent, i), root(&mut self.parent, j));
                     if a != b {
                         self.parent[a] = b;
@@ -152,6 +190,52 @@ mod tests {
             let (a, b) = (robots[i].1, robots[j].1);
             (a.x - b.x).hypot(a.y - b.y)
         });
+    }
+
+    #[test]
+    fn pairs_told_apart_by_their_square_give_what_measuring_every_pair_gives() {
+        // Pairs at the thresholds exactly and a hair either side, where only the measured
+        // distance can decide, among pairs far from them.
+        let (radius, link) = (0.5, 3.0);
+        let mut robots = vec![at(1, 0.0, 0.0, 0.0)];
+        let mut id = 1;
+        for (k, d) in [1.0, link, 2.0 * radius, 7.0, 0.3].into_iter().enumerate() {
+            for (e, eps) in [-1e-15_f64, 0.0, 1e-15].into_iter().enumerate() {
+                id += 1;
+                let a = 0.37 * f64::from(id);
+                let r = d * (1.0 + eps);
+                let (bx, by) = (40.0 * k as f64, 17.0 * e as f64);
+                robots.push(at(id, bx, by, 0.0));
+                id += 1;
+                robots.push(at(id, bx + r * a.cos(), by + r * a.sin(), 0.0));
+            }
+        }
+        // A measured distance that differs from the plain one in the last bits, as libm's
+        // `pow` may.
+        let measured = |i: usize, j: usize| {
+            let (a, b) = (robots[i].1, robots[j].1);
+            (b.x - a.x).hypot(b.y - a.y) * (1.0 + 2.0 * f64::EPSILON)
+        };
+        let mut t = FlockingTrack::new(link, radius);
+        t.observe(&robots, measured);
+        let s = t.summary().unwrap();
+        let n = robots.len();
+        let (mut min, mut touching, mut parent) = (f64::INFINITY, 0, (0..n).collect::<Vec<_>>());
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = measured(i, j);
+                min = min.min(d);
+                touching += usize::from(d < 2.0 * radius);
+                if d <= link {
+                    let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+                    parent[a] = b;
+                }
+            }
+        }
+        let components = (0..n).filter(|&i| root(&mut parent, i) == i).count();
+        assert_eq!(s.min_separation, Some(min));
+        assert_eq!(s.collisions, touching as u64);
+        assert_eq!(s.components_max, components);
     }
 
     #[test]

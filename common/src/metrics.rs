@@ -270,7 +270,7 @@ impl SwarmMetrics {
         let n = self.robots.len();
         match distances {
             // Every robot is present: the i-th present robot is robot i.
-            Some(d) => f.observe(present, |i, j| d[i * n + j]),
+            Some(d) => f.observe_measured(present, |i, j| d[i * n + j]),
             None => f.observe(present, |i, j| {
                 distance(present[i].1.position(), present[j].1.position())
             }),

@@ -5,13 +5,12 @@
 use std::cell::{Cell, RefCell};
 use std::time::{Duration, Instant};
 
-use iceoryx2::port::listener::{Listener, ListenerWaitError};
-use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use swarm_common::id::RobotId;
 
+use crate::doorbell::Doorbell;
 use crate::error::{IpcError, Result, port};
 use crate::liveness;
 use crate::node::{Role, StopFlag, SwarmNode};
@@ -25,8 +24,9 @@ pub struct AgentPorts {
     id: RobotId,
     world_seen: bool,
     tick: Subscriber<ipc::Service, TickMsg, ()>,
-    wake: Listener<ipc::Service>,
-    done: Notifier<ipc::Service>,
+    bell: Doorbell,
+    /// The doorbell's count when the agent last looked for what the world sent.
+    rung: Cell<u32>,
     pose_out: Publisher<ipc::Service, PoseMsg, ()>,
     peers_in: PeersIn,
     admit: Subscriber<ipc::Service, AdmitMsg, ()>,
@@ -75,6 +75,7 @@ impl AgentPorts {
                 announcement.world_pid
             )));
         }
+        let bell = node.world_doorbell(announcement.world_pid)?;
         let pose = services::open::<PoseMsg>(&node, Service::Pose)?;
         let peers_in = match announcement.topology {
             Topology::Mesh => PeersIn::Mesh {
@@ -101,15 +102,6 @@ impl AgentPorts {
                 .subscriber_builder()
                 .create()
                 .map_err(port("subscribe to ticks"))?,
-            wake: services::open_event(&node, Service::Wake)?
-                .listener_builder()
-                .create()
-                .map_err(port("listen for ticks"))?,
-            done: services::open_event(&node, Service::Done)?
-                .notifier_builder()
-                .default_event_id(EventId::new(id.get() as usize))
-                .create()
-                .map_err(port("create the done notifier"))?,
             admit: services::open::<AdmitMsg>(&node, Service::Admit)?
                 .subscriber_builder()
                 .create()
@@ -119,6 +111,8 @@ impl AgentPorts {
                 .create()
                 .map_err(port("publish poses"))?,
             peers_in,
+            rung: Cell::new(bell.seen()),
+            bell,
             announcement,
             id,
             world_seen,
@@ -180,13 +174,12 @@ impl AgentPorts {
         Ok(found)
     }
 
-    /// Blocks until the world wakes the agents or `timeout` passes. A signal that interrupts
-    /// the wait (SIGCONT after a SIGSTOP, say) is a spurious wake-up, not a failure.
-    pub fn wait_for_wake(&self, timeout: Duration) -> Result<()> {
-        match self.wake.timed_wait(|_| {}, timeout) {
-            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
-            Err(e) => Err(port("wait for ticks")(e)),
-        }
+    /// Blocks until the world rang since the agent last looked, or `timeout` passes. A signal
+    /// that interrupts the wait (SIGCONT after a SIGSTOP, say) is a spurious wake-up.
+    pub fn wait_for_wake(&self, timeout: Duration) {
+        self.bell.wait(self.rung.get(), timeout);
+        // Read before the caller looks for ticks: anything sent after this rings again.
+        self.rung.set(self.bell.seen());
     }
 
     /// Calls `on` with every peer pose that arrived from the publisher that speaks for its robot.
@@ -220,10 +213,24 @@ impl AgentPorts {
         Ok(())
     }
 
+    /// Publishes this robot's answer to a tick: [`Self::publish`], then one answer less on the
+    /// doorbell, so the last robot to answer wakes the world.
+    pub fn answer(&self, msg: &PoseMsg) -> Result<()> {
+        self.send(msg)?;
+        self.bell.signal(self.id, true);
+        Ok(())
+    }
+
     /// Publishes this robot's pose, then tells the world. The `done` follows the send, which
     /// has delivered the pose to every subscriber: when the world holds every `done`, every
     /// peer holds every pose.
     pub fn publish(&self, msg: &PoseMsg) -> Result<()> {
+        self.send(msg)?;
+        self.bell.signal(self.id, false);
+        Ok(())
+    }
+
+    fn send(&self, msg: &PoseMsg) -> Result<()> {
         self.last_sent.set(Some(*msg));
         self.pose_out
             .loan_uninit()
@@ -231,7 +238,6 @@ impl AgentPorts {
             .write_payload(*msg)
             .send()
             .map_err(port("send the pose"))?;
-        self.done.notify().map_err(port("notify the world"))?;
         Ok(())
     }
 

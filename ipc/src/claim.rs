@@ -6,13 +6,18 @@
 //! connects to it learns the holder's pid from the kernel (`SO_PEERCRED`), so the pid cannot be
 //! forged by the holder.
 
-use std::os::fd::OwnedFd;
+use std::io::{IoSlice, IoSliceMut};
+use std::mem::MaybeUninit;
+use std::os::fd::{AsFd as _, BorrowedFd, OwnedFd};
 use std::sync::Arc;
 use std::thread::JoinHandle;
+use std::time::Duration;
 
+use rustix::net::sockopt::Timeout;
 use rustix::net::{
-    AddressFamily, Shutdown, SocketAddrUnix, SocketFlags, SocketType, accept, bind, connect,
-    listen, shutdown, socket_with, sockopt,
+    AddressFamily, RecvAncillaryBuffer, RecvAncillaryMessage, RecvFlags, SendAncillaryBuffer,
+    SendAncillaryMessage, SendFlags, Shutdown, SocketAddrUnix, SocketFlags, SocketType, accept,
+    bind, connect, listen, recvmsg, sendmsg, shutdown, socket_with, sockopt,
 };
 
 /// A name this process holds until it drops the claim or exits. A thread accepts and closes
@@ -53,6 +58,13 @@ impl Claim {
     /// Takes `name`; `Err(pid)` if a live process holds it (`pid` 0 if the kernel would not
     /// say whose it is).
     pub fn take(name: &str) -> Result<Self, u32> {
+        Self::take_serving(name, None)
+    }
+
+    /// Takes `name` and hands `serve` (a duplicate of it, by `SCM_RIGHTS`) to every process
+    /// that connects: the world hands out its doorbell so, and only the process that holds the
+    /// name can.
+    pub fn take_serving(name: &str, serve: Option<OwnedFd>) -> Result<Self, u32> {
         let taken = || holder(name).unwrap_or(0);
         let addr = address(name).map_err(|_| taken())?;
         let socket = unix_socket().map_err(|_| taken())?;
@@ -63,7 +75,13 @@ impl Claim {
                 let listener = Arc::clone(&socket);
                 let acceptor = std::thread::Builder::new()
                     .name("swarm-claim".into())
-                    .spawn(move || while accept(&*listener).is_ok() {})
+                    .spawn(move || {
+                        while let Ok(peer) = accept(&*listener) {
+                            if let Some(fd) = &serve {
+                                hand_over(&peer, fd.as_fd());
+                            }
+                        }
+                    })
                     .map_err(|_| taken())?;
                 Ok(Self {
                     socket,
@@ -84,6 +102,47 @@ impl Drop for Claim {
             let _ = a.join();
         }
     }
+}
+
+/// Sends `fd` to `peer` without waiting: a peer that only asked whose the name is has hung up
+/// already, and must not cost the holder a `SIGPIPE` or a blocked acceptor.
+fn hand_over(peer: &OwnedFd, fd: BorrowedFd<'_>) {
+    let fds = [fd];
+    let mut space = [MaybeUninit::uninit(); rustix::cmsg_space!(ScmRights(1))];
+    let mut control = SendAncillaryBuffer::new(&mut space);
+    if control.push(SendAncillaryMessage::ScmRights(&fds)) {
+        let _ = sendmsg(
+            peer,
+            &[IoSlice::new(b"d")],
+            &mut control,
+            SendFlags::NOSIGNAL | SendFlags::DONTWAIT,
+        );
+    }
+}
+
+/// The pid of the live process that holds `name` and what it hands out (see
+/// [`Claim::take_serving`]), if a live process holds it and hands something out.
+pub fn fetch(name: &str, wait: Duration) -> Option<(u32, OwnedFd)> {
+    let addr = address(name).ok()?;
+    let socket = unix_socket().ok()?;
+    connect(&socket, &addr).ok()?;
+    let cred = sockopt::socket_peercred(&socket).ok()?;
+    let pid = u32::try_from(cred.pid.as_raw_nonzero().get()).ok()?;
+    sockopt::set_socket_timeout(&socket, Timeout::Recv, Some(wait)).ok()?;
+    let mut byte = [0u8; 1];
+    let mut space = [MaybeUninit::uninit(); rustix::cmsg_space!(ScmRights(1))];
+    let mut control = RecvAncillaryBuffer::new(&mut space);
+    recvmsg(
+        &socket,
+        &mut [IoSliceMut::new(&mut byte)],
+        &mut control,
+        RecvFlags::CMSG_CLOEXEC,
+    )
+    .ok()?;
+    control.drain().find_map(|m| match m {
+        RecvAncillaryMessage::ScmRights(mut fds) => fds.next().map(|fd| (pid, fd)),
+        _ => None,
+    })
 }
 
 /// The pid of the live process that holds `name`, if one does.
@@ -109,6 +168,22 @@ mod tests {
         drop(claim);
         assert_eq!(holder(&name), None);
         assert!(Claim::take(&name).is_ok());
+    }
+
+    #[test]
+    fn the_holder_hands_out_what_it_serves() {
+        let name = format!("test/{}/serve", std::process::id());
+        let served = rustix::fs::memfd_create("served", rustix::fs::MemfdFlags::CLOEXEC).unwrap();
+        rustix::fs::ftruncate(&served, 123).unwrap();
+        let _claim = Claim::take_serving(&name, Some(served)).unwrap();
+        // Asking whose the name is, and leaving, does not disturb the holder.
+        assert_eq!(holder(&name), Some(std::process::id()));
+        let (pid, fd) = fetch(&name, Duration::from_secs(10)).unwrap();
+        assert_eq!(pid, std::process::id());
+        assert_eq!(rustix::fs::fstat(&fd).unwrap().st_size, 123);
+        let plain = format!("test/{}/plain", std::process::id());
+        let _other = Claim::take(&plain).unwrap();
+        assert!(fetch(&plain, Duration::from_millis(200)).is_none());
     }
 
     #[test]

@@ -72,6 +72,9 @@ pub enum IpcError {
     /// The world's announcement could not be read.
     #[error("unreadable run announcement: {0}")]
     BadAnnouncement(String),
+    /// The world's doorbell could not be made, handed over or mapped.
+    #[error("doorbell: {0}")]
+    Doorbell(String),
     /// The signal handlers could not be installed.
     #[error("cannot handle signal {signal}")]
     Signal {

@@ -20,6 +20,7 @@ pub mod agent;
 pub mod claim;
 pub mod clean;
 pub mod domain;
+pub mod doorbell;
 pub mod error;
 pub mod liveness;
 pub mod monitor;

@@ -3,14 +3,20 @@
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 use iceoryx2::prelude::*;
 use swarm_common::id::RobotId;
 
 use crate::claim::Claim;
 use crate::domain::claim_name;
+use crate::doorbell::Doorbell;
 use crate::error::{IpcError, Result, port};
 use crate::wire::service_names;
+
+/// How long the world's acceptor may take to hand over its doorbell (it is one thread doing
+/// nothing else, but on a loaded machine it waits for a CPU like everyone).
+const DOORBELL_WAIT: Duration = Duration::from_secs(5);
 
 /// What a process is to its swarm; it decides the node's name and whether signals stop it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -78,6 +84,8 @@ pub struct SwarmNode {
     node: Node<ipc::Service>,
     swarm: String,
     stop: StopFlag,
+    /// The world's doorbell (the world only; agents map it through [`Self::world_doorbell`]).
+    doorbell: Option<Doorbell>,
     /// Held for the node's life: the world's name or the robot id (see [`crate::claim`]).
     _claim: Option<Claim>,
 }
@@ -101,15 +109,25 @@ impl SwarmNode {
             // opened a dead world's service would keep it from being made anew.
             let _ = crate::clean::inspect(swarm, true);
         }
+        let doorbell = match role {
+            Role::World => Some(Doorbell::create().map_err(|e| IpcError::Doorbell(e.to_string()))?),
+            _ => None,
+        };
         let claim = match role {
-            Role::World => Some(
-                Claim::take(&claim_name(&service_names::world_node(swarm))).map_err(|pid| {
-                    IpcError::WorldRunning {
-                        swarm: swarm.to_owned(),
-                        pid,
-                    }
-                })?,
-            ),
+            Role::World => {
+                let served = doorbell
+                    .as_ref()
+                    .map(|b| b.fd().try_clone_to_owned())
+                    .transpose()
+                    .map_err(|e| IpcError::Doorbell(e.to_string()))?;
+                Some(
+                    Claim::take_serving(&claim_name(&service_names::world_node(swarm)), served)
+                        .map_err(|pid| IpcError::WorldRunning {
+                            swarm: swarm.to_owned(),
+                            pid,
+                        })?,
+                )
+            }
             Role::Agent(id) => Some(
                 Claim::take(&claim_name(&service_names::agent_node(swarm, id.get()))).map_err(
                     |pid| IpcError::IdTaken {
@@ -140,6 +158,7 @@ impl SwarmNode {
             node,
             swarm: swarm.to_owned(),
             stop,
+            doorbell,
             _claim: claim,
         })
     }
@@ -170,6 +189,30 @@ impl SwarmNode {
             &self.swarm,
             id.get(),
         )))
+    }
+
+    /// The world's own doorbell (a world's node only).
+    pub(crate) fn doorbell(&self) -> Option<&Doorbell> {
+        self.doorbell.as_ref()
+    }
+
+    /// Maps the doorbell of the world process `world_pid`, which must hold the swarm's world
+    /// name: the kernel says who handed the page over.
+    pub(crate) fn world_doorbell(&self, world_pid: u32) -> Result<Doorbell> {
+        let name = claim_name(&service_names::world_node(&self.swarm));
+        match crate::claim::fetch(&name, DOORBELL_WAIT) {
+            Some((pid, fd)) if pid == world_pid => {
+                Doorbell::open(fd).map_err(|e| IpcError::Doorbell(e.to_string()))
+            }
+            Some((pid, _)) => Err(IpcError::BadAnnouncement(format!(
+                "the announcement names world process {world_pid}, but process {pid} holds swarm '{}'",
+                self.swarm
+            ))),
+            None => Err(IpcError::Doorbell(format!(
+                "the world of swarm '{}' handed over no doorbell",
+                self.swarm
+            ))),
+        }
     }
 
     /// The pid of the process that holds the swarm's world name, if a live one does; the

@@ -7,8 +7,6 @@
 use std::cell::RefCell;
 use std::time::Duration;
 
-use iceoryx2::port::listener::{Listener, ListenerWaitError};
-use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
@@ -16,6 +14,7 @@ use swarm_common::id::{IdVec, RobotId};
 
 use crate::claim::Claim;
 use crate::domain::claim_name;
+use crate::doorbell::Doorbell;
 use crate::error::{IpcError, Result, port};
 use crate::liveness;
 use crate::node::{Role, SwarmNode};
@@ -28,7 +27,6 @@ use crate::wire::{
 pub struct ProxyPorts {
     announcement: Announcement,
     tick: Subscriber<ipc::Service, TickMsg, ()>,
-    wake: Listener<ipc::Service>,
     snapshot: Subscriber<ipc::Service, [PoseMsg], ()>,
     admit: Subscriber<ipc::Service, AdmitMsg, ()>,
     status: Subscriber<ipc::Service, StatusMsg, ()>,
@@ -37,7 +35,7 @@ pub struct ProxyPorts {
     /// Each far robot's publisher, as its agent would have one: the world keeps a few samples
     /// per publisher, and binds each robot to its own.
     pose_out: RefCell<IdVec<Option<Publisher<ipc::Service, PoseMsg, ()>>>>,
-    done: Notifier<ipc::Service>,
+    bell: Doorbell,
     control_out: Publisher<ipc::Service, ControlMsg, ()>,
     /// Dropped last: dropping the node removes the bridge's shared-memory resources.
     node: SwarmNode,
@@ -66,10 +64,6 @@ impl ProxyPorts {
                 .subscriber_builder()
                 .create()
                 .map_err(port("subscribe to ticks"))?,
-            wake: services::open_event(&node, Service::Wake)?
-                .listener_builder()
-                .create()
-                .map_err(port("listen for ticks"))?,
             snapshot: services::open_slice::<PoseMsg>(&node, Service::Snapshot)?
                 .subscriber_builder()
                 .create()
@@ -84,10 +78,7 @@ impl ProxyPorts {
                 .map_err(port("subscribe to the status"))?,
             pose_service: services::open::<PoseMsg>(&node, Service::Pose)?,
             pose_out: RefCell::new(IdVec::from_fn(announcement.config.robots.len(), |_| None)),
-            done: services::open_event(&node, Service::Done)?
-                .notifier_builder()
-                .create()
-                .map_err(port("create the done notifier"))?,
+            bell: node.world_doorbell(announcement.world_pid)?,
             control_out: services::open::<ControlMsg>(&node, Service::Control)?
                 .publisher_builder()
                 .create()
@@ -118,15 +109,6 @@ impl ProxyPorts {
     /// Whether the world's process lives.
     pub fn world_alive(&self) -> bool {
         liveness::process_alive(self.announcement.world_pid)
-    }
-
-    /// Takes the world's wake-ups that came (without waiting: the bridge waits on the network,
-    /// and a socket timeout shorter than a scheduler tick would be rounded up to one).
-    pub fn take_wakes(&self) -> Result<()> {
-        match self.wake.try_wait(|_| {}) {
-            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
-            Err(e) => Err(port("wait for ticks")(e)),
-        }
     }
 
     /// The newest tick of this session, if one arrived since the last call.
@@ -200,12 +182,10 @@ impl ProxyPorts {
         Ok(())
     }
 
-    /// Signals `done` for far robot `id`.
-    pub fn signal_done(&self, id: RobotId) -> Result<()> {
-        self.done
-            .notify_with_custom_event_id(EventId::new(id.index() + 1))
-            .map_err(port("notify the world"))?;
-        Ok(())
+    /// Signals `done` for far robot `id`; `answer`: it answers a tick (not a join or an
+    /// admission), so it counts on the world's doorbell as a local agent's answer does.
+    pub fn signal_done(&self, id: RobotId, answer: bool) {
+        self.bell.signal(id, answer);
     }
 
     /// Passes a far monitor's control request to the world.

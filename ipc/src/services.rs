@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::event::EventCreateError;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeCreateError;
-use iceoryx2::service::port_factory::{event, publish_subscribe};
+use iceoryx2::service::port_factory::publish_subscribe;
 
 use crate::error::{IpcError, Result, port};
 use crate::node::SwarmNode;
@@ -15,8 +15,6 @@ use crate::wire::{AdmitMsg, BindingMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg,
 
 /// A publish-subscribe service of the swarm carrying `T`.
 pub(crate) type PubSub<T> = publish_subscribe::PortFactory<ipc::Service, T, ()>;
-/// An event service of the swarm.
-pub(crate) type Event = event::PortFactory<ipc::Service>;
 
 /// How many monitors may attach at once.
 pub const MONITORS: usize = 8;
@@ -28,10 +26,6 @@ pub enum Service {
     Config,
     /// Ticks, world → agents.
     Tick,
-    /// The event that wakes agents for a tick.
-    Wake,
-    /// The event agents signal when their pose is out.
-    Done,
     /// Every robot's pose.
     Pose,
     /// The relay topology's snapshot of all poses.
@@ -52,8 +46,6 @@ impl Service {
         match self {
             Self::Config => "config",
             Self::Tick => "tick",
-            Self::Wake => "wake",
-            Self::Done => "done",
             Self::Pose => "pose",
             Self::Snapshot => "snapshot",
             Self::Admit => "admit",
@@ -67,8 +59,6 @@ impl Service {
         match self {
             Self::Config => service_names::config(swarm),
             Self::Tick => service_names::tick(swarm),
-            Self::Wake => service_names::wake(swarm),
-            Self::Done => service_names::done(swarm),
             Self::Pose => service_names::pose(swarm),
             Self::Snapshot => service_names::snapshot(swarm),
             Self::Admit => service_names::admit(swarm),
@@ -89,7 +79,6 @@ impl Service {
 /// Port and node limits of every service of one swarm.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Sizing {
-    robots: usize,
     ports: usize,
     nodes: usize,
 }
@@ -100,7 +89,6 @@ impl Sizing {
         // monitors attaching.
         let slack = 4 + robots / 8;
         Self {
-            robots,
             ports: robots + slack,
             nodes: robots + slack + MONITORS,
         }
@@ -128,8 +116,6 @@ impl Sizing {
 pub(crate) struct Created {
     pub config: PubSub<[u8]>,
     pub tick: PubSub<TickMsg>,
-    pub wake: Event,
-    pub done: Event,
     pub pose: PubSub<PoseMsg>,
     pub snapshot: Option<PubSub<[PoseMsg]>>,
     pub bindings: Option<PubSub<[BindingMsg]>>,
@@ -206,30 +192,12 @@ where
 impl Created {
     /// Creates every service of the swarm of `node`, sized for `s.robots` robots.
     pub(crate) fn all(node: &SwarmNode, s: Sizing, relay: bool) -> Result<Self> {
-        let raw = node.raw();
         Ok(Self {
             config: create(node, Service::Config, |n| {
                 s.pubsub::<[u8]>(node, n, 1, 1).create()
             })?,
             tick: create(node, Service::Tick, |n| {
                 s.pubsub::<TickMsg>(node, n, 1, 2).create()
-            })?,
-            wake: create(node, Service::Wake, |n| {
-                raw.service_builder(n)
-                    .event()
-                    .max_notifiers(2)
-                    .max_listeners(s.ports + 4)
-                    .max_nodes(s.nodes)
-                    .create()
-            })?,
-            done: create(node, Service::Done, |n| {
-                raw.service_builder(n)
-                    .event()
-                    .max_notifiers(s.ports)
-                    .max_listeners(2)
-                    .event_id_max_value(s.robots + 1)
-                    .max_nodes(s.nodes)
-                    .create()
             })?,
             // No history (it costs the lockstep ~5% at 16 robots): agents send their last pose
             // again while the ticks stop, for monitors that attach to a paused swarm.
@@ -288,15 +256,6 @@ pub(crate) fn open_slice<T: std::fmt::Debug + ZeroCopySend>(
     node.raw()
         .service_builder(&service.service_name(node.swarm())?)
         .publish_subscribe::<[T]>()
-        .open()
-        .map_err(port(&format!("open the {} service", service.label())))
-}
-
-/// Opens the swarm's event service `service`.
-pub(crate) fn open_event(node: &SwarmNode, service: Service) -> Result<Event> {
-    node.raw()
-        .service_builder(&service.service_name(node.swarm())?)
-        .event()
         .open()
         .map_err(port(&format!("open the {} service", service.label())))
 }

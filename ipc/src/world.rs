@@ -2,10 +2,9 @@
 //! wakes the agents, hears their `done`s and poses, and talks to monitors. The ports are
 //! private; the world uses them through what it means to do.
 
+use std::cell::RefCell;
 use std::time::Duration;
 
-use iceoryx2::port::listener::{Listener, ListenerWaitError};
-use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections as _;
@@ -21,8 +20,8 @@ use crate::wire::{AdmitMsg, BindingMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg,
 pub struct WorldPorts {
     config_out: Publisher<ipc::Service, [u8], ()>,
     tick_out: Publisher<ipc::Service, TickMsg, ()>,
-    wake: Notifier<ipc::Service>,
-    done: Listener<ipc::Service>,
+    /// Each robot's signal count on the doorbell when the world last read it.
+    signals_seen: RefCell<Vec<u32>>,
     poses_in: Subscriber<ipc::Service, PoseMsg, ()>,
     snapshot_out: Option<Publisher<ipc::Service, [PoseMsg], ()>>,
     bindings_out: Option<Publisher<ipc::Service, [BindingMsg], ()>>,
@@ -86,16 +85,7 @@ impl WorldPorts {
                 .publisher_builder()
                 .create()
                 .map_err(port("create the tick publisher"))?,
-            wake: services
-                .wake
-                .notifier_builder()
-                .create()
-                .map_err(port("create the wake notifier"))?,
-            done: services
-                .done
-                .listener_builder()
-                .create()
-                .map_err(port("create the done listener"))?,
+            signals_seen: RefCell::new(vec![0; robots]),
             poses_in: services
                 .pose
                 .subscriber_builder()
@@ -148,13 +138,18 @@ impl WorldPorts {
 
     /// Publishes a tick and wakes the agents.
     pub fn tick(&self, msg: &TickMsg) -> Result<()> {
+        // Before the tick goes out: an agent that finds it without waiting for the ring (its
+        // wait timed out just then) answers into this count, not into the last tick's.
+        if let Some(bell) = self.node.doorbell() {
+            bell.expect(u32::try_from(msg.roster.len()).unwrap_or(u32::MAX));
+        }
         self.tick_out
             .loan_uninit()
             .map_err(port("loan a tick"))?
             .write_payload(*msg)
             .send()
             .map_err(port("send the tick"))?;
-        self.wake.notify().map_err(port("wake the agents"))?;
+        self.ring();
         Ok(())
     }
 
@@ -178,8 +173,22 @@ impl WorldPorts {
             .map_err(port("send the admission"))?;
         // The newcomer sleeps in its wait for ticks; wake everyone (the others find no new
         // tick and go back to sleep).
-        self.wake.notify().map_err(port("wake the agents"))?;
+        self.ring();
         Ok(())
+    }
+
+    fn ring(&self) {
+        if let Some(bell) = self.node.doorbell() {
+            bell.ring();
+        }
+    }
+
+    /// Asks the agents to spin this long for the next tick before they sleep: about a tick
+    /// while ticks follow each other, zero while the world paces, pauses or waits.
+    pub fn set_spin(&self, spin: Duration) {
+        if let Some(bell) = self.node.doorbell() {
+            bell.set_spin(spin);
+        }
     }
 
     /// Publishes the world's status for monitors.
@@ -245,22 +254,25 @@ impl WorldPorts {
     /// `on` with every robot that signalled. A signal interrupting the wait is a spurious
     /// wake-up: a stop request is a flag the caller checks.
     pub fn wait_done(&self, timeout: Duration, mut on: impl FnMut(RobotId)) -> Result<()> {
-        let mut each = |a: iceoryx2::port::EventActivation| {
-            if let Some(id) = u32::try_from(a.id.as_value()).ok().and_then(RobotId::new) {
-                on(id);
-            }
+        let Some(bell) = self.node.doorbell() else {
+            return Ok(());
         };
-        // A zero timeout only looks: the kernel rounds a socket timeout up to a scheduler tick
-        // (4 ms here), which a loop that also waits on something else cannot afford.
-        let waited = if timeout.is_zero() {
-            self.done.try_wait(&mut each)
-        } else {
-            self.done.timed_wait(&mut each, timeout)
-        };
-        match waited {
-            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
-            Err(e) => Err(port("wait for agents")(e)),
+        let mut seen = self.signals_seen.borrow_mut();
+        // The wake word is read before the counts: a signal after this read moves it.
+        let up = bell.up();
+        let mut any = false;
+        bell.take_signals(&mut seen, |id| {
+            any = true;
+            on(id);
+        });
+        if any || timeout.is_zero() {
+            return Ok(());
         }
+        // Only the tick's last answer (or a join) wakes the world: it sleeps through the
+        // others instead of waking for each, which was N context switches per tick.
+        bell.wait_up(up, timeout);
+        bell.take_signals(&mut seen, on);
+        Ok(())
     }
 }
 

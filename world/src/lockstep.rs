@@ -551,6 +551,7 @@ impl<'a> Lockstep<'a> {
         let k = self.step;
         self.admit_pending(k)?;
         self.members.begin_tick();
+        self.ports.set_spin(self.agent_spin());
         self.ports.tick(&self.tick_msg(command::STEP))?;
         let first_look = if k < 3 {
             // Connections between the ports form on the first sends.
@@ -598,6 +599,30 @@ impl<'a> Lockstep<'a> {
         self.record(k);
         self.write_record(k + 1)?;
         Ok(true)
+    }
+
+    /// How long an agent that answered should spin for the next tick before it sleeps: a tick,
+    /// while the world ticks back to back and a tick is short (a sleep and a wake-up per robot
+    /// then cost more than the spin); nothing for longer ticks (at 256 robots the spinners
+    /// only took the CPU from the robots still working: 107 ticks/s spinning 2 ms, 132 not
+    /// spinning, against 1,090 and 644 at 64 robots with a spin of 0.5 ms) or when the pace
+    /// leaves a gap between ticks.
+    fn agent_spin(&self) -> Duration {
+        if let Some(us) = std::env::var("SWARM_SPIN_US")
+            .ok()
+            .and_then(|v| v.parse().ok())
+        {
+            return Duration::from_micros(us);
+        }
+        let spin = self
+            .faults
+            .last_tick()
+            .filter(|&t| t <= swarm_ipc::doorbell::MAX_SPIN)
+            .unwrap_or(Duration::ZERO);
+        match self.pace.rate_hz() {
+            Some(hz) if Duration::from_secs_f64(1.0 / hz) > spin => Duration::ZERO,
+            _ => spin,
+        }
     }
 
     /// Admits every robot whose join request is ready, before tick `k`.

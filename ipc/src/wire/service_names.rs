@@ -40,16 +40,6 @@ pub fn tick(swarm: &str) -> String {
     format!("swarm/{swarm}/tick")
 }
 
-/// The event that wakes agents for a tick.
-pub fn wake(swarm: &str) -> String {
-    format!("swarm/{swarm}/wake")
-}
-
-/// The event agents signal when their pose for the tick is out (event id = robot id).
-pub fn done(swarm: &str) -> String {
-    format!("swarm/{swarm}/done")
-}
-
 /// Every robot's pose, one publisher per agent.
 pub fn pose(swarm: &str) -> String {
     format!("swarm/{swarm}/pose")

@@ -1,7 +1,7 @@
 //! A hostile neighbour for the trust tests: a process of the same user that knows a swarm's name
 //! and publishes poses in another robot's name on the swarm's pose service, a non-finite one for
-//! every tick it sees, plus a join in that robot's name, and a `done` in every robot's name as
-//! soon as it sees a tick (before the honest robots have answered it). It holds no claim on the
+//! every tick it sees, plus a join in that robot's name, and a `done` in every robot's name on
+//! the world's doorbell as soon as it sees a tick (before the honest robots have answered it). It holds no claim on the
 //! robot's name, so the world and the peers must ignore all of it.
 //!
 //! With `--noise SEED` it also sends, for every tick, poses whose every field is drawn at random
@@ -17,6 +17,8 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
+use swarm_common::id::RobotId;
+use swarm_ipc::doorbell::Doorbell;
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::monitor::control;
 use swarm_ipc::wire::{Announcement, ControlMsg, PoseMsg, TickMsg, service_names};
@@ -109,7 +111,6 @@ struct Ports {
     config: iceoryx2::port::subscriber::Subscriber<ipc::Service, [u8], ()>,
     ticks: iceoryx2::port::subscriber::Subscriber<ipc::Service, TickMsg, ()>,
     poses: iceoryx2::port::publisher::Publisher<ipc::Service, PoseMsg, ()>,
-    done: iceoryx2::port::notifier::Notifier<ipc::Service>,
     controls: iceoryx2::port::publisher::Publisher<ipc::Service, ControlMsg, ()>,
 }
 
@@ -140,14 +141,6 @@ impl Ports {
             .publisher_builder()
             .create()
             .ok()?;
-        let done = node
-            .service_builder(&name(service_names::done(swarm)))
-            .event()
-            .open()
-            .ok()?
-            .notifier_builder()
-            .create()
-            .ok()?;
         let controls = node
             .service_builder(&name(service_names::control(swarm)))
             .publish_subscribe::<ControlMsg>()
@@ -160,7 +153,6 @@ impl Ports {
             config,
             ticks,
             poses,
-            done,
             controls,
         })
     }
@@ -195,7 +187,6 @@ fn main() -> ExitCode {
         config,
         ticks,
         poses,
-        done,
         controls,
     } = loop {
         if let Some(p) = Ports::open(&node, swarm) {
@@ -217,6 +208,10 @@ fn main() -> ExitCode {
         }
         std::thread::sleep(Duration::from_millis(2));
     };
+    // The world hands its doorbell to anyone who connects to its name, as it does to agents.
+    let Some((_, bell)) = Doorbell::of_world(swarm) else {
+        return ExitCode::from(1);
+    };
     let forged = |step: u64, flags: u8| PoseMsg {
         session,
         step,
@@ -233,9 +228,13 @@ fn main() -> ExitCode {
             if t.session == session {
                 let _ = poses.send_copy(forged(t.tick + 1, 0));
                 let _ = poses.send_copy(forged(t.tick + 1, flags::PEER_FAULT));
+                // Every robot's `done` at once, and a ring that wakes the agents for nothing.
                 for r in 1..=robots {
-                    let _ = done.notify_with_custom_event_id(EventId::new(r));
+                    if let Some(r) = u32::try_from(r).ok().and_then(RobotId::new) {
+                        bell.signal(r, true);
+                    }
                 }
+                bell.ring();
                 sent += 2;
                 if let Some(rng) = &mut noise {
                     for _ in 0..8 {

@@ -169,6 +169,11 @@ impl Faults {
         base.max(recent[recent.len() / 2] * 8)
     }
 
+    /// How long the last tick took.
+    pub(super) fn last_tick(&self) -> Option<Duration> {
+        self.tick_times.back().copied()
+    }
+
     /// Notes how long a tick took.
     pub(super) fn tick_took(&mut self, d: Duration) {
         if self.tick_times.len() == RECENT_TICKS {
