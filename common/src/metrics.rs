@@ -277,6 +277,22 @@ impl SwarmMetrics {
         }
     }
 
+    /// Takes the flocking metrics out, for a caller that measures them elsewhere (the world,
+    /// on a thread of its own, from [`Self::present`]); [`Self::put_flocking`] puts them back.
+    pub fn take_flocking(&mut self) -> Option<crate::flocking::FlockingTrack> {
+        self.flocking.take()
+    }
+
+    /// Puts back the flocking metrics [`Self::take_flocking`] took.
+    pub fn put_flocking(&mut self, track: crate::flocking::FlockingTrack) {
+        self.flocking = Some(track);
+    }
+
+    /// The robots present at the step observed last, with their poses, in id order.
+    pub fn present(&self) -> &[(RobotId, Pose)] {
+        &self.present
+    }
+
     /// The flocking metrics, if measured.
     pub fn flocking_summary(&self) -> Option<crate::flocking::FlockingSummary> {
         self.flocking

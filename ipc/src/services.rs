@@ -201,10 +201,18 @@ impl Created {
             })?,
             // No history (it costs the lockstep ~5% at 16 robots): agents send their last pose
             // again while the ticks stop, for monitors that attach to a paused swarm.
+            //
+            // In the relay only the world and monitors read poses (agents read the snapshot).
+            // A publisher visits every subscriber slot on each send to take back its samples,
+            // so slots sized for a mesh were a tenth of an agent's time per tick at 256 robots.
             pose: create(node, Service::Pose, |n| {
-                s.pubsub::<PoseMsg>(node, n, s.ports, 4)
-                    .history_size(0)
-                    .create()
+                let b = s.pubsub::<PoseMsg>(node, n, s.ports, 4).history_size(0);
+                if relay {
+                    b.max_subscribers(1 + MONITORS + 4)
+                } else {
+                    b
+                }
+                .create()
             })?,
             status: create(node, Service::Status, |n| {
                 s.pubsub::<StatusMsg>(node, n, 1, 2).create()

@@ -29,12 +29,14 @@ use swarm_ipc::world::WorldPorts;
 mod admission;
 mod cleaner;
 mod faults;
+mod flocking;
 mod members;
 mod pidwatch;
 mod usage;
 
 use self::admission::Admission;
 use self::faults::{Faults, LIVENESS_POLL};
+use self::flocking::FlockingThread;
 use self::members::Members;
 use self::usage::UsageProbe;
 use crate::UsageError;
@@ -163,6 +165,8 @@ struct Lockstep<'a> {
     pace: Pace,
     recorder: Option<Recorder>,
     metrics: SwarmMetrics,
+    /// The flocking metrics, taken out of `metrics` to a thread of their own.
+    flocking: Option<FlockingThread>,
     digest: TrajectoryDigest,
     step: u64,
     wall: Duration,
@@ -192,6 +196,8 @@ impl<'a> Lockstep<'a> {
         for (id, p) in members.current.iter() {
             digest.add(0, id, p.x, p.y, p.theta);
         }
+        let mut metrics = cfg.swarm_metrics();
+        let flocking = metrics.take_flocking().map(FlockingThread::start);
         Self {
             cfg,
             opts,
@@ -202,7 +208,8 @@ impl<'a> Lockstep<'a> {
             faults: Faults::new(&opts.swarm, n),
             pace: Pace::new(opts.rate, 0),
             recorder,
-            metrics: cfg.swarm_metrics(),
+            metrics,
+            flocking,
             digest,
             step: 0,
             wall: Duration::ZERO,
@@ -470,6 +477,9 @@ impl<'a> Lockstep<'a> {
         };
         self.wall = start.elapsed().saturating_sub(self.pace.paused_total());
         self.publish_status(world_state::FINISHED, 0.0);
+        if let Some(track) = self.flocking.take().and_then(FlockingThread::finish) {
+            self.metrics.put_flocking(track);
+        }
         result.map(|()| self.summary())
     }
 
@@ -704,6 +714,9 @@ impl<'a> Lockstep<'a> {
                 });
         }
         self.metrics.observe_partial(k, &self.obs);
+        if let Some(f) = &self.flocking {
+            f.observe(self.metrics.present());
+        }
         self.step = k + 1;
         for id in self.members.roster.ids() {
             let p = &self.members.current[id];

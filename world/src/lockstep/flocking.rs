@@ -1,0 +1,63 @@
+//! The flocking metrics of a multi-process run, measured on a thread of their own: they look at
+//! every pair of robots every tick, which at 256 robots was half of the world's time on the
+//! path every agent waits for. The world hands each tick's poses over and goes on; the thread
+//! is at most a few ticks behind, and the summary waits for it.
+
+use std::thread::JoinHandle;
+
+use crossbeam::channel::{Receiver, Sender, bounded};
+use swarm_common::flocking::FlockingTrack;
+use swarm_common::geometry::distance;
+use swarm_common::id::RobotId;
+use swarm_common::state::Pose;
+
+type Present = Vec<(RobotId, Pose)>;
+
+/// Ticks the thread may fall behind before the world waits for it.
+const BEHIND: usize = 8;
+
+pub(super) struct FlockingThread {
+    ticks: Option<Sender<Present>>,
+    /// Buffers the thread is done with, so a tick allocates nothing.
+    spare: Receiver<Present>,
+    handle: Option<JoinHandle<FlockingTrack>>,
+}
+
+impl FlockingThread {
+    pub(super) fn start(mut track: FlockingTrack) -> Self {
+        let (ticks, rx) = bounded::<Present>(BEHIND);
+        let (give_back, spare) = bounded::<Present>(BEHIND + 2);
+        let handle = std::thread::Builder::new()
+            .name("swarm-flocking".into())
+            .spawn(move || {
+                for present in rx {
+                    track.observe(&present, |i, j| {
+                        distance(present[i].1.position(), present[j].1.position())
+                    });
+                    let _ = give_back.try_send(present);
+                }
+                track
+            })
+            .ok();
+        Self {
+            ticks: Some(ticks),
+            spare,
+            handle,
+        }
+    }
+
+    /// Measures one tick's robots (the world's `SwarmMetrics::present`).
+    pub(super) fn observe(&self, present: &[(RobotId, Pose)]) {
+        let Some(ticks) = &self.ticks else { return };
+        let mut buf = self.spare.try_recv().unwrap_or_default();
+        buf.clear();
+        buf.extend_from_slice(present);
+        let _ = ticks.send(buf);
+    }
+
+    /// Waits for every tick handed over and returns the metrics.
+    pub(super) fn finish(mut self) -> Option<FlockingTrack> {
+        drop(self.ticks.take());
+        self.handle.take()?.join().ok()
+    }
+}
