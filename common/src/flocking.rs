@@ -114,6 +114,8 @@ impl FlockingTrack {
         let near = |q: f64, t: f64| (q - t * t).abs() <= 1e-9 * q.max(t * t);
         for i in 0..n {
             let pi = robots[i].1;
+            // Robot i's root, kept current across its pairs (half the lookups).
+            let mut ri = root(&mut self.parent, i);
             for j in i + 1..n {
                 let pj = robots[j].1;
                 let (dx, dy) = (pj.x - pi.x, pj.y - pi.y);
@@ -133,9 +135,10 @@ impl FlockingTrack {
                     self.touching_now.insert((robots[i].0, robots[j].0));
                 }
                 if linked {
-                    let (a, b) = (root(&mut self.parent, i), root(&mut self.parent, j));
-                    if a != b {
-                        self.parent[a] = b;
+                    let rj = root(&mut self.parent, j);
+                    if ri != rj {
+                        self.parent[ri] = rj;
+                        ri = rj;
                     }
                 }
             }
