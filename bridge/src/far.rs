@@ -104,6 +104,9 @@ struct Far<'a> {
     /// Each local robot's agent process, once the kernel confirmed it holds the robot's name.
     pids: IdVec<u32>,
     up: Vec<Up>,
+    /// Per local robot: a pose went up since its last `done` did, and a `done` waits for one.
+    posed: IdVec<bool>,
+    done_waiting: IdVec<bool>,
     ended: Option<Instant>,
 }
 
@@ -135,6 +138,8 @@ fn serve(link: &Link, args: &FarArgs, world: &Announcement) -> Result<(), Bridge
         last: args.robots.1,
         pids: IdVec::filled(n, 0),
         up: Vec::new(),
+        posed: IdVec::filled(n, false),
+        done_waiting: IdVec::filled(n, false),
         ended: None,
     };
     far.serve()
@@ -234,8 +239,28 @@ impl Far<'_> {
                 up.push(Up::Pose(*p));
             }
         })?;
+        // A `done` goes up only behind a pose of its robot: one seen here ahead of its pose
+        // (the agent's publisher was still connecting) would reach the world first, which
+        // takes such a `done` back as forged, and the robot would never answer.
+        for item in &self.up {
+            if let Up::Pose(p) = item
+                && let Some(id) = RobotId::new(p.id)
+                && let Some(posed) = self.posed.get_mut(id)
+            {
+                *posed = true;
+            }
+        }
         for id in dones {
-            if self.has(id.get()) {
+            if self.has(id.get())
+                && let Some(waiting) = self.done_waiting.get_mut(id)
+            {
+                *waiting = true;
+            }
+        }
+        for (id, waiting) in self.done_waiting.iter_mut() {
+            if *waiting && self.posed[id] {
+                *waiting = false;
+                self.posed[id] = false;
                 self.up.push(Up::Done(id.get()));
             }
         }

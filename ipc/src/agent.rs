@@ -250,12 +250,16 @@ impl AgentPorts {
         }
     }
 
-    /// Asks again to join, without a `done` (it answers no tick). An agent out of the roster
+    /// Asks again to join, with a `done` that answers no tick. An agent out of the roster
     /// repeats its request until it is a member: an admission can lapse (the world gave up
-    /// waiting for the confirmation on a loaded machine) and the world forgets the request then.
+    /// waiting for the confirmation on a loaded machine) and the world forgets the request then;
+    /// and a join's `done` that reached the world ahead of its pose (a bridge's new publisher
+    /// still connecting) was taken back, so the repeat signals again.
     pub fn ask_to_join(&self, msg: &PoseMsg) {
         self.last_sent.set(Some(*msg));
-        let _ = self.pose_out.send_copy(*msg);
+        if self.pose_out.send_copy(*msg).is_ok() {
+            self.bell.signal(self.id, false);
+        }
     }
 
     /// Whether the world's process lives. It reads `/proc` rather than listing iceoryx2

@@ -249,9 +249,12 @@ fn wait_on(
     let started = Instant::now();
     let spin = spin.min(MAX_SPIN).min(timeout);
     // Yielding, not busy-waiting: on two cores with a hundred robots, the CPU is better spent
-    // on the robot that has not answered yet.
-    while started.elapsed() < spin {
+    // on the robot that has not answered yet. The clock is read every few yields (reading it
+    // at each was a twentieth of an agent's time at 64 robots).
+    let mut turns = 0u32;
+    while !spin.is_zero() && (!turns.is_multiple_of(8) || started.elapsed() < spin) {
         std::thread::yield_now();
+        turns = turns.wrapping_add(1);
         if word.load(SeqCst) != seen {
             return true;
         }
