@@ -8,7 +8,7 @@
 use std::f64::consts::PI;
 
 /// MATLAB's `x^2`, which is the C library's `pow(x, 2)`, to the bit, at the cost of a multiply
-/// in nine cases out of ten.
+/// in 24 cases out of 25 (nine out of ten outside `[2^-20, 2^20]`).
 ///
 /// glibc's `pow(x, 2)` differs from the correctly rounded `x * x` in about one case in 1,200,
 /// and the original trajectories depend on it. But glibc's `pow` is within 0.52 ULP of the exact
