@@ -251,8 +251,9 @@ impl WorldPorts {
     }
 
     /// Blocks until an agent signals or `timeout` passes (returns may be spurious), calling
-    /// `on` with every robot that signalled. A signal interrupting the wait is a spurious
-    /// wake-up: a stop request is a flag the caller checks.
+    /// `on` with every robot whose `done` count on the doorbell moved. During a tick only the
+    /// last answer (or a signal that answers no tick) ends the wait. A signal interrupting the
+    /// wait is a spurious wake-up: a stop request is a flag the caller checks.
     pub fn wait_done(&self, timeout: Duration, mut on: impl FnMut(RobotId)) -> Result<()> {
         let Some(bell) = self.node.doorbell() else {
             return Ok(());

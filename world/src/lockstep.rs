@@ -3,8 +3,9 @@
 //! Tick `k` (ARCHITECTURE.md, "The lockstep"): the world publishes `Tick { k, roster }` and
 //! wakes the agents; each reads its peers' poses for step `k`, steps, publishes its pose for
 //! `k + 1` and signals `done`. The world waits, with a deadline, until it holds a pose for
-//! `k + 1` from every robot in the roster, then records the step. The `done` events only wake
-//! it: the poses are the truth, so a spurious or coalesced wake-up can never complete a tick.
+//! `k + 1` from every robot in the roster, then records the step. The `done`s (counts on the
+//! world's doorbell, `swarm_ipc::doorbell`) only wake it: the poses are the truth, so a spurious
+//! or coalesced wake-up can never complete a tick.
 //!
 //! The parts own their state: [`members::Members`] (roster, poses, answers), [`admission`]
 //! (rejoin requests), [`faults::Faults`] (liveness, evictions, events) and [`Pace`]; this file
