@@ -259,7 +259,9 @@ impl Robot {
             if self.link.stop_requested() {
                 return Ok(());
             }
-            if let Some(admit) = self.link.admission()? {
+            // Only a robot out of the roster asks to join, so only it can be admitted (a look
+            // at the admissions each tick was one more receive per robot per tick).
+            if !member && let Some(admit) = self.link.admission()? {
                 self.resume(&admit)?;
             }
             if let Some(tick) = self.link.latest_tick()? {
