@@ -213,8 +213,8 @@ impl AgentPorts {
         Ok(())
     }
 
-    /// Publishes this robot's answer to a tick: [`Self::publish`], then one answer less on the
-    /// doorbell, so the last robot to answer wakes the world.
+    /// Publishes this robot's answer to a tick: its pose, then its `done` counted as an answer
+    /// on the doorbell, so only the last robot to answer wakes the world.
     pub fn answer(&self, msg: &PoseMsg) -> Result<()> {
         self.send(msg)?;
         self.bell.signal(self.id, true);
