@@ -76,6 +76,9 @@ pub struct Resources {
     pub startup_seconds: f64,
     /// The world's CPU time per tick over the ticks, milliseconds.
     pub world_cpu_ms_per_tick: f64,
+    /// How often the world's tick thread went to sleep and was woken, per tick (voluntary
+    /// context switches): about one when only a tick's last answer wakes it.
+    pub world_wakeups_per_tick: f64,
     /// One agent's CPU time per tick over the ticks, mean over the agents, milliseconds.
     pub agent_cpu_ms_per_tick: f64,
     /// Resident memory of one agent at the end, mean, KiB.

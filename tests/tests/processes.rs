@@ -262,6 +262,28 @@ fn two_swarms_run_side_by_side_without_interfering() {
 }
 
 #[test]
+fn the_world_wakes_about_once_a_tick_not_once_per_robot() {
+    // Only a tick's last answer wakes the world (the doorbell): with 32 robots it sleeps about
+    // once a tick, plus once per 2 ms liveness look while a tick lasts longer. When every
+    // `done` woke it, it slept up to once per robot per tick.
+    let swarm = unique_swarm("wakeups");
+    let s = spawned_run(&swarm, &["--robots", "32", "--steps", "300"]);
+    let r = &s["resources"];
+    let wakeups = r["world_wakeups_per_tick"].as_f64().unwrap();
+    let tick_ms = 1e3 / s["steps_per_second"].as_f64().unwrap();
+    let bound = 2.0 + 1.5 * tick_ms / 2.0;
+    assert!(
+        wakeups > 0.0 && wakeups <= bound.min(16.0),
+        "the world slept {wakeups:.1} times a tick (ticks of {tick_ms:.2} ms; at most {bound:.1})"
+    );
+    assert_eq!(
+        s["trajectory_digest"],
+        in_process_digest(&["--robots", "32", "--steps", "300"]).as_str()
+    );
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
 fn a_slowly_paced_swarm_uses_almost_no_cpu() {
     let swarm = unique_swarm("paced");
     let w = ChildGuard::spawn(

@@ -20,6 +20,7 @@ pub(super) struct UsageProbe {
     started: Instant,
     joined: Instant,
     world_cpu_ns: u64,
+    world_switches: u64,
     agents_cpu_ns: IdVec<u64>,
 }
 
@@ -30,6 +31,7 @@ impl UsageProbe {
             started,
             joined: Instant::now(),
             world_cpu_ns: cpu_ns(std::process::id()),
+            world_switches: voluntary_switches(),
             agents_cpu_ns: IdVec::from_fn(pids.len(), |id| cpu_ns(pids[id])),
         }
     }
@@ -51,12 +53,26 @@ impl UsageProbe {
             world_cpu_ms_per_tick: per_tick(
                 cpu_ns(std::process::id()).saturating_sub(self.world_cpu_ns),
             ),
+            world_wakeups_per_tick: voluntary_switches().saturating_sub(self.world_switches) as f64
+                / ticks.max(1) as f64,
             agent_cpu_ms_per_tick: per_tick(agent_ns) / n_f,
             agent_rss_kib: rss / n_f,
             agent_fds: fds / n_f,
             shm_files: std::fs::read_dir("/dev/shm").map_or(0, Iterator::count),
         }
     }
+}
+
+/// Voluntary context switches of the calling thread (the world's tick loop), from `/proc`.
+fn voluntary_switches() -> u64 {
+    std::fs::read_to_string("/proc/thread-self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find_map(|l| l.strip_prefix("voluntary_ctxt_switches:"))
+                .and_then(|v| v.trim().parse().ok())
+        })
+        .unwrap_or(0)
 }
 
 /// `VmRSS` of `pid`, KiB (0 if it is gone).
