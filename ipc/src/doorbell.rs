@@ -38,6 +38,10 @@ use swarm_common::id::RobotId;
 const MAGIC: u64 = u64::from_le_bytes(*b"swarmbel");
 /// The mapping's length: the page, in whole pages.
 const LEN: usize = std::mem::size_of::<Page>().div_ceil(4096) * 4096;
+/// How long the world's acceptor may take to hand its doorbell over (it is one thread doing
+/// nothing else, but on a loaded machine it waits for a CPU like everyone).
+const HANDOVER_WAIT: Duration = Duration::from_secs(5);
+
 /// The longest spin a world may ask of its agents: past this, sleeping is cheaper.
 pub const MAX_SPIN: Duration = Duration::from_millis(1);
 
@@ -131,12 +135,17 @@ impl Doorbell {
         unsafe { self.page.as_ref() }
     }
 
-    /// The doorbell of swarm `swarm`'s world and that world's pid, if a live world holds the
-    /// name (in this process's domain).
-    pub fn of_world(swarm: &str) -> Option<(u32, Self)> {
+    /// The doorbell of swarm `swarm`'s world (in this process's domain) and the pid of the
+    /// process the kernel says handed it over, or why not.
+    pub fn of_world(swarm: &str) -> std::io::Result<(u32, Self)> {
         let name = crate::domain::claim_name(&crate::wire::service_names::world_node(swarm));
-        let (pid, fd) = crate::claim::fetch(&name, Duration::from_secs(5))?;
-        Some((pid, Self::open(fd).ok()?))
+        let (pid, fd) = crate::claim::fetch(&name, HANDOVER_WAIT).ok_or_else(|| {
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("the world of swarm '{swarm}' handed over no doorbell"),
+            )
+        })?;
+        Ok((pid, Self::open(fd)?))
     }
 
     /// The file descriptor to hand to another process.

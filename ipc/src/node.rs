@@ -3,7 +3,6 @@
 
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Duration;
 
 use iceoryx2::prelude::*;
 use swarm_common::id::RobotId;
@@ -13,10 +12,6 @@ use crate::domain::claim_name;
 use crate::doorbell::Doorbell;
 use crate::error::{IpcError, Result, port};
 use crate::wire::service_names;
-
-/// How long the world's acceptor may take to hand over its doorbell (it is one thread doing
-/// nothing else, but on a loaded machine it waits for a CPU like everyone).
-const DOORBELL_WAIT: Duration = Duration::from_secs(5);
 
 /// What a process is to its swarm; it decides the node's name and whether signals stop it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -199,19 +194,13 @@ impl SwarmNode {
     /// Maps the doorbell of the world process `world_pid`, which must hold the swarm's world
     /// name: the kernel says who handed the page over.
     pub(crate) fn world_doorbell(&self, world_pid: u32) -> Result<Doorbell> {
-        let name = claim_name(&service_names::world_node(&self.swarm));
-        match crate::claim::fetch(&name, DOORBELL_WAIT) {
-            Some((pid, fd)) if pid == world_pid => {
-                Doorbell::open(fd).map_err(|e| IpcError::Doorbell(e.to_string()))
-            }
-            Some((pid, _)) => Err(IpcError::BadAnnouncement(format!(
+        match Doorbell::of_world(&self.swarm) {
+            Ok((pid, bell)) if pid == world_pid => Ok(bell),
+            Ok((pid, _)) => Err(IpcError::BadAnnouncement(format!(
                 "the announcement names world process {world_pid}, but process {pid} holds swarm '{}'",
                 self.swarm
             ))),
-            None => Err(IpcError::Doorbell(format!(
-                "the world of swarm '{}' handed over no doorbell",
-                self.swarm
-            ))),
+            Err(e) => Err(IpcError::Doorbell(e.to_string())),
         }
     }
 

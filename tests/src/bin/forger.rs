@@ -209,7 +209,7 @@ fn main() -> ExitCode {
         std::thread::sleep(Duration::from_millis(2));
     };
     // The world hands its doorbell to anyone who connects to its name, as it does to agents.
-    let Some((_, bell)) = Doorbell::of_world(swarm) else {
+    let Ok((_, bell)) = Doorbell::of_world(swarm) else {
         return ExitCode::from(1);
     };
     let forged = |step: u64, flags: u8| PoseMsg {
