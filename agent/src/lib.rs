@@ -21,6 +21,7 @@ use swarm_common::config::RngMode;
 use swarm_common::id::RobotId;
 use swarm_common::metrics::RobotMetrics;
 use swarm_common::params::ModelParams;
+use swarm_common::potential::Peers;
 use swarm_common::rng::Mt19937;
 use swarm_common::sensing::Perception;
 use swarm_common::state::{Pose, RobotState};
@@ -176,6 +177,8 @@ struct Robot {
     rng: Mt19937,
     metrics: RobotMetrics,
     peers: PeerTable,
+    /// The distances to the peers of this step, kept to reuse the allocation.
+    distances: Vec<f64>,
     /// What the robot makes of the poses it receives (`[sensing]`): the delay and the losses
     /// happen here, to what this process read, as they would in a robot's own sensing.
     perception: Perception,
@@ -209,6 +212,7 @@ impl Robot {
             rng: Mt19937::per_robot(cfg.seed, id),
             perception: Perception::new(cfg.sensing, cfg.robots.len(), cfg.seed, id, 0),
             peers: PeerTable::new(link.announcement()),
+            distances: Vec::with_capacity(cfg.robots.len()),
             metrics: RobotMetrics::default(),
             pid: std::process::id(),
             fault: None,
@@ -348,13 +352,9 @@ impl Robot {
                     self.perception
                         .perceive(self.step, at, ids.zip(positions.iter().copied()))
                 };
-                let out = step_robot(
-                    &self.params,
-                    self.step,
-                    &self.state,
-                    seen.iter().copied(),
-                    &mut self.rng,
-                );
+                let at = self.state.pose.position();
+                let peers = Peers::measure(at, seen, &mut self.distances);
+                let out = step_robot(&self.params, self.step, &self.state, peers, &mut self.rng);
                 self.metrics
                     .record(self.step, out.separation, out.next.command.behaviour, false);
                 self.state = out.next;

@@ -28,18 +28,48 @@ use std::f64::consts::PI;
 /// `pow` is not `x * x` all have a rounding error of at least 0.4916 ULP.
 #[inline]
 pub fn sq(x: f64) -> f64 {
-    const NEAR: std::ops::RangeInclusive<f64> = 1.0 / 1_048_576.0..=1_048_576.0; // 2^∓20
-    let hi = x * x;
-    if let Some(lo) = square_rounding_error(x, hi)
-        && let Some(ulp) = ulp_within_binade(hi)
-    {
-        let bound = if NEAR.contains(&x.abs()) { 0.48 } else { 0.45 };
-        if lo.abs() < bound * ulp {
-            return hi;
-        }
+    let (hi, exact) = sq_fast(x);
+    if exact || far_square_is_exact(x, hi) {
+        hi
+    } else {
+        libm_sq(x)
     }
-    libm_sq(x)
 }
+
+/// `x * x` and whether it is what `pow(x, 2)` returns for `|x|` in `[2^-20, 2^20]` (an error
+/// below 0.48 ULP), without a branch, so that a loop over many squares vectorizes
+/// ([`crate::geometry::distances_from`]). `false` says only that this test cannot tell.
+#[inline]
+pub fn sq_fast(x: f64) -> (f64, bool) {
+    let hi = x * x;
+    let a = x.abs();
+    let lo = square_rounding_error(a, hi);
+    let binade = f64::from_bits(hi.to_bits() & EXPONENT);
+    // `binade · 2^-52` is the spacing of doubles at `hi`. Where `hi` is a power of two the
+    // spacing below is half, and the bound would not hold on that side: such squares go to
+    // `pow`. A NaN fails every comparison.
+    // `&`, not `&&`: a short circuit is a branch, and the loop would not vectorize.
+    #[allow(clippy::needless_bitwise_bool, clippy::manual_range_contains)]
+    let exact = (a >= 1.0 / 1_048_576.0)
+        & (a <= 1_048_576.0)
+        & (hi != binade)
+        & (lo.abs() < binade * (0.48 / 4_503_599_627_370_496.0));
+    (hi, exact)
+}
+
+/// Whether `hi = x * x` is `pow(x, 2)` for `|x|` outside `[2^-20, 2^20]`: an error below 0.45
+/// ULP, where Dekker's product is exact and `hi` a normal double (`|x|` in `[1e-120, 1e120]`).
+#[inline]
+fn far_square_is_exact(x: f64, hi: f64) -> bool {
+    let a = x.abs();
+    let binade = f64::from_bits(hi.to_bits() & EXPONENT);
+    (1e-120..=1e120).contains(&a)
+        && hi != binade
+        && square_rounding_error(a, hi).abs() < binade * (0.45 / 4_503_599_627_370_496.0)
+}
+
+/// The exponent bits of a double: masked out of `hi`, they are the power of two at or below it.
+const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
 
 /// `pow(x, 2)` from the C library; LLVM rewrites `powf(2.0)` with a constant exponent into a
 /// multiply, so the exponent is hidden from the optimizer.
@@ -48,30 +78,15 @@ pub fn libm_sq(x: f64) -> f64 {
     x.powf(std::hint::black_box(2.0))
 }
 
-/// `x·x − hi` exactly, for `hi = x * x` (Dekker's split product), where it is exact: `|x|` in
+/// `a·a − hi` for `a ≥ 0` and `hi = a * a` (Dekker's split product), exact for `a` in
 /// `[2^-400, 2^400]`, far from overflow and underflow.
 #[inline]
-fn square_rounding_error(x: f64, hi: f64) -> Option<f64> {
+fn square_rounding_error(a: f64, hi: f64) -> f64 {
     const SPLIT: f64 = 134_217_729.0; // 2^27 + 1
-    let a = x.abs();
-    if !(1e-120..=1e120).contains(&a) {
-        return None;
-    }
     let c = SPLIT * a;
-    let xh = c - (c - a);
-    let xl = a - xh;
-    Some(((xh * xh - hi) + 2.0 * xh * xl) + xl * xl)
-}
-
-/// The spacing of doubles at `v` (positive and normal), if both neighbours of `v` are that far
-/// from it: not at a power of two, where the spacing below is half.
-#[inline]
-fn ulp_within_binade(v: f64) -> Option<f64> {
-    let bits = v.to_bits();
-    let exponent = (bits >> 52) & 0x7ff;
-    let mantissa = bits & ((1 << 52) - 1);
-    (mantissa != 0 && exponent > 53 && exponent < 0x7ff)
-        .then(|| f64::from_bits((exponent - 52) << 52))
+    let ah = c - (c - a);
+    let al = a - ah;
+    ((ah * ah - hi) + 2.0 * ah * al) + al * al
 }
 
 /// MATLAB's `x^3` (`pow(x, 3)`), kept opaque for the same reason as [`sq`].
@@ -81,9 +96,50 @@ pub fn cube(x: f64) -> f64 {
 }
 
 /// `sqrt(x^2 + y^2)` as the original writes it (not `hypot`, which rounds differently).
+///
+/// Where a square is in doubt ([`sq_fast`]), `pow(x, 2)` is `x * x` or its neighbour on the
+/// side of the exact square: glibc's `pow` is within 0.54 ULP of the exact value, which is
+/// within 0.5 ULP of `x * x`, and every other double is 1 ULP farther. When each choice gives
+/// the same norm (the sum and the root round a one-ULP change of the smaller square away in
+/// most cases), that norm is the original's and `pow` is not called.
 #[inline]
 pub fn norm(x: f64, y: f64) -> f64 {
+    let (hx, x_exact) = sq_fast(x);
+    let (hy, y_exact) = sq_fast(y);
+    if x_exact && y_exact {
+        return (hx + hy).sqrt();
+    }
+    if let (Some(cx), Some(cy)) = (pow_squares(x, hx, x_exact), pow_squares(y, hy, y_exact)) {
+        let r = (cx[0] + cy[0]).sqrt();
+        let agree = |a: f64, b: f64| (a + b).sqrt().to_bits() == r.to_bits();
+        if agree(cx[0], cy[1]) && agree(cx[1], cy[0]) && agree(cx[1], cy[1]) {
+            return r;
+        }
+    }
     (sq(x) + sq(y)).sqrt()
+}
+
+/// The doubles `pow(x, 2)` can be, for `hi = x * x` (one if `exact`), or `None` where the
+/// rounding error is not known exactly or `hi` is a power of two (whose lower neighbour is half
+/// as far).
+#[inline]
+fn pow_squares(x: f64, hi: f64, exact: bool) -> Option<[f64; 2]> {
+    if exact {
+        return Some([hi, hi]);
+    }
+    let a = x.abs();
+    if !(1e-120..=1e120).contains(&a) || hi == f64::from_bits(hi.to_bits() & EXPONENT) {
+        return None;
+    }
+    let lo = square_rounding_error(a, hi);
+    Some([
+        hi,
+        if lo > 0.0 {
+            hi.next_up()
+        } else {
+            hi.next_down()
+        },
+    ])
 }
 
 /// Linear and angular velocity commanded by the tracking controller.
@@ -136,12 +192,12 @@ mod tests {
                 a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan()),
                 "sq({x:e}) = {a:e}, pow = {b:e}"
             );
-            fast += u32::from(square_rounding_error(x, x * x).is_some());
+            fast += u32::from(sq_fast(x).1 || far_square_is_exact(x, x * x));
             differs += u32::from(b.is_finite() && b.to_bits() != (x * x).to_bits());
             // The squares the wider bound near 1 takes fast: an error between 0.45 and 0.48 ULP.
-            if let (Some(lo), Some(ulp)) =
-                (square_rounding_error(x, x * x), ulp_within_binade(x * x))
-            {
+            if sq_fast(x).1 {
+                let lo = square_rounding_error(x.abs(), x * x);
+                let ulp = (x * x).next_up() - x * x;
                 band += u32::from((0.45 * ulp..0.48 * ulp).contains(&lo.abs()));
             }
         }
@@ -202,6 +258,59 @@ mod tests {
             let (r, phi) = settle(x, y, th, 20_000);
             assert!(r < 1e-3, "r = {r} from ({x}, {y}, {th})");
             assert!(phi.abs() < 1e-3, "phi = {phi} from ({x}, {y}, {th})");
+        }
+    }
+
+    #[test]
+    fn the_norm_is_the_original_to_the_bit_and_rarely_asks_pow() {
+        let mut s: u64 = 0x2545_f491_4f6c_dd1d;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        let value = |r: u64| {
+            let mag = 10f64.powf((r >> 11) as f64 / (1u64 << 53) as f64 * 8.0 - 3.0);
+            if r & 1 == 0 { mag } else { -mag }
+        };
+        let (mut doubtful, mut asked) = (0u32, 0u32);
+        for _ in 0..2_000_000u32 {
+            let (x, y) = (value(next()), value(next()));
+            let original = (libm_sq(x) + libm_sq(y)).sqrt();
+            assert_eq!(
+                norm(x, y).to_bits(),
+                original.to_bits(),
+                "norm({x:e}, {y:e})"
+            );
+            if !(sq_fast(x).1 && sq_fast(y).1) {
+                doubtful += 1;
+                let (cx, cy) = (
+                    pow_squares(x, x * x, sq_fast(x).1),
+                    pow_squares(y, y * y, sq_fast(y).1),
+                );
+                let settled = cx.zip(cy).is_some_and(|(cx, cy)| {
+                    let r = (cx[0] + cy[0]).sqrt().to_bits();
+                    [(0, 1), (1, 0), (1, 1)]
+                        .iter()
+                        .all(|&(i, j)| (cx[i] + cy[j]).sqrt().to_bits() == r)
+                });
+                asked += u32::from(!settled);
+            }
+        }
+        // Pairs in doubt must be met, and most of them settled without `pow`.
+        assert!(doubtful > 50_000, "only {doubtful} pairs in doubt");
+        assert!(asked < doubtful / 2, "pow asked for {asked} of {doubtful}");
+        for (x, y) in [
+            (0.0, 0.0),
+            (f64::NAN, 1.0),
+            (f64::INFINITY, 2.0),
+            (1e-300, 3.0),
+            (4.0, 1e200),
+        ] {
+            let original = (libm_sq(x) + libm_sq(y)).sqrt();
+            let n = norm(x, y);
+            assert!(n.to_bits() == original.to_bits() || (n.is_nan() && original.is_nan()));
         }
     }
 

@@ -9,6 +9,7 @@ use std::collections::HashSet;
 use serde::Serialize;
 
 use crate::id::RobotId;
+use crate::potential::SeparationScan;
 use crate::state::Pose;
 
 /// The run's flocking metrics.
@@ -74,37 +75,11 @@ impl FlockingTrack {
     /// i-th and j-th of them (the distance between their positions, rounded as the caller
     /// must have it; it is asked for only near a threshold).
     pub fn observe(&mut self, robots: &[(RobotId, Pose)], distance: impl Fn(usize, usize) -> f64) {
-        self.observe_pairs::<true>(robots, distance);
-    }
-
-    /// [`Self::observe`] with every distance at hand already (a lookup, cheaper than telling
-    /// the pairs apart by their square).
-    pub fn observe_measured(
-        &mut self,
-        robots: &[(RobotId, Pose)],
-        distance: impl Fn(usize, usize) -> f64,
-    ) {
-        self.observe_pairs::<false>(robots, distance);
-    }
-
-    fn observe_pairs<const SQUARES_FIRST: bool>(
-        &mut self,
-        robots: &[(RobotId, Pose)],
-        distance: impl Fn(usize, usize) -> f64,
-    ) {
         let n = robots.len();
         if n == 0 {
             return;
         }
-        let (c, s) = robots.iter().fold((0.0, 0.0), |(c, s), (_, p)| {
-            (c + p.theta.cos(), s + p.theta.sin())
-        });
-        let order = c.hypot(s) / n as f64;
-        self.order_sum += order;
-        self.order_min = self.order_min.min(order);
-        self.parent.clear();
-        self.parent.extend(0..n);
-        self.touching_now.clear();
+        self.begin(robots);
         let mut min = self.min_separation;
         // `distance` is the original's norm (libm `pow`), and the summary must be it to the bit;
         // but most pairs are far from every threshold (the smallest separation so far, contact,
@@ -120,10 +95,8 @@ impl FlockingTrack {
                 let pj = robots[j].1;
                 let (dx, dy) = (pj.x - pi.x, pj.y - pi.y);
                 let q = dx * dx + dy * dy;
-                let exact = !SQUARES_FIRST
-                    || min.is_none_or(|m| q <= m * m || near(q, m))
-                    || near(q, touch)
-                    || near(q, link);
+                let exact =
+                    min.is_none_or(|m| q <= m * m || near(q, m)) || near(q, touch) || near(q, link);
                 let (touching, linked) = if exact {
                     let d = distance(i, j);
                     min = Some(min.map_or(d, |m: f64| m.min(d)));
@@ -131,19 +104,85 @@ impl FlockingTrack {
                 } else {
                     (q < touch * touch, q <= link * link)
                 };
-                if touching {
-                    self.touching_now.insert((robots[i].0, robots[j].0));
-                }
-                if linked {
-                    let rj = root(&mut self.parent, j);
-                    if ri != rj {
-                        self.parent[ri] = rj;
-                        ri = rj;
-                    }
-                }
+                self.pair(robots, (i, &mut ri), j, touching, linked);
             }
         }
         self.min_separation = min;
+        self.finish(n);
+    }
+
+    /// [`Self::observe`] with every distance at hand already: `distances[i * n + j]` between
+    /// the i-th and the j-th of the `n` robots.
+    pub fn observe_measured(&mut self, robots: &[(RobotId, Pose)], distances: &[f64]) {
+        let n = robots.len();
+        if n == 0 {
+            return;
+        }
+        assert_eq!(distances.len(), n * n, "one distance per pair");
+        self.begin(robots);
+        let (touch, link) = (2.0 * self.radius, self.link);
+        for i in 0..n {
+            let row = &distances[i * n + i + 1..(i + 1) * n];
+            if !row.is_empty() {
+                // The smallest of a row as `f64::min` folds it: a scan four at a time, or, for
+                // a row with nothing below infinity, the fold itself (a row of NaNs is NaN).
+                let mut scan = SeparationScan::default();
+                scan.add_all(row);
+                let nearest = scan.finish().map_or_else(
+                    || row.iter().copied().fold(f64::NAN, f64::min),
+                    |s| s.nearest,
+                );
+                self.min_separation = Some(self.min_separation.map_or(nearest, |m| m.min(nearest)));
+            }
+            let mut ri = root(&mut self.parent, i);
+            for (j, &d) in (i + 1..n).zip(row) {
+                // Most pairs are neither: a comparison each.
+                if d <= link || d < touch {
+                    self.pair(robots, (i, &mut ri), j, d < touch, d <= link);
+                }
+            }
+        }
+        self.finish(n);
+    }
+
+    /// Starts a step: the order parameter, and no pair linked or touching yet.
+    fn begin(&mut self, robots: &[(RobotId, Pose)]) {
+        let (c, s) = robots.iter().fold((0.0, 0.0), |(c, s), (_, p)| {
+            (c + p.theta.cos(), s + p.theta.sin())
+        });
+        let order = c.hypot(s) / robots.len() as f64;
+        self.order_sum += order;
+        self.order_min = self.order_min.min(order);
+        self.parent.clear();
+        self.parent.extend(0..robots.len());
+        self.touching_now.clear();
+    }
+
+    /// Records the pair of the i-th and j-th robots; `ri` is the i-th's root, kept current
+    /// across its pairs (half the lookups).
+    #[inline]
+    fn pair(
+        &mut self,
+        robots: &[(RobotId, Pose)],
+        (i, ri): (usize, &mut usize),
+        j: usize,
+        touching: bool,
+        linked: bool,
+    ) {
+        if touching {
+            self.touching_now.insert((robots[i].0, robots[j].0));
+        }
+        if linked {
+            let rj = root(&mut self.parent, j);
+            if *ri != rj {
+                self.parent[*ri] = rj;
+                *ri = rj;
+            }
+        }
+    }
+
+    /// Ends a step of `n` robots: contacts that began, and the components.
+    fn finish(&mut self, n: usize) {
         self.collisions += self
             .touching_now
             .iter()
@@ -239,6 +278,27 @@ mod tests {
         assert_eq!(s.min_separation, Some(min));
         assert_eq!(s.collisions, touching as u64);
         assert_eq!(s.components_max, components);
+        // The same step from a matrix of every distance, as the in-process simulator has it.
+        let matrix: Vec<f64> = (0..n * n).map(|k| measured(k / n, k % n)).collect();
+        let mut from_matrix = FlockingTrack::new(link, radius);
+        from_matrix.observe_measured(&robots, &matrix);
+        assert_eq!(from_matrix.summary(), Some(s));
+    }
+
+    #[test]
+    fn a_row_of_nan_distances_has_the_minimum_f64_min_gives() {
+        let robots = [
+            at(1, 0.0, 0.0, 0.0),
+            at(2, 1.0, 0.0, 0.0),
+            at(3, 2.0, 0.0, 0.0),
+        ];
+        let nan = f64::NAN;
+        let mut t = FlockingTrack::new(10.0, 0.1);
+        t.observe_measured(&robots, &[0.0, nan, nan, nan, 0.0, 3.0, nan, 3.0, 0.0]);
+        assert_eq!(t.summary().unwrap().min_separation, Some(3.0));
+        let mut t = FlockingTrack::new(10.0, 0.1);
+        t.observe_measured(&robots[..2], &[0.0, nan, nan, 0.0]);
+        assert!(t.summary().unwrap().min_separation.unwrap().is_nan());
     }
 
     #[test]

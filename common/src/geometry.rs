@@ -23,6 +23,33 @@ pub fn distance(from: Position, to: Position) -> f64 {
     crate::controller::norm(to.x - from.x, to.y - from.y)
 }
 
+/// [`distance`] from `from` to each of `to`, into `out` (as long as `to`), to the bit.
+///
+/// The squares are taken in one branch-free pass that the compiler vectorizes; the few pairs
+/// whose squares need `pow` (about one in twelve) are measured again one by one. A swarm of
+/// N robots measures N(N−1)/2 pairs a step, so this is the simulator's inner loop.
+pub fn distances_from(from: Position, to: &[Position], out: &mut [f64]) {
+    use crate::controller::sq_fast;
+    assert_eq!(to.len(), out.len(), "one distance per position");
+    let mut slow = false;
+    for (d, q) in out.iter_mut().zip(to) {
+        let (hx, x_exact) = sq_fast(q.x - from.x);
+        let (hy, y_exact) = sq_fast(q.y - from.y);
+        let exact = x_exact & y_exact;
+        *d = (hx + hy).sqrt();
+        // A NaN marks the pair to measure again (a NaN distance is measured again, harmlessly).
+        *d = if exact { *d } else { f64::NAN };
+        slow |= !exact;
+    }
+    if slow {
+        for (d, &q) in out.iter_mut().zip(to) {
+            if d.is_nan() {
+                *d = distance(from, q);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -35,5 +62,31 @@ mod tests {
             crate::controller::norm(b.x - a.x, b.y - a.y)
         );
         assert!((distance(a, b) - nalgebra::distance(&a, &b)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn distances_in_a_batch_are_each_distance_to_the_bit() {
+        // Coordinates on a fine grid, where many squares fall near a rounding midpoint and take
+        // `pow`, with a NaN and an infinity among them.
+        let mut to: Vec<Position> = (0..4_000)
+            .map(|i| {
+                let t = f64::from(i);
+                position(t.mul_add(0.377, -700.0), (t * 0.613).sin() * 300.0)
+            })
+            .collect();
+        to.extend([position(f64::NAN, 1.0), position(f64::INFINITY, 0.0)]);
+        let from = position(3.479_226_211_016_481_3, -0.25);
+        let mut out = vec![0.0; to.len()];
+        distances_from(from, &to, &mut out);
+        let mut slow = 0;
+        for (&d, &q) in out.iter().zip(&to) {
+            let one = distance(from, q);
+            assert!(
+                d.to_bits() == one.to_bits() || (d.is_nan() && one.is_nan()),
+                "{q}"
+            );
+            slow += u32::from(!crate::controller::sq_fast(q.x - from.x).1);
+        }
+        assert!(slow > 50, "only {slow} squares took pow");
     }
 }

@@ -267,10 +267,9 @@ impl SwarmMetrics {
     fn observe_flocking(&mut self, distances: Option<&[f64]>) {
         let Some(f) = &mut self.flocking else { return };
         let present = &self.present;
-        let n = self.robots.len();
         match distances {
             // Every robot is present: the i-th present robot is robot i.
-            Some(d) => f.observe_measured(present, |i, j| d[i * n + j]),
+            Some(d) => f.observe_measured(present, d),
             None => f.observe(present, |i, j| {
                 distance(present[i].1.position(), present[j].1.position())
             }),

@@ -3,7 +3,7 @@
 
 use crate::config::CenterMode;
 use crate::controller::{Velocity, track};
-use crate::geometry::{Displacement, Position, distance};
+use crate::geometry::{Displacement, Position, distance, distances_from};
 use crate::params::ModelParams;
 use crate::rng::Mt19937;
 use crate::state::{Behaviour, Command, Pose};
@@ -48,11 +48,41 @@ impl Default for SeparationScan {
 }
 
 impl SeparationScan {
-    /// Adds one peer at distance `r`, metres.
+    /// Adds one peer at distance `r`, metres. A NaN distance is passed over, as `f64::min` would.
     #[inline]
     pub fn add(&mut self, r: f64) {
-        self.nearest = self.nearest.min(r);
-        self.farthest = self.farthest.max(r);
+        // Neither accumulator is ever NaN, so a comparison is `f64::min` and `f64::max` here, in
+        // one instruction instead of four.
+        self.nearest = if r < self.nearest { r } else { self.nearest };
+        self.farthest = if r > self.farthest { r } else { self.farthest };
+    }
+
+    /// Adds peers at distances `rs`, metres; the same as adding each, since the smallest and the
+    /// largest of a set do not depend on the order they are looked at in.
+    pub fn add_all(&mut self, rs: &[f64]) {
+        // Four scans side by side: one alone waits on its own comparison at every distance.
+        let mut lanes = [Self::default(); 4];
+        let mut chunks = rs.chunks_exact(4);
+        for c in &mut chunks {
+            for (lane, &r) in lanes.iter_mut().zip(c) {
+                lane.add(r);
+            }
+        }
+        for &r in chunks.remainder() {
+            self.add(r);
+        }
+        for lane in lanes {
+            self.nearest = if lane.nearest < self.nearest {
+                lane.nearest
+            } else {
+                self.nearest
+            };
+            self.farthest = if lane.farthest > self.farthest {
+                lane.farthest
+            } else {
+                self.farthest
+            };
+        }
     }
 
     /// The separation, if any peer was added.
@@ -84,23 +114,73 @@ pub struct Subswarms {
     pub separation: Option<Separation>,
 }
 
-/// Classifies the peers of a robot at `me` (peers in id order, as the original loops over them).
+/// The peers of one robot at one step: their positions and their distances from it (as
+/// [`distance`] computes them), in ascending id order, as up to two runs of slices. The
+/// in-process simulator passes one row of its distance matrix split around the robot itself; an
+/// agent passes what it heard and measured.
+#[derive(Clone, Copy, Debug)]
+pub struct Peers<'a> {
+    runs: [(&'a [Position], &'a [f64]); 2],
+}
+
+impl<'a> Peers<'a> {
+    /// Peers at `positions`, `distances[j]` away from the robot.
+    pub fn new(positions: &'a [Position], distances: &'a [f64]) -> Self {
+        assert_eq!(positions.len(), distances.len(), "one distance per peer");
+        Self {
+            runs: [(positions, distances), (&[], &[])],
+        }
+    }
+
+    /// The robot at index `me` of `positions` among the others, with `row[j]` its distance to
+    /// robot `j` (`row[me]` is not read).
+    pub fn without(positions: &'a [Position], row: &'a [f64], me: usize) -> Self {
+        assert_eq!(positions.len(), row.len(), "one distance per robot");
+        Self {
+            runs: [
+                (&positions[..me], &row[..me]),
+                (&positions[me + 1..], &row[me + 1..]),
+            ],
+        }
+    }
+
+    /// Peers at `positions` seen from `me`, measured into `scratch`.
+    pub fn measure(me: Position, positions: &'a [Position], scratch: &'a mut Vec<f64>) -> Self {
+        scratch.clear();
+        scratch.resize(positions.len(), 0.0);
+        distances_from(me, positions, scratch);
+        Self::new(positions, scratch)
+    }
+
+    /// The runs, in id order.
+    fn runs(&self) -> impl Iterator<Item = (&'a [Position], &'a [f64])> + use<'a> {
+        self.runs.into_iter()
+    }
+
+    /// The first peer's position (the pair model's only peer).
+    pub fn first(&self) -> Option<Position> {
+        self.runs().find_map(|(p, _)| p.first().copied())
+    }
+}
+
+/// Classifies the peers of a robot at `me` (peers in id order, as the original loops over them),
+/// measuring each: for a one-off classification (tests, reports).
 pub fn subswarms(
     p: &ModelParams,
     me: Pose,
     peers: impl IntoIterator<Item = Position>,
 ) -> Subswarms {
-    let at = me.position();
-    subswarms_measured(p, me, peers.into_iter().map(move |q| (q, distance(at, q))))
+    let positions: Vec<Position> = peers.into_iter().collect();
+    let mut scratch = Vec::new();
+    subswarms_of(
+        p,
+        me,
+        Peers::measure(me.position(), &positions, &mut scratch),
+    )
 }
 
-/// [`subswarms`] with each peer's distance from `me` already known (as [`distance`] computes
-/// it): the in-process simulator measures every pair once per step, not twice.
-pub fn subswarms_measured(
-    p: &ModelParams,
-    me: Pose,
-    peers: impl IntoIterator<Item = (Position, f64)>,
-) -> Subswarms {
+/// The subswarms of a robot at `me` among `peers`.
+pub fn subswarms_of(p: &ModelParams, me: Pose, peers: Peers<'_>) -> Subswarms {
     // C.1 starts both sums at the robot's own position and divides by the peer count; the
     // equations' mean of the peers starts from zero (docs/ORIGINAL.md §2).
     let (x0, y0) = match p.center {
@@ -111,22 +191,25 @@ pub fn subswarms_measured(
     let (mut n_rep, mut n_att) = (0u32, 0u32);
     let (mut rep_sum, mut att_sum) = (Position::origin(), Position::origin());
     let mut scan = SeparationScan::default();
-    for (peer, r) in peers {
-        let (xk, yk) = (peer.x, peer.y);
-        scan.add(r);
-        if r <= p.r_rep {
-            rx += xk;
-            ry += yk;
-            rep_sum.x += xk;
-            rep_sum.y += yk;
-            n_rep += 1;
-        }
-        if r >= p.r_att {
-            ax += xk;
-            ay += yk;
-            att_sum.x += xk;
-            att_sum.y += yk;
-            n_att += 1;
+    for (positions, distances) in peers.runs() {
+        scan.add_all(distances);
+        for (peer, &r) in positions.iter().zip(distances) {
+            // Without a branch: a peer outside a subswarm adds −0, which leaves every sum as it
+            // was, to the bit (even a −0 or a NaN), and a swarm's peers fall on either side of
+            // the radii too irregularly for a branch to be predicted.
+            let (rep, att) = (r <= p.r_rep, r >= p.r_att);
+            let (xr, yr) = (or_minus_zero(peer.x, rep), or_minus_zero(peer.y, rep));
+            let (xa, ya) = (or_minus_zero(peer.x, att), or_minus_zero(peer.y, att));
+            rx += xr;
+            ry += yr;
+            rep_sum.x += xr;
+            rep_sum.y += yr;
+            n_rep += u32::from(rep);
+            ax += xa;
+            ay += ya;
+            att_sum.x += xa;
+            att_sum.y += ya;
+            n_att += u32::from(att);
         }
     }
     let mean = |sx: f64, sy: f64, n: u32| {
@@ -146,6 +229,15 @@ pub fn subswarms_measured(
         att_sum,
         separation,
     }
+}
+
+/// `v` if `keep`, else −0 (the one double whose sum with any other is that other), by masking
+/// bits: the compiler turns a plain `if` back into the branch it is meant to avoid.
+#[inline]
+fn or_minus_zero(v: f64, keep: bool) -> f64 {
+    const MINUS_ZERO: u64 = 1 << 63;
+    let mask = u64::from(keep).wrapping_neg();
+    f64::from_bits((v.to_bits() & mask) | (MINUS_ZERO & !mask))
 }
 
 /// Four draws per free-action step, in the original's order: `|Δx|`, `|Δy|`, sign of Δx, sign
@@ -325,6 +417,25 @@ mod tests {
             [position(15.0, 0.0), position(25.0, 0.0)],
         );
         assert_eq!((s.n_rep, s.n_att), (1, 1));
+    }
+
+    #[test]
+    fn a_scan_of_a_slice_is_the_scan_of_each_distance() {
+        let rs: Vec<f64> = (0..23)
+            .map(|i| match i {
+                5 => f64::NAN,
+                17 => f64::INFINITY,
+                _ => (f64::from(i) * 7.3).sin().abs() * 40.0,
+            })
+            .collect();
+        for len in 0..rs.len() {
+            let (mut one, mut all) = (SeparationScan::default(), SeparationScan::default());
+            for &r in &rs[..len] {
+                one.add(r);
+            }
+            all.add_all(&rs[..len]);
+            assert_eq!(one.finish(), all.finish(), "{len} distances");
+        }
     }
 
     #[test]

@@ -6,14 +6,15 @@ use serde::Serialize;
 use crate::config::{Config, ConfigError, Model, RngMode};
 use crate::controller::norm;
 use crate::digest::TrajectoryDigest;
-use crate::geometry::{Position, distance};
+use crate::geometry::{Position, distances_from};
 use crate::id::RobotId;
 use crate::metrics::{Observation, RobotSummary, SwarmMetrics};
 use crate::params::ModelParams;
+use crate::potential::Peers;
 use crate::rng::Mt19937;
 use crate::sensing::Perception;
 use crate::state::{Behaviour, Pose, RobotState};
-use crate::step::{step_robot, step_robot_measured};
+use crate::step::step_robot;
 use crate::{apf, metrics::CohesionSummary};
 
 /// The random streams of a run.
@@ -62,6 +63,8 @@ pub struct Simulation {
     apf: Vec<ApfTrack>,
     /// Each robot's perception of its peers; empty under perfect sensing.
     perception: Vec<Perception>,
+    /// The distances to what a robot perceives, kept to reuse the allocation.
+    scratch: Vec<f64>,
 }
 
 #[derive(Clone, Copy, Debug, Default)]
@@ -123,6 +126,7 @@ impl Simulation {
             positions: Vec::with_capacity(robots.len()),
             distances: Vec::new(),
             obs: Vec::with_capacity(robots.len()),
+            scratch: Vec::new(),
             metrics: cfg.swarm_metrics(),
             robots,
             streams,
@@ -190,22 +194,15 @@ impl Simulation {
                     .filter(|&j| interacting && j != i)
                     .map(|j| (RobotId::from_index(j), self.positions[j]));
                 let seen = perception.perceive(k, at, peers);
-                step_robot(
-                    &self.params[i],
-                    k,
-                    &me,
-                    seen.iter().copied(),
-                    self.streams.get(i),
-                )
+                let peers = Peers::measure(at, seen, &mut self.scratch);
+                step_robot(&self.params[i], k, &me, peers, self.streams.get(i))
             } else {
-                let positions = &self.positions;
-                let peers = positions
-                    .iter()
-                    .zip(row)
-                    .enumerate()
-                    .filter(move |&(j, _)| interacting && j != i)
-                    .map(|(_, (&p, &d))| (p, d));
-                step_robot_measured(&self.params[i], k, &me, peers, self.streams.get(i))
+                let peers = if interacting {
+                    Peers::without(&self.positions, row, i)
+                } else {
+                    Peers::new(&[], &[])
+                };
+                step_robot(&self.params[i], k, &me, peers, self.streams.get(i))
             };
             self.obs.push(Observation {
                 pose: me.pose,
@@ -247,10 +244,10 @@ impl Simulation {
         let n = self.positions.len();
         self.distances.resize(n * n, 0.0);
         for i in 0..n {
+            let row = &mut self.distances[i * n + i + 1..(i + 1) * n];
+            distances_from(self.positions[i], &self.positions[i + 1..], row);
             for j in i + 1..n {
-                let d = distance(self.positions[i], self.positions[j]);
-                self.distances[i * n + j] = d;
-                self.distances[j * n + i] = d;
+                self.distances[j * n + i] = self.distances[i * n + j];
             }
         }
     }

@@ -4,10 +4,9 @@
 use crate::config::Model;
 use crate::controller::Velocity;
 use crate::drive::drive;
-use crate::geometry::{Position, distance};
 use crate::kinematics::{step_heading_first, step_heading_last};
 use crate::params::ModelParams;
-use crate::potential::{self, Separation};
+use crate::potential::{self, Peers, Separation};
 use crate::rng::Mt19937;
 use crate::state::{Command, RobotState};
 use crate::{apf, pair};
@@ -25,34 +24,14 @@ pub struct StepOutcome {
 
 /// Advances one robot from step `k` to `k + 1`.
 ///
-/// `peers` are the other robots' positions at step `k`, in ascending id order (the order the
-/// original sums them in, which matters for the last bit). `rng` is the robot's stream, or the
-/// shared stream in `dissertation` mode; it is drawn from only in free action.
+/// `peers` are the other robots at step `k`, in ascending id order (the order the original sums
+/// them in, which matters for the last bit), with their distances. `rng` is the robot's stream,
+/// or the shared stream in `dissertation` mode; it is drawn from only in free action.
 pub fn step_robot(
     p: &ModelParams,
     k: u64,
     me: &RobotState,
-    peers: impl IntoIterator<Item = Position>,
-    rng: &mut Mt19937,
-) -> StepOutcome {
-    let at = me.pose.position();
-    step_robot_measured(
-        p,
-        k,
-        me,
-        peers.into_iter().map(move |q| (q, distance(at, q))),
-        rng,
-    )
-}
-
-/// [`step_robot`] with each peer's distance from the robot already known, as
-/// [`crate::geometry::distance`] computes it (the distance is symmetric to the bit, so a caller
-/// that steps every robot can measure each pair once).
-pub fn step_robot_measured(
-    p: &ModelParams,
-    k: u64,
-    me: &RobotState,
-    peers: impl IntoIterator<Item = (Position, f64)>,
+    peers: Peers<'_>,
     rng: &mut Mt19937,
 ) -> StepOutcome {
     // Sample on step counts, never on float time: MATLAB's mod(t, Ts) snaps to 0 where C's
@@ -61,7 +40,7 @@ pub fn step_robot_measured(
     let pose = me.pose;
     let (command, separation) = match p.model {
         Model::Flock => {
-            let s = potential::subswarms_measured(p, pose, peers);
+            let s = potential::subswarms_of(p, pose, peers);
             let c = if sampled {
                 p.law.get().decide(p, pose, &s, rng)
             } else {
@@ -70,7 +49,7 @@ pub fn step_robot_measured(
             (c, s.separation)
         }
         Model::Pair => {
-            let peer = peers.into_iter().next().map(|(q, _)| q);
+            let peer = peers.first();
             let separation = peer.map(|q| pair::separation(pose, q));
             let c = match peer {
                 Some(q) if sampled => pair::decide(p, pose, q, rng),
@@ -121,6 +100,7 @@ pub fn step_robot_measured(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::Position;
     use crate::preset;
     use crate::state::{Behaviour, Pose};
     use proptest::prelude::*;
@@ -135,7 +115,10 @@ mod tests {
             let p = ModelParams::from(&preset::by_name(name).unwrap());
             let me = RobotState::at(Pose { x, y, theta: th });
             let mut rng = Mt19937::per_robot(seed, crate::id::RobotId::FIRST);
-            let out = step_robot(&p, 0, &me, [Position::new(px, py)], &mut rng);
+            let peer = [Position::new(px, py)];
+            let mut scratch = Vec::new();
+            let peers = Peers::measure(me.pose.position(), &peer, &mut scratch);
+            let out = step_robot(&p, 0, &me, peers, &mut rng);
             prop_assert!(out.next.pose.is_finite(), "{:?}", out.next);
         }
     }
@@ -152,9 +135,14 @@ mod tests {
             y: 10.0,
             theta: 0.0,
         });
-        let first = step_robot(&p, 0, &me, [Position::new(10.0, 0.0)], &mut rng);
+        let mut scratch = Vec::new();
+        let peer = [Position::new(10.0, 0.0)];
+        let peers = Peers::measure(me.pose.position(), &peer, &mut scratch);
+        let first = step_robot(&p, 0, &me, peers, &mut rng);
         assert!(first.sampled);
-        let second = step_robot(&p, 1, &first.next, [Position::new(-50.0, 0.0)], &mut rng);
+        let peer = [Position::new(-50.0, 0.0)];
+        let peers = Peers::measure(first.next.pose.position(), &peer, &mut scratch);
+        let second = step_robot(&p, 1, &first.next, peers, &mut rng);
         assert!(!second.sampled);
         assert_eq!(second.next.command, first.next.command);
         assert_eq!(first.next.command.behaviour, Behaviour::Repulsion);
