@@ -340,9 +340,22 @@ impl Robot {
     /// Steps from the tick's step to the next and publishes the pose, or reports why not.
     fn answer(&mut self, tick: &TickMsg, fault_reported: &mut bool) -> Result<(), AgentError> {
         self.peers.at_step(self.step);
-        let peers = &mut self.peers;
-        self.link.drain_peers(|p| peers.offer(p))?;
-        match self.peers.positions(&tick.roster, self.id, self.step) {
+        let (peers, id, step) = (&mut self.peers, self.id, self.step);
+        // The relay's positions are read where they lie; the mesh's poses go through the table.
+        let relayed = self.link.latest_positions(|all| {
+            peers
+                .positions_in(all, &tick.roster, id, step)
+                .map(<[_]>::len)
+        })?;
+        if relayed.is_none() {
+            self.link.drain_peers(|p| peers.offer(p))?;
+        }
+        let positions = match relayed {
+            Some(Ok(_)) => Ok(self.peers.current()),
+            Some(Err(e)) => Err(e),
+            None => self.peers.positions(&tick.roster, self.id, self.step),
+        };
+        match positions {
             Ok(positions) => {
                 let seen = if self.perception.is_ideal() {
                     positions

@@ -3,8 +3,7 @@
 
 use swarm_common::geometry::Position;
 use swarm_common::id::{IdVec, RobotId};
-use swarm_ipc::wire::agent_to_world::flags;
-use swarm_ipc::wire::{Announcement, PoseMsg, Roster};
+use swarm_ipc::wire::{Announcement, PeerPos, Roster};
 
 /// What the table keeps of a peer's pose: the step, the position and whether it may be used.
 /// (A whole `PoseMsg` is 168 bytes; copying 256 of them per tick was a tenth of an agent's
@@ -58,7 +57,7 @@ impl PeerTable {
 
     /// Takes one received pose; others' sessions, unknown ids and steps outside the window are
     /// ignored.
-    pub fn offer(&mut self, msg: &PoseMsg) {
+    pub fn offer(&mut self, msg: &PeerPos) {
         if msg.session != self.session || msg.step < self.window.0 || msg.step > self.window.1 {
             return;
         }
@@ -70,7 +69,7 @@ impl PeerTable {
             *slot = Some(Heard {
                 step: msg.step,
                 at: Position::new(msg.x, msg.y),
-                valid: msg.flags & flags::PEER_FAULT == 0 && msg.is_finite(),
+                valid: msg.usable == 1,
             });
         }
     }
@@ -105,6 +104,48 @@ impl PeerTable {
         }
         Ok(&self.positions)
     }
+
+    /// [`Self::positions`] read straight from the relay's positions of every robot (indexed by
+    /// id), without going through the table: at 256 robots the copy in and out of it was a
+    /// sixth of an agent's time. The table keeps what it had (the start, at step 0).
+    pub fn positions_in(
+        &mut self,
+        all: &[PeerPos],
+        roster: &Roster,
+        me: RobotId,
+        step: u64,
+    ) -> Result<&[Position], String> {
+        self.positions.clear();
+        for id in roster.ids().filter(|&j| j != me) {
+            if self.latest.get(id).is_none() {
+                return Err(format!("robot {id} in the roster is not in this run"));
+            }
+            let Some(p) = all
+                .get(id.index())
+                .filter(|p| p.id == id.get() && p.session == self.session)
+            else {
+                return Err(format!(
+                    "pose of robot {id} for step {step} is missing (none received)"
+                ));
+            };
+            if p.step != step {
+                return Err(format!(
+                    "pose of robot {id} for step {step} is missing (latest is for step {})",
+                    p.step
+                ));
+            }
+            if p.usable != 1 {
+                return Err(format!("pose of robot {id} for step {step} is not valid"));
+            }
+            self.positions.push(Position::new(p.x, p.y));
+        }
+        Ok(&self.positions)
+    }
+
+    /// The positions the last successful [`Self::positions`] or [`Self::positions_in`] found.
+    pub fn current(&self) -> &[Position] {
+        &self.positions
+    }
 }
 
 fn parity(step: u64) -> usize {
@@ -115,7 +156,12 @@ fn parity(step: u64) -> usize {
 mod tests {
     use super::*;
     use swarm_common::preset;
-    use swarm_ipc::wire::Topology;
+    use swarm_ipc::wire::{PoseMsg, Topology};
+
+    /// Offers a whole pose, as the relay's positions or the mesh carry it.
+    fn offer(t: &mut PeerTable, m: PoseMsg) {
+        t.offer(&PeerPos::from(&m));
+    }
 
     fn table() -> PeerTable {
         let config = preset::by_name("flock-2d").unwrap();
@@ -130,6 +176,43 @@ mod tests {
     }
 
     #[test]
+    fn the_relays_positions_are_read_in_place_and_checked_like_poses() {
+        let mut t = table();
+        let at = |id: u32, step: u64, usable: u8| PeerPos {
+            session: 9,
+            step,
+            x: f64::from(id),
+            y: -f64::from(id),
+            id,
+            usable,
+            reserved: [0; 3],
+        };
+        let me = RobotId::FIRST;
+        let all = [at(1, 4, 1), at(2, 4, 1), at(3, 4, 1), at(4, 4, 1)];
+        let got = t.positions_in(&all, &Roster::full(4), me, 4).unwrap();
+        assert_eq!(got, &[2.0, 3.0, 4.0].map(|v| Position::new(v, -v)));
+        let stale = [at(1, 4, 1), at(2, 4, 1), at(3, 3, 1), at(4, 4, 1)];
+        let e = t.positions_in(&stale, &Roster::full(4), me, 4).unwrap_err();
+        assert_eq!(
+            e,
+            "pose of robot 3 for step 4 is missing (latest is for step 3)"
+        );
+        let faulty = [at(1, 4, 1), at(2, 4, 0), at(3, 4, 1), at(4, 4, 1)];
+        let e = t
+            .positions_in(&faulty, &Roster::full(4), me, 4)
+            .unwrap_err();
+        assert_eq!(e, "pose of robot 2 for step 4 is not valid");
+        let e = t
+            .positions_in(&all[..2], &Roster::full(4), me, 4)
+            .unwrap_err();
+        assert_eq!(e, "pose of robot 3 for step 4 is missing (none received)");
+        // Out of the roster, out of the positions.
+        let mut roster = Roster::full(4);
+        roster.remove(RobotId::from_index(2));
+        assert_eq!(t.positions_in(&stale, &roster, me, 4).unwrap().len(), 2);
+    }
+
+    #[test]
     fn step_zero_comes_from_the_configuration() {
         let mut t = table();
         let p = t.positions(&Roster::full(4), RobotId::FIRST, 0).unwrap();
@@ -140,58 +223,76 @@ mod tests {
     #[test]
     fn a_pose_for_the_wrong_step_is_detected_not_used() {
         let mut t = table();
-        t.offer(&PoseMsg {
-            session: 9,
-            id: 2,
-            step: 1,
-            ..PoseMsg::default()
-        });
-        t.offer(&PoseMsg {
-            session: 9,
-            id: 3,
-            step: 1,
-            ..PoseMsg::default()
-        });
+        offer(
+            &mut t,
+            PoseMsg {
+                session: 9,
+                id: 2,
+                step: 1,
+                ..PoseMsg::default()
+            },
+        );
+        offer(
+            &mut t,
+            PoseMsg {
+                session: 9,
+                id: 3,
+                step: 1,
+                ..PoseMsg::default()
+            },
+        );
         let err = t
             .positions(&Roster::full(4), RobotId::FIRST, 1)
             .unwrap_err();
         assert!(err.contains("robot 4") && err.contains("missing"), "{err}");
-        t.offer(&PoseMsg {
-            session: 8,
-            id: 4,
-            step: 1,
-            ..PoseMsg::default()
-        });
+        offer(
+            &mut t,
+            PoseMsg {
+                session: 8,
+                id: 4,
+                step: 1,
+                ..PoseMsg::default()
+            },
+        );
         assert!(
             t.positions(&Roster::full(4), RobotId::FIRST, 1).is_err(),
             "another session's pose was used"
         );
-        t.offer(&PoseMsg {
-            session: 9,
-            id: 4,
-            step: 1,
-            ..PoseMsg::default()
-        });
+        offer(
+            &mut t,
+            PoseMsg {
+                session: 9,
+                id: 4,
+                step: 1,
+                ..PoseMsg::default()
+            },
+        );
         assert!(t.positions(&Roster::full(4), RobotId::FIRST, 1).is_ok());
     }
 
     #[test]
     fn a_peer_one_step_ahead_does_not_hide_its_pose_for_this_step() {
         let mut t = table();
-        t.offer(&PoseMsg {
-            session: 9,
-            id: 2,
-            step: 1,
-            ..PoseMsg::default()
-        });
+        offer(
+            &mut t,
+            PoseMsg {
+                session: 9,
+                id: 2,
+                step: 1,
+                ..PoseMsg::default()
+            },
+        );
         assert!(t.positions(&Roster::full(4), RobotId::FIRST, 0).is_ok());
         // Two steps ahead is outside the window at step 0: ignored, so step 0 stays usable.
-        t.offer(&PoseMsg {
-            session: 9,
-            id: 2,
-            step: 2,
-            ..PoseMsg::default()
-        });
+        offer(
+            &mut t,
+            PoseMsg {
+                session: 9,
+                id: 2,
+                step: 2,
+                ..PoseMsg::default()
+            },
+        );
         assert!(t.positions(&Roster::full(4), RobotId::FIRST, 0).is_ok());
     }
 
@@ -200,32 +301,41 @@ mod tests {
         let mut t = table();
         t.at_step(5);
         for id in 2..=4 {
-            t.offer(&PoseMsg {
-                session: 9,
-                id,
-                step: 5,
-                ..PoseMsg::default()
-            });
+            offer(
+                &mut t,
+                PoseMsg {
+                    session: 9,
+                    id,
+                    step: 5,
+                    ..PoseMsg::default()
+                },
+            );
         }
-        t.offer(&PoseMsg {
-            session: 9,
-            id: 2,
-            step: 11,
-            ..PoseMsg::default()
-        });
+        offer(
+            &mut t,
+            PoseMsg {
+                session: 9,
+                id: 2,
+                step: 11,
+                ..PoseMsg::default()
+            },
+        );
         assert!(t.positions(&Roster::full(4), RobotId::FIRST, 5).is_ok());
     }
 
     #[test]
     fn non_finite_poses_are_refused() {
         let mut t = table();
-        t.offer(&PoseMsg {
-            session: 9,
-            id: 2,
-            step: 0,
-            x: f64::NAN,
-            ..PoseMsg::default()
-        });
+        offer(
+            &mut t,
+            PoseMsg {
+                session: 9,
+                id: 2,
+                step: 0,
+                x: f64::NAN,
+                ..PoseMsg::default()
+            },
+        );
         assert!(
             t.positions(&Roster::full(4), RobotId::FIRST, 0)
                 .unwrap_err()

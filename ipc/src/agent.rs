@@ -16,7 +16,7 @@ use crate::liveness;
 use crate::node::{Role, StopFlag, SwarmNode};
 use crate::sender::{PeerBindings, SenderId};
 use crate::services::{self, Service};
-use crate::wire::{AdmitMsg, Announcement, BindingMsg, PoseMsg, TickMsg, Topology};
+use crate::wire::{AdmitMsg, Announcement, BindingMsg, PeerPos, PoseMsg, TickMsg, Topology};
 
 /// The ports of one agent.
 pub struct AgentPorts {
@@ -43,8 +43,8 @@ enum PeersIn {
         bindings: Subscriber<ipc::Service, [BindingMsg], ()>,
         bound: RefCell<PeerBindings>,
     },
-    /// From the world's snapshot (the world is its one publisher).
-    Relay(Subscriber<ipc::Service, [PoseMsg], ()>),
+    /// From the world's positions of every robot (the world is its one publisher).
+    Relay(Subscriber<ipc::Service, [PeerPos], ()>),
 }
 
 impl AgentPorts {
@@ -90,10 +90,10 @@ impl AgentPorts {
                 bound: RefCell::new(PeerBindings::new(announcement.session, robots)),
             },
             Topology::Relay => PeersIn::Relay(
-                services::open_slice::<PoseMsg>(&node, Service::Snapshot)?
+                services::open_slice::<PeerPos>(&node, Service::Positions)?
                     .subscriber_builder()
                     .create()
-                    .map_err(port("subscribe to snapshots"))?,
+                    .map_err(port("subscribe to positions"))?,
             ),
         };
         let t_world = t0.elapsed();
@@ -182,8 +182,9 @@ impl AgentPorts {
         self.rung.set(self.bell.seen());
     }
 
-    /// Calls `on` with every peer pose that arrived from the publisher that speaks for its robot.
-    pub fn drain_peers(&self, mut on: impl FnMut(&PoseMsg)) -> Result<()> {
+    /// Calls `on` with the position of every peer pose that arrived from the publisher that
+    /// speaks for its robot.
+    pub fn drain_peers(&self, mut on: impl FnMut(&PeerPos)) -> Result<()> {
         match &self.peers_in {
             PeersIn::Mesh {
                 poses,
@@ -193,24 +194,43 @@ impl AgentPorts {
                 let mut bound = bound.borrow_mut();
                 // Bindings first: the world sent them before the tick, so before any pose sent
                 // in answer to it.
+                let mut on_pose = |p: &PoseMsg| on(&PeerPos::from(p));
                 while let Some(b) = bindings.receive().map_err(port("receive bindings"))? {
-                    bound.rebind(b.payload(), &mut on);
+                    bound.rebind(b.payload(), &mut on_pose);
                 }
                 while let Some(s) = poses.receive().map_err(port("receive poses"))? {
                     bound.offer(
                         &s,
                         SenderId::new(s.header().publisher_id().value()),
-                        &mut on,
+                        &mut on_pose,
                     );
                 }
             }
             PeersIn::Relay(sub) => {
-                while let Some(s) = sub.receive().map_err(port("receive snapshots"))? {
+                while let Some(s) = sub.receive().map_err(port("receive positions"))? {
                     s.payload().iter().for_each(&mut on);
                 }
             }
         }
         Ok(())
+    }
+
+    /// Whether the peers' poses come as the world's positions of every robot (the relay).
+    pub fn relays(&self) -> bool {
+        matches!(self.peers_in, PeersIn::Relay(_))
+    }
+
+    /// Calls `f` with the newest positions of every robot the world published since the last
+    /// call (relay only), in place in shared memory; `None` if none came.
+    pub fn latest_positions<R>(&self, f: impl FnOnce(&[PeerPos]) -> R) -> Result<Option<R>> {
+        let PeersIn::Relay(sub) = &self.peers_in else {
+            return Ok(None);
+        };
+        let mut latest = None;
+        while let Some(s) = sub.receive().map_err(port("receive positions"))? {
+            latest = Some(s);
+        }
+        Ok(latest.map(|s| f(s.payload())))
     }
 
     /// Publishes this robot's answer to a tick: its pose, then its `done` counted as an answer

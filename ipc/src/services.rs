@@ -11,13 +11,18 @@ use iceoryx2::service::port_factory::publish_subscribe;
 
 use crate::error::{IpcError, Result, port};
 use crate::node::SwarmNode;
-use crate::wire::{AdmitMsg, BindingMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg, service_names};
+use crate::wire::{
+    AdmitMsg, BindingMsg, ControlMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, service_names,
+};
 
 /// A publish-subscribe service of the swarm carrying `T`.
 pub(crate) type PubSub<T> = publish_subscribe::PortFactory<ipc::Service, T, ()>;
 
 /// How many monitors may attach at once.
 pub const MONITORS: usize = 8;
+
+/// How many bridges (one per other host) may attach at once.
+pub const BRIDGES: usize = 8;
 
 /// The swarm's services, each by role.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -28,8 +33,10 @@ pub enum Service {
     Tick,
     /// Every robot's pose.
     Pose,
-    /// The relay topology's snapshot of all poses.
+    /// The relay topology's snapshot of all poses, for bridges.
     Snapshot,
+    /// The relay topology's positions of all robots, for agents.
+    Positions,
     /// Admissions of restarted agents.
     Admit,
     /// The mesh's bindings of robots to publishers.
@@ -48,6 +55,7 @@ impl Service {
             Self::Tick => "tick",
             Self::Pose => "pose",
             Self::Snapshot => "snapshot",
+            Self::Positions => "positions",
             Self::Admit => "admit",
             Self::Bindings => "bindings",
             Self::Status => "status",
@@ -61,6 +69,7 @@ impl Service {
             Self::Tick => service_names::tick(swarm),
             Self::Pose => service_names::pose(swarm),
             Self::Snapshot => service_names::snapshot(swarm),
+            Self::Positions => service_names::positions(swarm),
             Self::Admit => service_names::admit(swarm),
             Self::Bindings => service_names::bindings(swarm),
             Self::Status => service_names::status(swarm),
@@ -118,6 +127,7 @@ pub(crate) struct Created {
     pub tick: PubSub<TickMsg>,
     pub pose: PubSub<PoseMsg>,
     pub snapshot: Option<PubSub<[PoseMsg]>>,
+    pub positions: Option<PubSub<[PeerPos]>>,
     pub bindings: Option<PubSub<[BindingMsg]>>,
     pub status: PubSub<StatusMsg>,
     pub control: PubSub<ControlMsg>,
@@ -225,9 +235,20 @@ impl Created {
             admit: create(node, Service::Admit, |n| {
                 s.pubsub::<AdmitMsg>(node, n, 1, 4).history_size(0).create()
             })?,
+            // Whole poses for the bridges (their far monitors show them); agents read only
+            // the positions.
             snapshot: if relay {
                 Some(create(node, Service::Snapshot, |n| {
-                    s.pubsub::<[PoseMsg]>(node, n, 1, 2).create()
+                    s.pubsub::<[PoseMsg]>(node, n, 1, 2)
+                        .max_subscribers(BRIDGES)
+                        .create()
+                })?)
+            } else {
+                None
+            },
+            positions: if relay {
+                Some(create(node, Service::Positions, |n| {
+                    s.pubsub::<[PeerPos]>(node, n, 1, 2).create()
                 })?)
             } else {
                 None

@@ -11,7 +11,7 @@ pub mod world_to_agent;
 
 pub use agent_to_world::PoseMsg;
 pub use monitor::{ControlMsg, StatusMsg};
-pub use world_to_agent::{AdmitMsg, Announcement, BindingMsg, Roster, TickMsg, Topology};
+pub use world_to_agent::{AdmitMsg, Announcement, BindingMsg, PeerPos, Roster, TickMsg, Topology};
 
 /// Robot ids fit in the roster bit set and in the event ids of the `done` service.
 pub const MAX_WIRE_ROBOTS: usize = swarm_common::config::MAX_ROBOTS;

@@ -14,7 +14,9 @@ use swarm_common::id::RobotId;
 use crate::error::{Result, port};
 use crate::node::{Role, SwarmNode};
 use crate::services::{Created, PubSub, Sizing};
-use crate::wire::{AdmitMsg, BindingMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg, Topology};
+use crate::wire::{
+    AdmitMsg, BindingMsg, ControlMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, Topology,
+};
 
 /// The world's ports.
 pub struct WorldPorts {
@@ -24,6 +26,7 @@ pub struct WorldPorts {
     signals_seen: RefCell<Vec<u32>>,
     poses_in: Subscriber<ipc::Service, PoseMsg, ()>,
     snapshot_out: Option<Publisher<ipc::Service, [PoseMsg], ()>>,
+    positions_out: Option<Publisher<ipc::Service, [PeerPos], ()>>,
     bindings_out: Option<Publisher<ipc::Service, [BindingMsg], ()>>,
     status_out: Publisher<ipc::Service, StatusMsg, ()>,
     pose_service: PubSub<PoseMsg>,
@@ -55,6 +58,15 @@ impl WorldPorts {
                     .initial_max_slice_len(robots)
                     .create()
                     .map_err(port("create the snapshot publisher"))?,
+            ),
+            None => None,
+        };
+        let positions_out = match &services.positions {
+            Some(p) => Some(
+                p.publisher_builder()
+                    .initial_max_slice_len(robots)
+                    .create()
+                    .map_err(port("create the positions publisher"))?,
             ),
             None => None,
         };
@@ -110,6 +122,7 @@ impl WorldPorts {
             pose_service: services.pose,
             config_out,
             snapshot_out,
+            positions_out,
             bindings_out,
             node,
         })
@@ -230,7 +243,8 @@ impl WorldPorts {
         Ok(())
     }
 
-    /// Publishes the relay snapshot (no-op in the mesh).
+    /// Publishes the relay snapshot: the poses for bridges, their positions for agents (no-op
+    /// in the mesh).
     pub fn snapshot(&self, poses: &[PoseMsg]) -> Result<()> {
         if let Some(p) = &self.snapshot_out {
             p.loan_slice_uninit(poses.len())
@@ -238,6 +252,13 @@ impl WorldPorts {
                 .write_from_slice(poses)
                 .send()
                 .map_err(port("send the snapshot"))?;
+        }
+        if let Some(p) = &self.positions_out {
+            p.loan_slice_uninit(poses.len())
+                .map_err(port("loan the positions"))?
+                .write_from_fn(|i| PeerPos::from(&poses[i]))
+                .send()
+                .map_err(port("send the positions"))?;
         }
         Ok(())
     }

@@ -45,9 +45,14 @@ pub fn pose(swarm: &str) -> String {
     format!("swarm/{swarm}/pose")
 }
 
-/// The relay topology's snapshot of all poses, world → agents.
+/// The relay topology's snapshot of all poses, world → bridges.
 pub fn snapshot(swarm: &str) -> String {
     format!("swarm/{swarm}/snapshot")
+}
+
+/// The relay topology's positions of every robot, world → agents.
+pub fn positions(swarm: &str) -> String {
+    format!("swarm/{swarm}/positions")
 }
 
 /// Admissions of restarted agents, world → agents.

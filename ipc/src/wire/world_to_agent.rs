@@ -6,7 +6,45 @@ use serde::{Deserialize, Serialize};
 use swarm_common::id::RobotId;
 
 use super::MAX_WIRE_ROBOTS;
+use super::PoseMsg;
+use super::agent_to_world::flags;
 use swarm_common::config::Config;
+
+/// What an agent needs of one peer's pose, as the relay's positions carry it: a whole
+/// [`PoseMsg`] is 168 bytes, and each of N agents reads N of them each tick (at 256 robots that
+/// was a sixth of an agent's time).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
+pub struct PeerPos {
+    /// The world's session of the pose.
+    pub session: u64,
+    /// The step of `x, y`.
+    pub step: u64,
+    /// x, metres.
+    pub x: f64,
+    /// y, metres.
+    pub y: f64,
+    /// Robot id.
+    pub id: u32,
+    /// 1 if a peer may step on it: not flagged as a peer fault and every number finite.
+    pub usable: u8,
+    /// Padding, zero.
+    pub reserved: [u8; 3],
+}
+
+impl From<&PoseMsg> for PeerPos {
+    fn from(p: &PoseMsg) -> Self {
+        Self {
+            session: p.session,
+            step: p.step,
+            x: p.x,
+            y: p.y,
+            id: p.id,
+            usable: u8::from(p.flags & flags::PEER_FAULT == 0 && p.is_finite()),
+            reserved: [0; 3],
+        }
+    }
+}
 
 /// How agents read their peers' poses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -14,7 +52,7 @@ use swarm_common::config::Config;
 pub enum Topology {
     /// Every agent reads every peer's publisher directly (`O(N²)` connections).
     Mesh,
-    /// The world republishes one snapshot of all poses with each tick.
+    /// The world republishes every position with each tick, in one sample.
     Relay,
 }
 
