@@ -207,8 +207,10 @@ impl Far<'_> {
                         else {
                             continue;
                         };
-                        if slot.is_none() {
-                            *slot = Some(self.ports.pose_publisher()?);
+                        if slot.is_none()
+                            && let Some(id) = RobotId::new(p.id)
+                        {
+                            *slot = Some(self.ports.robot_pose_publisher(id)?);
                         }
                         if let Some(publisher) = slot {
                             publisher.send(p)?;

@@ -16,7 +16,9 @@ use crate::liveness;
 use crate::node::{Role, StopFlag, SwarmNode};
 use crate::sender::{PeerBindings, SenderId};
 use crate::services::{self, Service};
-use crate::wire::{AdmitMsg, Announcement, BindingMsg, PeerPos, PoseMsg, TickMsg, Topology};
+use crate::wire::{
+    AdmitMsg, Announcement, BindingMsg, PeerPos, PoseMsg, TickMsg, Topology, service_names,
+};
 
 /// The ports of one agent.
 pub struct AgentPorts {
@@ -39,7 +41,8 @@ pub struct AgentPorts {
 enum PeersIn {
     /// From every peer's publisher, each taken only from the publisher the world bound to it.
     Mesh {
-        poses: Subscriber<ipc::Service, PoseMsg, ()>,
+        /// One subscriber per pose shard.
+        poses: Vec<Subscriber<ipc::Service, PoseMsg, ()>>,
         bindings: Subscriber<ipc::Service, [BindingMsg], ()>,
         bound: RefCell<PeerBindings>,
     },
@@ -76,13 +79,18 @@ impl AgentPorts {
             )));
         }
         let bell = node.world_doorbell(announcement.world_pid)?;
-        let pose = services::open::<PoseMsg>(&node, Service::Pose)?;
+        let pose =
+            services::open::<PoseMsg>(&node, Service::Pose(service_names::pose_shard_of(id)))?;
         let peers_in = match announcement.topology {
             Topology::Mesh => PeersIn::Mesh {
-                poses: pose
-                    .subscriber_builder()
-                    .create()
-                    .map_err(port("subscribe to poses"))?,
+                poses: (0..service_names::pose_shards(robots))
+                    .map(|shard| {
+                        services::open::<PoseMsg>(&node, Service::Pose(shard))?
+                            .subscriber_builder()
+                            .create()
+                            .map_err(port("subscribe to poses"))
+                    })
+                    .collect::<Result<_>>()?,
                 bindings: services::open_slice::<BindingMsg>(&node, Service::Bindings)?
                     .subscriber_builder()
                     .create()
@@ -198,12 +206,14 @@ impl AgentPorts {
                 while let Some(b) = bindings.receive().map_err(port("receive bindings"))? {
                     bound.rebind(b.payload(), &mut on_pose);
                 }
-                while let Some(s) = poses.receive().map_err(port("receive poses"))? {
-                    bound.offer(
-                        &s,
-                        SenderId::new(s.header().publisher_id().value()),
-                        &mut on_pose,
-                    );
+                for shard in poses {
+                    while let Some(s) = shard.receive().map_err(port("receive poses"))? {
+                        bound.offer(
+                            &s,
+                            SenderId::new(s.header().publisher_id().value()),
+                            &mut on_pose,
+                        );
+                    }
                 }
             }
             PeersIn::Relay(sub) => {

@@ -9,7 +9,7 @@ use iceoryx2::prelude::*;
 use crate::error::{Result, port};
 use crate::node::SwarmNode;
 use crate::services::{self, Service};
-use crate::wire::{Announcement, ControlMsg, PoseMsg, StatusMsg, TickMsg};
+use crate::wire::{Announcement, ControlMsg, PoseMsg, StatusMsg, TickMsg, service_names};
 
 /// What a monitor hears from a swarm.
 pub trait MonitorSink {
@@ -27,7 +27,8 @@ pub trait MonitorSink {
 pub struct MonitorPorts {
     config: Subscriber<ipc::Service, [u8], ()>,
     status: Subscriber<ipc::Service, StatusMsg, ()>,
-    poses: Subscriber<ipc::Service, PoseMsg, ()>,
+    /// One subscriber per pose shard, opened once an announcement says how many robots there are.
+    poses: Vec<Subscriber<ipc::Service, PoseMsg, ()>>,
     ticks: Subscriber<ipc::Service, TickMsg, ()>,
     control: Publisher<ipc::Service, ControlMsg, ()>,
 }
@@ -44,10 +45,7 @@ impl MonitorPorts {
                 .subscriber_builder()
                 .create()
                 .map_err(port("subscribe to the status"))?,
-            poses: services::open::<PoseMsg>(node, Service::Pose)?
-                .subscriber_builder()
-                .create()
-                .map_err(port("subscribe to poses"))?,
+            poses: Vec::new(),
             ticks: services::open::<TickMsg>(node, Service::Tick)?
                 .subscriber_builder()
                 .create()
@@ -59,10 +57,24 @@ impl MonitorPorts {
         })
     }
 
-    /// Announcements that arrived (undecodable ones are skipped: a monitor is a guest).
-    pub fn announcements(&self, mut on: impl FnMut(Announcement)) {
+    /// Announcements that arrived (undecodable ones are skipped: a monitor is a guest). The
+    /// poses of every robot an announcement names are heard from then on.
+    pub fn announcements(&mut self, node: &SwarmNode, mut on: impl FnMut(Announcement)) {
         while let Ok(Some(s)) = self.config.receive() {
             if let Ok(a) = Announcement::from_bytes(s.payload()) {
+                let shards = service_names::pose_shards(a.config.robots.len());
+                while self.poses.len() < shards {
+                    let shard = services::open::<PoseMsg>(node, Service::Pose(self.poses.len()))
+                        .and_then(|p| {
+                            p.subscriber_builder()
+                                .create()
+                                .map_err(port("subscribe to poses"))
+                        });
+                    match shard {
+                        Ok(sub) => self.poses.push(sub),
+                        Err(_) => break,
+                    }
+                }
                 on(a);
             }
         }
@@ -73,8 +85,10 @@ impl MonitorPorts {
         while let Ok(Some(s)) = self.status.receive() {
             sink.status(&s);
         }
-        while let Ok(Some(s)) = self.poses.receive() {
-            sink.pose(&s);
+        for shard in &self.poses {
+            while let Ok(Some(s)) = shard.receive() {
+                sink.pose(&s);
+            }
         }
         while let Ok(Some(t)) = self.ticks.receive() {
             sink.tick(&t);

@@ -30,8 +30,8 @@ pub struct ProxyPorts {
     snapshot: Subscriber<ipc::Service, [PoseMsg], ()>,
     admit: Subscriber<ipc::Service, AdmitMsg, ()>,
     status: Subscriber<ipc::Service, StatusMsg, ()>,
-    /// The pose service, for one publisher per far robot.
-    pose_service: services::PubSub<PoseMsg>,
+    /// The pose services (one per shard), for one publisher per far robot.
+    pose_service: Vec<services::PubSub<PoseMsg>>,
     /// Each far robot's publisher, as its agent would have one: the world keeps a few samples
     /// per publisher, and binds each robot to its own.
     pose_out: RefCell<IdVec<Option<Publisher<ipc::Service, PoseMsg, ()>>>>,
@@ -76,7 +76,9 @@ impl ProxyPorts {
                 .subscriber_builder()
                 .create()
                 .map_err(port("subscribe to the status"))?,
-            pose_service: services::open::<PoseMsg>(&node, Service::Pose)?,
+            pose_service: (0..service_names::pose_shards(announcement.config.robots.len()))
+                .map(|shard| services::open::<PoseMsg>(&node, Service::Pose(shard)))
+                .collect::<Result<_>>()?,
             pose_out: RefCell::new(IdVec::from_fn(announcement.config.robots.len(), |_| None)),
             bell: node.world_doorbell(announcement.world_pid)?,
             control_out: services::open::<ControlMsg>(&node, Service::Control)?
@@ -167,8 +169,11 @@ impl ProxyPorts {
             return Ok(());
         };
         if slot.is_none() {
+            let Some(service) = self.pose_service.get(service_names::pose_shard_of(id)) else {
+                return Ok(());
+            };
             *slot = Some(
-                self.pose_service
+                service
                     .publisher_builder()
                     .create()
                     .map_err(port("publish a far robot's poses"))?,

@@ -31,8 +31,8 @@ pub enum Service {
     Config,
     /// Ticks, world → agents.
     Tick,
-    /// Every robot's pose.
-    Pose,
+    /// The poses of one shard of robots ([`service_names::pose_shard_of`]).
+    Pose(usize),
     /// The relay topology's snapshot of all poses, for bridges.
     Snapshot,
     /// The relay topology's positions of all robots, for agents.
@@ -53,7 +53,7 @@ impl Service {
         match self {
             Self::Config => "config",
             Self::Tick => "tick",
-            Self::Pose => "pose",
+            Self::Pose(_) => "pose",
             Self::Snapshot => "snapshot",
             Self::Positions => "positions",
             Self::Admit => "admit",
@@ -67,7 +67,7 @@ impl Service {
         match self {
             Self::Config => service_names::config(swarm),
             Self::Tick => service_names::tick(swarm),
-            Self::Pose => service_names::pose(swarm),
+            Self::Pose(shard) => service_names::pose(swarm, shard),
             Self::Snapshot => service_names::snapshot(swarm),
             Self::Positions => service_names::positions(swarm),
             Self::Admit => service_names::admit(swarm),
@@ -88,6 +88,7 @@ impl Service {
 /// Port and node limits of every service of one swarm.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Sizing {
+    robots: usize,
     ports: usize,
     nodes: usize,
 }
@@ -98,6 +99,7 @@ impl Sizing {
         // monitors attaching.
         let slack = 4 + robots / 8;
         Self {
+            robots,
             ports: robots + slack,
             nodes: robots + slack + MONITORS,
         }
@@ -125,7 +127,8 @@ impl Sizing {
 pub(crate) struct Created {
     pub config: PubSub<[u8]>,
     pub tick: PubSub<TickMsg>,
-    pub pose: PubSub<PoseMsg>,
+    /// One service per shard of robots, in shard order.
+    pub pose: Vec<PubSub<PoseMsg>>,
     pub snapshot: Option<PubSub<[PoseMsg]>>,
     pub positions: Option<PubSub<[PeerPos]>>,
     pub bindings: Option<PubSub<[BindingMsg]>>,
@@ -212,18 +215,27 @@ impl Created {
             // No history (it costs the lockstep ~5% at 16 robots): agents send their last pose
             // again while the ticks stop, for monitors that attach to a paused swarm.
             //
-            // In the relay only the world and monitors read poses (agents read the snapshot).
+            // In the relay only the world and monitors read poses (agents read the positions).
             // A publisher visits every subscriber slot on each send to take back its samples,
             // so slots sized for a mesh were a tenth of an agent's time per tick at 256 robots.
-            pose: create(node, Service::Pose, |n| {
-                let b = s.pubsub::<PoseMsg>(node, n, s.ports, 4).history_size(0);
-                if relay {
-                    b.max_subscribers(1 + MONITORS + 4)
-                } else {
-                    b
-                }
-                .create()
-            })?,
+            pose: (0..service_names::pose_shards(s.robots))
+                .map(|shard| {
+                    let members = s.robots.saturating_sub(shard * service_names::POSE_SHARD);
+                    // Its robots' agents and their restarts, and one publisher that speaks for
+                    // all (a replaying world).
+                    let publishers =
+                        Sizing::for_robots(members.min(service_names::POSE_SHARD)).ports + 1;
+                    create(node, Service::Pose(shard), |n| {
+                        let b = s.pubsub::<PoseMsg>(node, n, publishers, 4).history_size(0);
+                        if relay {
+                            b.max_subscribers(1 + MONITORS + 4)
+                        } else {
+                            b
+                        }
+                        .create()
+                    })
+                })
+                .collect::<Result<_>>()?,
             status: create(node, Service::Status, |n| {
                 s.pubsub::<StatusMsg>(node, n, 1, 2).create()
             })?,

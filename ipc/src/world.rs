@@ -15,7 +15,7 @@ use crate::error::{Result, port};
 use crate::node::{Role, SwarmNode};
 use crate::services::{Created, PubSub, Sizing};
 use crate::wire::{
-    AdmitMsg, BindingMsg, ControlMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, Topology,
+    AdmitMsg, BindingMsg, ControlMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, Topology, service_names,
 };
 
 /// The world's ports.
@@ -24,12 +24,13 @@ pub struct WorldPorts {
     tick_out: Publisher<ipc::Service, TickMsg, ()>,
     /// Each robot's signal count on the doorbell when the world last read it.
     signals_seen: RefCell<Vec<u32>>,
-    poses_in: Subscriber<ipc::Service, PoseMsg, ()>,
+    /// One subscriber per pose shard.
+    poses_in: Vec<Subscriber<ipc::Service, PoseMsg, ()>>,
     snapshot_out: Option<Publisher<ipc::Service, [PoseMsg], ()>>,
     positions_out: Option<Publisher<ipc::Service, [PeerPos], ()>>,
     bindings_out: Option<Publisher<ipc::Service, [BindingMsg], ()>>,
     status_out: Publisher<ipc::Service, StatusMsg, ()>,
-    pose_service: PubSub<PoseMsg>,
+    pose_service: Vec<PubSub<PoseMsg>>,
     admit_out: Publisher<ipc::Service, AdmitMsg, ()>,
     control_in: Subscriber<ipc::Service, ControlMsg, ()>,
     /// Dropped last: dropping the node removes the world's shared-memory resources, which the
@@ -100,10 +101,15 @@ impl WorldPorts {
             signals_seen: RefCell::new(vec![0; robots]),
             poses_in: services
                 .pose
-                .subscriber_builder()
-                .buffer_size(4)
-                .create()
-                .map_err(port("subscribe to poses"))?,
+                .iter()
+                .map(|shard| {
+                    shard
+                        .subscriber_builder()
+                        .buffer_size(4)
+                        .create()
+                        .map_err(port("subscribe to poses"))
+                })
+                .collect::<Result<_>>()?,
             status_out: services
                 .status
                 .publisher_builder()
@@ -166,14 +172,36 @@ impl WorldPorts {
         Ok(())
     }
 
-    /// A publisher on the pose service, for a world that speaks for its robots (replay).
+    /// Publishers on every pose service, for a world that speaks for its robots (replay).
     pub fn pose_publisher(&self) -> Result<PosePublisher> {
-        Ok(PosePublisher(
-            self.pose_service
-                .publisher_builder()
-                .create()
-                .map_err(port("create a pose publisher"))?,
-        ))
+        let all = self
+            .pose_service
+            .iter()
+            .map(|shard| {
+                shard
+                    .publisher_builder()
+                    .create()
+                    .map(Some)
+                    .map_err(port("create a pose publisher"))
+            })
+            .collect::<Result<_>>()?;
+        Ok(PosePublisher(all))
+    }
+
+    /// A publisher for robot `id`'s poses alone (a far bridge speaks for each robot of another
+    /// host with its own, as the robot's agent would).
+    pub fn robot_pose_publisher(&self, id: RobotId) -> Result<PosePublisher> {
+        let shard = service_names::pose_shard_of(id);
+        let mut all: Vec<_> = (0..self.pose_service.len()).map(|_| None).collect();
+        if let (Some(service), Some(slot)) = (self.pose_service.get(shard), all.get_mut(shard)) {
+            *slot = Some(
+                service
+                    .publisher_builder()
+                    .create()
+                    .map_err(port("create a pose publisher"))?,
+            );
+        }
+        Ok(PosePublisher(all))
     }
 
     /// Tells a restarted agent it is admitted, and where it resumes.
@@ -265,8 +293,10 @@ impl WorldPorts {
 
     /// Calls `on` with every pose received since the last call and the publisher it came from.
     pub fn drain_poses(&self, mut on: impl FnMut(&PoseMsg, SenderId)) -> Result<()> {
-        while let Some(s) = self.poses_in.receive().map_err(port("receive poses"))? {
-            on(&s, SenderId::new(s.header().publisher_id().value()));
+        for shard in &self.poses_in {
+            while let Some(s) = shard.receive().map_err(port("receive poses"))? {
+                on(&s, SenderId::new(s.header().publisher_id().value()));
+            }
         }
         Ok(())
     }
@@ -301,12 +331,19 @@ impl WorldPorts {
 pub use crate::sender::SenderId;
 
 /// A publisher of robots' poses on behalf of the robots (replay).
-pub struct PosePublisher(Publisher<ipc::Service, PoseMsg, ()>);
+pub struct PosePublisher(Vec<Option<Publisher<ipc::Service, PoseMsg, ()>>>);
 
 impl PosePublisher {
-    /// Sends one pose.
+    /// Sends one pose, on its robot's shard (a pose of a robot it does not speak for, or of no
+    /// robot, is not sent).
     pub fn send(&self, msg: &PoseMsg) -> Result<()> {
-        self.0
+        let Some(publisher) = RobotId::new(msg.id)
+            .and_then(|id| self.0.get(service_names::pose_shard_of(id)))
+            .and_then(Option::as_ref)
+        else {
+            return Ok(());
+        };
+        publisher
             .loan_uninit()
             .map_err(port("loan a pose"))?
             .write_payload(*msg)

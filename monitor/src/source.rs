@@ -72,7 +72,7 @@ impl Source {
             });
         }
         let Some(at) = &mut self.attached else { return };
-        at.ports.announcements(|a| {
+        at.ports.announcements(&self.node, |a| {
             if at.session != Some(a.session) {
                 at.session = Some(a.session);
                 at.world_pid = a.world_pid;

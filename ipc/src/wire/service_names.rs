@@ -1,6 +1,8 @@
 //! The only place service and node names are built. Everything of one swarm lives under
 //! `swarm/<name>/`, so two swarms on one host never see each other.
 
+use swarm_common::id::RobotId;
+
 /// Longest swarm name: iceoryx2 names are at most 255 bytes (services) and 128 (nodes).
 pub const MAX_SWARM_NAME: usize = 64;
 
@@ -40,9 +42,25 @@ pub fn tick(swarm: &str) -> String {
     format!("swarm/{swarm}/tick")
 }
 
-/// Every robot's pose, one publisher per agent.
-pub fn pose(swarm: &str) -> String {
-    format!("swarm/{swarm}/pose")
+/// How many robots publish their poses on one service: the world reads every publisher of a
+/// service by scanning them from the first for each sample, so N robots on one service cost it
+/// N²/2 looks a tick (half the world's time at 1,024 robots).
+pub const POSE_SHARD: usize = 64;
+
+/// The pose service robot `id` publishes on.
+pub fn pose_shard_of(id: RobotId) -> usize {
+    id.index() / POSE_SHARD
+}
+
+/// How many pose services a swarm of `robots` has.
+pub fn pose_shards(robots: usize) -> usize {
+    robots.div_ceil(POSE_SHARD).max(1)
+}
+
+/// The poses of the robots of shard `shard` (ids `64·shard + 1` to `64·shard + 64`), one
+/// publisher per agent.
+pub fn pose(swarm: &str, shard: usize) -> String {
+    format!("swarm/{swarm}/pose/{shard}")
 }
 
 /// The relay topology's snapshot of all poses, world → bridges.
@@ -101,8 +119,26 @@ mod tests {
 
     #[test]
     fn names_of_two_swarms_never_overlap() {
-        assert!(!pose("a").starts_with(&root("ab")));
+        assert!(!pose("a", 0).starts_with(&root("ab")));
         assert!(agent_node("a", 1).starts_with(&root("a")));
+    }
+
+    #[test]
+    fn robots_are_shared_out_to_pose_services_by_id_in_blocks() {
+        let id = |raw| RobotId::new(raw).unwrap();
+        assert_eq!(pose_shard_of(id(1)), 0);
+        assert_eq!(pose_shard_of(id(64)), 0);
+        assert_eq!(pose_shard_of(id(65)), 1);
+        assert_eq!(
+            (
+                pose_shards(1),
+                pose_shards(64),
+                pose_shards(65),
+                pose_shards(1024)
+            ),
+            (1, 1, 2, 16)
+        );
+        assert_ne!(pose("a", 0), pose("a", 1));
     }
 
     #[test]

@@ -115,7 +115,8 @@ struct Ports {
 }
 
 impl Ports {
-    fn open(node: &Node<ipc::Service>, swarm: &str) -> Option<Self> {
+    /// Opens the services; the poses go on the shard of robot `id`, whose name is forged.
+    fn open(node: &Node<ipc::Service>, swarm: &str, id: u32) -> Option<Self> {
         let name = |s: String| ServiceName::new(&s).expect("a service name");
         let config = node
             .service_builder(&name(service_names::config(swarm)))
@@ -134,7 +135,10 @@ impl Ports {
             .create()
             .ok()?;
         let poses = node
-            .service_builder(&name(service_names::pose(swarm)))
+            .service_builder(&name(service_names::pose(
+                swarm,
+                RobotId::new(id).map_or(0, service_names::pose_shard_of),
+            )))
             .publish_subscribe::<PoseMsg>()
             .open()
             .ok()?
@@ -189,7 +193,7 @@ fn main() -> ExitCode {
         poses,
         controls,
     } = loop {
-        if let Some(p) = Ports::open(&node, swarm) {
+        if let Some(p) = Ports::open(&node, swarm, id) {
             break p;
         }
         if Instant::now() > deadline {
