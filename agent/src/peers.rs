@@ -81,28 +81,18 @@ impl PeerTable {
         me: RobotId,
         step: u64,
     ) -> Result<&[Position], String> {
-        self.positions.clear();
-        for id in roster.ids().filter(|&j| j != me) {
-            let Some(slots) = self.latest.get(id) else {
-                return Err(format!("robot {id} in the roster is not in this run"));
-            };
+        self.gather(roster, me, step, |t, id| {
+            let slots = t.latest.get(id).ok_or(Missing::NotInRun)?;
             let Some(p) = slots[parity(step)].filter(|h| h.step == step) else {
                 let newest = slots.iter().flatten().map(|s| s.step).max();
-                return Err(match newest {
-                    Some(n) => format!(
-                        "pose of robot {id} for step {step} is missing (latest is for step {n})"
-                    ),
-                    None => {
-                        format!("pose of robot {id} for step {step} is missing (none received)")
-                    }
-                });
+                return Err(newest.map_or(Missing::NoneReceived, Missing::Latest));
             };
-            if !p.valid {
-                return Err(format!("pose of robot {id} for step {step} is not valid"));
+            if p.valid {
+                Ok(p.at)
+            } else {
+                Err(Missing::NotValid)
             }
-            self.positions.push(p.at);
-        }
-        Ok(&self.positions)
+        })
     }
 
     /// [`Self::positions`] read straight from the relay's positions of every robot (indexed by
@@ -115,36 +105,67 @@ impl PeerTable {
         me: RobotId,
         step: u64,
     ) -> Result<&[Position], String> {
-        self.positions.clear();
-        for id in roster.ids().filter(|&j| j != me) {
-            if self.latest.get(id).is_none() {
-                return Err(format!("robot {id} in the roster is not in this run"));
-            }
-            let Some(p) = all
+        self.gather(roster, me, step, |t, id| {
+            t.latest.get(id).ok_or(Missing::NotInRun)?;
+            let p = all
                 .get(id.index())
-                .filter(|p| p.id == id.get() && p.session == self.session)
-            else {
-                return Err(format!(
-                    "pose of robot {id} for step {step} is missing (none received)"
-                ));
-            };
+                .filter(|p| p.id == id.get() && p.session == t.session)
+                .ok_or(Missing::NoneReceived)?;
             if p.step != step {
-                return Err(format!(
-                    "pose of robot {id} for step {step} is missing (latest is for step {})",
-                    p.step
-                ));
+                Err(Missing::Latest(p.step))
+            } else if p.usable != 1 {
+                Err(Missing::NotValid)
+            } else {
+                Ok(Position::new(p.x, p.y))
             }
-            if p.usable != 1 {
-                return Err(format!("pose of robot {id} for step {step} is not valid"));
-            }
-            self.positions.push(Position::new(p.x, p.y));
-        }
-        Ok(&self.positions)
+        })
+    }
+
+    /// The positions `find` gives for every roster member but `me`, or the first reason why
+    /// one is not there.
+    fn gather(
+        &mut self,
+        roster: &Roster,
+        me: RobotId,
+        step: u64,
+        find: impl Fn(&Self, RobotId) -> Result<Position, Missing>,
+    ) -> Result<&[Position], String> {
+        let mut out = std::mem::take(&mut self.positions);
+        out.clear();
+        let found = roster.ids().filter(|&j| j != me).try_for_each(|id| {
+            out.push(find(self, id).map_err(|m| m.explain(id, step))?);
+            Ok(())
+        });
+        self.positions = out;
+        found.map(|()| self.positions.as_slice())
     }
 
     /// The positions the last successful [`Self::positions`] or [`Self::positions_in`] found.
     pub fn current(&self) -> &[Position] {
         &self.positions
+    }
+}
+
+/// Why a peer's position for a step is not there.
+enum Missing {
+    NotInRun,
+    NoneReceived,
+    Latest(u64),
+    NotValid,
+}
+
+impl Missing {
+    fn explain(self, id: RobotId, step: u64) -> String {
+        match self {
+            Self::NotInRun => format!("robot {id} in the roster is not in this run"),
+            Self::NoneReceived => {
+                format!("pose of robot {id} for step {step} is missing (none received)")
+            }
+            Self::Latest(n) => {
+                format!("pose of robot {id} for step {step} is missing (latest is for step {n})")
+            }
+            Self::NotValid => format!("pose of robot {id} for step {step} is not valid"),
+        }
     }
 }
 
@@ -161,6 +182,19 @@ mod tests {
     /// Offers a whole pose, as the relay's positions or the mesh carry it.
     fn offer(t: &mut PeerTable, m: PoseMsg) {
         t.offer(&PeerPos::from(&m));
+    }
+
+    /// Offers a finite pose of robot `id` at `step`.
+    fn heard(t: &mut PeerTable, session: u64, id: u32, step: u64) {
+        offer(
+            t,
+            PoseMsg {
+                session,
+                id,
+                step,
+                ..PoseMsg::default()
+            },
+        );
     }
 
     fn table() -> PeerTable {
@@ -223,76 +257,28 @@ mod tests {
     #[test]
     fn a_pose_for_the_wrong_step_is_detected_not_used() {
         let mut t = table();
-        offer(
-            &mut t,
-            PoseMsg {
-                session: 9,
-                id: 2,
-                step: 1,
-                ..PoseMsg::default()
-            },
-        );
-        offer(
-            &mut t,
-            PoseMsg {
-                session: 9,
-                id: 3,
-                step: 1,
-                ..PoseMsg::default()
-            },
-        );
+        heard(&mut t, 9, 2, 1);
+        heard(&mut t, 9, 3, 1);
         let err = t
             .positions(&Roster::full(4), RobotId::FIRST, 1)
             .unwrap_err();
         assert!(err.contains("robot 4") && err.contains("missing"), "{err}");
-        offer(
-            &mut t,
-            PoseMsg {
-                session: 8,
-                id: 4,
-                step: 1,
-                ..PoseMsg::default()
-            },
-        );
+        heard(&mut t, 8, 4, 1);
         assert!(
             t.positions(&Roster::full(4), RobotId::FIRST, 1).is_err(),
             "another session's pose was used"
         );
-        offer(
-            &mut t,
-            PoseMsg {
-                session: 9,
-                id: 4,
-                step: 1,
-                ..PoseMsg::default()
-            },
-        );
+        heard(&mut t, 9, 4, 1);
         assert!(t.positions(&Roster::full(4), RobotId::FIRST, 1).is_ok());
     }
 
     #[test]
     fn a_peer_one_step_ahead_does_not_hide_its_pose_for_this_step() {
         let mut t = table();
-        offer(
-            &mut t,
-            PoseMsg {
-                session: 9,
-                id: 2,
-                step: 1,
-                ..PoseMsg::default()
-            },
-        );
+        heard(&mut t, 9, 2, 1);
         assert!(t.positions(&Roster::full(4), RobotId::FIRST, 0).is_ok());
         // Two steps ahead is outside the window at step 0: ignored, so step 0 stays usable.
-        offer(
-            &mut t,
-            PoseMsg {
-                session: 9,
-                id: 2,
-                step: 2,
-                ..PoseMsg::default()
-            },
-        );
+        heard(&mut t, 9, 2, 2);
         assert!(t.positions(&Roster::full(4), RobotId::FIRST, 0).is_ok());
     }
 
@@ -301,25 +287,9 @@ mod tests {
         let mut t = table();
         t.at_step(5);
         for id in 2..=4 {
-            offer(
-                &mut t,
-                PoseMsg {
-                    session: 9,
-                    id,
-                    step: 5,
-                    ..PoseMsg::default()
-                },
-            );
+            heard(&mut t, 9, id, 5);
         }
-        offer(
-            &mut t,
-            PoseMsg {
-                session: 9,
-                id: 2,
-                step: 11,
-                ..PoseMsg::default()
-            },
-        );
+        heard(&mut t, 9, 2, 11);
         assert!(t.positions(&Roster::full(4), RobotId::FIRST, 5).is_ok());
     }
 

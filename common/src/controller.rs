@@ -166,16 +166,19 @@ pub fn track(k1: f64, k2: f64, theta_rad: f64, ex: f64, ey: f64) -> Velocity {
 mod tests {
     use super::*;
 
-    #[test]
-    fn the_fast_square_is_libm_pow_to_the_bit() {
-        // A small xorshift: the test must not depend on the model's own RNG.
-        let mut s: u64 = 0x9e37_79b9_7f4a_7c15;
-        let mut next = || {
+    /// A small xorshift: the tests must not depend on the model's own RNG.
+    fn xorshift(mut s: u64) -> impl FnMut() -> u64 {
+        move || {
             s ^= s << 13;
             s ^= s >> 7;
             s ^= s << 17;
             s
-        };
+        }
+    }
+
+    #[test]
+    fn the_fast_square_is_libm_pow_to_the_bit() {
+        let mut next = xorshift(0x9e37_79b9_7f4a_7c15);
         let (mut fast, mut differs, mut band) = (0u32, 0u32, 0u32);
         for i in 0..4_000_000u32 {
             // Values across every scale the model meets (1e-9 m to 1e9 m), either sign, and the
@@ -263,13 +266,7 @@ mod tests {
 
     #[test]
     fn the_norm_is_the_original_to_the_bit_and_rarely_asks_pow() {
-        let mut s: u64 = 0x2545_f491_4f6c_dd1d;
-        let mut next = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
+        let mut next = xorshift(0x2545_f491_4f6c_dd1d);
         let value = |r: u64| {
             let mag = 10f64.powf((r >> 11) as f64 / (1u64 << 53) as f64 * 8.0 - 3.0);
             if r & 1 == 0 { mag } else { -mag }

@@ -18,6 +18,22 @@ use crate::wire::{
     AdmitMsg, BindingMsg, ControlMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, Topology, service_names,
 };
 
+/// A publisher of up to `len` elements a sample on `service`, if the topology has it.
+fn slice_publisher<T: std::fmt::Debug + ZeroCopySend>(
+    service: Option<&PubSub<[T]>>,
+    len: usize,
+    what: &str,
+) -> Result<Option<Publisher<ipc::Service, [T], ()>>> {
+    service
+        .map(|s| {
+            s.publisher_builder()
+                .initial_max_slice_len(len)
+                .create()
+                .map_err(port(&format!("create the {what} publisher")))
+        })
+        .transpose()
+}
+
 /// The world's ports.
 pub struct WorldPorts {
     config_out: Publisher<ipc::Service, [u8], ()>,
@@ -53,33 +69,9 @@ impl WorldPorts {
             Sizing::for_robots(robots),
             topology == Topology::Relay,
         )?;
-        let snapshot_out = match &services.snapshot {
-            Some(snap) => Some(
-                snap.publisher_builder()
-                    .initial_max_slice_len(robots)
-                    .create()
-                    .map_err(port("create the snapshot publisher"))?,
-            ),
-            None => None,
-        };
-        let positions_out = match &services.positions {
-            Some(p) => Some(
-                p.publisher_builder()
-                    .initial_max_slice_len(robots)
-                    .create()
-                    .map_err(port("create the positions publisher"))?,
-            ),
-            None => None,
-        };
-        let bindings_out = match &services.bindings {
-            Some(b) => Some(
-                b.publisher_builder()
-                    .initial_max_slice_len(robots)
-                    .create()
-                    .map_err(port("create the bindings publisher"))?,
-            ),
-            None => None,
-        };
+        let snapshot_out = slice_publisher(services.snapshot.as_ref(), robots, "snapshot")?;
+        let positions_out = slice_publisher(services.positions.as_ref(), robots, "positions")?;
+        let bindings_out = slice_publisher(services.bindings.as_ref(), robots, "bindings")?;
         let config_out = services
             .config
             .publisher_builder()
