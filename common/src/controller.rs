@@ -44,7 +44,7 @@ pub fn sq_fast(x: f64) -> (f64, bool) {
     let hi = x * x;
     let a = x.abs();
     let lo = square_rounding_error(a, hi);
-    let binade = f64::from_bits(hi.to_bits() & EXPONENT);
+    let binade = binade(hi);
     // `binade · 2^-52` is the spacing of doubles at `hi`. Where `hi` is a power of two the
     // spacing below is half, and the bound would not hold on that side: such squares go to
     // `pow`. A NaN fails every comparison.
@@ -62,14 +62,22 @@ pub fn sq_fast(x: f64) -> (f64, bool) {
 #[inline]
 fn far_square_is_exact(x: f64, hi: f64) -> bool {
     let a = x.abs();
-    let binade = f64::from_bits(hi.to_bits() & EXPONENT);
-    (1e-120..=1e120).contains(&a)
-        && hi != binade
-        && square_rounding_error(a, hi).abs() < binade * (0.45 / 4_503_599_627_370_496.0)
+    error_is_known(a, hi)
+        && square_rounding_error(a, hi).abs() < binade(hi) * (0.45 / 4_503_599_627_370_496.0)
 }
 
-/// The exponent bits of a double: masked out of `hi`, they are the power of two at or below it.
-const EXPONENT: u64 = 0x7ff0_0000_0000_0000;
+/// Whether the rounding error of `hi = a * a` is known exactly (Dekker's product is exact for
+/// `a` in `[1e-120, 1e120]`) and `hi` is no power of two, whose lower neighbour is half as far.
+#[inline]
+fn error_is_known(a: f64, hi: f64) -> bool {
+    (1e-120..=1e120).contains(&a) && hi != binade(hi)
+}
+
+/// The power of two at or below `hi` (positive and normal): its exponent bits alone.
+#[inline]
+fn binade(hi: f64) -> f64 {
+    f64::from_bits(hi.to_bits() & 0x7ff0_0000_0000_0000)
+}
 
 /// `pow(x, 2)` from the C library; LLVM rewrites `powf(2.0)` with a constant exponent into a
 /// multiply, so the exponent is hidden from the optimizer.
@@ -119,16 +127,15 @@ pub fn norm(x: f64, y: f64) -> f64 {
     (sq(x) + sq(y)).sqrt()
 }
 
-/// The doubles `pow(x, 2)` can be, for `hi = x * x` (one if `exact`), or `None` where the
-/// rounding error is not known exactly or `hi` is a power of two (whose lower neighbour is half
-/// as far).
+/// The doubles `pow(x, 2)` can be, for `hi = x * x` (one if `exact`), or `None` where that
+/// cannot be told ([`error_is_known`]).
 #[inline]
 fn pow_squares(x: f64, hi: f64, exact: bool) -> Option<[f64; 2]> {
     if exact {
         return Some([hi, hi]);
     }
     let a = x.abs();
-    if !(1e-120..=1e120).contains(&a) || hi == f64::from_bits(hi.to_bits() & EXPONENT) {
+    if !error_is_known(a, hi) {
         return None;
     }
     let lo = square_rounding_error(a, hi);

@@ -191,7 +191,7 @@ impl AgentPorts {
     }
 
     /// Calls `on` with the position of every peer pose that arrived from the publisher that
-    /// speaks for its robot.
+    /// speaks for its robot (the mesh; nothing in the relay).
     pub fn drain_peers(&self, mut on: impl FnMut(&PeerPos)) -> Result<()> {
         match &self.peers_in {
             PeersIn::Mesh {
@@ -216,18 +216,10 @@ impl AgentPorts {
                     }
                 }
             }
-            PeersIn::Relay(sub) => {
-                while let Some(s) = sub.receive().map_err(port("receive positions"))? {
-                    s.payload().iter().for_each(&mut on);
-                }
-            }
+            // The relay's positions are read in place, by `latest_positions`.
+            PeersIn::Relay(_) => {}
         }
         Ok(())
-    }
-
-    /// Whether the peers' poses come as the world's positions of every robot (the relay).
-    pub fn relays(&self) -> bool {
-        matches!(self.peers_in, PeersIn::Relay(_))
     }
 
     /// Calls `f` with the newest positions of every robot the world published since the last
