@@ -22,11 +22,11 @@ if [[ "$which" == all || "$which" == in_process ]]; then
 fi
 if [[ "$which" == all || "$which" == lockstep ]]; then
     # The lockstep bench runs the release binaries as separate processes.
-    cargo build --release -p swarm-world -p swarm-agent
+    scripts/build.sh swarm-world swarm-agent
     cargo bench -p swarm-tests --bench lockstep
 fi
 if [[ "$which" == all || "$which" == two_hosts ]]; then
-    cargo build --release -p swarm-world -p swarm-agent -p swarm-bridge
+    scripts/build.sh swarm-world swarm-agent swarm-bridge
     cargo bench -p swarm-tests --bench two_hosts
 fi
 if [[ "$which" == all || "$which" == monitor ]]; then

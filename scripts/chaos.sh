@@ -16,5 +16,5 @@ if [[ "${1:-}" == "--help" || "${1:-}" == "-h" ]]; then
     exit 0
 fi
 cd "$(dirname "$0")/.."
-cargo build --quiet --release -p swarm-world -p swarm-agent -p swarm-bridge -p swarm-tests --bins
+scripts/build.sh swarm-world swarm-agent swarm-bridge swarm-tests
 exec target/release/chaos "$@"

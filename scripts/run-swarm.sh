@@ -17,7 +17,7 @@
 #
 # Ctrl-C (in the monitor too) stops everything within a second and leaves no process and no
 # shared-memory file of the swarm behind. A swarm left running survives its terminal. Builds
-# what is missing first (cargo; the first build takes a few minutes).
+# what is missing first (scripts/build.sh; the first build takes a few minutes).
 set -euo pipefail
 
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
@@ -49,21 +49,14 @@ if ! [[ "$n" =~ ^[0-9]+$ ]] || (( n < 1 )); then
 fi
 
 root=$(cd "$(dirname "$0")/.." && pwd)
-packages=(-p swarm-world -p swarm-agent)
+packages=(swarm-world swarm-agent)
 [[ -d "$root/monitor" ]] || monitor=no
-[[ "$monitor" == yes ]] && packages+=(-p swarm-monitor)
-# A debug build is what `cargo test --workspace` makes: build with its package set, so cargo
-# resolves the same features and finds everything built (a narrower set rebuilt dependencies
-# and replaced the binaries under running tests).
-[[ "$profile" == debug ]] && packages=(--workspace --bins --tests)
+[[ "$monitor" == yes ]] && packages+=(swarm-monitor)
 bin="${CARGO_TARGET_DIR:-$root/target}/$profile"
 [[ -x "$bin/swarm-world" ]] ||
     echo "run-swarm.sh: building the swarm ($profile); the first build takes a few minutes" >&2
-release=(); [[ "$profile" == release ]] && release=(--release)
-# cargo's own progress shows while it builds, and nothing once everything is built.
-cargo build "${release[@]}" --manifest-path "$root/Cargo.toml" "${packages[@]}" 2>&1 |
-    grep -v -E '^ *Finished ' >&2 || true
-[[ ${PIPESTATUS[0]} -eq 0 ]] || { echo "run-swarm.sh: the build failed" >&2; exit 1; }
+debug=(); [[ "$profile" == debug ]] && debug=(--debug)
+"$root/scripts/build.sh" "${debug[@]}" "${packages[@]}"
 
 pids=()
 stop_all() {

@@ -47,16 +47,10 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 bin="${CARGO_TARGET_DIR:-$root/target}/$profile"
 [[ -x "$bin/swarm-bridge" ]] ||
     echo "two-hosts.sh: building the swarm ($profile); the first build takes a few minutes" >&2
-release=(); [[ "$profile" == release ]] && release=(--release)
-packages=(-p swarm-world -p swarm-agent -p swarm-bridge)
-# A debug build is what `cargo test --workspace` makes: the same package set, the same features.
-[[ "$profile" == debug ]] && packages=(--workspace --bins --tests)
-cargo build "${release[@]}" --manifest-path "$root/Cargo.toml" "${packages[@]}" 2>&1 |
-    grep -v -E '^ *Finished ' >&2 || true
-[[ ${PIPESTATUS[0]} -eq 0 ]] || { echo "two-hosts.sh: the build failed" >&2; exit 1; }
+debug=(); [[ "$profile" == debug ]] && debug=(--debug)
+"$root/scripts/build.sh" "${debug[@]}" swarm-world swarm-agent swarm-bridge
 
-# Host A is this machine's default domain; host B its own, one name for every run (iceoryx2
-# keeps one management file per domain).
+# Host A is this machine's default domain; host B its own.
 domain_b="two-hosts-b"
 half=$(( (n + 1) / 2 ))
 log="${TMPDIR:-/tmp}/two-hosts-$swarm.log"

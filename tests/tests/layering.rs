@@ -3,7 +3,9 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
+use std::process::Command;
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -21,7 +23,7 @@ fn swarm_deps(folder: &str) -> Vec<String> {
         .and_then(|d| d.as_table())
         .map(|d| {
             d.keys()
-                .filter(|k| k.starts_with("swarm-"))
+                .filter(|k| k.starts_with("swarm-") && *k != "swarm-hack")
                 .cloned()
                 .collect()
         })
@@ -111,4 +113,114 @@ fn only_the_bridge_depends_on_the_network_engine() {
         );
     }
     assert!(all_deps("bridge").iter().any(|d| d == "zenoh"));
+}
+
+/// Every package build `cargo tree` resolves for `args`, with its role and features: `host`
+/// for what build scripts and proc macros use (cargo resolves its features apart), `target`
+/// for the rest.
+fn resolved(args: &[&str], dev: bool) -> BTreeSet<String> {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
+    let edges = if dev {
+        "normal,build,dev"
+    } else {
+        "normal,build"
+    };
+    let out = Command::new(cargo)
+        .current_dir(root())
+        .args(["tree", "--offline", "--locked", "--charset", "ascii"])
+        .args(["--format", "{p} [{f}]", "--edges", edges])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "cargo tree {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    roles(&String::from_utf8(out.stdout).unwrap())
+}
+
+/// The lines of an indented `cargo tree` (ASCII), each with its role: a package is built for
+/// the host if it is a proc macro, is listed under `[build-dependencies]`, or is below either.
+fn roles(tree: &str) -> BTreeSet<String> {
+    let mut out = BTreeSet::new();
+    // Per depth: the role of the package open at that depth, and whether the entries at that
+    // depth under the current parent follow a `[build-dependencies]` header (a header sits at
+    // its parent's depth, its entries one deeper).
+    let mut hosts: Vec<bool> = Vec::new();
+    let mut build_section: Vec<bool> = Vec::new();
+    for line in tree.lines() {
+        let text = line.trim_start_matches(['|', '`', '-', ' ']);
+        if text.is_empty() {
+            continue;
+        }
+        let depth = (line.len() - text.len()) / 4;
+        if text.starts_with('[') {
+            build_section.resize(depth + 2, false);
+            build_section[depth + 1] = text == "[build-dependencies]";
+            continue;
+        }
+        build_section.resize(depth + 1, false);
+        build_section.truncate(depth + 1);
+        hosts.truncate(depth);
+        let host = hosts.last().copied().unwrap_or(false)
+            || build_section[depth]
+            || text.contains(" (proc-macro) ");
+        hosts.push(host);
+        let package = text.trim_end_matches(" (*)").replace(" (proc-macro)", "");
+        out.insert(format!(
+            "{} {package}",
+            if host { "host" } else { "target" }
+        ));
+    }
+    out
+}
+
+#[test]
+fn issue_20_every_package_set_resolves_the_workspaces_features() {
+    // Each script builds the packages it needs; a set that resolved other features than the
+    // workspace build rebuilt the shared crates (minutes of zenoh for two-hosts.sh). With the
+    // hack crate every package alone resolves what the whole workspace does, so any union of
+    // them does too: after one build of the workspace, no script and no bench compiles a
+    // dependency. A miss here means `cargo hakari generate` (hack/Cargo.toml).
+    let manifest: toml::Table =
+        toml::from_str(&std::fs::read_to_string(root().join("Cargo.toml")).unwrap()).unwrap();
+    let members: Vec<&str> = manifest["workspace"]["members"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(toml::Value::as_str)
+        .collect();
+    assert!(members.contains(&"hack"), "{members:?}");
+    for dev in [false, true] {
+        let whole = resolved(&["--workspace"], dev);
+        for folder in &members {
+            let package = format!("swarm-{}", folder.trim_start_matches("swarm-"));
+            let alone = resolved(&["-p", &package], dev);
+            let split: Vec<&String> = alone.difference(&whole).collect();
+            assert!(
+                split.is_empty(),
+                "{package}{} resolves other features than the workspace: {split:?}",
+                if dev {
+                    " with its dev-dependencies"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+    // `cargo test --workspace` after `cargo build --workspace` builds only the tests.
+    let built = resolved(&["--workspace"], false);
+    let tested = resolved(&["--workspace"], true);
+    let name = |line: &String| line.split(" [").next().unwrap_or_default().to_owned();
+    assert!(built.iter().any(|l| l.starts_with("host ")), "{built:?}");
+    let both: BTreeSet<String> = built.iter().map(name).collect();
+    let changed: Vec<&String> = tested
+        .iter()
+        .filter(|l| both.contains(&name(l)) && !built.contains(*l))
+        .collect();
+    assert!(
+        changed.is_empty(),
+        "the tests' dev-dependencies change {changed:?}"
+    );
 }
