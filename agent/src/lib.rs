@@ -30,7 +30,7 @@ use swarm_ipc::IpcError;
 use swarm_ipc::agent::AgentPorts;
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::world_to_agent::command;
-use swarm_ipc::wire::{AdmitMsg, PoseMsg, TickMsg, service_names};
+use swarm_ipc::wire::{AdmitMsg, PoseMsg, Roster, TickMsg, service_names};
 
 /// Why an agent stopped.
 #[derive(Debug, thiserror::Error)]
@@ -78,7 +78,7 @@ pub enum Fault {
     /// Publish the pose for this step labelled with a wrong step.
     WrongStepAt(u64),
 }
-use peers::PeerTable;
+use peers::{Absent, PeerTable};
 
 /// How long an agent waits for a world to appear, unless `SWARM_AGENT_WAIT_S` says otherwise.
 pub const DEFAULT_WAIT_S: f64 = 10.0;
@@ -106,6 +106,12 @@ fn wait_from_env(value: Option<&str>) -> Result<Duration, AgentError> {
 
 /// Silence after which the agent checks that the world still lives.
 const LIVENESS_CHECK: Duration = Duration::from_millis(200);
+
+/// How long an agent of the mesh waits for a peer's pose that is on its way before it reports
+/// the pose missing: a peer preempted in the middle of its send (on a busy machine, for a few
+/// scheduler slices) has answered the world already, and a `done` forged in its name can start
+/// the tick before the send is through.
+const IN_FLIGHT_WAIT: Duration = Duration::from_secs(2);
 
 /// Where a tick puts this robot.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -337,23 +343,45 @@ impl Robot {
             .publish(&self.pose_msg(flags::ADMITTED, r.separation()))?)
     }
 
+    /// Fills the peer table's positions for this step from the mesh: drains the peers' poses
+    /// and, while one may still be on its way, drains again for up to [`IN_FLIGHT_WAIT`].
+    /// `None` when every position is there.
+    fn mesh_positions(&mut self, roster: &Roster) -> Result<Option<Absent>, AgentError> {
+        let since = Instant::now();
+        loop {
+            let peers = &mut self.peers;
+            self.link.drain_peers(|p| peers.offer(p))?;
+            let absent = self.peers.positions(roster, self.id, self.step).err();
+            match absent {
+                Some(a)
+                    if a.in_flight
+                        && since.elapsed() < IN_FLIGHT_WAIT
+                        && !self.link.stop_requested() => {}
+                other => return Ok(other),
+            }
+            std::thread::yield_now();
+        }
+    }
+
     /// Steps from the tick's step to the next and publishes the pose, or reports why not.
     fn answer(&mut self, tick: &TickMsg, fault_reported: &mut bool) -> Result<(), AgentError> {
         self.peers.at_step(self.step);
         let (peers, id, step) = (&mut self.peers, self.id, self.step);
-        // The relay's positions are read where they lie; the mesh's poses go through the table.
+        // The relay's positions are read where they lie (the world sent them before the tick,
+        // so they are all there or never will be); the mesh's poses go through the table.
         let relayed = self.link.latest_positions(|all| {
             peers
                 .positions_in(all, &tick.roster, id, step)
                 .map(<[_]>::len)
+                .err()
         })?;
-        if relayed.is_none() {
-            self.link.drain_peers(|p| peers.offer(p))?;
-        }
-        let positions = match relayed {
-            Some(Ok(_)) => Ok(self.peers.current()),
-            Some(Err(e)) => Err(e),
-            None => self.peers.positions(&tick.roster, self.id, self.step),
+        let absent = match relayed {
+            Some(absent) => absent,
+            None => self.mesh_positions(&tick.roster)?,
+        };
+        let positions = match absent {
+            None => Ok(self.peers.current()),
+            Some(a) => Err(a),
         };
         match positions {
             Ok(positions) => {

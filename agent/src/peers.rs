@@ -80,7 +80,7 @@ impl PeerTable {
         roster: &Roster,
         me: RobotId,
         step: u64,
-    ) -> Result<&[Position], String> {
+    ) -> Result<&[Position], Absent> {
         self.gather(roster, me, step, |t, id| {
             let slots = t.latest.get(id).ok_or(Missing::NotInRun)?;
             let Some(p) = slots[parity(step)].filter(|h| h.step == step) else {
@@ -104,7 +104,7 @@ impl PeerTable {
         roster: &Roster,
         me: RobotId,
         step: u64,
-    ) -> Result<&[Position], String> {
+    ) -> Result<&[Position], Absent> {
         self.gather(roster, me, step, |t, id| {
             t.latest.get(id).ok_or(Missing::NotInRun)?;
             let p = all
@@ -129,11 +129,14 @@ impl PeerTable {
         me: RobotId,
         step: u64,
         find: impl Fn(&Self, RobotId) -> Result<Position, Missing>,
-    ) -> Result<&[Position], String> {
+    ) -> Result<&[Position], Absent> {
         let mut out = std::mem::take(&mut self.positions);
         out.clear();
         let found = roster.ids().filter(|&j| j != me).try_for_each(|id| {
-            out.push(find(self, id).map_err(|m| m.explain(id, step))?);
+            out.push(find(self, id).map_err(|m| Absent {
+                in_flight: m.may_arrive(step),
+                message: m.explain(id, step),
+            })?);
             Ok(())
         });
         self.positions = out;
@@ -146,6 +149,22 @@ impl PeerTable {
     }
 }
 
+/// Why the positions of a step are not all there.
+#[derive(Debug)]
+pub struct Absent {
+    message: String,
+    /// The missing pose may still be on its way: none has come yet, or only an older one. A
+    /// peer answers the world before its send has reached every peer, and the world may start
+    /// the next tick on a `done` forged in its name; its pose then arrives a moment later.
+    pub in_flight: bool,
+}
+
+impl std::fmt::Display for Absent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
 /// Why a peer's position for a step is not there.
 enum Missing {
     NotInRun,
@@ -155,6 +174,14 @@ enum Missing {
 }
 
 impl Missing {
+    fn may_arrive(&self, step: u64) -> bool {
+        match self {
+            Self::NoneReceived => true,
+            Self::Latest(n) => *n < step,
+            Self::NotInRun | Self::NotValid => false,
+        }
+    }
+
     fn explain(self, id: RobotId, step: u64) -> String {
         match self {
             Self::NotInRun => format!("robot {id} in the roster is not in this run"),
@@ -228,18 +255,27 @@ mod tests {
         let stale = [at(1, 4, 1), at(2, 4, 1), at(3, 3, 1), at(4, 4, 1)];
         let e = t.positions_in(&stale, &Roster::full(4), me, 4).unwrap_err();
         assert_eq!(
-            e,
+            e.to_string(),
             "pose of robot 3 for step 4 is missing (latest is for step 3)"
+        );
+        assert!(
+            e.in_flight,
+            "an older pose: the right one may be on its way"
         );
         let faulty = [at(1, 4, 1), at(2, 4, 0), at(3, 4, 1), at(4, 4, 1)];
         let e = t
             .positions_in(&faulty, &Roster::full(4), me, 4)
             .unwrap_err();
-        assert_eq!(e, "pose of robot 2 for step 4 is not valid");
+        assert_eq!(e.to_string(), "pose of robot 2 for step 4 is not valid");
+        assert!(!e.in_flight);
         let e = t
             .positions_in(&all[..2], &Roster::full(4), me, 4)
             .unwrap_err();
-        assert_eq!(e, "pose of robot 3 for step 4 is missing (none received)");
+        assert_eq!(
+            e.to_string(),
+            "pose of robot 3 for step 4 is missing (none received)"
+        );
+        assert!(e.in_flight);
         // Out of the roster, out of the positions.
         let mut roster = Roster::full(4);
         roster.remove(RobotId::from_index(2));
@@ -262,6 +298,7 @@ mod tests {
         let err = t
             .positions(&Roster::full(4), RobotId::FIRST, 1)
             .unwrap_err();
+        let err = err.to_string();
         assert!(err.contains("robot 4") && err.contains("missing"), "{err}");
         heard(&mut t, 8, 4, 1);
         assert!(
@@ -309,6 +346,7 @@ mod tests {
         assert!(
             t.positions(&Roster::full(4), RobotId::FIRST, 0)
                 .unwrap_err()
+                .to_string()
                 .contains("not valid")
         );
     }

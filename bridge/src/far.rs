@@ -95,10 +95,11 @@ struct Far<'a> {
     link: &'a Link,
     args: &'a FarArgs,
     session: u64,
-    ports: WorldPorts,
     /// One publisher per robot of the other hosts, as their agents have: a monitor keeps a few
-    /// samples per publisher.
+    /// samples per publisher. Before the ports: a publisher keeps the node alive, and the node
+    /// must be gone when the ports go (the last process of the swarm removes what is left).
     others: IdVec<Option<PosePublisher>>,
+    ports: WorldPorts,
     first: u32,
     last: u32,
     /// Each local robot's agent process, once the kernel confirmed it holds the robot's name.

@@ -17,12 +17,16 @@ impl Default for TrajectoryDigest {
     }
 }
 
+/// FNV-1a 64 of `bytes`, continued from `state` (start from [`fnv1a`]'s `None`: the offset basis).
+pub fn fnv1a(state: Option<u64>, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(state.unwrap_or(OFFSET), |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(PRIME)
+    })
+}
+
 impl TrajectoryDigest {
     fn bytes(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 ^= u64::from(b);
-            self.0 = self.0.wrapping_mul(PRIME);
-        }
+        self.0 = fnv1a(Some(self.0), bytes);
     }
 
     /// Adds one robot at one step.

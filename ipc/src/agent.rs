@@ -41,8 +41,11 @@ pub struct AgentPorts {
 enum PeersIn {
     /// From every peer's publisher, each taken only from the publisher the world bound to it.
     Mesh {
-        /// One subscriber per pose shard.
-        poses: Vec<Subscriber<ipc::Service, PoseMsg, ()>>,
+        /// One subscriber per pose shard, with the shard's service.
+        poses: Vec<(
+            services::PubSub<PoseMsg>,
+            Subscriber<ipc::Service, PoseMsg, ()>,
+        )>,
         bindings: Subscriber<ipc::Service, [BindingMsg], ()>,
         bound: RefCell<PeerBindings>,
     },
@@ -85,10 +88,12 @@ impl AgentPorts {
             Topology::Mesh => PeersIn::Mesh {
                 poses: (0..service_names::pose_shards(robots))
                     .map(|shard| {
-                        services::open::<PoseMsg>(&node, Service::Pose(shard))?
+                        let service = services::open::<PoseMsg>(&node, Service::Pose(shard))?;
+                        let sub = service
                             .subscriber_builder()
                             .create()
-                            .map_err(port("subscribe to poses"))
+                            .map_err(port("subscribe to poses"))?;
+                        Ok((service, sub))
                     })
                     .collect::<Result<_>>()?,
                 bindings: services::open_slice::<BindingMsg>(&node, Service::Bindings)?
@@ -206,14 +211,14 @@ impl AgentPorts {
                 while let Some(b) = bindings.receive().map_err(port("receive bindings"))? {
                     bound.rebind(b.payload(), &mut on_pose);
                 }
-                for shard in poses {
-                    while let Some(s) = shard.receive().map_err(port("receive poses"))? {
+                for (service, shard) in poses {
+                    services::drain(service, shard, |s| {
                         bound.offer(
                             &s,
                             SenderId::new(s.header().publisher_id().value()),
                             &mut on_pose,
                         );
-                    }
+                    })?;
                 }
             }
             // The relay's positions are read in place, by `latest_positions`.
@@ -291,13 +296,17 @@ impl AgentPorts {
     }
 }
 
+/// Waits for the run announcement of `node`'s swarm. `wait` bounds only the time without a
+/// world: once a live process holds the world's name, the agent waits as long as that process
+/// lives, however long a busy machine takes it to announce (a world starting 1,024 agents took
+/// longer than any fixed wait).
 pub(crate) fn wait_for_announcement(
     node: &SwarmNode,
     who: &str,
     wait: Duration,
 ) -> Result<Announcement> {
     let started = Instant::now();
-    let deadline = started + wait;
+    let mut deadline = started + wait;
     let stop: &StopFlag = node.stop_flag();
     let no_world = || IpcError::NoWorld {
         swarm: node.swarm().to_owned(),
@@ -308,12 +317,14 @@ pub(crate) fn wait_for_announcement(
         if stop.is_raised() {
             return Err(IpcError::Interrupted("a world"));
         }
-        if Instant::now() >= deadline {
-            return Err(no_world());
-        }
         // Only a live world's announcement is worth opening (a dead one's service may linger:
         // a world removes what its dead predecessor left before it takes the name).
         let holder = node.world_pid();
+        if holder.is_some() {
+            deadline = Instant::now() + wait;
+        } else if Instant::now() >= deadline {
+            return Err(no_world());
+        }
         let opened = if holder.is_some() {
             services::open_slice::<u8>(node, Service::Config).ok()
         } else {
@@ -341,7 +352,7 @@ pub(crate) fn wait_for_announcement(
         // Should the world that holds the name change meanwhile (it died, another came), the
         // subscription is made again, on the new world's service.
         let mut looked = Instant::now();
-        while Instant::now() < deadline && !stop.is_raised() {
+        while !stop.is_raised() {
             if let Some(sample) = subscriber
                 .receive()
                 .map_err(port("receive the run announcement"))?

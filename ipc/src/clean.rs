@@ -1,5 +1,11 @@
 //! What a swarm holds in shared memory, and removing what its dead processes left. Live
 //! processes are never touched.
+//!
+//! Every file of a swarm carries the swarm's own prefix ([`crate::domain::file_prefix`]) or
+//! lies in its own directory ([`crate::domain::root_dir`]), so what is left of a swarm is found
+//! by name, and looking costs what the swarm's own nodes cost, whatever else runs on the host.
+
+use std::path::{Path, PathBuf};
 
 use iceoryx2::node::NodeView as _;
 use iceoryx2::prelude::*;
@@ -16,20 +22,94 @@ pub struct Leftovers {
     pub dead_nodes: Vec<String>,
     /// Services under `swarm/<name>/`.
     pub services: Vec<String>,
+    /// Files of the swarm in `/dev/shm` (by its prefix) and in its own directory under
+    /// `/tmp/iceoryx2` (while it runs, its segments; once it is gone, whatever nobody removed).
+    pub files: Vec<String>,
 }
 
 impl Leftovers {
     /// Whether nothing of the swarm is left.
     pub fn is_empty(&self) -> bool {
-        self.alive_nodes.is_empty() && self.dead_nodes.is_empty() && self.services.is_empty()
+        self.alive_nodes.is_empty()
+            && self.dead_nodes.is_empty()
+            && self.services.is_empty()
+            && self.files.is_empty()
     }
 }
 
-/// Lists what `swarm` holds; with `remove_dead`, first removes the resources of its dead nodes.
+/// The names in `dir` that begin with `prefix`.
+fn names_with(dir: &Path, prefix: &str) -> Vec<String> {
+    std::fs::read_dir(dir).map_or_else(
+        |_| Vec::new(),
+        |entries| {
+            entries
+                .filter_map(std::result::Result::ok)
+                .filter_map(|e| e.file_name().into_string().ok())
+                .filter(|n| n.starts_with(prefix))
+                .collect()
+        },
+    )
+}
+
+/// Every file under `dir`, depth first.
+fn files_under(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries.filter_map(std::result::Result::ok) {
+        let path = entry.path();
+        if entry.file_type().is_ok_and(|t| t.is_dir()) {
+            files_under(&path, out);
+        } else {
+            out.push(path);
+        }
+    }
+}
+
+/// Every file of swarm `swarm`: its segments in `/dev/shm` (by prefix) and everything in its
+/// own directory.
+fn swarm_files(swarm: &str) -> Vec<PathBuf> {
+    let shm = Path::new("/dev/shm");
+    let mut out: Vec<PathBuf> = names_with(shm, &crate::domain::file_prefix(swarm))
+        .into_iter()
+        .map(|n| shm.join(n))
+        .collect();
+    files_under(Path::new(&crate::domain::root_dir(swarm)), &mut out);
+    out
+}
+
+/// Once no node of swarm `swarm` is left (alive or dead), removes what iceoryx2 leaves of a
+/// swarm: its management segment, a node counter that every node of a prefix opens or creates
+/// when it is made and that iceoryx2 never removes (one 16-byte file per swarm forever, were it
+/// left), and the swarm's directories once they are empty. Called by every process of the
+/// swarm when its node is gone: the last one out removes them. A node made meanwhile has opened
+/// the segment already (or makes it anew), and a process that finds a directory gone as it
+/// makes its node tries again ([`crate::node`]).
+pub(crate) fn remove_remains_if_unused(swarm: &str) {
+    let config = crate::domain::iceoryx2_config(swarm);
+    let nodes = PathBuf::from(config.global.node_dir().to_string());
+    let any_node = std::fs::read_dir(&nodes).is_ok_and(|mut d| d.next().is_some());
+    if any_node {
+        return;
+    }
+    let shm = Path::new("/dev/shm");
+    for name in names_with(shm, &crate::domain::file_prefix(swarm)) {
+        if name.ends_with(".global_mgmt") {
+            let _ = std::fs::remove_file(shm.join(name));
+        }
+    }
+    // Each only if empty: a directory that still holds something is not removed.
+    let _ = std::fs::remove_dir(PathBuf::from(config.global.service_dir().to_string()));
+    let _ = std::fs::remove_dir(&nodes);
+    let _ = std::fs::remove_dir(crate::domain::root_dir(swarm));
+}
+
+/// Lists what `swarm` holds; with `remove_dead`, first removes the resources of its dead nodes
+/// (and, once no node of the swarm is left, its management segment).
 pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
     service_names::validate(swarm)?;
     let root = service_names::root(swarm);
-    let config = &crate::domain::iceoryx2_config();
+    let config = &crate::domain::iceoryx2_config(swarm);
     let mut out = Leftovers::default();
     let mut dead = Vec::new();
     let ours = |name: &str| name.starts_with(&root);
@@ -70,5 +150,13 @@ pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
     })
     .map_err(port("list iceoryx2 services"))?;
     out.services.sort();
+    if remove_dead && out.alive_nodes.is_empty() && out.dead_nodes.is_empty() {
+        remove_remains_if_unused(swarm);
+    }
+    out.files = swarm_files(swarm)
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    out.files.sort();
     Ok(out)
 }

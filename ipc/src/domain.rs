@@ -1,5 +1,5 @@
-//! Domains: independent iceoryx2 worlds on one host. Each domain has its own file prefix in
-//! `/dev/shm` and `/tmp/iceoryx2`, and its own namespace of claims, so two "hosts" can live on
+//! Domains: independent iceoryx2 worlds on one host. Each swarm of each domain has its own file
+//! prefix in `/dev/shm` and `/tmp/iceoryx2`, and each domain its own namespace of claims, so two "hosts" can live on
 //! one machine without seeing each other's shared memory (what a bridge between hosts is tested
 //! with). The default is the host's single domain.
 //!
@@ -58,15 +58,43 @@ pub fn current() -> &'static str {
     DOMAIN.get().map_or("", String::as_str)
 }
 
-/// The iceoryx2 configuration of this process's domain: iceoryx2's defaults, with the domain's
-/// file prefix.
-pub(crate) fn iceoryx2_config() -> iceoryx2::config::Config {
+/// The key of swarm `swarm` in this process's domain: FNV-1a of the domain and the name.
+fn swarm_key(swarm: &str) -> u64 {
+    let key = swarm_common::digest::fnv1a(None, current().as_bytes());
+    let key = swarm_common::digest::fnv1a(Some(key), b"\0");
+    swarm_common::digest::fnv1a(Some(key), swarm.as_bytes())
+}
+
+/// The file prefix of swarm `swarm` in this process's domain: `sw-<16 hex digits>-<swarm>_`.
+/// The digits ([`swarm_key`]) come first and have one length, so no swarm's prefix is the start
+/// of another's (`a` and `a_b`); the name keeps `/dev/shm` readable.
+pub fn file_prefix(swarm: &str) -> String {
+    format!("sw-{:016x}-{swarm}_", swarm_key(swarm))
+}
+
+/// Where iceoryx2 keeps swarm `swarm`'s node and service files: a directory of its own,
+/// `/tmp/iceoryx2/sw-<16 hex digits>/` (short, because iceoryx2 paths end at 255 bytes and the
+/// file names in it carry the whole prefix).
+pub fn root_dir(swarm: &str) -> String {
+    format!("/tmp/iceoryx2/sw-{:016x}/", swarm_key(swarm))
+}
+
+/// The iceoryx2 configuration of swarm `swarm` in this process's domain: iceoryx2's defaults,
+/// with the swarm's own file prefix ([`file_prefix`]) and directory ([`root_dir`]).
+///
+/// Every swarm is an iceoryx2 world of its own. iceoryx2 lists its nodes by reading its node
+/// directory and looking at every entry, whenever a world's node is made and whenever `clean`
+/// looks; with one prefix and one directory for the host, a 4-robot swarm started beside a
+/// 1,024-robot one paid for 4,000 nodes on every scan (16 s for a 100-step run, and 12,000
+/// `stat`s at a start even with a prefix of its own). A process that does not use this
+/// configuration (a stray, or iceoryx2's own tools with their defaults) does not see the swarm.
+pub fn iceoryx2_config(swarm: &str) -> iceoryx2::config::Config {
     let mut config = iceoryx2::config::Config::default();
-    let domain = current();
-    if !domain.is_empty()
-        && let Ok(prefix) = FileName::new(format!("iox2-{domain}_").as_bytes())
-    {
+    if let Ok(prefix) = FileName::new(file_prefix(swarm).as_bytes()) {
         config.global.prefix = prefix;
+    }
+    if let Ok(root) = iceoryx2::prelude::Path::new(root_dir(swarm).as_bytes()) {
+        config.global.set_root_path(&root);
     }
     config
 }
@@ -82,6 +110,16 @@ pub(crate) fn claim_name(name: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn no_swarms_prefix_begins_another_swarms() {
+        let (a, ab) = (file_prefix("a"), file_prefix("a_b"));
+        assert!(!ab.starts_with(&a) && !a.starts_with(&ab), "{a} {ab}");
+        assert_eq!(a.len(), "sw-0123456789abcdef-a_".len());
+        assert!(a.ends_with("-a_") && ab.ends_with("-a_b_"));
+        let longest = file_prefix(&"x".repeat(crate::wire::service_names::MAX_SWARM_NAME));
+        assert!(FileName::new(longest.as_bytes()).is_ok(), "{longest}");
+    }
 
     #[test]
     fn domain_names_are_checked() {

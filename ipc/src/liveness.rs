@@ -53,9 +53,11 @@ impl Activity {
         matches!(self.state, 'T' | 't')
     }
 
-    /// Whether the process waits for the CPU or has it: it is working, however slowly.
-    pub fn runnable(self) -> bool {
-        self.state == 'R'
+    /// Whether the process is working, however slowly: it waits for the CPU or has it (`R`),
+    /// or waits in the kernel for something it asked for (`D`: a page, a disk, a lock of the
+    /// kernel's), which a busy machine makes long. Only a sleep it chose (`S`) is idle.
+    pub fn working(self) -> bool {
+        matches!(self.state, 'R' | 'D' | 'W')
     }
 }
 
@@ -105,6 +107,18 @@ mod activity_tests {
         let pid = child.id();
         let sleeping = activity(pid).unwrap();
         assert!(!sleeping.stopped(), "{sleeping:?}");
+        assert!(
+            !Activity {
+                state: 'S',
+                cpu_ns: 0
+            }
+            .working()
+                && Activity {
+                    state: 'D',
+                    cpu_ns: 0
+                }
+                .working()
+        );
         let stop = |sig: &str| {
             std::process::Command::new("kill")
                 .args([sig, &pid.to_string()])

@@ -28,7 +28,10 @@ pub struct MonitorPorts {
     config: Subscriber<ipc::Service, [u8], ()>,
     status: Subscriber<ipc::Service, StatusMsg, ()>,
     /// One subscriber per pose shard, opened once an announcement says how many robots there are.
-    poses: Vec<Subscriber<ipc::Service, PoseMsg, ()>>,
+    poses: Vec<(
+        services::PubSub<PoseMsg>,
+        Subscriber<ipc::Service, PoseMsg, ()>,
+    )>,
     ticks: Subscriber<ipc::Service, TickMsg, ()>,
     control: Publisher<ipc::Service, ControlMsg, ()>,
 }
@@ -66,9 +69,11 @@ impl MonitorPorts {
                 while self.poses.len() < shards {
                     let shard = services::open::<PoseMsg>(node, Service::Pose(self.poses.len()))
                         .and_then(|p| {
-                            p.subscriber_builder()
+                            let sub = p
+                                .subscriber_builder()
                                 .create()
-                                .map_err(port("subscribe to poses"))
+                                .map_err(port("subscribe to poses"))?;
+                            Ok((p, sub))
                         });
                     match shard {
                         Ok(sub) => self.poses.push(sub),
@@ -85,10 +90,8 @@ impl MonitorPorts {
         while let Ok(Some(s)) = self.status.receive() {
             sink.status(&s);
         }
-        for shard in &self.poses {
-            while let Ok(Some(s)) = shard.receive() {
-                sink.pose(&s);
-            }
+        for (service, shard) in &self.poses {
+            let _ = services::drain(service, shard, |s| sink.pose(&s));
         }
         while let Ok(Some(t)) = self.ticks.receive() {
             sink.tick(&t);

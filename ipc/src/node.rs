@@ -57,16 +57,16 @@ impl StopFlag {
     }
 }
 
-/// iceoryx2's configuration for a process of `role`.
+/// iceoryx2's configuration for a process of `role` in `swarm`.
 ///
-/// iceoryx2 scans every node of the host for dead ones whenever a node is created or dropped
+/// iceoryx2 scans every node of its prefix (here: of the swarm) for dead ones whenever a node is created or dropped
 /// and whenever a service is opened (about 130 µs per node). A swarm of N agents that start
 /// together then does O(N²) scans: at 256 agents that was most of the 16 s from the command to
 /// the first tick. Only the world keeps the scan on creation, which removes what a crashed
 /// predecessor left; dead agents are cleaned by the world's cleanup worker, which knows when one
 /// died, and by `swarm-world clean`.
-fn iceoryx2_config(role: Role) -> iceoryx2::config::Config {
-    let mut config = crate::domain::iceoryx2_config();
+fn iceoryx2_config(swarm: &str, role: Role) -> iceoryx2::config::Config {
+    let mut config = crate::domain::iceoryx2_config(swarm);
     let global = &mut config.global;
     global.node.cleanup_dead_nodes_on_creation = role == Role::World;
     global.node.cleanup_dead_nodes_on_destruction = false;
@@ -83,6 +83,19 @@ pub struct SwarmNode {
     doorbell: Option<Doorbell>,
     /// Held for the node's life: the world's name or the robot id (see [`crate::claim`]).
     _claim: Option<Claim>,
+    /// Dropped after the node: the last process of the swarm removes what iceoryx2 leaves.
+    _last_out: LastOut,
+}
+
+/// Removes what iceoryx2 leaves of the swarm when the process's node is gone and no other
+/// node of the swarm is left. The node is gone only when every port made from it is: a holder
+/// of ports keeps them in fields before the one that holds the node.
+struct LastOut(String);
+
+impl Drop for LastOut {
+    fn drop(&mut self) {
+        crate::clean::remove_remains_if_unused(&self.0);
+    }
 }
 
 impl SwarmNode {
@@ -138,7 +151,7 @@ impl SwarmNode {
             Role::World | Role::Agent(_) | Role::Bridge => StopFlag::on_signals()?,
             Role::Monitor | Role::Observer => StopFlag::default(),
         };
-        let config = iceoryx2_config(role);
+        let config = iceoryx2_config(swarm, role);
         let mut builder = NodeBuilder::new()
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled);
@@ -146,15 +159,26 @@ impl SwarmNode {
             let node_name: NodeName = n.as_str().try_into().map_err(port("name a node"))?;
             builder = builder.name(&node_name);
         }
-        let node = builder
-            .create::<ipc::Service>()
-            .map_err(port("create an iceoryx2 node"))?;
+        // The last process of the swarm removes its empty directories on the way out; a node
+        // made at that moment can find one gone under it, and the next attempt makes it anew.
+        let mut attempts = 0;
+        let node = loop {
+            match builder.clone().create::<ipc::Service>() {
+                Ok(node) => break node,
+                Err(_) if attempts < 3 => {
+                    attempts += 1;
+                    std::thread::sleep(std::time::Duration::from_millis(10));
+                }
+                Err(e) => return Err(port("create an iceoryx2 node")(e)),
+            }
+        };
         Ok(Self {
             node,
             swarm: swarm.to_owned(),
             stop,
             doorbell,
             _claim: claim,
+            _last_out: LastOut(swarm.to_owned()),
         })
     }
 

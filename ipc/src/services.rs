@@ -277,6 +277,31 @@ impl Created {
     }
 }
 
+/// Calls `on` with the samples `subscriber` of `service` has received, but at most as many as
+/// the queues of every publisher hold at once, so the call ends however fast a publisher
+/// refills its queue.
+///
+/// iceoryx2 gives every publisher a queue of its own at each subscriber (the buffer is per
+/// connection, and a full one drops its own oldest sample), so a flood fills only the
+/// flooder's queue and never pushes out a pose another publisher sent. What a flood could do
+/// is keep a loop of `receive` busy: a receive looks at the connections in turn from the
+/// first, and one refilled as fast as it is read would keep an unbounded drain from ever
+/// ending. Whatever is left is read by the next call.
+pub(crate) fn drain<T: std::fmt::Debug + ZeroCopySend>(
+    service: &PubSub<T>,
+    subscriber: &iceoryx2::port::subscriber::Subscriber<ipc::Service, T, ()>,
+    mut on: impl FnMut(iceoryx2::sample::Sample<ipc::Service, T, ()>),
+) -> Result<()> {
+    let bound = service.static_config().max_publishers() * subscriber.buffer_size();
+    for _ in 0..bound {
+        match subscriber.receive().map_err(port("receive poses"))? {
+            Some(s) => on(s),
+            None => break,
+        }
+    }
+    Ok(())
+}
+
 /// Opens the swarm's publish-subscribe service `service` carrying one `T` a sample.
 pub(crate) fn open<T: std::fmt::Debug + ZeroCopySend>(
     node: &SwarmNode,

@@ -235,8 +235,12 @@ impl WorldPorts {
 
     /// Control requests from monitors since the last call.
     pub fn controls(&self) -> Vec<ControlMsg> {
+        // Bounded as the pose drains are: a monitor that floods cannot keep the world here.
+        let bound = crate::services::MONITORS * self.control_in.buffer_size();
         let mut out = Vec::new();
-        while let Ok(Some(s)) = self.control_in.receive() {
+        while out.len() < bound
+            && let Ok(Some(s)) = self.control_in.receive()
+        {
             out.push(*s);
         }
         out
@@ -283,12 +287,13 @@ impl WorldPorts {
         Ok(())
     }
 
-    /// Calls `on` with every pose received since the last call and the publisher it came from.
+    /// Calls `on` with the poses received since the last call and the publisher each came
+    /// from: at most what the queues of a shard hold at once (see [`crate::services::drain`]).
     pub fn drain_poses(&self, mut on: impl FnMut(&PoseMsg, SenderId)) -> Result<()> {
-        for shard in &self.poses_in {
-            while let Some(s) = shard.receive().map_err(port("receive poses"))? {
+        for (shard, service) in self.poses_in.iter().zip(&self.pose_service) {
+            crate::services::drain(service, shard, |s| {
                 on(&s, SenderId::new(s.header().publisher_id().value()));
-            }
+            })?;
         }
         Ok(())
     }

@@ -29,14 +29,11 @@ pub fn bin(name: &str) -> PathBuf {
     BUILD.call_once(|| {
         let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
         let mut cmd = Command::new(cargo);
-        // The same package set and dev-dependencies as `cargo test --workspace`, so cargo's
-        // feature unification matches and the binaries reuse every dependency the tests built
-        // (a narrower `-p` list resolved other features and rebuilt zenoh and its kin).
+        // Every package set resolves one feature set (hack/Cargo.toml), so this reuses every
+        // dependency the tests were built with and rebuilds nothing under a running test.
         cmd.args(["build", "--quiet", "--workspace", "--bins"]);
         if bin_dir().ends_with("release") {
             cmd.arg("--release");
-        } else {
-            cmd.arg("--tests");
         }
         let status = cmd.status().expect("cargo runs");
         assert!(status.success(), "building the binaries failed");
@@ -508,13 +505,28 @@ pub fn match_faults(
     (latencies, missed)
 }
 
-/// Waits until the world of `swarm` is past `tick`; fails the test with the world's stderr if
-/// it exits first.
-pub fn wait_for_tick(swarm: &str, tick: u64, w: &mut ChildGuard) {
+/// Waits until the world of `swarm` is past `tick`, and returns the tick it is at; fails the
+/// test with the world's stderr if it exits first.
+pub fn wait_for_tick(swarm: &str, tick: u64, w: &mut ChildGuard) -> u64 {
     let mut watch = swarm_ipc::watch::StatusWatch::new(swarm).expect("watch the status");
-    let reached = wait_until(Duration::from_secs(60), || {
-        watch.tick() > tick || !w.is_running()
-    });
+    // Paced by the machine: the wait goes on while the world makes progress (robots joining,
+    // ticks passing), and fails after a minute without any.
+    let mut progress = (0, 0);
+    let mut since = Instant::now();
+    loop {
+        let now = watch.latest().map_or((0, 0), |s| (s.joined, s.tick));
+        if now.1 > tick {
+            return now.1;
+        }
+        if !w.is_running() || since.elapsed() > NO_PROGRESS {
+            break;
+        }
+        if now != progress {
+            progress = now;
+            since = Instant::now();
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
     if !w.is_running() {
         let w = std::mem::replace(w, ChildGuard::spawn(Command::new("true"), "placeholder"));
         let out = w.wait(Duration::from_secs(1));
@@ -524,12 +536,14 @@ pub fn wait_for_tick(swarm: &str, tick: u64, w: &mut ChildGuard) {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    assert!(
-        reached,
-        "the world never reached tick {tick} (last status {:?})",
+    panic!(
+        "the world never reached tick {tick}: no progress for {NO_PROGRESS:?} (last status {:?})",
         watch.latest()
     );
 }
+
+/// How long a wait paced by the machine goes on without any progress before it fails.
+pub const NO_PROGRESS: Duration = Duration::from_secs(60);
 
 /// The events of `kind` in a run summary.
 pub fn events_of<'a>(s: &'a serde_json::Value, kind: &str) -> Vec<&'a serde_json::Value> {

@@ -299,6 +299,49 @@ fn issue_10_ticks_longer_than_the_deadline_evict_nobody_and_keep_the_trajectory(
 }
 
 #[test]
+fn issue_20_a_forger_flooding_while_both_cores_are_busy_cannot_stop_a_run() {
+    // Poses in robot 2's name for the very step it sends next, each with a `done`, published
+    // without pause, while two busy loops hold both cores: the honest pose must still reach the
+    // world and every peer, and the run must be the in-process one.
+    let busy: Vec<ChildGuard> = (0..2)
+        .map(|i| {
+            let mut cmd = Command::new("sh");
+            cmd.args(["-c", "while :; do :; done"]);
+            ChildGuard::spawn(cmd, &format!("busy loop {i}"))
+        })
+        .collect();
+    for topology in ["relay", "mesh"] {
+        let swarm = unique_swarm("flood");
+        let mut cmd = Command::new(swarm_tests::bin("forger"));
+        cmd.args([swarm.as_str(), "2", "600", "--flood"]);
+        let forger = ChildGuard::spawn(cmd, "forger");
+        let args = ["--preset", "flock-2d", "--steps", "300", "--seed", "3"];
+        let mut all = vec!["--topology", topology];
+        all.extend_from_slice(&args);
+        let s = summary(&spawned_world(&swarm, &all).wait(LONG_RUN));
+        // The forger stops when the world says the run is over.
+        let forged: u64 = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
+            .trim()
+            .parse()
+            .unwrap_or(0);
+        assert!(
+            forged > 10_000,
+            "{topology}: the forger sent only {forged} poses"
+        );
+        assert!(events_of(&s, "quarantined").is_empty(), "{topology}: {s}");
+        assert!(events_of(&s, "hung").is_empty(), "{topology}: {s}");
+        assert!(s["ignored_poses"].as_u64().unwrap() > 0, "{topology}: {s}");
+        assert_eq!(
+            s["trajectory_digest"],
+            in_process_digest(&args).as_str(),
+            "{topology}"
+        );
+        assert_swarm_clean(&swarm);
+    }
+    drop(busy);
+}
+
+#[test]
 fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted() {
     // The mesh run adds random noise on the pose and control services: the wire fuzz of the
     // world and of every agent, a few thousand messages of every shape.

@@ -29,8 +29,9 @@ fn issue_10_a_256_robot_swarm_keeps_its_monitor_record_and_fault_detection() {
             &N.to_string(),
             "--center",
             "peers",
-            "--steps",
-            "300",
+            // Until stopped: a run of a fixed length could end, on a busy machine, before the
+            // monitor has shown it and the kill has landed.
+            "--live",
             "--rate",
             "40",
             "--join-timeout",
@@ -69,6 +70,10 @@ fn issue_10_a_256_robot_swarm_keeps_its_monitor_record_and_fault_detection() {
         "the monitor never showed the death:\n{}",
         tmux.screen()
     );
+    // The survivors tick on after the death; then the run is stopped as Ctrl-C stops it.
+    let seen_dead = wait_for_tick(&swarm, 0, &mut w);
+    let stopped_after = wait_for_tick(&swarm, seen_dead + 20, &mut w);
+    w.signal("INT");
     let s = summary(&w.wait(LONG_RUN));
     // The monitor outlives its world (it waits for the next); q ends it, which releases its node.
     tmux.keys(&["q"]);
@@ -78,7 +83,11 @@ fn issue_10_a_256_robot_swarm_keeps_its_monitor_record_and_fault_detection() {
         tmux.screen()
     );
     drop(tmux);
-    assert_eq!(s["steps"], 300);
+    assert!(
+        s["steps"].as_u64().unwrap() >= stopped_after,
+        "{}",
+        s["steps"]
+    );
     let died = events_of(&s, "died");
     assert_eq!(died.len(), 1, "{s}");
     assert_eq!(died[0]["id"], 77);

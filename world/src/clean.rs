@@ -14,6 +14,7 @@ pub fn command(swarm: &str, dry_run: bool, json: bool) -> anyhow::Result<()> {
             ("alive node", &left.alive_nodes),
             ("dead node", &left.dead_nodes),
             ("service", &left.services),
+            ("file", &left.files),
         ] {
             for item in list {
                 println!("{what}: {item}");

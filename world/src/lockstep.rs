@@ -121,7 +121,9 @@ pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunS
     let ports = WorldPorts::create(&opts.swarm, n, &announcement.to_bytes(), opts.topology)
         .map_err(crate::ipc_error)?;
     let mut agents = if opts.spawn_agents {
-        Agents::spawn(&opts.swarm, RobotId::all(n))?
+        Agents::spawn(&opts.swarm, RobotId::all(n), opts.join_timeout, || {
+            ports.serve_announcement();
+        })?
     } else {
         Agents::default()
     };
@@ -226,9 +228,11 @@ impl<'a> Lockstep<'a> {
     /// Waits until every robot of the roster has published its step-0 pose and signalled it.
     fn join(&mut self, agents: &mut Agents) -> anyhow::Result<()> {
         let n = self.cfg.robots.len();
-        let deadline = Instant::now() + self.opts.join_timeout;
+        // Paced by the machine: the wait ends only after `join_timeout` in which no robot
+        // joined, so a big swarm on a busy machine joins as slowly as it must.
+        let mut deadline = Instant::now() + self.opts.join_timeout;
         self.members.begin_tick();
-        let mut count = 0;
+        let (mut count, mut joined, mut first) = (0, 0, true);
         let mut said = false;
         let waiting_since = Instant::now();
         while count < n {
@@ -244,10 +248,10 @@ impl<'a> Lockstep<'a> {
             }
             if Instant::now() >= deadline {
                 bail!(
-                    "only {count} of {n} agents joined swarm '{}' within {:.0} s (missing: {})",
+                    "only {count} of {n} agents joined swarm '{}', none in the last {:.0} s (missing: {})",
                     self.opts.swarm,
                     self.opts.join_timeout.as_secs_f64(),
-                    self.members.unanswered_list(),
+                    self.members.silent_list(),
                 );
             }
             // Agents started by a script usually join within milliseconds; say something only
@@ -261,11 +265,15 @@ impl<'a> Lockstep<'a> {
                 said = true;
             }
             self.publish_status(world_state::WAITING, 0.0);
-            count += self
-                .members
+            self.members
                 .wait_signals(&self.ports, Duration::from_millis(20))?;
-            if count == n {
-                count = self.confirm_signals(0)?;
+            if self.members.signalled_in_roster() == n {
+                count = self.confirm_signals(0, &mut first)?;
+            }
+            let now_joined = self.members.signalled_count();
+            if now_joined > joined {
+                joined = now_joined;
+                deadline = Instant::now() + self.opts.join_timeout;
             }
         }
         self.take_poses(0, None)?;
@@ -307,14 +315,15 @@ impl<'a> Lockstep<'a> {
         Ok(())
     }
 
-    /// Once every roster robot has signalled: takes the poses for `step` and the `done`s back
-    /// that came before their poses (forged: see [`Members::retract_unposed`]). Returns how many
-    /// roster robots have truly answered.
-    fn confirm_signals(&mut self, step: u64) -> anyhow::Result<usize> {
+    /// Once every roster robot has signalled: takes the poses for `step`, and returns how many
+    /// roster robots have answered (pose and `done`). `first` is the first look of the tick,
+    /// where the `done`s whose pose is not in yet are counted (see [`Members::unposed_dones`]).
+    fn confirm_signals(&mut self, step: u64, first: &mut bool) -> anyhow::Result<usize> {
         self.gather_poses(step)?;
-        let early = self.members.retract_unposed();
-        self.ignored_signals += early as u64;
-        Ok(self.members.signalled_in_roster())
+        if std::mem::take(first) {
+            self.ignored_signals += self.members.unposed_dones() as u64;
+        }
+        Ok(self.members.answered_in_roster())
     }
 
     /// Takes every pose received for `step` from the publisher bound to its robot.
@@ -575,24 +584,28 @@ impl<'a> Lockstep<'a> {
         let watched = self.faults.all_watched(&self.members.roster);
         let tick_start = Instant::now();
         let mut next_look = tick_start + first_look;
-        let mut signalled = 0;
+        let (mut answered, mut first) = (0, true);
         let mut last_check = tick_start;
-        while signalled < self.members.roster.len() {
+        while answered < self.members.roster.len() {
             if self.ports.stop_requested() {
                 return Ok(false);
             }
             let now = Instant::now();
             if now >= next_look {
+                let window = self.faults.evidence_window(first_look);
                 self.faults
-                    .judge_silent(&mut self.members, k, tick_start, hard);
+                    .judge_silent(&mut self.members, k, tick_start, (window, hard));
                 next_look = now + first_look.min(hard.saturating_sub(tick_start.elapsed()));
+                answered = self.members.answered_in_roster();
                 continue;
             }
-            signalled += self
-                .members
-                .wait_signals(&self.ports, (next_look - now).min(LIVENESS_POLL))?;
-            if signalled >= self.members.roster.len() {
-                signalled = self.confirm_signals(k + 1)?;
+            let asked = (next_look - now).min(LIVENESS_POLL);
+            self.members.wait_signals(&self.ports, asked)?;
+            self.faults.waited(asked, now.elapsed());
+            // Every roster robot has signalled: the poses are read (again, while one whose
+            // `done` came first is still on its way, every poll).
+            if self.members.signalled_in_roster() >= self.members.roster.len() {
+                answered = self.confirm_signals(k + 1, &mut first)?;
             }
             // With every robot's pidfd, one poll over them says whether any died; only then is
             // /proc read (reading it for every silent robot every 2 ms was a third of the

@@ -29,13 +29,26 @@ pub struct Agents {
 }
 
 impl Agents {
-    /// Starts robots `ids` of `swarm`.
-    pub fn spawn(swarm: &str, ids: impl IntoIterator<Item = RobotId>) -> anyhow::Result<Self> {
+    /// Starts robots `ids` of `swarm`. Each waits for its world as long as the world waits for
+    /// it (`join_timeout`, handed down as `SWARM_AGENT_WAIT_S`). `between` runs after every few
+    /// starts: the world serves its announcement there, so the first agents read it while the
+    /// last are still starting.
+    pub fn spawn(
+        swarm: &str,
+        ids: impl IntoIterator<Item = RobotId>,
+        join_timeout: Duration,
+        mut between: impl FnMut(),
+    ) -> anyhow::Result<Self> {
         let exe = agent_executable()?;
         let mut agents = Self::default();
+        let wait = join_timeout.as_secs_f64().to_string();
         for id in ids {
+            if agents.children.len() % 16 == 15 {
+                between();
+            }
             let mut cmd = Command::new(&exe);
-            cmd.args(["--swarm", swarm, "--id", &id.to_string()]);
+            cmd.args(["--swarm", swarm, "--id", &id.to_string()])
+                .env("SWARM_AGENT_WAIT_S", &wait);
             let domain = swarm_ipc::domain::current();
             if !domain.is_empty() {
                 cmd.args(["--domain", domain]);

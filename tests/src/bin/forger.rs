@@ -9,7 +9,11 @@
 //! non-finite and absurd numbers, any flags) and control requests the world must refuse (another
 //! session, or a rate out of range): the wire fuzz of the processes that read those services.
 //!
-//! `forger SWARM ID SECONDS [--noise SEED]`
+//! With `--flood` it publishes in the robot's name as fast as it can, between ticks too: poses
+//! for the step the honest robot is about to send, each followed by a `done` in its name, so
+//! that its queue at every reader is always full.
+//!
+//! `forger SWARM ID SECONDS [--noise SEED | --flood]`
 
 #![allow(clippy::cast_possible_truncation)] // noise: truncating random words is the point
 
@@ -21,6 +25,7 @@ use swarm_common::id::RobotId;
 use swarm_ipc::doorbell::Doorbell;
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::monitor::control;
+use swarm_ipc::wire::world_to_agent::command;
 use swarm_ipc::wire::{Announcement, ControlMsg, PoseMsg, TickMsg, service_names};
 
 /// xorshift64: the same noise for the same seed.
@@ -162,6 +167,12 @@ impl Ports {
     }
 }
 
+/// What the forger does besides its poses, joins and `done`s at each tick.
+struct Mode {
+    noise: Option<Rng>,
+    flood: bool,
+}
+
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     let (Some(swarm), Some(id), Some(secs)) = (
@@ -169,23 +180,58 @@ fn main() -> ExitCode {
         args.get(2).and_then(|a| a.parse::<u32>().ok()),
         args.get(3).and_then(|a| a.parse::<f64>().ok()),
     ) else {
-        eprintln!("usage: forger SWARM ID SECONDS [--noise SEED]");
+        eprintln!("usage: forger SWARM ID SECONDS [--noise SEED | --flood]");
         return ExitCode::from(2);
     };
-    let mut noise = match (args.get(4).map(String::as_str), args.get(5)) {
-        (None, _) => None,
+    let mode = match (args.get(4).map(String::as_str), args.get(5)) {
+        (None, _) => Mode {
+            noise: None,
+            flood: false,
+        },
         (Some("--noise"), Some(seed)) => match seed.parse::<u64>() {
-            Ok(seed) => Some(Rng(seed | 1)),
+            Ok(seed) => Mode {
+                noise: Some(Rng(seed | 1)),
+                flood: false,
+            },
             Err(_) => return ExitCode::from(2),
+        },
+        (Some("--flood"), None) => Mode {
+            noise: None,
+            flood: true,
         },
         _ => return ExitCode::from(2),
     };
     set_log_level(LogLevel::Fatal);
     let deadline = Instant::now() + Duration::from_secs_f64(secs);
+    // A neighbour that knows the swarm's name knows its file prefix too.
     let node = NodeBuilder::new()
+        .config(&swarm_ipc::domain::iceoryx2_config(swarm))
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .expect("a node");
+    let sent = forge(&node, swarm, id, mode, deadline);
+    drop(node);
+    // A process of the swarm's files, not of the project: it removes what iceoryx2 leaves of
+    // the swarm when it is the last one out, as every swarm process does.
+    let _ = swarm_ipc::clean::inspect(swarm, true);
+    match sent {
+        Some(sent) => {
+            println!("{sent}");
+            ExitCode::SUCCESS
+        }
+        None => ExitCode::from(1),
+    }
+}
+
+/// Forges in robot `id`'s name until the run stops or `deadline`; how many messages it sent,
+/// or `None` if no world announced a run in time.
+fn forge(
+    node: &Node<ipc::Service>,
+    swarm: &str,
+    id: u32,
+    mut mode: Mode,
+    deadline: Instant,
+) -> Option<u64> {
     // Wait for the world's announcement: it names the session to forge.
     let Ports {
         config,
@@ -193,11 +239,11 @@ fn main() -> ExitCode {
         poses,
         controls,
     } = loop {
-        if let Some(p) = Ports::open(&node, swarm, id) {
+        if let Some(p) = Ports::open(node, swarm, id) {
             break p;
         }
         if Instant::now() > deadline {
-            return ExitCode::from(1);
+            return None;
         }
         std::thread::sleep(Duration::from_millis(10));
     };
@@ -208,14 +254,12 @@ fn main() -> ExitCode {
             break (a.session, a.config.robots.len());
         }
         if Instant::now() > deadline {
-            return ExitCode::from(1);
+            return None;
         }
         std::thread::sleep(Duration::from_millis(2));
     };
     // The world hands its doorbell to anyone who connects to its name, as it does to agents.
-    let Ok((_, bell)) = Doorbell::of_world(swarm) else {
-        return ExitCode::from(1);
-    };
+    let (_, bell) = Doorbell::of_world(swarm).ok()?;
     let forged = |step: u64, flags: u8| PoseMsg {
         session,
         step,
@@ -227,30 +271,51 @@ fn main() -> ExitCode {
     };
     let _ = poses.send_copy(forged(0, flags::JOIN));
     let mut sent = 0u64;
-    while Instant::now() < deadline {
-        while let Ok(Some(t)) = ticks.receive() {
-            if t.session == session {
-                let _ = poses.send_copy(forged(t.tick + 1, 0));
-                let _ = poses.send_copy(forged(t.tick + 1, flags::PEER_FAULT));
-                // Every robot's `done` at once, and a ring that wakes the agents for nothing.
-                for r in 1..=robots {
-                    if let Some(r) = u32::try_from(r).ok().and_then(RobotId::new) {
-                        bell.signal(r, true);
-                    }
+    let mut tick = 0;
+    let robot = RobotId::new(id);
+    let mut running = true;
+    while running && Instant::now() < deadline {
+        if mode.flood {
+            // A valid-looking pose for the step the honest robot sends next, from the wrong
+            // publisher, and its `done`, without pause.
+            for _ in 0..64 {
+                let mut p = forged(tick + 1, 0);
+                p.x = 0.5;
+                let _ = poses.send_copy(p);
+                if let Some(r) = robot {
+                    bell.signal(r, true);
                 }
-                bell.ring();
-                sent += 2;
-                if let Some(rng) = &mut noise {
-                    for _ in 0..8 {
-                        let _ = poses.send_copy(rng.pose(session, robots as u64, t.tick));
-                    }
-                    let _ = controls.send_copy(rng.control(session));
-                    sent += 9;
-                }
+                sent += 1;
             }
         }
-        std::thread::sleep(Duration::from_micros(200));
+        while let Ok(Some(t)) = ticks.receive() {
+            if t.session != session {
+                continue;
+            }
+            tick = t.tick;
+            // The run is over: so is the forgery.
+            running &= t.command != command::STOP;
+            let _ = poses.send_copy(forged(t.tick + 1, 0));
+            let _ = poses.send_copy(forged(t.tick + 1, flags::PEER_FAULT));
+            // Every robot's `done` at once, and a ring that wakes the agents for nothing.
+            for r in 1..=robots {
+                if let Some(r) = u32::try_from(r).ok().and_then(RobotId::new) {
+                    bell.signal(r, true);
+                }
+            }
+            bell.ring();
+            sent += 2;
+            if let Some(rng) = &mut mode.noise {
+                for _ in 0..8 {
+                    let _ = poses.send_copy(rng.pose(session, robots as u64, t.tick));
+                }
+                let _ = controls.send_copy(rng.control(session));
+                sent += 9;
+            }
+        }
+        if !mode.flood {
+            std::thread::sleep(Duration::from_micros(200));
+        }
     }
-    println!("{sent}");
-    ExitCode::SUCCESS
+    Some(sent)
 }

@@ -51,10 +51,16 @@ pub(super) struct Faults {
     swarm: String,
     pidfds: PidWatch,
     cleaner: Cleaner,
-    /// What each robot silent in this tick was doing when last looked at.
-    suspects: IdVec<Option<Activity>>,
+    /// What each robot that has not answered this tick was doing when it was first seen idle
+    /// (asleep, using no CPU), and when: the start of the window of evidence.
+    suspects: IdVec<Option<(Activity, Instant)>>,
     /// How long the recent ticks took.
     tick_times: VecDeque<Duration>,
+    /// How late the world's own timed waits of the recent ticks returned, the worst of each
+    /// tick: how long a process that is ready to run waits for a CPU on this machine now.
+    lags: VecDeque<Duration>,
+    /// The worst lateness of the tick under way.
+    tick_lag: Duration,
     /// What happened to robots, in order.
     pub(super) events: Vec<Event>,
 }
@@ -70,6 +76,8 @@ impl Faults {
             cleaner: Cleaner::new(swarm),
             suspects: IdVec::filled(robots, None),
             tick_times: VecDeque::with_capacity(RECENT_TICKS),
+            lags: VecDeque::with_capacity(RECENT_TICKS),
+            tick_lag: Duration::ZERO,
             events: Vec::new(),
         }
     }
@@ -178,8 +186,24 @@ impl Faults {
     pub(super) fn tick_took(&mut self, d: Duration) {
         if self.tick_times.len() == RECENT_TICKS {
             self.tick_times.pop_front();
+            self.lags.pop_front();
         }
         self.tick_times.push_back(d);
+        self.lags.push_back(std::mem::take(&mut self.tick_lag));
+    }
+
+    /// Notes that a wait of the world's asked for `asked` and took `took`.
+    pub(super) fn waited(&mut self, asked: Duration, took: Duration) {
+        self.tick_lag = self.tick_lag.max(took.saturating_sub(asked));
+    }
+
+    /// How long a robot must be seen asleep, using no CPU, before that counts as evidence that
+    /// it hung: `look` (the look's own interval), and never less than four times the longest
+    /// the world itself has lately waited for a CPU. A process that waits for a lock held by
+    /// one that waits for a CPU sleeps that long, working all the same.
+    pub(super) fn evidence_window(&self, look: Duration) -> Duration {
+        let lag = self.lags.iter().copied().fold(self.tick_lag, Duration::max);
+        look.max(lag * 4)
     }
 
     /// Forgets what the silent robots of the last tick were doing.
@@ -187,21 +211,23 @@ impl Faults {
         self.suspects.fill(None);
     }
 
-    /// Looks at every roster robot still silent in tick `tick` and evicts it as hung only on
-    /// evidence that it is not working: it is stopped (SIGSTOP, a tracer), or it slept without
-    /// using any CPU since the last look, or it has been silent past `hard` (a process spinning
-    /// without answering). A robot that waits for a CPU, or uses one, is working: it is waited
-    /// for. A process that is gone is evicted as dead.
+    /// Looks at every roster robot that has not answered tick `tick` (its pose and its `done`)
+    /// and evicts it as hung only on evidence that it is not working: it is stopped (SIGSTOP, a
+    /// tracer), or it has slept without using any CPU for the whole of `window`, or it has been
+    /// silent past `hard` (a process spinning without answering). A robot that waits for a
+    /// CPU, uses one or waits in the kernel is working: it is waited for. A process that is
+    /// gone is evicted as dead. A robot asleep with its pose in has answered: its send, which
+    /// comes before its `done`, is over, and a `done` that went astray is not held against it.
     pub(super) fn judge_silent(
         &mut self,
         members: &mut Members,
         tick: u64,
         tick_start: Instant,
-        hard: Duration,
+        (window, hard): (Duration, Duration),
     ) {
-        let silent: Vec<RobotId> = members.silent().collect();
+        let unanswered: Vec<RobotId> = members.unanswered().collect();
         let waited_ms = tick_start.elapsed().as_secs_f64() * 1e3;
-        for id in silent {
+        for id in unanswered {
             let pid = members.pids[id];
             let Some(now) = activity(pid) else {
                 let detail = format!(
@@ -211,16 +237,28 @@ impl Faults {
                 self.evict(members, tick, id, EventKind::Died, detail);
                 continue;
             };
-            let before = self.suspects[id].replace(now);
+            let idle_since = match self.suspects[id] {
+                Some((before, since)) if !now.working() && now.cpu_ns == before.cpu_ns => {
+                    Some(since)
+                }
+                _ => {
+                    // Working, or it used the CPU since: the window starts again.
+                    self.suspects[id] = (!now.working()).then(|| (now, Instant::now()));
+                    None
+                }
+            };
+            let asleep = idle_since.is_some_and(|since| since.elapsed() >= window);
+            if asleep && members.posed(id) {
+                members.mark_signalled(id);
+                continue;
+            }
             let why = if now.stopped() {
                 Some(format!("process {pid} stopped (state {})", now.state))
-            } else if let Some(b) = before
-                && !now.runnable()
-                && now.cpu_ns == b.cpu_ns
-            {
+            } else if asleep {
                 Some(format!(
-                    "process {pid} asleep (state {}) and using no CPU since the last look",
-                    now.state
+                    "process {pid} asleep (state {}) and using no CPU for {:.0} ms",
+                    now.state,
+                    idle_since.map_or(0.0, |s| s.elapsed().as_secs_f64() * 1e3)
                 ))
             } else if tick_start.elapsed() >= hard {
                 Some(format!(

@@ -89,20 +89,34 @@ impl Members {
             .count()
     }
 
-    /// Takes back the `done` of every roster robot whose pose has not arrived, and returns how
-    /// many. A `done` carries nothing but a robot's id, and an agent signals only after its pose
-    /// is delivered, so a `done` ahead of its pose was sent by someone else: believing it would
-    /// close the tick early and evict the robots that had not answered yet.
-    pub(super) fn retract_unposed(&mut self) -> usize {
-        let mut retracted = 0;
-        for id in self.roster.ids() {
-            let a = &mut self.answered[id];
-            if *a == DONE_IN {
-                *a = 0;
-                retracted += 1;
-            }
-        }
-        retracted
+    /// Roster robots whose `done` is in but whose pose is not. An agent signals only after its
+    /// pose is out, so such a `done` came early, or from someone else: it is not believed until
+    /// the pose is in too (it is kept, not taken back: a `done` taken back while the pose was
+    /// on its way was never given again, and left an honest robot looking silent).
+    pub(super) fn unposed_dones(&self) -> usize {
+        self.roster
+            .ids()
+            .filter(|&id| self.answered[id] == DONE_IN)
+            .count()
+    }
+
+    /// Whether robot `id`'s pose for the tick is in.
+    pub(super) fn posed(&self, id: RobotId) -> bool {
+        self.answered[id] & POSE_IN != 0
+    }
+
+    /// Counts robot `id` as having signalled: it was seen asleep with its pose in, so its send
+    /// (which comes before its `done`) is over.
+    pub(super) fn mark_signalled(&mut self, id: RobotId) {
+        self.answered[id] |= DONE_IN;
+    }
+
+    /// Roster robots that have sent both their pose and their `done`.
+    pub(super) fn answered_in_roster(&self) -> usize {
+        self.roster
+            .ids()
+            .filter(|&id| self.answered[id] == ANSWERED)
+            .count()
     }
 
     /// Roster robots that signalled `done` this tick.
@@ -122,9 +136,10 @@ impl Members {
         self.roster.ids().filter(|&id| !self.signalled(id))
     }
 
-    /// [`Self::unanswered`], for messages: at most ten ids.
-    pub(super) fn unanswered_list(&self) -> String {
-        let ids: Vec<String> = self.unanswered().map(|i| i.to_string()).collect();
+    /// [`Self::silent`], for messages: at most ten ids (a robot that has signalled is not
+    /// missing, even before its pose is taken).
+    pub(super) fn silent_list(&self) -> String {
+        let ids: Vec<String> = self.silent().map(|i| i.to_string()).collect();
         if ids.len() > 10 {
             format!("{}, …", ids[..10].join(", "))
         } else {
@@ -132,25 +147,18 @@ impl Members {
         }
     }
 
-    /// Blocks until agents signal `done` or `timeout` passes; returns how many roster robots
-    /// signalled for the first time this tick. Everyone is marked (an admission waits for a
-    /// newcomer's signal); only the roster counts toward the tick.
+    /// Blocks until agents signal `done` or `timeout` passes, and marks every robot that did
+    /// (an admission waits for a newcomer's signal; only the roster counts toward the tick).
     pub(super) fn wait_signals(
         &mut self,
         ports: &WorldPorts,
         timeout: Duration,
-    ) -> swarm_ipc::error::Result<usize> {
-        let (answered, roster) = (&mut self.answered, &self.roster);
-        let mut fresh = 0;
+    ) -> swarm_ipc::error::Result<()> {
+        let answered = &mut self.answered;
         ports.wait_done(timeout, |id| {
             if let Some(a) = answered.get_mut(id) {
-                let new = *a & DONE_IN == 0;
                 *a |= DONE_IN;
-                if new && roster.contains(id) {
-                    fresh += 1;
-                }
             }
-        })?;
-        Ok(fresh)
+        })
     }
 }
