@@ -22,8 +22,8 @@ pub struct Leftovers {
     pub dead_nodes: Vec<String>,
     /// Services under `swarm/<name>/`.
     pub services: Vec<String>,
-    /// Files of the swarm in `/dev/shm` (by its prefix) and in its own directory under
-    /// `/tmp/iceoryx2` (while it runs, its segments; once it is gone, whatever nobody removed).
+    /// Files of the swarm in `/dev/shm`: its segments (by its prefix) and everything in its own
+    /// directory (while it runs, its files; once it is gone, whatever nobody removed).
     pub files: Vec<String>,
 }
 

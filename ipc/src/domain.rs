@@ -1,7 +1,7 @@
 //! Domains: independent iceoryx2 worlds on one host. Each swarm of each domain has its own file
-//! prefix in `/dev/shm` and `/tmp/iceoryx2`, and each domain its own namespace of claims, so two "hosts" can live on
-//! one machine without seeing each other's shared memory (what a bridge between hosts is tested
-//! with). The default is the host's single domain.
+//! prefix and directory in `/dev/shm`, and each domain its own namespace of claims, so two
+//! "hosts" can live on one machine without seeing each other's shared memory (what a bridge
+//! between hosts is tested with). The default is the host's single domain.
 //!
 //! A process lives in one domain: its `main` selects it once, from `--domain`, before it opens
 //! anything; every node, service, claim and clean-up of the process then uses it. The
@@ -73,10 +73,13 @@ pub fn file_prefix(swarm: &str) -> String {
 }
 
 /// Where iceoryx2 keeps swarm `swarm`'s node and service files: a directory of its own,
-/// `/tmp/iceoryx2/sw-<16 hex digits>/` (short, because iceoryx2 paths end at 255 bytes and the
-/// file names in it carry the whole prefix).
+/// `/dev/shm/sw-<16 hex digits>/`. On tmpfs, because iceoryx2 makes a dozen small files per
+/// process and a filesystem on disk made that most of a large swarm's start (at 256 agents,
+/// two thirds of an agent's start-up CPU went to ext4 allocating inodes under `/tmp`; 1.9–2.8 s
+/// from the command to the first tick there, 1.2 s here, alternating on one loaded machine).
+/// Short, because iceoryx2 paths end at 255 bytes and the file names in it carry the prefix.
 pub fn root_dir(swarm: &str) -> String {
-    format!("/tmp/iceoryx2/sw-{:016x}/", swarm_key(swarm))
+    format!("/dev/shm/sw-{:016x}/", swarm_key(swarm))
 }
 
 /// The iceoryx2 configuration of swarm `swarm` in this process's domain: iceoryx2's defaults,

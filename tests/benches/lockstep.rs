@@ -1,10 +1,13 @@
 //! The scaling table: ticks per second of the multi-process lockstep at N = 4 … 1,024 in both
-//! topologies, each against a bare iceoryx2 barrier of the same topology measured in the same
-//! run, with what the world reports of its cost (start-up, CPU per tick of the world and of one
-//! agent, an agent's memory and file descriptors, files in `/dev/shm`).
+//! topologies, each against floors measured in the same run, with what the world reports of
+//! its cost (start-up, CPU per tick of the world and of one agent, an agent's memory and file
+//! descriptors, files in `/dev/shm`).
 //!
-//! The bare barriers: the world notifies N processes; each reads the poses (mesh: every peer's
-//! publisher; star: one snapshot the world publishes), publishes one sample and notifies back.
+//! The floors: a bare iceoryx2 barrier of the same topology (the world notifies N processes on
+//! an iceoryx2 event; each reads the poses, from every peer's publisher or from one snapshot,
+//! publishes one sample and notifies back), and for the relay the bare doorbell star
+//! (`lockstep/doorbell.rs`): the project's own doorbell and services with no model, the
+//! cheapest relay lockstep this machine runs. The ratio is ours over the faster floor.
 //!
 //! `scripts/bench.sh lockstep` builds the release binaries and runs this; alone:
 //! `cargo build --release -p swarm-world -p swarm-agent && cargo bench -p swarm-tests --bench lockstep`.
@@ -16,6 +19,9 @@ use std::time::{Duration, Instant};
 use iceoryx2::port::update_connections::UpdateConnections as _;
 use iceoryx2::prelude::*;
 use swarm_ipc::wire::PoseMsg;
+
+#[path = "lockstep/doorbell.rs"]
+mod doorbell;
 
 const STOP: usize = 0;
 
@@ -292,6 +298,10 @@ const SIZES: [(usize, u64, u64); 6] = [
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     set_log_level(LogLevel::Fatal);
+    if args.get(1).map(String::as_str) == Some("--doorbell-agent") {
+        doorbell::agent(&args[2], args[3].parse().expect("id"));
+        return;
+    }
     if args.get(1).map(String::as_str) == Some("--bare-agent") {
         bare_agent(
             &args[2],
@@ -307,17 +317,18 @@ fn main() {
     }
     let reps = if quick { 1 } else { 3 };
     println!(
-        "lockstep scaling: the project's world + N swarm-agent processes against a bare iceoryx2 barrier of the same topology"
+        "lockstep scaling: the project's world + N swarm-agent processes against two floors: a bare iceoryx2 barrier of the same topology, and (relay) the bare doorbell star"
     );
     println!(
-        "(best of {reps}; ratio = ours / bare in the same run; CPU in ms per tick; start = command to first tick)"
+        "(best of {reps}; ratio = ours / the faster floor in the same run; CPU in ms per tick; start = command to first tick)"
     );
     println!(
-        "{:>5} {:>6} {:>7} {:>9} {:>9} {:>6} {:>7} {:>8} {:>9} {:>8} {:>5} {:>6}",
+        "{:>5} {:>6} {:>7} {:>9} {:>9} {:>9} {:>6} {:>7} {:>8} {:>9} {:>8} {:>5} {:>6}",
         "N",
         "topo",
         "ticks",
-        "bare t/s",
+        "iox2 t/s",
+        "bell t/s",
         "ours t/s",
         "ratio",
         "start s",
@@ -341,19 +352,29 @@ fn main() {
                 continue;
             }
             let ticks = if quick { (ticks / 10).max(10) } else { ticks };
-            let (mut bare, mut ours, mut last) = (Vec::new(), Vec::new(), None);
+            let relay = topology == "relay";
+            let (mut bare, mut bell, mut ours, mut last) =
+                (Vec::new(), Vec::new(), Vec::new(), None);
             for _ in 0..reps {
-                bare.push(bare_barrier(n, ticks, topology == "relay"));
+                bare.push(bare_barrier(n, ticks, relay));
+                if relay {
+                    bell.push(doorbell::star(n, ticks));
+                }
                 let s = project(n, ticks, topology);
                 ours.push(s["steps_per_second"].as_f64().unwrap_or(0.0));
                 last = Some(s);
             }
-            let (b, o) = (best(&bare), best(&ours));
+            let (b, d, o) = (best(&bare), best(&bell), best(&ours));
             let r = &last.expect("one run")["resources"];
             let f = |k: &str| r[k].as_f64().unwrap_or(f64::NAN);
+            let bell_col = if relay {
+                format!("{d:>9.0}")
+            } else {
+                format!("{:>9}", "-")
+            };
             println!(
-                "{n:>5} {topology:>6} {ticks:>7} {b:>9.0} {o:>9.0} {:>5.0}% {:>7.2} {:>8.3} {:>9.4} {:>8.0} {:>5.0} {:>6.0}",
-                100.0 * o / b,
+                "{n:>5} {topology:>6} {ticks:>7} {b:>9.0} {bell_col} {o:>9.0} {:>5.0}% {:>7.2} {:>8.3} {:>9.4} {:>8.0} {:>5.0} {:>6.0}",
+                100.0 * o / b.max(d),
                 f("startup_seconds"),
                 f("world_cpu_ms_per_tick"),
                 f("agent_cpu_ms_per_tick"),

@@ -46,8 +46,9 @@ fn arg(args: &[String], name: &str, default: u64) -> Result<u64, String> {
     }
 }
 
-/// Files of swarms in shared memory. iceoryx2's management segment of each domain
-/// (`…global_mgmt`) outlives every swarm by design, and is not counted.
+/// Files of swarms in shared memory: the segments in `/dev/shm` and the node and service files
+/// in each swarm's directory there. An older layout's management segments (`…global_mgmt`,
+/// one per domain, which no swarm removes) are not counted.
 fn count_files() -> usize {
     let n = |p: &str| {
         std::fs::read_dir(p).map_or(0, |d| {
@@ -56,7 +57,18 @@ fn count_files() -> usize {
                 .count()
         })
     };
-    n("/dev/shm") + n("/tmp/iceoryx2/nodes") + n("/tmp/iceoryx2/services")
+    // Every swarm's own directory is in /dev/shm too (and what an older layout left in
+    // /tmp/iceoryx2 is counted all the same).
+    let dirs = std::fs::read_dir("/dev/shm").map_or(0, |d| {
+        d.filter_map(Result::ok)
+            .filter(|e| e.file_type().is_ok_and(|t| t.is_dir()))
+            .map(|e| {
+                n(&format!("{}/nodes", e.path().display()))
+                    + n(&format!("{}/services", e.path().display()))
+            })
+            .sum()
+    });
+    n("/dev/shm") + dirs + n("/tmp/iceoryx2/nodes") + n("/tmp/iceoryx2/services")
 }
 
 fn quantiles(v: &mut [f64]) -> String {
