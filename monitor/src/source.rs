@@ -65,6 +65,12 @@ impl Source {
                 return;
             }
             self.last_try = Some(Instant::now());
+            // Only a live world's services: a dead world's linger until they are cleaned, and a
+            // monitor that opened them again would keep them alive, and the next world (which
+            // removes them as it starts) off the name.
+            if self.node.world_pid().is_none() {
+                return;
+            }
             self.attached = MonitorPorts::open(&self.node).ok().map(|ports| Attached {
                 ports,
                 session: None,

@@ -120,6 +120,13 @@ impl ChildGuard {
         }
     }
 
+    /// What it has written to stderr so far, for a failure message.
+    pub fn stderr_so_far(&self) -> String {
+        self.drains.as_ref().map_or_else(String::new, |(_, err)| {
+            String::from_utf8_lossy(&err.0.lock().expect("drain lock")).into_owned()
+        })
+    }
+
     /// The process id.
     pub fn pid(&self) -> u32 {
         self.child.as_ref().expect("not yet waited").id()

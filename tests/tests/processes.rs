@@ -375,7 +375,9 @@ fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
     let script = swarm_tests::launch_script(&args, &[]);
     assert!(
         wait_until(Duration::from_secs(120), || processes_of(&swarm).len() == 5),
-        "world and 4 agents did not start"
+        "world and 4 agents did not start ({} running): {}",
+        processes_of(&swarm).len(),
+        script.stderr_so_far()
     );
     swarm_tests::ctrl_c(script, &swarm, Duration::from_secs(5));
     assert_swarm_clean(&swarm);

@@ -145,8 +145,9 @@ fn issue_10_the_launch_script_starts_and_stops_256_robots() {
     assert!(
         wait_until(Duration::from_secs(300), || processes_of(&swarm).len()
             == all),
-        "world and {N} agents did not start: {} processes",
-        processes_of(&swarm).len()
+        "world and {N} agents did not start: {} processes; {}",
+        processes_of(&swarm).len(),
+        script.stderr_so_far()
     );
     // 257 processes to stop on a loaded 2-core machine, in a debug build.
     swarm_tests::ctrl_c(script, &swarm, Duration::from_secs(30));

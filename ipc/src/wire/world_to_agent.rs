@@ -67,7 +67,10 @@ impl Topology {
 }
 
 /// What the world announces once per run (published with history, so late agents read it).
-/// Not on the hot path: it travels as TOML text in a byte slice.
+/// Not on the hot path, but read by every agent as it starts: it travels as JSON in a byte slice
+/// (self-describing, as the configuration's optional keys need, and strict: no unknown key). As
+/// TOML it was a fifth of every agent's start-up CPU at 1,024 robots: each agent parses every
+/// robot's entry, O(N²) for a swarm that starts at once.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Announcement {
@@ -87,11 +90,9 @@ pub struct Announcement {
 }
 
 impl Announcement {
-    /// Encodes as UTF-8 TOML.
+    /// Encodes as JSON.
     pub fn to_bytes(&self) -> Vec<u8> {
-        toml::to_string(self)
-            .expect("an Announcement always serializes")
-            .into_bytes()
+        serde_json::to_vec(self).expect("an Announcement always serializes")
     }
 
     /// Decodes and checks, with a one-line reason on failure: an announcement is believed only
@@ -104,8 +105,7 @@ impl Announcement {
                 bytes.len()
             ));
         }
-        let text = std::str::from_utf8(bytes).map_err(|e| e.to_string())?;
-        let a: Self = toml::from_str(text).map_err(|e| e.message().replace('\n', " "))?;
+        let a: Self = serde_json::from_slice(bytes).map_err(|e| e.to_string())?;
         a.config.validate().map_err(|e| e.to_string())?;
         if a.world_pid == 0 {
             return Err("world_pid = 0 names no process".into());
@@ -261,6 +261,41 @@ mod tests {
             config: cfg,
         };
         assert_eq!(Announcement::from_bytes(&a.to_bytes()).unwrap(), a);
+    }
+
+    #[test]
+    fn issue_20_every_bit_of_every_start_pose_survives_the_announcement() {
+        // Agents step from what they read here: a start pose one ULP off is another trajectory.
+        let mut cfg = preset::by_name("flock-2c").unwrap();
+        cfg.set_robot_count(400).unwrap();
+        let mut x = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            // Full mantissas over many binades, within the bounds a start pose keeps.
+            let mantissa = f64::from_bits(0x3ff0_0000_0000_0000 | (x >> 12)) - 1.0;
+            mantissa * f64::from(u32::try_from(x % 997).unwrap() + 1)
+        };
+        for r in &mut cfg.robots {
+            (r.x, r.y, r.theta) = (next(), -next(), next() / 1e3);
+        }
+        let a = Announcement {
+            session: u64::MAX,
+            world_pid: 1,
+            topology: Topology::Relay,
+            bounded: false,
+            replay: false,
+            config: cfg,
+        };
+        let back = Announcement::from_bytes(&a.to_bytes()).unwrap();
+        for (r, b) in a.config.robots.iter().zip(&back.config.robots) {
+            assert_eq!(
+                [r.x, r.y, r.theta].map(f64::to_bits),
+                [b.x, b.y, b.theta].map(f64::to_bits)
+            );
+        }
+        assert_eq!(back, a);
     }
 }
 
