@@ -105,6 +105,33 @@ impl PeerTable {
         me: RobotId,
         step: u64,
     ) -> Result<&[Position], Absent> {
+        // The common case in one plain pass: every member's entry is there and right. Only
+        // when one is not does the careful pass below find which and why.
+        let mut out = std::mem::take(&mut self.positions);
+        out.clear();
+        let (session, mine, robots) = (self.session, me.index(), self.latest.len());
+        let whole = roster.each_index(|i| {
+            if i == mine {
+                return true;
+            }
+            match all.get(i) {
+                Some(p)
+                    if i < robots
+                        && p.step == step
+                        && p.session == session
+                        && p.usable == 1
+                        && p.id as usize == i + 1 =>
+                {
+                    out.push(Position::new(p.x, p.y));
+                    true
+                }
+                _ => false,
+            }
+        });
+        self.positions = out;
+        if whole {
+            return Ok(self.positions.as_slice());
+        }
         self.gather(roster, me, step, |t, id| {
             t.latest.get(id).ok_or(Missing::NotInRun)?;
             let p = all

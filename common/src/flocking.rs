@@ -50,7 +50,16 @@ pub struct FlockingTrack {
     touching: HashSet<(RobotId, RobotId)>,
     touching_now: HashSet<(RobotId, RobotId)>,
     parent: Vec<usize>,
+    /// The grid of [`Self::observe`]: each robot's cell and index, sorted (kept to reuse the
+    /// allocation).
+    cells: Vec<((i64, i64), usize)>,
+    /// From how many robots on the pairs come from the grid.
+    grid_from: usize,
 }
+
+/// From how many robots on [`FlockingTrack::observe`] takes its pairs from a grid: below, every
+/// pair costs less than sorting the cells.
+pub const GRID_FROM: usize = 64;
 
 impl FlockingTrack {
     /// Metrics with links up to `link_radius_m` and robots of radius `robot_radius_m`.
@@ -68,12 +77,22 @@ impl FlockingTrack {
             touching: HashSet::new(),
             touching_now: HashSet::new(),
             parent: Vec::new(),
+            cells: Vec::new(),
+            grid_from: GRID_FROM,
         }
     }
 
     /// Adds one step: the robots present and their poses, and `distance(i, j)` between the
     /// i-th and j-th of them (the distance between their positions, rounded as the caller
     /// must have it; it is asked for only near a threshold).
+    ///
+    /// Only pairs within the link or contact radius (or nearer than the smallest separation so
+    /// far) change anything, so from [`GRID_FROM`] robots on, once the smallest separation is
+    /// within that reach, the pairs come from a grid of cells a little wider than the reach:
+    /// each robot looks at its own cell and the eight around it, not at every robot (at 1,024
+    /// robots, 524,000 pairs a tick were the flocking thread's whole time, on the core the
+    /// agents need). Every pair within the reach lies in neighbouring cells, so the metrics are
+    /// the ones every pair gives, to the bit (a test compares them on random swarms).
     pub fn observe(&mut self, robots: &[(RobotId, Pose)], distance: impl Fn(usize, usize) -> f64) {
         let n = robots.len();
         if n == 0 {
@@ -81,34 +100,95 @@ impl FlockingTrack {
         }
         self.begin(robots);
         let mut min = self.min_separation;
-        // `distance` is the original's norm (libm `pow`), and the summary must be it to the bit;
-        // but most pairs are far from every threshold (the smallest separation so far, contact,
-        // the link radius), which the plain square tells apart. Only a pair whose square comes
-        // within a relative 1e-9 of one (rounding differs by a few ulps, 1e-16) is measured.
-        let (touch, link) = (2.0 * self.radius, self.link);
-        let near = |q: f64, t: f64| (q - t * t).abs() <= 1e-9 * q.max(t * t);
-        for i in 0..n {
-            let pi = robots[i].1;
-            // Robot i's root, kept current across its pairs (half the lookups).
-            let mut ri = root(&mut self.parent, i);
-            for j in i + 1..n {
-                let pj = robots[j].1;
-                let (dx, dy) = (pj.x - pi.x, pj.y - pi.y);
-                let q = dx * dx + dy * dy;
-                let exact =
-                    min.is_none_or(|m| q <= m * m || near(q, m)) || near(q, touch) || near(q, link);
-                let (touching, linked) = if exact {
-                    let d = distance(i, j);
-                    min = Some(min.map_or(d, |m: f64| m.min(d)));
-                    (d < touch, d <= link)
-                } else {
-                    (q < touch * touch, q <= link * link)
-                };
-                self.pair(robots, (i, &mut ri), j, touching, linked);
+        let reach = self.link.max(2.0 * self.radius);
+        if n >= self.grid_from && min.is_some_and(|m| m <= reach) {
+            self.observe_cells(robots, &distance, &mut min, reach);
+        } else {
+            for i in 0..n {
+                // Robot i's root, kept current across its pairs (half the lookups).
+                let mut ri = root(&mut self.parent, i);
+                for j in i + 1..n {
+                    self.consider(robots, &distance, &mut min, (i, &mut ri), j);
+                }
             }
         }
         self.min_separation = min;
         self.finish(n);
+    }
+
+    /// The pairs of [`Self::observe`] from a grid of cells wider than `reach`.
+    fn observe_cells(
+        &mut self,
+        robots: &[(RobotId, Pose)],
+        distance: &impl Fn(usize, usize) -> f64,
+        min: &mut Option<f64>,
+        reach: f64,
+    ) {
+        // A hair wider than the reach: two points within it are never two cells apart, however
+        // the divisions round.
+        let cell = reach * (1.0 + 1e-6);
+        #[allow(clippy::cast_possible_truncation)] // far cells merge: more pairs, none missed
+        let key = |p: &Pose| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
+        let mut cells = std::mem::take(&mut self.cells);
+        cells.clear();
+        cells.extend(robots.iter().enumerate().map(|(i, (_, p))| (key(p), i)));
+        cells.sort_unstable();
+        for (i, (_, p)) in robots.iter().enumerate() {
+            let (cx, cy) = key(p);
+            let mut ri = root(&mut self.parent, i);
+            let mut seen = [(i64::MIN, i64::MIN); 9];
+            for (k, (dx, dy)) in (-1..=1)
+                .flat_map(|dx| (-1..=1).map(move |dy| (dx, dy)))
+                .enumerate()
+            {
+                let c = (cx.saturating_add(dx), cy.saturating_add(dy));
+                // At the ends of i64 two neighbours are one cell: look at it once.
+                if seen[..k].contains(&c) {
+                    continue;
+                }
+                seen[k] = c;
+                let from = cells.partition_point(|e| e.0 < c);
+                for &(at, j) in &cells[from..] {
+                    if at != c {
+                        break;
+                    }
+                    if j > i {
+                        self.consider(robots, distance, min, (i, &mut ri), j);
+                    }
+                }
+            }
+        }
+        self.cells = cells;
+    }
+
+    /// One pair of [`Self::observe`]: `distance` is the original's norm (libm `pow`), and the
+    /// summary must be it to the bit; but most pairs are far from every threshold (the
+    /// smallest separation so far, contact, the link radius), which the plain square tells
+    /// apart. Only a pair whose square comes within a relative 1e-9 of one (rounding differs by
+    /// a few ulps, 1e-16) is measured.
+    #[inline]
+    fn consider(
+        &mut self,
+        robots: &[(RobotId, Pose)],
+        distance: &impl Fn(usize, usize) -> f64,
+        min: &mut Option<f64>,
+        (i, ri): (usize, &mut usize),
+        j: usize,
+    ) {
+        let (touch, link) = (2.0 * self.radius, self.link);
+        let near = |q: f64, t: f64| (q - t * t).abs() <= 1e-9 * q.max(t * t);
+        let (pi, pj) = (robots[i].1, robots[j].1);
+        let (dx, dy) = (pj.x - pi.x, pj.y - pi.y);
+        let q = dx * dx + dy * dy;
+        let exact = min.is_none_or(|m| q <= m * m || near(q, m)) || near(q, touch) || near(q, link);
+        let (touching, linked) = if exact {
+            let d = distance(i, j);
+            *min = Some(min.map_or(d, |m: f64| m.min(d)));
+            (d < touch, d <= link)
+        } else {
+            (q < touch * touch, q <= link * link)
+        };
+        self.pair(robots, (i, ri), j, touching, linked);
     }
 
     /// [`Self::observe`] with every distance at hand already: `distances[i * n + j]` between
@@ -332,5 +412,53 @@ mod tests {
         assert_eq!(s.collisions, 2);
         assert!(s.order_parameter_mean < 1e-12, "opposite headings cancel");
         assert_eq!(s.components_max, 1);
+    }
+
+    #[test]
+    fn issue_20_the_grid_gives_what_every_pair_gives() {
+        // Random swarms spread like a flock (a few peers within the link radius), some pairs
+        // on a threshold to the bit, moving over steps that merge and split them, contacts
+        // included; once the smallest separation is within reach, the grid takes over.
+        let mut x = 0x2545_f491_4f6c_dd1d_u64;
+        let mut uniform = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (n, side) in [(64, 150.0), (300, 300.0), (500, 900.0)] {
+            let (link, radius) = (23.5, 0.5);
+            let mut robots: Vec<(RobotId, Pose)> = (0..n)
+                .map(|i| {
+                    let id = u32::try_from(i + 1).unwrap();
+                    at(id, side * uniform(), side * uniform(), 6.0 * uniform())
+                })
+                .collect();
+            // Pairs exactly at the link radius, at contact, and one ulp inside each.
+            for (k, d) in [link, 2.0 * radius, link * (1.0 - f64::EPSILON)]
+                .into_iter()
+                .enumerate()
+            {
+                let a = robots[k].1;
+                robots[k + 10].1 = Pose { x: a.x + d, ..a };
+            }
+            let mut grid = FlockingTrack::new(link, radius);
+            let mut every = FlockingTrack::new(link, radius);
+            every.grid_from = usize::MAX;
+            for _ in 0..12 {
+                observe(&mut grid, &robots);
+                observe(&mut every, &robots);
+                for (_, p) in &mut robots[20..] {
+                    p.x += 8.0 * (uniform() - 0.5);
+                    p.y += 8.0 * (uniform() - 0.5);
+                }
+            }
+            assert!(grid.summary().unwrap().min_separation.unwrap() < link);
+            assert_eq!(grid.summary(), every.summary(), "{n} robots");
+            assert!(
+                grid.summary().unwrap().components_max > 1,
+                "{n}: one flock only"
+            );
+        }
     }
 }

@@ -297,7 +297,10 @@ impl<'a> Lockstep<'a> {
     /// would see poses the peers may not have yet).
     /// `tick` is the tick the poses answer (`None`: the join).
     fn take_poses(&mut self, step: u64, tick: Option<u64>) -> anyhow::Result<()> {
-        self.gather_poses(step)?;
+        // After a tick that every robot answered, the poses are in already.
+        if self.members.answered_in_roster() < self.members.roster.len() {
+            self.gather_poses(step)?;
+        }
         let silent: Vec<RobotId> = self.members.unanswered().collect();
         let what = || tick.map_or_else(|| "joined".to_owned(), |k| format!("answered tick {k}"));
         for id in silent {
@@ -632,10 +635,14 @@ impl<'a> Lockstep<'a> {
     /// spinning, against 1,090 and 644 at 64 robots with a spin of 0.5 ms) or when the pace
     /// leaves a gap between ticks.
     fn agent_spin(&self) -> Duration {
-        if let Some(us) = std::env::var("SWARM_SPIN_US")
-            .ok()
-            .and_then(|v| v.parse().ok())
-        {
+        // Read once: the environment is read under a lock, every tick that was a getenv.
+        static FORCED: std::sync::OnceLock<Option<u64>> = std::sync::OnceLock::new();
+        let forced = FORCED.get_or_init(|| {
+            std::env::var("SWARM_SPIN_US")
+                .ok()
+                .and_then(|v| v.parse().ok())
+        });
+        if let Some(us) = *forced {
             return Duration::from_micros(us);
         }
         let spin = self

@@ -194,6 +194,24 @@ impl Roster {
             })
     }
 
+    /// Calls `f` with the index (id − 1) of every member in ascending order, until it returns
+    /// false; whether it went through. A plain loop over the words, for the hot paths that look
+    /// at every member each tick (the iterator's adapters were a tenth of an agent's time at
+    /// 1,024 robots).
+    pub fn each_index(&self, mut f: impl FnMut(usize) -> bool) -> bool {
+        for (w, &word) in self.bits.iter().enumerate() {
+            let mut rest = word;
+            while rest != 0 {
+                let b = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                if !f(w * 64 + b) {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
     fn slot(id: RobotId) -> Option<(usize, u32)> {
         let i = id.index();
         (i < MAX_WIRE_ROBOTS).then_some((i / 64, (i % 64).try_into().ok()?))

@@ -52,8 +52,9 @@ pub fn agent(swarm: &str, id: usize) {
         .subscriber_builder()
         .create()
         .expect("subscriber");
-    bell.signal(robot, false);
+    // The count before the join's signal: the first tick may ring the moment the world has it.
     let mut rung = bell.seen();
+    bell.signal(robot, false);
     loop {
         bell.wait(rung, Duration::from_secs(5));
         rung = bell.seen();

@@ -56,6 +56,10 @@ pub(super) struct Faults {
     suspects: IdVec<Option<(Activity, Instant)>>,
     /// How long the recent ticks took.
     tick_times: VecDeque<Duration>,
+    /// Their median, brought up to date every few ticks.
+    median_tick: Duration,
+    /// Ticks noted so far.
+    ticks_noted: u64,
     /// How late the world's own timed waits of the recent ticks returned, the worst of each
     /// tick: how long a process that is ready to run waits for a CPU on this machine now.
     lags: VecDeque<Duration>,
@@ -76,6 +80,8 @@ impl Faults {
             cleaner: Cleaner::new(swarm),
             suspects: IdVec::filled(robots, None),
             tick_times: VecDeque::with_capacity(RECENT_TICKS),
+            median_tick: Duration::ZERO,
+            ticks_noted: 0,
             lags: VecDeque::with_capacity(RECENT_TICKS),
             tick_lag: Duration::ZERO,
             events: Vec::new(),
@@ -169,12 +175,7 @@ impl Faults {
     /// or eight times the median of the recent ticks if that is longer, so a slow machine or a
     /// big swarm moves the first look out instead of evicting robots that are merely slow.
     pub(super) fn soft_deadline(&self, base: Duration) -> Duration {
-        let mut recent: Vec<Duration> = self.tick_times.iter().copied().collect();
-        if recent.is_empty() {
-            return base;
-        }
-        recent.sort_unstable();
-        base.max(recent[recent.len() / 2] * 8)
+        base.max(self.median_tick * 8)
     }
 
     /// How long the last tick took.
@@ -190,6 +191,14 @@ impl Faults {
         }
         self.tick_times.push_back(d);
         self.lags.push_back(std::mem::take(&mut self.tick_lag));
+        // The median moves slowly; sorting the window every tick was a twentieth of the
+        // world's time at 4 robots.
+        self.ticks_noted += 1;
+        if self.ticks_noted % 8 == 1 || self.tick_times.len() < RECENT_TICKS {
+            let mut recent: Vec<Duration> = self.tick_times.iter().copied().collect();
+            recent.sort_unstable();
+            self.median_tick = recent[recent.len() / 2];
+        }
     }
 
     /// Notes that a wait of the world's asked for `asked` and took `took`.
