@@ -104,6 +104,37 @@ pub(crate) fn remove_remains_if_unused(swarm: &str) {
     let _ = std::fs::remove_dir(crate::domain::root_dir(swarm));
 }
 
+/// Removes every file of swarm `swarm` (its segments in `/dev/shm` and its directory), when no
+/// process of it lives; whether nothing is left.
+fn wipe(swarm: &str) -> bool {
+    for file in swarm_files(swarm) {
+        let _ = std::fs::remove_file(file);
+    }
+    let root = PathBuf::from(crate::domain::root_dir(swarm));
+    let mut dirs = Vec::new();
+    collect_dirs(&root, &mut dirs);
+    // Deepest first.
+    for dir in dirs.iter().rev() {
+        let _ = std::fs::remove_dir(dir);
+    }
+    swarm_files(swarm).is_empty()
+}
+
+/// `dir` and every directory under it, parents before children.
+fn collect_dirs(dir: &Path, out: &mut Vec<PathBuf>) {
+    if !dir.is_dir() {
+        return;
+    }
+    out.push(dir.to_owned());
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for e in entries.filter_map(std::result::Result::ok) {
+            if e.file_type().is_ok_and(|t| t.is_dir()) {
+                collect_dirs(&e.path(), out);
+            }
+        }
+    }
+}
+
 /// Lists what `swarm` holds; with `remove_dead`, first removes the resources of its dead nodes
 /// (and, once no node of the swarm is left, its management segment).
 pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
@@ -134,6 +165,19 @@ pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
         CallbackProgression::Continue
     })
     .map_err(port("list iceoryx2 nodes"))?;
+    // Nothing of the swarm alive, and no world about to start (its name is held here for the
+    // while): every file of the swarm is garbage, and goes at once. Removing what 257 killed
+    // processes left node by node took iceoryx2 2.6 s; unlinking the files takes milliseconds.
+    let wiped = remove_dead
+        && out.alive_nodes.is_empty()
+        && !dead.is_empty()
+        && crate::claim::Claim::take(&crate::domain::claim_name(&service_names::world_node(
+            swarm,
+        )))
+        .is_ok_and(|_held| wipe(swarm));
+    if wiped {
+        return Ok(out);
+    }
     for (name, view) in dead {
         if !remove_dead {
             out.dead_nodes.push(name);
