@@ -72,6 +72,12 @@ impl AgentPorts {
                 robots,
             });
         }
+        let peers = match announcement.topology {
+            Topology::Mesh => crate::limits::MESH_AGENT_FDS_PER_PEER * robots as u64,
+            Topology::Relay => 0,
+        };
+        crate::limits::open_files(peers + crate::limits::BASE_FDS)
+            .map_err(|why| IpcError::Limit(format!("{robots} robots in the mesh: {why}")))?;
         // The announcement names its world's pid; only the process that holds the world's name
         // is that world (a stale announcement of a dead world, or a forged one, is not).
         let world_seen = node.world_pid() == Some(announcement.world_pid);

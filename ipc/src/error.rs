@@ -56,6 +56,9 @@ pub enum IpcError {
         /// How many robots the run has.
         robots: usize,
     },
+    /// A limit of the machine (open files) is too low for the run, and cannot be raised.
+    #[error("{0}")]
+    Limit(String),
     /// No world announced a run in time.
     #[error(
         "no world announced a run on swarm '{swarm}' within {waited_s:.1} s; start swarm-world first"
@@ -102,7 +105,11 @@ impl IpcError {
     pub fn is_usage(&self) -> bool {
         matches!(
             self,
-            Self::BadName(_) | Self::BadDomain(_) | Self::IdTaken { .. } | Self::NotInRun { .. }
+            Self::BadName(_)
+                | Self::BadDomain(_)
+                | Self::IdTaken { .. }
+                | Self::NotInRun { .. }
+                | Self::Limit(_)
         )
     }
 }

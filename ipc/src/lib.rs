@@ -22,6 +22,7 @@ pub mod clean;
 pub mod domain;
 pub mod doorbell;
 pub mod error;
+pub mod limits;
 pub mod liveness;
 pub mod monitor;
 pub mod node;

@@ -41,10 +41,14 @@ enum PosesIn {
     Star(iceoryx2::port::subscriber::Subscriber<ipc::Service, [PoseMsg], ()>),
 }
 
+/// The iceoryx2 world of the floors: one of their own, as every swarm has (its files go with
+/// the bench's last process).
+const FLOORS: &str = "lockstep-floors";
+
 /// A node with iceoryx2's dead-node scans off, as the project's own agents have them: with the
 /// scans, 1,024 bare agents starting together spend minutes scanning each other.
 fn node() -> Node<ipc::Service> {
-    let mut config = iceoryx2::config::Config::global_config().clone();
+    let mut config = swarm_ipc::domain::iceoryx2_config(FLOORS);
     config.global.node.cleanup_dead_nodes_on_creation = false;
     config.global.node.cleanup_dead_nodes_on_destruction = false;
     config.global.service.cleanup_dead_nodes_on_open = false;
@@ -384,4 +388,6 @@ fn main() {
             );
         }
     }
+    // What iceoryx2 leaves of the floors' world once their processes are gone.
+    let _ = swarm_ipc::clean::inspect(FLOORS, true);
 }

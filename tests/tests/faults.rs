@@ -298,6 +298,21 @@ fn issue_10_ticks_longer_than_the_deadline_evict_nobody_and_keep_the_trajectory(
     assert_swarm_clean(&swarm);
 }
 
+/// A spawned run of `world_args` with the `forger` fixture forging in robot 2's name
+/// (`forger SWARM 2 FORGER_ARGS…`; it stops when the run does): the summary, and how many
+/// messages the forger sent.
+fn forged_run(swarm: &str, forger_args: &[&str], world_args: &[&str]) -> (serde_json::Value, u64) {
+    let mut cmd = Command::new(swarm_tests::bin("forger"));
+    cmd.args([swarm, "2"]).args(forger_args);
+    let forger = ChildGuard::spawn(cmd, "forger");
+    let s = summary(&spawned_world(swarm, world_args).wait(LONG_RUN));
+    let forged = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
+        .trim()
+        .parse()
+        .unwrap_or(0);
+    (s, forged)
+}
+
 #[test]
 fn issue_20_a_forger_flooding_while_both_cores_are_busy_cannot_stop_a_run() {
     // Poses in robot 2's name for the very step it sends next, each with a `done`, published
@@ -312,18 +327,10 @@ fn issue_20_a_forger_flooding_while_both_cores_are_busy_cannot_stop_a_run() {
         .collect();
     for topology in ["relay", "mesh"] {
         let swarm = unique_swarm("flood");
-        let mut cmd = Command::new(swarm_tests::bin("forger"));
-        cmd.args([swarm.as_str(), "2", "600", "--flood"]);
-        let forger = ChildGuard::spawn(cmd, "forger");
         let args = ["--preset", "flock-2d", "--steps", "300", "--seed", "3"];
         let mut all = vec!["--topology", topology];
         all.extend_from_slice(&args);
-        let s = summary(&spawned_world(&swarm, &all).wait(LONG_RUN));
-        // The forger stops when the world says the run is over.
-        let forged: u64 = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
-            .trim()
-            .parse()
-            .unwrap_or(0);
+        let (s, forged) = forged_run(&swarm, &["600", "--flood"], &all);
         assert!(
             forged > 10_000,
             "{topology}: the forger sent only {forged} poses"
@@ -347,20 +354,14 @@ fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted
     // world and of every agent, a few thousand messages of every shape.
     for (topology, noise) in [("relay", None), ("mesh", Some("11"))] {
         let swarm = unique_swarm("forged");
-        let mut cmd = Command::new(swarm_tests::bin("forger"));
-        cmd.args([swarm.as_str(), "2", "4"]);
+        let mut forging = vec!["4"];
         if let Some(seed) = noise {
-            cmd.args(["--noise", seed]);
+            forging.extend(["--noise", seed]);
         }
-        let forger = ChildGuard::spawn(cmd, "forger");
         let args = ["--preset", "flock-2d", "--steps", "400", "--seed", "8"];
         let mut all = vec!["--rate", "200", "--topology", topology];
         all.extend_from_slice(&args);
-        let s = summary(&spawned_world(&swarm, &all).wait(LONG_RUN));
-        let forged: u64 = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
-            .trim()
-            .parse()
-            .unwrap_or(0);
+        let (s, forged) = forged_run(&swarm, &forging, &all);
         assert!(
             forged > 20,
             "{topology}: the forger sent only {forged} poses"

@@ -79,6 +79,9 @@ fn hard_ceiling(tick_deadline: Duration) -> Duration {
     (tick_deadline * 40).max(Duration::from_secs(10))
 }
 
+/// Up to how many robots the world measures the flocking metrics on its own thread.
+const FLOCKING_INLINE_UP_TO: usize = 32;
+
 /// How often the world tells monitors how it is doing.
 const STATUS_PERIOD: Duration = Duration::from_millis(100);
 
@@ -110,6 +113,10 @@ pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunS
     }
     service_names::validate(&opts.swarm).map_err(|e| UsageError(e.to_string()))?;
     let n = cfg.robots.len();
+    swarm_ipc::limits::open_files(
+        swarm_ipc::limits::WORLD_FDS_PER_ROBOT * n as u64 + swarm_ipc::limits::BASE_FDS,
+    )
+    .map_err(|why| UsageError(format!("--robots {n}: {why}")))?;
     let announcement = Announcement {
         session: session_id(),
         world_pid: std::process::id(),
@@ -200,7 +207,14 @@ impl<'a> Lockstep<'a> {
             digest.add(0, id, p.x, p.y, p.theta);
         }
         let mut metrics = cfg.swarm_metrics();
-        let flocking = metrics.take_flocking().map(FlockingThread::start);
+        // A thread of their own only where they cost more than waking it: below, the world
+        // measures them itself (at 4 robots the hand-over, a futex wake a tick, was a twentieth
+        // of the world's time, and the woken thread took a CPU from the agents).
+        let flocking = if n > FLOCKING_INLINE_UP_TO {
+            metrics.take_flocking().map(FlockingThread::start)
+        } else {
+            None
+        };
         Self {
             cfg,
             opts,

@@ -862,3 +862,25 @@ fn issue_14_every_study_writes_its_runs_table_and_figure() {
         &["wind", "sensing", "laws"],
     );
 }
+
+#[test]
+fn issue_20_a_swarm_beyond_the_open_files_limit_is_refused_in_one_line_naming_it() {
+    // The world would hold about six descriptors a robot; a hard limit below that is said up
+    // front, before anything is created (and a soft limit below it is raised: not tested here,
+    // since a test cannot lower its machine's hard limit for itself and raise it again).
+    let out = Command::new("sh")
+        .args([
+            "-c",
+            r#"ulimit -Sn 512 && ulimit -Hn 512 && exec "$0" run --backend processes --spawn-agents --swarm t-limit --robots 2000 --steps 5"#,
+            env!("CARGO_BIN_EXE_swarm-world"),
+        ])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    assert!(
+        err.contains("RLIMIT_NOFILE") && err.contains("--robots 2000"),
+        "{err}"
+    );
+}
