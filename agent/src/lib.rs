@@ -142,7 +142,7 @@ fn place(tick: &TickMsg, id: RobotId, member: bool, step: u64) -> Place {
 #[derive(Debug, Clone, Parser)]
 #[command(name = "swarm-agent", version, about, long_about = None, after_help =
     "Exit codes: 0 the world stopped the run, 1 runtime failure (no world, world gone), 2 bad usage \
-     (bad name, id not in the run, id taken).\nSWARM_AGENT_WAIT_S sets how long to wait for a world (default 10).")]
+     (bad name, id not in the run, id taken, a limit of the machine too low).\nSWARM_AGENT_WAIT_S sets how long to wait for a world to take the swarm's name (default 10); once a live world holds it, the agent waits as long as that world lives.")]
 pub struct AgentArgs {
     /// Name of the swarm to join.
     #[arg(long, value_name = "NAME")]

@@ -457,11 +457,38 @@ impl Tmux {
 }
 
 impl Drop for Tmux {
+    /// Kills the server and waits (up to 30 s) for the program in its pane to be gone: a hung-up
+    /// program dies a while later on a busy machine, and what it leaves behind is a dead
+    /// process's only once it has died.
     fn drop(&mut self) {
+        let pane = Command::new("tmux")
+            .args([
+                "-L",
+                &self.socket,
+                "display-message",
+                "-p",
+                "-t",
+                "m",
+                "#{pane_pid}",
+            ])
+            .stderr(Stdio::null())
+            .output()
+            .ok()
+            .and_then(|o| {
+                String::from_utf8_lossy(&o.stdout)
+                    .trim()
+                    .parse::<u32>()
+                    .ok()
+            });
         let _ = Command::new("tmux")
             .args(["-L", &self.socket, "kill-server"])
             .stderr(Stdio::null())
             .status();
+        if let Some(pid) = pane {
+            wait_until(Duration::from_secs(30), || {
+                !swarm_ipc::liveness::process_alive(pid)
+            });
+        }
     }
 }
 

@@ -151,6 +151,13 @@ fn a_frozen_or_killed_monitor_changes_neither_the_trajectory_nor_the_pace() {
         "{with:.0} ticks/s with a frozen and a killed monitor, {without:.0} without"
     );
     drop((frozen, killed));
+    // Closing a tmux session hangs its monitor up; on a busy machine it dies a while later,
+    // and only then is what it leaves (it was killed, or frozen and hung up) a dead node's.
+    assert!(
+        wait_until(Duration::from_secs(30), || processes_of(&swarm).is_empty()),
+        "the monitors did not die with their sessions: {:?}",
+        processes_of(&swarm)
+    );
     let clean = swarm_ipc::clean::inspect(&swarm, true);
     assert!(clean.is_ok());
     assert_swarm_clean(&swarm);

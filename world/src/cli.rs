@@ -279,7 +279,9 @@ pub struct RunArgs {
     /// and the first three ticks get at least 20 s while connections form.
     #[arg(long, value_name = "MS", default_value_t = 250, value_parser = clap::value_parser!(u64).range(1..=3_600_000))]
     pub tick_deadline_ms: u64,
-    /// How long to wait for all agents to join (processes backend), seconds.
+    /// How long the world waits with no agent joining before it gives up (processes backend),
+    /// seconds: the wait starts again with every robot that joins, and the agents it starts
+    /// itself wait as long for it.
     #[arg(long, value_name = "SECONDS", default_value_t = 60, value_parser = clap::value_parser!(u64).range(1..=86_400))]
     pub join_timeout: u64,
     /// Run until stopped (SIGINT/SIGTERM) instead of for the preset's steps (processes backend).
