@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use swarm_common::id::{IdVec, RobotId};
-use swarm_ipc::claim::Claim;
+use swarm_ipc::claim::{Claim, Refused};
 use swarm_ipc::proxy::ProxyPorts;
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::world_to_agent::command;
@@ -324,8 +324,11 @@ impl Home {
         let mut claims = Vec::new();
         for raw in first..=last {
             let id = RobotId::new(raw).ok_or("robot 0 does not exist")?;
-            claims.push(self.ports.claim(id).map_err(|pid| {
-                format!("robot {raw} already has an agent (process {pid}) on the world's host")
+            claims.push(self.ports.claim(id).map_err(|r| match r {
+                Refused::Held(pid) => {
+                    format!("robot {raw} already has an agent (process {pid}) on the world's host")
+                }
+                Refused::Failed(why) => format!("robot {raw} cannot be claimed: {why}"),
             })?);
         }
         for id in RobotId::all(n).filter(|id| (first..=last).contains(&id.get())) {

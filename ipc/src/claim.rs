@@ -1,18 +1,29 @@
 //! Claims on names that only one live process may hold at a time: the world of a swarm, the
-//! agent of one robot id. A claim is a listening Unix socket in Linux's abstract namespace:
-//! binding it is one system call whatever the size of the swarm (listing iceoryx2's nodes to
-//! find a namesake costs O(N) file reads per process, O(N²) for a swarm that starts at once),
-//! the kernel releases it the moment its process dies, and it leaves no file behind. Whoever
-//! connects to it learns the holder's pid from the kernel (`SO_PEERCRED`), so the pid cannot be
-//! forged by the holder.
+//! agent of one robot id. A claim is a listening Unix socket in the swarm's directory, under
+//! the user's own directory ([`crate::private`], mode 0700): binding it is one system call
+//! whatever the size of the swarm (listing iceoryx2's nodes to find a namesake costs O(N) file
+//! reads per process, O(N²) for a swarm that starts at once), no other user can make, take or
+//! reach it, and whoever connects learns the holder's pid and uid from the kernel
+//! (`SO_PEERCRED`), which the holder cannot forge. The holder checks the same of whoever
+//! connects, and hands nothing to a process of another user.
+//!
+//! A socket file outlives a process killed outright. A connection to it is then refused, which
+//! tells a dead claim from a live one; the next process to take the name, or `clean`, removes
+//! it. Taking, giving up and removing happen under one lock of the user's directory (`flock`,
+//! which the kernel drops with its holder), so two processes never both find a name dead and
+//! both take it.
 
 use std::io::{IoSlice, IoSliceMut};
 use std::mem::MaybeUninit;
 use std::os::fd::{AsFd as _, BorrowedFd, OwnedFd};
+use std::os::unix::fs::DirBuilderExt as _;
+use std::path::{Path, PathBuf};
 use std::sync::Arc;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::thread::JoinHandle;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
+use rustix::io::Errno;
 use rustix::net::sockopt::Timeout;
 use rustix::net::{
     AddressFamily, RecvAncillaryBuffer, RecvAncillaryMessage, RecvFlags, SendAncillaryBuffer,
@@ -20,29 +31,107 @@ use rustix::net::{
     bind, connect, listen, recvmsg, sendmsg, shutdown, socket_with, sockopt,
 };
 
-/// A name this process holds until it drops the claim or exits. A thread accepts and closes
-/// every connection at once (that is how others ask whose the name is), so the listen queue
-/// never fills and nobody who asks is kept waiting.
-#[derive(Debug)]
-pub struct Claim {
-    socket: Arc<OwnedFd>,
-    acceptor: Option<JoinHandle<()>>,
+use crate::error::{IpcError, Result};
+use crate::wire::service_names;
+
+/// How long a connection to a holder may take: one that neither accepts nor refuses (a world
+/// stopped by SIGSTOP, its queue full) is taken as holding the name.
+const CONNECT_WAIT: Duration = Duration::from_secs(2);
+/// How long the lock of the user's directory is waited for (it is held for a few system calls
+/// at a time; a process stopped while holding it would hold it for good).
+const LOCK_WAIT: Duration = Duration::from_secs(5);
+
+/// Where a claim lives: a socket path.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ClaimName(PathBuf);
+
+impl ClaimName {
+    /// The name of swarm `swarm`'s world, in this process's domain.
+    pub fn world(swarm: &str) -> Result<Self> {
+        service_names::validate(swarm)?;
+        Ok(Self(claims_dir(swarm)?.join("world")))
+    }
+
+    /// The name of robot `id`'s agent in swarm `swarm`, in this process's domain.
+    pub fn agent(swarm: &str, id: u32) -> Result<Self> {
+        service_names::validate(swarm)?;
+        Ok(Self(claims_dir(swarm)?.join(format!("agent-{id}"))))
+    }
+
+    /// A name of its own in the user's directory (benches, tests): `group` becomes a directory
+    /// of claims, as a swarm's is.
+    pub fn other(group: &str, leaf: &str) -> Result<Self> {
+        let dir = crate::private::dir().map_err(IpcError::Private)?;
+        Ok(Self(dir.join(format!("x-{group}")).join(leaf)))
+    }
+
+    /// The socket's path.
+    pub fn path(&self) -> &Path {
+        &self.0
+    }
 }
 
-/// Abstract names are at most 107 bytes; a longer name is hashed into the tail, which keeps
-/// it unique in practice and fixed in length.
-fn address(name: &str) -> std::io::Result<SocketAddrUnix> {
-    let full = format!("swarm-claim/{name}");
-    let bytes = if full.len() <= 100 {
-        full.into_bytes()
-    } else {
-        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-        for b in full.bytes() {
-            h = (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
+/// Where the claims of swarm `swarm` lie: in its own directory.
+pub(crate) fn claims_dir(swarm: &str) -> Result<PathBuf> {
+    Ok(PathBuf::from(crate::domain::root_dir(swarm)?).join("claims"))
+}
+
+/// Why a name could not be taken.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Refused {
+    /// A live process holds it (its pid; 0 if it would not say).
+    Held(u32),
+    /// The claim could not be made at all (the user's directory, its lock, the socket).
+    Failed(String),
+}
+
+/// The exclusive lock of the user's directory, held while names are taken, given up or swept.
+struct DirLock(OwnedFd);
+
+impl DirLock {
+    fn acquire() -> std::result::Result<Self, String> {
+        use rustix::fs::{FlockOperation, Mode, OFlags};
+        let dir = crate::private::dir()?;
+        let fd = rustix::fs::open(
+            dir,
+            OFlags::RDONLY | OFlags::DIRECTORY | OFlags::CLOEXEC,
+            Mode::empty(),
+        )
+        .map_err(|e| format!("cannot open {}: {e}", dir.display()))?;
+        let started = Instant::now();
+        loop {
+            match rustix::fs::flock(&fd, FlockOperation::NonBlockingLockExclusive) {
+                Ok(()) => return Ok(Self(fd)),
+                Err(Errno::WOULDBLOCK | Errno::INTR) if started.elapsed() < LOCK_WAIT => {
+                    std::thread::sleep(Duration::from_micros(50));
+                }
+                Err(e) => {
+                    return Err(format!(
+                        "cannot lock {} within {} s: {e} (a stopped process of yours may hold it)",
+                        dir.display(),
+                        LOCK_WAIT.as_secs()
+                    ));
+                }
+            }
         }
-        format!("{}#{h:016x}", &full[..80]).into_bytes()
-    };
-    Ok(SocketAddrUnix::new_abstract_name(&bytes)?)
+    }
+}
+
+impl Drop for DirLock {
+    fn drop(&mut self) {
+        let _ = rustix::fs::flock(&self.0, rustix::fs::FlockOperation::Unlock);
+    }
+}
+
+/// A name this process holds until it drops the claim or exits. A thread accepts every
+/// connection at once (that is how others ask whose the name is), so the listen queue never
+/// fills and nobody who asks is kept waiting.
+#[derive(Debug)]
+pub struct Claim {
+    path: PathBuf,
+    socket: Arc<OwnedFd>,
+    acceptor: Option<JoinHandle<()>>,
+    refused: Arc<AtomicU64>,
 }
 
 fn unix_socket() -> std::io::Result<OwnedFd> {
@@ -54,49 +143,158 @@ fn unix_socket() -> std::io::Result<OwnedFd> {
     )?)
 }
 
+/// What a connection to a claim's path finds.
+enum Probe {
+    /// A live holder: its pid and uid.
+    Live(u32, u32, OwnedFd),
+    /// A file whose process is gone.
+    Dead,
+    /// No file.
+    Absent,
+}
+
+fn probe(path: &Path) -> Probe {
+    let Ok(addr) = SocketAddrUnix::new(path) else {
+        return Probe::Absent;
+    };
+    let Ok(socket) = unix_socket() else {
+        return Probe::Absent;
+    };
+    let _ = sockopt::set_socket_timeout(&socket, Timeout::Send, Some(CONNECT_WAIT));
+    match connect(&socket, &addr) {
+        Ok(()) => match sockopt::socket_peercred(&socket) {
+            Ok(cred) => Probe::Live(
+                u32::try_from(cred.pid.as_raw_nonzero().get()).unwrap_or(0),
+                cred.uid.as_raw(),
+                socket,
+            ),
+            Err(_) => Probe::Live(0, u32::MAX, socket),
+        },
+        Err(Errno::CONNREFUSED) => Probe::Dead,
+        Err(Errno::NOENT | Errno::NOTDIR) => Probe::Absent,
+        // Neither accepted nor refused in time: someone holds it and does not answer.
+        Err(_) => Probe::Live(0, u32::MAX, socket),
+    }
+}
+
+fn my_uid() -> u32 {
+    rustix::process::geteuid().as_raw()
+}
+
+/// Refusals are printed, but no more than this many: a process that knocks in a loop must not
+/// fill the holder's log.
+const REFUSALS_SHOWN: u64 = 5;
+
 impl Claim {
-    /// Takes `name`; `Err(pid)` if a live process holds it (`pid` 0 if the kernel would not
-    /// say whose it is).
-    pub fn take(name: &str) -> Result<Self, u32> {
+    /// Takes `name`.
+    pub fn take(name: &ClaimName) -> std::result::Result<Self, Refused> {
         Self::take_serving(name, None)
     }
 
-    /// Takes `name` and hands `serve` (a duplicate of it, by `SCM_RIGHTS`) to every process
-    /// that connects: the world hands out its doorbell so, and only the process that holds the
-    /// name can.
-    pub fn take_serving(name: &str, serve: Option<OwnedFd>) -> Result<Self, u32> {
-        let taken = || holder(name).unwrap_or(0);
-        let addr = address(name).map_err(|_| taken())?;
-        let socket = unix_socket().map_err(|_| taken())?;
-        match bind(&socket, &addr) {
-            Ok(()) => {
-                listen(&socket, 64).map_err(|_| taken())?;
-                let socket = Arc::new(socket);
-                let listener = Arc::clone(&socket);
-                let acceptor = std::thread::Builder::new()
-                    .name("swarm-claim".into())
-                    .spawn(move || {
-                        while let Ok(peer) = accept(&*listener) {
+    /// Takes `name` and hands `serve` (a duplicate of it, by `SCM_RIGHTS`) to every process of
+    /// this user that connects: the world hands out its doorbell so, and only the process that
+    /// holds the name can.
+    pub fn take_serving(
+        name: &ClaimName,
+        serve: Option<OwnedFd>,
+    ) -> std::result::Result<Self, Refused> {
+        let path = name.0.clone();
+        let addr = SocketAddrUnix::new(&*path)
+            .map_err(|e| Refused::Failed(format!("{}: {e}", path.display())))?;
+        let socket = {
+            let _lock = DirLock::acquire().map_err(Refused::Failed)?;
+            if let Some(dir) = path.parent() {
+                std::fs::DirBuilder::new()
+                    .recursive(true)
+                    .mode(0o700)
+                    .create(dir)
+                    .map_err(|e| Refused::Failed(format!("cannot make {}: {e}", dir.display())))?;
+            }
+            match probe(&path) {
+                Probe::Live(pid, _, _) => return Err(Refused::Held(pid)),
+                Probe::Dead => {
+                    let _ = std::fs::remove_file(&path);
+                }
+                Probe::Absent => {}
+            }
+            let socket = unix_socket().map_err(|e| Refused::Failed(e.to_string()))?;
+            bind(&socket, &addr).map_err(|e| match e {
+                Errno::ADDRINUSE => Refused::Held(0),
+                e => Refused::Failed(format!("cannot bind {}: {e}", path.display())),
+            })?;
+            listen(&socket, 128).map_err(|e| Refused::Failed(e.to_string()))?;
+            socket
+        };
+        let socket = Arc::new(socket);
+        let listener = Arc::clone(&socket);
+        let refused = Arc::new(AtomicU64::new(0));
+        let count = Arc::clone(&refused);
+        let shown = path.display().to_string();
+        let acceptor = std::thread::Builder::new()
+            .name("swarm-claim".into())
+            .spawn(move || {
+                let me = my_uid();
+                while let Ok(peer) = accept(&*listener) {
+                    match sockopt::socket_peercred(&peer) {
+                        Ok(cred) if cred.uid.as_raw() == me => {
                             if let Some(fd) = &serve {
                                 hand_over(&peer, fd.as_fd());
                             }
                         }
-                    })
-                    .map_err(|_| taken())?;
-                Ok(Self {
-                    socket,
-                    acceptor: Some(acceptor),
-                })
-            }
-            Err(_) => Err(taken()),
-        }
+                        cred => {
+                            let n = count.fetch_add(1, Ordering::Relaxed) + 1;
+                            if n <= REFUSALS_SHOWN {
+                                let who = cred.map_or_else(
+                                    |e| format!("a process the kernel would not name ({e})"),
+                                    |c| format!("process {} of uid {}", c.pid.as_raw_nonzero(), c.uid.as_raw()),
+                                );
+                                eprintln!(
+                                    "{}: refused {who} at {shown}: only uid {me} may join this swarm{}",
+                                    process_name(),
+                                    if n == REFUSALS_SHOWN { " (further refusals are counted, not shown)" } else { "" }
+                                );
+                            }
+                        }
+                    }
+                }
+            })
+            .map_err(|e| Refused::Failed(e.to_string()))?;
+        Ok(Self {
+            path,
+            socket,
+            acceptor: Some(acceptor),
+            refused,
+        })
+    }
+
+    /// How many processes of other users knocked and were sent away.
+    pub fn refused(&self) -> u64 {
+        self.refused.load(Ordering::Relaxed)
     }
 }
 
+fn process_name() -> String {
+    std::env::args()
+        .next()
+        .as_deref()
+        .map(Path::new)
+        .and_then(Path::file_name)
+        .map_or_else(|| "swarm".to_owned(), |n| n.to_string_lossy().into_owned())
+}
+
 impl Drop for Claim {
-    /// Wakes the acceptor (a shut-down listener fails its `accept`) and waits for it, so the
-    /// name is free when the claim is gone.
+    /// Removes the socket's file first (under the lock: a process that found this claim dead
+    /// may have taken the name anew by the time the file would go), then wakes the acceptor (a
+    /// shut-down listener fails its `accept`) and waits for it, so the name is free when the
+    /// claim is gone.
     fn drop(&mut self) {
+        if let Ok(_lock) = DirLock::acquire() {
+            let _ = std::fs::remove_file(&self.path);
+            // Only if it is empty: the last claim of a swarm out takes the directory along.
+            if let Some(dir) = self.path.parent() {
+                let _ = std::fs::remove_dir(dir);
+            }
+        }
         let _ = shutdown(&*self.socket, Shutdown::Both);
         if let Some(a) = self.acceptor.take() {
             let _ = a.join();
@@ -120,14 +318,15 @@ fn hand_over(peer: &OwnedFd, fd: BorrowedFd<'_>) {
     }
 }
 
-/// The pid of the live process that holds `name` and what it hands out (see
-/// [`Claim::take_serving`]), if a live process holds it and hands something out.
-pub fn fetch(name: &str, wait: Duration) -> Option<(u32, OwnedFd)> {
-    let addr = address(name).ok()?;
-    let socket = unix_socket().ok()?;
-    connect(&socket, &addr).ok()?;
-    let cred = sockopt::socket_peercred(&socket).ok()?;
-    let pid = u32::try_from(cred.pid.as_raw_nonzero().get()).ok()?;
+/// The pid of the live process of this user that holds `name` and what it hands out (see
+/// [`Claim::take_serving`]), if one holds it and hands something out within `wait`.
+pub fn fetch(name: &ClaimName, wait: Duration) -> Option<(u32, OwnedFd)> {
+    let Probe::Live(pid, uid, socket) = probe(&name.0) else {
+        return None;
+    };
+    if uid != my_uid() || pid == 0 {
+        return None;
+    }
     sockopt::set_socket_timeout(&socket, Timeout::Recv, Some(wait)).ok()?;
     let mut byte = [0u8; 1];
     let mut space = [MaybeUninit::uninit(); rustix::cmsg_space!(ScmRights(1))];
@@ -145,34 +344,62 @@ pub fn fetch(name: &str, wait: Duration) -> Option<(u32, OwnedFd)> {
     })
 }
 
-/// The pid of the live process that holds `name`, if one does.
-pub fn holder(name: &str) -> Option<u32> {
-    let addr = address(name).ok()?;
-    let socket = unix_socket().ok()?;
-    connect(&socket, &addr).ok()?;
-    let cred = sockopt::socket_peercred(&socket).ok()?;
-    u32::try_from(cred.pid.as_raw_nonzero().get()).ok()
+/// The pid of the live process that holds `name`, if one does (0 if it does not answer).
+pub fn holder(name: &ClaimName) -> Option<u32> {
+    match probe(&name.0) {
+        Probe::Live(pid, _, _) => Some(pid),
+        Probe::Dead | Probe::Absent => None,
+    }
+}
+
+/// Removes the files of dead claims in `dir` and `dir` itself once it is empty; live claims
+/// stay. What was removed, by file name.
+pub(crate) fn sweep(dir: &Path) -> Vec<String> {
+    let Ok(_lock) = DirLock::acquire() else {
+        return Vec::new();
+    };
+    let mut removed = Vec::new();
+    if let Ok(entries) = std::fs::read_dir(dir) {
+        for entry in entries.filter_map(std::result::Result::ok) {
+            let path = entry.path();
+            let dead =
+                entry.file_type().is_ok_and(|t| !t.is_dir()) && matches!(probe(&path), Probe::Dead);
+            if dead && std::fs::remove_file(&path).is_ok() {
+                removed.push(entry.file_name().to_string_lossy().into_owned());
+            }
+        }
+    }
+    let _ = std::fs::remove_dir(dir);
+    removed
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
+    fn name(leaf: &str) -> ClaimName {
+        ClaimName::other(&format!("test-{}", std::process::id()), leaf).unwrap()
+    }
+
     #[test]
     fn a_name_is_held_once_and_freed_with_its_claim() {
-        let name = format!("test/{}/claim", std::process::id());
+        let name = name("claim");
         assert_eq!(holder(&name), None);
         let claim = Claim::take(&name).unwrap();
         assert_eq!(holder(&name), Some(std::process::id()));
-        assert_eq!(Claim::take(&name).unwrap_err(), std::process::id());
+        assert_eq!(
+            Claim::take(&name).unwrap_err(),
+            Refused::Held(std::process::id())
+        );
         drop(claim);
         assert_eq!(holder(&name), None);
+        assert!(!name.path().exists(), "a claim given up leaves no file");
         assert!(Claim::take(&name).is_ok());
     }
 
     #[test]
     fn the_holder_hands_out_what_it_serves() {
-        let name = format!("test/{}/serve", std::process::id());
+        let name = name("serve");
         let served = rustix::fs::memfd_create("served", rustix::fs::MemfdFlags::CLOEXEC).unwrap();
         rustix::fs::ftruncate(&served, 123).unwrap();
         let _claim = Claim::take_serving(&name, Some(served)).unwrap();
@@ -181,14 +408,14 @@ mod tests {
         let (pid, fd) = fetch(&name, Duration::from_secs(10)).unwrap();
         assert_eq!(pid, std::process::id());
         assert_eq!(rustix::fs::fstat(&fd).unwrap().st_size, 123);
-        let plain = format!("test/{}/plain", std::process::id());
+        let plain = self::name("plain");
         let _other = Claim::take(&plain).unwrap();
         assert!(fetch(&plain, Duration::from_millis(200)).is_none());
     }
 
     #[test]
     fn many_askers_never_fill_the_queue() {
-        let name = format!("test/{}/askers", std::process::id());
+        let name = name("askers");
         let _claim = Claim::take(&name).unwrap();
         for _ in 0..500 {
             assert_eq!(holder(&name), Some(std::process::id()));
@@ -196,10 +423,31 @@ mod tests {
     }
 
     #[test]
-    fn long_names_still_claim_distinct_addresses() {
-        let a = format!("{}/a", "x".repeat(120));
-        let b = format!("{}/b", "x".repeat(120));
-        let _ca = Claim::take(&a).unwrap();
-        assert!(Claim::take(&b).is_ok());
+    fn a_dead_claims_file_is_taken_over_and_swept() {
+        let name = name("dead");
+        // A socket bound and closed without listening: what a process killed outright leaves.
+        std::fs::create_dir_all(name.path().parent().unwrap()).unwrap();
+        let orphan = unix_socket().unwrap();
+        bind(&orphan, &SocketAddrUnix::new(name.path()).unwrap()).unwrap();
+        drop(orphan);
+        assert!(name.path().exists());
+        assert_eq!(holder(&name), None, "a dead claim holds nothing");
+        let claim = Claim::take(&name).unwrap();
+        assert_eq!(holder(&name), Some(std::process::id()));
+        // A sweep leaves the live claim alone.
+        let dir = name.path().parent().unwrap().to_owned();
+        assert!(sweep(&dir).is_empty());
+        assert_eq!(holder(&name), Some(std::process::id()));
+        // …and removes a dead one and the empty directory.
+        let other = self::name("dead-too");
+        let orphan = unix_socket().unwrap();
+        bind(&orphan, &SocketAddrUnix::new(other.path()).unwrap()).unwrap();
+        drop(orphan);
+        assert_eq!(sweep(&dir), ["dead-too"]);
+        drop(claim);
+        assert!(
+            !dir.exists(),
+            "the last claim out takes its directory along"
+        );
     }
 }

@@ -74,7 +74,9 @@ fn swarm_files(swarm: &str) -> Vec<PathBuf> {
         .into_iter()
         .map(|n| shm.join(n))
         .collect();
-    files_under(Path::new(&crate::domain::root_dir(swarm)), &mut out);
+    if let Ok(root) = crate::domain::root_dir(swarm) {
+        files_under(Path::new(&root), &mut out);
+    }
     out
 }
 
@@ -86,7 +88,13 @@ fn swarm_files(swarm: &str) -> Vec<PathBuf> {
 /// the segment already (or makes it anew), and a process that finds a directory gone as it
 /// makes its node tries again ([`crate::node`]).
 pub(crate) fn remove_remains_if_unused(swarm: &str) {
-    let config = crate::domain::iceoryx2_config(swarm);
+    let (Ok(config), Ok(root), Ok(claims)) = (
+        crate::domain::iceoryx2_config(swarm),
+        crate::domain::root_dir(swarm),
+        crate::claim::claims_dir(swarm),
+    ) else {
+        return;
+    };
     let nodes = PathBuf::from(config.global.node_dir().to_string());
     let any_node = std::fs::read_dir(&nodes).is_ok_and(|mut d| d.next().is_some());
     if any_node {
@@ -101,23 +109,35 @@ pub(crate) fn remove_remains_if_unused(swarm: &str) {
     // Each only if empty: a directory that still holds something is not removed.
     let _ = std::fs::remove_dir(PathBuf::from(config.global.service_dir().to_string()));
     let _ = std::fs::remove_dir(&nodes);
-    let _ = std::fs::remove_dir(crate::domain::root_dir(swarm));
+    crate::claim::sweep(&claims);
+    let _ = std::fs::remove_dir(root);
 }
 
 /// Removes every file of swarm `swarm` (its segments in `/dev/shm` and its directory), when no
 /// process of it lives; whether nothing is left.
 fn wipe(swarm: &str) -> bool {
+    let (Ok(root), Ok(claims)) = (
+        crate::domain::root_dir(swarm),
+        crate::claim::claims_dir(swarm),
+    ) else {
+        return false;
+    };
+    // The claims are swept, not wiped: the one `clean` holds meanwhile is live, and so may be
+    // an agent's that has not made its node yet.
     for file in swarm_files(swarm) {
-        let _ = std::fs::remove_file(file);
+        if !file.starts_with(&claims) {
+            let _ = std::fs::remove_file(file);
+        }
     }
-    let root = PathBuf::from(crate::domain::root_dir(swarm));
+    crate::claim::sweep(&claims);
+    let root = PathBuf::from(root);
     let mut dirs = Vec::new();
     collect_dirs(&root, &mut dirs);
     // Deepest first.
     for dir in dirs.iter().rev() {
         let _ = std::fs::remove_dir(dir);
     }
-    swarm_files(swarm).is_empty()
+    swarm_files(swarm).iter().all(|f| f.starts_with(&claims))
 }
 
 /// `dir` and every directory under it, parents before children.
@@ -140,7 +160,7 @@ fn collect_dirs(dir: &Path, out: &mut Vec<PathBuf>) {
 pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
     service_names::validate(swarm)?;
     let root = service_names::root(swarm);
-    let config = &crate::domain::iceoryx2_config(swarm);
+    let config = &crate::domain::iceoryx2_config(swarm)?;
     let mut out = Leftovers::default();
     let mut dead = Vec::new();
     let ours = |name: &str| name.starts_with(&root);
@@ -171,10 +191,16 @@ pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
     let wiped = remove_dead
         && out.alive_nodes.is_empty()
         && !dead.is_empty()
-        && crate::claim::Claim::take(&crate::domain::claim_name(&service_names::world_node(
-            swarm,
-        )))
-        .is_ok_and(|_held| wipe(swarm));
+        && match crate::claim::Claim::take(&crate::claim::ClaimName::world(swarm)?) {
+            Ok(held) => {
+                let wiped = wipe(swarm);
+                // The claim's own file and directory go with it; then the swarm's directory.
+                drop(held);
+                let _ = std::fs::remove_dir(crate::domain::root_dir(swarm)?);
+                wiped
+            }
+            Err(_) => false,
+        };
     if wiped {
         return Ok(out);
     }

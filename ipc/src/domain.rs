@@ -58,9 +58,12 @@ pub fn current() -> &'static str {
     DOMAIN.get().map_or("", String::as_str)
 }
 
-/// The key of swarm `swarm` in this process's domain: FNV-1a of the domain and the name.
+/// The key of swarm `swarm` of this user in this process's domain: FNV-1a of the user, the
+/// domain and the name (two users' swarms of one name are two swarms).
 fn swarm_key(swarm: &str) -> u64 {
-    let key = swarm_common::digest::fnv1a(None, current().as_bytes());
+    let uid = rustix::process::geteuid().as_raw();
+    let key = swarm_common::digest::fnv1a(None, &uid.to_le_bytes());
+    let key = swarm_common::digest::fnv1a(Some(key), current().as_bytes());
     let key = swarm_common::digest::fnv1a(Some(key), b"\0");
     swarm_common::digest::fnv1a(Some(key), swarm.as_bytes())
 }
@@ -72,14 +75,20 @@ pub fn file_prefix(swarm: &str) -> String {
     format!("sw-{:016x}-{swarm}_", swarm_key(swarm))
 }
 
-/// Where iceoryx2 keeps swarm `swarm`'s node and service files: a directory of its own,
-/// `/dev/shm/sw-<16 hex digits>/`. On tmpfs, because iceoryx2 makes a dozen small files per
+/// Where iceoryx2 keeps swarm `swarm`'s node and service files, and the swarm keeps its
+/// claims: a directory of its own in the user's ([`crate::private`]),
+/// `/dev/shm/swarm-<uid>/sw-<16 hex digits>/`. On tmpfs, because iceoryx2 makes a dozen small files per
 /// process and a filesystem on disk made that most of a large swarm's start (at 256 agents,
 /// two thirds of an agent's start-up CPU went to ext4 allocating inodes under `/tmp`; 1.9–2.8 s
 /// from the command to the first tick there, 1.2 s here, alternating on one loaded machine).
 /// Short, because iceoryx2 paths end at 255 bytes and the file names in it carry the prefix.
-pub fn root_dir(swarm: &str) -> String {
-    format!("/dev/shm/sw-{:016x}/", swarm_key(swarm))
+pub fn root_dir(swarm: &str) -> Result<String> {
+    let private = crate::private::dir().map_err(IpcError::Private)?;
+    Ok(format!(
+        "{}/sw-{:016x}/",
+        private.display(),
+        swarm_key(swarm)
+    ))
 }
 
 /// The iceoryx2 configuration of swarm `swarm` in this process's domain: iceoryx2's defaults,
@@ -91,23 +100,16 @@ pub fn root_dir(swarm: &str) -> String {
 /// 1,024-robot one paid for 4,000 nodes on every scan (16 s for a 100-step run, and 12,000
 /// `stat`s at a start even with a prefix of its own). A process that does not use this
 /// configuration (a stray, or iceoryx2's own tools with their defaults) does not see the swarm.
-pub fn iceoryx2_config(swarm: &str) -> iceoryx2::config::Config {
+pub fn iceoryx2_config(swarm: &str) -> Result<iceoryx2::config::Config> {
     let mut config = iceoryx2::config::Config::default();
     if let Ok(prefix) = FileName::new(file_prefix(swarm).as_bytes()) {
         config.global.prefix = prefix;
     }
-    if let Ok(root) = iceoryx2::prelude::Path::new(root_dir(swarm).as_bytes()) {
-        config.global.set_root_path(&root);
-    }
-    config
-}
-
-/// The claim name of `name` in this process's domain.
-pub(crate) fn claim_name(name: &str) -> String {
-    match current() {
-        "" => name.to_owned(),
-        d => format!("{d}:{name}"),
-    }
+    let root = root_dir(swarm)?;
+    let root = iceoryx2::prelude::Path::new(root.as_bytes())
+        .map_err(|e| IpcError::Private(format!("{root} is no iceoryx2 path: {e:?}")))?;
+    config.global.set_root_path(&root);
+    Ok(config)
 }
 
 #[cfg(test)]

@@ -16,7 +16,13 @@
 //!
 //! The page carries no data: ticks and poses still travel on iceoryx2, and a signal counts only
 //! with its pose (the world takes back a `done` whose pose is missing). A forged ring or signal
-//! costs a look, as a forged iceoryx2 event did. The page is a sealed `memfd` (it cannot shrink
+//! costs a look, as a forged iceoryx2 event did. Every word of the page can be overwritten by
+//! any process of the swarm's user, so none is trusted to say whether a wake-up is needed:
+//! every ring and every last answer makes its `FUTEX_WAKE` (a fraction of a microsecond when no
+//! one sleeps). Counting the sleepers saved that call, but a count zeroed while processes slept
+//! made every later wake-up miss them, and one that wrapped did so for the rest of the run. The
+//! expected-answers count is set afresh every tick and the world never waits on it for longer
+//! than its liveness poll, so overwriting it costs that while it lasts and nothing after. The page is a sealed `memfd` (it cannot shrink
 //! under a process that mapped it), handed to whoever connects to the world's name (see
 //! [`crate::claim`]), so it needs no file and leaves none.
 
@@ -51,8 +57,6 @@ struct Page {
     magic: AtomicU64,
     /// Bumped on every ring; agents wait for it to change.
     ring: AtomicU32,
-    /// How many processes are in (or about to enter) a futex wait on `ring`.
-    sleepers: AtomicU32,
     /// How long a waiter spins before it sleeps, in nanoseconds (the world's hint).
     spin_ns: AtomicU32,
     /// Answers the world still expects this tick; the agent that takes it to zero wakes the
@@ -60,8 +64,6 @@ struct Page {
     pending: AtomicU32,
     /// The world's wake word: bumped by the last answer and by every other signal.
     up: AtomicU32,
-    /// Whether the world is in (or about to enter) a futex wait on `up`.
-    world_sleeps: AtomicU32,
     /// Each robot's signal count (index: id − 1).
     signals: [AtomicU32; MAX_ROBOTS],
 }
@@ -138,7 +140,8 @@ impl Doorbell {
     /// The doorbell of swarm `swarm`'s world (in this process's domain) and the pid of the
     /// process the kernel says handed it over, or why not.
     pub fn of_world(swarm: &str) -> std::io::Result<(u32, Self)> {
-        let name = crate::domain::claim_name(&crate::wire::service_names::world_node(swarm));
+        let name = crate::claim::ClaimName::world(swarm)
+            .map_err(|e| std::io::Error::new(std::io::ErrorKind::NotFound, e.to_string()))?;
         let (pid, fd) = crate::claim::fetch(&name, HANDOVER_WAIT).ok_or_else(|| {
             std::io::Error::new(
                 std::io::ErrorKind::NotFound,
@@ -157,10 +160,8 @@ impl Doorbell {
     pub fn ring(&self) {
         let page = self.page();
         page.ring.fetch_add(1, SeqCst);
-        if page.sleepers.load(SeqCst) > 0 {
-            // i32::MAX: the kernel reads the count as an int, and -1 would wake one.
-            let _ = futex::wake(&page.ring, futex::Flags::empty(), i32::MAX.unsigned_abs());
-        }
+        // i32::MAX: the kernel reads the count as an int, and -1 would wake one.
+        let _ = futex::wake(&page.ring, futex::Flags::empty(), i32::MAX.unsigned_abs());
     }
 
     /// The ring count now: wait for it to change after looking for what the world sent.
@@ -183,7 +184,7 @@ impl Doorbell {
         let spin = Duration::from_nanos(u64::from(
             page.spin_ns.load(std::sync::atomic::Ordering::Relaxed),
         ));
-        wait_on(&page.ring, &page.sleepers, seen, spin, timeout)
+        wait_on(&page.ring, seen, spin, timeout)
     }
 
     /// Says the world expects `n` answers to the tick it is about to ring for.
@@ -209,9 +210,7 @@ impl Doorbell {
             );
         if wake {
             page.up.fetch_add(1, SeqCst);
-            if page.world_sleeps.load(SeqCst) > 0 {
-                let _ = futex::wake(&page.up, futex::Flags::empty(), 1);
-            }
+            let _ = futex::wake(&page.up, futex::Flags::empty(), 1);
         }
     }
 
@@ -238,20 +237,13 @@ impl Doorbell {
     /// Waits (the world) until the wake word is no longer `seen` or `timeout` passes.
     pub fn wait_up(&self, seen: u32, timeout: Duration) -> bool {
         let page = self.page();
-        wait_on(&page.up, &page.world_sleeps, seen, Duration::ZERO, timeout)
+        wait_on(&page.up, seen, Duration::ZERO, timeout)
     }
 }
 
 /// Waits until `word` is no longer `seen` or `timeout` passes, spinning (yielding the CPU) for
-/// up to `spin` first; `sleepers` counts who sleeps on `word`, so a waker without sleepers
-/// makes no system call. `true` if the word changed.
-fn wait_on(
-    word: &AtomicU32,
-    sleepers: &AtomicU32,
-    seen: u32,
-    spin: Duration,
-    timeout: Duration,
-) -> bool {
+/// up to `spin` first. `true` if the word changed.
+fn wait_on(word: &AtomicU32, seen: u32, spin: Duration, timeout: Duration) -> bool {
     if word.load(SeqCst) != seen {
         return true;
     }
@@ -269,10 +261,9 @@ fn wait_on(
         }
     }
     let left = timeout.saturating_sub(started.elapsed());
-    // Counted before the last look: a waker that changes the word after that look sees the
-    // sleeper and wakes it, and a change before it is seen here (both are SeqCst).
-    sleepers.fetch_add(1, SeqCst);
-    if word.load(SeqCst) == seen && !left.is_zero() {
+    // The kernel compares the word with `seen` as it queues the sleeper: a change before that
+    // ends the wait at once, and a waker after it finds the sleeper queued.
+    if !left.is_zero() {
         let ts = futex::Timespec {
             tv_sec: i64::try_from(left.as_secs()).unwrap_or(i64::MAX),
             tv_nsec: i64::from(left.subsec_nanos()),
@@ -280,7 +271,6 @@ fn wait_on(
         // EAGAIN (it changed meanwhile), ETIMEDOUT and EINTR all end the wait alike.
         let _ = futex::wait(word, futex::Flags::empty(), seen, Some(&ts));
     }
-    sleepers.fetch_sub(1, SeqCst);
     word.load(SeqCst) != seen
 }
 
@@ -300,21 +290,82 @@ mod tests {
     fn a_ring_wakes_a_sleeper_in_another_mapping() {
         let world = Doorbell::create().unwrap();
         let agent = Doorbell::open(world.fd().try_clone_to_owned().unwrap()).unwrap();
+        let (world, agent) = (&world, &agent);
         let seen = agent.seen();
         assert!(!agent.wait(seen, Duration::from_millis(5)), "nothing rang");
         std::thread::scope(|s| {
-            let waiter = s.spawn(|| agent.wait(seen, Duration::from_secs(20)));
-            // The waiter is counted before it sleeps; poll for that, then ring.
-            let deadline = Instant::now() + Duration::from_secs(20);
-            while world.page().sleepers.load(SeqCst) == 0 {
-                assert!(Instant::now() < deadline, "the waiter never slept");
-                std::thread::yield_now();
-            }
+            let (tx, rx) = std::sync::mpsc::channel();
+            let waiter = s.spawn(move || {
+                tx.send(rustix::thread::gettid().as_raw_nonzero().get())
+                    .unwrap();
+                agent.wait(seen, Duration::from_secs(20))
+            });
+            await_sleep(rx.recv().unwrap());
             world.ring();
             assert!(waiter.join().unwrap());
         });
         assert_ne!(agent.seen(), seen);
-        assert_eq!(world.page().sleepers.load(SeqCst), 0);
+    }
+
+    /// Polls until thread `tid` of this process sleeps (state S in its `stat`).
+    fn await_sleep(tid: i32) {
+        let deadline = Instant::now() + Duration::from_secs(20);
+        let path = format!("/proc/self/task/{tid}/stat");
+        loop {
+            let stat = std::fs::read_to_string(&path).unwrap_or_default();
+            let state = stat.rsplit(") ").next().and_then(|r| r.chars().next());
+            if state == Some('S') {
+                return;
+            }
+            assert!(Instant::now() < deadline, "thread {tid} never slept");
+            std::thread::yield_now();
+        }
+    }
+
+    #[test]
+    fn sleepers_are_woken_whatever_another_process_wrote_on_the_page() {
+        let world = Doorbell::create().unwrap();
+        let agent = Doorbell::open(world.fd().try_clone_to_owned().unwrap()).unwrap();
+        let (world, agent) = (&world, &agent);
+        for round in 0..3u32 {
+            // What a tamperer of the swarm's user can write: any value in every word.
+            let junk = [0, u32::MAX, 0x8000_0000][round as usize];
+            let page = agent.page();
+            page.spin_ns.store(junk, SeqCst);
+            page.pending.store(junk, SeqCst);
+            let seen = agent.seen();
+            std::thread::scope(|s| {
+                let (tx, rx) = std::sync::mpsc::channel();
+                let waiter = s.spawn(move || {
+                    tx.send(rustix::thread::gettid().as_raw_nonzero().get())
+                        .unwrap();
+                    agent.wait(seen, Duration::from_secs(20))
+                });
+                let tid = rx.recv().unwrap();
+                // A spin of at most a millisecond, however large the hint, then a sleep.
+                await_sleep(tid);
+                world.ring();
+                assert!(waiter.join().unwrap(), "round {round}: the ring was missed");
+            });
+            // The world is woken by an answer whatever the count of expected answers said,
+            // once it sets the count afresh.
+            world.expect(1);
+            let up = world.up();
+            std::thread::scope(|s| {
+                let (tx, rx) = std::sync::mpsc::channel();
+                let waiter = s.spawn(move || {
+                    tx.send(rustix::thread::gettid().as_raw_nonzero().get())
+                        .unwrap();
+                    world.wait_up(up, Duration::from_secs(20))
+                });
+                await_sleep(rx.recv().unwrap());
+                agent.signal(id(1), true);
+                assert!(
+                    waiter.join().unwrap(),
+                    "round {round}: the answer was missed"
+                );
+            });
+        }
     }
 
     #[test]

@@ -75,6 +75,17 @@ pub enum IpcError {
     /// The world's announcement could not be read.
     #[error("unreadable run announcement: {0}")]
     BadAnnouncement(String),
+    /// The user's own directory in `/dev/shm` could not be found or made.
+    #[error("the user's directory for swarms: {0}")]
+    Private(String),
+    /// A name could not be claimed for a reason other than its being held.
+    #[error("cannot claim {name}: {why}")]
+    Claim {
+        /// The name.
+        name: String,
+        /// Why.
+        why: String,
+    },
     /// The world's doorbell could not be made, handed over or mapped.
     #[error("doorbell: {0}")]
     Doorbell(String),

@@ -26,6 +26,7 @@ pub mod limits;
 pub mod liveness;
 pub mod monitor;
 pub mod node;
+pub mod private;
 pub mod proxy;
 pub mod sender;
 pub mod services;

@@ -7,8 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use iceoryx2::prelude::*;
 use swarm_common::id::RobotId;
 
-use crate::claim::Claim;
-use crate::domain::claim_name;
+use crate::claim::{Claim, ClaimName, Refused};
 use crate::doorbell::Doorbell;
 use crate::error::{IpcError, Result, port};
 use crate::wire::service_names;
@@ -65,13 +64,21 @@ impl StopFlag {
 /// the first tick. Only the world keeps the scan on creation, which removes what a crashed
 /// predecessor left; dead agents are cleaned by the world's cleanup worker, which knows when one
 /// died, and by `swarm-world clean`.
-fn iceoryx2_config(swarm: &str, role: Role) -> iceoryx2::config::Config {
-    let mut config = crate::domain::iceoryx2_config(swarm);
+fn iceoryx2_config(swarm: &str, role: Role) -> Result<iceoryx2::config::Config> {
+    let mut config = crate::domain::iceoryx2_config(swarm)?;
     let global = &mut config.global;
     global.node.cleanup_dead_nodes_on_creation = role == Role::World;
     global.node.cleanup_dead_nodes_on_destruction = false;
     global.service.cleanup_dead_nodes_on_open = false;
-    config
+    Ok(config)
+}
+
+/// A claim that failed for a reason other than its name being held.
+pub(crate) fn claim_failed(name: &ClaimName, why: String) -> IpcError {
+    IpcError::Claim {
+        name: name.path().display().to_string(),
+        why,
+    }
 }
 
 /// A process's node in one swarm.
@@ -128,30 +135,33 @@ impl SwarmNode {
                     .map(|b| b.fd().try_clone_to_owned())
                     .transpose()
                     .map_err(|e| IpcError::Doorbell(e.to_string()))?;
-                Some(
-                    Claim::take_serving(&claim_name(&service_names::world_node(swarm)), served)
-                        .map_err(|pid| IpcError::WorldRunning {
-                            swarm: swarm.to_owned(),
-                            pid,
-                        })?,
-                )
+                let name = ClaimName::world(swarm)?;
+                Some(Claim::take_serving(&name, served).map_err(|r| match r {
+                    Refused::Held(pid) => IpcError::WorldRunning {
+                        swarm: swarm.to_owned(),
+                        pid,
+                    },
+                    Refused::Failed(why) => claim_failed(&name, why),
+                })?)
             }
-            Role::Agent(id) => Some(
-                Claim::take(&claim_name(&service_names::agent_node(swarm, id.get()))).map_err(
-                    |pid| IpcError::IdTaken {
+            Role::Agent(id) => {
+                let name = ClaimName::agent(swarm, id.get())?;
+                Some(Claim::take(&name).map_err(|r| match r {
+                    Refused::Held(pid) => IpcError::IdTaken {
                         swarm: swarm.to_owned(),
                         id: id.get(),
                         pid,
                     },
-                )?,
-            ),
+                    Refused::Failed(why) => claim_failed(&name, why),
+                })?)
+            }
             Role::Monitor | Role::Bridge | Role::Observer => None,
         };
         let stop = match role {
             Role::World | Role::Agent(_) | Role::Bridge => StopFlag::on_signals()?,
             Role::Monitor | Role::Observer => StopFlag::default(),
         };
-        let config = iceoryx2_config(swarm, role);
+        let config = iceoryx2_config(swarm, role)?;
         let mut builder = NodeBuilder::new()
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled);
@@ -204,10 +214,9 @@ impl SwarmNode {
     /// The pid of the process that holds robot `id`'s agent name in this swarm, if a live one
     /// does; the kernel says whose it is, so a pose's claimed pid can be checked against it.
     pub fn agent_pid(&self, id: RobotId) -> Option<u32> {
-        crate::claim::holder(&claim_name(&service_names::agent_node(
-            &self.swarm,
-            id.get(),
-        )))
+        ClaimName::agent(&self.swarm, id.get())
+            .ok()
+            .and_then(|n| crate::claim::holder(&n))
     }
 
     /// The world's own doorbell (a world's node only).
@@ -231,6 +240,8 @@ impl SwarmNode {
     /// The pid of the process that holds the swarm's world name, if a live one does; the
     /// kernel says whose it is, so it is the world's real pid.
     pub fn world_pid(&self) -> Option<u32> {
-        crate::claim::holder(&claim_name(&service_names::world_node(&self.swarm)))
+        ClaimName::world(&self.swarm)
+            .ok()
+            .and_then(|n| crate::claim::holder(&n))
     }
 }

@@ -12,8 +12,7 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use swarm_common::id::{IdVec, RobotId};
 
-use crate::claim::Claim;
-use crate::domain::claim_name;
+use crate::claim::{Claim, ClaimName, Refused};
 use crate::doorbell::Doorbell;
 use crate::error::{IpcError, Result, port};
 use crate::liveness;
@@ -100,12 +99,11 @@ impl ProxyPorts {
         self.node.stop_requested()
     }
 
-    /// Takes robot `id`'s name for this bridge; `Err(pid)` names the live process that holds it.
-    pub fn claim(&self, id: RobotId) -> std::result::Result<Claim, u32> {
-        Claim::take(&claim_name(&service_names::agent_node(
-            self.node.swarm(),
-            id.get(),
-        )))
+    /// Takes robot `id`'s name for this bridge.
+    pub fn claim(&self, id: RobotId) -> std::result::Result<Claim, Refused> {
+        let name = ClaimName::agent(self.node.swarm(), id.get())
+            .map_err(|e| Refused::Failed(e.to_string()))?;
+        Claim::take(&name)
     }
 
     /// Whether the world's process lives.

@@ -48,7 +48,7 @@ const FLOORS: &str = "lockstep-floors";
 /// A node with iceoryx2's dead-node scans off, as the project's own agents have them: with the
 /// scans, 1,024 bare agents starting together spend minutes scanning each other.
 fn node() -> Node<ipc::Service> {
-    let mut config = swarm_ipc::domain::iceoryx2_config(FLOORS);
+    let mut config = swarm_ipc::domain::iceoryx2_config(FLOORS).expect("a configuration");
     config.global.node.cleanup_dead_nodes_on_creation = false;
     config.global.node.cleanup_dead_nodes_on_destruction = false;
     config.global.service.cleanup_dead_nodes_on_open = false;

@@ -23,8 +23,8 @@ fn name(s: &str) -> ServiceName {
     ServiceName::new(s).expect("valid name")
 }
 
-fn claim_name(swarm: &str) -> String {
-    format!("bench/{swarm}/bell")
+fn claim_name(swarm: &str) -> claim::ClaimName {
+    claim::ClaimName::other(&format!("bench-{swarm}"), "bell").expect("the user's directory")
 }
 
 /// One agent of the floor: wait for the ring, read the positions in place, publish, signal.

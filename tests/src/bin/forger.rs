@@ -205,7 +205,7 @@ fn main() -> ExitCode {
     let deadline = Instant::now() + Duration::from_secs_f64(secs);
     // A neighbour that knows the swarm's name knows its file prefix too.
     let node = NodeBuilder::new()
-        .config(&swarm_ipc::domain::iceoryx2_config(swarm))
+        .config(&swarm_ipc::domain::iceoryx2_config(swarm).expect("a configuration"))
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .expect("a node");

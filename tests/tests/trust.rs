@@ -1,0 +1,196 @@
+//! Trust against what shares the machine: processes of other users (run under `setpriv`), and
+//! processes of the swarm's own user that overwrite what the swarm shares with them. Every
+//! test uses its own swarm name and uids of its own, reaps every process it starts and removes
+//! what it made in `/dev/shm`.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use std::os::unix::fs::PermissionsExt as _;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Duration;
+
+use swarm_tests::{
+    ChildGuard, LONG_RUN, assert_swarm_clean, bin, events_of, in_process_digest, spawned_world,
+    summary, unique_swarm, wait_until,
+};
+
+/// `program args…` run as uid and gid `uid`, with no supplementary groups.
+fn as_user(uid: u32, program: &Path, args: &[&str]) -> Command {
+    let mut cmd = Command::new("setpriv");
+    cmd.arg(format!("--reuid={uid}"))
+        .arg(format!("--regid={uid}"))
+        .arg("--clear-groups")
+        .arg(program)
+        .args(args);
+    cmd
+}
+
+/// Removes every `/dev/shm/swarm-<uid>…` directory however the test ends: the user
+/// directories a test's other users made or were given.
+struct UserDirs(Vec<u32>);
+
+impl UserDirs {
+    fn of(uid: u32) -> Vec<PathBuf> {
+        let stem = format!("swarm-{uid}");
+        std::fs::read_dir("/dev/shm")
+            .unwrap()
+            .filter_map(Result::ok)
+            .filter(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                n == stem || n.starts_with(&format!("{stem}."))
+            })
+            .map(|e| e.path())
+            .collect()
+    }
+}
+
+impl Drop for UserDirs {
+    fn drop(&mut self) {
+        for &uid in &self.0 {
+            for dir in Self::of(uid) {
+                let _ = std::fs::remove_dir_all(dir);
+            }
+        }
+    }
+}
+
+fn chmod(path: &Path, mode: u32) {
+    std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode)).unwrap();
+}
+
+#[test]
+fn issue_21_another_user_gets_nothing_from_a_swarm_and_blocks_none_of_its_names() {
+    if !rustix::process::geteuid().is_root() {
+        eprintln!("skipped: only root can run the swarm and its intruders as other users");
+        return;
+    }
+    // The swarm's user, a squatter and an intruder, each a uid of this test's own.
+    let (owner, squatter, intruder) = (65_531, 65_532, 65_534);
+    let _cleanup = UserDirs(vec![owner, squatter]);
+    // The squatter takes the owner's directory name first, open to all.
+    let squat = Path::new("/dev/shm").join(format!("swarm-{owner}"));
+    let status = as_user(
+        squatter,
+        Path::new("mkdir"),
+        &["-m", "0777", squat.to_str().unwrap()],
+    )
+    .status()
+    .unwrap();
+    assert!(
+        status.success(),
+        "the squatter could not make {}",
+        squat.display()
+    );
+
+    let swarm = unique_swarm("users");
+    let args = [
+        "--preset", "flock-2d", "--steps", "600", "--seed", "9", "--rate", "150",
+    ];
+    let mut run = vec![
+        "run",
+        "--backend",
+        "processes",
+        "--spawn-agents",
+        "--swarm",
+        &swarm,
+        "--json",
+    ];
+    run.extend_from_slice(&args);
+    let world = ChildGuard::spawn(as_user(owner, &bin("swarm-world"), &run), "world");
+    // The owner's swarm went to a directory of the owner's own, past the squatter's.
+    let mut claim = PathBuf::new();
+    let found = wait_until(Duration::from_secs(60), || {
+        let Some(dir) = UserDirs::of(owner).into_iter().find(|d| *d != squat) else {
+            return false;
+        };
+        let Ok(swarms) = std::fs::read_dir(&dir) else {
+            return false;
+        };
+        for s in swarms.filter_map(Result::ok) {
+            let c = s.path().join("claims").join("world");
+            if c.exists() {
+                claim = c;
+                return true;
+            }
+        }
+        false
+    });
+    assert!(
+        found,
+        "no world claim of uid {owner}: {}",
+        world.stderr_so_far()
+    );
+    let private = claim.ancestors().nth(3).unwrap().to_owned();
+    assert_eq!(
+        private,
+        Path::new("/dev/shm").join(format!("swarm-{owner}.1"))
+    );
+    let mode = std::fs::metadata(&private).unwrap().permissions().mode();
+    assert_eq!(mode & 0o777, 0o700, "{}", private.display());
+
+    let steal = |what: &str| {
+        let out = as_user(
+            intruder,
+            &bin("intruder"),
+            &["steal", claim.to_str().unwrap()],
+        )
+        .output()
+        .unwrap();
+        let said = String::from_utf8_lossy(&out.stdout).trim().to_owned();
+        (out.status.code(), format!("{what}: {said}"))
+    };
+    // The user's directory keeps the intruder from the name.
+    let (code, said) = steal("through the directory");
+    assert_eq!(code, Some(3), "{said}");
+    assert!(said.contains("refused"), "{said}");
+    // With every directory on the way opened, the holder itself refuses by credentials, and
+    // hands nothing over.
+    let swarm_dir = claim.parent().unwrap().parent().unwrap();
+    for (path, mode) in [
+        (private.as_path(), 0o711),
+        (swarm_dir, 0o751),
+        (claim.parent().unwrap(), 0o711),
+        (claim.as_path(), 0o777),
+    ] {
+        chmod(path, mode);
+    }
+    let (code, said) = steal("to the holder");
+    assert_eq!(code, Some(4), "{said}");
+    chmod(&private, 0o700);
+
+    let out = world.wait(LONG_RUN);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains(&format!("uid {intruder}")) && stderr.contains("refused"),
+        "the world did not say whom it refused: {stderr}"
+    );
+    let s = summary(&out);
+    assert_eq!(s["trajectory_digest"], in_process_digest(&args).as_str());
+    assert!(events_of(&s, "hung").is_empty(), "{s}");
+}
+
+#[test]
+fn issue_21_a_doorbell_overwritten_by_the_swarms_own_user_costs_no_robot() {
+    // The intruder is handed the page like any agent, and writes junk over the expected
+    // answers and the spin hint for as long as the run lasts: the world may take longer for a
+    // tick, never wait for good, and evict nobody.
+    let swarm = unique_swarm("tamper");
+    let args = ["--preset", "flock-2d", "--steps", "3000", "--seed", "4"];
+    let mut cmd = Command::new(bin("intruder"));
+    cmd.args(["tamper", &swarm, "600"]);
+    let tamperer = ChildGuard::spawn(cmd, "intruder");
+    let s = summary(&spawned_world(&swarm, &args).wait(LONG_RUN));
+    // It stops once the world is gone, and says how many times it wrote.
+    let out = tamperer.wait(Duration::from_secs(30));
+    let writes: u64 = String::from_utf8_lossy(&out.stdout)
+        .trim()
+        .parse()
+        .unwrap_or(0);
+    assert!(writes > 100, "the intruder wrote {writes} times: {out:?}");
+    assert_eq!(s["trajectory_digest"], in_process_digest(&args).as_str());
+    for kind in ["hung", "quarantined", "evicted", "died"] {
+        assert!(events_of(&s, kind).is_empty(), "{kind}: {s}");
+    }
+    assert_swarm_clean(&swarm);
+}
