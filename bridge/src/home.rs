@@ -116,7 +116,13 @@ struct Home {
     answered: IdVec<bool>,
     tick: Option<TickMsg>,
     down: Vec<Down>,
+    /// Messages dropped because their host was not welcomed or does not run the robot.
+    dropped: u64,
 }
+
+/// Dropped messages are printed, but no more than this many: a rogue peer that publishes in a
+/// loop must not fill the log.
+const DROPS_SHOWN: u64 = 5;
 
 /// Runs the world-host bridge until the world's run ends, it is stopped, or the world dies.
 pub fn run(args: &HomeArgs) -> Result<(), BridgeError> {
@@ -152,9 +158,16 @@ pub fn run(args: &HomeArgs) -> Result<(), BridgeError> {
         answered: IdVec::filled(n, false),
         tick: None,
         down: Vec::new(),
+        dropped: 0,
     };
     let result = home.serve();
     home.link.close();
+    if home.dropped > 0 {
+        eprintln!(
+            "swarm-bridge: dropped {} messages from hosts that were not welcomed or do not run the robot named",
+            home.dropped
+        );
+    }
     result
 }
 
@@ -262,6 +275,7 @@ impl Home {
             }
             Up::Pose(p) => {
                 let Some(id) = RobotId::new(p.id).filter(|&id| self.owned_by(id, host)) else {
+                    self.drop_from(host, "a pose");
                     return Ok(());
                 };
                 if p.flags & flags::JOIN != 0 {
@@ -278,16 +292,40 @@ impl Home {
                         self.tick.is_some_and(|t| t.roster.contains(id)) && !self.answered[id];
                     self.answered[id] = true;
                     self.ports.signal_done(id, answer);
+                } else {
+                    self.drop_from(host, "a done");
                 }
             }
             Up::Gone(raw) => {
                 if let Some(id) = RobotId::new(raw).filter(|&id| self.owned_by(id, host)) {
                     self.gone[id] = Some(Gone::Agent);
+                } else {
+                    self.drop_from(host, "a death report");
                 }
             }
-            Up::Control(c) => self.ports.control(&c)?,
+            // A far monitor's request speaks for the world's run: only a host that was
+            // welcomed (and is still here) may make it.
+            Up::Control(c) if self.hosts.get(host).is_some_and(|h| h.present) => {
+                self.ports.control(&c)?;
+            }
+            Up::Control(_) => self.drop_from(host, "a control request"),
         }
         Ok(())
+    }
+
+    /// Counts a message of `host`'s that is not acted on, and says so the first few times.
+    fn drop_from(&mut self, host: &str, what: &str) {
+        self.dropped += 1;
+        if self.dropped <= DROPS_SHOWN {
+            eprintln!(
+                "swarm-bridge: dropped {what} from '{host}': not a welcomed host, or not its robot{}",
+                if self.dropped == DROPS_SHOWN {
+                    " (further drops are counted, not shown)"
+                } else {
+                    ""
+                }
+            );
+        }
     }
 
     /// Takes `host` in with its robots `first..=last`, or says why not.

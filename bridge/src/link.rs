@@ -41,6 +41,22 @@ pub fn check_endpoint(e: &str) -> Result<(), String> {
     Ok(())
 }
 
+/// Whether endpoint `e` (one [`check_endpoint`] accepts) can be reached from this machine
+/// only: a loopback address or `localhost`.
+pub fn is_loopback(e: &str) -> bool {
+    let Ok(parsed) = e.parse::<zenoh::config::EndPoint>() else {
+        return false;
+    };
+    let address = parsed.address();
+    let addr = address.as_str();
+    let host = addr.rsplit_once(':').map_or(addr, |(h, _)| h);
+    let host = host.trim_start_matches('[').trim_end_matches(']');
+    host == "localhost"
+        || host
+            .parse::<std::net::IpAddr>()
+            .is_ok_and(|ip| ip.is_loopback())
+}
+
 /// Checks a host name: it becomes part of zenoh key expressions.
 pub fn check_host(h: &str) -> Result<(), String> {
     let ok = !h.is_empty()

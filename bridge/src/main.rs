@@ -3,15 +3,14 @@
 //! agents run there). Agents and the world keep talking only to their local shared-memory services;
 //! the bridges are the only processes that know there is a network.
 
-mod far;
-mod home;
-mod hop;
-mod link;
-
 use std::process::ExitCode;
 use std::time::Duration;
 
 use clap::Parser;
+use swarm_bridge::{BridgeError, FarArgs, HomeArgs, far, home, link};
+
+/// Where `--listen` alone listens: this machine only.
+const LOOPBACK: &str = "tcp/127.0.0.1:7447";
 
 /// The longest a bridge waits for its world.
 const MAX_WAIT_S: f64 = 86_400.0;
@@ -21,8 +20,11 @@ const MAX_WAIT_S: f64 = 86_400.0;
     name = "swarm-bridge",
     version,
     about = "Carries a swarm's lockstep between hosts (shared-memory domains) over zenoh",
-    after_help = "On the world's host:  swarm-bridge --swarm demo --listen tcp/0.0.0.0:7447\n\
+    after_help = "On the world's host:  swarm-bridge --swarm demo --listen tcp/0.0.0.0:7447 --allow-remote\n\
 On every other host:  swarm-bridge --swarm demo --connect tcp/WORLD-HOST:7447 --robots 3-4\n\
+The link is not authenticated: whoever reaches the endpoint can join as a far host. --listen \
+alone listens on this machine's loopback (tcp/127.0.0.1:7447); reach it from other hosts \
+through a tunnel (ssh -L, WireGuard), or listen beyond it with --allow-remote.\n\
 Only the relay topology crosses hosts. Exit codes: 0 the run ended or the bridge was stopped, \
 1 runtime failure (unreachable, refused, the other side gone), 2 bad usage."
 )]
@@ -30,9 +32,20 @@ struct Args {
     /// Name of the swarm.
     #[arg(long, value_name = "NAME")]
     swarm: String,
-    /// On the world's host: where far hosts connect (tcp/ADDR:PORT).
-    #[arg(long, value_name = "ENDPOINT", conflicts_with = "connect")]
+    /// On the world's host: where far hosts connect (tcp/ADDR:PORT; alone, this machine's
+    /// loopback).
+    #[arg(
+        long,
+        value_name = "ENDPOINT",
+        conflicts_with = "connect",
+        num_args = 0..=1,
+        default_missing_value = LOOPBACK
+    )]
     listen: Option<String>,
+    /// On the world's host: listen on an address other machines can reach. The link carries no
+    /// authentication, so anyone who reaches it can join as a far host.
+    #[arg(long, requires = "listen")]
+    allow_remote: bool,
     /// On a far host: the world's host's bridge (tcp/ADDR:PORT).
     #[arg(long, value_name = "ENDPOINT", requires = "robots")]
     connect: Option<String>,
@@ -49,52 +62,6 @@ struct Args {
     /// run, on a far host for the world's host to answer.
     #[arg(long, value_name = "S", default_value_t = 10.0)]
     wait_s: f64,
-}
-
-/// What the world-host bridge needs.
-pub struct HomeArgs {
-    swarm: String,
-    listen: String,
-    wait: Duration,
-}
-
-/// What a far bridge needs.
-pub struct FarArgs {
-    swarm: String,
-    wait: Duration,
-    connect: String,
-    robots: (u32, u32),
-    host: String,
-}
-
-/// How a bridge fails.
-#[derive(Debug, thiserror::Error)]
-pub enum BridgeError {
-    /// Bad usage (exit 2).
-    #[error("{0}")]
-    Usage(String),
-    /// The world's host refused this host (exit 1).
-    #[error("refused by the world's host: {0}")]
-    Refused(String),
-    /// Anything else at run time (exit 1).
-    #[error("{0}")]
-    Runtime(String),
-    /// The network side.
-    #[error(transparent)]
-    Link(#[from] link::LinkError),
-    /// The local shared-memory side.
-    #[error(transparent)]
-    Ipc(#[from] swarm_ipc::IpcError),
-}
-
-impl BridgeError {
-    fn exit_code(&self) -> u8 {
-        match self {
-            Self::Usage(_) => 2,
-            Self::Ipc(e) if e.is_usage() => 2,
-            _ => 1,
-        }
-    }
 }
 
 fn parse_range(s: &str) -> Result<(u32, u32), String> {
@@ -139,6 +106,11 @@ fn run(args: &Args) -> Result<(), BridgeError> {
     match (&args.listen, &args.connect) {
         (Some(listen), None) => {
             link::check_endpoint(listen).map_err(BridgeError::Usage)?;
+            if !args.allow_remote && !link::is_loopback(listen) {
+                return Err(BridgeError::Usage(format!(
+                    "--listen {listen} can be reached from other machines, and whoever reaches it can join the swarm (the link is not authenticated): add --allow-remote to mean it, or listen on loopback and tunnel"
+                )));
+            }
             if args.robots.is_some() {
                 return Err(BridgeError::Usage(
                     "--robots names a far host's robots; the world's host bridges every robot it is asked for".into(),
@@ -175,10 +147,16 @@ fn run(args: &Args) -> Result<(), BridgeError> {
 fn main() -> ExitCode {
     let args = match Args::try_parse() {
         Ok(a) => a,
+        Err(e) if e.use_stderr() => {
+            eprintln!(
+                "swarm-bridge: {}",
+                swarm_common::usage::one_line(&e.to_string())
+            );
+            return ExitCode::from(2);
+        }
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
             let _ = e.print();
-            return ExitCode::from(code);
+            return ExitCode::SUCCESS;
         }
     };
     match run(&args) {

@@ -344,6 +344,13 @@ fn issue_13_bad_endpoints_unreachable_hosts_and_a_second_bridge_for_the_same_rob
             2,
             "only tcp",
         ),
+        // Beyond loopback only when asked for: the link is not authenticated.
+        (
+            vec!["--swarm", "x", "--listen", "tcp/0.0.0.0:7447"],
+            2,
+            "--allow-remote",
+        ),
+        (vec!["--swarm", "x", "--allow-remote"], 2, "--listen"),
         (
             vec![
                 "--swarm",
