@@ -253,6 +253,15 @@ pub const CUSTOM: &str = "custom";
 /// typo, not an experiment, and would run for years.
 pub const MAX_STEPS: u64 = 1_000_000_000;
 
+/// Longest `dt_s` or `sampling_period_s`: an hour a step. Beyond it, one step of a robot at any
+/// speed can carry it farther than the world believes a robot goes (the processes backend
+/// quarantines such poses, the in-process one would not: both refuse the configuration).
+pub const MAX_PERIOD_S: f64 = 3600.0;
+
+/// Farthest a robot may start from the origin on either axis, metres: a plane of two million
+/// kilometres a side. Sums of positions (centroids, extents) stay finite far beyond it.
+pub const MAX_START_M: f64 = 1e6;
+
 /// Largest configuration text read (a 4,096-robot configuration is about 300 KiB).
 pub const MAX_CONFIG_BYTES: usize = 4 << 20;
 
@@ -406,7 +415,7 @@ impl Config {
             });
         }
         if steps > MAX_STEPS as f64 {
-            return Err(ConfigError::TooManySteps(steps));
+            return Err(ConfigError::TooManySteps(crate::usage::number(steps)));
         }
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         {
@@ -429,10 +438,22 @@ impl Config {
             return Err(ConfigError::ZeroSteps);
         }
         if self.steps > MAX_STEPS {
-            return Err(ConfigError::TooManySteps(self.steps as f64));
+            return Err(ConfigError::TooManySteps(self.steps.to_string()));
         }
         positive("dt_s", self.dt_s)?;
         positive("sampling_period_s", self.sampling_period_s)?;
+        for (name, value) in [
+            ("dt_s", self.dt_s),
+            ("sampling_period_s", self.sampling_period_s),
+        ] {
+            if value > MAX_PERIOD_S {
+                return Err(ConfigError::OutOfRange {
+                    name,
+                    value,
+                    rule: "at most 3600 s (an hour a step)",
+                });
+            }
+        }
         let ratio = self.sampling_period_s / self.dt_s;
         if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-9 * ratio {
             return Err(ConfigError::SamplingNotMultiple {
@@ -481,6 +502,16 @@ impl Config {
                     x: p.x,
                     y: p.y,
                     theta: p.theta,
+                });
+            }
+            if let Some(value) = [p.x, p.y].into_iter().find(|v| v.abs() > MAX_START_M) {
+                return Err(ConfigError::Robot {
+                    id,
+                    source: Box::new(ConfigError::OutOfRange {
+                        name: "start x or y",
+                        value,
+                        rule: "within ±1,000,000 m of the origin",
+                    }),
                 });
             }
             if p.overrides() {

@@ -67,6 +67,10 @@ pub struct RunSummary {
     /// What a multi-process run cost the machine (processes backend only).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub resources: Option<Resources>,
+    /// Why the run ended before its last step, when it ended so on its own (every robot gone
+    /// for good); the program then exits 1 after the summary.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ended_early: Option<String>,
 }
 
 /// What a multi-process run cost the machine, measured by the world.
@@ -150,6 +154,7 @@ impl RunSummary {
             resources: None,
             ignored_poses: 0,
             ignored_signals: 0,
+            ended_early: None,
         }
     }
 

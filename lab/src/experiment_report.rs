@@ -30,6 +30,7 @@ fn row_colour(name: &str) -> RGBColor {
     clippy::cast_sign_loss
 )]
 pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Result<()> {
+    swarm_common::usage::check_output_dir(dir, "report")?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     crate::figures::register_font()?;
     let mut md = String::new();

@@ -16,6 +16,7 @@ use swarm_common::usage::UsageError;
 pub fn export_csv(rec: &Record, path: &Path) -> anyhow::Result<String> {
     let two_state = rec.validate().map_err(|e| UsageError(e.to_string()))?.model
         == swarm_common::config::Model::Pair;
+    swarm_common::usage::check_output_file(path, "CSV export")?;
     let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
     let mut out = BufWriter::new(file);
     let io = |e: std::io::Error| anyhow::anyhow!("cannot write {}: {e}", path.display());
@@ -46,6 +47,7 @@ pub fn export_csv(rec: &Record, path: &Path) -> anyhow::Result<String> {
 pub fn export_mcap(rec: &Record, path: &Path) -> anyhow::Result<u64> {
     // The record's own step, never a default: a record without a valid header is refused.
     let dt = rec.validate().map_err(|e| UsageError(e.to_string()))?.dt_s;
+    swarm_common::usage::check_output_file(path, "MCAP export")?;
     let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
     let mcap_err = |e: mcap::McapError| anyhow::anyhow!("cannot write {}: {e}", path.display());
     let mut w = mcap::WriteOptions::new()

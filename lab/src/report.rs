@@ -87,6 +87,7 @@ pub fn metrics(rec: &Record, cfg: &Config) -> SwarmMetrics {
 /// Writes `report.md` and the figures into `dir`.
 pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
     let cfg: Config = rec.validate().map_err(|e| UsageError(e.to_string()))?;
+    swarm_common::usage::check_output_dir(dir, "report")?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     crate::figures::register_font()?;
     let n = cfg.robots.len();

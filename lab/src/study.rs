@@ -314,7 +314,6 @@ pub fn run(
     runner: &dyn Runner,
 ) -> anyhow::Result<String> {
     let plan = plan(name, steps)?;
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let jobs: Vec<Config> = plan
         .cases
         .iter()
@@ -325,6 +324,13 @@ pub fn run(
             })
         })
         .collect();
+    // Every run is checked before the folder is made: a study that cannot run leaves nothing.
+    for cfg in &jobs {
+        cfg.validate()
+            .map_err(|e| UsageError(format!("study {name}: {e}")))?;
+    }
+    swarm_common::usage::check_output_dir(out, "study")?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let outcomes = runner
         .run_all(&jobs)
         .with_context(|| format!("study {name}"))?;

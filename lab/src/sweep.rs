@@ -202,6 +202,15 @@ pub fn run(
         ))
         .into());
     }
+    // What every run shares is checked before anything is made: a step count no run can have
+    // is the user's error, not a failed row per run.
+    if let Some(steps) = steps {
+        let mut cfg = base_cfg.clone();
+        cfg.steps = steps;
+        cfg.validate()
+            .map_err(|e| UsageError(format!("sweep: {e}")))?;
+    }
+    swarm_common::usage::check_output_dir(out, "sweep")?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut points: Vec<Vec<f64>> = vec![Vec::new()];
     for a in axes {

@@ -388,3 +388,88 @@ fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted
         assert_swarm_clean(&swarm);
     }
 }
+
+#[test]
+fn issue_21_a_run_whose_robots_are_all_gone_ends_after_the_join_timeout_with_its_summary() {
+    let swarm = unique_swarm("empty");
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            &swarm,
+            "--robots",
+            "2",
+            "--steps",
+            "1000000",
+            "--rate",
+            "200",
+            "--join-timeout",
+            "3",
+            "--json",
+        ]),
+        "world",
+    );
+    let mut w = w;
+    let agents: Vec<ChildGuard> = (1..=2)
+        .map(|i| ChildGuard::spawn(agent(&swarm, i), &format!("agent {i}")))
+        .collect();
+    wait_for_tick(&swarm, 20, &mut w);
+    for a in &agents {
+        a.signal("KILL");
+    }
+    let out = w.wait(LONG_RUN);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("none came back within the join timeout of 3 s"),
+        "{err}"
+    );
+    let s: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(events_of(&s, "evicted").len(), 2, "{s}");
+    assert!(
+        s["ended_early"]
+            .as_str()
+            .unwrap()
+            .contains("every robot was gone"),
+        "{s}"
+    );
+    finish(agents);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn issue_21_a_join_that_times_out_names_exactly_the_robots_that_did_not_join() {
+    let swarm = unique_swarm("missing");
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            &swarm,
+            "--robots",
+            "3",
+            "--steps",
+            "100",
+            "--join-timeout",
+            "3",
+        ]),
+        "world",
+    );
+    let agents: Vec<ChildGuard> = [1, 3]
+        .into_iter()
+        .map(|i| ChildGuard::spawn(agent(&swarm, i), &format!("agent {i}")))
+        .collect();
+    let out = w.wait(LONG_RUN);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("only 2 of 3 agents joined") && err.contains("(missing: 2)"),
+        "{err}"
+    );
+    finish(agents);
+    let _ = world(&["clean", "--swarm", &swarm]).output();
+    assert_swarm_clean(&swarm);
+}

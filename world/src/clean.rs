@@ -1,6 +1,7 @@
 //! `swarm-world clean`: removes what crashed processes of a swarm left in shared memory, and
 //! says what is still there. Live processes are never touched.
 
+use crate::out;
 use swarm_ipc::clean::inspect;
 
 /// `swarm-world clean`: removes what dead processes left (unless `dry_run`) and lists the rest;
@@ -8,7 +9,7 @@ use swarm_ipc::clean::inspect;
 pub fn command(swarm: &str, dry_run: bool, json: bool) -> anyhow::Result<()> {
     let left = inspect(swarm, !dry_run).map_err(crate::ipc_error)?;
     if json {
-        println!("{}", serde_json::to_string(&left)?);
+        out::sayln!("{}", serde_json::to_string(&left)?)?;
     } else {
         for (what, list) in [
             ("alive node", &left.alive_nodes),
@@ -17,11 +18,11 @@ pub fn command(swarm: &str, dry_run: bool, json: bool) -> anyhow::Result<()> {
             ("file", &left.files),
         ] {
             for item in list {
-                println!("{what}: {item}");
+                out::sayln!("{what}: {item}")?;
             }
         }
         if left.is_empty() {
-            println!("swarm '{swarm}': nothing left in shared memory");
+            out::sayln!("swarm '{swarm}': nothing left in shared memory")?;
         }
     }
     if left.is_empty() {

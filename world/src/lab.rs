@@ -3,6 +3,8 @@
 //! code in it, and refuses these commands in one line.
 
 use crate::cli::Command;
+#[cfg(feature = "lab")]
+use crate::out;
 
 /// Runs one of the lab's commands.
 #[cfg(feature = "lab")]
@@ -14,33 +16,39 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
                 swarm_lab::experiment_report::write(&result, dir)?;
             }
             if args.json {
-                println!("{}", serde_json::to_string(&result)?);
+                out::sayln!("{}", serde_json::to_string(&result)?)?;
             } else {
-                print!("{}", result.to_text());
+                out::say!("{}", result.to_text())?;
             }
             Ok(())
         }
         Command::Export { record, csv, mcap } => {
+            // Where it goes is checked before anything is read or said.
+            for (path, what) in [(csv, "CSV export"), (mcap, "MCAP export")] {
+                if let Some(p) = path {
+                    swarm_common::usage::check_output_file(p, what)?;
+                }
+            }
             let rec = crate::recorder::read(record)?;
             eprintln!("swarm-world: {}: {}", record.display(), rec.ending());
             if let Some(csv) = csv {
                 let digest = swarm_lab::export::export_csv(&rec, csv)?;
                 let rows: usize = rec.steps().map(|(_, r)| r.len()).sum();
-                println!(
+                out::sayln!(
                     "{rows} rows written to {}; trajectory digest {digest}",
                     csv.display()
-                );
+                )?;
             }
             if let Some(path) = mcap {
                 let n = swarm_lab::export::export_mcap(&rec, path)?;
-                println!("{n} messages written to {}", path.display());
+                out::sayln!("{n} messages written to {}", path.display())?;
             }
             Ok(())
         }
         Command::Report { record, out } => {
             let rec = crate::recorder::read(record)?;
             let files = swarm_lab::report::write(&rec, out)?;
-            println!("report written to {}: {}", out.display(), files.join(", "));
+            out::sayln!("report written to {}: {}", out.display(), files.join(", "))?;
             Ok(())
         }
         Command::Sweep {
@@ -54,10 +62,10 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
                 .iter()
                 .map(|p| swarm_lab::sweep::parse_axis(p))
                 .collect::<Result<Vec<_>, _>>()?;
-            println!(
+            out::sayln!(
                 "{}",
                 swarm_lab::sweep::run(preset, &axes, *seeds, *steps, out)?
-            );
+            )?;
             Ok(())
         }
         Command::Study {
@@ -68,10 +76,10 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
             out,
         } => {
             let runner = crate::experiment::runner(*backend);
-            println!(
+            out::sayln!(
                 "{}",
                 swarm_lab::study::run(name, *seeds, *steps, out, runner.as_ref())?
-            );
+            )?;
             Ok(())
         }
         _ => unreachable!("the world dispatches only the lab's commands here"),

@@ -16,6 +16,7 @@ pub mod cli;
 pub mod experiment;
 mod lab;
 pub mod lockstep;
+mod out;
 pub mod pace;
 pub mod recorder;
 pub mod replay;
@@ -70,7 +71,7 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
         }
         cli::Command::Presets => {
             for name in swarm_common::preset::NAMES {
-                println!("{name:<12} {}", swarm_common::preset::describe(name));
+                out::sayln!("{name:<12} {}", swarm_common::preset::describe(name))?;
             }
             Ok(())
         }
@@ -100,6 +101,7 @@ pub fn main_entry() -> ExitCode {
     }
     match dispatch(&cli) {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<out::StdoutClosed>().is_some() => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<UsageError>().is_some() => {
             eprintln!("swarm-world: {e}");
             ExitCode::from(2)

@@ -190,6 +190,8 @@ struct Lockstep<'a> {
     ignored_signals: u64,
     /// Each robot's observation of a tick, kept to reuse the allocation.
     obs: IdVec<Option<Observation>>,
+    /// Why the run ended before its last step, if it did for a reason of its own.
+    ended_early: Option<String>,
 }
 
 impl<'a> Lockstep<'a> {
@@ -236,6 +238,7 @@ impl<'a> Lockstep<'a> {
             ignored_poses: 0,
             ignored_signals: 0,
             obs: IdVec::filled(n, None),
+            ended_early: None,
         }
     }
 
@@ -261,8 +264,10 @@ impl<'a> Lockstep<'a> {
                 );
             }
             if Instant::now() >= deadline {
+                // Joined and missing by one rule (signalled): the two lists add up to n.
                 bail!(
-                    "only {count} of {n} agents joined swarm '{}', none in the last {:.0} s (missing: {})",
+                    "only {} of {n} agents joined swarm '{}', none in the last {:.0} s (missing: {})",
+                    self.members.signalled_count(),
                     self.opts.swarm,
                     self.opts.join_timeout.as_secs_f64(),
                     self.members.silent_list(),
@@ -446,6 +451,7 @@ impl<'a> Lockstep<'a> {
         let mut rate_from = (Instant::now(), self.step);
         let mut last_tick_at = Instant::now();
         self.publish_status(world_state::RUNNING, 0.0);
+        let mut empty_since: Option<Instant> = None;
         let result = loop {
             if self.opts.bounded && self.step >= self.cfg.steps {
                 break Ok(());
@@ -478,10 +484,21 @@ impl<'a> Lockstep<'a> {
                 }
             }
             if self.members.roster.is_empty() {
-                // Every robot is gone: no tick until one comes back.
+                // Every robot is gone: no tick until one comes back, and no waiting for good
+                // either: the run ends once none has come back for as long as a join may take.
+                let since = *empty_since.get_or_insert_with(Instant::now);
+                if since.elapsed() >= self.opts.join_timeout {
+                    self.ended_early = Some(format!(
+                        "every robot was gone at step {} and none came back within the join timeout of {} s",
+                        self.step,
+                        self.opts.join_timeout.as_secs_f64()
+                    ));
+                    break Ok(());
+                }
                 self.wait_for_rejoins()?;
                 continue;
             }
+            empty_since = None;
             if self.pace.is_paused() {
                 self.idle(STATUS_PERIOD / 2, watched, idle_period);
                 continue;
@@ -819,6 +836,7 @@ impl<'a> Lockstep<'a> {
         );
         s.ignored_poses = self.ignored_poses;
         s.ignored_signals = self.ignored_signals;
+        s.ended_early.clone_from(&self.ended_early);
         s.resources = self
             .usage
             .as_ref()

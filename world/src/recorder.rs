@@ -39,6 +39,7 @@ pub struct Recorder {
 impl Recorder {
     /// Creates `path` and writes the header.
     pub fn create(path: &Path, cfg: &Config, backend: &str) -> anyhow::Result<Self> {
+        swarm_common::usage::check_output_file(path, "record")?;
         let file = File::create(path)
             .with_context(|| format!("cannot create the record {}", path.display()))?;
         let (tx, rx) = bounded(BACKLOG);
@@ -190,14 +191,18 @@ pub fn read_bounded(path: &Path, max: u64, what: &str) -> anyhow::Result<Vec<u8>
         ))
         .into());
     }
+    // No more than the size says, plus one byte to tell: a file that reads more than its size
+    // (one that grows, or a kernel file such as /proc/self/pagemap, of size 0) is refused, so
+    // memory never exceeds what the size promised.
     let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
     File::open(path)
-        .and_then(|f| f.take(max + 1).read_to_end(&mut bytes))
+        .and_then(|f| f.take(meta.len() + 1).read_to_end(&mut bytes))
         .with_context(|| format!("cannot read the {what} {}", path.display()))?;
-    if bytes.len() as u64 > max {
+    if bytes.len() as u64 > meta.len() {
         return Err(crate::UsageError(format!(
-            "{}: grew past {max} bytes while being read",
-            path.display()
+            "{}: reads more than its size of {} bytes (it grew, or is not a plain file)",
+            path.display(),
+            meta.len()
         ))
         .into());
     }

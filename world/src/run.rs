@@ -1,5 +1,6 @@
 //! `swarm-world run`: builds the effective configuration and runs it.
 
+use crate::out;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
@@ -84,6 +85,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     }
     let mut args = args.clone();
     if let Some(dir) = &args.report {
+        swarm_common::usage::check_output_dir(dir, "report")?;
         std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
         if args.record.is_none() {
             args.record = Some(dir.join("run.rec"));
@@ -91,7 +93,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     }
     let args = &args;
     if args.print_config {
-        print!("{}", cfg.to_toml());
+        out::say!("{}", cfg.to_toml())?;
         return Ok(());
     }
     if args.live && args.backend != Backend::Processes {
@@ -116,18 +118,23 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
             run_processes(&cfg, &opts)?
         }
     };
+    // The summary first: a report that fails (a record its reader refuses) must not take the
+    // run's summary with it.
+    if args.json {
+        out::sayln!(
+            "{}",
+            serde_json::to_string(&summary).context("serializing the summary")?
+        )?;
+    } else {
+        out::say!("{}", summary.to_text())?;
+    }
     if let (Some(dir), Some(rec)) = (&args.report, &args.record) {
         crate::lab::report(&crate::recorder::read(rec)?, dir)?;
     }
-    if args.json {
-        println!(
-            "{}",
-            serde_json::to_string(&summary).context("serializing the summary")?
-        );
-    } else {
-        print!("{}", summary.to_text());
+    match &summary.ended_early {
+        Some(why) => Err(anyhow::anyhow!("the run ended early: {why}")),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 /// Runs `cfg` on the in-process reference simulator, optionally paced to `rate` steps/s and

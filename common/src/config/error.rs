@@ -3,6 +3,7 @@
 
 use super::{MAX_CONFIG_BYTES, MAX_STEPS};
 use crate::preset::PresetError;
+use crate::usage::number;
 
 /// A configuration that breaks a rule; each message names the value and the rule.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -27,7 +28,7 @@ pub enum ConfigError {
         source: Box<Self>,
     },
     /// A number that must be finite and is not.
-    #[error("{name} = {value} is not a finite number")]
+    #[error("{name} = {} is not a finite number", number(*.value))]
     NotFinite {
         /// The parameter.
         name: &'static str,
@@ -35,7 +36,7 @@ pub enum ConfigError {
         value: f64,
     },
     /// A number below its allowed minimum.
-    #[error("{name} = {value} must be {rule}")]
+    #[error("{name} = {} must be {rule}", number(*.value))]
     OutOfRange {
         /// The parameter.
         name: &'static str,
@@ -67,8 +68,10 @@ pub enum ConfigError {
     },
     /// `T_sampling` not a whole multiple of `T`.
     #[error(
-        "sampling_period_s = {sampling} is not a whole multiple (>= 1) of dt_s = {dt}: \
-         sample and hold works on step counts"
+        "sampling_period_s = {} is not a whole multiple (>= 1) of dt_s = {}: \
+         sample and hold works on step counts",
+        number(*.sampling),
+        number(*.dt)
     )]
     SamplingNotMultiple {
         /// The sampling period.
@@ -81,7 +84,7 @@ pub enum ConfigError {
     ZeroSteps,
     /// More steps than [`MAX_STEPS`].
     #[error("steps = {0}: a run has at most {MAX_STEPS} steps")]
-    TooManySteps(f64),
+    TooManySteps(String),
     /// A configuration text larger than [`MAX_CONFIG_BYTES`].
     #[error("{origin}: {bytes} bytes is not a configuration (at most {MAX_CONFIG_BYTES} bytes)")]
     TooLarge {
@@ -99,7 +102,7 @@ pub enum ConfigError {
         rule: String,
     },
     /// A non-finite initial pose.
-    #[error("robot {id} initial pose ({x}, {y}, {theta}) is not finite")]
+    #[error("robot {id} initial pose ({}, {}, {}) is not finite", number(*.x), number(*.y), number(*.theta))]
     PoseNotFinite {
         /// Robot id.
         id: crate::id::RobotId,
@@ -111,7 +114,7 @@ pub enum ConfigError {
         theta: f64,
     },
     /// `--tmax` shorter than one step.
-    #[error("tmax = {tmax} s is shorter than one step of dt_s = {dt} s")]
+    #[error("tmax = {} s is shorter than one step of dt_s = {} s", number(*.tmax), number(*.dt))]
     TmaxTooShort {
         /// The requested time.
         tmax: f64,

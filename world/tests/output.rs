@@ -1,0 +1,178 @@
+//! `swarm-world` against what it writes to and the edges of its bounds: a reader that goes
+//! away, a full disk, output paths that are not files, and values inside the types but outside
+//! what a run can be.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use std::io::Read as _;
+use std::process::{Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+fn world() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_swarm-world"))
+}
+
+/// Runs `cmd` to its end, killing it if it outlives `limit` (a blocked `open` would).
+fn finish(mut cmd: Command, limit: Duration) -> Output {
+    let mut child = cmd
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + limit;
+    while child.try_wait().unwrap().is_none() {
+        if Instant::now() > deadline {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{cmd:?} still ran after {limit:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
+fn one_line_exit(out: &Output, code: i32, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(code), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+    for n in needles {
+        assert!(err.contains(n), "no '{n}' in: {err}");
+    }
+}
+
+#[test]
+fn issue_21_a_reader_that_goes_away_ends_the_program_quietly_with_exit_0() {
+    for args in [
+        &["run", "--preset", "flock-2d", "--steps", "200", "--json"][..],
+        &["presets"],
+    ] {
+        let mut child = world()
+            .args(args)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The reader leaves before a byte is written.
+        drop(child.stdout.take());
+        let status = child.wait().unwrap();
+        let mut err = String::new();
+        child
+            .stderr
+            .take()
+            .unwrap()
+            .read_to_string(&mut err)
+            .unwrap();
+        assert_eq!(status.code(), Some(0), "{args:?}: {err}");
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn issue_21_a_full_disk_is_one_line_and_exit_1() {
+    let out = world()
+        .args(["run", "--preset", "flock-2d", "--steps", "50", "--json"])
+        .stdout(std::fs::File::create("/dev/full").unwrap())
+        .stderr(Stdio::piped())
+        .output()
+        .unwrap();
+    one_line_exit(
+        &out,
+        1,
+        &["cannot write to standard output", "No space left"],
+    );
+}
+
+#[test]
+fn issue_21_output_paths_that_are_not_files_are_refused_before_they_are_opened() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("fifo");
+    assert!(
+        Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let fifo = fifo.to_str().unwrap();
+    let record = dir.path().join("run.rec");
+    let ok = finish(
+        {
+            let mut c = world();
+            c.args(["run", "--preset", "flock-2d", "--steps", "20", "--record"])
+                .arg(&record);
+            c
+        },
+        Duration::from_secs(60),
+    );
+    assert!(ok.status.success());
+    let record = record.to_str().unwrap();
+    for (args, needle) in [
+        (vec!["run", "--steps", "20", "--record", fifo], "a FIFO"),
+        (vec!["export", record, "--csv", fifo], "a FIFO"),
+        (vec!["export", record, "--mcap", "/dev/null"], "a device"),
+        (vec!["report", record, "--out", fifo], "a FIFO"),
+        (
+            vec!["sweep", "--param", "k1=1,2", "--steps", "10", "--out", fifo],
+            "a FIFO",
+        ),
+    ] {
+        let mut cmd = world();
+        cmd.args(&args);
+        let out = finish(cmd, Duration::from_secs(60));
+        one_line_exit(&out, 2, &[needle]);
+    }
+}
+
+#[test]
+fn issue_21_values_a_run_cannot_have_are_refused_in_short_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            "preset = \"flock-2d\"\ndt_s = 1e300\nsampling_period_s = 1e300\n",
+            "dt_s = 1e300 must be at most 3600",
+        ),
+        (
+            "preset = \"demo\"\n[[robots]]\nx = 1.7e308\ny = 0\ntheta = 0\n[[robots]]\nx = 0\ny = 1\ntheta = 0\n",
+            "start x or y = 1.7e308",
+        ),
+    ];
+    for (i, (toml, needle)) in cases.iter().enumerate() {
+        let path = dir.path().join(format!("c{i}.toml"));
+        std::fs::write(&path, toml).unwrap();
+        for backend in ["in-process", "processes"] {
+            let mut cmd = world();
+            cmd.args(["run", "--backend", backend, "--config"])
+                .arg(&path);
+            let out = finish(cmd, Duration::from_secs(60));
+            one_line_exit(&out, 2, &[needle]);
+        }
+    }
+    let mut cmd = world();
+    cmd.args(["run", "--steps", "18446744073709551615"]);
+    one_line_exit(
+        &finish(cmd, Duration::from_secs(60)),
+        2,
+        &["steps = 18446744073709551615: a run has at most 1000000000 steps"],
+    );
+    // A sweep or a study that no run of could have refuses before it makes its folder.
+    for args in [&["sweep", "--param", "k1=1,2"][..], &["study", "speed"]] {
+        let out_dir = dir.path().join(args[0]);
+        let mut cmd = world();
+        cmd.args(args)
+            .args(["--steps", "18446744073709551615", "--out"])
+            .arg(&out_dir);
+        one_line_exit(&finish(cmd, Duration::from_secs(60)), 2, &["at most"]);
+        assert!(!out_dir.exists(), "{args:?} left {}", out_dir.display());
+    }
+}
+
+#[test]
+fn issue_21_a_file_that_reads_more_than_its_size_is_refused_not_read_to_the_end() {
+    // Of size 0, and text to read.
+    let mut cmd = world();
+    cmd.args(["export", "/proc/self/status", "--csv", "/tmp/never.csv"]);
+    let out = finish(cmd, Duration::from_secs(60));
+    one_line_exit(&out, 2, &["reads more than its size"]);
+    assert!(!std::path::Path::new("/tmp/never.csv").exists());
+}
