@@ -166,6 +166,28 @@ pub enum RecordInvalid {
     /// The header did not survive.
     #[error("the record has no header")]
     NoHeader,
+    /// The first frame is there but damaged.
+    #[error("the record's header is damaged ({0})")]
+    DamagedHeader(String),
+    /// A header after the first frame: two runs in one file, or a forged one.
+    #[error("frame {0} is a second header: a record holds one run")]
+    SecondHeader(usize),
+    /// A step past the run's last.
+    #[error("step {step} is past the run's last step, {steps}")]
+    PastTheEnd {
+        /// The step.
+        step: u64,
+        /// Steps of the run.
+        steps: u64,
+    },
+    /// A robot twice in one step.
+    #[error("step {step} has robot {id} twice")]
+    Duplicate {
+        /// The step.
+        step: u64,
+        /// The robot.
+        id: RobotId,
+    },
     /// The configuration does not parse or breaks a rule.
     #[error("the record's configuration is not valid: {0}")]
     Config(#[from] crate::config::ConfigError),
@@ -302,6 +324,24 @@ impl Record {
     /// header with a valid configuration, steps in increasing order, only robots of the run,
     /// finite poses. Returns the configuration.
     pub fn validate(&self) -> Result<crate::config::Config, RecordInvalid> {
+        match self.frames.first() {
+            Some(Frame::Header { .. }) => {}
+            // Nothing read back, and reading stopped at the first frame: it is the header
+            // that is damaged.
+            None if self.stop.as_ref().is_some_and(|s| s.offset == MAGIC.len()) => {
+                let why = self.stop.as_ref().map_or("", |s| s.reason.as_str());
+                return Err(RecordInvalid::DamagedHeader(why.to_owned()));
+            }
+            _ => return Err(RecordInvalid::NoHeader),
+        }
+        if let Some(i) = self
+            .frames
+            .iter()
+            .skip(1)
+            .position(|f| matches!(f, Frame::Header { .. }))
+        {
+            return Err(RecordInvalid::SecondHeader(i + 2));
+        }
         let cfg = crate::config::Config::from_toml(
             self.config_toml().ok_or(RecordInvalid::NoHeader)?,
             "record",
@@ -309,11 +349,20 @@ impl Record {
         cfg.validate()?;
         let robots = cfg.robots.len();
         let mut previous: Option<u64> = None;
+        // The last step each robot was seen in (one more than the step, 0 for never): a robot
+        // twice in a step is found without clearing a table per step.
+        let mut seen_in = vec![0u64; robots];
         for (step, rs) in self.steps() {
             if let Some(p) = previous
                 && step <= p
             {
                 return Err(RecordInvalid::StepOrder { step, previous: p });
+            }
+            if step > cfg.steps {
+                return Err(RecordInvalid::PastTheEnd {
+                    step,
+                    steps: cfg.steps,
+                });
             }
             previous = Some(step);
             for r in rs {
@@ -324,6 +373,11 @@ impl Record {
                         robots,
                     });
                 }
+                let mark = &mut seen_in[r.id.index()];
+                if *mark == step + 1 {
+                    return Err(RecordInvalid::Duplicate { step, id: r.id });
+                }
+                *mark = step + 1;
                 if !(r.x.is_finite() && r.y.is_finite() && r.theta.is_finite()) {
                     return Err(RecordInvalid::NotFinite {
                         step,
@@ -393,6 +447,63 @@ mod tests {
             bytes.extend(encode(&Frame::Step { step, robots }));
         }
         bytes
+    }
+
+    fn step(step: u64, ids: &[usize]) -> Vec<u8> {
+        let robots = ids
+            .iter()
+            .map(|&i| RobotRecord {
+                id: RobotId::from_index(i),
+                x: 0.0,
+                y: 0.0,
+                theta: 0.0,
+                behaviour: 0,
+            })
+            .collect();
+        encode(&Frame::Step { step, robots })
+    }
+
+    #[test]
+    fn issue_21_what_no_run_writes_is_refused_by_the_validator() {
+        let header = |steps: u64| {
+            encode(&Frame::Header {
+                version: VERSION,
+                config_toml: format!("preset = \"demo\"\nsteps = {steps}\n"),
+                backend: "in-process".into(),
+            })
+        };
+        let of = |frames: &[Vec<u8>]| {
+            let mut bytes = MAGIC.to_vec();
+            for f in frames {
+                bytes.extend(f);
+            }
+            Record::decode(&bytes).unwrap().validate()
+        };
+        assert!(of(&[header(5), step(0, &[0, 1]), step(5, &[0, 1])]).is_ok());
+        assert!(matches!(
+            of(&[header(5), step(0, &[0, 1, 0])]),
+            Err(RecordInvalid::Duplicate { step: 0, .. })
+        ));
+        assert!(matches!(
+            of(&[header(5), step(0, &[0]), step(u64::MAX, &[0])]),
+            Err(RecordInvalid::PastTheEnd {
+                step: u64::MAX,
+                steps: 5
+            })
+        ));
+        assert!(matches!(
+            of(&[header(5), step(0, &[0]), header(5)]),
+            Err(RecordInvalid::SecondHeader(3))
+        ));
+        // A header whose checksum is wrong is a damaged header, not a missing one.
+        let mut bad = header(5);
+        bad[4] ^= 1;
+        let e = of(&[bad, step(0, &[0])]).unwrap_err();
+        assert!(
+            matches!(&e, RecordInvalid::DamagedHeader(why) if why.contains("checksum")),
+            "{e}"
+        );
+        assert!(matches!(of(&[step(0, &[0])]), Err(RecordInvalid::NoHeader)));
     }
 
     #[test]

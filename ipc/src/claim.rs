@@ -290,9 +290,16 @@ impl Drop for Claim {
     fn drop(&mut self) {
         if let Ok(_lock) = DirLock::acquire() {
             let _ = std::fs::remove_file(&self.path);
-            // Only if it is empty: the last claim of a swarm out takes the directory along.
-            if let Some(dir) = self.path.parent() {
-                let _ = std::fs::remove_dir(dir);
+            // Only if it is empty: the last claim of a swarm out takes the directory along, and
+            // the swarm's own directory when nothing else is in it (a bridge gives up the
+            // names of its far robots after its node is gone, so the last-out clean-up of the
+            // node found the claims still there).
+            if let Some(dir) = self.path.parent()
+                && std::fs::remove_dir(dir).is_ok()
+                && let Some(swarm_dir) = dir.parent()
+                && crate::private::dir().is_ok_and(|p| p != swarm_dir)
+            {
+                let _ = std::fs::remove_dir(swarm_dir);
             }
         }
         let _ = shutdown(&*self.socket, Shutdown::Both);

@@ -10,7 +10,9 @@ use std::path::{Path, PathBuf};
 use iceoryx2::node::NodeView as _;
 use iceoryx2::prelude::*;
 
-use crate::error::{Result, port};
+use std::time::{Duration, Instant};
+
+use crate::error::{IpcError, Result, port};
 use crate::wire::service_names;
 
 /// What a swarm still holds in shared memory.
@@ -155,6 +157,39 @@ fn collect_dirs(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
+/// How long a clean-up may take before it is given up: iceoryx2 waits without a deadline on a
+/// segment that another process holds locked or that is damaged (a truncated `.dynamic`), and
+/// a world stuck there at its end ignored SIGTERM for a quarter of an hour.
+pub const CLEAN_WAIT: Duration = Duration::from_secs(2);
+
+/// [`inspect`], given up after `limit` or as soon as a stop signal arrives (see
+/// [`crate::node::stop_signalled`]). What was left running is a thread that dies with the
+/// process.
+pub fn inspect_within(swarm: &str, remove_dead: bool, limit: Duration) -> Result<Leftovers> {
+    let stuck = || IpcError::Stuck {
+        swarm: swarm.to_owned(),
+        what: if remove_dead { "clean" } else { "inspect" },
+        waited_s: limit.as_secs_f64(),
+    };
+    let (tx, rx) = std::sync::mpsc::channel();
+    let name = swarm.to_owned();
+    std::thread::Builder::new()
+        .name("swarm-inspect".into())
+        .spawn(move || {
+            let _ = tx.send(inspect(&name, remove_dead));
+        })
+        .map_err(|_| stuck())?;
+    let deadline = Instant::now() + limit;
+    loop {
+        match rx.recv_timeout(Duration::from_millis(20)) {
+            Ok(found) => return found,
+            Err(std::sync::mpsc::RecvTimeoutError::Timeout)
+                if Instant::now() < deadline && !crate::node::stop_signalled() => {}
+            Err(_) => return Err(stuck()),
+        }
+    }
+}
+
 /// Lists what `swarm` holds; with `remove_dead`, first removes the resources of its dead nodes
 /// (and, once no node of the swarm is left, its management segment).
 pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
@@ -186,11 +221,14 @@ pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
     })
     .map_err(port("list iceoryx2 nodes"))?;
     // Nothing of the swarm alive, and no world about to start (its name is held here for the
-    // while): every file of the swarm is garbage, and goes at once. Removing what 257 killed
-    // processes left node by node took iceoryx2 2.6 s; unlinking the files takes milliseconds.
+    // while): every file of the swarm is garbage, and goes at once, without asking iceoryx2 to
+    // open any of it (a damaged service file kept iceoryx2's listing waiting for good).
+    // Removing what 257 killed processes left node by node took iceoryx2 2.6 s; unlinking the
+    // files takes milliseconds.
+    let claims = crate::claim::claims_dir(swarm)?;
     let wiped = remove_dead
         && out.alive_nodes.is_empty()
-        && !dead.is_empty()
+        && (!dead.is_empty() || swarm_files(swarm).iter().any(|f| !f.starts_with(&claims)))
         && match crate::claim::Claim::take(&crate::claim::ClaimName::world(swarm)?) {
             Ok(held) => {
                 let wiped = wipe(swarm);

@@ -75,6 +75,18 @@ pub enum IpcError {
     /// The world's announcement could not be read.
     #[error("unreadable run announcement: {0}")]
     BadAnnouncement(String),
+    /// Looking at or cleaning a swarm's shared memory did not finish in time.
+    #[error(
+        "cannot {what} swarm '{swarm}' within {waited_s:.1} s (a damaged shared-memory file, or a process stopped while holding one); once none of its processes lives, `swarm-world clean --swarm {swarm}` removes its files"
+    )]
+    Stuck {
+        /// The swarm.
+        swarm: String,
+        /// What was being done.
+        what: &'static str,
+        /// How long it was given.
+        waited_s: f64,
+    },
     /// The user's own directory in `/dev/shm` could not be found or made.
     #[error("the user's directory for swarms: {0}")]
     Private(String),

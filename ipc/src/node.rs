@@ -35,10 +35,31 @@ pub enum Role {
 #[derive(Clone, Debug, Default)]
 pub struct StopFlag(Arc<AtomicBool>);
 
+/// Raised by the first SIGINT, SIGTERM or SIGHUP of a process that made a [`StopFlag`]: read
+/// by waits that hold no flag of their own (a clean-up with a deadline).
+static SIGNALLED: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+
+/// Whether a stop signal arrived since this process first made a [`StopFlag`].
+pub fn stop_signalled() -> bool {
+    SIGNALLED.get().is_some_and(|f| f.load(Ordering::Relaxed))
+}
+
 impl StopFlag {
     /// A flag raised by SIGINT, SIGTERM and SIGHUP from now on.
     pub fn on_signals() -> Result<Self> {
         let flag = Self::default();
+        if SIGNALLED.get().is_none() {
+            let global = Arc::new(AtomicBool::new(false));
+            for signal in [
+                signal_hook::consts::SIGINT,
+                signal_hook::consts::SIGTERM,
+                signal_hook::consts::SIGHUP,
+            ] {
+                signal_hook::flag::register(signal, Arc::clone(&global))
+                    .map_err(|source| IpcError::Signal { signal, source })?;
+            }
+            let _ = SIGNALLED.set(global);
+        }
         for signal in [
             signal_hook::consts::SIGINT,
             signal_hook::consts::SIGTERM,
@@ -122,7 +143,11 @@ impl SwarmNode {
             // What a crashed predecessor left goes before the name is taken: agents open the
             // swarm's services as soon as a live process holds the world's name, and one that
             // opened a dead world's service would keep it from being made anew.
-            let _ = crate::clean::inspect(swarm, true);
+            if let Err(e @ IpcError::Stuck { .. }) =
+                crate::clean::inspect_within(swarm, true, crate::clean::CLEAN_WAIT)
+            {
+                return Err(e);
+            }
         }
         let doorbell = match role {
             Role::World => Some(Doorbell::create().map_err(|e| IpcError::Doorbell(e.to_string()))?),

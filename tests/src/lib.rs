@@ -328,8 +328,14 @@ pub fn in_process_digest(args: &[&str]) -> String {
 /// processes that just exited may still be releasing their resources.
 pub fn assert_swarm_clean(swarm: &str) {
     let mut last = String::new();
+    let root = swarm_ipc::domain::root_dir(swarm).expect("the user's directory");
     let clean = wait_until(Duration::from_secs(5), || {
         match swarm_ipc::clean::inspect(swarm, false) {
+            // Not even an empty directory.
+            Ok(left) if left.is_empty() && std::path::Path::new(&root).exists() => {
+                last = format!("the empty directory {root}");
+                false
+            }
             Ok(left) if left.is_empty() => true,
             Ok(left) => {
                 last = format!("{left:?}");

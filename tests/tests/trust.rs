@@ -194,3 +194,77 @@ fn issue_21_a_doorbell_overwritten_by_the_swarms_own_user_costs_no_robot() {
     }
     assert_swarm_clean(&swarm);
 }
+
+/// The swarm's segments in `/dev/shm` whose names end in `suffix`.
+fn segments(swarm: &str, suffix: &str) -> Vec<PathBuf> {
+    let prefix = swarm_ipc::domain::file_prefix(swarm);
+    std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .filter_map(Result::ok)
+        .map(|e| e.path())
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy();
+            n.starts_with(&prefix) && n.ends_with(suffix)
+        })
+        .collect()
+}
+
+#[test]
+fn issue_21_what_a_killed_swarm_left_damaged_is_removed_by_the_next_world_and_by_clean() {
+    for healer in ["world", "clean"] {
+        let swarm = unique_swarm("damaged");
+        let mut live = spawned_world(&swarm, &["--robots", "4", "--live", "--rate", "100"]);
+        swarm_tests::wait_for_tick(&swarm, 5, &mut live);
+        // Killed outright, every process of it: nothing cleaned up.
+        for pid in swarm_tests::processes_of(&swarm) {
+            let _ = Command::new("kill")
+                .args(["-KILL", &pid.to_string()])
+                .status();
+        }
+        let _ = live.wait(Duration::from_secs(30));
+        assert!(wait_until(Duration::from_secs(30), || {
+            swarm_tests::processes_of(&swarm).is_empty()
+        }));
+        // Then damaged: service files cut short, connections filled with junk.
+        let dynamic = segments(&swarm, ".dynamic");
+        assert!(!dynamic.is_empty(), "no .dynamic file of {swarm}");
+        for f in &dynamic {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open(f)
+                .unwrap()
+                .set_len(10)
+                .unwrap();
+        }
+        for f in segments(&swarm, ".connection") {
+            let len = std::fs::metadata(&f).unwrap().len();
+            let junk: Vec<u8> = (0..len).map(|i| (i * 131 + 7).to_le_bytes()[0]).collect();
+            std::fs::write(&f, junk).unwrap();
+        }
+        if healer == "clean" {
+            let out = swarm_tests::world(&["clean", "--swarm", &swarm])
+                .output()
+                .unwrap();
+            assert!(
+                out.status.success(),
+                "{}",
+                String::from_utf8_lossy(&out.stderr)
+            );
+            assert_swarm_clean(&swarm);
+        }
+        let args = ["--preset", "flock-2d", "--steps", "300", "--seed", "2"];
+        let mut run = spawned_world(&swarm, &args);
+        assert!(
+            wait_until(LONG_RUN, || !run.is_running()),
+            "{healer}: the next world never ended: {}",
+            run.stderr_so_far()
+        );
+        let s = summary(&run.wait(Duration::from_secs(10)));
+        assert_eq!(
+            s["trajectory_digest"],
+            in_process_digest(&args).as_str(),
+            "{healer}"
+        );
+        assert_swarm_clean(&swarm);
+    }
+}

@@ -2,12 +2,16 @@
 //! says what is still there. Live processes are never touched.
 
 use crate::out;
-use swarm_ipc::clean::inspect;
+use swarm_ipc::clean::inspect_within;
+
+/// How long `clean` may take: longer than a world's own clean-up, since it is asked for; not
+/// for good, since the transport can wait for good on a damaged file.
+const CLEAN_COMMAND_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
 
 /// `swarm-world clean`: removes what dead processes left (unless `dry_run`) and lists the rest;
 /// an error if anything of the swarm remains.
 pub fn command(swarm: &str, dry_run: bool, json: bool) -> anyhow::Result<()> {
-    let left = inspect(swarm, !dry_run).map_err(crate::ipc_error)?;
+    let left = inspect_within(swarm, !dry_run, CLEAN_COMMAND_WAIT).map_err(crate::ipc_error)?;
     if json {
         out::sayln!("{}", serde_json::to_string(&left)?)?;
     } else {

@@ -154,7 +154,11 @@ pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunS
     // worker's pending sweeps, then one more after the world's own ports are gone.
     drop(faults);
     drop(ports);
-    let _ = swarm_ipc::clean::inspect(&opts.swarm, true);
+    if let Err(e) =
+        swarm_ipc::clean::inspect_within(&opts.swarm, true, swarm_ipc::clean::CLEAN_WAIT)
+    {
+        eprintln!("swarm-world: gave up the clean-up at the end of the run: {e}");
+    }
     let (mut summary, events) = summary?;
     summary.events = events;
     if let Some(r) = recorder {

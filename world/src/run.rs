@@ -79,7 +79,13 @@ fn usage(e: ConfigError) -> anyhow::Error {
 
 /// Runs `args` and prints the summary.
 pub fn run(args: &RunArgs) -> anyhow::Result<()> {
-    let cfg = args.to_config()?;
+    let mut cfg = args.to_config()?;
+    if args.live {
+        // Until stopped: as many steps as a run may have, which is what its record then says
+        // (a record's steps are checked against its header's count).
+        cfg.steps = swarm_common::config::MAX_STEPS;
+    }
+    let cfg = cfg;
     if args.report.is_some() {
         crate::lab::require()?;
     }

@@ -22,8 +22,13 @@ impl Cleaner {
                 while rx.recv().is_ok() {
                     while rx.try_recv().is_ok() {}
                     // A sweep that fails leaves the resources for `swarm-world clean`, which
-                    // says what is left; the run itself is not at stake.
-                    let _ = swarm_ipc::clean::inspect(&swarm, true);
+                    // says what is left; the run itself is not at stake. One that gets stuck
+                    // is given up, so the world's end never waits for it.
+                    let _ = swarm_ipc::clean::inspect_within(
+                        &swarm,
+                        true,
+                        swarm_ipc::clean::CLEAN_WAIT,
+                    );
                 }
             })
             .ok();
