@@ -73,10 +73,39 @@ struct ApfTrack {
     sum_deviation: f64,
 }
 
+/// Most memory the in-process simulator's delayed perception may take: every robot keeps the
+/// last `delay_steps + 1` positions of every peer, N² (d + 1) × 24 bytes (1,024 robots with a
+/// delay of 10 steps take 277 MiB; 4,096 with 99 would take 40 GB). An agent process keeps one
+/// robot's share, N (d + 1) × 24 bytes.
+pub const MAX_DELAY_BYTES: u64 = 2 << 30;
+
+/// Refuses a run whose delayed perception would take more than [`MAX_DELAY_BYTES`].
+fn check_memory(cfg: &Config) -> Result<(), ConfigError> {
+    if cfg.sensing.is_ideal() || cfg.sensing.delay_steps == 0 {
+        return Ok(());
+    }
+    let n = cfg.robots.len() as u64;
+    let bytes = n
+        .saturating_mul(n)
+        .saturating_mul(cfg.sensing.delay_steps.saturating_add(1))
+        .saturating_mul(24);
+    if bytes <= MAX_DELAY_BYTES {
+        return Ok(());
+    }
+    Err(ConfigError::Memory(format!(
+        "sensing.delay_steps = {} with {n} robots needs {:.1} GiB in-process (robots² × (delay_steps + 1) × 24 bytes); at most {} GiB: shorten the delay, or run on the processes backend, where each agent keeps its own {:.1} MiB",
+        cfg.sensing.delay_steps,
+        bytes as f64 / f64::from(1u32 << 30),
+        MAX_DELAY_BYTES >> 30,
+        (n * (cfg.sensing.delay_steps + 1) * 24) as f64 / f64::from(1u32 << 20),
+    )))
+}
+
 impl Simulation {
     /// Validates `cfg` and places the robots at step 0.
     pub fn new(cfg: &Config) -> Result<Self, ConfigError> {
         cfg.validate()?;
+        check_memory(cfg)?;
         let robots: Vec<RobotState> = cfg
             .robots
             .iter()

@@ -157,6 +157,30 @@ fn collect_dirs(dir: &Path, out: &mut Vec<PathBuf>) {
     }
 }
 
+/// The names of this user's swarms in this process's domain that hold segments in `/dev/shm`,
+/// sorted: a segment's name carries its swarm's, and the key before it says whose swarm of
+/// which domain it is (see [`crate::domain::file_prefix`]).
+pub fn swarms_here() -> Vec<String> {
+    let mut names: Vec<String> = names_with(Path::new("/dev/shm"), "sw-")
+        .into_iter()
+        .filter_map(|n| {
+            // sw-<16 hex>-<swarm>_<rest>: the swarm name has no '_'-free guarantee, so every
+            // cut at a '_' is tried and the one whose prefix is this user's wins.
+            let rest = n.get(20..)?;
+            rest.match_indices('_')
+                .map(|(i, _)| &rest[..i])
+                .find(|name| {
+                    service_names::validate(name).is_ok()
+                        && n.starts_with(&crate::domain::file_prefix(name))
+                })
+                .map(str::to_owned)
+        })
+        .collect();
+    names.sort();
+    names.dedup();
+    names
+}
+
 /// How long a clean-up may take before it is given up: iceoryx2 waits without a deadline on a
 /// segment that another process holds locked or that is damaged (a truncated `.dynamic`), and
 /// a world stuck there at its end ignored SIGTERM for a quarter of an hour.

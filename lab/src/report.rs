@@ -32,6 +32,11 @@ pub(crate) struct Tracks {
     pub(crate) tracks: IdVec<Vec<Option<(f64, f64)>>>,
 }
 
+/// Bytes a report's tracks take per robot and recorded step.
+const TRACK_CELL_BYTES: u64 = 24;
+/// Most memory a report's tracks may take.
+const MAX_TRACK_BYTES: u64 = 1 << 30;
+
 fn tracks(rec: &Record, n: usize) -> Tracks {
     let mut t = Tracks {
         steps: Vec::new(),
@@ -56,11 +61,23 @@ pub fn metrics(rec: &Record, cfg: &Config) -> SwarmMetrics {
     let n = cfg.robots.len();
     let mut m = cfg.swarm_metrics();
     let steps: Vec<(u64, &[RobotRecord])> = rec.steps().collect();
+    // Each step's robots by id, in one pass (looking each robot up in the step's list was
+    // O(N²) a step on top of the separations).
+    let index = |robots: &[RobotRecord], into: &mut IdVec<Option<RobotRecord>>| {
+        into.fill(None);
+        for r in robots {
+            if let Some(slot) = into.get_mut(r.id) {
+                *slot = Some(*r);
+            }
+        }
+    };
+    let (mut now_by_id, mut next_by_id) = (IdVec::filled(n, None), IdVec::filled(n, None));
     for w in steps.windows(2) {
         let ((k, now), (_, next)) = (w[0], w[1]);
-        let at = |robots: &[RobotRecord], id: RobotId| robots.iter().find(|r| r.id == id).copied();
-        let obs = IdVec::from_fn(n, |id| {
-            let (me, moved) = (at(now, id)?, at(next, id)?);
+        index(now, &mut now_by_id);
+        index(next, &mut next_by_id);
+        let obs = IdVec::from_fn(n, |id: RobotId| {
+            let (me, moved) = (now_by_id[id]?, next_by_id[id]?);
             let separation = cfg.model.is_interacting().then(|| {
                 Separation::scan(
                     me.position(),
@@ -91,6 +108,18 @@ pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     crate::figures::register_font()?;
     let n = cfg.robots.len();
+    // The tracks hold every robot at every step, 24 bytes each: bounded before they are made
+    // (a 0.7 MB record naming 4,096 robots and 40,000 empty steps asked for 3.9 GB).
+    let cells = (n as u64).saturating_mul(rec.steps().count() as u64);
+    if cells.saturating_mul(TRACK_CELL_BYTES) > MAX_TRACK_BYTES {
+        return Err(UsageError(format!(
+            "a report of {n} robots over {} recorded steps needs {:.1} GiB for its tracks (robots × steps × {TRACK_CELL_BYTES} bytes); at most {} GiB: export the record to CSV instead",
+            rec.steps().count(),
+            (cells * TRACK_CELL_BYTES) as f64 / f64::from(1u32 << 30),
+            MAX_TRACK_BYTES >> 30
+        ))
+        .into());
+    }
     let t = tracks(rec, n);
     let m = metrics(rec, &cfg);
     let steps = t.steps.last().copied().unwrap_or(0);

@@ -300,17 +300,22 @@ fn issue_10_ticks_longer_than_the_deadline_evict_nobody_and_keep_the_trajectory(
 
 /// A spawned run of `world_args` with the `forger` fixture forging in robot 2's name
 /// (`forger SWARM 2 FORGER_ARGS…`; it stops when the run does): the summary, and how many
-/// messages the forger sent.
-fn forged_run(swarm: &str, forger_args: &[&str], world_args: &[&str]) -> (serde_json::Value, u64) {
+/// messages the forger sent, and what the world said on stderr.
+fn forged_run(
+    swarm: &str,
+    forger_args: &[&str],
+    world_args: &[&str],
+) -> (serde_json::Value, u64, String) {
     let mut cmd = Command::new(swarm_tests::bin("forger"));
     cmd.args([swarm, "2"]).args(forger_args);
     let forger = ChildGuard::spawn(cmd, "forger");
-    let s = summary(&spawned_world(swarm, world_args).wait(LONG_RUN));
+    let out = spawned_world(swarm, world_args).wait(LONG_RUN);
+    let s = summary(&out);
     let forged = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
         .trim()
         .parse()
         .unwrap_or(0);
-    (s, forged)
+    (s, forged, String::from_utf8_lossy(&out.stderr).into_owned())
 }
 
 #[test]
@@ -330,7 +335,7 @@ fn issue_20_a_forger_flooding_while_both_cores_are_busy_cannot_stop_a_run() {
         let args = ["--preset", "flock-2d", "--steps", "300", "--seed", "3"];
         let mut all = vec!["--topology", topology];
         all.extend_from_slice(&args);
-        let (s, forged) = forged_run(&swarm, &["600", "--flood"], &all);
+        let (s, forged, _) = forged_run(&swarm, &["600", "--flood"], &all);
         assert!(
             forged > 10_000,
             "{topology}: the forger sent only {forged} poses"
@@ -361,11 +366,20 @@ fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted
         let args = ["--preset", "flock-2d", "--steps", "400", "--seed", "8"];
         let mut all = vec!["--rate", "200", "--topology", topology];
         all.extend_from_slice(&args);
-        let (s, forged) = forged_run(&swarm, &forging, &all);
+        let (s, forged, said) = forged_run(&swarm, &forging, &all);
         assert!(
             forged > 20,
             "{topology}: the forger sent only {forged} poses"
         );
+        // Refused requests are shown a few times, then counted: the log stays short.
+        let shown = said.matches("a monitor asked for").count();
+        assert!(shown <= 5, "{topology}: {shown} refusals shown");
+        if noise.is_some() {
+            assert!(
+                said.contains("control requests in all"),
+                "{topology}: {said}"
+            );
+        }
         // Not one forged NaN, peer fault or early `done` reached the lockstep or a peer: nobody
         // quarantined, the honest robot 2 kept its place, and the trajectory is the in-process one.
         let not_joins: Vec<&serde_json::Value> = s["events"]

@@ -268,3 +268,80 @@ fn issue_21_what_a_killed_swarm_left_damaged_is_removed_by_the_next_world_and_by
         assert_swarm_clean(&swarm);
     }
 }
+
+#[test]
+fn issue_21_clean_all_heals_a_domain_whose_swarms_died_damaged() {
+    let domain = format!("t-heal-{}", std::process::id());
+    let in_domain = |mut cmd: Command| {
+        cmd.env("SWARM_DOMAIN", &domain);
+        cmd
+    };
+    let swarm = unique_swarm("heal");
+    let mut cmd = swarm_tests::world(&[
+        "run",
+        "--backend",
+        "processes",
+        "--spawn-agents",
+        "--swarm",
+        &swarm,
+        "--robots",
+        "3",
+        "--live",
+        "--rate",
+        "100",
+    ]);
+    cmd.env("SWARM_DOMAIN", &domain);
+    let live = ChildGuard::spawn(cmd, "world");
+    // Its segments carry the swarm's name; wait for them, then kill every process outright.
+    let marker = format!("-{swarm}_");
+    let files = || -> Vec<PathBuf> {
+        std::fs::read_dir("/dev/shm")
+            .unwrap()
+            .filter_map(Result::ok)
+            .map(|e| e.path())
+            .filter(|p| p.to_string_lossy().contains(&marker))
+            .collect()
+    };
+    assert!(wait_until(LONG_RUN, || files()
+        .iter()
+        .any(|f| f.to_string_lossy().ends_with(".dynamic"))));
+    std::thread::sleep(Duration::from_millis(300));
+    for pid in swarm_tests::processes_of(&swarm) {
+        let _ = Command::new("kill")
+            .args(["-KILL", &pid.to_string()])
+            .status();
+    }
+    let _ = live.wait(Duration::from_secs(30));
+    assert!(wait_until(Duration::from_secs(30), || {
+        swarm_tests::processes_of(&swarm).is_empty()
+    }));
+    for f in files()
+        .iter()
+        .filter(|f| f.to_string_lossy().ends_with(".dynamic"))
+    {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(f)
+            .unwrap()
+            .set_len(10)
+            .unwrap();
+    }
+    let out = in_domain(swarm_tests::world(&["clean", "--all"]))
+        .output()
+        .unwrap();
+    let said = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{said}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        said.contains(&format!("swarm '{swarm}': nothing left")),
+        "{said}"
+    );
+    assert!(files().is_empty(), "{:?}", files());
+    let out = in_domain(swarm_tests::world(&["clean", "--all"]))
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("no swarm of yours"));
+}

@@ -15,19 +15,7 @@ pub fn command(swarm: &str, dry_run: bool, json: bool) -> anyhow::Result<()> {
     if json {
         out::sayln!("{}", serde_json::to_string(&left)?)?;
     } else {
-        for (what, list) in [
-            ("alive node", &left.alive_nodes),
-            ("dead node", &left.dead_nodes),
-            ("service", &left.services),
-            ("file", &left.files),
-        ] {
-            for item in list {
-                out::sayln!("{what}: {item}")?;
-            }
-        }
-        if left.is_empty() {
-            out::sayln!("swarm '{swarm}': nothing left in shared memory")?;
-        }
+        say_left(swarm, &left)?;
     }
     if left.is_empty() {
         Ok(())
@@ -36,4 +24,60 @@ pub fn command(swarm: &str, dry_run: bool, json: bool) -> anyhow::Result<()> {
             "swarm '{swarm}' still holds shared-memory resources"
         ))
     }
+}
+
+/// `swarm-world clean --all`: [`command`] for every swarm of this user in this domain that
+/// holds a segment; JSON: one object, swarm name to what is left.
+pub fn all(dry_run: bool, json: bool) -> anyhow::Result<()> {
+    let mut report = std::collections::BTreeMap::new();
+    let mut failed = Vec::new();
+    for swarm in swarm_ipc::clean::swarms_here() {
+        match inspect_within(&swarm, !dry_run, CLEAN_COMMAND_WAIT) {
+            Ok(left) => {
+                if !json {
+                    say_left(&swarm, &left)?;
+                }
+                if !left.is_empty() {
+                    failed.push(swarm.clone());
+                }
+                report.insert(swarm, left);
+            }
+            // One stuck swarm does not keep the others from being cleaned.
+            Err(e) => {
+                eprintln!("swarm-world: {e}");
+                failed.push(swarm);
+            }
+        }
+    }
+    if json {
+        out::sayln!("{}", serde_json::to_string(&report)?)?;
+    } else if report.is_empty() && failed.is_empty() {
+        out::sayln!("no swarm of yours holds anything in shared memory")?;
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(anyhow::anyhow!(
+            "still in shared memory: {}",
+            failed.join(", ")
+        ))
+    }
+}
+
+/// Prints what `swarm` still holds, one item a line.
+fn say_left(swarm: &str, left: &swarm_ipc::clean::Leftovers) -> anyhow::Result<()> {
+    for (what, list) in [
+        ("alive node", &left.alive_nodes),
+        ("dead node", &left.dead_nodes),
+        ("service", &left.services),
+        ("file", &left.files),
+    ] {
+        for item in list {
+            out::sayln!("{what}: {item}")?;
+        }
+    }
+    if left.is_empty() {
+        out::sayln!("swarm '{swarm}': nothing left in shared memory")?;
+    }
+    Ok(())
 }

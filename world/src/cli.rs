@@ -124,8 +124,17 @@ pub enum Command {
     /// (exit code 1 if anything of the swarm is still there).
     Clean {
         /// Swarm name.
-        #[arg(long, value_name = "NAME", env = "SWARM_NAME")]
-        swarm: String,
+        #[arg(
+            long,
+            value_name = "NAME",
+            env = "SWARM_NAME",
+            required_unless_present = "all",
+            conflicts_with = "all"
+        )]
+        swarm: Option<String>,
+        /// Every swarm of this user in this domain that holds anything in shared memory.
+        #[arg(long)]
+        all: bool,
         /// Only list, remove nothing.
         #[arg(long)]
         dry_run: bool,

@@ -50,9 +50,13 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
         | cli::Command::Study { .. }) => lab::dispatch(cmd),
         cli::Command::Clean {
             swarm,
+            all,
             dry_run,
             json,
-        } => clean::command(swarm, *dry_run, *json),
+        } => match (swarm, all) {
+            (Some(swarm), false) => clean::command(swarm, *dry_run, *json),
+            _ => clean::all(*dry_run, *json),
+        },
         cli::Command::Replay {
             record,
             swarm,

@@ -196,7 +196,12 @@ struct Lockstep<'a> {
     obs: IdVec<Option<Observation>>,
     /// Why the run ended before its last step, if it did for a reason of its own.
     ended_early: Option<String>,
+    /// Control requests refused (a rate out of range).
+    refused_controls: u64,
 }
+
+/// How many refused control requests the log shows before it only counts them.
+const REFUSALS_SHOWN: u64 = 5;
 
 impl<'a> Lockstep<'a> {
     fn new(
@@ -243,6 +248,7 @@ impl<'a> Lockstep<'a> {
             ignored_signals: 0,
             obs: IdVec::filled(n, None),
             ended_early: None,
+            refused_controls: 0,
         }
     }
 
@@ -524,6 +530,12 @@ impl<'a> Lockstep<'a> {
             }
         };
         self.wall = start.elapsed().saturating_sub(self.pace.paused_total());
+        if self.refused_controls > REFUSALS_SHOWN {
+            eprintln!(
+                "swarm-world: '{}': refused {} control requests in all",
+                self.opts.swarm, self.refused_controls
+            );
+        }
         self.publish_status(world_state::FINISHED, 0.0);
         if let Some(track) = self.flocking.take().and_then(FlockingThread::finish) {
             self.metrics.put_flocking(track);
@@ -563,10 +575,20 @@ impl<'a> Lockstep<'a> {
                 control::RESUME => self.pace.resume(self.step),
                 control::SET_RATE => {
                     if let Err(why) = self.pace.set_rate(c.rate_hz, self.step) {
-                        eprintln!(
-                            "swarm-world: '{}': a monitor asked for {why}; ignored",
-                            self.opts.swarm
-                        );
+                        self.refused_controls += 1;
+                        // The first few, then a count at the end: a process that asks in a
+                        // loop (4,000 lines in 8 s) must not fill the log.
+                        if self.refused_controls <= REFUSALS_SHOWN {
+                            eprintln!(
+                                "swarm-world: '{}': a monitor asked for {why}; ignored{}",
+                                self.opts.swarm,
+                                if self.refused_controls == REFUSALS_SHOWN {
+                                    " (further refusals are counted, not shown)"
+                                } else {
+                                    ""
+                                }
+                            );
+                        }
                     }
                 }
                 control::STOP => return false,

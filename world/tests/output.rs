@@ -176,3 +176,65 @@ fn issue_21_a_file_that_reads_more_than_its_size_is_refused_not_read_to_the_end(
     one_line_exit(&out, 2, &["reads more than its size"]);
     assert!(!std::path::Path::new("/tmp/never.csv").exists());
 }
+
+/// The configuration `swarm-world run ARGS --print-config` prints.
+fn printed_config(args: &[&str]) -> String {
+    let out = world()
+        .args(["run"])
+        .args(args)
+        .arg("--print-config")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn issue_21_what_would_not_fit_in_memory_is_refused_with_its_figure() {
+    use swarm_common::record::{Frame, MAGIC, VERSION, encode};
+    let dir = tempfile::tempdir().unwrap();
+    // A report of 4,096 robots over 40,000 (empty) recorded steps: 3.7 GiB of tracks from a
+    // file of a few hundred kilobytes.
+    let toml = printed_config(&["--robots", "4096", "--steps", "40000"]);
+    let mut bytes = MAGIC.to_vec();
+    bytes.extend(encode(&Frame::Header {
+        version: VERSION,
+        config_toml: toml.clone(),
+        backend: "processes".into(),
+    }));
+    for step in 0..40_000 {
+        bytes.extend(encode(&Frame::Step {
+            step,
+            robots: Vec::new(),
+        }));
+    }
+    let rec = dir.path().join("wide.rec");
+    std::fs::write(&rec, &bytes).unwrap();
+    let mut cmd = world();
+    cmd.arg("report")
+        .arg(&rec)
+        .arg("--out")
+        .arg(dir.path().join("report"));
+    one_line_exit(
+        &finish(cmd, Duration::from_secs(120)),
+        2,
+        &[
+            "4096 robots over 40000 recorded steps needs 3.7 GiB",
+            "at most 1 GiB",
+        ],
+    );
+    // A delay of 99 steps for 4,096 robots in-process: 37.5 GiB of delayed readings.
+    let cfg = dir.path().join("delay.toml");
+    std::fs::write(&cfg, format!("{toml}\n[sensing]\ndelay_steps = 99\n")).unwrap();
+    let mut cmd = world();
+    cmd.args(["run", "--config"]).arg(&cfg);
+    one_line_exit(
+        &finish(cmd, Duration::from_secs(60)),
+        2,
+        &["needs 37.5 GiB in-process", "processes backend"],
+    );
+}

@@ -79,6 +79,9 @@ pub enum ConfigError {
         /// The step.
         dt: f64,
     },
+    /// What a run would need in memory is more than it may take; the message gives the figure.
+    #[error("{0}")]
+    Memory(String),
     /// `steps = 0`.
     #[error("steps = 0: a run needs at least 1 step")]
     ZeroSteps,
