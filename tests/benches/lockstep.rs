@@ -43,7 +43,7 @@ enum PosesIn {
 
 /// The iceoryx2 world of the floors: one of their own, as every swarm has (its files go with
 /// the bench's last process).
-const FLOORS: &str = "lockstep-floors";
+const FLOORS: &str = "floors";
 
 /// A node with iceoryx2's dead-node scans off, as the project's own agents have them: with the
 /// scans, 1,024 bare agents starting together spend minutes scanning each other.

@@ -6,30 +6,34 @@
 
 use std::io::Read as _;
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn world() -> Command {
     Command::new(env!("CARGO_BIN_EXE_swarm-world"))
 }
 
-/// Runs `cmd` to its end, killing it if it outlives `limit` (a blocked `open` would).
+/// Runs `cmd` to its end, killing it if it outlives `limit` (a blocked `open` would). Its
+/// output is read as it comes: a large summary would fill a pipe nobody drains.
 fn finish(mut cmd: Command, limit: Duration) -> Output {
-    let mut child = cmd
+    let child = cmd
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let deadline = Instant::now() + limit;
-    while child.try_wait().unwrap().is_none() {
-        if Instant::now() > deadline {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{cmd:?} still ran after {limit:?}");
-        }
-        std::thread::sleep(Duration::from_millis(10));
+    let pid = child.id();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let _ = tx.send(child.wait_with_output());
+    });
+    if let Ok(out) = rx.recv_timeout(limit) {
+        return out.unwrap();
     }
-    child.wait_with_output().unwrap()
+    let _ = Command::new("kill")
+        .args(["-KILL", &pid.to_string()])
+        .status();
+    let _ = rx.recv_timeout(Duration::from_secs(10));
+    panic!("{cmd:?} still ran after {limit:?}");
 }
 
 fn one_line_exit(out: &Output, code: i32, needles: &[&str]) {
@@ -177,6 +181,16 @@ fn issue_21_a_file_that_reads_more_than_its_size_is_refused_not_read_to_the_end(
     assert!(!std::path::Path::new("/tmp/never.csv").exists());
 }
 
+/// `swarm-world` under a 4 GiB address-space limit, as a careless user's machine would be:
+/// what a bound lets through must fit in it.
+fn capped() -> Command {
+    let mut cmd = Command::new("prlimit");
+    cmd.arg(format!("--as={}", 4u64 << 30))
+        .arg("--")
+        .arg(env!("CARGO_BIN_EXE_swarm-world"));
+    cmd
+}
+
 /// The configuration `swarm-world run ARGS --print-config` prints.
 fn printed_config(args: &[&str]) -> String {
     let out = world()
@@ -214,7 +228,7 @@ fn issue_21_what_would_not_fit_in_memory_is_refused_with_its_figure() {
     }
     let rec = dir.path().join("wide.rec");
     std::fs::write(&rec, &bytes).unwrap();
-    let mut cmd = world();
+    let mut cmd = capped();
     cmd.arg("report")
         .arg(&rec)
         .arg("--out")
@@ -230,7 +244,7 @@ fn issue_21_what_would_not_fit_in_memory_is_refused_with_its_figure() {
     // A delay of 99 steps for 4,096 robots in-process: 37.5 GiB of delayed readings.
     let cfg = dir.path().join("delay.toml");
     std::fs::write(&cfg, format!("{toml}\n[sensing]\ndelay_steps = 99\n")).unwrap();
-    let mut cmd = world();
+    let mut cmd = capped();
     cmd.args(["run", "--config"]).arg(&cfg);
     one_line_exit(
         &finish(cmd, Duration::from_secs(60)),
