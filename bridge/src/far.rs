@@ -33,7 +33,8 @@ pub fn run(args: &FarArgs) -> Result<(), BridgeError> {
         &args.swarm,
         &args.host,
         args.wait,
-    )?;
+    )?
+    .with_key(args.key.clone());
     let announcement = match hello(&link, args) {
         Ok(a) => a,
         Err(e) => {

@@ -133,7 +133,8 @@ pub fn run(args: &HomeArgs) -> Result<(), BridgeError> {
         &args.swarm,
         "world",
         args.wait,
-    )?;
+    )?
+    .with_key(args.key.clone());
     let ports = match ProxyPorts::attach(&args.swarm, args.wait) {
         Ok(p) => p,
         Err(e) => {

@@ -6,6 +6,7 @@
 pub mod far;
 pub mod home;
 pub mod hop;
+pub mod key;
 pub mod link;
 
 use std::time::Duration;
@@ -18,6 +19,8 @@ pub struct HomeArgs {
     pub listen: String,
     /// How long to wait for the world's announcement.
     pub wait: Duration,
+    /// The key the swarm's bridges share, if they do.
+    pub key: Option<key::SharedKey>,
 }
 
 /// What a far bridge needs.
@@ -32,6 +35,8 @@ pub struct FarArgs {
     pub robots: (u32, u32),
     /// This host's name.
     pub host: String,
+    /// The key the swarm's bridges share, if they do.
+    pub key: Option<key::SharedKey>,
 }
 
 /// How a bridge fails.

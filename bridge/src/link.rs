@@ -11,6 +11,9 @@ use zenoh::pubsub::{Publisher, Subscriber};
 use zenoh::qos::CongestionControl;
 use zenoh::sample::{Sample, SampleKind};
 
+/// Batches that fail the key check are shown this many times, then counted.
+const REJECTIONS_SHOWN: u64 = 5;
+
 /// How a bridge reaches the others.
 #[derive(Clone, Debug)]
 pub enum Side {
@@ -79,6 +82,10 @@ pub struct Link {
     inbox: Subscriber<FifoChannelHandler<Sample>>,
     presence: Subscriber<FifoChannelHandler<Sample>>,
     _token: LivelinessToken,
+    /// The swarm's shared key, when the bridges have one.
+    key: Option<crate::key::SharedKey>,
+    /// Batches that failed the key check.
+    rejected: std::cell::Cell<u64>,
 }
 
 /// What went wrong on the network side (the bridge exits 1).
@@ -185,7 +192,16 @@ impl Link {
             inbox,
             presence,
             _token: token,
+            key: None,
+            rejected: std::cell::Cell::new(0),
         })
+    }
+
+    /// Signs every batch sent with `key` and takes only batches whose tag checks with it.
+    #[must_use]
+    pub fn with_key(mut self, key: Option<crate::key::SharedKey>) -> Self {
+        self.key = key;
+        self
     }
 
     /// Sends a batch (nothing if it is empty).
@@ -193,8 +209,11 @@ impl Link {
         if batch.is_empty() {
             return Ok(());
         }
-        let bytes = crate::hop::encode(batch);
+        let mut bytes = crate::hop::encode(batch);
         batch.clear();
+        if let Some(key) = &self.key {
+            bytes = key.seal(self.out.key_expr().as_str(), &bytes);
+        }
         self.out.put(bytes).wait().map_err(zerr("send"))
     }
 
@@ -213,7 +232,29 @@ impl Link {
             return Ok(None);
         };
         let from = last_chunk(sample.key_expr().as_str());
-        match crate::hop::decode(&sample.payload().to_bytes()) {
+        let payload = sample.payload().to_bytes();
+        let bytes = match &self.key {
+            None => &payload[..],
+            Some(key) => {
+                let Some(batch) = key.open(sample.key_expr().as_str(), &payload) else {
+                    let n = self.rejected.get() + 1;
+                    self.rejected.set(n);
+                    if n <= REJECTIONS_SHOWN {
+                        eprintln!(
+                            "swarm-bridge: ignored a batch from '{from}' that fails the shared key's check{}",
+                            if n == REJECTIONS_SHOWN {
+                                " (further ones are counted, not shown)"
+                            } else {
+                                ""
+                            }
+                        );
+                    }
+                    return Ok(Some((from, Vec::new())));
+                };
+                batch
+            }
+        };
+        match crate::hop::decode(bytes) {
             Ok(batch) => Ok(Some((from, batch))),
             Err(why) => {
                 eprintln!("swarm-bridge: ignored a batch from '{from}': {why}");
@@ -237,6 +278,12 @@ impl Link {
 
     /// Closes the session after what was sent has left.
     pub fn close(self) {
+        if self.rejected.get() > REJECTIONS_SHOWN {
+            eprintln!(
+                "swarm-bridge: ignored {} batches that failed the shared key's check",
+                self.rejected.get()
+            );
+        }
         let _ = self.session.close().wait();
     }
 }

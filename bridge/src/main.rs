@@ -22,9 +22,10 @@ const MAX_WAIT_S: f64 = 86_400.0;
     about = "Carries a swarm's lockstep between hosts (shared-memory domains) over zenoh",
     after_help = "On the world's host:  swarm-bridge --swarm demo --listen tcp/0.0.0.0:7447 --allow-remote\n\
 On every other host:  swarm-bridge --swarm demo --connect tcp/WORLD-HOST:7447 --robots 3-4\n\
-The link is not authenticated: whoever reaches the endpoint can join as a far host. --listen \
-alone listens on this machine's loopback (tcp/127.0.0.1:7447); reach it from other hosts \
-through a tunnel (ssh -L, WireGuard), or listen beyond it with --allow-remote.\n\
+Without --key-file the link is not authenticated: whoever reaches the endpoint can join as a far \
+host. --listen alone listens on this machine's loopback (tcp/127.0.0.1:7447); reach it from \
+other hosts through a tunnel (ssh -L, WireGuard), or listen beyond it with --allow-remote and a \
+--key-file that every bridge of the swarm shares.\n\
 Only the relay topology crosses hosts. Exit codes: 0 the run ended or the bridge was stopped, \
 1 runtime failure (unreachable, refused, the other side gone), 2 bad usage."
 )]
@@ -46,6 +47,10 @@ struct Args {
     /// authentication, so anyone who reaches it can join as a far host.
     #[arg(long, requires = "listen")]
     allow_remote: bool,
+    /// A key every bridge of the swarm shares (a file only its owner may read, 16 bytes or
+    /// more): each batch is signed with it, and one whose signature fails is dropped.
+    #[arg(long, value_name = "PATH")]
+    key_file: Option<std::path::PathBuf>,
     /// On a far host: the world's host's bridge (tcp/ADDR:PORT).
     #[arg(long, value_name = "ENDPOINT", requires = "robots")]
     connect: Option<String>,
@@ -103,12 +108,18 @@ fn run(args: &Args) -> Result<(), BridgeError> {
         )));
     }
     let wait = Duration::from_secs_f64(args.wait_s);
+    let key = args
+        .key_file
+        .as_deref()
+        .map(swarm_bridge::key::SharedKey::read)
+        .transpose()
+        .map_err(BridgeError::Usage)?;
     match (&args.listen, &args.connect) {
         (Some(listen), None) => {
             link::check_endpoint(listen).map_err(BridgeError::Usage)?;
             if !args.allow_remote && !link::is_loopback(listen) {
                 return Err(BridgeError::Usage(format!(
-                    "--listen {listen} can be reached from other machines, and whoever reaches it can join the swarm (the link is not authenticated): add --allow-remote to mean it, or listen on loopback and tunnel"
+                    "--listen {listen} can be reached from other machines, and whoever reaches it can join the swarm: add --allow-remote to mean it (with --key-file, so that only the swarm's bridges are heard), or listen on loopback and tunnel"
                 )));
             }
             if args.robots.is_some() {
@@ -120,6 +131,7 @@ fn run(args: &Args) -> Result<(), BridgeError> {
                 swarm: args.swarm.clone(),
                 listen: listen.clone(),
                 wait,
+                key,
             })
         }
         (None, Some(connect)) => {
@@ -136,6 +148,7 @@ fn run(args: &Args) -> Result<(), BridgeError> {
                 connect: connect.clone(),
                 robots,
                 host,
+                key,
             })
         }
         _ => Err(BridgeError::Usage(

@@ -99,3 +99,164 @@ fn issue_21_a_peer_that_never_said_hello_cannot_pause_pace_or_stop_the_world() {
     );
     assert_swarm_clean(&swarm);
 }
+
+/// A key file of `bytes` in `dir`, readable by its owner only.
+fn key_file(dir: &std::path::Path, name: &str, bytes: &[u8]) -> std::path::PathBuf {
+    let path = dir.join(name);
+    std::fs::write(&path, bytes).unwrap();
+    std::fs::set_permissions(&path, std::os::unix::fs::PermissionsExt::from_mode(0o600)).unwrap();
+    path
+}
+
+/// The session of `swarm`'s running world, read from its status.
+fn session_of(swarm: &str) -> u64 {
+    let mut watch = swarm_ipc::watch::StatusWatch::new(swarm).unwrap();
+    let by = Instant::now() + LONG_RUN;
+    loop {
+        if let Some(s) = watch.latest().filter(|s| s.session != 0) {
+            return s.session;
+        }
+        assert!(Instant::now() < by, "no status from the world");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// A world of `run` with robots 1-2 on this host and 3-4 on a far host (`far_domain`), the
+/// two bridges sharing the key in `key`: the world, then every other process.
+fn keyed_swarm(
+    swarm: &str,
+    endpoint: &str,
+    far_domain: &str,
+    key: &str,
+    run: &[&str],
+) -> (ChildGuard, Vec<ChildGuard>) {
+    let mut args = vec![
+        "run",
+        "--backend",
+        "processes",
+        "--swarm",
+        swarm,
+        "--rate",
+        "200",
+        "--json",
+        "--join-timeout",
+        "120",
+    ];
+    args.extend_from_slice(run);
+    let world = ChildGuard::spawn(swarm_tests::world(&args), "world");
+    let mut cmd = Command::new(bin("swarm-bridge"));
+    cmd.args([
+        "--swarm",
+        swarm,
+        "--listen",
+        endpoint,
+        "--wait-s",
+        "60",
+        "--key-file",
+        key,
+    ]);
+    let mut others = vec![ChildGuard::spawn(cmd, "bridge on the world's host")];
+    let mut cmd = Command::new(bin("swarm-bridge"));
+    cmd.args([
+        "--swarm",
+        swarm,
+        "--connect",
+        endpoint,
+        "--robots",
+        "3-4",
+        "--domain",
+        far_domain,
+        "--host",
+        "far",
+        "--wait-s",
+        "120",
+        "--key-file",
+        key,
+    ]);
+    others.push(ChildGuard::spawn(cmd, "bridge on the far host"));
+    for id in 1..=4 {
+        let mut cmd = swarm_tests::agent(swarm, id);
+        if id > 2 {
+            cmd.args(["--domain", far_domain])
+                .env("SWARM_AGENT_WAIT_S", "120");
+        }
+        others.push(ChildGuard::spawn(cmd, &format!("agent {id}")));
+    }
+    (world, others)
+}
+
+#[test]
+fn issue_21_with_a_shared_key_a_peer_without_it_cannot_pass_for_a_welcomed_host() {
+    let swarm = unique_swarm("keyed");
+    let port = 40_500 + u16::try_from(std::process::id() % 20_000).unwrap();
+    let endpoint = format!("tcp/127.0.0.1:{port}");
+    let dir = std::env::temp_dir().join(format!("swarm-keyed-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let key = key_file(&dir, "key", b"a key the two bridges share\n");
+    let far_domain = format!("t-keyed-{}", std::process::id());
+    let run = [
+        "--robots",
+        "4",
+        "--steps",
+        "1200",
+        "--seed",
+        "3",
+        "--topology",
+        "relay",
+    ];
+    let (mut w, mut others) =
+        keyed_swarm(&swarm, &endpoint, &far_domain, key.to_str().unwrap(), &run);
+    // The rogues are given the session (as if they had learnt it some other way): the world
+    // would obey their stop, were it let through. They pass for the far host, one with no key
+    // and one with a wrong one.
+    let session = session_of(&swarm);
+    let wrong = key_file(&dir, "wrong", b"not the key the bridges share");
+    let rogues: Vec<Link> = [None, Some(wrong)]
+        .into_iter()
+        .map(|k| {
+            Link::open(
+                &Side::Connect(endpoint.clone()),
+                &swarm,
+                "far",
+                Duration::from_secs(60),
+            )
+            .unwrap()
+            .with_key(k.map(|p| swarm_bridge::key::SharedKey::read(&p).unwrap()))
+        })
+        .collect();
+    let deadline = Instant::now() + LONG_RUN;
+    let mut sent = 0;
+    while w.is_running() {
+        for rogue in &rogues {
+            let mut batch = vec![Up::Control(ControlMsg {
+                session,
+                command: control::STOP,
+                reserved: 0,
+                rate_hz: 0.0,
+            })];
+            rogue.send(&mut batch).unwrap();
+            // Whatever the world's host publishes paces the rogues (they cannot read it).
+            let _ = rogue.recv::<Down>(Duration::from_millis(20));
+        }
+        sent += 1;
+        assert!(Instant::now() < deadline, "the run never ended");
+    }
+    for r in rogues {
+        r.close();
+    }
+    let s = summary(&w.wait(Duration::from_secs(30)));
+    assert!(sent > 10, "the rogues sent only {sent} batches");
+    assert_eq!(
+        s["trajectory_digest"],
+        in_process_digest(&run).as_str(),
+        "{s}"
+    );
+    let home = others.remove(0).wait(Duration::from_secs(30));
+    let err = String::from_utf8_lossy(&home.stderr);
+    assert!(err.contains("fails the shared key's check"), "{err}");
+    for p in others {
+        let _ = p.wait(Duration::from_secs(30));
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_swarm_clean(&swarm);
+}

@@ -384,8 +384,14 @@ pub(crate) fn sweep(dir: &Path) -> Vec<String> {
 mod tests {
     use super::*;
 
+    /// A name of its own directory: tests run at once, and one test's claims must not keep
+    /// another's directory from going.
     fn name(leaf: &str) -> ClaimName {
-        ClaimName::other(&format!("test-{}", std::process::id()), leaf).unwrap()
+        in_group(leaf, leaf)
+    }
+
+    fn in_group(group: &str, leaf: &str) -> ClaimName {
+        ClaimName::other(&format!("test-{}-{group}", std::process::id()), leaf).unwrap()
     }
 
     #[test]
@@ -446,7 +452,7 @@ mod tests {
         assert!(sweep(&dir).is_empty());
         assert_eq!(holder(&name), Some(std::process::id()));
         // …and removes a dead one and the empty directory.
-        let other = self::name("dead-too");
+        let other = in_group("dead", "dead-too");
         let orphan = unix_socket().unwrap();
         bind(&orphan, &SocketAddrUnix::new(other.path()).unwrap()).unwrap();
         drop(orphan);

@@ -183,8 +183,10 @@ pub fn swarms_here() -> Vec<String> {
 
 /// How long a clean-up may take before it is given up: iceoryx2 waits without a deadline on a
 /// segment that another process holds locked or that is damaged (a truncated `.dynamic`), and
-/// a world stuck there at its end ignored SIGTERM for a quarter of an hour.
-pub const CLEAN_WAIT: Duration = Duration::from_secs(2);
+/// a world stuck there at its end ignored SIGTERM for a quarter of an hour. Generous, since a
+/// sweep while hundreds of agents leave at once takes seconds on a busy machine (with 2 s, a
+/// killed agent's node outlived a 256-robot run); a stop signal ends the wait at once.
+pub const CLEAN_WAIT: Duration = Duration::from_secs(10);
 
 /// [`inspect`], given up after `limit` or as soon as a stop signal arrives (see
 /// [`crate::node::stop_signalled`]). What was left running is a thread that dies with the

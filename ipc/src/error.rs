@@ -61,7 +61,7 @@ pub enum IpcError {
     Limit(String),
     /// No world announced a run in time.
     #[error(
-        "no world announced a run on swarm '{swarm}' within {waited_s:.1} s; start swarm-world first"
+        "no world announced a run on swarm '{swarm}' within {waited_s:.1} s; start swarm-world first (as this user: another user's swarms, root's under sudo included, are out of reach)"
     )]
     NoWorld {
         /// The swarm.

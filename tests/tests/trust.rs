@@ -59,6 +59,24 @@ fn chmod(path: &Path, mode: u32) {
     std::fs::set_permissions(path, std::fs::Permissions::from_mode(mode)).unwrap();
 }
 
+/// The world claim of `owner`'s one swarm, in a directory of the owner's other than `squat`,
+/// once every process of the swarm (the world and flock-2d's 4 robots) has claimed its name:
+/// none is left to start later and close the directory again (a process of the owner's makes
+/// a directory of the owner's private when it first looks at it).
+fn owner_claim(owner: u32, squat: &Path) -> Option<PathBuf> {
+    let dir = UserDirs::of(owner).into_iter().find(|d| d != squat)?;
+    std::fs::read_dir(&dir)
+        .ok()?
+        .filter_map(Result::ok)
+        .map(|s| s.path().join("claims"))
+        .find(|claims| {
+            ["world", "agent-1", "agent-2", "agent-3", "agent-4"]
+                .iter()
+                .all(|n| claims.join(n).exists())
+        })
+        .map(|claims| claims.join("world"))
+}
+
 #[test]
 fn issue_21_another_user_gets_nothing_from_a_swarm_and_blocks_none_of_its_names() {
     if !rustix::process::geteuid().is_root() {
@@ -101,20 +119,10 @@ fn issue_21_another_user_gets_nothing_from_a_swarm_and_blocks_none_of_its_names(
     // The owner's swarm went to a directory of the owner's own, past the squatter's.
     let mut claim = PathBuf::new();
     let found = wait_until(Duration::from_secs(60), || {
-        let Some(dir) = UserDirs::of(owner).into_iter().find(|d| *d != squat) else {
-            return false;
-        };
-        let Ok(swarms) = std::fs::read_dir(&dir) else {
-            return false;
-        };
-        for s in swarms.filter_map(Result::ok) {
-            let c = s.path().join("claims").join("world");
-            if c.exists() {
-                claim = c;
-                return true;
-            }
-        }
-        false
+        owner_claim(owner, &squat).is_some_and(|c| {
+            claim = c;
+            true
+        })
     });
     assert!(
         found,
