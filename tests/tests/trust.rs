@@ -26,8 +26,9 @@ fn as_user(uid: u32, program: &Path, args: &[&str]) -> Command {
     cmd
 }
 
-/// Removes every `/dev/shm/swarm-<uid>…` directory however the test ends: the user
-/// directories a test's other users made or were given.
+/// Removes every `/dev/shm/swarm-<uid>…` directory and every segment the test's other users
+/// own in `/dev/shm`, however the test ends (a test that fails kills their processes, which
+/// then clean nothing up).
 struct UserDirs(Vec<u32>);
 
 impl UserDirs {
@@ -47,9 +48,21 @@ impl UserDirs {
 
 impl Drop for UserDirs {
     fn drop(&mut self) {
+        use std::os::unix::fs::MetadataExt as _;
         for &uid in &self.0 {
             for dir in Self::of(uid) {
                 let _ = std::fs::remove_dir_all(dir);
+            }
+        }
+        for entry in std::fs::read_dir("/dev/shm")
+            .unwrap()
+            .filter_map(Result::ok)
+        {
+            let owned = entry
+                .metadata()
+                .is_ok_and(|m| m.is_file() && self.0.contains(&m.uid()));
+            if owned {
+                let _ = std::fs::remove_file(entry.path());
             }
         }
     }
