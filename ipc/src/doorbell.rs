@@ -294,17 +294,27 @@ mod tests {
         let seen = agent.seen();
         assert!(!agent.wait(seen, Duration::from_millis(5)), "nothing rang");
         std::thread::scope(|s| {
-            let (tx, rx) = std::sync::mpsc::channel();
-            let waiter = s.spawn(move || {
-                tx.send(rustix::thread::gettid().as_raw_nonzero().get())
-                    .unwrap();
-                agent.wait(seen, Duration::from_secs(20))
-            });
-            await_sleep(rx.recv().unwrap());
+            let waiter = asleep(s, move || agent.wait(seen, Duration::from_secs(20)));
             world.ring();
             assert!(waiter.join().unwrap());
         });
         assert_ne!(agent.seen(), seen);
+    }
+
+    /// Runs `wait` on a thread of `s` and returns once that thread sleeps (after a spin of at
+    /// most a millisecond, however large the hint).
+    fn asleep<'s, 'e, T: Send + 's>(
+        s: &'s std::thread::Scope<'s, 'e>,
+        wait: impl FnOnce() -> T + Send + 's,
+    ) -> std::thread::ScopedJoinHandle<'s, T> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let waiter = s.spawn(move || {
+            tx.send(rustix::thread::gettid().as_raw_nonzero().get())
+                .unwrap();
+            wait()
+        });
+        await_sleep(rx.recv().unwrap());
+        waiter
     }
 
     /// Polls until thread `tid` of this process sleeps (state S in its `stat`).
@@ -335,15 +345,7 @@ mod tests {
             page.pending.store(junk, SeqCst);
             let seen = agent.seen();
             std::thread::scope(|s| {
-                let (tx, rx) = std::sync::mpsc::channel();
-                let waiter = s.spawn(move || {
-                    tx.send(rustix::thread::gettid().as_raw_nonzero().get())
-                        .unwrap();
-                    agent.wait(seen, Duration::from_secs(20))
-                });
-                let tid = rx.recv().unwrap();
-                // A spin of at most a millisecond, however large the hint, then a sleep.
-                await_sleep(tid);
+                let waiter = asleep(s, move || agent.wait(seen, Duration::from_secs(20)));
                 world.ring();
                 assert!(waiter.join().unwrap(), "round {round}: the ring was missed");
             });
@@ -352,13 +354,7 @@ mod tests {
             world.expect(1);
             let up = world.up();
             std::thread::scope(|s| {
-                let (tx, rx) = std::sync::mpsc::channel();
-                let waiter = s.spawn(move || {
-                    tx.send(rustix::thread::gettid().as_raw_nonzero().get())
-                        .unwrap();
-                    world.wait_up(up, Duration::from_secs(20))
-                });
-                await_sleep(rx.recv().unwrap());
+                let waiter = asleep(s, move || world.wait_up(up, Duration::from_secs(20)));
                 agent.signal(id(1), true);
                 assert!(
                     waiter.join().unwrap(),

@@ -230,6 +230,20 @@ fn segments(swarm: &str, suffix: &str) -> Vec<PathBuf> {
         .collect()
 }
 
+/// Kills every process of `swarm` (`world` among them) with SIGKILL, so that none cleans up,
+/// and waits until all are gone.
+fn kill_outright(swarm: &str, world: ChildGuard) {
+    for pid in swarm_tests::processes_of(swarm) {
+        let _ = Command::new("kill")
+            .args(["-KILL", &pid.to_string()])
+            .status();
+    }
+    let _ = world.wait(Duration::from_secs(30));
+    assert!(wait_until(Duration::from_secs(30), || {
+        swarm_tests::processes_of(swarm).is_empty()
+    }));
+}
+
 #[test]
 fn issue_21_what_a_killed_swarm_left_damaged_is_removed_by_the_next_world_and_by_clean() {
     for healer in ["world", "clean"] {
@@ -237,15 +251,7 @@ fn issue_21_what_a_killed_swarm_left_damaged_is_removed_by_the_next_world_and_by
         let mut live = spawned_world(&swarm, &["--robots", "4", "--live", "--rate", "100"]);
         swarm_tests::wait_for_tick(&swarm, 5, &mut live);
         // Killed outright, every process of it: nothing cleaned up.
-        for pid in swarm_tests::processes_of(&swarm) {
-            let _ = Command::new("kill")
-                .args(["-KILL", &pid.to_string()])
-                .status();
-        }
-        let _ = live.wait(Duration::from_secs(30));
-        assert!(wait_until(Duration::from_secs(30), || {
-            swarm_tests::processes_of(&swarm).is_empty()
-        }));
+        kill_outright(&swarm, live);
         // Then damaged: service files cut short, connections filled with junk.
         let dynamic = segments(&swarm, ".dynamic");
         assert!(!dynamic.is_empty(), "no .dynamic file of {swarm}");
@@ -326,16 +332,7 @@ fn issue_21_clean_all_heals_a_domain_whose_swarms_died_damaged() {
     assert!(wait_until(LONG_RUN, || files()
         .iter()
         .any(|f| f.to_string_lossy().ends_with(".dynamic"))));
-    std::thread::sleep(Duration::from_millis(300));
-    for pid in swarm_tests::processes_of(&swarm) {
-        let _ = Command::new("kill")
-            .args(["-KILL", &pid.to_string()])
-            .status();
-    }
-    let _ = live.wait(Duration::from_secs(30));
-    assert!(wait_until(Duration::from_secs(30), || {
-        swarm_tests::processes_of(&swarm).is_empty()
-    }));
+    kill_outright(&swarm, live);
     for f in files()
         .iter()
         .filter(|f| f.to_string_lossy().ends_with(".dynamic"))
