@@ -10,7 +10,6 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::event::{Event, EventKind};
 use crate::id::RobotId;
 
 /// The first bytes of every record.
@@ -131,299 +130,9 @@ pub fn encode(frame: &Frame) -> Vec<u8> {
     out
 }
 
-/// Why a reader stopped before the end of the bytes, if it did.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Stop {
-    /// Byte offset of the frame that could not be taken.
-    pub offset: usize,
-    /// What was wrong with it.
-    pub reason: String,
-}
+mod read;
 
-/// A record read back: every whole frame, and where reading stopped if not at a clean end.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct Record {
-    /// The frames, in order.
-    pub frames: Vec<Frame>,
-    /// Set when the bytes ended inside a frame or a frame was corrupt.
-    pub stop: Option<Stop>,
-}
-
-/// A file that is not a record at all.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-pub enum RecordError {
-    /// Wrong magic.
-    #[error("not a swarm record (it does not start with SWARMREC)")]
-    NotARecord,
-    /// A version this code does not read.
-    #[error("record version {0} is not supported (this build reads version {VERSION})")]
-    Version(u32),
-}
-
-/// A record whose frames read back but whose content cannot be a run.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum RecordInvalid {
-    /// The header did not survive.
-    #[error("the record has no header")]
-    NoHeader,
-    /// The first frame is there but damaged.
-    #[error("the record's header is damaged ({0})")]
-    DamagedHeader(String),
-    /// A header after the first frame: two runs in one file, or a forged one.
-    #[error("frame {0} is a second header: a record holds one run")]
-    SecondHeader(usize),
-    /// A step past the run's last.
-    #[error("step {step} is past the run's last step, {steps}")]
-    PastTheEnd {
-        /// The step.
-        step: u64,
-        /// Steps of the run.
-        steps: u64,
-    },
-    /// A robot twice in one step.
-    #[error("step {step} has robot {id} twice")]
-    Duplicate {
-        /// The step.
-        step: u64,
-        /// The robot.
-        id: RobotId,
-    },
-    /// The configuration does not parse or breaks a rule.
-    #[error("the record's configuration is not valid: {0}")]
-    Config(#[from] crate::config::ConfigError),
-    /// A step names a robot the run does not have.
-    #[error("step {step} has robot {id}, but the run has {robots} robots")]
-    UnknownRobot {
-        /// The step.
-        step: u64,
-        /// The robot.
-        id: RobotId,
-        /// Robots of the run.
-        robots: usize,
-    },
-    /// A step has a pose that is not finite.
-    #[error("step {step}: robot {id} has a non-finite pose ({x}, {y}, {theta})")]
-    NotFinite {
-        /// The step.
-        step: u64,
-        /// The robot.
-        id: RobotId,
-        /// x.
-        x: f64,
-        /// y.
-        y: f64,
-        /// θ.
-        theta: f64,
-    },
-    /// Steps out of order, or more than the configuration allows.
-    #[error("step {step} follows step {previous}: steps must increase")]
-    StepOrder {
-        /// The step.
-        step: u64,
-        /// The step before it.
-        previous: u64,
-    },
-}
-
-impl Record {
-    /// Reads `bytes`, taking every whole, intact frame.
-    pub fn decode(bytes: &[u8]) -> Result<Self, RecordError> {
-        if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
-            return Err(RecordError::NotARecord);
-        }
-        let mut rec = Self::default();
-        let mut at = MAGIC.len();
-        while at < bytes.len() {
-            let rest = &bytes[at..];
-            let stop = |reason: String| Some(Stop { offset: at, reason });
-            if rest.len() < 8 {
-                rec.stop = stop(format!("torn frame header: {} of 8 bytes", rest.len()));
-                break;
-            }
-            let len = u32::from_le_bytes(rest[..4].try_into().expect("4 bytes"));
-            let crc = u32::from_le_bytes(rest[4..8].try_into().expect("4 bytes"));
-            if len > MAX_FRAME {
-                rec.stop = stop(format!("frame length {len} is not plausible"));
-                break;
-            }
-            let len = len as usize;
-            if rest.len() < 8 + len {
-                rec.stop = stop(format!(
-                    "torn frame: {} of {len} payload bytes",
-                    rest.len() - 8
-                ));
-                break;
-            }
-            let payload = &rest[8..8 + len];
-            if crc32fast::hash(payload) != crc {
-                rec.stop = stop("checksum mismatch".to_owned());
-                break;
-            }
-            match decode_frame(payload) {
-                Ok(frame) => {
-                    if let Frame::Header { version, .. } = &frame
-                        && *version != VERSION
-                    {
-                        return Err(RecordError::Version(*version));
-                    }
-                    rec.frames.push(frame);
-                }
-                Err(e) => {
-                    rec.stop = stop(format!("undecodable frame: {e}"));
-                    break;
-                }
-            }
-            at += 8 + len;
-        }
-        Ok(rec)
-    }
-
-    /// The steps, in order.
-    pub fn steps(&self) -> impl Iterator<Item = (u64, &[RobotRecord])> {
-        self.frames.iter().filter_map(|f| match f {
-            Frame::Step { step, robots } => Some((*step, robots.as_slice())),
-            _ => None,
-        })
-    }
-
-    /// The APF models' ideal points per step, in order.
-    pub fn ideals(&self) -> impl Iterator<Item = (u64, &[(f64, f64)])> {
-        self.frames.iter().filter_map(|f| match f {
-            Frame::Ideal { step, points } => Some((*step, points.as_slice())),
-            _ => None,
-        })
-    }
-
-    /// The robot events, in order; a kind this build does not know is skipped.
-    pub fn events(&self) -> impl Iterator<Item = Event> + '_ {
-        self.frames.iter().filter_map(|f| match f {
-            Frame::Event {
-                tick,
-                id,
-                kind,
-                detail,
-            } => Some(Event {
-                tick: *tick,
-                id: *id,
-                kind: EventKind::from_name(kind)?,
-                detail: detail.clone(),
-            }),
-            _ => None,
-        })
-    }
-
-    /// The configuration, if the header survived.
-    pub fn config_toml(&self) -> Option<&str> {
-        self.frames.iter().find_map(|f| match f {
-            Frame::Header { config_toml, .. } => Some(config_toml.as_str()),
-            _ => None,
-        })
-    }
-
-    /// Checks that the record describes a run that can be replayed, reported and exported: a
-    /// header with a valid configuration, steps in increasing order, only robots of the run,
-    /// finite poses. Returns the configuration.
-    pub fn validate(&self) -> Result<crate::config::Config, RecordInvalid> {
-        match self.frames.first() {
-            Some(Frame::Header { .. }) => {}
-            // Nothing read back, and reading stopped at the first frame: it is the header
-            // that is damaged.
-            None if self.stop.as_ref().is_some_and(|s| s.offset == MAGIC.len()) => {
-                let why = self.stop.as_ref().map_or("", |s| s.reason.as_str());
-                return Err(RecordInvalid::DamagedHeader(why.to_owned()));
-            }
-            _ => return Err(RecordInvalid::NoHeader),
-        }
-        if let Some(i) = self
-            .frames
-            .iter()
-            .skip(1)
-            .position(|f| matches!(f, Frame::Header { .. }))
-        {
-            return Err(RecordInvalid::SecondHeader(i + 2));
-        }
-        let cfg = crate::config::Config::from_toml(
-            self.config_toml().ok_or(RecordInvalid::NoHeader)?,
-            "record",
-        )?;
-        cfg.validate()?;
-        let robots = cfg.robots.len();
-        let mut previous: Option<u64> = None;
-        // The last step each robot was seen in (one more than the step, 0 for never): a robot
-        // twice in a step is found without clearing a table per step.
-        let mut seen_in = vec![0u64; robots];
-        for (step, rs) in self.steps() {
-            if let Some(p) = previous
-                && step <= p
-            {
-                return Err(RecordInvalid::StepOrder { step, previous: p });
-            }
-            if step > cfg.steps {
-                return Err(RecordInvalid::PastTheEnd {
-                    step,
-                    steps: cfg.steps,
-                });
-            }
-            previous = Some(step);
-            for r in rs {
-                if r.id.index() >= robots {
-                    return Err(RecordInvalid::UnknownRobot {
-                        step,
-                        id: r.id,
-                        robots,
-                    });
-                }
-                let mark = &mut seen_in[r.id.index()];
-                if *mark == step + 1 {
-                    return Err(RecordInvalid::Duplicate { step, id: r.id });
-                }
-                *mark = step + 1;
-                if !(r.x.is_finite() && r.y.is_finite() && r.theta.is_finite()) {
-                    return Err(RecordInvalid::NotFinite {
-                        step,
-                        id: r.id,
-                        x: r.x,
-                        y: r.y,
-                        theta: r.theta,
-                    });
-                }
-            }
-        }
-        Ok(cfg)
-    }
-
-    /// The trajectory digest of the steps read (the digest of `run --json`).
-    pub fn digest(&self) -> crate::digest::TrajectoryDigest {
-        let mut d = crate::digest::TrajectoryDigest::default();
-        for (step, robots) in self.steps() {
-            for r in robots {
-                d.add(step, r.id, r.x, r.y, r.theta);
-            }
-        }
-        d
-    }
-
-    /// How the record ends, in words.
-    pub fn ending(&self) -> String {
-        let last = self
-            .steps()
-            .last()
-            .map_or("no step".to_owned(), |(s, _)| format!("step {s}"));
-        match (
-            &self.stop,
-            self.frames.iter().any(|f| matches!(f, Frame::End { .. })),
-        ) {
-            (Some(s), _) => format!(
-                "read up to {last}; stopped at byte {}: {}",
-                s.offset, s.reason
-            ),
-            (None, true) => format!("complete, up to {last}"),
-            (None, false) => format!(
-                "read up to {last}; the writer stopped without ending the record (a crash?)"
-            ),
-        }
-    }
-}
+pub use self::read::{FrameRef, Record, RecordError, RecordInvalid, Stop};
 
 #[cfg(test)]
 mod tests {
@@ -538,7 +247,7 @@ mod tests {
     #[test]
     fn a_record_reads_back_exactly() {
         let rec = Record::decode(&sample()).unwrap();
-        assert_eq!(rec.frames.len(), 4);
+        assert_eq!(rec.frame_count(), 4);
         assert!(rec.stop.is_none());
         assert_eq!(rec.steps().count(), 3);
         assert!(rec.ending().contains("without ending"));
@@ -547,12 +256,14 @@ mod tests {
     #[test]
     fn every_cut_of_the_tail_is_detected_never_misread() {
         let full = sample();
-        let whole = Record::decode(&full).unwrap();
+        let frames = |rec: &Record| rec.frames().map(FrameRef::to_frame).collect::<Vec<_>>();
+        let whole = frames(&Record::decode(&full).unwrap());
         for cut in MAGIC.len()..full.len() {
             let rec = Record::decode(&full[..cut]).unwrap();
             // Only whole frames come back, and they are the first ones of the full record.
-            assert!(rec.frames.len() < whole.frames.len() || cut == full.len());
-            assert_eq!(rec.frames[..], whole.frames[..rec.frames.len()]);
+            let got = frames(&rec);
+            assert!(got.len() < whole.len() || cut == full.len());
+            assert_eq!(got[..], whole[..got.len()]);
             let on_boundary = rec.stop.is_none();
             assert!(
                 on_boundary || rec.stop.as_ref().unwrap().reason.contains("torn"),

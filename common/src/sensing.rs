@@ -115,13 +115,65 @@ impl Received {
     }
 }
 
+/// The true positions of a whole swarm over the last `delay_steps + 1` steps, the oldest first:
+/// one history that every robot of an in-process run reads its delayed peers from. It is what
+/// each robot's own [`Perception`] would keep when every robot sees every peer from step 0, in
+/// N × (d + 1) positions instead of N² × (d + 1).
+#[derive(Clone, Debug)]
+pub struct DelayLine {
+    keep: usize,
+    rows: VecDeque<Vec<Position>>,
+}
+
+impl DelayLine {
+    /// A line for `sensing`'s delay.
+    pub fn new(sensing: &Sensing) -> Self {
+        Self {
+            keep: keep(sensing),
+            rows: VecDeque::new(),
+        }
+    }
+
+    /// Bytes a line takes for `robots` robots under `sensing` once it is full.
+    pub fn bytes(sensing: &Sensing, robots: usize) -> u64 {
+        (robots as u64)
+            .saturating_mul(sensing.delay_steps.saturating_add(1))
+            .saturating_mul(std::mem::size_of::<Position>() as u64)
+    }
+
+    /// Adds the true positions of the next step and gives the ones a robot perceives at it: those
+    /// of `delay_steps` steps before, or of the first step while there are not that many.
+    pub fn push<'a>(&'a mut self, now: &'a [Position]) -> &'a [Position] {
+        // The oldest row's allocation is reused once the line is full.
+        let mut row = if self.rows.len() >= self.keep {
+            self.rows.pop_front().unwrap_or_default()
+        } else {
+            Vec::with_capacity(now.len())
+        };
+        row.clear();
+        row.extend_from_slice(now);
+        self.rows.push_back(row);
+        self.rows.front().map_or(now, Vec::as_slice)
+    }
+}
+
+/// How many steps of positions a delay needs kept: the delayed one and every one after it.
+fn keep(sensing: &Sensing) -> usize {
+    usize::try_from(sensing.delay_steps)
+        .unwrap_or(usize::MAX)
+        .saturating_add(1)
+}
+
 /// One robot's perception of its peers under a [`Sensing`] table.
 #[derive(Clone, Debug)]
 pub struct Perception {
     sensing: Sensing,
     rng: Mt19937,
+    /// Per peer, what the robot received of it over the delay (empty for a perception fed
+    /// delayed positions from a [`DelayLine`]).
     received: IdVec<Received>,
-    /// What the robot last perceived of each peer (the reading a lost one is replaced with).
+    /// What the robot last perceived of each peer, the reading a lost one is replaced with
+    /// (empty without losses, where no reading is ever replaced).
     last: IdVec<Option<Position>>,
     out: Vec<Position>,
 }
@@ -130,12 +182,41 @@ impl Perception {
     /// The perception of robot `me` in a swarm of `count`, from step `from` (0, or the tick a
     /// restarted robot rejoined at: its predecessor's memory died with it).
     pub fn new(sensing: Sensing, count: usize, seed: u64, me: RobotId, from: u64) -> Self {
+        Self::with_memory(sensing, count, seed, me, from, count)
+    }
+
+    /// The perception of robot `me` for a caller that delays the positions itself, with one
+    /// [`DelayLine`] for the whole swarm, and passes them to [`Self::perceive_delayed`].
+    pub fn delayed_elsewhere(sensing: Sensing, count: usize, seed: u64, me: RobotId) -> Self {
+        Self::with_memory(sensing, count, seed, me, 0, 0)
+    }
+
+    fn with_memory(
+        sensing: Sensing,
+        count: usize,
+        seed: u64,
+        me: RobotId,
+        from: u64,
+        delayed_here: usize,
+    ) -> Self {
         Self {
             sensing,
             rng: Mt19937::sensing(seed, me, from),
-            received: IdVec::from_fn(count, |_| Received::default()),
-            last: IdVec::filled(count, None),
+            received: IdVec::from_fn(delayed_here, |_| Received::default()),
+            last: IdVec::filled(if sensing.loss > 0.0 { count } else { 0 }, None),
             out: Vec::with_capacity(count),
+        }
+    }
+
+    /// Bytes the perceptions of a whole swarm of `robots` take beyond their [`DelayLine`]: the
+    /// last reading of every peer, when readings can be lost.
+    pub fn swarm_bytes(sensing: &Sensing, robots: usize) -> u64 {
+        if sensing.loss > 0.0 {
+            (robots as u64)
+                .saturating_mul(robots as u64)
+                .saturating_mul(std::mem::size_of::<Option<Position>>() as u64)
+        } else {
+            0
         }
     }
 
@@ -156,34 +237,55 @@ impl Perception {
         me: Position,
         peers: impl IntoIterator<Item = (RobotId, Position)>,
     ) -> &[Position] {
-        let s = self.sensing;
-        let keep = usize::try_from(s.delay_steps)
-            .unwrap_or(usize::MAX)
-            .saturating_add(1);
+        let (keep, delay) = (keep(&self.sensing), self.sensing.delay_steps);
         self.out.clear();
         for (id, now) in peers {
-            let (Some(received), Some(last)) = (self.received.get_mut(id), self.last.get_mut(id))
-            else {
+            let Some(received) = self.received.get_mut(id) else {
                 continue;
             };
             received.push(k, now, keep);
-            let delayed = received.at(k.saturating_sub(s.delay_steps)).unwrap_or(now);
-            let lost = s.loss > 0.0 && self.rng.next_f64() < s.loss;
-            if !lost {
-                *last = (s.range_m == 0.0 || distance(me, delayed) <= s.range_m).then(|| {
-                    if s.noise_sd_m > 0.0 {
-                        let (nx, ny) = gaussian_pair(&mut self.rng);
-                        Position::new(delayed.x + s.noise_sd_m * nx, delayed.y + s.noise_sd_m * ny)
-                    } else {
-                        delayed
-                    }
-                });
-            }
-            if let Some(p) = *last {
-                self.out.push(p);
-            }
+            let delayed = received.at(k.saturating_sub(delay)).unwrap_or(now);
+            self.sense(me, id, delayed);
         }
         &self.out
+    }
+
+    /// [`Self::perceive`] of peers whose positions are already those of the delayed step, as a
+    /// [`DelayLine`] gives them: the same draws, in the same order, to the same result.
+    pub fn perceive_delayed(
+        &mut self,
+        me: Position,
+        peers: impl IntoIterator<Item = (RobotId, Position)>,
+    ) -> &[Position] {
+        self.out.clear();
+        for (id, delayed) in peers {
+            self.sense(me, id, delayed);
+        }
+        &self.out
+    }
+
+    /// Range, loss and noise on one peer seen at `delayed`.
+    fn sense(&mut self, me: Position, id: RobotId, delayed: Position) {
+        let s = self.sensing;
+        let lost = s.loss > 0.0 && self.rng.next_f64() < s.loss;
+        let reading = if lost {
+            self.last.get(id).copied().flatten()
+        } else {
+            (s.range_m == 0.0 || distance(me, delayed) <= s.range_m).then(|| {
+                if s.noise_sd_m > 0.0 {
+                    let (nx, ny) = gaussian_pair(&mut self.rng);
+                    Position::new(delayed.x + s.noise_sd_m * nx, delayed.y + s.noise_sd_m * ny)
+                } else {
+                    delayed
+                }
+            })
+        };
+        if let Some(last) = self.last.get_mut(id) {
+            *last = reading;
+        }
+        if let Some(p) = reading {
+            self.out.push(p);
+        }
     }
 }
 
@@ -239,6 +341,46 @@ mod tests {
             xs.push(p.perceive(k, Position::origin(), peers(k))[0].x);
         }
         assert_eq!(xs, [0.0, 0.0, 0.0, 0.0, 1.0, 2.0]);
+    }
+
+    #[test]
+    fn issue_21_one_shared_delay_line_perceives_what_every_robot_s_own_memory_does() {
+        let s = Sensing {
+            range_m: 120.0,
+            noise_sd_m: 0.5,
+            delay_steps: 4,
+            loss: 0.25,
+        };
+        let n = 5;
+        let truth = |k: u64| -> Vec<Position> {
+            (0..n)
+                .map(|j| Position::new(k as f64 * (j as f64 + 1.0), 30.0 * j as f64))
+                .collect()
+        };
+        let mut own: Vec<Perception> = ids(n).map(|me| Perception::new(s, n, 9, me, 0)).collect();
+        let mut shared: Vec<Perception> = ids(n)
+            .map(|me| Perception::delayed_elsewhere(s, n, 9, me))
+            .collect();
+        let mut line = DelayLine::new(&s);
+        for k in 0..40 {
+            let now = truth(k);
+            let delayed = line.push(&now).to_vec();
+            for i in 0..n {
+                let others = |at: &[Position]| -> Vec<(RobotId, Position)> {
+                    ids(n)
+                        .zip(at.to_vec())
+                        .filter(|(id, _)| id.index() != i)
+                        .collect()
+                };
+                let a = own[i].perceive(k, now[i], others(&now)).to_vec();
+                let b = shared[i]
+                    .perceive_delayed(now[i], others(&delayed))
+                    .to_vec();
+                assert_eq!(a, b, "robot {i} at step {k}");
+            }
+        }
+        // The line keeps delay + 1 steps of the swarm, not one per robot and peer.
+        assert_eq!(DelayLine::bytes(&s, n), 5 * 5 * 16);
     }
 
     #[test]

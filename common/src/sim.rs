@@ -12,7 +12,7 @@ use crate::metrics::{Observation, RobotSummary, SwarmMetrics};
 use crate::params::ModelParams;
 use crate::potential::Peers;
 use crate::rng::Mt19937;
-use crate::sensing::Perception;
+use crate::sensing::{DelayLine, Perception};
 use crate::state::{Behaviour, Pose, RobotState};
 use crate::step::step_robot;
 use crate::{apf, metrics::CohesionSummary};
@@ -63,6 +63,8 @@ pub struct Simulation {
     apf: Vec<ApfTrack>,
     /// Each robot's perception of its peers; empty under perfect sensing.
     perception: Vec<Perception>,
+    /// The true positions of the steps a delayed perception reads (under imperfect sensing).
+    delay: Option<DelayLine>,
     /// The distances to what a robot perceives, kept to reuse the allocation.
     scratch: Vec<f64>,
 }
@@ -73,31 +75,30 @@ struct ApfTrack {
     sum_deviation: f64,
 }
 
-/// Most memory the in-process simulator's delayed perception may take: every robot keeps the
-/// last `delay_steps + 1` positions of every peer, N² (d + 1) × 24 bytes (1,024 robots with a
-/// delay of 10 steps take 277 MiB; 4,096 with 99 would take 40 GB). An agent process keeps one
-/// robot's share, N (d + 1) × 24 bytes.
+/// Most memory the in-process simulator's perception may take: the true positions of the last
+/// `delay_steps + 1` steps, shared by every robot, N (d + 1) × 16 bytes (4,096 robots with a delay
+/// of 99 steps take 6.3 MiB), and, when readings can be lost, every robot's last reading of every
+/// peer, N² × 24 bytes (384 MiB at 4,096 robots).
 pub const MAX_DELAY_BYTES: u64 = 2 << 30;
 
-/// Refuses a run whose delayed perception would take more than [`MAX_DELAY_BYTES`].
+/// Refuses a run whose perception would take more than [`MAX_DELAY_BYTES`].
 fn check_memory(cfg: &Config) -> Result<(), ConfigError> {
-    if cfg.sensing.is_ideal() || cfg.sensing.delay_steps == 0 {
+    if cfg.sensing.is_ideal() {
         return Ok(());
     }
-    let n = cfg.robots.len() as u64;
-    let bytes = n
-        .saturating_mul(n)
-        .saturating_mul(cfg.sensing.delay_steps.saturating_add(1))
-        .saturating_mul(24);
+    let n = cfg.robots.len();
+    let line = DelayLine::bytes(&cfg.sensing, n);
+    let bytes = line.saturating_add(Perception::swarm_bytes(&cfg.sensing, n));
     if bytes <= MAX_DELAY_BYTES {
         return Ok(());
     }
+    let gib = |b: u64| b as f64 / f64::from(1u32 << 30);
     Err(ConfigError::Memory(format!(
-        "sensing.delay_steps = {} with {n} robots needs {:.1} GiB in-process (robots² × (delay_steps + 1) × 24 bytes); at most {} GiB: shorten the delay, or run on the processes backend, where each agent keeps its own {:.1} MiB",
+        "sensing.delay_steps = {} with {n} robots needs {:.1} GiB in-process ({:.1} GiB of delayed positions: robots × (delay_steps + 1) × 16 bytes); at most {} GiB: shorten the delay",
         cfg.sensing.delay_steps,
-        bytes as f64 / f64::from(1u32 << 30),
+        gib(bytes),
+        gib(line),
         MAX_DELAY_BYTES >> 30,
-        (n * (cfg.sensing.delay_steps + 1) * 24) as f64 / f64::from(1u32 << 20),
     )))
 }
 
@@ -149,9 +150,12 @@ impl Simulation {
                 Vec::new()
             } else {
                 RobotId::all(robots.len())
-                    .map(|id| Perception::new(cfg.sensing, robots.len(), cfg.seed, id, 0))
+                    .map(|id| {
+                        Perception::delayed_elsewhere(cfg.sensing, robots.len(), cfg.seed, id)
+                    })
                     .collect()
             },
+            delay: (!cfg.sensing.is_ideal()).then(|| DelayLine::new(&cfg.sensing)),
             positions: Vec::with_capacity(robots.len()),
             distances: Vec::new(),
             obs: Vec::with_capacity(robots.len()),
@@ -211,18 +215,20 @@ impl Simulation {
             self.measure_pairs();
         }
         self.obs.clear();
+        let delayed = self.delay.as_mut().map(|d| d.push(&self.positions));
         for i in 0..n {
             let me = self.robots[i];
             // Models without interaction have no peers and no distances.
             let row = self.distances.get(i * n..(i + 1) * n).unwrap_or_default();
             let out = if let Some(perception) = self.perception.get_mut(i) {
-                // Every robot perceives the same true positions in id order, as an agent is given
-                // them; what it perceives then has its own distances.
+                // Every robot perceives the same delayed true positions in id order, as an agent
+                // delays what it is given; what it perceives then has its own distances.
                 let at = me.pose.position();
+                let delayed = delayed.unwrap_or(&self.positions);
                 let peers = (0..n)
                     .filter(|&j| interacting && j != i)
-                    .map(|j| (RobotId::from_index(j), self.positions[j]));
-                let seen = perception.perceive(k, at, peers);
+                    .map(|j| (RobotId::from_index(j), delayed[j]));
+                let seen = perception.perceive_delayed(at, peers);
                 let peers = Peers::measure(at, seen, &mut self.scratch);
                 step_robot(&self.params[i], k, &me, peers, self.streams.get(i))
             } else {

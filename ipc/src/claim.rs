@@ -359,6 +359,16 @@ pub fn holder(name: &ClaimName) -> Option<u32> {
     }
 }
 
+/// Whether a live process holds any claim in `dir`.
+pub(crate) fn any_live(dir: &Path) -> bool {
+    std::fs::read_dir(dir).is_ok_and(|entries| {
+        entries.filter_map(std::result::Result::ok).any(|entry| {
+            entry.file_type().is_ok_and(|t| !t.is_dir())
+                && matches!(probe(&entry.path()), Probe::Live(..))
+        })
+    })
+}
+
 /// Removes the files of dead claims in `dir` and `dir` itself once it is empty; live claims
 /// stay. What was removed, by file name.
 pub(crate) fn sweep(dir: &Path) -> Vec<String> {

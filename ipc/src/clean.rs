@@ -89,18 +89,40 @@ fn swarm_files(swarm: &str) -> Vec<PathBuf> {
 /// swarm when its node is gone: the last one out removes them. A node made meanwhile has opened
 /// the segment already (or makes it anew), and a process that finds a directory gone as it
 /// makes its node tries again ([`crate::node`]).
+///
+/// A killed process's node is left for the last process out too: the world's last sweep does not
+/// remove it while a monitor is still attached (iceoryx2 left a killed agent's node in 1 of about
+/// 20 runs of 256 robots), and without a world nobody sweeps again. Once no claim is held (no
+/// world, no agent about to join), whatever is left is a dead swarm's, and is cleaned up.
 pub(crate) fn remove_remains_if_unused(swarm: &str) {
+    if !remove_remains(swarm) {
+        let claims = crate::claim::claims_dir(swarm);
+        let world = crate::claim::ClaimName::world(swarm);
+        if let (Ok(claims), Ok(world)) = (claims, world)
+            && crate::claim::holder(&world).is_none()
+            && !crate::claim::any_live(&claims)
+        {
+            let _ = inspect_within(swarm, true, LAST_OUT_WAIT);
+        }
+    }
+}
+
+/// How long the last process out of a swarm spends on a dead node's debris before it leaves.
+const LAST_OUT_WAIT: Duration = Duration::from_secs(2);
+
+/// [`remove_remains_if_unused`] without its clean-up of dead nodes; false if a node is left.
+fn remove_remains(swarm: &str) -> bool {
     let (Ok(config), Ok(root), Ok(claims)) = (
         crate::domain::iceoryx2_config(swarm),
         crate::domain::root_dir(swarm),
         crate::claim::claims_dir(swarm),
     ) else {
-        return;
+        return true;
     };
     let nodes = PathBuf::from(config.global.node_dir().to_string());
     let any_node = std::fs::read_dir(&nodes).is_ok_and(|mut d| d.next().is_some());
     if any_node {
-        return;
+        return false;
     }
     let shm = Path::new("/dev/shm");
     for name in names_with(shm, &crate::domain::file_prefix(swarm)) {
@@ -113,6 +135,7 @@ pub(crate) fn remove_remains_if_unused(swarm: &str) {
     let _ = std::fs::remove_dir(&nodes);
     crate::claim::sweep(&claims);
     let _ = std::fs::remove_dir(root);
+    true
 }
 
 /// Removes every file of swarm `swarm` (its segments in `/dev/shm` and its directory), when no
@@ -285,7 +308,7 @@ pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
     .map_err(port("list iceoryx2 services"))?;
     out.services.sort();
     if remove_dead && out.alive_nodes.is_empty() && out.dead_nodes.is_empty() {
-        remove_remains_if_unused(swarm);
+        remove_remains(swarm);
     }
     out.files = swarm_files(swarm)
         .iter()

@@ -7,7 +7,7 @@ use std::io::{BufWriter, Write as _};
 use std::path::Path;
 
 use anyhow::Context as _;
-use swarm_common::record::{Frame, Record};
+use swarm_common::record::{FrameRef, Record};
 use swarm_common::state::Behaviour;
 use swarm_common::usage::UsageError;
 
@@ -96,9 +96,9 @@ pub fn export_mcap(rec: &Record, path: &Path) -> anyhow::Result<u64> {
         let ns = (step as f64 * dt * 1e9).round() as u64;
         ns
     };
-    for f in &rec.frames {
+    for f in rec.frames() {
         let (channel, time, data) = match f {
-            Frame::Step { step, robots } => {
+            FrameRef::Step { step, robots } => {
                 for r in robots {
                     let ch = if let Some(&c) = channels.get(&r.id) {
                         c
@@ -110,7 +110,7 @@ pub fn export_mcap(rec: &Record, path: &Path) -> anyhow::Result<u64> {
                         channels.insert(r.id, c);
                         c
                     };
-                    let t = nanos(*step);
+                    let t = nanos(step);
                     let msg = serde_json::json!({
                         "timestamp": {"sec": t / 1_000_000_000, "nsec": t % 1_000_000_000},
                         "step": step, "id": r.id, "x": r.x, "y": r.y, "theta": r.theta,
@@ -120,14 +120,14 @@ pub fn export_mcap(rec: &Record, path: &Path) -> anyhow::Result<u64> {
                 }
                 continue;
             }
-            Frame::Event {
+            FrameRef::Event {
                 tick,
                 id,
                 kind,
                 detail,
             } => (
                 events,
-                nanos(*tick),
+                nanos(tick),
                 serde_json::json!({"tick": tick, "id": id, "kind": kind, "detail": detail}),
             ),
             _ => continue,

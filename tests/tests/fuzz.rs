@@ -175,7 +175,7 @@ fn issue_11_no_mutated_record_panics_or_allocates_far_beyond_its_size() {
             let _ = r.validate();
             let _ = r.digest();
             let _ = r.ending();
-            read_back += r.frames.len();
+            read_back += r.frame_count();
         }
         let largest = LARGEST.load(Ordering::Relaxed);
         assert!(
@@ -205,7 +205,7 @@ fn issue_11_the_two_forged_records_of_the_report_are_refused() {
         let bytes = frame_all(&[payload]);
         LARGEST.store(0, Ordering::Relaxed);
         let rec = Record::decode(&bytes).unwrap();
-        assert!(rec.frames.is_empty());
+        assert_eq!(rec.frame_count(), 0);
         assert!(rec.stop.unwrap().reason.contains("undecodable"));
         assert!(LARGEST.load(Ordering::Relaxed) < 64 * 1024);
     }

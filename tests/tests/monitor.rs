@@ -222,7 +222,6 @@ fn a_record_survives_a_kill_of_the_world_up_to_its_last_flush() {
         String::from_utf8_lossy(&out.stderr)
     );
     let _ = std::fs::remove_dir_all(&dir);
-    let _ = swarm_ipc::clean::inspect(&swarm, true);
     assert_swarm_clean(&swarm);
 }
 
@@ -359,7 +358,6 @@ fn the_monitor_survives_a_resize_and_a_dead_world_and_attaches_to_the_next() {
         String::from_utf8_lossy(&out.stderr)
     );
     drop(tmux);
-    let _ = swarm_ipc::clean::inspect(&swarm, true);
     assert_swarm_clean(&swarm);
 }
 
@@ -442,5 +440,64 @@ fn issue_12_the_status_rate_is_the_pace_not_ten_percent_more() {
         "median {median} of {rates:?}"
     );
     drop(watch);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn issue_21_the_last_process_out_removes_what_a_killed_swarm_left() {
+    let swarm = unique_swarm("last-out");
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--spawn-agents",
+            "--swarm",
+            &swarm,
+            "--live",
+            "--rate",
+            "50",
+        ]),
+        "world",
+    );
+    let monitor = swarm_tests::bin("swarm-monitor");
+    let tmux = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 150, 40);
+    assert!(
+        wait_until(Duration::from_secs(60), || tmux
+            .screen()
+            .contains("robots 4/4")),
+        "{}",
+        tmux.screen()
+    );
+    // The world and its agents are killed outright, so none of them cleans up; the monitor is
+    // the last one out.
+    let is_monitor = |p: &u32| {
+        std::fs::read_to_string(format!("/proc/{p}/comm"))
+            .is_ok_and(|c| c.starts_with("swarm-monitor"))
+    };
+    for pid in processes_of(&swarm).iter().filter(|p| !is_monitor(p)) {
+        let _ = Command::new("kill")
+            .args(["-KILL", &pid.to_string()])
+            .status();
+    }
+    let _ = w.wait(Duration::from_secs(20));
+    assert!(
+        wait_until(Duration::from_secs(20), || processes_of(&swarm)
+            .iter()
+            .all(is_monitor)),
+        "the killed processes did not go"
+    );
+    assert!(
+        wait_until(Duration::from_secs(20), || tmux.screen().contains("[gone]")),
+        "{}",
+        tmux.screen()
+    );
+    tmux.keys(&["q"]);
+    assert!(
+        wait_until(Duration::from_secs(20), || processes_of(&swarm).is_empty()),
+        "the monitor did not quit:\n{}",
+        tmux.screen()
+    );
+    drop(tmux);
     assert_swarm_clean(&swarm);
 }

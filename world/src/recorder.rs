@@ -168,10 +168,9 @@ pub fn robot(id: RobotId, x: f64, y: f64, theta: f64, behaviour: Behaviour) -> R
 /// Largest record read: 4 GiB (a 6,000-step run of 4,096 robots is about 750 MiB).
 pub const MAX_RECORD_BYTES: u64 = 4 << 30;
 
-/// Reads the regular file at `path` if it has at most `max` bytes; a device, a directory or a
-/// larger file is refused with one line before anything is read.
-pub fn read_bounded(path: &Path, max: u64, what: &str) -> anyhow::Result<Vec<u8>> {
-    use std::io::Read as _;
+/// The size of the regular file at `path` if it has at most `max` bytes; a device, a directory
+/// or a larger file is refused with one line before anything is read.
+fn bounded_size(path: &Path, max: u64, what: &str) -> anyhow::Result<u64> {
     // The path is the user's: a file that is not there is bad input, not a failure.
     let meta = std::fs::metadata(path).map_err(|e| {
         crate::UsageError(format!("cannot read the {what} {}: {e}", path.display()))
@@ -191,31 +190,75 @@ pub fn read_bounded(path: &Path, max: u64, what: &str) -> anyhow::Result<Vec<u8>
         ))
         .into());
     }
-    // No more than the size says, plus one byte to tell: a file that reads more than its size
-    // (one that grows, or a kernel file such as /proc/self/pagemap, of size 0) is refused, so
-    // memory never exceeds what the size promised.
-    let mut bytes = Vec::with_capacity(usize::try_from(meta.len()).unwrap_or(0));
-    File::open(path)
-        .and_then(|f| f.take(meta.len() + 1).read_to_end(&mut bytes))
-        .with_context(|| format!("cannot read the {what} {}", path.display()))?;
-    if bytes.len() as u64 > meta.len() {
-        return Err(crate::UsageError(format!(
-            "{}: reads more than its size of {} bytes (it grew, or is not a plain file)",
-            path.display(),
-            meta.len()
-        ))
-        .into());
+    Ok(meta.len())
+}
+
+/// A reader of no more than a file's size plus one byte, that counts what it read: a file that
+/// reads more than its size (one that grows, or a kernel file such as /proc/self/pagemap, of
+/// size 0) is refused, so memory never exceeds what the size promised.
+struct Sized {
+    inner: std::io::Take<File>,
+    read: u64,
+    size: u64,
+}
+
+impl Sized {
+    fn open(path: &Path, size: u64, what: &str) -> anyhow::Result<Self> {
+        use std::io::Read as _;
+        let file = File::open(path)
+            .with_context(|| format!("cannot read the {what} {}", path.display()))?;
+        Ok(Self {
+            inner: file.take(size + 1),
+            read: 0,
+            size,
+        })
     }
+
+    fn check(&self, path: &Path) -> anyhow::Result<()> {
+        if self.read > self.size {
+            return Err(crate::UsageError(format!(
+                "{}: reads more than its size of {} bytes (it grew, or is not a plain file)",
+                path.display(),
+                self.size
+            ))
+            .into());
+        }
+        Ok(())
+    }
+}
+
+impl std::io::Read for Sized {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(buf)?;
+        self.read += n as u64;
+        Ok(n)
+    }
+}
+
+/// Reads the regular file at `path` if it has at most `max` bytes; a device, a directory or a
+/// larger file is refused with one line before anything is read.
+pub fn read_bounded(path: &Path, max: u64, what: &str) -> anyhow::Result<Vec<u8>> {
+    use std::io::Read as _;
+    let size = bounded_size(path, max, what)?;
+    let mut bytes = Vec::new();
+    let mut file = Sized::open(path, size, what)?;
+    file.read_to_end(&mut bytes)
+        .with_context(|| format!("cannot read the {what} {}", path.display()))?;
+    file.check(path)?;
     Ok(bytes)
 }
 
 /// Reads and checks the record at `path`: a file that is not a record, or a record that
 /// cannot be a run (no header, an invalid configuration, unknown robots, non-finite poses), is
 /// the user's error, reported in one line.
+///
+/// The file is read frame by frame through a buffer: its bytes are never held whole.
 pub fn read(path: &Path) -> anyhow::Result<swarm_common::record::Record> {
-    let bytes = read_bounded(path, MAX_RECORD_BYTES, "record")?;
-    let rec = swarm_common::record::Record::decode(&bytes)
-        .map_err(|e| crate::UsageError(format!("{}: {e}", path.display())))?;
+    let size = bounded_size(path, MAX_RECORD_BYTES, "record")?;
+    let mut file = std::io::BufReader::with_capacity(64 << 10, Sized::open(path, size, "record")?);
+    let rec = swarm_common::record::Record::read_from(&mut file);
+    file.get_ref().check(path)?;
+    let rec = rec.map_err(|e| crate::UsageError(format!("{}: {e}", path.display())))?;
     rec.validate()
         .map_err(|e| crate::UsageError(format!("{}: {e}", path.display())))?;
     Ok(rec)

@@ -241,14 +241,20 @@ fn issue_21_what_would_not_fit_in_memory_is_refused_with_its_figure() {
             "at most 1 GiB",
         ],
     );
-    // A delay of 99 steps for 4,096 robots in-process: 37.5 GiB of delayed readings.
+    // A delay of 99,999 steps for 4,096 robots in-process: 6.1 GiB of delayed positions (a delay
+    // of 99 takes 6.3 MiB, shared by every robot, where every robot keeping its own took 37.5 GiB).
     let cfg = dir.path().join("delay.toml");
-    std::fs::write(&cfg, format!("{toml}\n[sensing]\ndelay_steps = 99\n")).unwrap();
+    std::fs::write(
+        &cfg,
+        format!("{toml}\n[sensing]\ndelay_steps = 99999\n")
+            .replace("steps = 40000", "steps = 100000"),
+    )
+    .unwrap();
     let mut cmd = capped();
     cmd.args(["run", "--config"]).arg(&cfg);
     one_line_exit(
         &finish(cmd, Duration::from_secs(60)),
         2,
-        &["needs 37.5 GiB in-process", "processes backend"],
+        &["needs 6.1 GiB in-process", "shorten the delay"],
     );
 }
