@@ -20,6 +20,7 @@ pub mod controller;
 pub mod digest;
 pub mod drive;
 pub mod event;
+pub mod extremes;
 pub mod flocking;
 pub mod geometry;
 pub mod id;

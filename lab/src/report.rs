@@ -9,6 +9,7 @@ use std::path::Path;
 
 use anyhow::Context as _;
 use swarm_common::config::{Config, Model};
+use swarm_common::extremes::separations;
 use swarm_common::id::{IdVec, RobotId};
 use swarm_common::metrics::{Observation, SwarmMetrics};
 use swarm_common::potential::Separation;
@@ -72,25 +73,33 @@ pub fn metrics(rec: &Record, cfg: &Config) -> SwarmMetrics {
         }
     };
     let (mut now_by_id, mut next_by_id) = (IdVec::filled(n, None), IdVec::filled(n, None));
+    let mut separation_of: IdVec<Option<Separation>> = IdVec::filled(n, None);
+    let mut positions = Vec::with_capacity(n);
     for w in steps.windows(2) {
         let ((k, now), (_, next)) = (w[0], w[1]);
         index(now, &mut now_by_id);
         index(next, &mut next_by_id);
+        if cfg.model.is_interacting() {
+            // Every robot's nearest and farthest at once, without measuring every pair.
+            positions.clear();
+            positions.extend(now.iter().map(RobotRecord::position));
+            separation_of.fill(None);
+            for (r, s) in now.iter().zip(separations(&positions)) {
+                if let Some(slot) = separation_of.get_mut(r.id) {
+                    *slot = s;
+                }
+            }
+        }
         let obs = IdVec::from_fn(n, |id: RobotId| {
             let (me, moved) = (now_by_id[id]?, next_by_id[id]?);
-            let separation = cfg.model.is_interacting().then(|| {
-                Separation::scan(
-                    me.position(),
-                    now.iter().filter(|p| p.id != id).map(RobotRecord::position),
-                )
-            });
+            let separation = separation_of[id];
             Some(Observation {
                 pose: Pose {
                     x: me.x,
                     y: me.y,
                     theta: me.theta,
                 },
-                separation: separation.flatten(),
+                separation,
                 behaviour: Behaviour::from_index(moved.behaviour).unwrap_or(Behaviour::Free),
                 // A record keeps poses, not the commands behind them.
                 commanded_v: None,

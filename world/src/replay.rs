@@ -9,7 +9,6 @@ use std::time::{Duration, Instant};
 use swarm_common::config::Config;
 use swarm_common::id::IdVec;
 use swarm_common::metrics::RobotMetrics;
-use swarm_common::potential::Separation;
 use swarm_common::record::RobotRecord;
 use swarm_common::state::Behaviour;
 use swarm_ipc::wire::agent_to_world::flags;
@@ -150,16 +149,12 @@ impl Player {
         metrics: &mut IdVec<RobotMetrics>,
     ) -> anyhow::Result<()> {
         let mut roster = Roster::default();
-        for r in robots {
+        // Every robot's nearest and farthest at once, without measuring every pair.
+        let positions: Vec<_> = robots.iter().map(RobotRecord::position).collect();
+        let separations = swarm_common::extremes::separations(&positions);
+        for (r, &sep) in robots.iter().zip(&separations) {
             roster.insert(r.id);
             let b = Behaviour::from_index(r.behaviour).unwrap_or(Behaviour::Free);
-            let sep = Separation::scan(
-                r.position(),
-                robots
-                    .iter()
-                    .filter(|p| p.id != r.id)
-                    .map(RobotRecord::position),
-            );
             let Some(m) = metrics.get_mut(r.id) else {
                 continue;
             };
