@@ -440,7 +440,7 @@ pub fn main_entry() -> std::process::ExitCode {
             return std::process::ExitCode::SUCCESS;
         }
     };
-    swarm_ipc::quiet_logs();
+    swarm_ipc::start("swarm-agent");
     match run(&args) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {

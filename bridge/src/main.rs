@@ -100,7 +100,7 @@ fn run(args: &Args) -> Result<(), BridgeError> {
     swarm_ipc::wire::service_names::validate(&args.swarm)
         .map_err(|e| BridgeError::Usage(e.to_string()))?;
     swarm_ipc::domain::select(args.domain.as_deref())?;
-    swarm_ipc::quiet_logs();
+    swarm_ipc::start("swarm-bridge");
     if !(0.0..=MAX_WAIT_S).contains(&args.wait_s) {
         return Err(BridgeError::Usage(format!(
             "--wait-s {}: expected 0 to {MAX_WAIT_S} s",

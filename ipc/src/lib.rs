@@ -19,6 +19,7 @@
 pub mod agent;
 pub mod claim;
 pub mod clean;
+pub mod crash;
 pub mod domain;
 pub mod doorbell;
 pub mod error;
@@ -36,8 +37,11 @@ pub mod world;
 
 pub use error::IpcError;
 
-/// Silences iceoryx2's own logging unless `IOX2_LOG_LEVEL` asks for it: the swarm's binaries
-/// report failures themselves, in one line each.
-pub fn quiet_logs() {
+/// Prepares a binary of the swarm, `program`, to use shared memory: iceoryx2's own logging is
+/// silenced unless `IOX2_LOG_LEVEL` asks for it, since the swarm's binaries report failures
+/// themselves in one line each, and a segment cut short under the process ends it in one line
+/// too ([`crash`]).
+pub fn start(program: &'static str) {
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Fatal);
+    crash::contain(program);
 }

@@ -60,7 +60,9 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<Outcome> {
     let mut source = Source::new(&args.swarm)?;
     let mut app = App::new(&args.swarm);
     let frame = Duration::from_secs_f64(1.0 / f64::from(args.fps));
-    // ratatui::init restores the terminal on panic too.
+    // ratatui::init restores the terminal on panic too; a crash on a damaged segment puts back
+    // what is kept here.
+    swarm_ipc::crash::keep_terminal();
     let mut terminal = ratatui::init();
     let result = (|| -> anyhow::Result<Outcome> {
         loop {
@@ -129,7 +131,7 @@ pub fn main_entry() -> std::process::ExitCode {
         );
         return std::process::ExitCode::from(2);
     }
-    swarm_ipc::quiet_logs();
+    swarm_ipc::start("swarm-monitor");
     match run(&args) {
         Ok(Outcome::Stopped) => std::process::ExitCode::SUCCESS,
         Ok(Outcome::LeftRunning) => std::process::ExitCode::from(EXIT_LEFT_RUNNING),

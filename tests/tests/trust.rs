@@ -11,8 +11,8 @@ use std::process::Command;
 use std::time::Duration;
 
 use swarm_tests::{
-    ChildGuard, LONG_RUN, assert_swarm_clean, bin, events_of, in_process_digest, spawned_world,
-    summary, unique_swarm, wait_until,
+    ChildGuard, LONG_RUN, Tmux, assert_swarm_clean, bin, events_of, in_process_digest,
+    spawned_world, summary, unique_swarm, wait_until,
 };
 
 /// `program args…` run as uid and gid `uid`, with no supplementary groups.
@@ -294,6 +294,113 @@ fn issue_21_what_a_killed_swarm_left_damaged_is_removed_by_the_next_world_and_by
         );
         assert_swarm_clean(&swarm);
     }
+}
+
+#[test]
+fn issue_21_segments_cut_short_under_a_live_swarm_end_each_process_in_one_line() {
+    let swarm = unique_swarm("cut");
+    let live = spawned_world(&swarm, &["--robots", "4", "--live", "--rate", "50"]);
+    // The monitor's exit code and the terminal's mode are shown once it has gone.
+    let monitor = bin("swarm-monitor");
+    let tmux = in_terminal_then_status(&format!("{} --swarm {swarm}", monitor.display()));
+    assert!(
+        wait_until(Duration::from_secs(60), || tmux
+            .screen()
+            .contains("robots 4/4")),
+        "{}",
+        tmux.screen()
+    );
+    // Every data segment of the swarm cut to nothing while the swarm runs: the next access to
+    // one is a SIGBUS in whoever maps it.
+    let data = segments(&swarm, ".data");
+    assert!(!data.is_empty(), "no .data file of {swarm}");
+    for f in &data {
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(f)
+            .unwrap()
+            .set_len(0)
+            .unwrap();
+    }
+    let out = live.wait(Duration::from_secs(60));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("swarm-world: a shared-memory file of the swarm was cut short"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    // The monitor either met the cut too, or saw its world go; either way it leaves the
+    // terminal as it found it.
+    let ended = |s: &str| s.contains("exit ");
+    if !wait_until(Duration::from_secs(20), || ended(&tmux.screen())) {
+        tmux.keys(&["q"]);
+    }
+    let mut screen = String::new();
+    assert!(
+        wait_until(Duration::from_secs(20), || {
+            screen = tmux.screen();
+            ended(&screen) && screen.lines().any(|l| l.trim() == "icanon")
+        }),
+        "the monitor did not end with its terminal in cooked mode:\n{screen}"
+    );
+    assert!(
+        screen.contains("exit 0") || screen.contains("exit 1"),
+        "{screen}"
+    );
+    assert!(!screen.contains("panicked"), "{screen}");
+    drop(tmux);
+    assert!(wait_until(Duration::from_secs(20), || {
+        swarm_tests::processes_of(&swarm).is_empty()
+    }));
+    let out = swarm_tests::world(&["clean", "--swarm", &swarm])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_swarm_clean(&swarm);
+}
+
+/// `program` run in a terminal through a shell that then shows its exit code and whether the
+/// terminal is back in cooked mode.
+fn in_terminal_then_status(program: &str) -> Tmux {
+    Tmux::start(
+        &format!(
+            "sh -c '{program}; echo exit $?; stty -a | tr -s \"; \" \"\\n\" | grep -x -e -icanon -e icanon; sleep 600'"
+        ),
+        160,
+        40,
+    )
+}
+
+#[test]
+fn issue_21_a_segment_cut_short_under_a_process_in_raw_mode_gives_one_line_and_the_terminal_back() {
+    let tmux = in_terminal_then_status(&bin("cut_short").display().to_string());
+    let mut screen = String::new();
+    assert!(
+        wait_until(Duration::from_secs(30), || {
+            screen = tmux.screen();
+            screen.contains("exit ") && screen.lines().any(|l| l.trim().ends_with("icanon"))
+        }),
+        "{screen}"
+    );
+    assert!(screen.contains("exit 1"), "{screen}");
+    assert!(
+        screen.contains("cut-short: a shared-memory file of the swarm was cut short"),
+        "{screen}"
+    );
+    assert!(
+        screen.lines().any(|l| l.trim() == "icanon"),
+        "raw mode was left on:\n{screen}"
+    );
+    // Out of the alternate screen: what the shell printed is on the normal one.
+    assert!(
+        !screen.contains("raw mode on the alternate screen"),
+        "{screen}"
+    );
 }
 
 #[test]

@@ -98,7 +98,7 @@ pub fn main_entry() -> ExitCode {
             return ExitCode::SUCCESS;
         }
     };
-    swarm_ipc::quiet_logs();
+    swarm_ipc::start("swarm-world");
     if let Err(e) = swarm_ipc::domain::select(cli.domain.as_deref()) {
         eprintln!("swarm-world: {e}");
         return ExitCode::from(2);
