@@ -296,9 +296,12 @@ fn issue_21_what_a_killed_swarm_left_damaged_is_removed_by_the_next_world_and_by
     }
 }
 
-#[test]
-fn issue_21_segments_cut_short_under_a_live_swarm_end_each_process_in_one_line() {
-    let swarm = unique_swarm("cut");
+/// Damages a live 4-robot swarm under its monitor with `damage` (given the swarm's name) and
+/// checks how it ends: the world with exit 1, every process's last words in one line each and
+/// no panic's backtrace, the monitor with its terminal as it found it, and nothing left once
+/// `clean` has run. Gives the world's standard error (which its agents share).
+fn damaged_under_its_monitor(name: &str, damage: &dyn Fn(&str)) -> String {
+    let swarm = unique_swarm(name);
     let live = spawned_world(&swarm, &["--robots", "4", "--live", "--rate", "50"]);
     // The monitor's exit code and the terminal's mode are shown once it has gone.
     let monitor = bin("swarm-monitor");
@@ -310,27 +313,17 @@ fn issue_21_segments_cut_short_under_a_live_swarm_end_each_process_in_one_line()
         "{}",
         tmux.screen()
     );
-    // Every data segment of the swarm cut to nothing while the swarm runs: the next access to
-    // one is a SIGBUS in whoever maps it.
-    let data = segments(&swarm, ".data");
-    assert!(!data.is_empty(), "no .data file of {swarm}");
-    for f in &data {
-        std::fs::OpenOptions::new()
-            .write(true)
-            .open(f)
-            .unwrap()
-            .set_len(0)
-            .unwrap();
-    }
+    damage(&swarm);
     let out = live.wait(Duration::from_secs(60));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(
-        err.contains("swarm-world: a shared-memory file of the swarm was cut short"),
-        "{err}"
-    );
-    assert!(!err.contains("panicked"), "{err}");
-    // The monitor either met the cut too, or saw its world go; either way it leaves the
+    for line in err.lines().filter(|l| !l.trim().is_empty()) {
+        assert!(
+            line.starts_with("swarm-") && !line.contains("panicked"),
+            "not one line of ours: {line}\n{err}"
+        );
+    }
+    // The monitor either met the damage too, or saw its world go; either way it leaves the
     // terminal as it found it.
     let ended = |s: &str| s.contains("exit ");
     if !wait_until(Duration::from_secs(20), || ended(&tmux.screen())) {
@@ -362,6 +355,45 @@ fn issue_21_segments_cut_short_under_a_live_swarm_end_each_process_in_one_line()
         String::from_utf8_lossy(&out.stderr)
     );
     assert_swarm_clean(&swarm);
+    err
+}
+
+#[test]
+fn issue_21_segments_cut_short_under_a_live_swarm_end_each_process_in_one_line() {
+    // Every data segment cut to nothing: the next access to one is a SIGBUS in whoever maps it.
+    let err = damaged_under_its_monitor("cut", &|swarm| {
+        let data = segments(swarm, ".data");
+        assert!(!data.is_empty(), "no .data file of {swarm}");
+        for f in &data {
+            std::fs::OpenOptions::new()
+                .write(true)
+                .open(f)
+                .unwrap()
+                .set_len(0)
+                .unwrap();
+        }
+    });
+    assert!(
+        err.contains("swarm-world: a shared-memory file of the swarm was cut short"),
+        "{err}"
+    );
+}
+
+#[test]
+fn issue_21_junk_in_a_live_swarms_connections_ends_each_process_in_one_line() {
+    // Every connection between ports overwritten: iceoryx2 reads wild offsets and lengths, and
+    // panics or faults inside itself.
+    damaged_under_its_monitor("junk", &|swarm| {
+        let connections = segments(swarm, ".connection");
+        assert!(!connections.is_empty(), "no .connection file of {swarm}");
+        for f in &connections {
+            let len = std::fs::metadata(f).unwrap().len();
+            let junk: Vec<u8> = (0..len)
+                .map(|i| (i.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 56).to_le_bytes()[0])
+                .collect();
+            std::fs::write(f, junk).unwrap();
+        }
+    });
 }
 
 /// `program` run in a terminal through a shell that then shows its exit code and whether the
