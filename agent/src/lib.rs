@@ -334,9 +334,12 @@ impl Robot {
         self.rng = Mt19937::per_robot_rejoined(cfg.seed, self.id, admit.tick);
         self.perception =
             Perception::new(cfg.sensing, cfg.robots.len(), cfg.seed, self.id, admit.tick);
-        eprintln!(
+        swarm_common::eline!(
             "swarm-agent {}: admitted at tick {}, resuming at ({:.3}, {:.3})",
-            self.id, admit.tick, r.x, r.y
+            self.id,
+            admit.tick,
+            r.x,
+            r.y
         );
         Ok(self
             .link
@@ -412,7 +415,7 @@ impl Robot {
             Err(reason) => {
                 // Never step on a pose that is not for this step: tell the world instead.
                 if !*fault_reported {
-                    eprintln!("swarm-agent {}: {reason}", self.id);
+                    swarm_common::eline!("swarm-agent {}: {reason}", self.id);
                     *fault_reported = true;
                 }
                 let mut msg = self.pose_msg(flags::PEER_FAULT, None);
@@ -429,7 +432,7 @@ pub fn main_entry() -> std::process::ExitCode {
     let args = match AgentArgs::try_parse() {
         Ok(a) => a,
         Err(e) if e.use_stderr() => {
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-agent: {}",
                 swarm_common::usage::one_line(&e.to_string())
             );
@@ -450,7 +453,7 @@ pub fn main_entry() -> std::process::ExitCode {
                 line = format!("{line}: {c}");
                 cause = c.source();
             }
-            eprintln!("swarm-agent {}: {line}", args.id);
+            swarm_common::eline!("swarm-agent {}: {line}", args.id);
             std::process::ExitCode::from(e.exit_code())
         }
     }

@@ -126,9 +126,13 @@ fn serve(link: &Link, args: &FarArgs, world: &Announcement) -> Result<(), Bridge
         ..world.clone()
     };
     let ports = WorldPorts::create(&args.swarm, n, &mine.to_bytes(), Topology::Relay)?;
-    eprintln!(
+    swarm_common::eline!(
         "swarm-bridge: host '{}' carries robots {}-{} of swarm '{}' (session {})",
-        args.host, args.robots.0, args.robots.1, args.swarm, world.session
+        args.host,
+        args.robots.0,
+        args.robots.1,
+        args.swarm,
+        world.session
     );
     let mut far = Far {
         link,
@@ -292,7 +296,7 @@ impl Far<'_> {
                 continue;
             }
             if self.ended.is_none() {
-                eprintln!(
+                swarm_common::eline!(
                     "swarm-bridge: host '{}': robot {id}'s agent (process {pid}) is gone",
                     self.args.host
                 );

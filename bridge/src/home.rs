@@ -143,7 +143,7 @@ pub fn run(args: &HomeArgs) -> Result<(), BridgeError> {
         }
     };
     let n = ports.announcement().config.robots.len();
-    eprintln!(
+    swarm_common::eline!(
         "swarm-bridge: swarm '{}' ({n} robots, world process {}) open to far hosts on {}",
         args.swarm,
         ports.announcement().world_pid,
@@ -164,7 +164,7 @@ pub fn run(args: &HomeArgs) -> Result<(), BridgeError> {
     let result = home.serve();
     home.link.close();
     if home.dropped > 0 {
-        eprintln!(
+        swarm_common::eline!(
             "swarm-bridge: dropped {} messages from hosts that were not welcomed or do not run the robot named",
             home.dropped
         );
@@ -266,7 +266,7 @@ impl Home {
                         announcement: self.ports.announcement().to_bytes(),
                     },
                     Err(reason) => {
-                        eprintln!("swarm-bridge: refused host '{host}': {reason}");
+                        swarm_common::eline!("swarm-bridge: refused host '{host}': {reason}");
                         Down::Refused {
                             host: host.to_owned(),
                             reason,
@@ -318,7 +318,7 @@ impl Home {
     fn drop_from(&mut self, host: &str, what: &str) {
         self.dropped += 1;
         if self.dropped <= DROPS_SHOWN {
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-bridge: dropped {what} from '{host}': not a welcomed host, or not its robot{}",
                 if self.dropped == DROPS_SHOWN {
                     " (further drops are counted, not shown)"
@@ -383,7 +383,7 @@ impl Home {
                 _claims: claims,
             },
         );
-        eprintln!("swarm-bridge: host '{host}' joined with robots {first}-{last}");
+        swarm_common::eline!("swarm-bridge: host '{host}' joined with robots {first}-{last}");
         Ok(())
     }
 
@@ -397,9 +397,9 @@ impl Home {
         h.present = present;
         let (first, last) = (h.first, h.last);
         if present {
-            eprintln!("swarm-bridge: host '{host}' is back (robots {first}-{last})");
+            swarm_common::eline!("swarm-bridge: host '{host}' is back (robots {first}-{last})");
         } else {
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-bridge: host '{host}' is lost (robots {first}-{last}): its robots leave the swarm"
             );
             for raw in first..=last {

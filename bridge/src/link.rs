@@ -240,7 +240,7 @@ impl Link {
                     let n = self.rejected.get() + 1;
                     self.rejected.set(n);
                     if n <= REJECTIONS_SHOWN {
-                        eprintln!(
+                        swarm_common::eline!(
                             "swarm-bridge: ignored a batch from '{from}' that fails the shared key's check{}",
                             if n == REJECTIONS_SHOWN {
                                 " (further ones are counted, not shown)"
@@ -257,7 +257,7 @@ impl Link {
         match crate::hop::decode(bytes) {
             Ok(batch) => Ok(Some((from, batch))),
             Err(why) => {
-                eprintln!("swarm-bridge: ignored a batch from '{from}': {why}");
+                swarm_common::eline!("swarm-bridge: ignored a batch from '{from}': {why}");
                 Ok(Some((from, Vec::new())))
             }
         }
@@ -279,7 +279,7 @@ impl Link {
     /// Closes the session after what was sent has left.
     pub fn close(self) {
         if self.rejected.get() > REJECTIONS_SHOWN {
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-bridge: ignored {} batches that failed the shared key's check",
                 self.rejected.get()
             );

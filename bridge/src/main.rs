@@ -161,7 +161,7 @@ fn main() -> ExitCode {
     let args = match Args::try_parse() {
         Ok(a) => a,
         Err(e) if e.use_stderr() => {
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-bridge: {}",
                 swarm_common::usage::one_line(&e.to_string())
             );
@@ -175,7 +175,7 @@ fn main() -> ExitCode {
     match run(&args) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("swarm-bridge: {e}");
+            swarm_common::eline!("swarm-bridge: {e}");
             ExitCode::from(e.exit_code())
         }
     }

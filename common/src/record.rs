@@ -130,6 +130,7 @@ pub fn encode(frame: &Frame) -> Vec<u8> {
     out
 }
 
+pub mod diff;
 mod read;
 
 pub use self::read::{FrameRef, Record, RecordError, RecordInvalid, Stop};

@@ -81,6 +81,24 @@ pub fn check_output_dir(path: &std::path::Path, what: &str) -> Result<(), UsageE
     }
 }
 
+/// `eprintln!` in one write. The swarm's processes share a standard error (a world and the
+/// agents it starts, a script's whole swarm), and `eprintln!` writes a line in pieces, so lines
+/// printed at once by several of them came out cut into each other.
+#[macro_export]
+macro_rules! eline {
+    ($($arg:tt)*) => {
+        $crate::usage::write_line_to_stderr(&::std::format!($($arg)*))
+    };
+}
+
+/// Writes `line` and a newline to standard error in one write; see [`eline!`].
+pub fn write_line_to_stderr(line: &str) {
+    let mut bytes = String::with_capacity(line.len() + 1);
+    bytes.push_str(line);
+    bytes.push('\n');
+    let _ = std::io::Write::write_all(&mut std::io::stderr(), bytes.as_bytes());
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

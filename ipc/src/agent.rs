@@ -140,7 +140,7 @@ impl AgentPorts {
         };
         if trace {
             let ms = |d: Duration| d.as_secs_f64() * 1e3;
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-agent {id}: join trace: node {:.1} ms, announcement {:.1} ms, world checked {:.1} ms, ports {:.1} ms",
                 ms(t_node),
                 ms(t_ann),
@@ -340,7 +340,7 @@ pub(crate) fn wait_for_announcement(
             // A script starts the world and its agents together; say something only when the
             // world is really not there.
             if !said_waiting && started.elapsed() > Duration::from_millis(500) {
-                eprintln!(
+                swarm_common::eline!(
                     "{who}: waiting for a world on swarm '{}' (up to {:.1} s)",
                     node.swarm(),
                     wait.as_secs_f64()

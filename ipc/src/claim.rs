@@ -248,7 +248,7 @@ impl Claim {
                                     |e| format!("a process the kernel would not name ({e})"),
                                     |c| format!("process {} of uid {}", c.pid.as_raw_nonzero(), c.uid.as_raw()),
                                 );
-                                eprintln!(
+                                swarm_common::eline!(
                                     "{}: refused {who} at {shown}: only uid {me} may join this swarm{}",
                                     process_name(),
                                     if n == REFUSALS_SHOWN { " (further refusals are counted, not shown)" } else { "" }

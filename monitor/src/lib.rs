@@ -106,7 +106,7 @@ pub fn main_entry() -> std::process::ExitCode {
     let args = match MonitorArgs::try_parse() {
         Ok(a) => a,
         Err(e) if e.use_stderr() => {
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-monitor: {}",
                 swarm_common::usage::one_line(&e.to_string())
             );
@@ -118,15 +118,15 @@ pub fn main_entry() -> std::process::ExitCode {
         }
     };
     if let Err(e) = swarm_ipc::wire::service_names::validate(&args.swarm) {
-        eprintln!("swarm-monitor: {e}");
+        swarm_common::eline!("swarm-monitor: {e}");
         return std::process::ExitCode::from(2);
     }
     if let Err(e) = swarm_ipc::domain::select(args.domain.as_deref()) {
-        eprintln!("swarm-monitor: {e}");
+        swarm_common::eline!("swarm-monitor: {e}");
         return std::process::ExitCode::from(2);
     }
     if !(std::io::stdout().is_terminal() && std::io::stdin().is_terminal()) {
-        eprintln!(
+        swarm_common::eline!(
             "swarm-monitor: needs a terminal (its input or output is not one); without one, start the swarm with `scripts/run-swarm.sh --no-monitor` or `swarm-world run … --progress`"
         );
         return std::process::ExitCode::from(2);
@@ -136,7 +136,7 @@ pub fn main_entry() -> std::process::ExitCode {
         Ok(Outcome::Stopped) => std::process::ExitCode::SUCCESS,
         Ok(Outcome::LeftRunning) => std::process::ExitCode::from(EXIT_LEFT_RUNNING),
         Err(e) => {
-            eprintln!("swarm-monitor: {e:#}");
+            swarm_common::eline!("swarm-monitor: {e:#}");
             std::process::ExitCode::from(1)
         }
     }

@@ -517,3 +517,18 @@ fn issue_13_two_domains_on_one_machine_never_see_each_other() {
         }
     }
 }
+
+#[test]
+fn issue_22_a_world_killed_outright_leaves_nothing_once_its_agents_have_gone() {
+    let swarm = unique_swarm("world-killed");
+    let mut w = spawned_world(&swarm, &["--robots", "4", "--live", "--rate", "50"]);
+    swarm_tests::wait_for_tick(&swarm, 5, &mut w);
+    w.signal("KILL");
+    drop(w);
+    // The agents see their world gone and leave; the last one out removes what the world left.
+    assert!(
+        wait_until(Duration::from_secs(20), || processes_of(&swarm).is_empty()),
+        "the agents outlived their world"
+    );
+    assert_swarm_clean(&swarm);
+}

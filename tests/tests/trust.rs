@@ -231,17 +231,26 @@ fn segments(swarm: &str, suffix: &str) -> Vec<PathBuf> {
 }
 
 /// Kills every process of `swarm` (`world` among them) with SIGKILL, so that none cleans up,
-/// and waits until all are gone.
+/// and waits until all are gone. The kill is repeated until none is left: a world killed while
+/// it starts its agents may have started one more after the first look.
 fn kill_outright(swarm: &str, world: ChildGuard) {
-    for pid in swarm_tests::processes_of(swarm) {
-        let _ = Command::new("kill")
-            .args(["-KILL", &pid.to_string()])
-            .status();
-    }
+    let kill_all = || {
+        for pid in swarm_tests::processes_of(swarm) {
+            let _ = Command::new("kill")
+                .args(["-KILL", &pid.to_string()])
+                .status();
+        }
+    };
+    kill_all();
     let _ = world.wait(Duration::from_secs(30));
-    assert!(wait_until(Duration::from_secs(30), || {
-        swarm_tests::processes_of(swarm).is_empty()
-    }));
+    assert!(
+        wait_until(Duration::from_secs(30), || {
+            kill_all();
+            swarm_tests::processes_of(swarm).is_empty()
+        }),
+        "processes of {swarm} outlived SIGKILL: {:?}",
+        swarm_tests::processes_of(swarm)
+    );
 }
 
 #[test]

@@ -44,7 +44,7 @@ pub fn all(dry_run: bool, json: bool) -> anyhow::Result<()> {
             }
             // One stuck swarm does not keep the others from being cleaned.
             Err(e) => {
-                eprintln!("swarm-world: {e}");
+                swarm_common::eline!("swarm-world: {e}");
                 failed.push(swarm);
             }
         }

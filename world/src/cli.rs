@@ -46,6 +46,16 @@ pub enum Command {
         #[arg(long, value_name = "FILE", group = "out")]
         mcap: Option<PathBuf>,
     },
+    /// Compare two records: print "identical", or the first step, robot and field where their
+    /// trajectories differ (exit code 1).
+    Diff {
+        /// The first record (A).
+        #[arg(value_name = "A")]
+        a: PathBuf,
+        /// The second record (B).
+        #[arg(value_name = "B")]
+        b: PathBuf,
+    },
     /// Write a Markdown report with the dissertation's tables and PNG figures for a record.
     Report {
         /// The record.

@@ -30,7 +30,7 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
                 }
             }
             let rec = crate::recorder::read(record)?;
-            eprintln!("swarm-world: {}: {}", record.display(), rec.ending());
+            swarm_common::eline!("swarm-world: {}: {}", record.display(), rec.ending());
             if let Some(csv) = csv {
                 let digest = swarm_lab::export::export_csv(&rec, csv)?;
                 let rows: usize = rec.steps().map(|(_, r)| r.len()).sum();
@@ -113,7 +113,7 @@ pub fn require() -> anyhow::Result<()> {
 #[cfg(feature = "lab")]
 pub fn report(rec: &swarm_common::record::Record, dir: &std::path::Path) -> anyhow::Result<()> {
     let files = swarm_lab::report::write(rec, dir)?;
-    eprintln!(
+    swarm_common::eline!(
         "swarm-world: report written to {}: {}",
         dir.display(),
         files.join(", ")

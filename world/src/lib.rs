@@ -67,11 +67,26 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
             swarm_ipc::wire::service_names::validate(swarm)
                 .map_err(|e| UsageError(e.to_string()))?;
             let shown = replay::replay(record, swarm, *rate, *paused)?;
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-world: replayed {} up to step {shown} on swarm '{swarm}'",
                 record.display()
             );
             Ok(())
+        }
+        cli::Command::Diff { a, b } => {
+            use swarm_common::record::diff::{Parting, first_parting};
+            let (ra, rb) = (recorder::read(a)?, recorder::read(b)?);
+            let parting = first_parting(&ra, &rb);
+            out::sayln!("{parting}")?;
+            if matches!(parting, Parting::Identical { .. }) {
+                Ok(())
+            } else {
+                Err(anyhow::anyhow!(
+                    "{} and {} differ",
+                    a.display(),
+                    b.display()
+                ))
+            }
         }
         cli::Command::Presets => {
             for name in swarm_common::preset::NAMES {
@@ -87,7 +102,7 @@ pub fn main_entry() -> ExitCode {
     let cli = match cli::Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if e.use_stderr() => {
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-world: {}",
                 swarm_common::usage::one_line(&e.to_string())
             );
@@ -100,18 +115,18 @@ pub fn main_entry() -> ExitCode {
     };
     swarm_ipc::start("swarm-world");
     if let Err(e) = swarm_ipc::domain::select(cli.domain.as_deref()) {
-        eprintln!("swarm-world: {e}");
+        swarm_common::eline!("swarm-world: {e}");
         return ExitCode::from(2);
     }
     match dispatch(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<out::StdoutClosed>().is_some() => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<UsageError>().is_some() => {
-            eprintln!("swarm-world: {e}");
+            swarm_common::eline!("swarm-world: {e}");
             ExitCode::from(2)
         }
         Err(e) => {
-            eprintln!("swarm-world: {e:#}");
+            swarm_common::eline!("swarm-world: {e:#}");
             ExitCode::from(1)
         }
     }

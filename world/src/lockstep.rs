@@ -157,7 +157,7 @@ pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunS
     if let Err(e) =
         swarm_ipc::clean::inspect_within(&opts.swarm, true, swarm_ipc::clean::CLEAN_WAIT)
     {
-        eprintln!("swarm-world: gave up the clean-up at the end of the run: {e}");
+        swarm_common::eline!("swarm-world: gave up the clean-up at the end of the run: {e}");
     }
     let (mut summary, events) = summary?;
     summary.events = events;
@@ -287,9 +287,10 @@ impl<'a> Lockstep<'a> {
             // when they do not.
             if !said && !self.opts.spawn_agents && waiting_since.elapsed() > Duration::from_secs(1)
             {
-                eprintln!(
+                swarm_common::eline!(
                     "swarm-world: waiting for {n} agents on swarm '{}' (start them with `swarm-agent --swarm {} --id I`)",
-                    self.opts.swarm, self.opts.swarm
+                    self.opts.swarm,
+                    self.opts.swarm
                 );
                 said = true;
             }
@@ -531,9 +532,10 @@ impl<'a> Lockstep<'a> {
         };
         self.wall = start.elapsed().saturating_sub(self.pace.paused_total());
         if self.refused_controls > REFUSALS_SHOWN {
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-world: '{}': refused {} control requests in all",
-                self.opts.swarm, self.refused_controls
+                self.opts.swarm,
+                self.refused_controls
             );
         }
         self.publish_status(world_state::FINISHED, 0.0);
@@ -579,7 +581,7 @@ impl<'a> Lockstep<'a> {
                         // The first few, then a count at the end: a process that asks in a
                         // loop (4,000 lines in 8 s) must not fill the log.
                         if self.refused_controls <= REFUSALS_SHOWN {
-                            eprintln!(
+                            swarm_common::eline!(
                                 "swarm-world: '{}': a monitor asked for {why}; ignored{}",
                                 self.opts.swarm,
                                 if self.refused_controls == REFUSALS_SHOWN {
@@ -750,7 +752,7 @@ impl<'a> Lockstep<'a> {
                 request.asked.elapsed().as_secs_f64() * 1e3,
                 faults::unix_ms()
             );
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-world: '{}' tick {k}: robot {id} rejoined ({detail})",
                 self.opts.swarm
             );
@@ -833,7 +835,7 @@ impl<'a> Lockstep<'a> {
             .iter()
             .map(|b| format!("{} {}", b.name(), counts[b.index()]))
             .collect();
-        eprintln!(
+        swarm_common::eline!(
             "swarm-world: '{}' tick {} (t = {:.2} s), {:.0} ticks/s, {}/{} robots, {}, swarm radius {:.2} m",
             self.opts.swarm,
             self.step,

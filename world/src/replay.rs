@@ -116,7 +116,9 @@ impl Player {
                 control::RESUME => pace.resume(step),
                 control::SET_RATE => {
                     if let Err(why) = pace.set_rate(c.rate_hz, step) {
-                        eprintln!("swarm-world: replay: a monitor asked for {why}; ignored");
+                        swarm_common::eline!(
+                            "swarm-world: replay: a monitor asked for {why}; ignored"
+                        );
                     }
                 }
                 control::STOP => return false,

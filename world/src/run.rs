@@ -187,7 +187,7 @@ pub fn run_in_process(
         if progress && last_print.elapsed() >= Duration::from_secs(1) {
             last_print = Instant::now();
             let k = sim.step_index();
-            eprintln!(
+            swarm_common::eline!(
                 "swarm-world: step {k} of {} (t = {:.2} s), {:.0} steps/s",
                 cfg.steps,
                 k as f64 * cfg.dt_s,

@@ -127,7 +127,7 @@ impl Faults {
         }
         members.roster.remove(id);
         self.pidfds.forget(id);
-        eprintln!(
+        swarm_common::eline!(
             "swarm-world: '{}' tick {tick}: robot {id} {kind} ({detail}); evicted",
             self.swarm
         );
