@@ -150,7 +150,7 @@ fn pow_squares(x: f64, hi: f64, exact: bool) -> Option<[f64; 2]> {
 }
 
 /// Linear and angular velocity commanded by the tracking controller.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Velocity {
     /// Linear velocity `v`, m/s.
     pub v: f64,

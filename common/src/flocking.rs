@@ -36,7 +36,7 @@ pub struct FlockingSummary {
 }
 
 /// The metrics so far.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct FlockingTrack {
     link: f64,
     radius: f64,
@@ -49,9 +49,11 @@ pub struct FlockingTrack {
     components_sum: u64,
     touching: HashSet<(RobotId, RobotId)>,
     touching_now: HashSet<(RobotId, RobotId)>,
+    #[serde(skip)]
     parent: Vec<usize>,
     /// The grid of [`Self::observe`]: each robot's cell and index, sorted (kept to reuse the
     /// allocation).
+    #[serde(skip)]
     cells: Vec<((i64, i64), usize)>,
     /// From how many robots on the pairs come from the grid.
     grid_from: usize,

@@ -72,7 +72,8 @@ impl std::fmt::Display for RobotId {
 }
 
 /// One value per robot of a run, indexed by [`RobotId`].
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(transparent)]
 pub struct IdVec<T>(Vec<T>);
 
 impl<T> IdVec<T> {

@@ -15,7 +15,7 @@ use crate::potential::Separation;
 use crate::state::{Behaviour, Pose};
 
 /// Running minimum and maximum.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct MinMax {
     /// Smallest value seen (`+∞` when empty).
     pub min: f64,
@@ -45,7 +45,7 @@ impl MinMax {
 }
 
 /// One robot's accumulated metrics.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct RobotMetrics {
     counts: [u64; 4],
     stored: Behaviour,
@@ -173,7 +173,7 @@ impl RobotMetrics {
 }
 
 /// Swarm cohesion against the convergence radius.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, serde::Deserialize)]
 struct Cohesion {
     steps: u64,
     within: u64,
@@ -186,7 +186,7 @@ struct Cohesion {
 }
 
 /// The metrics of a whole swarm.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct SwarmMetrics {
     robots: IdVec<RobotMetrics>,
     r_conv: f64,
@@ -194,6 +194,7 @@ pub struct SwarmMetrics {
     /// Order, collisions, separation and components (interacting models).
     flocking: Option<crate::flocking::FlockingTrack>,
     /// The robots present at the step being observed (kept for its allocation).
+    #[serde(skip)]
     present: Vec<(RobotId, Pose)>,
     cohesion: Cohesion,
     steps: u64,
@@ -274,6 +275,11 @@ impl SwarmMetrics {
                 distance(present[i].1.position(), present[j].1.position())
             }),
         }
+    }
+
+    /// How many robots these are the metrics of.
+    pub fn robot_count(&self) -> usize {
+        self.robots.len()
     }
 
     /// Takes the flocking metrics out, for a caller that measures them elsewhere (the world,

@@ -116,6 +116,14 @@ pub enum Frame {
         /// The run's trajectory digest.
         trajectory_digest: String,
     },
+    // Appended after every kind an earlier build wrote: a kind is encoded as its place here.
+    /// Everything needed to go on from `step` ([`crate::sim::Checkpoint`], encoded).
+    Checkpoint {
+        /// The step it was taken at.
+        step: u64,
+        /// The checkpoint's bytes.
+        state: Vec<u8>,
+    },
 }
 
 /// Encodes one frame with its length and checksum.

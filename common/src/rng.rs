@@ -14,10 +14,46 @@ const UPPER_MASK: u32 = 0x8000_0000;
 const LOWER_MASK: u32 = 0x7fff_ffff;
 
 /// A 32-bit Mersenne Twister (MT19937) with the reference seeding routines.
-#[derive(Clone)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
+#[serde(into = "SavedMt", try_from = "SavedMt")]
 pub struct Mt19937 {
     state: [u32; N],
     index: usize,
+}
+
+/// A generator as a checkpoint keeps it: serde has no arrays of 624.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SavedMt {
+    state: Vec<u32>,
+    index: usize,
+}
+
+impl From<Mt19937> for SavedMt {
+    fn from(mt: Mt19937) -> Self {
+        Self {
+            state: mt.state.to_vec(),
+            index: mt.index,
+        }
+    }
+}
+
+impl TryFrom<SavedMt> for Mt19937 {
+    type Error = String;
+
+    fn try_from(saved: SavedMt) -> Result<Self, String> {
+        let len = saved.state.len();
+        let state: [u32; N] = saved
+            .state
+            .try_into()
+            .map_err(|_| format!("a generator's state has {len} words, not {N}"))?;
+        if saved.index > N {
+            return Err(format!("a generator's index {} is past {N}", saved.index));
+        }
+        Ok(Self {
+            state,
+            index: saved.index,
+        })
+    }
 }
 
 impl std::fmt::Debug for Mt19937 {

@@ -94,7 +94,7 @@ impl Sensing {
 
 /// The positions one robot has received of one peer, the newest last, as many as the delay
 /// needs.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 struct Received(VecDeque<(u64, Position)>);
 
 impl Received {
@@ -119,7 +119,7 @@ impl Received {
 /// one history that every robot of an in-process run reads its delayed peers from. It is what
 /// each robot's own [`Perception`] would keep when every robot sees every peer from step 0, in
 /// N × (d + 1) positions instead of N² × (d + 1).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct DelayLine {
     keep: usize,
     rows: VecDeque<Vec<Position>>,
@@ -132,6 +132,14 @@ impl DelayLine {
             keep: keep(sensing),
             rows: VecDeque::new(),
         }
+    }
+
+    /// Whether this could be the line of a swarm of `robots` under `sensing` (a checkpoint read
+    /// back is input): no more steps than the delay keeps, each of every robot.
+    pub fn fits(&self, sensing: &Sensing, robots: usize) -> bool {
+        self.keep == keep(sensing)
+            && self.rows.len() <= self.keep
+            && self.rows.iter().all(|r| r.len() == robots)
     }
 
     /// Bytes a line takes for `robots` robots under `sensing` once it is full.
@@ -165,7 +173,7 @@ fn keep(sensing: &Sensing) -> usize {
 }
 
 /// One robot's perception of its peers under a [`Sensing`] table.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Perception {
     sensing: Sensing,
     rng: Mt19937,
@@ -175,6 +183,7 @@ pub struct Perception {
     /// What the robot last perceived of each peer, the reading a lost one is replaced with
     /// (empty without losses, where no reading is ever replaced).
     last: IdVec<Option<Position>>,
+    #[serde(skip)]
     out: Vec<Position>,
 }
 

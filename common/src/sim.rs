@@ -1,7 +1,7 @@
 //! The in-process reference simulator: every robot stepped in one process, in id order, with
 //! the per-robot step function the agents use.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::config::{Config, ConfigError, Model, RngMode};
 use crate::controller::norm;
@@ -18,7 +18,7 @@ use crate::step::step_robot;
 use crate::{apf, metrics::CohesionSummary};
 
 /// The random streams of a run.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 enum Streams {
     Shared(Box<Mt19937>),
     PerRobot(Vec<Mt19937>),
@@ -69,7 +69,7 @@ pub struct Simulation {
     scratch: Vec<f64>,
 }
 
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 struct ApfTrack {
     max_deviation: f64,
     sum_deviation: f64,
@@ -102,7 +102,102 @@ fn check_memory(cfg: &Config) -> Result<(), ConfigError> {
     )))
 }
 
+/// Everything an in-process run needs to go on from a step, to the same bits as if it had never
+/// stopped: every robot's state, the random streams, the metrics so far, the digest so far, the
+/// APF tracks and every robot's perception memory. What can be rebuilt from the configuration
+/// (the parameters, the buffers a step reuses) is not kept.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Checkpoint {
+    step: u64,
+    robots: Vec<RobotState>,
+    ideals: Vec<Pose>,
+    streams: Streams,
+    metrics: SwarmMetrics,
+    digest: TrajectoryDigest,
+    apf: Vec<ApfTrack>,
+    perception: Vec<Perception>,
+    delay: Option<DelayLine>,
+}
+
+/// Largest checkpoint decoded: a forged length inside one cannot ask for more.
+const MAX_CHECKPOINT_BYTES: usize = 64 << 20;
+
+impl Checkpoint {
+    /// The step it was taken at (the next one to run).
+    pub fn step(&self) -> u64 {
+        self.step
+    }
+
+    /// The checkpoint as bytes (bincode, through serde).
+    pub fn encode(&self) -> Vec<u8> {
+        bincode::serde::encode_to_vec(self, bincode::config::standard())
+            .expect("a checkpoint always encodes")
+    }
+
+    /// A checkpoint from bytes [`Self::encode`] made; every length inside is checked against a
+    /// bound before anything is allocated.
+    pub fn decode(bytes: &[u8]) -> Result<Self, String> {
+        bincode::serde::decode_from_slice(
+            bytes,
+            bincode::config::standard().with_limit::<MAX_CHECKPOINT_BYTES>(),
+        )
+        .map(|(cp, _)| cp)
+        .map_err(|e| format!("the checkpoint does not decode: {e}"))
+    }
+}
+
 impl Simulation {
+    /// What [`Self::resume`] needs to go on from this step.
+    pub fn checkpoint(&self) -> Checkpoint {
+        Checkpoint {
+            step: self.step,
+            robots: self.robots.clone(),
+            ideals: self.ideals.clone(),
+            streams: self.streams.clone(),
+            metrics: self.metrics.clone(),
+            digest: self.digest,
+            apf: self.apf.clone(),
+            perception: self.perception.clone(),
+            delay: self.delay.clone(),
+        }
+    }
+
+    /// The run of `cfg` as `cp` left it: the steps after it give what the run would have given
+    /// had it never stopped. `cp` must be a checkpoint of a run of `cfg`.
+    pub fn resume(cfg: &Config, cp: Checkpoint) -> Result<Self, String> {
+        let mut sim = Self::new(cfg).map_err(|e| e.to_string())?;
+        let fits = cp.step <= cfg.steps
+            && cp.robots.len() == sim.robots.len()
+            && cp.ideals.len() == sim.ideals.len()
+            && cp.apf.len() == sim.apf.len()
+            && cp.perception.len() == sim.perception.len()
+            && cp.metrics.robot_count() == sim.robots.len()
+            && match &cp.delay {
+                Some(line) => sim.delay.is_some() && line.fits(&cfg.sensing, sim.robots.len()),
+                None => sim.delay.is_none(),
+            }
+            && match (&cp.streams, &sim.streams) {
+                (Streams::Shared(_), Streams::Shared(_)) => true,
+                (Streams::PerRobot(a), Streams::PerRobot(b)) => a.len() == b.len(),
+                _ => false,
+            };
+        if !fits {
+            return Err(format!(
+                "the checkpoint of step {} is not one of a run of this configuration",
+                cp.step
+            ));
+        }
+        sim.step = cp.step;
+        sim.robots = cp.robots;
+        sim.ideals = cp.ideals;
+        sim.streams = cp.streams;
+        sim.metrics = cp.metrics;
+        sim.digest = cp.digest;
+        sim.apf = cp.apf;
+        sim.perception = cp.perception;
+        sim.delay = cp.delay;
+        Ok(sim)
+    }
     /// Validates `cfg` and places the robots at step 0.
     pub fn new(cfg: &Config) -> Result<Self, ConfigError> {
         cfg.validate()?;

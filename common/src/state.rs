@@ -6,7 +6,7 @@ use crate::controller::Velocity;
 use crate::geometry::Position;
 
 /// A planar pose in the inertial frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Pose {
     /// x, metres.
     pub x: f64,
@@ -93,7 +93,7 @@ impl Behaviour {
 }
 
 /// The command a robot holds between two samples of its sample-and-hold.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Command {
     /// The behaviour that produced the command.
     pub behaviour: Behaviour,
@@ -114,7 +114,7 @@ impl Command {
 }
 
 /// One robot at one step.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RobotState {
     /// Where it is.
     pub pose: Pose,

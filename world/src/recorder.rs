@@ -98,6 +98,19 @@ impl Recorder {
         Ok(())
     }
 
+    /// Records a checkpoint taken at `step` and flushes, so that a crash leaves it to resume
+    /// from; false (and nothing written) if it is too large for a frame.
+    pub fn checkpoint(&mut self, step: u64, state: Vec<u8>) -> anyhow::Result<bool> {
+        // The frame's own fields and lengths take a few bytes beyond the state.
+        if state.len() + 32 > swarm_common::record::MAX_FRAME as usize {
+            return Ok(false);
+        }
+        self.send(Msg::Frame(Frame::Checkpoint { step, state }))?;
+        self.unflushed = 0;
+        self.send(Msg::Flush)?;
+        Ok(true)
+    }
+
     /// Records the APF models' ideal points at `step`.
     pub fn ideal(&mut self, step: u64, points: Vec<(f64, f64)>) -> anyhow::Result<()> {
         self.send(Msg::Frame(Frame::Ideal { step, points }))

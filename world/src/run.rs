@@ -105,11 +105,31 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if args.live && args.backend != Backend::Processes {
         return Err(UsageError("--live needs --backend processes".into()).into());
     }
-    let summary = match args.backend {
-        Backend::InProcess => {
-            run_in_process(&cfg, args.rate, args.record.as_deref(), args.progress)?
+    let how = InProcess {
+        rate: args.rate,
+        record: args.record.as_deref(),
+        checkpoint_every: args.checkpoint_every,
+        progress: args.progress,
+    };
+    let summary = match (&args.resume, args.backend) {
+        (Some(from), Backend::InProcess) => {
+            if args.record.as_deref().is_some_and(|r| same_file(r, from)) {
+                return Err(UsageError(format!(
+                    "--record {}: that is the record being resumed; record the rest to another file",
+                    from.display()
+                ))
+                .into());
+            }
+            resume(from, &how)?
         }
-        Backend::Processes => {
+        (Some(_), Backend::Processes) => {
+            return Err(UsageError(
+                "--resume runs on the in-process backend only: resuming a processes run is not built yet".into(),
+            )
+            .into());
+        }
+        (None, Backend::InProcess) => drive(&cfg, Simulation::new(&cfg).map_err(usage)?, &how)?,
+        (None, Backend::Processes) => {
             let opts = ProcessOptions {
                 swarm: args.swarm.clone(),
                 topology: args.topology.into(),
@@ -143,6 +163,19 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     }
 }
 
+/// How an in-process run is driven: paced, recorded, checkpointed, shown.
+#[derive(Clone, Copy, Debug)]
+pub struct InProcess<'a> {
+    /// Steps per second to pace to.
+    pub rate: Option<f64>,
+    /// The record to write.
+    pub record: Option<&'a Path>,
+    /// Steps between checkpoints in the record (0: none).
+    pub checkpoint_every: u64,
+    /// A status line to stderr once a second.
+    pub progress: bool,
+}
+
 /// Runs `cfg` on the in-process reference simulator, optionally paced to `rate` steps/s and
 /// recorded to `record`.
 pub fn run_in_process(
@@ -151,8 +184,36 @@ pub fn run_in_process(
     record: Option<&Path>,
     progress: bool,
 ) -> anyhow::Result<RunSummary> {
-    let mut sim = Simulation::new(cfg).map_err(usage)?;
-    let mut rec = record
+    let how = InProcess {
+        rate,
+        record,
+        checkpoint_every: 0,
+        progress,
+    };
+    drive(cfg, Simulation::new(cfg).map_err(usage)?, &how)
+}
+
+/// Goes on with the in-process run recorded in `path` from its last checkpoint.
+fn resume(path: &Path, how: &InProcess<'_>) -> anyhow::Result<RunSummary> {
+    let rec = crate::recorder::read(path)?;
+    let bad = |why: String| UsageError(format!("{}: {why}", path.display()));
+    let cfg = rec.validate().map_err(|e| bad(e.to_string()))?;
+    let (_, state) = rec.last_checkpoint().ok_or_else(|| {
+        bad(
+            "the record holds no checkpoint to resume from (record with --checkpoint-every K)"
+                .into(),
+        )
+    })?;
+    let checkpoint = swarm_common::sim::Checkpoint::decode(state).map_err(bad)?;
+    let sim = Simulation::resume(&cfg, checkpoint).map_err(bad)?;
+    drive(&cfg, sim, how)
+}
+
+/// Steps `sim`, a run of `cfg`, to its end as `how` says.
+fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Result<RunSummary> {
+    let (rate, progress) = (how.rate, how.progress);
+    let mut rec = how
+        .record
         .map(|p| Recorder::create(p, cfg, "in-process"))
         .transpose()?;
     let snapshot = |sim: &Simulation| -> Vec<RobotRecord> {
@@ -172,12 +233,14 @@ pub fn run_in_process(
     };
     let ideals =
         |sim: &Simulation| -> Vec<(f64, f64)> { sim.ideals().iter().map(|p| (p.x, p.y)).collect() };
+    let first = sim.step_index();
     if let Some(r) = &mut rec {
-        r.step(0, snapshot(&sim))?;
+        r.step(first, snapshot(&sim))?;
         if !sim.ideals().is_empty() {
-            r.ideal(0, ideals(&sim))?;
+            r.ideal(first, ideals(&sim))?;
         }
     }
+    let mut too_large_said = false;
     let start = Instant::now();
     // The rate was checked where it entered (1/hz is at most 100 s).
     let period = rate.map(|hz| Duration::try_from_secs_f64(1.0 / hz).unwrap_or(Duration::MAX));
@@ -199,10 +262,23 @@ pub fn run_in_process(
             if !sim.ideals().is_empty() {
                 r.ideal(sim.step_index(), ideals(&sim))?;
             }
+            let k = sim.step_index();
+            if how.checkpoint_every > 0
+                && k.is_multiple_of(how.checkpoint_every)
+                && !sim.is_done()
+                && !r.checkpoint(k, sim.checkpoint().encode())?
+                && !too_large_said
+            {
+                too_large_said = true;
+                swarm_common::eline!(
+                    "swarm-world: step {k}: the checkpoint is too large for a record's frame ({} MiB at most); the run goes on without checkpoints",
+                    swarm_common::record::MAX_FRAME >> 20
+                );
+            }
         }
         if let Some(p) = period {
             // Pace against the start, not the previous step, so sleep overshoot does not add up.
-            let due = p.mul_f64(sim.step_index() as f64);
+            let due = p.mul_f64((sim.step_index() - first) as f64);
             if let Some(wait) = due.checked_sub(start.elapsed()) {
                 std::thread::sleep(wait);
             }
@@ -213,4 +289,12 @@ pub fn run_in_process(
         r.finish(&[], summary.steps, &summary.trajectory_digest)?;
     }
     Ok(summary)
+}
+
+/// Whether `a` and `b` name one file (or `a` names no file yet and the two paths are equal).
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (std::fs::canonicalize(a), std::fs::canonicalize(b)) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
 }

@@ -105,6 +105,7 @@ enum Entry {
     Ideal { step: u64, start: u32, len: u32 },
     Event(u32),
     End(u32),
+    Checkpoint(u32),
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -134,6 +135,7 @@ pub struct Record {
     headers: Vec<Header>,
     events: Vec<EventFrame>,
     ends: Vec<(u64, String)>,
+    checkpoints: Vec<(u64, Vec<u8>)>,
     /// Set when the bytes ended inside a frame or a frame was corrupt.
     pub stop: Option<Stop>,
 }
@@ -182,6 +184,13 @@ pub enum FrameRef<'a> {
         /// The run's trajectory digest.
         trajectory_digest: &'a str,
     },
+    /// See [`Frame::Checkpoint`].
+    Checkpoint {
+        /// The step it was taken at.
+        step: u64,
+        /// The checkpoint's bytes.
+        state: &'a [u8],
+    },
 }
 
 impl FrameRef<'_> {
@@ -222,6 +231,10 @@ impl FrameRef<'_> {
             } => Frame::End {
                 steps,
                 trajectory_digest: trajectory_digest.to_owned(),
+            },
+            Self::Checkpoint { step, state } => Frame::Checkpoint {
+                step,
+                state: state.to_vec(),
             },
         }
     }
@@ -397,6 +410,13 @@ impl Record {
                 self.ends.push((steps, trajectory_digest));
                 Entry::End(i)
             }
+            Frame::Checkpoint { step, state } => {
+                let Ok(i) = u32::try_from(self.checkpoints.len()) else {
+                    return false;
+                };
+                self.checkpoints.push((step, state));
+                Entry::Checkpoint(i)
+            }
         };
         grow(&mut self.entries, 1);
         self.entries.push(entry);
@@ -448,6 +468,10 @@ impl Record {
                     trajectory_digest: digest,
                 }
             }
+            Entry::Checkpoint(i) => {
+                let (step, state) = &self.checkpoints[i as usize];
+                FrameRef::Checkpoint { step: *step, state }
+            }
         }
     }
 
@@ -477,6 +501,13 @@ impl Record {
                 detail: e.detail.clone(),
             })
         })
+    }
+
+    /// The last checkpoint read, with its step: where a resumed run goes on from.
+    pub fn last_checkpoint(&self) -> Option<(u64, &[u8])> {
+        self.checkpoints
+            .last()
+            .map(|(step, state)| (*step, state.as_slice()))
     }
 
     /// The configuration, if the header survived.
@@ -516,6 +547,12 @@ impl Record {
         // The last step each robot was seen in (one more than the step, 0 for never): a robot
         // twice in a step is found without clearing a table per step.
         let mut seen_in = vec![0u64; robots];
+        if let Some(&(step, _)) = self.checkpoints.iter().find(|(s, _)| *s > cfg.steps) {
+            return Err(RecordInvalid::PastTheEnd {
+                step,
+                steps: cfg.steps,
+            });
+        }
         for (step, rs) in self.steps() {
             if let Some(p) = previous
                 && step <= p
