@@ -336,10 +336,10 @@ pub struct RunArgs {
     /// Print the effective configuration as TOML and exit.
     #[arg(long)]
     pub print_config: bool,
-    /// Write a checkpoint into the record every K steps (0: none): all a run needs to go on
-    /// from that step, to the same bits (in-process backend).
-    #[arg(long, value_name = "K", default_value_t = 1000)]
-    pub checkpoint_every: u64,
+    /// Write a checkpoint into the record every K steps (0: none; default 1000): all a run
+    /// needs to go on from that step, to the same bits (in-process backend).
+    #[arg(long, value_name = "K")]
+    pub checkpoint_every: Option<u64>,
     /// Go on with the run recorded in RECORD from its last checkpoint (in-process backend):
     /// the summary and its digest are the whole run's; with --record, the steps from the
     /// checkpoint on are recorded to a new file.

@@ -105,10 +105,16 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if args.live && args.backend != Backend::Processes {
         return Err(UsageError("--live needs --backend processes".into()).into());
     }
+    if args.checkpoint_every.is_some() && args.backend == Backend::Processes {
+        return Err(UsageError(
+            "--checkpoint-every: checkpoints are written by in-process runs only (a processes run cannot be resumed yet)".into(),
+        )
+        .into());
+    }
     let how = InProcess {
         rate: args.rate,
         record: args.record.as_deref(),
-        checkpoint_every: args.checkpoint_every,
+        checkpoint_every: args.checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
         progress: args.progress,
     };
     let summary = match (&args.resume, args.backend) {
@@ -162,6 +168,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         None => Ok(()),
     }
 }
+
+/// Steps between two checkpoints of a record unless `--checkpoint-every` says otherwise: about
+/// a tenth of a record of 4 robots (a checkpoint of 4 robots is about 13 KiB).
+pub const DEFAULT_CHECKPOINT_EVERY: u64 = 1000;
 
 /// How an in-process run is driven: paced, recorded, checkpointed, shown.
 #[derive(Clone, Copy, Debug)]

@@ -186,6 +186,10 @@ fn issue_22_what_cannot_be_resumed_is_refused_in_one_line() {
             vec!["run", "--resume", arg(&with), "--seed", "4"],
             "cannot be used with",
         ),
+        (
+            vec!["run", "--backend", "processes", "--checkpoint-every", "10"],
+            "in-process runs only",
+        ),
     ] {
         let out = world(&args);
         let err = String::from_utf8_lossy(&out.stderr);
