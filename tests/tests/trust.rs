@@ -305,12 +305,31 @@ fn issue_21_what_a_killed_swarm_left_damaged_is_removed_by_the_next_world_and_by
     }
 }
 
+/// Kills what is left of a swarm and removes its files when dropped.
+struct CleanedAtEnd(String);
+
+impl Drop for CleanedAtEnd {
+    fn drop(&mut self) {
+        for pid in swarm_tests::processes_of(&self.0) {
+            let _ = Command::new("kill")
+                .args(["-KILL", &pid.to_string()])
+                .status();
+        }
+        let _ = wait_until(Duration::from_secs(20), || {
+            swarm_tests::processes_of(&self.0).is_empty()
+        });
+        let _ = swarm_tests::world(&["clean", "--swarm", &self.0]).output();
+    }
+}
+
 /// Damages a live 4-robot swarm under its monitor with `damage` (given the swarm's name) and
 /// checks how it ends: the world with exit 1, every process's last words in one line each and
 /// no panic's backtrace, the monitor with its terminal as it found it, and nothing left once
 /// `clean` has run. Gives the world's standard error (which its agents share).
 fn damaged_under_its_monitor(name: &str, damage: &dyn Fn(&str)) -> String {
     let swarm = unique_swarm(name);
+    // Whatever the damage left goes however the test ends (a failed check included).
+    let _cleaned = CleanedAtEnd(swarm.clone());
     let live = spawned_world(&swarm, &["--robots", "4", "--live", "--rate", "50"]);
     // The monitor's exit code and the terminal's mode are shown once it has gone.
     let monitor = bin("swarm-monitor");
