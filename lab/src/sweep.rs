@@ -25,39 +25,50 @@ pub struct Axis {
     pub values: Vec<f64>,
 }
 
-const KEYS: [&str; 19] = [
-    "k1",
-    "k2",
-    "k3",
-    "k_random",
-    "r_rep",
-    "r_att",
-    "r_desired",
-    "epsilon",
-    "sampling_period_s",
-    "v_max",
-    "omega_max",
-    "robot_radius_m",
-    "wheel_base_m",
-    "wheel_speed_max",
-    "tau_s",
+/// A parameter a sweep may set: its key and how it is set. One table for both, so that no key
+/// can be accepted without its own setter (a key missing from a separate match once set
+/// `sampling_period_s` instead).
+type Setter = fn(&mut Config, f64);
+
+const PARAMS: [(&str, Setter); 19] = [
+    ("k1", |c, v| c.k1 = v),
+    ("k2", |c, v| c.k2 = v),
+    ("k3", |c, v| c.k3 = v),
+    ("k_random", |c, v| c.k_random = v),
+    ("r_rep", |c, v| c.r_rep = v),
+    ("r_att", |c, v| c.r_att = v),
+    ("r_desired", |c, v| c.r_desired = v),
+    ("epsilon", |c, v| c.epsilon = v),
+    ("sampling_period_s", |c, v| c.sampling_period_s = v),
+    ("v_max", |c, v| c.v_max = v),
+    ("omega_max", |c, v| c.omega_max = v),
+    ("robot_radius_m", |c, v| c.robot_radius_m = v),
+    ("wheel_base_m", |c, v| c.wheel_base_m = v),
+    ("wheel_speed_max", |c, v| c.wheel_speed_max = v),
+    ("tau_s", |c, v| c.tau_s = v),
     // The `[sensing]` table's keys.
-    "range_m",
-    "noise_sd_m",
-    "delay_steps",
-    "loss",
+    ("range_m", |c, v| c.sensing.range_m = v),
+    ("noise_sd_m", |c, v| c.sensing.noise_sd_m = v),
+    // A whole number of 0 or more: `parse_axis` checked it.
+    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
+    ("delay_steps", |c, v| c.sensing.delay_steps = v as u64),
+    ("loss", |c, v| c.sensing.loss = v),
 ];
+
+fn setter(name: &str) -> Option<Setter> {
+    PARAMS.iter().find(|(k, _)| *k == name).map(|&(_, f)| f)
+}
 
 /// Parses `name=a:b:n` (n values from a to b) or `name=v1,v2,…`.
 pub fn parse_axis(text: &str) -> Result<Axis, UsageError> {
     let bad = |why: &str| {
         UsageError(format!(
             "--param {text}: {why} (use NAME=FROM:TO:COUNT or NAME=V1,V2,…; NAME one of {})",
-            KEYS.join(", ")
+            PARAMS.map(|(k, _)| k).join(", ")
         ))
     };
     let (name, spec) = text.split_once('=').ok_or_else(|| bad("no '='"))?;
-    if !KEYS.contains(&name) {
+    if setter(name).is_none() {
         return Err(bad("not a sweepable parameter"));
     }
     let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
@@ -94,32 +105,6 @@ pub fn parse_axis(text: &str) -> Result<Axis, UsageError> {
         name: name.to_owned(),
         values,
     })
-}
-
-fn set(cfg: &mut Config, key: &str, v: f64) {
-    match key {
-        "k1" => cfg.k1 = v,
-        "k2" => cfg.k2 = v,
-        "k3" => cfg.k3 = v,
-        "k_random" => cfg.k_random = v,
-        "r_rep" => cfg.r_rep = v,
-        "r_att" => cfg.r_att = v,
-        "r_desired" => cfg.r_desired = v,
-        "epsilon" => cfg.epsilon = v,
-        "v_max" => cfg.v_max = v,
-        "omega_max" => cfg.omega_max = v,
-        "robot_radius_m" => cfg.robot_radius_m = v,
-        "wheel_base_m" => cfg.wheel_base_m = v,
-        "wheel_speed_max" => cfg.wheel_speed_max = v,
-        "tau_s" => cfg.tau_s = v,
-        "range_m" => cfg.sensing.range_m = v,
-        "noise_sd_m" => cfg.sensing.noise_sd_m = v,
-        // A whole number of 0 or more: `parse_axis` checked it.
-        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-        "delay_steps" => cfg.sensing.delay_steps = v as u64,
-        "loss" => cfg.sensing.loss = v,
-        _ => cfg.sampling_period_s = v,
-    }
 }
 
 /// The smallest ratio of diameter to minimum distance of `m` points in the plane
@@ -344,7 +329,9 @@ fn run_one(
         cfg.steps = k;
     }
     for (a, v) in axes.iter().zip(values) {
-        set(&mut cfg, &a.name, *v);
+        let set =
+            setter(&a.name).ok_or_else(|| format!("{} is not a sweepable parameter", a.name))?;
+        set(&mut cfg, *v);
     }
     let mut sim = Simulation::new(&cfg).map_err(|e| e.to_string())?;
     sim.run_with(|_| {});
@@ -543,6 +530,23 @@ fn colour_bar(area: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn issue_23_every_sweepable_key_sets_its_own_field() {
+        for (key, set) in PARAMS {
+            let mut cfg = preset::by_name("flock-2d").unwrap();
+            // A value no preset has, whole for the one integer key.
+            let v = if key == "delay_steps" { 3.0 } else { 0.123_456 };
+            set(&mut cfg, v);
+            let toml = cfg.to_toml();
+            let line = if key == "delay_steps" {
+                "delay_steps = 3".to_owned()
+            } else {
+                format!("{key} = {v}")
+            };
+            assert!(toml.lines().any(|l| l.trim() == line), "{key}: {toml}");
+        }
+    }
 
     #[test]
     fn axes_parse_ranges_and_lists_and_refuse_the_rest() {
