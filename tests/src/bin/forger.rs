@@ -202,14 +202,14 @@ fn main() -> ExitCode {
         _ => return ExitCode::from(2),
     };
     set_log_level(LogLevel::Fatal);
-    let deadline = Instant::now() + Duration::from_secs_f64(secs);
+    let forging = Duration::from_secs_f64(secs);
     // A neighbour that knows the swarm's name knows its file prefix too.
     let node = NodeBuilder::new()
         .config(&swarm_ipc::domain::iceoryx2_config(swarm).expect("a configuration"))
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .expect("a node");
-    let sent = forge(&node, swarm, id, mode, deadline);
+    let sent = forge(&node, swarm, id, mode, forging);
     drop(node);
     // A process of the swarm's files, not of the project: it removes what iceoryx2 leaves of
     // the swarm when it is the last one out, as every swarm process does.
@@ -223,15 +223,20 @@ fn main() -> ExitCode {
     }
 }
 
-/// Forges in robot `id`'s name until the run stops or `deadline`; how many messages it sent,
-/// or `None` if no world announced a run in time.
+/// How long the forger waits for a world to announce its run: the SECONDS it forges count from
+/// the announcement, since a loaded machine took longer than they last to start the world.
+const WAIT_FOR_WORLD: Duration = Duration::from_secs(120);
+
+/// Forges in robot `id`'s name until the run stops or `forging` has passed since the run was
+/// announced; how many messages it sent, or `None` if no world announced a run in time.
 fn forge(
     node: &Node<ipc::Service>,
     swarm: &str,
     id: u32,
     mut mode: Mode,
-    deadline: Instant,
+    forging: Duration,
 ) -> Option<u64> {
+    let deadline = Instant::now() + WAIT_FOR_WORLD;
     // Wait for the world's announcement: it names the session to forge.
     let Ports {
         config,
@@ -258,6 +263,7 @@ fn forge(
         }
         std::thread::sleep(Duration::from_millis(2));
     };
+    let deadline = Instant::now() + forging;
     // The world hands its doorbell to anyone who connects to its name, as it does to agents.
     let (_, bell) = Doorbell::of_world(swarm).ok()?;
     let forged = |step: u64, flags: u8| PoseMsg {
