@@ -74,10 +74,13 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
             Ok(())
         }
         cli::Command::Diff { a, b } => {
-            use swarm_common::record::diff::{Parting, first_parting};
+            use swarm_common::record::diff::{Parting, config_difference, first_parting};
             let (ra, rb) = (recorder::read(a)?, recorder::read(b)?);
             let parting = first_parting(&ra, &rb);
             out::sayln!("{parting}")?;
+            if let Some(why) = config_difference(&ra, &rb) {
+                out::sayln!("{why}")?;
+            }
             if matches!(parting, Parting::Identical { .. }) {
                 Ok(())
             } else {

@@ -72,7 +72,9 @@ fn issue_22_diff_names_the_robot_and_step_where_two_runs_part() {
         "{}",
         String::from_utf8_lossy(&same.stderr)
     );
-    assert!(String::from_utf8_lossy(&same.stdout).starts_with("identical: 301 steps"));
+    let said = String::from_utf8_lossy(&same.stdout);
+    assert!(said.starts_with("identical: 301 steps"), "{said}");
+    assert!(!said.contains("configurations differ"), "{said}");
 
     let apart = world(&["diff", &a, &b]);
     let said = String::from_utf8_lossy(&apart.stdout);
@@ -86,6 +88,12 @@ fn issue_22_diff_names_the_robot_and_step_where_two_runs_part() {
     );
     // Only robot 3 has moved differently by then: the others follow one step later.
     assert!(!said.contains("robots differing at that step"), "{said}");
+    // And the configurations are shown apart where robot 3's gain was added.
+    assert!(
+        said.contains("the configurations differ, first at line")
+            && said.contains("`k1 = 2.5` in B"),
+        "{said}"
+    );
 
     // A record that is not one, or is not there, is bad input.
     let junk = dir.path().join("junk.rec");

@@ -86,6 +86,49 @@ impl std::fmt::Display for Parting {
     }
 }
 
+/// Where the configurations of two records first differ, line by line, if they do: what the
+/// search for why two runs part looks at next.
+pub fn config_difference(a: &Record, b: &Record) -> Option<String> {
+    let (ca, cb) = (a.config_toml().unwrap_or(""), b.config_toml().unwrap_or(""));
+    if ca == cb {
+        return None;
+    }
+    let (mut la, mut lb) = (ca.lines(), cb.lines());
+    let shown = |l: &str| {
+        if l.trim().is_empty() {
+            "an empty line".to_owned()
+        } else {
+            format!("`{l}`")
+        }
+    };
+    for line in 1.. {
+        match (la.next(), lb.next()) {
+            (Some(x), Some(y)) if x == y => {}
+            (Some(x), Some(y)) => {
+                return Some(format!(
+                    "the configurations differ, first at line {line}: {} in A, {} in B",
+                    shown(x),
+                    shown(y)
+                ));
+            }
+            (Some(x), None) => {
+                return Some(format!(
+                    "A's configuration goes on at line {line}: {}",
+                    shown(x)
+                ));
+            }
+            (None, Some(y)) => {
+                return Some(format!(
+                    "B's configuration goes on at line {line}: {}",
+                    shown(y)
+                ));
+            }
+            (None, None) => break,
+        }
+    }
+    Some("the configurations differ".to_owned())
+}
+
 /// The first field of two records of one robot at one step that differs, with both values.
 fn field_apart(a: &RobotRecord, b: &RobotRecord) -> Option<(&'static str, String, String)> {
     // Compared by their bits, as the digest does: -0.0 and 0.0 differ, and a NaN is itself.
