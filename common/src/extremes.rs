@@ -22,18 +22,7 @@ const PAIRS_BELOW: usize = 48;
 pub fn separations(points: &[Position]) -> Vec<Option<Separation>> {
     let n = points.len();
     if n < PAIRS_BELOW {
-        return (0..n)
-            .map(|i| {
-                Separation::scan(
-                    points[i],
-                    points
-                        .iter()
-                        .enumerate()
-                        .filter(|&(j, _)| j != i)
-                        .map(|(_, p)| *p),
-                )
-            })
-            .collect();
+        return every_pair(points);
     }
     let nearest = nearest(points);
     let hull = hull(points);
@@ -48,6 +37,22 @@ pub fn separations(points: &[Position]) -> Vec<Option<Separation>> {
                 nearest: nearest[i],
                 farthest: far.farthest,
             })
+        })
+        .collect()
+}
+
+/// [`separations`] by measuring every pair: what the shortcuts must give.
+fn every_pair(points: &[Position]) -> Vec<Option<Separation>> {
+    (0..points.len())
+        .map(|i| {
+            Separation::scan(
+                points[i],
+                points
+                    .iter()
+                    .enumerate()
+                    .filter(|&(j, _)| j != i)
+                    .map(|(_, p)| *p),
+            )
         })
         .collect()
 }
@@ -154,21 +159,6 @@ mod tests {
                 .wrapping_add(1_442_695_040_888_963_407);
             (self.0 >> 11) as f64 / (1u64 << 53) as f64
         }
-    }
-
-    fn every_pair(points: &[Position]) -> Vec<Option<Separation>> {
-        (0..points.len())
-            .map(|i| {
-                Separation::scan(
-                    points[i],
-                    points
-                        .iter()
-                        .enumerate()
-                        .filter(|&(j, _)| j != i)
-                        .map(|(_, p)| *p),
-                )
-            })
-            .collect()
     }
 
     #[test]

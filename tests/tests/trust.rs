@@ -230,17 +230,33 @@ fn segments(swarm: &str, suffix: &str) -> Vec<PathBuf> {
         .collect()
 }
 
+/// Sends SIGKILL to every process of `swarm` there is now.
+fn kill_every_process_of(swarm: &str) {
+    for pid in swarm_tests::processes_of(swarm) {
+        let _ = Command::new("kill")
+            .args(["-KILL", &pid.to_string()])
+            .status();
+    }
+}
+
+/// Runs `swarm-world clean --swarm SWARM`, which must succeed and leave nothing.
+fn cleaned_by_clean(swarm: &str) {
+    let out = swarm_tests::world(&["clean", "--swarm", swarm])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_swarm_clean(swarm);
+}
+
 /// Kills every process of `swarm` (`world` among them) with SIGKILL, so that none cleans up,
 /// and waits until all are gone. The kill is repeated until none is left: a world killed while
 /// it starts its agents may have started one more after the first look.
 fn kill_outright(swarm: &str, world: ChildGuard) {
-    let kill_all = || {
-        for pid in swarm_tests::processes_of(swarm) {
-            let _ = Command::new("kill")
-                .args(["-KILL", &pid.to_string()])
-                .status();
-        }
-    };
+    let kill_all = || kill_every_process_of(swarm);
     kill_all();
     let _ = world.wait(Duration::from_secs(30));
     assert!(
@@ -278,15 +294,7 @@ fn issue_21_what_a_killed_swarm_left_damaged_is_removed_by_the_next_world_and_by
             std::fs::write(&f, junk).unwrap();
         }
         if healer == "clean" {
-            let out = swarm_tests::world(&["clean", "--swarm", &swarm])
-                .output()
-                .unwrap();
-            assert!(
-                out.status.success(),
-                "{}",
-                String::from_utf8_lossy(&out.stderr)
-            );
-            assert_swarm_clean(&swarm);
+            cleaned_by_clean(&swarm);
         }
         let args = ["--preset", "flock-2d", "--steps", "300", "--seed", "2"];
         let mut run = spawned_world(&swarm, &args);
@@ -310,11 +318,7 @@ struct CleanedAtEnd(String);
 
 impl Drop for CleanedAtEnd {
     fn drop(&mut self) {
-        for pid in swarm_tests::processes_of(&self.0) {
-            let _ = Command::new("kill")
-                .args(["-KILL", &pid.to_string()])
-                .status();
-        }
+        kill_every_process_of(&self.0);
         let _ = wait_until(Duration::from_secs(20), || {
             swarm_tests::processes_of(&self.0).is_empty()
         });
@@ -374,15 +378,7 @@ fn damaged_under_its_monitor(name: &str, damage: &dyn Fn(&str)) -> String {
     assert!(wait_until(Duration::from_secs(20), || {
         swarm_tests::processes_of(&swarm).is_empty()
     }));
-    let out = swarm_tests::world(&["clean", "--swarm", &swarm])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    assert_swarm_clean(&swarm);
+    cleaned_by_clean(&swarm);
     err
 }
 
