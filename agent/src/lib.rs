@@ -52,9 +52,6 @@ pub enum AgentError {
     /// The lockstep broke.
     #[error("{0}")]
     Protocol(String),
-    /// The world took this robot out of the roster (it hung, or sent implausible data).
-    #[error("{0}")]
-    Evicted(String),
 }
 
 impl AgentError {
@@ -142,7 +139,7 @@ fn place(tick: &TickMsg, id: RobotId, member: bool, step: u64) -> Place {
 #[derive(Debug, Clone, Parser)]
 #[command(name = "swarm-agent", version, about, long_about = None, after_help =
     "Exit codes: 0 the world stopped the run, 1 runtime failure (no world, world gone), 2 bad usage \
-     (bad name, id not in the run, id taken, a limit of the machine too low).\nSWARM_AGENT_WAIT_S sets how long to wait for a world to take the swarm's name (default 10); once a live world holds it, the agent waits as long as that world lives.")]
+     (bad name, id not in the run, id taken, a limit of the machine too low).\nSWARM_AGENT_WAIT_S sets how long to wait for a world to take the swarm's name (default 10); once a live world holds it, the agent waits as long as that world lives. An agent the world evicts (hung, cut off with its host) asks to join again.")]
 pub struct AgentArgs {
     /// Name of the swarm to join.
     #[arg(long, value_name = "NAME")]
@@ -265,13 +262,18 @@ impl Robot {
         let mut last_heard = Instant::now();
         let mut asked = Instant::now();
         let mut fault_reported = false;
+        // The tick that evicted this robot, once one did: older admissions are stale.
+        let mut evicted_at: Option<u64> = None;
         loop {
             if self.link.stop_requested() {
                 return Ok(());
             }
             // Only a robot out of the roster asks to join, so only it can be admitted (a look
             // at the admissions each tick was one more receive per robot per tick).
-            if !member && let Some(admit) = self.link.admission()? {
+            if !member
+                && let Some(admit) = self.link.admission()?
+                && evicted_at.is_none_or(|t| admit.tick >= t)
+            {
                 self.resume(&admit)?;
             }
             if let Some(tick) = self.link.latest_tick()? {
@@ -284,12 +286,21 @@ impl Robot {
                     Place::Waiting => {}
                     Place::Member => member = true,
                     Place::Evicted => {
-                        return Err(AgentError::Evicted(format!(
-                            "robot {} is no longer in swarm '{}' (evicted by tick {}); exiting",
+                        // It hung, or its host was cut off, or it sent implausible data: it
+                        // asks to join again, as a restarted agent would, and resumes where the
+                        // world last saw it.
+                        swarm_common::eline!(
+                            "swarm-agent {}: evicted from swarm '{}' by tick {}; asking to join again",
                             self.id,
                             self.link.swarm(),
                             tick.tick
-                        )));
+                        );
+                        member = false;
+                        evicted_at = Some(tick.tick);
+                        // Admissions sent while it was a member were never read: they are old.
+                        let _ = self.link.admission()?;
+                        self.link.ask_to_join(&self.pose_msg(flags::JOIN, None));
+                        asked = Instant::now();
                     }
                 }
                 if member && tick.tick > self.step {

@@ -2,14 +2,17 @@
 //! name in the host's domain, republishes the run's announcement (naming itself, the process
 //! they watch), each snapshot and tick, and admissions; it passes up their poses, their `done`s
 //! (after the poses), its monitors' requests, and the deaths of its agents, which it watches.
-//! When the world's host is gone it leaves, and its agents follow within a second.
+//! When the world is gone it leaves, and its agents follow within a second. When only the link
+//! is down it keeps its agents and reconnects for its heal period: once the link is back it
+//! introduces itself again, and its robots, evicted meanwhile, ask to join at a tick boundary.
 
 use std::time::{Duration, Instant};
 
 use swarm_common::id::{IdVec, RobotId};
 use swarm_ipc::liveness;
+use swarm_ipc::wire::monitor::world_state;
 use swarm_ipc::wire::world_to_agent::command;
-use swarm_ipc::wire::{Announcement, Topology};
+use swarm_ipc::wire::{Announcement, StatusMsg, Topology};
 use swarm_ipc::world::{PosePublisher, WorldPorts};
 
 use crate::hop::{Down, PROTOCOL, Up};
@@ -25,6 +28,9 @@ const LIVENESS_POLL: Duration = Duration::from_millis(2);
 
 /// How long, after the run's last tick, the agents have to exit before the bridge leaves.
 const LINGER: Duration = Duration::from_secs(3);
+
+/// How often a bridge whose link is down introduces itself again (and tells its monitors).
+const REHELLO: Duration = Duration::from_millis(500);
 
 /// Runs a far bridge until the run ends, it is stopped, or the world's host is gone.
 pub fn run(args: &FarArgs) -> Result<(), BridgeError> {
@@ -52,15 +58,8 @@ fn hello(link: &Link, args: &FarArgs) -> Result<Announcement, BridgeError> {
     let deadline = Instant::now() + args.wait;
     let mut asked: Option<Instant> = None;
     loop {
-        if asked.is_none_or(|at| at.elapsed() >= Duration::from_millis(500)) {
-            let mut hello = vec![Up::Hello {
-                protocol: PROTOCOL,
-                host: args.host.clone(),
-                first: args.robots.0,
-                last: args.robots.1,
-                session: None,
-            }];
-            link.send(&mut hello)?;
+        if asked.is_none_or(|at| at.elapsed() >= REHELLO) {
+            link.send(&mut vec![introduction(args, None)])?;
             asked = Some(Instant::now());
         }
         if let Some((_, batch)) = link.recv::<Down>(Duration::from_millis(20))? {
@@ -91,6 +90,17 @@ fn hello(link: &Link, args: &FarArgs) -> Result<Announcement, BridgeError> {
     }
 }
 
+/// This host's hello: `session` is the run it served, when it comes back.
+fn introduction(args: &FarArgs, session: Option<u64>) -> Up {
+    Up::Hello {
+        protocol: PROTOCOL,
+        host: args.host.clone(),
+        first: args.robots.0,
+        last: args.robots.1,
+        session,
+    }
+}
+
 /// A far bridge at work: the world's ports of its host, its agents, what goes up.
 struct Far<'a> {
     link: &'a Link,
@@ -110,6 +120,12 @@ struct Far<'a> {
     posed: IdVec<bool>,
     done_waiting: IdVec<bool>,
     ended: Option<Instant>,
+    /// Since when the link is down, while it is.
+    away: Option<Instant>,
+    /// When this bridge last introduced itself while away (`None`: not yet).
+    asked: Option<Instant>,
+    /// The world's last status, shown to this host's monitors as "link down" while away.
+    status: StatusMsg,
 }
 
 fn serve(link: &Link, args: &FarArgs, world: &Announcement) -> Result<(), BridgeError> {
@@ -147,6 +163,13 @@ fn serve(link: &Link, args: &FarArgs, world: &Announcement) -> Result<(), Bridge
         posed: IdVec::filled(n, false),
         done_waiting: IdVec::filled(n, false),
         ended: None,
+        away: None,
+        asked: None,
+        status: StatusMsg {
+            session: world.session,
+            robots: u32::try_from(n).unwrap_or(u32::MAX),
+            ..StatusMsg::default()
+        },
     };
     far.serve()
 }
@@ -189,13 +212,64 @@ impl Far<'_> {
             self.link.send(&mut self.up)?;
             for (name, present) in self.link.presence() {
                 if name == "world" && !present && self.ended.is_none() {
-                    return Err(BridgeError::Runtime(format!(
-                        "the world's host of swarm '{}' is gone; this host's agents stop",
-                        self.args.swarm
-                    )));
+                    self.link_lost()?;
                 }
             }
+            self.while_away()?;
         }
+    }
+
+    /// The world's host went out of reach (its bridge died, or the link is cut): keep the
+    /// agents and wait for the link, unless there is no heal period.
+    fn link_lost(&mut self) -> Result<(), BridgeError> {
+        if self.args.heal.is_zero() {
+            return Err(BridgeError::Runtime(format!(
+                "the world's host of swarm '{}' is gone; this host's agents stop",
+                self.args.swarm
+            )));
+        }
+        if self.away.is_none() {
+            swarm_common::eline!(
+                "swarm-bridge: host '{}': the link to the world's host is down; its agents wait, and the bridge reconnects for up to {:.0} s",
+                self.args.host,
+                self.args.heal.as_secs_f64()
+            );
+            self.away = Some(Instant::now());
+            // What was on its way is lost with the link; the robots are evicted meanwhile, and
+            // start again from their admission.
+            self.posed.fill(false);
+            self.done_waiting.fill(false);
+            self.up.clear();
+            self.asked = None;
+        }
+        Ok(())
+    }
+
+    /// While the link is down: introduce this host again now and then (the first hello that
+    /// gets through is answered with a welcome), tell its monitors, and give up after the heal
+    /// period.
+    fn while_away(&mut self) -> Result<(), BridgeError> {
+        let Some(since) = self.away else {
+            return Ok(());
+        };
+        if since.elapsed() > self.args.heal {
+            return Err(BridgeError::Runtime(format!(
+                "the link to the world's host of swarm '{}' stayed down for {:.0} s; this host's agents stop",
+                self.args.swarm,
+                self.args.heal.as_secs_f64()
+            )));
+        }
+        if self.asked.is_none_or(|at| at.elapsed() >= REHELLO) {
+            self.asked = Some(Instant::now());
+            self.link
+                .send(&mut vec![introduction(self.args, Some(self.session))])?;
+            self.ports.status(&StatusMsg {
+                state: world_state::LINK_DOWN,
+                ticks_per_s: 0.0,
+                ..self.status
+            });
+        }
+        Ok(())
     }
 
     /// Passes on what came down from the world's host.
@@ -229,7 +303,30 @@ impl Far<'_> {
                 }
             }
             Down::Admit(a) if self.has(a.id) => self.ports.admit(&a)?,
-            Down::Status(s) => self.ports.status(&s),
+            Down::Status(s) => {
+                self.status = s;
+                if self.away.is_none() {
+                    self.ports.status(&s);
+                }
+            }
+            Down::Welcome { host, .. } if host == self.args.host => {
+                if let Some(since) = self.away.take() {
+                    swarm_common::eline!(
+                        "swarm-bridge: host '{}': the link to the world's host is back after {:.1} s; its robots ask to join again",
+                        self.args.host,
+                        since.elapsed().as_secs_f64()
+                    );
+                    self.ports.status(&self.status);
+                }
+            }
+            Down::Refused { host, reason } if host == self.args.host => {
+                return Err(BridgeError::Refused(reason));
+            }
+            Down::Ended { reason } => {
+                return Err(BridgeError::Runtime(format!(
+                    "{reason}; this host's agents stop"
+                )));
+            }
             _ => {}
         }
         Ok(())

@@ -178,6 +178,10 @@ impl Home {
         let mut ended: Option<Instant> = None;
         loop {
             if self.ports.stop_requested() {
+                self.end(format!(
+                    "the world's host bridge of swarm '{}' was stopped",
+                    self.swarm
+                ));
                 return Ok(());
             }
             if let Some(at) = ended {
@@ -226,6 +230,7 @@ impl Home {
             self.answer_for_gone()?;
             if world_checked.elapsed() > Duration::from_millis(200) {
                 if !self.ports.world_alive() {
+                    self.end(format!("the world of swarm '{}' is gone", self.swarm));
                     return Err(BridgeError::Runtime(format!(
                         "the world of swarm '{}' (process {}) is gone",
                         self.swarm,
@@ -234,6 +239,15 @@ impl Home {
                 }
                 world_checked = Instant::now();
             }
+        }
+    }
+
+    /// Tells the far hosts the run is over for them, and why, so that they leave rather than
+    /// wait for the link to come back.
+    fn end(&mut self, reason: String) {
+        self.down.push(Down::Ended { reason });
+        if let Err(e) = self.link.send(&mut self.down) {
+            swarm_common::eline!("swarm-bridge: could not tell the far hosts the run is over: {e}");
         }
     }
 
@@ -273,6 +287,18 @@ impl Home {
                         }
                     }
                 });
+                // The tick under way again, behind the welcome: a host back after a cut missed
+                // the ticks in between, and its agents learn from this one where they stand
+                // (evicted meanwhile, they ask to join).
+                if matches!(self.down.last(), Some(Down::Welcome { .. }))
+                    && let Some(t) = self.tick
+                {
+                    let snapshot = self.ports.latest_snapshot()?.unwrap_or_default();
+                    self.down.push(Down::Tick {
+                        snapshot,
+                        tick: Box::new(t),
+                    });
+                }
             }
             Up::Pose(p) => {
                 let Some(id) = RobotId::new(p.id).filter(|&id| self.owned_by(id, host)) else {

@@ -8,7 +8,7 @@ use bincode::{Decode, Encode};
 use swarm_ipc::wire::{AdmitMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg};
 
 /// The version of this protocol: bridges of another version refuse each other.
-pub const PROTOCOL: u32 = 1;
+pub const PROTOCOL: u32 = 2;
 
 /// The largest batch a bridge decodes (a tick of the largest swarm with its snapshot fits many
 /// times over).
@@ -68,6 +68,12 @@ pub enum Down {
     Admit(Box<AdmitMsg>),
     /// The world's status, for far monitors.
     Status(StatusMsg),
+    /// The run is over without a last tick (the world died, or this bridge was stopped): far
+    /// hosts leave at once instead of waiting for the link to come back.
+    Ended {
+        /// One line.
+        reason: String,
+    },
 }
 
 fn config() -> impl bincode::config::Config {

@@ -35,6 +35,9 @@ pub struct FarArgs {
     pub robots: (u32, u32),
     /// This host's name.
     pub host: String,
+    /// How long to keep this host's agents and reconnect when the link to the world's host is
+    /// down (zero: leave at once).
+    pub heal: Duration,
     /// The key the swarm's bridges share, if they do.
     pub key: Option<key::SharedKey>,
 }

@@ -115,7 +115,7 @@ impl Link {
         let mut config = zenoh::Config::default();
         let set = |c: &mut zenoh::Config, k: &str, v: &str| {
             c.insert_json5(k, v)
-                .map_err(|e| LinkError(format!("zenoh setting {k}: {e}")))
+                .map_err(|e| LinkError(format!("zenoh setting {k}: {}", plain(&e))))
         };
         set(&mut config, "scouting/multicast/enabled", "false")?;
         set(&mut config, "scouting/gossip/enabled", "false")?;
@@ -150,6 +150,13 @@ impl Link {
                 set(&mut config, "connect/exit_on_failure", "true")?;
                 let ms = wait.as_millis().max(1).to_string();
                 set(&mut config, "connect/timeout_ms", &ms)?;
+                // After a cut, try the world's host every second (zenoh's default backs off to
+                // four): a link that is back is used within a second.
+                set(
+                    &mut config,
+                    "connect/retry",
+                    "{period_init_ms: 500, period_max_ms: 1000, period_increase_factor: 2}",
+                )?;
                 (
                     format!("{root}/up/{host}"),
                     format!("{root}/down"),

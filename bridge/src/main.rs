@@ -26,7 +26,8 @@ Without --key-file the link is not authenticated: whoever reaches the endpoint c
 host. --listen alone listens on this machine's loopback (tcp/127.0.0.1:7447); reach it from \
 other hosts through a tunnel (ssh -L, WireGuard), or listen beyond it with --allow-remote and a \
 --key-file that every bridge of the swarm shares.\n\
-Only the relay topology crosses hosts. Exit codes: 0 the run ended or the bridge was stopped, \
+A far bridge whose link goes down keeps its agents and reconnects for --heal-s; its robots rejoin \
+when the link is back. Only the relay topology crosses hosts. Exit codes: 0 the run ended or the bridge was stopped, \
 1 runtime failure (unreachable, refused, the other side gone), 2 bad usage."
 )]
 struct Args {
@@ -65,9 +66,21 @@ struct Args {
     domain: Option<String>,
     /// How long to wait for the other side: on the world's host for the world to announce its
     /// run, on a far host for the world's host to answer.
-    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
     wait_s: f64,
+    /// On a far host: how long to keep this host's agents and reconnect while the link to the
+    /// world's host is down (0: leave at once, as when the world is gone) [default: 60].
+    #[arg(long, value_name = "S", allow_negative_numbers = true)]
+    heal_s: Option<f64>,
 }
+
+/// How long a far host waits for its link to come back, unless `--heal-s` says otherwise.
+const DEFAULT_HEAL_S: f64 = 60.0;
 
 fn parse_range(s: &str) -> Result<(u32, u32), String> {
     let bad = || format!("--robots '{s}': expected FIRST-LAST, robot ids from 1 (e.g. 3-4)");
@@ -108,6 +121,12 @@ fn run(args: &Args) -> Result<(), BridgeError> {
         )));
     }
     let wait = Duration::from_secs_f64(args.wait_s);
+    let heal_s = args.heal_s.unwrap_or(DEFAULT_HEAL_S);
+    if !(0.0..=MAX_WAIT_S).contains(&heal_s) {
+        return Err(BridgeError::Usage(format!(
+            "--heal-s {heal_s}: expected 0 to {MAX_WAIT_S} s"
+        )));
+    }
     let key = args
         .key_file
         .as_deref()
@@ -125,6 +144,11 @@ fn run(args: &Args) -> Result<(), BridgeError> {
             if args.robots.is_some() {
                 return Err(BridgeError::Usage(
                     "--robots names a far host's robots; the world's host bridges every robot it is asked for".into(),
+                ));
+            }
+            if args.heal_s.is_some() {
+                return Err(BridgeError::Usage(
+                    "--heal-s is how long a far host (--connect) waits for its link; the world's host keeps listening as long as its world runs".into(),
                 ));
             }
             home::run(&HomeArgs {
@@ -149,6 +173,7 @@ fn run(args: &Args) -> Result<(), BridgeError> {
                 robots,
                 host,
                 key,
+                heal: Duration::from_secs_f64(heal_s),
             })
         }
         _ => Err(BridgeError::Usage(

@@ -53,6 +53,62 @@ enum PeersIn {
     Relay(Subscriber<ipc::Service, [PeerPos], ()>),
 }
 
+/// The ports an agent opens on the world's services.
+struct Ports {
+    tick: Subscriber<ipc::Service, TickMsg, ()>,
+    admit: Subscriber<ipc::Service, AdmitMsg, ()>,
+    pose_out: Publisher<ipc::Service, PoseMsg, ()>,
+    peers_in: PeersIn,
+}
+
+impl Ports {
+    fn open(node: &SwarmNode, announcement: &Announcement, id: RobotId) -> Result<Self> {
+        let robots = announcement.config.robots.len();
+        let pose =
+            services::open::<PoseMsg>(node, Service::Pose(service_names::pose_shard_of(id)))?;
+        let peers_in = match announcement.topology {
+            Topology::Mesh => PeersIn::Mesh {
+                poses: (0..service_names::pose_shards(robots))
+                    .map(|shard| {
+                        let service = services::open::<PoseMsg>(node, Service::Pose(shard))?;
+                        let sub = service
+                            .subscriber_builder()
+                            .create()
+                            .map_err(port("subscribe to poses"))?;
+                        Ok((service, sub))
+                    })
+                    .collect::<Result<_>>()?,
+                bindings: services::open_slice::<BindingMsg>(node, Service::Bindings)?
+                    .subscriber_builder()
+                    .create()
+                    .map_err(port("subscribe to bindings"))?,
+                bound: RefCell::new(PeerBindings::new(announcement.session, robots)),
+            },
+            Topology::Relay => PeersIn::Relay(
+                services::open_slice::<PeerPos>(node, Service::Positions)?
+                    .subscriber_builder()
+                    .create()
+                    .map_err(port("subscribe to positions"))?,
+            ),
+        };
+        Ok(Self {
+            tick: services::open::<TickMsg>(node, Service::Tick)?
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to ticks"))?,
+            admit: services::open::<AdmitMsg>(node, Service::Admit)?
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to admissions"))?,
+            pose_out: pose
+                .publisher_builder()
+                .create()
+                .map_err(port("publish poses"))?,
+            peers_in,
+        })
+    }
+}
+
 impl AgentPorts {
     /// Joins `swarm` as robot `id`, waiting up to `wait` for a world to announce a run. With
     /// `SWARM_TRACE_JOIN` set in the environment the agent prints when each phase of the join
@@ -88,48 +144,21 @@ impl AgentPorts {
             )));
         }
         let bell = node.world_doorbell(announcement.world_pid)?;
-        let pose =
-            services::open::<PoseMsg>(&node, Service::Pose(service_names::pose_shard_of(id)))?;
-        let peers_in = match announcement.topology {
-            Topology::Mesh => PeersIn::Mesh {
-                poses: (0..service_names::pose_shards(robots))
-                    .map(|shard| {
-                        let service = services::open::<PoseMsg>(&node, Service::Pose(shard))?;
-                        let sub = service
-                            .subscriber_builder()
-                            .create()
-                            .map_err(port("subscribe to poses"))?;
-                        Ok((service, sub))
-                    })
-                    .collect::<Result<_>>()?,
-                bindings: services::open_slice::<BindingMsg>(&node, Service::Bindings)?
-                    .subscriber_builder()
-                    .create()
-                    .map_err(port("subscribe to bindings"))?,
-                bound: RefCell::new(PeerBindings::new(announcement.session, robots)),
-            },
-            Topology::Relay => PeersIn::Relay(
-                services::open_slice::<PeerPos>(&node, Service::Positions)?
-                    .subscriber_builder()
-                    .create()
-                    .map_err(port("subscribe to positions"))?,
-            ),
-        };
         let t_world = t0.elapsed();
+        let ports = match Ports::open(&node, &announcement, id) {
+            // A restarted agent can come before the world has removed its dead predecessors,
+            // whose ports still hold their slots: it removes them itself, once, and tries again.
+            Err(e) if e.is_full() => {
+                crate::clean::inspect_within(swarm, true, crate::clean::CLEAN_WAIT)?;
+                Ports::open(&node, &announcement, id)?
+            }
+            other => other?,
+        };
         let me = Self {
-            tick: services::open::<TickMsg>(&node, Service::Tick)?
-                .subscriber_builder()
-                .create()
-                .map_err(port("subscribe to ticks"))?,
-            admit: services::open::<AdmitMsg>(&node, Service::Admit)?
-                .subscriber_builder()
-                .create()
-                .map_err(port("subscribe to admissions"))?,
-            pose_out: pose
-                .publisher_builder()
-                .create()
-                .map_err(port("publish poses"))?,
-            peers_in,
+            tick: ports.tick,
+            admit: ports.admit,
+            pose_out: ports.pose_out,
+            peers_in: ports.peers_in,
             rung: Cell::new(bell.seen()),
             bell,
             announcement,

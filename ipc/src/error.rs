@@ -137,6 +137,29 @@ impl IpcError {
     }
 }
 
+impl IpcError {
+    /// Whether a service had no room left for another port or node: the ports of processes
+    /// that died hold their slots until someone removes their nodes.
+    pub(crate) fn is_full(&self) -> bool {
+        use iceoryx2::port::publisher::PublisherCreateError as Pub;
+        use iceoryx2::port::subscriber::SubscriberCreateError as Sub;
+        use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError as Open;
+        let Self::Port { source, .. } = self else {
+            return false;
+        };
+        matches!(
+            source.downcast_ref::<Pub>(),
+            Some(Pub::ExceedsMaxSupportedPublishers)
+        ) || matches!(
+            source.downcast_ref::<Sub>(),
+            Some(Sub::ExceedsMaxSupportedSubscribers)
+        ) || matches!(
+            source.downcast_ref::<Open>(),
+            Some(Open::ExceedsMaxNumberOfNodes)
+        )
+    }
+}
+
 /// Wraps an iceoryx2 error as [`IpcError::Port`] saying what was being done.
 pub(crate) fn port<E>(what: &str) -> impl FnOnce(E) -> IpcError + '_
 where

@@ -28,6 +28,8 @@ pub enum WorldState {
     Finished,
     /// The world's process is gone.
     Gone,
+    /// On a far host: the link to the world's host is down (its bridge is reconnecting).
+    LinkDown,
 }
 
 impl WorldState {
@@ -40,6 +42,7 @@ impl WorldState {
             Self::Paused => "paused",
             Self::Finished => "finished",
             Self::Gone => "gone",
+            Self::LinkDown => "link to the world's host down",
         }
     }
 
@@ -49,6 +52,7 @@ impl WorldState {
             world_state::WAITING => Self::Waiting,
             world_state::PAUSED => Self::Paused,
             world_state::FINISHED => Self::Finished,
+            world_state::LINK_DOWN => Self::LinkDown,
             _ => Self::Running,
         }
     }
@@ -553,6 +557,21 @@ mod tests {
         });
         assert_eq!(app.state, WorldState::Paused);
         assert_eq!(app.handle_key(key('p')), Action::Send(Request::Resume));
+    }
+
+    #[test]
+    fn a_far_hosts_link_down_is_shown_and_takes_no_controls() {
+        let mut app = attached(4);
+        app.ingest_status(&StatusMsg {
+            session: 1,
+            state: world_state::LINK_DOWN,
+            ..StatusMsg::default()
+        });
+        assert_eq!(app.state, WorldState::LinkDown);
+        assert_eq!(app.state.label(), "link to the world's host down");
+        // Nothing would reach the world: a pause is not offered, and q leaves at once.
+        assert_eq!(app.handle_key(key('p')), Action::None);
+        assert_eq!(app.handle_key(key('q')), Action::Quit);
     }
 
     #[test]

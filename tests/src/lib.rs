@@ -6,6 +6,8 @@
 
 #![allow(clippy::missing_panics_doc)] // a harness that cannot set up is a failed test
 
+pub mod hosts;
+
 use std::path::PathBuf;
 use std::process::{Child, Command, Output, Stdio};
 use std::sync::Once;

@@ -5,8 +5,9 @@ use std::process::Command;
 use std::sync::atomic::{AtomicU16, Ordering};
 use std::time::{Duration, Instant};
 
+use swarm_tests::hosts::Hosts;
 use swarm_tests::{
-    ChildGuard, agent, assert_swarm_clean, bin, events_of, finish, in_process_digest, summary,
+    ChildGuard, assert_swarm_clean, bin, events_of, finish, in_process_digest, summary,
     unique_swarm, wait_for_tick, wait_until, world,
 };
 
@@ -23,24 +24,26 @@ fn port() -> u16 {
     base + NEXT.fetch_add(1, Ordering::Relaxed)
 }
 
-fn home_bridge(swarm: &str, port: u16) -> ChildGuard {
-    let mut cmd = Command::new(bin("swarm-bridge"));
-    cmd.args([
-        "--swarm",
-        swarm,
-        "--listen",
-        &format!("tcp/127.0.0.1:{port}"),
-    ]);
+fn home_bridge(swarm: &str, hosts: &Hosts) -> ChildGuard {
+    let mut cmd = hosts.home(&bin("swarm-bridge"));
+    cmd.args(["--swarm", swarm, "--listen", &hosts.listen()]);
+    if hosts.listens_beyond_loopback() {
+        cmd.arg("--allow-remote");
+    }
     ChildGuard::spawn(cmd, "bridge on the world's host")
 }
 
-fn far_bridge(swarm: &str, port: u16, robots: &str) -> ChildGuard {
-    let mut cmd = Command::new(bin("swarm-bridge"));
+fn far_bridge(swarm: &str, hosts: &Hosts, robots: &str) -> ChildGuard {
+    far_bridge_with(swarm, hosts, robots, &[])
+}
+
+fn far_bridge_with(swarm: &str, hosts: &Hosts, robots: &str, extra: &[&str]) -> ChildGuard {
+    let mut cmd = hosts.far(&bin("swarm-bridge"));
     cmd.args([
         "--swarm",
         swarm,
         "--connect",
-        &format!("tcp/127.0.0.1:{port}"),
+        &hosts.connect(),
         "--robots",
         robots,
         "--domain",
@@ -49,7 +52,8 @@ fn far_bridge(swarm: &str, port: u16, robots: &str) -> ChildGuard {
         "far",
         "--wait-s",
         "120",
-    ]);
+    ])
+    .args(extra);
     ChildGuard::spawn(cmd, "bridge on the far host")
 }
 
@@ -58,17 +62,18 @@ fn far_bridge(swarm: &str, port: u16, robots: &str) -> ChildGuard {
 /// starting takes longer than an agent's default 10 s.
 const AGENT_WAIT_S: &str = "120";
 
-fn far_agent(swarm: &str, id: u32) -> ChildGuard {
-    let mut cmd = agent(swarm, id);
-    cmd.args(["--domain", FAR])
+fn far_agent(swarm: &str, id: u32, hosts: &Hosts) -> ChildGuard {
+    let mut cmd = hosts.far(&bin("swarm-agent"));
+    cmd.args(["--swarm", swarm, "--id", &id.to_string(), "--domain", FAR])
         .env("SWARM_AGENT_WAIT_S", AGENT_WAIT_S);
     ChildGuard::spawn(cmd, &format!("far agent {id}"))
 }
 
 /// A world waiting for `robots` agents, with `extra` run flags.
-fn waiting_world(swarm: &str, robots: u32, extra: &[&str]) -> ChildGuard {
+fn waiting_world(swarm: &str, robots: u32, extra: &[&str], hosts: &Hosts) -> ChildGuard {
     let n = robots.to_string();
-    let mut args = vec![
+    let mut cmd = hosts.home(&bin("swarm-world"));
+    cmd.args([
         "run",
         "--backend",
         "processes",
@@ -79,9 +84,9 @@ fn waiting_world(swarm: &str, robots: u32, extra: &[&str]) -> ChildGuard {
         "--json",
         "--join-timeout",
         "180",
-    ];
-    args.extend_from_slice(extra);
-    ChildGuard::spawn(world(&args), "world")
+    ])
+    .args(extra);
+    ChildGuard::spawn(cmd, "world")
 }
 
 /// World, both bridges and every agent: robots 1..=local on the world's host, the rest far.
@@ -91,29 +96,43 @@ struct Split {
     far: ChildGuard,
     near_agents: Vec<ChildGuard>,
     far_agents: Vec<ChildGuard>,
-    port: u16,
+    /// Last: the processes go before their hosts.
+    hosts: Hosts,
 }
 
 fn split(swarm: &str, robots: u32, local: u32, extra: &[&str]) -> Split {
-    let port = port();
-    let world = waiting_world(swarm, robots, extra);
-    let home = home_bridge(swarm, port);
+    split_over(swarm, (robots, local), extra, Hosts::loopback(port()), &[])
+}
+
+/// [`split`] over `hosts`, with `far_extra` flags for the far bridge.
+fn split_over(
+    swarm: &str,
+    (robots, local): (u32, u32),
+    extra: &[&str],
+    hosts: Hosts,
+    far_extra: &[&str],
+) -> Split {
+    let world = waiting_world(swarm, robots, extra, &hosts);
+    let home = home_bridge(swarm, &hosts);
     let near_agents = (1..=local)
         .map(|i| {
-            let mut cmd = agent(swarm, i);
-            cmd.env("SWARM_AGENT_WAIT_S", AGENT_WAIT_S);
+            let mut cmd = hosts.home(&bin("swarm-agent"));
+            cmd.args(["--swarm", swarm, "--id", &i.to_string()])
+                .env("SWARM_AGENT_WAIT_S", AGENT_WAIT_S);
             ChildGuard::spawn(cmd, &format!("agent {i}"))
         })
         .collect();
-    let far = far_bridge(swarm, port, &format!("{}-{robots}", local + 1));
-    let far_agents = (local + 1..=robots).map(|i| far_agent(swarm, i)).collect();
+    let far = far_bridge_with(swarm, &hosts, &format!("{}-{robots}", local + 1), far_extra);
+    let far_agents = (local + 1..=robots)
+        .map(|i| far_agent(swarm, i, &hosts))
+        .collect();
     Split {
         world,
         home,
         far,
         near_agents,
         far_agents,
-        port,
+        hosts,
     }
 }
 
@@ -211,7 +230,7 @@ fn issue_13_a_killed_far_agent_is_evicted_at_once_and_its_restart_rejoins() {
         "the far robot 4 was not evicted"
     );
     let took = killed_at.elapsed();
-    s.far_agents[1] = far_agent(&swarm, 4);
+    s.far_agents[1] = far_agent(&swarm, 4, &s.hosts);
     assert!(
         wait_until(Duration::from_secs(30), || watch
             .latest()
@@ -260,8 +279,8 @@ fn issue_13_a_lost_far_host_is_evicted_the_run_goes_on_and_a_bridge_that_comes_b
     // The host comes back: a new bridge, new agents. The old bridge is reaped first, as its
     // shell would: iceoryx2 takes an unreaped (zombie) process for a live one.
     let _ = wait_out(&mut s.far, Duration::from_secs(5));
-    s.far = far_bridge(&swarm, s.port, "3-4");
-    s.far_agents = (3..=4).map(|i| far_agent(&swarm, i)).collect();
+    s.far = far_bridge(&swarm, &s.hosts, "3-4");
+    s.far_agents = (3..=4).map(|i| far_agent(&swarm, i, &s.hosts)).collect();
     if !wait_until(Duration::from_secs(30), || {
         watch.latest().is_some_and(|st| st.alive == 4)
     }) {
@@ -326,14 +345,9 @@ fn issue_13_when_the_world_dies_the_far_agents_exit_within_about_a_second() {
     assert_far_clean(&swarm);
 }
 
-#[test]
-fn issue_13_bad_endpoints_unreachable_hosts_and_a_second_bridge_for_the_same_robots_are_refused() {
-    let run = |args: &[&str]| {
-        let mut cmd = Command::new(bin("swarm-bridge"));
-        cmd.args(args);
-        ChildGuard::spawn(cmd, "bridge").wait(Duration::from_secs(30))
-    };
-    for (args, code, needle) in [
+/// Bad command lines, each with its exit code and a word of its one line.
+fn bad_command_lines() -> Vec<(Vec<&'static str>, i32, &'static str)> {
+    vec![
         (
             vec!["--swarm", "x", "--listen", "127.0.0.1:7447"],
             2,
@@ -351,6 +365,25 @@ fn issue_13_bad_endpoints_unreachable_hosts_and_a_second_bridge_for_the_same_rob
             "--allow-remote",
         ),
         (vec!["--swarm", "x", "--allow-remote"], 2, "--listen"),
+        (
+            vec!["--swarm", "x", "--listen", "--heal-s", "5"],
+            2,
+            "--connect",
+        ),
+        (
+            vec![
+                "--swarm",
+                "x",
+                "--connect",
+                "tcp/127.0.0.1:7447",
+                "--robots",
+                "3-4",
+                "--heal-s",
+                "-1",
+            ],
+            2,
+            "--heal-s",
+        ),
         (
             vec![
                 "--swarm",
@@ -376,7 +409,17 @@ fn issue_13_bad_endpoints_unreachable_hosts_and_a_second_bridge_for_the_same_rob
             1,
             "cannot reach",
         ),
-    ] {
+    ]
+}
+
+#[test]
+fn issue_13_bad_endpoints_unreachable_hosts_and_a_second_bridge_for_the_same_robots_are_refused() {
+    let run = |args: &[&str]| {
+        let mut cmd = Command::new(bin("swarm-bridge"));
+        cmd.args(args);
+        ChildGuard::spawn(cmd, "bridge").wait(Duration::from_secs(30))
+    };
+    for (args, code, needle) in bad_command_lines() {
         let out = run(&args);
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(code), "{args:?}: {err}");
@@ -388,7 +431,7 @@ fn issue_13_bad_endpoints_unreachable_hosts_and_a_second_bridge_for_the_same_rob
     let s = split(&swarm, 4, 2, &["--steps", "100000", "--rate", "100"]);
     let mut w = s.world;
     wait_for_tick(&swarm, 20, &mut w);
-    let port = format!("tcp/127.0.0.1:{}", s.port);
+    let port = s.hosts.connect();
     let out = run(&[
         "--swarm",
         &swarm,
@@ -459,6 +502,163 @@ fn issue_13_a_monitor_on_the_far_host_sees_every_robot_and_stops_the_swarm() {
     let out = wait_out(&mut s.world, Duration::from_secs(30));
     assert!(summary(&out)["steps"].as_u64().unwrap() > 0);
     drop(tmux);
+    end(s);
+    assert_swarm_clean(&swarm);
+    assert_far_clean(&swarm);
+}
+
+/// Why a far host's robots did not do what the test waited for: everyone's log.
+fn stuck(s: Split, what: &str) -> ! {
+    let text = |g: ChildGuard| {
+        g.signal("TERM");
+        String::from_utf8_lossy(&g.wait(Duration::from_secs(10)).stderr).into_owned()
+    };
+    let far = text(s.far);
+    let agents: Vec<String> = s.far_agents.into_iter().map(text).collect();
+    let home = text(s.home);
+    panic!(
+        "{what}\nfar bridge: {far}\nfar agents: {agents:?}\nhome bridge: {home}\nworld: {}",
+        text(s.world)
+    );
+}
+
+#[test]
+fn issue_22_a_cut_link_heals_by_itself_and_the_far_robots_rejoin() {
+    let swarm = unique_swarm("heal");
+    let hosts = Hosts::parted(port());
+    let far_monitor = format!(
+        "{}{} --swarm {swarm} --domain {FAR}",
+        hosts.far_prefix(),
+        bin("swarm-monitor").display()
+    );
+    let mut s = split_over(
+        &swarm,
+        (8, 4),
+        &["--steps", "6000", "--rate", "250"],
+        hosts,
+        &[],
+    );
+    let tmux = swarm_tests::Tmux::start(&far_monitor, 160, 45);
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    wait_for_tick(&swarm, 100, &mut s.world);
+    s.hosts.cut();
+    if !wait_until(Duration::from_secs(20), || {
+        watch.latest().is_some_and(|st| st.alive == 4)
+    }) {
+        stuck(
+            s,
+            "the far host's robots were not evicted when the link was cut",
+        );
+    }
+    // The far side keeps its agents, reconnects, and says so on its monitor.
+    let mut screen = String::new();
+    let told = wait_until(Duration::from_secs(20), || {
+        screen = tmux.screen();
+        screen.contains("[link to the world's host down]")
+    });
+    assert!(
+        told,
+        "the far monitor did not say the link is down:\n{screen}"
+    );
+    // Down for a while longer than any lease or retry period.
+    let until = Instant::now() + Duration::from_secs(3);
+    wait_until(Duration::from_secs(4), || Instant::now() >= until);
+    assert!(
+        s.far.is_running(),
+        "the far bridge left while the link was down"
+    );
+    for a in &mut s.far_agents {
+        assert!(a.is_running(), "a far agent left while the link was down");
+    }
+    s.hosts.restore();
+    let restored = Instant::now();
+    if !wait_until(Duration::from_secs(60), || {
+        watch.latest().is_some_and(|st| st.alive == 8)
+    }) {
+        stuck(
+            s,
+            "the far host's robots did not rejoin when the link came back",
+        );
+    }
+    let healed = restored.elapsed();
+    let back = wait_until(Duration::from_secs(20), || {
+        screen = tmux.screen();
+        screen.contains("[running]")
+    });
+    assert!(
+        back,
+        "the far monitor did not show the run again:\n{screen}"
+    );
+    drop((tmux, watch));
+    let out = wait_out(&mut s.world, LONG);
+    let got = summary(&out);
+    assert_eq!(got["steps"], 6000, "the run went on");
+    let died = events_of(&got, "died");
+    let rejoined = events_of(&got, "rejoined");
+    assert_eq!(died.len(), 4, "{}", got["events"]);
+    assert_eq!(rejoined.len(), 4, "{}", got["events"]);
+    for (d, r) in died.iter().zip(&rejoined) {
+        assert!(
+            d["detail"]
+                .as_str()
+                .unwrap()
+                .contains("lost with host 'far'"),
+            "{d}"
+        );
+        assert!(r["tick"].as_u64() > d["tick"].as_u64(), "{d} {r}");
+    }
+    let far = wait_out(&mut s.far, Duration::from_secs(10));
+    let log = String::from_utf8_lossy(&far.stderr);
+    assert!(
+        log.contains("the link to the world's host is down"),
+        "{log}"
+    );
+    assert!(log.contains("is back after"), "{log}");
+    eprintln!(
+        "healed {:.2} s after the link came back ({})",
+        healed.as_secs_f64(),
+        if s.hosts.are_namespaces() {
+            "namespaces"
+        } else {
+            "loopback relay"
+        }
+    );
+    end(s);
+    assert_swarm_clean(&swarm);
+    assert_far_clean(&swarm);
+}
+
+#[test]
+fn issue_22_a_link_down_longer_than_the_heal_period_stops_the_far_host() {
+    let swarm = unique_swarm("unhealed");
+    let hosts = Hosts::parted(port());
+    // A far bridge that waits one second for its link.
+    let args = ["--steps", "100000", "--rate", "200"];
+    let mut s = split_over(&swarm, (4, 2), &args, hosts, &["--heal-s", "1"]);
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    if !wait_until(Duration::from_secs(60), || {
+        watch
+            .latest()
+            .is_some_and(|st| st.alive == 4 && st.tick > 50)
+    }) {
+        stuck(s, "the far host's robots never ran");
+    }
+    s.hosts.cut();
+    let far = wait_out(&mut s.far, Duration::from_secs(30));
+    let log = String::from_utf8_lossy(&far.stderr);
+    assert_eq!(far.status.code(), Some(1), "{log}");
+    assert!(log.contains("stayed down for 1 s"), "{log}");
+    for a in std::mem::take(&mut s.far_agents) {
+        let out = a.wait(Duration::from_secs(10));
+        assert_eq!(
+            out.status.code(),
+            Some(1),
+            "a far agent outlived its bridge"
+        );
+    }
+    drop(watch);
+    s.world.signal("TERM");
+    let _ = wait_out(&mut s.world, Duration::from_secs(30));
     end(s);
     assert_swarm_clean(&swarm);
     assert_far_clean(&swarm);

@@ -97,9 +97,9 @@ fn a_killed_agent_is_evicted_and_the_swarm_goes_on_without_it() {
 }
 
 #[test]
-fn a_hung_agent_is_evicted_and_exits_when_it_wakes() {
+fn a_hung_agent_is_evicted_and_rejoins_when_it_wakes() {
     let swarm = unique_swarm("hang");
-    let (mut w, mut agents) = fault_run(&swarm, 4, "600");
+    let (mut w, agents) = fault_run(&swarm, 4, "600");
     wait_for_tick(&swarm, 100, &mut w);
     agents[1].signal("STOP");
     let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
@@ -109,15 +109,26 @@ fn a_hung_agent_is_evicted_and_exits_when_it_wakes() {
             .is_some_and(|st| st.alive == 3)),
         "robot 2 was not evicted"
     );
+    // Woken, it finds itself out of the roster and asks to join again, as a restart would.
     agents[1].signal("CONT");
-    let hung = agents.remove(1).wait(Duration::from_secs(10));
-    let err = String::from_utf8_lossy(&hung.stderr);
-    assert_eq!(hung.status.code(), Some(1), "{err}");
-    assert!(err.contains("no longer in swarm"), "{err}");
+    assert!(
+        wait_until(Duration::from_secs(30), || watch
+            .latest()
+            .is_some_and(|st| st.alive == 4)),
+        "robot 2 did not rejoin: {}",
+        agents[1].stderr_so_far()
+    );
+    drop(watch);
     let s = summary(&w.wait(LONG_RUN));
     assert_eq!(s["steps"], 600);
-    assert_eq!(events_of(&s, "hung")[0]["id"], 2);
-    drop(watch);
+    let hung = events_of(&s, "hung");
+    let rejoined = events_of(&s, "rejoined");
+    assert_eq!(hung[0]["id"], 2, "{}", s["events"]);
+    assert_eq!(rejoined.len(), 1, "{}", s["events"]);
+    assert_eq!(rejoined[0]["id"], 2);
+    assert!(rejoined[0]["tick"].as_u64() > hung[0]["tick"].as_u64());
+    let woken = agents[1].stderr_so_far();
+    assert!(woken.contains("asking to join again"), "{woken}");
     finish(agents);
     assert_swarm_clean(&swarm);
 }
@@ -485,5 +496,64 @@ fn issue_21_a_join_that_times_out_names_exactly_the_robots_that_did_not_join() {
     );
     finish(agents);
     let _ = world(&["clean", "--swarm", &swarm]).output();
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn restarts_that_outpace_the_worlds_clean_up_still_find_room() {
+    // Agents killed before their admission are never seen to die, so the world never removes
+    // their ports, which keep their slots: a pose service has room for a few such only.
+    let swarm = unique_swarm("room");
+    let mut w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--swarm",
+            &swarm,
+            "--robots",
+            "4",
+            "--steps",
+            "150",
+            "--rate",
+            "10",
+            "--json",
+        ]),
+        "world",
+    );
+    let mut agents: Vec<ChildGuard> = (1..=4)
+        .map(|i| ChildGuard::spawn(agent(&swarm, i), &format!("agent {i}")))
+        .collect();
+    wait_for_tick(&swarm, 5, &mut w);
+    agents[1].signal("KILL");
+    for generation in 0..12 {
+        let mut cmd = agent(&swarm, 2);
+        cmd.env("SWARM_TRACE_JOIN", "1");
+        let a = ChildGuard::spawn(cmd, &format!("agent 2, generation {generation}"));
+        // The join trace is printed once every port is open.
+        let mut err = String::new();
+        let opened = wait_until(Duration::from_secs(30), || {
+            err = a.stderr_so_far();
+            err.contains("join trace") || err.contains("cannot")
+        });
+        assert!(
+            opened && !err.contains("cannot"),
+            "generation {generation}: {err}"
+        );
+        if generation < 11 {
+            a.signal("KILL");
+            drop(a);
+        } else {
+            agents[1] = a;
+        }
+    }
+    let s = summary(&w.wait(LONG_RUN));
+    assert_eq!(s["steps"], 150);
+    assert!(
+        events_of(&s, "rejoined").iter().any(|e| e["id"] == 2),
+        "{}",
+        s["events"]
+    );
+    finish(agents);
     assert_swarm_clean(&swarm);
 }

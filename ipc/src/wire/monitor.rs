@@ -12,6 +12,9 @@ pub mod world_state {
     pub const PAUSED: u32 = 2;
     /// The run ended; the world is about to exit.
     pub const FINISHED: u32 = 3;
+    /// Published by a far host's bridge: the link to the world's host is down, and the bridge
+    /// is reconnecting (the rest of the status is the last one that came through).
+    pub const LINK_DOWN: u32 = 4;
 }
 
 /// World → monitors, on every change and at most every 100 ms while running.

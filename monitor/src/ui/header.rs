@@ -12,7 +12,7 @@ pub fn header(app: &App) -> Paragraph<'static> {
         WorldState::Running => Color::Green,
         WorldState::Paused | WorldState::Waiting => Color::Yellow,
         WorldState::NoWorld | WorldState::Finished => Color::Gray,
-        WorldState::Gone => Color::Red,
+        WorldState::Gone | WorldState::LinkDown => Color::Red,
     };
     let mut spans = vec![
         Span::styled(
