@@ -3,15 +3,20 @@
 //! latency, ticks lost and files left. Run it with `scripts/chaos.sh` (release binaries).
 //!
 //! With `--far F` the last F robots run on a second "host" (an iceoryx2 domain of their own,
-//! joined by two `swarm-bridge` processes over TCP on 127.0.0.1), and one fault in four kills
-//! that host's bridge: its robots must be evicted as lost with their host, and they rejoin when
-//! the bridge and their agents come back.
+//! joined by two `swarm-bridge` processes over TCP), and one fault in four strikes that host:
+//! its bridge is killed, or its link is cut for 1 to 3 s. Its robots must be evicted as lost
+//! with their host; after a kill they rejoin when the bridge and their agents come back, after a
+//! cut by themselves, once the link is back. The two hosts are two network namespaces joined by
+//! a veth pair where they can be made (as root), and this machine's loopback through a relay the
+//! soak cuts elsewhere.
 //!
 //! `chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS] [--far F]`
 
 use std::collections::HashMap;
 use std::process::{Child, Command, ExitCode, Stdio};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+
+use swarm_tests::hosts::Hosts;
 
 fn unix_ms() -> f64 {
     SystemTime::now()
@@ -127,7 +132,14 @@ fn main() -> ExitCode {
     let swarm = format!("chaos-{}", std::process::id());
     let files_before = count_files();
     let log = std::env::temp_dir().join(format!("{swarm}.log"));
-    let mut world = Command::new(bin.join("swarm-world"))
+    let port = 30_000 + u16::try_from(std::process::id() % 20_000).unwrap_or(0);
+    let hosts = if far > 0 {
+        Hosts::parted(port)
+    } else {
+        Hosts::loopback(port)
+    };
+    let mut world = hosts
+        .home(&bin.join("swarm-world"))
         .args([
             "run",
             "--backend",
@@ -148,12 +160,18 @@ fn main() -> ExitCode {
         .stderr(std::fs::File::create(&log).map_or_else(|_| Stdio::null(), Stdio::from))
         .spawn()
         .expect("swarm-world starts");
-    let port = format!("tcp/127.0.0.1:{}", 30_000 + std::process::id() % 20_000);
+    let (listen, connect) = (hosts.listen(), hosts.connect());
     // One name for every soak: iceoryx2 keeps one management file per domain.
     let far_domain = "chaos-far".to_owned();
     let bridge = |side: &[&str]| -> Child {
-        Command::new(bin.join("swarm-bridge"))
-            .args(["--swarm", &swarm])
+        let far_side = side.first() == Some(&"--connect");
+        let program = bin.join("swarm-bridge");
+        let mut cmd = if far_side {
+            hosts.far(&program)
+        } else {
+            hosts.home(&program)
+        };
+        cmd.args(["--swarm", &swarm])
             .args(side)
             .stdin(Stdio::null())
             .stderr(Stdio::null())
@@ -163,7 +181,7 @@ fn main() -> ExitCode {
     let far_range = format!("{first_far}-{robots}");
     let far_side = [
         "--connect",
-        port.as_str(),
+        connect.as_str(),
         "--robots",
         far_range.as_str(),
         "--domain",
@@ -171,10 +189,20 @@ fn main() -> ExitCode {
         "--host",
         "far",
     ];
+    let home_side: Vec<&str> = if hosts.listens_beyond_loopback() {
+        vec!["--listen", &listen, "--allow-remote"]
+    } else {
+        vec!["--listen", &listen]
+    };
     let mut bridges: Option<(Child, Child)> =
-        (far > 0).then(|| (bridge(&["--listen", &port]), bridge(&far_side)));
+        (far > 0).then(|| (bridge(&home_side), bridge(&far_side)));
     let spawn = |id: u64| -> Child {
-        let mut cmd = Command::new(bin.join("swarm-agent"));
+        let program = bin.join("swarm-agent");
+        let mut cmd = if id >= first_far {
+            hosts.far(&program)
+        } else {
+            hosts.home(&program)
+        };
         cmd.args(["--swarm", &swarm, "--id", &id.to_string()]);
         if id >= first_far {
             cmd.args(["--domain", &far_domain]);
@@ -193,6 +221,11 @@ fn main() -> ExitCode {
     // bridge back.
     let mut host_losses: Vec<(u64, f64)> = Vec::new();
     let mut bridge_back: Option<Instant> = None;
+    // Links cut: one entry per far robot; when the link comes back; when it came back, one entry
+    // per far robot (each must rejoin by itself).
+    let mut link_losses: Vec<(u64, f64)> = Vec::new();
+    let mut cut_until: Option<Instant> = None;
+    let mut heals: Vec<(u64, f64)> = Vec::new();
     // Stopped agents: when to let them go (after the tick deadline has evicted them).
     let mut stopped: Vec<(u64, Instant)> = Vec::new();
     // Killed or evicted agents: when to start them again.
@@ -216,6 +249,16 @@ fn main() -> ExitCode {
                 down.push((id, now + Duration::from_millis(200)));
             } else {
                 stopped.push((id, at));
+            }
+        }
+        if cut_until.is_some_and(|at| now >= at) {
+            hosts.restore();
+            cut_until = None;
+            let at = unix_ms();
+            for id in first_far..=robots {
+                heals.push((id, at));
+                // Left alone until surely back: they rejoin by themselves.
+                cooling.push((id, now + Duration::from_secs(4)));
             }
         }
         if bridge_back.is_some_and(|at| now >= at)
@@ -252,16 +295,31 @@ fn main() -> ExitCode {
             .chain(cooling.iter())
             .map(|(id, _)| *id)
             .collect();
-        let candidates: Vec<u64> = (1..=robots).filter(|id| !busy.contains(id)).collect();
+        // While the link is cut the far robots are out of reach: a fault there would be one
+        // the world cannot see, and would take the cut's eviction for its own.
+        let cut_off = |id: &u64| cut_until.is_some() && *id >= first_far;
+        let candidates: Vec<u64> = (1..=robots)
+            .filter(|id| !busy.contains(id) && !cut_off(id))
+            .collect();
         if candidates.is_empty() {
             continue;
         }
-        let far_all_up = (first_far..=robots).all(|id| candidates.contains(&id));
-        if far > 0 && far_all_up && bridge_back.is_none() && rng.below(4) == 0 {
-            // The far host is lost: its bridge dies, its agents follow their world out; the
-            // bridge and then its agents come back.
-            if let Some((_, far_bridge)) = &mut bridges {
-                let at = unix_ms();
+        let far_all_up = (first_far..=robots).all(|id| candidates.contains(&id))
+            && bridge_back.is_none()
+            && cut_until.is_none();
+        if far > 0 && far_all_up && rng.below(4) == 0 {
+            let at = unix_ms();
+            if rng.below(2) == 0 {
+                // The far host's link is cut: its bridge and agents stay, and must come back
+                // by themselves once it is restored.
+                hosts.cut();
+                for id in first_far..=robots {
+                    link_losses.push((id, at));
+                }
+                cut_until = Some(now + Duration::from_millis(1000 + rng.below(2000)));
+            } else if let Some((_, far_bridge)) = &mut bridges {
+                // The far host is lost: its bridge dies, its agents follow their world out;
+                // the bridge and then its agents come back.
                 let _ = far_bridge.kill();
                 let _ = far_bridge.wait();
                 for id in first_far..=robots {
@@ -296,6 +354,10 @@ fn main() -> ExitCode {
         }
     }
     let wall = start.elapsed();
+    // A cut the run outlived: its robots' eviction counts, their return cannot be seen.
+    if cut_until.take().is_some() {
+        hosts.restore();
+    }
     let out = world.wait_with_output().expect("world output");
     for (_, mut c) in agents {
         let _ = Command::new("kill")
@@ -353,6 +415,7 @@ fn main() -> ExitCode {
     };
     let mut all_kills = kills.clone();
     all_kills.extend_from_slice(&host_losses);
+    all_kills.extend_from_slice(&link_losses);
     let (died_lat, died_missed) = swarm_tests::match_faults(&all_kills, &events, "died");
     let lost_events = events
         .iter()
@@ -365,9 +428,14 @@ fn main() -> ExitCode {
         .count();
     let (hung_lat, hung_missed) = swarm_tests::match_faults(&hangs, &events, "hung");
     let (rejoin_lat, _) = swarm_tests::match_faults(&restarts, &events, "rejoined");
+    let (mut heal_lat, heal_missed) = swarm_tests::match_faults(&heals, &events, "rejoined");
     let (died_found, hung_found, rejoined) = (died_lat.len(), hung_lat.len(), rejoin_lat.len());
     let (mut died_lat, mut hung_lat, mut rejoin_lat) = (died_lat, hung_lat, rejoin_lat);
-    for (what, missed) in [("kill", &died_missed), ("hang", &hung_missed)] {
+    for (what, missed) in [
+        ("kill", &died_missed),
+        ("hang", &hung_missed),
+        ("heal", &heal_missed),
+    ] {
         for (id, at) in missed {
             println!("missed: {what} of robot {id} at unix_ms={at:.1} has no matching event");
         }
@@ -388,10 +456,23 @@ fn main() -> ExitCode {
         restarts.len()
     );
     if far > 0 {
+        let per_host = usize::try_from(far).unwrap_or(1);
         println!(
-            "far host: robots {first_far}-{robots} behind a bridge; {} host losses ({} robots), {lost_events} died events naming the lost host",
-            host_losses.len() / usize::try_from(far).unwrap_or(1),
-            host_losses.len()
+            "far host: robots {first_far}-{robots} behind a bridge ({}); {} host losses and {} link cuts ({} robots), {lost_events} died events naming the lost host",
+            if hosts.are_namespaces() {
+                "two network namespaces"
+            } else {
+                "loopback through a relay"
+            },
+            host_losses.len() / per_host,
+            link_losses.len() / per_host,
+            host_losses.len() + link_losses.len()
+        );
+        println!(
+            "link cuts healed: {}/{} (every far robot back by itself within 2 s of the link); heal latency, link back → rejoined: {}",
+            (heals.len() - heal_missed.len()) / per_host,
+            heals.len() / per_host,
+            quantiles(&mut heal_lat)
         );
     }
     println!(
@@ -422,7 +503,8 @@ fn main() -> ExitCode {
     let ok = steps == ticks
         && left == 0
         && !far_left
-        && lost_events >= host_losses.len()
+        && lost_events >= host_losses.len() + link_losses.len()
+        && heal_missed.is_empty()
         && files_after <= files_before
         && died_found == all_kills.len()
         && hung_found == hangs.len();
