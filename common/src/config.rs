@@ -298,6 +298,11 @@ struct ConfigFile {
     robots: Option<Vec<InitialPose>>,
 }
 
+/// Heads [`Config::to_toml`]: TOML gives every key after a table header to that table, so a
+/// top-level key added at the end silently lands in the last robot. The comment names no table,
+/// so a search for one in the text finds only the real headers.
+const TOML_NOTE: &str = "# Top-level keys first: TOML gives every key after a table header (a section, or a robot's\n# entry) to that table, not to the swarm.\n";
+
 impl Config {
     /// Parses a TOML config: an optional `preset` key picks the base, every other key overrides
     /// it. `origin` names the text in error messages (usually the file path).
@@ -357,9 +362,11 @@ impl Config {
         Ok(cfg)
     }
 
-    /// The configuration as TOML that [`Config::from_toml`] reads back to an equal value.
+    /// The configuration as TOML that [`Config::from_toml`] reads back to an equal value. The
+    /// top-level keys come first, and a comment says why they must.
     pub fn to_toml(&self) -> String {
-        toml::to_string(self).expect("a Config always serializes to TOML")
+        let body = toml::to_string(self).expect("a Config always serializes to TOML");
+        format!("{TOML_NOTE}{body}")
     }
 
     /// Re-lays the swarm for `count` robots (the `--robots` flag). Keeps the preset's poses when

@@ -69,7 +69,7 @@ fn swarm_key(swarm: &str) -> u64 {
 }
 
 /// The file prefix of swarm `swarm` in this process's domain: `sw-<16 hex digits>-<swarm>_`.
-/// The digits ([`swarm_key`]) come first and have one length, so no swarm's prefix is the start
+/// The digits (`swarm_key`) come first and have one length, so no swarm's prefix is the start
 /// of another's (`a` and `a_b`); the name keeps `/dev/shm` readable.
 pub fn file_prefix(swarm: &str) -> String {
     format!("sw-{:016x}-{swarm}_", swarm_key(swarm))

@@ -288,7 +288,7 @@ impl WorldPorts {
     }
 
     /// Calls `on` with the poses received since the last call and the publisher each came
-    /// from: at most what the queues of a shard hold at once (see [`crate::services::drain`]).
+    /// from: at most what the queues of a shard hold at once (see `services::drain`).
     pub fn drain_poses(&self, mut on: impl FnMut(&PoseMsg, SenderId)) -> Result<()> {
         for (shard, service) in self.poses_in.iter().zip(&self.pose_service) {
             crate::services::drain(service, shard, |s| {

@@ -1,5 +1,5 @@
 //! Command-line interface of `swarm-world` (clap derive). Raw flags are turned into a checked
-//! [`swarm_common::config::Config`] by [`crate::run::RunArgs::to_config`].
+//! [`swarm_common::config::Config`] by [`RunArgs::to_config`].
 
 use std::path::PathBuf;
 
@@ -12,7 +12,14 @@ const AFTER_HELP: &str = "Exit codes: 0 success, 1 runtime failure, 2 bad usage 
 
 /// The swarm's world: runs the dissertation's swarms and experiments.
 #[derive(Debug, Parser)]
-#[command(name = "swarm-world", version, about, long_about = None, after_help = AFTER_HELP)]
+#[command(
+    name = "swarm-world",
+    version,
+    about,
+    long_about = None,
+    after_help = AFTER_HELP,
+    arg_required_else_help = true
+)]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -258,8 +265,8 @@ pub struct RunArgs {
     /// TOML file with any parameter and the initial poses (keys as `--print-config` writes).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
-    /// Number of robots; a flock of another size than the preset's starts on a ring with the
-    /// dissertation's neighbour spacing (√200 m).
+    /// Number of robots; a flock of another size than the preset's starts on a sunflower (Vogel's
+    /// spiral) whose nearest neighbours are about (`r_rep` + `r_att`) / 2 apart, in the free band.
     #[arg(long, value_name = "N")]
     pub robots: Option<usize>,
     /// Seed of the free-action random numbers.

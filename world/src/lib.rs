@@ -104,6 +104,11 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
 pub fn main_entry() -> ExitCode {
     let cli = match cli::Cli::try_parse() {
         Ok(cli) => cli,
+        // Bare `swarm-world`: what it can do, not a one-line complaint.
+        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+            swarm_common::eline!("{}", e.render().to_string().trim_end());
+            return ExitCode::from(2);
+        }
         Err(e) if e.use_stderr() => {
             swarm_common::eline!(
                 "swarm-world: {}",

@@ -7,8 +7,8 @@
 //! world's doorbell, `swarm_ipc::doorbell`) only wake it: the poses are the truth, so a spurious
 //! or coalesced wake-up can never complete a tick.
 //!
-//! The parts own their state: [`members::Members`] (roster, poses, answers), [`admission`]
-//! (rejoin requests), [`faults::Faults`] (liveness, evictions, events) and [`Pace`]; this file
+//! The parts own their state: `members::Members` (roster, poses, answers), `admission`
+//! (rejoin requests), `faults::Faults` (liveness, evictions, events) and [`Pace`]; this file
 //! only orders what they do.
 
 use std::time::{Duration, Instant};

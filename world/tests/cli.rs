@@ -242,6 +242,27 @@ fn per_robot_streams_reproduce_the_tables_within_the_run_to_run_spread() {
 }
 
 #[test]
+fn bare_swarm_world_lists_its_commands() {
+    let out = world(&[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    for command in [
+        "run",
+        "experiment",
+        "export",
+        "diff",
+        "report",
+        "replay",
+        "clean",
+    ] {
+        assert!(
+            err.lines().any(|l| l.trim_start().starts_with(command)),
+            "{command}: {err}"
+        );
+    }
+}
+
+#[test]
 fn printed_config_runs_to_the_same_trajectory() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("run.toml");
@@ -256,6 +277,10 @@ fn printed_config_runs_to_the_same_trajectory() {
         text.contains("[[robots]]") && text.contains("r_rep = 15.0"),
         "{text}"
     );
+    // The warning comes first, and every top-level key before the first table.
+    assert!(text.starts_with("# Top-level keys first"), "{text}");
+    let first_table = text.find("\n[").unwrap();
+    assert!(text.find("\nr_rep =").unwrap() < first_table, "{text}");
     let direct = digest(&[&args[..], &["--json"]].concat());
     let from_file = digest(&["run", "--config", path.to_str().unwrap(), "--json"]);
     assert_eq!(direct, from_file);
