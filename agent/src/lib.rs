@@ -29,8 +29,7 @@ use swarm_common::step::step_robot;
 use swarm_ipc::IpcError;
 use swarm_ipc::agent::AgentPorts;
 use swarm_ipc::wire::agent_to_world::flags;
-use swarm_ipc::wire::world_to_agent::command;
-use swarm_ipc::wire::{AdmitMsg, PoseMsg, Roster, TickMsg, service_names};
+use swarm_ipc::wire::{AdmitMsg, Command, PoseMsg, Roster, TickMsg, service_names};
 
 /// Why an agent stopped.
 #[derive(Debug, thiserror::Error)]
@@ -278,8 +277,17 @@ impl Robot {
             }
             if let Some(tick) = self.link.latest_tick()? {
                 last_heard = Instant::now();
-                if tick.command == command::STOP {
-                    return Ok(());
+                // Only the world publishes ticks: a code it cannot have meant is another
+                // release's, and stepping on it would be a guess.
+                match tick.order() {
+                    Ok(Command::Stop) => return Ok(()),
+                    Ok(Command::Step) => {}
+                    Err(unknown) => {
+                        return Err(AgentError::Protocol(format!(
+                            "the world of swarm '{}' sent a tick with an {unknown}: use one release for the world and its agents",
+                            self.link.swarm()
+                        )));
+                    }
                 }
                 match place(&tick, self.id, member, self.step) {
                     // Not admitted yet: keep waiting (a restart asks to rejoin with its JOIN).

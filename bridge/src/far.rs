@@ -10,9 +10,7 @@ use std::time::{Duration, Instant};
 
 use swarm_common::id::{IdVec, RobotId};
 use swarm_ipc::liveness;
-use swarm_ipc::wire::monitor::world_state;
-use swarm_ipc::wire::world_to_agent::command;
-use swarm_ipc::wire::{Announcement, StatusMsg, Topology};
+use swarm_ipc::wire::{Announcement, RunState, StatusMsg, Topology};
 use swarm_ipc::world::{PosePublisher, WorldPorts};
 
 use crate::hop::{Down, PROTOCOL, Up};
@@ -264,7 +262,7 @@ impl Far<'_> {
             self.link
                 .send(&mut vec![introduction(self.args, Some(self.session))])?;
             self.ports.status(&StatusMsg {
-                state: world_state::LINK_DOWN,
+                state: RunState::LinkDown.code(),
                 ticks_per_s: 0.0,
                 ..self.status
             });
@@ -298,7 +296,7 @@ impl Far<'_> {
                     }
                 }
                 self.ports.tick(&tick)?;
-                if tick.command == command::STOP {
+                if tick.is_stop() {
                     self.ended = Some(Instant::now());
                 }
             }

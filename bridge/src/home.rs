@@ -11,8 +11,7 @@ use swarm_common::id::{IdVec, RobotId};
 use swarm_ipc::claim::{Claim, Refused};
 use swarm_ipc::proxy::ProxyPorts;
 use swarm_ipc::wire::agent_to_world::flags;
-use swarm_ipc::wire::world_to_agent::command;
-use swarm_ipc::wire::{PoseMsg, TickMsg};
+use swarm_ipc::wire::{Command, PoseMsg, TickMsg};
 
 use crate::hop::{Down, PROTOCOL, Up};
 use crate::link::{Link, Side};
@@ -202,7 +201,7 @@ impl Home {
                 self.link.send(&mut self.down)?;
                 self.tick = Some(t);
                 self.answered.fill(false);
-                if t.command == command::STOP {
+                if t.is_stop() {
                     ended = Some(Instant::now());
                     continue;
                 }
@@ -445,7 +444,7 @@ impl Home {
     /// Answers the tick under way for every far robot that cannot: a `GONE` report and a
     /// `done`, which the world takes as the robot's death.
     fn answer_for_gone(&mut self) -> Result<(), BridgeError> {
-        let Some(t) = self.tick.filter(|t| t.command == command::STEP) else {
+        let Some(t) = self.tick.filter(|t| t.order() == Ok(Command::Step)) else {
             return Ok(());
         };
         let session = self.ports.announcement().session;

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 
 use swarm_bridge::hop::{Down, Up};
 use swarm_bridge::link::{Link, Side};
-use swarm_ipc::wire::monitor::control;
+use swarm_ipc::wire::Request;
 use swarm_ipc::wire::{ControlMsg, PoseMsg};
 use swarm_tests::{
     ChildGuard, LONG_RUN, assert_swarm_clean, bin, events_of, in_process_digest, spawned_world,
@@ -69,9 +69,9 @@ fn issue_21_a_peer_that_never_said_hello_cannot_pause_pace_or_stop_the_world() {
     let mut w = world;
     while w.is_running() {
         let mut batch = vec![
-            ask(control::PAUSE, 0.0),
-            ask(control::SET_RATE, 1.0),
-            ask(control::STOP, 0.0),
+            ask(Request::Pause.code(), 0.0),
+            ask(Request::SetRate.code(), 1.0),
+            ask(Request::Stop.code(), 0.0),
             Up::Pose(forged_pose),
             Up::Done(1),
         ];
@@ -230,7 +230,7 @@ fn issue_21_with_a_shared_key_a_peer_without_it_cannot_pass_for_a_welcomed_host(
         for rogue in &rogues {
             let mut batch = vec![Up::Control(ControlMsg {
                 session,
-                command: control::STOP,
+                command: Request::Stop.code(),
                 reserved: 0,
                 rate_hz: 0.0,
             })];

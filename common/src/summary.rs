@@ -12,13 +12,36 @@ use crate::id::RobotId;
 use crate::metrics::{CohesionSummary, RobotSummary, SwarmMetrics};
 use crate::sim::{ApfStart, Simulation, model_behaviours};
 
+/// Where a run ran: one process stepping every robot, or one process per robot.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backend {
+    /// The reference simulator, every robot in one process.
+    InProcess,
+    /// A world and one agent process per robot.
+    Processes,
+    /// Read back from a record (`report`), whichever backend wrote it.
+    Record,
+}
+
+impl Backend {
+    /// Its name, as the command line, the summary and records spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::InProcess => "in-process",
+            Self::Processes => "processes",
+            Self::Record => "record",
+        }
+    }
+}
+
 /// The summary of one run.
 #[derive(Clone, Debug, Serialize)]
 pub struct RunSummary {
     /// Preset name (or `custom`).
     pub preset: String,
-    /// Model name.
-    pub model: &'static str,
+    /// The model.
+    pub model: crate::config::Model,
     /// Number of robots.
     pub robots: usize,
     /// Steps run.
@@ -27,12 +50,12 @@ pub struct RunSummary {
     pub tmax_s: f64,
     /// Seed.
     pub seed: u64,
-    /// Backend name.
-    pub backend: &'static str,
+    /// Where the run ran.
+    pub backend: Backend,
     /// RNG mode.
-    pub rng: &'static str,
+    pub rng: crate::config::RngMode,
     /// Centre mode.
-    pub center: &'static str,
+    pub center: crate::config::CenterMode,
     /// FNV-1a trajectory digest, 16 hex digits.
     pub trajectory_digest: String,
     /// Wall time of the simulation, seconds.
@@ -40,7 +63,7 @@ pub struct RunSummary {
     /// Steps per wall second.
     pub steps_per_second: f64,
     /// The swarm's control law (a robot's own shows in its `params`).
-    pub controller: &'static str,
+    pub controller: crate::law::Law,
     /// What the robots perceived of their peers, when not everything at once.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensing: Option<crate::sensing::Sensing>,
@@ -95,7 +118,7 @@ pub struct Resources {
 
 impl RunSummary {
     /// The summary of a finished in-process simulation.
-    pub fn from_simulation(sim: &Simulation, backend: &'static str, wall_seconds: f64) -> Self {
+    pub fn from_simulation(sim: &Simulation, backend: Backend, wall_seconds: f64) -> Self {
         let mut s = Self::from_metrics(
             sim.config(),
             sim.step_index(),
@@ -114,21 +137,21 @@ impl RunSummary {
         steps: u64,
         digest: TrajectoryDigest,
         metrics: &SwarmMetrics,
-        backend: &'static str,
+        backend: Backend,
         wall_seconds: f64,
     ) -> Self {
         let names = model_behaviours(cfg.model);
         let interacting = cfg.model.is_interacting();
         Self {
             preset: cfg.preset.clone(),
-            model: cfg.model.name(),
+            model: cfg.model,
             robots: cfg.robots.len(),
             steps,
             tmax_s: steps as f64 * cfg.dt_s,
             seed: cfg.seed,
             backend,
-            rng: cfg.rng.name(),
-            center: cfg.center.name(),
+            rng: cfg.rng,
+            center: cfg.center,
             trajectory_digest: digest.hex(),
             wall_seconds,
             steps_per_second: if wall_seconds > 0.0 {
@@ -136,7 +159,7 @@ impl RunSummary {
             } else {
                 0.0
             },
-            controller: cfg.controller.name(),
+            controller: cfg.controller,
             sensing: (!cfg.sensing.is_ideal()).then_some(cfg.sensing),
             per_robot: RobotId::all(cfg.robots.len())
                 .map(|id| {
@@ -165,15 +188,15 @@ impl RunSummary {
             s,
             "{} ({}), {} robots, {} steps ({:.2} s simulated), seed {}, rng {}, center {}, controller {}, backend {}",
             self.preset,
-            self.model,
+            self.model.name(),
             self.robots,
             self.steps,
             self.tmax_s,
             self.seed,
-            self.rng,
-            self.center,
-            self.controller,
-            self.backend
+            self.rng.name(),
+            self.center.name(),
+            self.controller.name(),
+            self.backend.name()
         );
         let _ = writeln!(s, "trajectory digest {}", self.trajectory_digest);
         let _ = writeln!(

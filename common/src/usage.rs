@@ -21,6 +21,13 @@ pub fn one_line(rendered: &str) -> String {
     {
         first = format!("{first} {next}");
     }
+    // A closed set's choices belong on the line that refuses a value outside it.
+    if let Some(values) = lines.find_map(|l| {
+        l.strip_prefix("[possible values: ")
+            .and_then(|v| v.strip_suffix(']'))
+    }) {
+        first = format!("{first} (one of: {values})");
+    }
     first
 }
 
@@ -162,5 +169,11 @@ mod tests {
             "the following required arguments were not provided: --out <DIR>"
         );
         assert_eq!(one_line(""), "bad usage");
+        assert_eq!(
+            one_line(
+                "error: invalid value 'x' for '--rng <RNG>'\n  [possible values: dissertation, per-robot]\n\nFor more information, try '--help'."
+            ),
+            "invalid value 'x' for '--rng <RNG>' (one of: dissertation, per-robot)"
+        );
     }
 }

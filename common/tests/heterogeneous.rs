@@ -57,7 +57,7 @@ fn each_robot_steps_with_its_own_parameters() {
     assert_ne!(digest(&mixed), digest(&plain));
     let mut sim = Simulation::new(&mixed).unwrap();
     sim.run_with(|_| {});
-    let summary = RunSummary::from_simulation(&sim, "in-process", 0.0);
+    let summary = RunSummary::from_simulation(&sim, swarm_common::summary::Backend::InProcess, 0.0);
     let p3 = summary.per_robot[2]
         .params
         .expect("a heterogeneous summary lists parameters");
@@ -68,9 +68,10 @@ fn each_robot_steps_with_its_own_parameters() {
     let mut sim = Simulation::new(&plain).unwrap();
     sim.run_with(|_| {});
     assert!(
-        RunSummary::from_simulation(&sim, "in-process", 0.0).per_robot[0]
-            .params
-            .is_none()
+        RunSummary::from_simulation(&sim, swarm_common::summary::Backend::InProcess, 0.0).per_robot
+            [0]
+        .params
+        .is_none()
     );
 }
 

@@ -11,7 +11,7 @@ use swarm_common::summary::RunSummary;
 fn run(cfg: &Config) -> RunSummary {
     let mut sim = Simulation::new(cfg).unwrap();
     sim.run_with(|_| {});
-    RunSummary::from_simulation(&sim, "in-process", 0.0)
+    RunSummary::from_simulation(&sim, swarm_common::summary::Backend::InProcess, 0.0)
 }
 
 fn flock() -> Config {

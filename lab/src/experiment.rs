@@ -96,7 +96,11 @@ impl Runner for InProcess {
 pub fn run_in_process(cfg: &Config) -> anyhow::Result<RunSummary> {
     let mut sim = Simulation::new(cfg).map_err(|e| anyhow::anyhow!("{e}"))?;
     sim.run_with(|_| {});
-    Ok(RunSummary::from_simulation(&sim, "in-process", 0.0))
+    Ok(RunSummary::from_simulation(
+        &sim,
+        swarm_common::summary::Backend::InProcess,
+        0.0,
+    ))
 }
 
 /// One quantity over the runs, beside its published value.

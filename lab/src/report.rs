@@ -132,7 +132,14 @@ pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
     let t = tracks(rec, n);
     let m = metrics(rec, &cfg);
     let steps = t.steps.last().copied().unwrap_or(0);
-    let summary = RunSummary::from_metrics(&cfg, steps, rec.digest(), &m, "record", 0.0);
+    let summary = RunSummary::from_metrics(
+        &cfg,
+        steps,
+        rec.digest(),
+        &m,
+        swarm_common::summary::Backend::Record,
+        0.0,
+    );
     let mut files = vec!["report.md".to_owned()];
     let mut figures = Vec::new();
     let mut fig = |name: &str,

@@ -25,8 +25,33 @@ use swarm_common::usage::UsageError;
 use crate::experiment::Runner;
 use plot::{Panel, Series, Spread};
 
-/// The studies, by name.
-pub const NAMES: [&str; 4] = ["sensing", "heterogeneity", "speed", "laws"];
+/// The studies: each a fixed set of runs that asks one of §5.1's open questions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Study {
+    /// BSRT and collisions against sensing delay and noise.
+    Sensing,
+    /// Half the swarm with another `r_att`.
+    Heterogeneity,
+    /// The largest speed without and with `v_max`.
+    Speed,
+    /// Lee's, the linear and the additive law on Table 4.1's simulations.
+    Laws,
+}
+
+impl Study {
+    /// Every study.
+    pub const ALL: [Self; 4] = [Self::Sensing, Self::Heterogeneity, Self::Speed, Self::Laws];
+
+    /// Its name, as the command line and the files it writes spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Sensing => "sensing",
+            Self::Heterogeneity => "heterogeneity",
+            Self::Speed => "speed",
+            Self::Laws => "laws",
+        }
+    }
+}
 
 /// Which robots of a run a case's numbers are about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -135,19 +160,13 @@ fn base(steps: Option<u64>) -> Config {
     cfg
 }
 
-fn plan(name: &str, steps: Option<u64>) -> Result<Plan, UsageError> {
-    Ok(match name {
-        "sensing" => sensing(steps),
-        "heterogeneity" => heterogeneity(steps),
-        "speed" => speed(steps),
-        "laws" => laws(steps),
-        other => {
-            return Err(UsageError(format!(
-                "unknown study '{other}' (one of {})",
-                NAMES.join(", ")
-            )));
-        }
-    })
+fn plan(study: Study, steps: Option<u64>) -> Plan {
+    match study {
+        Study::Sensing => sensing(steps),
+        Study::Heterogeneity => heterogeneity(steps),
+        Study::Speed => speed(steps),
+        Study::Laws => laws(steps),
+    }
 }
 
 fn case(panels: &'static [usize], label: String, cfg: Config, robots: Robots) -> Case {
@@ -304,16 +323,17 @@ fn laws(asked_steps: Option<u64>) -> Plan {
     }
 }
 
-/// Runs study `name` over seeds 1..=`seeds` on `runner` and writes `NAME.csv`, `NAME.md` and
+/// Runs `study` over seeds 1..=`seeds` on `runner` and writes `NAME.csv`, `NAME.md` and
 /// `NAME.png` into `out`; returns what it wrote.
 pub fn run(
-    name: &str,
+    study: Study,
     seeds: u64,
     steps: Option<u64>,
     out: &Path,
     runner: &dyn Runner,
 ) -> anyhow::Result<String> {
-    let plan = plan(name, steps)?;
+    let name = study.name();
+    let plan = plan(study, steps);
     let jobs: Vec<Config> = plan
         .cases
         .iter()

@@ -7,8 +7,7 @@ use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use swarm_common::config::Model;
 use swarm_common::id::{IdVec, RobotId};
 use swarm_common::state::Behaviour;
-use swarm_ipc::wire::monitor::world_state;
-use swarm_ipc::wire::{Announcement, PoseMsg, Roster, StatusMsg, TickMsg};
+use swarm_ipc::wire::{Announcement, PoseMsg, Roster, RunState, StatusMsg, TickMsg};
 
 /// Frames of positions kept for the trails.
 pub const TRAIL_FRAMES: usize = 120;
@@ -46,14 +45,14 @@ impl WorldState {
         }
     }
 
-    /// From the world's status code.
-    pub fn from_code(code: u32) -> Self {
-        match code {
-            world_state::WAITING => Self::Waiting,
-            world_state::PAUSED => Self::Paused,
-            world_state::FINISHED => Self::Finished,
-            world_state::LINK_DOWN => Self::LinkDown,
-            _ => Self::Running,
+    /// From the world's status.
+    pub fn from_run_state(state: RunState) -> Self {
+        match state {
+            RunState::Waiting => Self::Waiting,
+            RunState::Running => Self::Running,
+            RunState::Paused => Self::Paused,
+            RunState::Finished => Self::Finished,
+            RunState::LinkDown => Self::LinkDown,
         }
     }
 
@@ -141,6 +140,8 @@ pub struct App {
     pub announcement: Option<Announcement>,
     /// The world's latest status.
     pub status: Option<StatusMsg>,
+    /// Status samples of this session whose state code is unknown, and so not shown.
+    pub ignored_statuses: u64,
     /// What the world is doing.
     pub state: WorldState,
     /// Latest pose per robot.
@@ -192,6 +193,7 @@ impl App {
             swarm: swarm.to_owned(),
             announcement: None,
             status: None,
+            ignored_statuses: 0,
             state: WorldState::NoWorld,
             robots: IdVec::default(),
             history: VecDeque::new(),
@@ -282,7 +284,12 @@ impl App {
             .as_ref()
             .is_some_and(|a| a.session == s.session)
         {
-            self.state = WorldState::from_code(s.state);
+            let Ok(state) = s.run_state() else {
+                // Another release's state, or a forged sample: not a state to guess at.
+                self.ignored_statuses += 1;
+                return;
+            };
+            self.state = WorldState::from_run_state(state);
             if self.pending_rate == Some(s.rate_hz) {
                 self.pending_rate = None;
             }
@@ -519,7 +526,7 @@ mod tests {
         });
         app.ingest_status(&StatusMsg {
             session: 1,
-            state: world_state::RUNNING,
+            state: RunState::Running.code(),
             ..StatusMsg::default()
         });
         app
@@ -552,7 +559,7 @@ mod tests {
         assert_eq!(app.handle_key(key('p')), Action::Send(Request::Pause));
         app.ingest_status(&StatusMsg {
             session: 1,
-            state: world_state::PAUSED,
+            state: RunState::Paused.code(),
             ..StatusMsg::default()
         });
         assert_eq!(app.state, WorldState::Paused);
@@ -560,11 +567,28 @@ mod tests {
     }
 
     #[test]
+    fn a_status_with_an_unknown_state_is_counted_not_guessed() {
+        let mut app = attached(4);
+        app.ingest_status(&StatusMsg {
+            session: 1,
+            state: RunState::Paused.code(),
+            ..StatusMsg::default()
+        });
+        app.ingest_status(&StatusMsg {
+            session: 1,
+            state: 77,
+            ..StatusMsg::default()
+        });
+        assert_eq!(app.state, WorldState::Paused);
+        assert_eq!(app.ignored_statuses, 1);
+    }
+
+    #[test]
     fn a_far_hosts_link_down_is_shown_and_takes_no_controls() {
         let mut app = attached(4);
         app.ingest_status(&StatusMsg {
             session: 1,
-            state: world_state::LINK_DOWN,
+            state: RunState::LinkDown.code(),
             ..StatusMsg::default()
         });
         assert_eq!(app.state, WorldState::LinkDown);
@@ -588,7 +612,7 @@ mod tests {
         );
         app.ingest_status(&StatusMsg {
             session: 1,
-            state: world_state::RUNNING,
+            state: RunState::Running.code(),
             rate_hz: 100.0,
             ..StatusMsg::default()
         });
@@ -608,7 +632,7 @@ mod tests {
         let mut app = attached(4);
         app.ingest_status(&StatusMsg {
             session: 1,
-            state: world_state::RUNNING,
+            state: RunState::Running.code(),
             rate_hz: 100.0,
             ..StatusMsg::default()
         });
@@ -627,7 +651,7 @@ mod tests {
         // Once the world reports what was asked, its status is the truth again.
         app.ingest_status(&StatusMsg {
             session: 1,
-            state: world_state::RUNNING,
+            state: RunState::Running.code(),
             rate_hz: 100.0,
             ..StatusMsg::default()
         });

@@ -8,8 +8,7 @@ use std::time::{Duration, Instant};
 use swarm_ipc::liveness::process_alive;
 use swarm_ipc::monitor::{MonitorPorts, MonitorSink};
 use swarm_ipc::node::{Role, SwarmNode};
-use swarm_ipc::wire::monitor::control;
-use swarm_ipc::wire::{Announcement, ControlMsg, PoseMsg, StatusMsg, TickMsg};
+use swarm_ipc::wire::{self, Announcement, ControlMsg, PoseMsg, StatusMsg, TickMsg};
 
 use crate::app::{App, Request, WorldState};
 
@@ -106,10 +105,10 @@ impl Source {
         let Some(at) = &self.attached else { return };
         let Some(session) = at.session else { return };
         let (command, rate_hz) = match request {
-            Request::Pause => (control::PAUSE, 0.0),
-            Request::Resume => (control::RESUME, 0.0),
-            Request::SetRate(r) => (control::SET_RATE, r),
-            Request::Stop => (control::STOP, 0.0),
+            Request::Pause => (wire::Request::Pause.code(), 0.0),
+            Request::Resume => (wire::Request::Resume.code(), 0.0),
+            Request::SetRate(r) => (wire::Request::SetRate.code(), r),
+            Request::Stop => (wire::Request::Stop.code(), 0.0),
         };
         at.ports.send(&ControlMsg {
             session,

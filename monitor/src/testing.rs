@@ -1,8 +1,7 @@
 //! A monitor state filled with a synthetic swarm, for tests and the frame benchmark.
 
 use swarm_common::preset;
-use swarm_ipc::wire::monitor::world_state;
-use swarm_ipc::wire::{Announcement, PoseMsg, StatusMsg, Topology};
+use swarm_ipc::wire::{Announcement, PoseMsg, RunState, StatusMsg, Topology};
 
 use crate::app::{App, TRAIL_FRAMES};
 
@@ -49,7 +48,7 @@ pub fn synthetic(robots: usize) -> App {
     app.ingest_status(&StatusMsg {
         session: 7,
         tick: TRAIL_FRAMES as u64 + 1,
-        state: world_state::RUNNING,
+        state: RunState::Running.code(),
         robots: u32::try_from(robots).expect("fits"),
         alive: u32::try_from(robots).expect("fits"),
         joined: u32::try_from(robots).expect("fits"),

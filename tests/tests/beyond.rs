@@ -79,7 +79,7 @@ fn issue_14_a_heterogeneous_swarm_as_processes_gives_the_in_process_trajectory()
     sim.run_with(|_| {});
     let alone = serde_json::to_value(swarm_common::summary::RunSummary::from_simulation(
         &sim,
-        "in-process",
+        swarm_common::summary::Backend::InProcess,
         0.0,
     ))
     .unwrap();

@@ -35,24 +35,11 @@ pub struct Cli {
 pub enum Command {
     /// Run one swarm and print its summary.
     Run(RunArgs),
-    /// Reproduce one of the dissertation's tables over several seeds.
-    Experiment(ExperimentArgs),
+    /// The lab's commands: experiments, exports, reports, sweeps and studies.
+    #[command(flatten)]
+    Lab(LabCommand),
     /// List the presets.
     Presets,
-    /// Export a run record (`run --record FILE`) as CSV and/or MCAP.
-    #[command(group = clap::ArgGroup::new("out").required(true).multiple(true))]
-    Export {
-        /// The record.
-        #[arg(value_name = "RECORD")]
-        record: PathBuf,
-        /// CSV file to write: one row per robot per step (`step,id,x,y,theta,state,behaviour`;
-        /// doubles round-trip, so it gives the run's digest).
-        #[arg(long, value_name = "FILE", group = "out")]
-        csv: Option<PathBuf>,
-        /// MCAP file to write (Foxglove, Rerun): a channel per robot and one for events.
-        #[arg(long, value_name = "FILE", group = "out")]
-        mcap: Option<PathBuf>,
-    },
     /// Compare two records: print "identical", or the first step, robot and field where their
     /// trajectories differ (exit code 1).
     Diff {
@@ -62,55 +49,6 @@ pub enum Command {
         /// The second record (B).
         #[arg(value_name = "B")]
         b: PathBuf,
-    },
-    /// Write a Markdown report with the dissertation's tables and PNG figures for a record.
-    Report {
-        /// The record.
-        #[arg(value_name = "RECORD")]
-        record: PathBuf,
-        /// Directory to write `report.md` and the figures into.
-        #[arg(long, value_name = "DIR")]
-        out: PathBuf,
-    },
-    /// Run a grid of parameters × seeds in parallel; write one CSV row per run and a heat map of
-    /// free-action BSRT with the free region's feasibility.
-    Sweep {
-        /// Preset the grid starts from (a flock preset).
-        #[arg(long, default_value = "flock-2d", value_name = "NAME")]
-        preset: String,
-        /// A swept parameter: NAME=FROM:TO:COUNT or NAME=V1,V2,… (repeat for more axes).
-        #[arg(long, value_name = "NAME=SPEC", required = true)]
-        param: Vec<String>,
-        /// Seeds 1..=S per grid point.
-        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=10_000))]
-        seeds: u64,
-        /// Steps per run (default: the preset's).
-        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
-        steps: Option<u64>,
-        /// Directory for `sweep.csv` and `free_bsrt.png`.
-        #[arg(long, value_name = "DIR")]
-        out: PathBuf,
-    },
-    /// Ask the dissertation's open questions (§5.1): run one study over seeds and write its CSV,
-    /// Markdown table and figure.
-    Study {
-        /// sensing (BSRT and collisions against delay and noise), heterogeneity (half the swarm
-        /// with another `r_att`), speed (largest speed without and with `v_max`) or laws (Lee,
-        /// linear and additive on Table 4.1's simulations).
-        #[arg(value_name = "NAME")]
-        name: String,
-        /// Seeds 1..=S per case (the dissertation averaged 10 runs).
-        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=1_000))]
-        seeds: u64,
-        /// Steps per run (default: the simulation's own, 6000).
-        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
-        steps: Option<u64>,
-        /// Where the runs run (processes: each run a swarm of agent processes, one at a time).
-        #[arg(long, value_enum, default_value_t = Backend::InProcess)]
-        backend: Backend,
-        /// Directory for NAME.csv, NAME.md and NAME.png.
-        #[arg(long, value_name = "DIR")]
-        out: PathBuf,
     },
     /// Play a record into a swarm's services as if it were live, for `swarm-monitor --swarm NAME`.
     Replay {
@@ -158,6 +96,87 @@ pub enum Command {
         /// Print one JSON object.
         #[arg(long)]
         json: bool,
+    },
+}
+
+/// The studies (`swarm_lab::study::Study`), named as the command line takes them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StudyName {
+    /// BSRT and collisions against sensing delay and noise.
+    Sensing,
+    /// Half the swarm with another `r_att`.
+    Heterogeneity,
+    /// The largest speed without and with `v_max`.
+    Speed,
+    /// Lee's, the linear and the additive law on Table 4.1's simulations.
+    Laws,
+}
+
+/// The lab's commands, dispatched by `lab::dispatch` (refused by a world built without the lab).
+#[derive(Debug, Subcommand)]
+pub enum LabCommand {
+    /// Reproduce one of the dissertation's tables over several seeds.
+    Experiment(ExperimentArgs),
+    /// Export a run record (`run --record FILE`) as CSV and/or MCAP.
+    #[command(group = clap::ArgGroup::new("out").required(true).multiple(true))]
+    Export {
+        /// The record.
+        #[arg(value_name = "RECORD")]
+        record: PathBuf,
+        /// CSV file to write: one row per robot per step (`step,id,x,y,theta,state,behaviour`;
+        /// doubles round-trip, so it gives the run's digest).
+        #[arg(long, value_name = "FILE", group = "out")]
+        csv: Option<PathBuf>,
+        /// MCAP file to write (Foxglove, Rerun): a channel per robot and one for events.
+        #[arg(long, value_name = "FILE", group = "out")]
+        mcap: Option<PathBuf>,
+    },
+    /// Write a Markdown report with the dissertation's tables and PNG figures for a record.
+    Report {
+        /// The record.
+        #[arg(value_name = "RECORD")]
+        record: PathBuf,
+        /// Directory to write `report.md` and the figures into.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Run a grid of parameters × seeds in parallel; write one CSV row per run and a heat map of
+    /// free-action BSRT with the free region's feasibility.
+    Sweep {
+        /// Preset the grid starts from (a flock preset).
+        #[arg(long, default_value = "flock-2d", value_name = "NAME")]
+        preset: String,
+        /// A swept parameter: NAME=FROM:TO:COUNT or NAME=V1,V2,… (repeat for more axes).
+        #[arg(long, value_name = "NAME=SPEC", required = true)]
+        param: Vec<String>,
+        /// Seeds 1..=S per grid point.
+        #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u64).range(1..=10_000))]
+        seeds: u64,
+        /// Steps per run (default: the preset's).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: Option<u64>,
+        /// Directory for `sweep.csv` and `free_bsrt.png`.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+    },
+    /// Ask the dissertation's open questions (§5.1): run one study over seeds and write its CSV,
+    /// Markdown table and figure.
+    Study {
+        /// Which study.
+        #[arg(value_name = "NAME", value_enum)]
+        name: StudyName,
+        /// Seeds 1..=S per case (the dissertation averaged 10 runs).
+        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=1_000))]
+        seeds: u64,
+        /// Steps per run (default: the simulation's own, 6000).
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+        steps: Option<u64>,
+        /// Where the runs run (processes: each run a swarm of agent processes, one at a time).
+        #[arg(long, value_enum, default_value_t = Backend::InProcess)]
+        backend: Backend,
+        /// Directory for NAME.csv, NAME.md and NAME.png.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
     },
 }
 
@@ -228,11 +247,17 @@ pub enum Backend {
 }
 
 impl Backend {
-    /// The name printed in summaries.
+    /// The name printed in summaries and written in records.
     pub fn name(self) -> &'static str {
-        match self {
-            Self::InProcess => "in-process",
-            Self::Processes => "processes",
+        swarm_common::summary::Backend::from(self).name()
+    }
+}
+
+impl From<Backend> for swarm_common::summary::Backend {
+    fn from(b: Backend) -> Self {
+        match b {
+            Backend::InProcess => Self::InProcess,
+            Backend::Processes => Self::Processes,
         }
     }
 }

@@ -2,7 +2,7 @@
 //! CLI. A world built without the `lab` feature is the clock alone, with no plotting or MCAP
 //! code in it, and refuses these commands in one line.
 
-use crate::cli::Command;
+use crate::cli::LabCommand as Command;
 #[cfg(feature = "lab")]
 use crate::out;
 
@@ -75,14 +75,21 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
             backend,
             out,
         } => {
+            use crate::cli::StudyName;
+            use swarm_lab::study::Study;
+            let study = match name {
+                StudyName::Sensing => Study::Sensing,
+                StudyName::Heterogeneity => Study::Heterogeneity,
+                StudyName::Speed => Study::Speed,
+                StudyName::Laws => Study::Laws,
+            };
             let runner = crate::experiment::runner(*backend);
             out::sayln!(
                 "{}",
-                swarm_lab::study::run(name, *seeds, *steps, out, runner.as_ref())?
+                swarm_lab::study::run(study, *seeds, *steps, out, runner.as_ref())?
             )?;
             Ok(())
         }
-        _ => unreachable!("the world dispatches only the lab's commands here"),
     }
 }
 

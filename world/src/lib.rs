@@ -43,11 +43,7 @@ pub fn ipc_error(e: swarm_ipc::IpcError) -> anyhow::Error {
 pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
     match &cli.command {
         cli::Command::Run(args) => run::run(args),
-        cmd @ (cli::Command::Experiment(_)
-        | cli::Command::Export { .. }
-        | cli::Command::Report { .. }
-        | cli::Command::Sweep { .. }
-        | cli::Command::Study { .. }) => lab::dispatch(cmd),
+        cli::Command::Lab(cmd) => lab::dispatch(cmd),
         cli::Command::Clean {
             swarm,
             all,

@@ -22,9 +22,8 @@ use swarm_common::metrics::{Observation, SwarmMetrics};
 use swarm_common::sim::model_behaviours;
 use swarm_common::summary::RunSummary;
 use swarm_ipc::wire::agent_to_world::flags;
-use swarm_ipc::wire::monitor::{control, world_state};
-use swarm_ipc::wire::world_to_agent::command;
 use swarm_ipc::wire::{Announcement, StatusMsg, TickMsg, Topology, service_names};
+use swarm_ipc::wire::{Command, Request, RunState};
 use swarm_ipc::world::WorldPorts;
 
 mod admission;
@@ -294,7 +293,7 @@ impl<'a> Lockstep<'a> {
                 );
                 said = true;
             }
-            self.publish_status(world_state::WAITING, 0.0);
+            self.publish_status(RunState::Waiting, 0.0);
             self.members
                 .wait_signals(&self.ports, Duration::from_millis(20))?;
             if self.members.signalled_in_roster() == n {
@@ -461,7 +460,7 @@ impl<'a> Lockstep<'a> {
         // pace of 100.
         let mut rate_from = (Instant::now(), self.step);
         let mut last_tick_at = Instant::now();
-        self.publish_status(world_state::RUNNING, 0.0);
+        self.publish_status(RunState::Running, 0.0);
         let mut empty_since: Option<Instant> = None;
         let result = loop {
             if self.opts.bounded && self.step >= self.cfg.steps {
@@ -538,18 +537,18 @@ impl<'a> Lockstep<'a> {
                 self.refused_controls
             );
         }
-        self.publish_status(world_state::FINISHED, 0.0);
+        self.publish_status(RunState::Finished, 0.0);
         if let Some(track) = self.flocking.take().and_then(FlockingThread::finish) {
             self.metrics.put_flocking(track);
         }
         result.map(|()| self.summary())
     }
 
-    fn state(&self) -> u32 {
+    fn state(&self) -> RunState {
         if self.pace.is_paused() {
-            world_state::PAUSED
+            RunState::Paused
         } else {
-            world_state::RUNNING
+            RunState::Running
         }
     }
 
@@ -572,43 +571,47 @@ impl<'a> Lockstep<'a> {
             if c.session != self.session {
                 continue;
             }
-            match c.command {
-                control::PAUSE => self.pace.pause(),
-                control::RESUME => self.pace.resume(self.step),
-                control::SET_RATE => {
+            match c.request() {
+                Ok(Request::Pause) => self.pace.pause(),
+                Ok(Request::Resume) => self.pace.resume(self.step),
+                Ok(Request::SetRate) => {
                     if let Err(why) = self.pace.set_rate(c.rate_hz, self.step) {
-                        self.refused_controls += 1;
-                        // The first few, then a count at the end: a process that asks in a
-                        // loop (4,000 lines in 8 s) must not fill the log.
-                        if self.refused_controls <= REFUSALS_SHOWN {
-                            swarm_common::eline!(
-                                "swarm-world: '{}': a monitor asked for {why}; ignored{}",
-                                self.opts.swarm,
-                                if self.refused_controls == REFUSALS_SHOWN {
-                                    " (further refusals are counted, not shown)"
-                                } else {
-                                    ""
-                                }
-                            );
-                        }
+                        self.refuse_control(&why);
                     }
                 }
-                control::STOP => return false,
-                _ => {}
+                Ok(Request::Stop) => return false,
+                Err(unknown) => self.refuse_control(&unknown),
             }
             self.publish_status(self.state(), 0.0);
         }
         true
     }
 
-    fn publish_status(&self, state: u32, ticks_per_s: f64) {
+    /// Says why a monitor's request is ignored: the first few times, then a count at the end (a
+    /// process that asks in a loop, 4,000 lines in 8 s, must not fill the log).
+    fn refuse_control(&mut self, why: &dyn std::fmt::Display) {
+        self.refused_controls += 1;
+        if self.refused_controls <= REFUSALS_SHOWN {
+            swarm_common::eline!(
+                "swarm-world: '{}': a monitor asked for {why}; ignored{}",
+                self.opts.swarm,
+                if self.refused_controls == REFUSALS_SHOWN {
+                    " (further refusals are counted, not shown)"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+
+    fn publish_status(&self, state: RunState, ticks_per_s: f64) {
         // A monitor that attaches late needs the announcement too.
         self.ports.serve_announcement();
         let count = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
         self.ports.status(&StatusMsg {
             session: self.session,
             tick: self.step,
-            state,
+            state: state.code(),
             robots: count(self.cfg.robots.len()),
             alive: count(self.members.roster.len()),
             joined: count(self.members.signalled_count()),
@@ -618,11 +621,11 @@ impl<'a> Lockstep<'a> {
         });
     }
 
-    fn tick_msg(&self, command: u32) -> TickMsg {
+    fn tick_msg(&self, command: Command) -> TickMsg {
         TickMsg {
             session: self.session,
             tick: self.step,
-            command,
+            command: command.code(),
             robots: u32::try_from(self.cfg.robots.len()).unwrap_or(u32::MAX),
             roster: self.members.roster,
         }
@@ -634,7 +637,7 @@ impl<'a> Lockstep<'a> {
         self.admit_pending(k)?;
         self.members.begin_tick();
         self.ports.set_spin(self.agent_spin());
-        self.ports.tick(&self.tick_msg(command::STEP))?;
+        self.ports.tick(&self.tick_msg(Command::Step))?;
         let first_look = if k < 3 {
             // Connections between the ports form on the first sends.
             self.opts.tick_deadline.max(FIRST_TICKS_GRACE)
@@ -850,7 +853,7 @@ impl<'a> Lockstep<'a> {
 
     /// Tells every agent the run is over.
     fn stop(&mut self) {
-        let _ = self.ports.tick(&self.tick_msg(command::STOP));
+        let _ = self.ports.tick(&self.tick_msg(Command::Stop));
     }
 
     fn summary(&self) -> RunSummary {
@@ -859,7 +862,7 @@ impl<'a> Lockstep<'a> {
             self.step,
             self.digest,
             &self.metrics,
-            "processes",
+            swarm_common::summary::Backend::Processes,
             self.wall.as_secs_f64(),
         );
         s.ignored_poses = self.ignored_poses;

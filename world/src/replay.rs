@@ -12,9 +12,8 @@ use swarm_common::metrics::RobotMetrics;
 use swarm_common::record::RobotRecord;
 use swarm_common::state::Behaviour;
 use swarm_ipc::wire::agent_to_world::flags;
-use swarm_ipc::wire::monitor::{control, world_state};
-use swarm_ipc::wire::world_to_agent::command;
 use swarm_ipc::wire::{Announcement, PoseMsg, Roster, StatusMsg, TickMsg, Topology};
+use swarm_ipc::wire::{Command, Request, RunState};
 use swarm_ipc::world::{PosePublisher, WorldPorts};
 
 use crate::pace::Pace;
@@ -76,22 +75,22 @@ pub fn replay(path: &Path, swarm: &str, rate: f64, paused: bool) -> anyhow::Resu
         shown = step;
         i += 1;
     }
-    player.status(shown, world_state::FINISHED, &pace, 0.0);
+    player.status(shown, RunState::Finished, &pace, 0.0);
     player.ports.tick(&TickMsg {
         session,
         tick: shown,
-        command: command::STOP,
+        command: Command::Stop.code(),
         robots: player.robots,
         roster: Roster::default(),
     })?;
     Ok(shown)
 }
 
-fn state_of(pace: &Pace) -> u32 {
+fn state_of(pace: &Pace) -> RunState {
     if pace.is_paused() {
-        world_state::PAUSED
+        RunState::Paused
     } else {
-        world_state::RUNNING
+        RunState::Running
     }
 }
 
@@ -111,28 +110,31 @@ impl Player {
             if c.session != self.session {
                 continue;
             }
-            match c.command {
-                control::PAUSE => pace.pause(),
-                control::RESUME => pace.resume(step),
-                control::SET_RATE => {
-                    if let Err(why) = pace.set_rate(c.rate_hz, step) {
-                        swarm_common::eline!(
-                            "swarm-world: replay: a monitor asked for {why}; ignored"
-                        );
-                    }
+            let refused = match c.request() {
+                Ok(Request::Pause) => {
+                    pace.pause();
+                    None
                 }
-                control::STOP => return false,
-                _ => {}
+                Ok(Request::Resume) => {
+                    pace.resume(step);
+                    None
+                }
+                Ok(Request::SetRate) => pace.set_rate(c.rate_hz, step).err(),
+                Ok(Request::Stop) => return false,
+                Err(unknown) => Some(unknown.to_string()),
+            };
+            if let Some(why) = refused {
+                swarm_common::eline!("swarm-world: replay: a monitor asked for {why}; ignored");
             }
         }
         true
     }
 
-    fn status(&self, tick: u64, state: u32, pace: &Pace, ticks_per_s: f64) {
+    fn status(&self, tick: u64, state: RunState, pace: &Pace, ticks_per_s: f64) {
         self.ports.status(&StatusMsg {
             session: self.session,
             tick,
-            state,
+            state: state.code(),
             robots: self.robots,
             alive: self.robots,
             joined: self.robots,
@@ -186,7 +188,7 @@ impl Player {
         self.ports.tick(&TickMsg {
             session: self.session,
             tick: step,
-            command: command::STEP,
+            command: Command::Step.code(),
             robots: self.robots,
             roster,
         })?;

@@ -294,7 +294,11 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
             }
         }
     }
-    let summary = RunSummary::from_simulation(&sim, "in-process", start.elapsed().as_secs_f64());
+    let summary = RunSummary::from_simulation(
+        &sim,
+        swarm_common::summary::Backend::InProcess,
+        start.elapsed().as_secs_f64(),
+    );
     if let Some(r) = rec {
         r.finish(&[], summary.steps, &summary.trajectory_digest)?;
     }

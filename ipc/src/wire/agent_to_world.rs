@@ -69,6 +69,9 @@ pub struct PoseMsg {
     pub switches: u64,
 }
 
+// The size the documents give, and what every reader of a pose service copies: kept in sight.
+const _: () = assert!(std::mem::size_of::<PoseMsg>() == 128);
+
 impl PoseMsg {
     /// The robot state this pose describes.
     pub fn state(&self) -> RobotState {

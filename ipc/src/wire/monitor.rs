@@ -2,19 +2,21 @@
 
 use iceoryx2::prelude::ZeroCopySend;
 
-/// What the world is doing.
-pub mod world_state {
-    /// Waiting for its agents to join.
-    pub const WAITING: u32 = 0;
-    /// Ticking.
-    pub const RUNNING: u32 = 1;
-    /// Paused by a monitor.
-    pub const PAUSED: u32 = 2;
-    /// The run ended; the world is about to exit.
-    pub const FINISHED: u32 = 3;
-    /// Published by a far host's bridge: the link to the world's host is down, and the bridge
-    /// is reconnecting (the rest of the status is the last one that came through).
-    pub const LINK_DOWN: u32 = 4;
+wire_codes! {
+    /// What the world is doing, as its status says.
+    pub enum RunState("world state") {
+        /// Waiting for its agents to join.
+        Waiting = 0,
+        /// Ticking.
+        Running = 1,
+        /// Paused by a monitor.
+        Paused = 2,
+        /// The run ended; the world is about to exit.
+        Finished = 3,
+        /// Published by a far host's bridge: the link to the world's host is down, and the
+        /// bridge is reconnecting (the rest of the status is the last one that came through).
+        LinkDown = 4,
+    }
 }
 
 /// World → monitors, on every change and at most every 100 ms while running.
@@ -27,7 +29,7 @@ pub struct StatusMsg {
     pub session: u64,
     /// Ticks completed.
     pub tick: u64,
-    /// One of [`world_state`].
+    /// A [`RunState`] code.
     pub state: u32,
     /// Robots of the run.
     pub robots: u32,
@@ -43,16 +45,18 @@ pub struct StatusMsg {
     pub dt_s: f64,
 }
 
-/// What a monitor asks of the world.
-pub mod control {
-    /// Stop ticking until resumed.
-    pub const PAUSE: u32 = 1;
-    /// Resume ticking.
-    pub const RESUME: u32 = 2;
-    /// Pace to `rate_hz` ticks per second (0 = as fast as possible).
-    pub const SET_RATE: u32 = 3;
-    /// End the run (the world stops its agents and exits).
-    pub const STOP: u32 = 4;
+wire_codes! {
+    /// What a monitor asks of the world.
+    pub enum Request("control request") {
+        /// Stop ticking until resumed.
+        Pause = 1,
+        /// Resume ticking.
+        Resume = 2,
+        /// Pace to `rate_hz` ticks per second (0 = as fast as possible).
+        SetRate = 3,
+        /// End the run (the world stops its agents and exits).
+        Stop = 4,
+    }
 }
 
 /// Monitor → world.
@@ -63,10 +67,24 @@ pub mod control {
 pub struct ControlMsg {
     /// The world session this request is for (requests for another are ignored).
     pub session: u64,
-    /// One of [`control`].
+    /// A [`Request`] code.
     pub command: u32,
     /// Padding, zero.
     pub reserved: u32,
-    /// For [`control::SET_RATE`].
+    /// For [`Request::SetRate`].
     pub rate_hz: f64,
+}
+
+impl StatusMsg {
+    /// What the world is doing, unless the code is unknown.
+    pub fn run_state(&self) -> Result<RunState, super::UnknownCode> {
+        RunState::try_from(self.state)
+    }
+}
+
+impl ControlMsg {
+    /// What is asked, unless the code is unknown.
+    pub fn request(&self) -> Result<Request, super::UnknownCode> {
+        Request::try_from(self.command)
+    }
 }

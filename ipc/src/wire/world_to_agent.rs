@@ -11,7 +11,7 @@ use super::agent_to_world::flags;
 use swarm_common::config::Config;
 
 /// What an agent needs of one peer's pose, as the relay's positions carry it: a whole
-/// [`PoseMsg`] is 168 bytes, and each of N agents reads N of them each tick (at 256 robots that
+/// [`PoseMsg`] is 128 bytes, and each of N agents reads N of them each tick (at 256 robots that
 /// was a sixth of an agent's time).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]
@@ -218,12 +218,14 @@ impl Roster {
     }
 }
 
-/// What a tick asks of the agents.
-pub mod command {
-    /// Step from `tick` to `tick + 1`.
-    pub const STEP: u32 = 0;
-    /// The run is over: exit.
-    pub const STOP: u32 = 1;
+wire_codes! {
+    /// What a tick tells the agents.
+    pub enum Command("tick command") {
+        /// Step from `tick` to `tick + 1`.
+        Step = 0,
+        /// The run is over: exit.
+        Stop = 1,
+    }
 }
 
 /// World → agents, once per tick (and once to stop).
@@ -236,12 +238,24 @@ pub struct TickMsg {
     pub session: u64,
     /// The step the robots are at; they move to `tick + 1`.
     pub tick: u64,
-    /// One of [`command`].
+    /// A [`Command`] code.
     pub command: u32,
     /// Number of robots of the run.
     pub robots: u32,
     /// Who takes part.
     pub roster: Roster,
+}
+
+impl TickMsg {
+    /// What this tick says, unless the code is unknown.
+    pub fn order(&self) -> Result<Command, super::UnknownCode> {
+        Command::try_from(self.command)
+    }
+
+    /// Whether this tick ends the run.
+    pub fn is_stop(&self) -> bool {
+        self.order() == Ok(Command::Stop)
+    }
 }
 
 #[cfg(test)]

@@ -51,7 +51,7 @@ pub fn header(app: &App) -> Paragraph<'static> {
             alive,
             s.robots
         )));
-        if s.state == swarm_ipc::wire::monitor::world_state::WAITING {
+        if s.run_state() == Ok(swarm_ipc::wire::RunState::Waiting) {
             second.push(format!("  ({} joined)", s.joined).into());
         }
         second.push(

@@ -23,9 +23,8 @@ use std::time::{Duration, Instant};
 use iceoryx2::prelude::*;
 use swarm_common::id::RobotId;
 use swarm_ipc::doorbell::Doorbell;
+use swarm_ipc::wire::Request;
 use swarm_ipc::wire::agent_to_world::flags;
-use swarm_ipc::wire::monitor::control;
-use swarm_ipc::wire::world_to_agent::command;
 use swarm_ipc::wire::{Announcement, ControlMsg, PoseMsg, TickMsg, service_names};
 
 /// xorshift64: the same noise for the same seed.
@@ -100,10 +99,18 @@ impl Rng {
                 reserved: 0,
                 rate_hz: self.number(),
             }
+        } else if self.below(3) == 0 {
+            // The right session, a code nobody defined.
+            ControlMsg {
+                session,
+                command: 5 + u32::try_from(self.below(1000)).unwrap_or(0),
+                reserved: 0,
+                rate_hz: 0.0,
+            }
         } else {
             ControlMsg {
                 session,
-                command: control::SET_RATE,
+                command: Request::SetRate.code(),
                 reserved: 0,
                 rate_hz: bad_rates[self.below(5) as usize],
             }
@@ -300,7 +307,7 @@ fn forge(
             }
             tick = t.tick;
             // The run is over: so is the forgery.
-            running &= t.command != command::STOP;
+            running &= !t.is_stop();
             let _ = poses.send_copy(forged(t.tick + 1, 0));
             let _ = poses.send_copy(forged(t.tick + 1, flags::PEER_FAULT));
             // Every robot's `done` at once, and a ring that wakes the agents for nothing.
