@@ -43,14 +43,45 @@ pub fn bin(name: &str) -> PathBuf {
     bin_dir().join(name)
 }
 
+/// The far host's domain of the tests that split a swarm over two domains (one name for every
+/// test, so iceoryx2's per-domain management file is one file, not one per run).
+pub const FAR_DOMAIN: &str = "t-far-host";
+
+std::thread_local! {
+    /// The swarms this test's thread named: what a failing test leaves of them is removed.
+    static NAMED: std::cell::RefCell<Vec<String>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// A swarm name no other test (or earlier run) uses.
 pub fn unique_swarm(tag: &str) -> String {
     static N: AtomicU32 = AtomicU32::new(0);
-    format!(
+    let name = format!(
         "t-{tag}-{}-{}",
         std::process::id(),
         N.fetch_add(1, Ordering::Relaxed)
-    )
+    );
+    NAMED.with(|n| n.borrow_mut().push(name.clone()));
+    name
+}
+
+/// Removes what the dead processes of this thread's swarms left, in both test domains: a test
+/// that fails never reaches its own clean-up, and its swarm's files would stay in `/dev/shm`.
+/// (Files of a process still alive are not touched; the guards dropped after this one clean
+/// again.)
+fn clean_named_swarms() {
+    let world = bin_dir().join("swarm-world");
+    NAMED.with(|n| {
+        for swarm in n.borrow().iter() {
+            for domain in ["", FAR_DOMAIN] {
+                let _ = Command::new(&world)
+                    .args(["clean", "--swarm", swarm, "--domain", domain])
+                    .stdin(Stdio::null())
+                    .stdout(Stdio::null())
+                    .stderr(Stdio::null())
+                    .status();
+            }
+        }
+    });
 }
 
 /// A child process that is killed and reaped when dropped, whatever the test did. Its stdout
@@ -182,6 +213,9 @@ impl Drop for ChildGuard {
         if let Some(mut c) = self.child.take() {
             let _ = c.kill();
             let _ = c.wait();
+            if std::thread::panicking() {
+                clean_named_swarms();
+            }
         }
     }
 }

@@ -13,9 +13,8 @@ use swarm_tests::{
 
 const LONG: Duration = Duration::from_secs(300);
 
-/// The far host's domain: one name for every test (each test has its own swarm in it), so
-/// iceoryx2's per-domain management file is one file, not one per run.
-const FAR: &str = "t-far-host";
+/// The far host's domain (each test has its own swarm in it).
+const FAR: &str = swarm_tests::FAR_DOMAIN;
 
 /// A TCP port for this test's bridges.
 fn port() -> u16 {

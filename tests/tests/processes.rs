@@ -532,3 +532,32 @@ fn issue_22_a_world_killed_outright_leaves_nothing_once_its_agents_have_gone() {
     );
     assert_swarm_clean(&swarm);
 }
+
+#[test]
+fn a_test_that_fails_leaves_nothing_of_its_swarm() {
+    let swarm = unique_swarm("fails");
+    let failed = std::panic::catch_unwind(|| {
+        let mut w = ChildGuard::spawn(
+            world(&[
+                "run",
+                "--backend",
+                "processes",
+                "--swarm",
+                &swarm,
+                "--robots",
+                "2",
+                "--live",
+            ]),
+            "world",
+        );
+        let _agents: Vec<ChildGuard> = (1..=2)
+            .map(|i| ChildGuard::spawn(agent(&swarm, i), &format!("agent {i}")))
+            .collect();
+        swarm_tests::wait_for_tick(&swarm, 20, &mut w);
+        panic!("a failing test, on purpose");
+    });
+    assert!(failed.is_err());
+    // Unwinding, the guards killed every process outright (so none could clean up after
+    // itself) and removed what they left.
+    assert_swarm_clean(&swarm);
+}
