@@ -277,6 +277,14 @@ pub fn world(args: &[&str]) -> Command {
     cmd
 }
 
+/// `swarm-world run --backend processes --swarm SWARM` with `args`: a world of the processes
+/// backend, waiting for agents the test starts (or, with `--spawn-agents`, starting them).
+pub fn processes_world(swarm: &str, args: &[&str]) -> Command {
+    let mut cmd = world(&["run", "--backend", "processes", "--swarm", swarm]);
+    cmd.args(args);
+    cmd
+}
+
 /// `swarm-agent --swarm swarm --id id`.
 pub fn agent(swarm: &str, id: u32) -> Command {
     let mut cmd = Command::new(bin("swarm-agent"));

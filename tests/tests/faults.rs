@@ -9,7 +9,8 @@ use std::time::Duration;
 
 use swarm_tests::{
     ChildGuard, LONG_RUN, agent, assert_swarm_clean, events_of, finish, in_process_digest,
-    spawned_run, spawned_world, summary, unique_swarm, wait_for_tick, wait_until, world,
+    processes_world, spawned_run, spawned_world, summary, unique_swarm, wait_for_tick, wait_until,
+    world,
 };
 
 /// A world with `robots` script-started agents, paced so faults land mid-run.
@@ -24,22 +25,20 @@ fn fault_run_on(
     topology: &str,
 ) -> (ChildGuard, Vec<ChildGuard>) {
     let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--swarm",
+        processes_world(
             swarm,
-            "--robots",
-            &robots.to_string(),
-            "--steps",
-            steps,
-            "--rate",
-            "200",
-            "--topology",
-            topology,
-            "--json",
-        ]),
+            &[
+                "--robots",
+                &robots.to_string(),
+                "--steps",
+                steps,
+                "--rate",
+                "200",
+                "--topology",
+                topology,
+                "--json",
+            ],
+        ),
         "world",
     );
     let agents = (1..=robots)
@@ -242,18 +241,7 @@ fn rogue_data_is_quarantined_and_never_used() {
     for kind in ["nan", "wrong-step"] {
         let swarm = unique_swarm("rogue");
         let w = ChildGuard::spawn(
-            world(&[
-                "run",
-                "--backend",
-                "processes",
-                "--swarm",
-                &swarm,
-                "--robots",
-                "4",
-                "--steps",
-                "300",
-                "--json",
-            ]),
+            processes_world(&swarm, &["--robots", "4", "--steps", "300", "--json"]),
             "world",
         );
         let mut agents: Vec<ChildGuard> = (1..=3)
@@ -418,22 +406,20 @@ fn issue_11_poses_and_dones_forged_in_other_robots_names_are_ignored_and_counted
 fn issue_21_a_run_whose_robots_are_all_gone_ends_after_the_join_timeout_with_its_summary() {
     let swarm = unique_swarm("empty");
     let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--swarm",
+        processes_world(
             &swarm,
-            "--robots",
-            "2",
-            "--steps",
-            "1000000",
-            "--rate",
-            "200",
-            "--join-timeout",
-            "3",
-            "--json",
-        ]),
+            &[
+                "--robots",
+                "2",
+                "--steps",
+                "1000000",
+                "--rate",
+                "200",
+                "--join-timeout",
+                "3",
+                "--json",
+            ],
+        ),
         "world",
     );
     let mut w = w;
@@ -468,19 +454,10 @@ fn issue_21_a_run_whose_robots_are_all_gone_ends_after_the_join_timeout_with_its
 fn issue_21_a_join_that_times_out_names_exactly_the_robots_that_did_not_join() {
     let swarm = unique_swarm("missing");
     let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--swarm",
+        processes_world(
             &swarm,
-            "--robots",
-            "3",
-            "--steps",
-            "100",
-            "--join-timeout",
-            "3",
-        ]),
+            &["--robots", "3", "--steps", "100", "--join-timeout", "3"],
+        ),
         "world",
     );
     let agents: Vec<ChildGuard> = [1, 3]
@@ -505,20 +482,10 @@ fn restarts_that_outpace_the_worlds_clean_up_still_find_room() {
     // their ports, which keep their slots: a pose service has room for a few such only.
     let swarm = unique_swarm("room");
     let mut w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--swarm",
+        processes_world(
             &swarm,
-            "--robots",
-            "4",
-            "--steps",
-            "150",
-            "--rate",
-            "10",
-            "--json",
-        ]),
+            &["--robots", "4", "--steps", "150", "--rate", "10", "--json"],
+        ),
         "world",
     );
     let mut agents: Vec<ChildGuard> = (1..=4)

@@ -9,8 +9,8 @@ use std::process::Command;
 use std::time::Duration;
 
 use swarm_tests::{
-    ChildGuard, LONG_RUN, Tmux, agent, assert_swarm_clean, processes_of, spawned_run,
-    spawned_world, summary, unique_swarm, wait_for_tick, wait_until, world,
+    ChildGuard, LONG_RUN, Tmux, agent, assert_swarm_clean, processes_of, processes_world,
+    spawned_run, spawned_world, summary, unique_swarm, wait_for_tick, wait_until, world,
 };
 
 /// The tick number shown in the monitor's header.
@@ -86,18 +86,10 @@ fn a_frozen_or_killed_monitor_changes_neither_the_trajectory_nor_the_pace() {
     let swarm = unique_swarm("frozen");
     // The world waits for script-started agents, so the monitors attach before the run.
     let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--swarm",
+        processes_world(
             &swarm,
-            "--steps",
-            steps,
-            "--json",
-            "--tick-deadline-ms",
-            "10000",
-        ]),
+            &["--steps", steps, "--json", "--tick-deadline-ms", "10000"],
+        ),
         "world",
     );
     let monitor = swarm_tests::bin("swarm-monitor");

@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use swarm_tests::{
     ChildGuard, LONG_RUN, agent, assert_swarm_clean, cpu_time, in_process_digest, processes_of,
-    spawned_run, spawned_world, summary, unique_swarm, wait_until, world,
+    processes_world, spawned_run, spawned_world, summary, unique_swarm, wait_until, world,
 };
 
 fn assert_same_as_in_process(tag: &str, args: &[&str], topology: &str) {
@@ -74,18 +74,10 @@ fn agents_started_by_a_script_and_before_the_world_join_it() {
         .map(|i| ChildGuard::spawn(agent(&swarm, i), "agent"))
         .collect();
     let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--swarm",
+        processes_world(
             &swarm,
-            "--steps",
-            "500",
-            "--json",
-            "--tick-deadline-ms",
-            "10000",
-        ]),
+            &["--steps", "500", "--json", "--tick-deadline-ms", "10000"],
+        ),
         "world",
     );
     let multi = summary(&w.wait(LONG_RUN));
@@ -120,22 +112,20 @@ fn an_agent_without_a_world_says_so_and_gives_up() {
 /// A world waiting for `robots` script-started agents.
 fn waiting_world(swarm: &str, robots: &str) -> ChildGuard {
     ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--swarm",
+        processes_world(
             swarm,
-            "--robots",
-            robots,
-            "--steps",
-            "200",
-            "--json",
-            "--join-timeout",
-            "60",
-            "--tick-deadline-ms",
-            "10000",
-        ]),
+            &[
+                "--robots",
+                robots,
+                "--steps",
+                "200",
+                "--json",
+                "--join-timeout",
+                "60",
+                "--tick-deadline-ms",
+                "10000",
+            ],
+        ),
         "world",
     )
 }
@@ -192,19 +182,8 @@ fn a_second_world_on_a_swarm_name_in_use_is_refused() {
         swarm_ipc::clean::inspect(&swarm, false)
             .is_ok_and(|l| l.services.iter().any(|s| s.ends_with("/config")))
     }));
-    let out = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--swarm",
-            &swarm,
-            "--steps",
-            "10",
-        ]),
-        "second world",
-    )
-    .wait(Duration::from_secs(20));
+    let out = ChildGuard::spawn(processes_world(&swarm, &["--steps", "10"]), "second world")
+        .wait(Duration::from_secs(20));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
@@ -538,16 +517,7 @@ fn a_test_that_fails_leaves_nothing_of_its_swarm() {
     let swarm = unique_swarm("fails");
     let failed = std::panic::catch_unwind(|| {
         let mut w = ChildGuard::spawn(
-            world(&[
-                "run",
-                "--backend",
-                "processes",
-                "--swarm",
-                &swarm,
-                "--robots",
-                "2",
-                "--live",
-            ]),
+            processes_world(&swarm, &["--robots", "2", "--live"]),
             "world",
         );
         let _agents: Vec<ChildGuard> = (1..=2)

@@ -8,7 +8,7 @@ use std::time::Duration;
 
 use swarm_tests::{
     ChildGuard, LONG_RUN, Tmux, agent, assert_swarm_clean, events_of, finish, processes_of,
-    summary, unique_swarm, wait_for_tick, wait_until, world,
+    processes_world, summary, unique_swarm, wait_for_tick, wait_until, world,
 };
 
 const N: u32 = 256;
@@ -19,27 +19,25 @@ fn issue_10_a_256_robot_swarm_keeps_its_monitor_record_and_fault_detection() {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("run.rec");
     let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--swarm",
+        processes_world(
             &swarm,
-            "--robots",
-            &N.to_string(),
-            "--center",
-            "peers",
-            // Until stopped: a run of a fixed length could end, on a busy machine, before the
-            // monitor has shown it and the kill has landed.
-            "--live",
-            "--rate",
-            "40",
-            "--join-timeout",
-            "300",
-            "--record",
-            rec.to_str().unwrap(),
-            "--json",
-        ]),
+            &[
+                "--robots",
+                &N.to_string(),
+                "--center",
+                "peers",
+                // Until stopped: a run of a fixed length could end, on a busy machine, before the
+                // monitor has shown it and the kill has landed.
+                "--live",
+                "--rate",
+                "40",
+                "--join-timeout",
+                "300",
+                "--record",
+                rec.to_str().unwrap(),
+                "--json",
+            ],
+        ),
         "world",
     );
     let mut w = w;
