@@ -1,12 +1,14 @@
 #!/usr/bin/env bash
 # Starts a live swarm: the world, N agents (one OS process per robot) and the monitor.
 #
-#   scripts/run-swarm.sh [-n N] [--preset NAME] [--swarm NAME] [--debug] [--no-monitor] [-- world args…]
+#   scripts/run-swarm.sh [-n N] [--preset NAME] [--swarm NAME] [--agent-exe PATH] [--debug] [--no-monitor] [-- world args…]
 #
 #   -n N            robots (default 4; 2 for the pair presets)
 #   --preset NAME   a preset of `swarm-world presets` (default demo)
 #   --swarm NAME    swarm name, so a monitor can attach (default swarm, or $SWARM_NAME)
 #   --domain NAME   iceoryx2 domain (default the host's single one, or $SWARM_DOMAIN)
+#   --agent-exe P   start P for every robot instead of swarm-agent (a robot of your own, or the
+#                   agent under a wrapper); it is given --swarm NAME --id I
 #   --debug         use the debug build instead of the release build
 #   --no-monitor    no monitor: the world prints a status line every second
 #   -- …            more `swarm-world run` flags, e.g. -- --rate 100 --steps 6000
@@ -27,12 +29,14 @@ preset=demo
 swarm=${SWARM_NAME:-swarm}
 profile=release
 monitor=yes
+agent_exe=""
 while [[ $# -gt 0 ]]; do
     case "$1" in
         -n) n=${2:?-n needs a number}; shift 2 ;;
         --preset) preset=${2:?--preset needs a name}; shift 2 ;;
         --swarm) swarm=${2:?--swarm needs a name}; shift 2 ;;
         --domain) export SWARM_DOMAIN=${2:?--domain needs a name}; shift 2 ;;
+        --agent-exe) agent_exe=${2:?--agent-exe needs a path}; shift 2 ;;
         --debug) profile=debug; shift ;;
         --no-monitor) monitor=no; shift ;;
         -h|--help) usage; exit 0 ;;
@@ -48,6 +52,10 @@ if ! [[ "$n" =~ ^[0-9]+$ ]] || (( n < 1 )); then
     exit 2
 fi
 
+if [[ -n "$agent_exe" ]] && ! [[ -f "$agent_exe" && -x "$agent_exe" ]]; then
+    echo "run-swarm.sh: --agent-exe $agent_exe: not an executable file" >&2
+    exit 2
+fi
 root=$(cd "$(dirname "$0")/.." && pwd)
 packages=(swarm-world swarm-agent)
 [[ -d "$root/monitor" ]] || monitor=no
@@ -74,6 +82,7 @@ stop_all() {
         { mapfile -d '' -t argv < "$proc/cmdline"; } 2>/dev/null || continue
         case " ${argv[*]} " in
             " $bin/swarm-"*" --swarm $swarm "*) pids+=("${proc#/proc/}") ;;
+            *" --swarm $swarm --id "*) [[ -n "$agent_exe" ]] && pids+=("${proc#/proc/}") ;;
         esac
     done
     kill -TERM "${pids[@]}" 2>/dev/null || true
@@ -130,7 +139,7 @@ fi
 world=$!
 pids+=("$world")
 for ((i = 1; i <= n; i++)); do
-    "${detach[@]}" "$bin/swarm-agent" --swarm "$swarm" --id "$i" 2>>"$log" &
+    "${detach[@]}" "${agent_exe:-$bin/swarm-agent}" --swarm "$swarm" --id "$i" 2>>"$log" &
     pids+=("$!")
 done
 

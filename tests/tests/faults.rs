@@ -297,18 +297,34 @@ fn issue_10_ticks_longer_than_the_deadline_evict_nobody_and_keep_the_trajectory(
     assert_swarm_clean(&swarm);
 }
 
-/// A spawned run of `world_args` with the `forger` fixture forging in robot 2's name
+/// A run of `world_args` (a swarm of four) with the `forger` fixture forging in robot 2's name
 /// (`forger SWARM 2 FORGER_ARGS…`; it stops when the run does): the summary, and how many
-/// messages the forger sent, and what the world said on stderr.
+/// messages the forger sent, and what the world said on stderr. The agents start only once
+/// the forger is at work: a short run on a busy machine was over before the forger had
+/// attached, and tested nothing.
 fn forged_run(
     swarm: &str,
     forger_args: &[&str],
     world_args: &[&str],
 ) -> (serde_json::Value, u64, String) {
+    let mut all = world_args.to_vec();
+    all.push("--json");
+    let world = ChildGuard::spawn(processes_world(swarm, &all), "world");
     let mut cmd = Command::new(swarm_tests::bin("forger"));
     cmd.args([swarm, "2"]).args(forger_args);
     let forger = ChildGuard::spawn(cmd, "forger");
-    let out = spawned_world(swarm, world_args).wait(LONG_RUN);
+    assert!(
+        wait_until(Duration::from_secs(120), || forger
+            .stderr_so_far()
+            .contains("forging")),
+        "the forger never attached: {}",
+        forger.stderr_so_far()
+    );
+    let agents: Vec<ChildGuard> = (1..=4)
+        .map(|i| ChildGuard::spawn(agent(swarm, i), &format!("agent {i}")))
+        .collect();
+    let out = world.wait(LONG_RUN);
+    finish(agents);
     let s = summary(&out);
     let forged = String::from_utf8_lossy(&forger.wait(Duration::from_secs(30)).stdout)
         .trim()

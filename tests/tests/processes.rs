@@ -531,3 +531,61 @@ fn a_test_that_fails_leaves_nothing_of_its_swarm() {
     // itself) and removed what they left.
     assert_swarm_clean(&swarm);
 }
+
+#[test]
+fn issue_27_the_world_starts_the_agent_it_is_given() {
+    // A wrapper that notes how it was started, then is the agent: what a user's own robot, or
+    // the agent under a profiler, looks like to the world.
+    let dir = tempfile::tempdir().unwrap();
+    let exe = dir.path().join("my-robot");
+    let log = dir.path().join("started");
+    std::fs::write(
+        &exe,
+        format!(
+            "#!/bin/sh\necho \"$*\" >> '{}'\nexec '{}' \"$@\"\n",
+            log.display(),
+            swarm_tests::bin("swarm-agent").display()
+        ),
+    )
+    .unwrap();
+    let mode = std::os::unix::fs::PermissionsExt::from_mode(0o755);
+    std::fs::set_permissions(&exe, mode).unwrap();
+    let swarm = unique_swarm("own-agent");
+    let args = ["--robots", "4", "--steps", "300"];
+    let exe_arg = exe.to_str().unwrap();
+    let multi = spawned_run(&swarm, &[&args[..], &["--agent-exe", exe_arg]].concat());
+    assert_eq!(
+        multi["trajectory_digest"],
+        in_process_digest(&args).as_str()
+    );
+    let started = std::fs::read_to_string(&log).unwrap();
+    for i in 1..=4 {
+        assert!(
+            started
+                .lines()
+                .any(|l| l == format!("--swarm {swarm} --id {i}")),
+            "{started}"
+        );
+    }
+    assert_swarm_clean(&swarm);
+    // What cannot be started is refused in one line, before anything starts.
+    let plain = dir.path().join("plain");
+    std::fs::write(&plain, "not a program").unwrap();
+    for (bad, needle) in [
+        ("/nonexistent/robot", "No such file"),
+        (dir.path().to_str().unwrap(), "not a file"),
+        (plain.to_str().unwrap(), "not executable"),
+    ] {
+        let out = processes_world(&swarm, &["--spawn-agents", "--agent-exe", bad])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
+        assert!(
+            err.contains(needle) && err.trim_end().lines().count() == 1,
+            "{bad}: {err}"
+        );
+    }
+    let out = world(&["run", "--agent-exe", exe_arg]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2), "without --spawn-agents");
+}

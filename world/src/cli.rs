@@ -315,6 +315,11 @@ pub struct RunArgs {
     /// script join by `--swarm NAME --id I`).
     #[arg(long)]
     pub spawn_agents: bool,
+    /// With `--spawn-agents`: start PATH for every robot instead of the `swarm-agent` beside
+    /// this executable (a robot of your own, or the agent under a wrapper). It is given
+    /// `--swarm NAME --id I` (and `--domain D`), and `SWARM_AGENT_WAIT_S` in its environment.
+    #[arg(long, value_name = "PATH", requires = "spawn_agents")]
+    pub agent_exe: Option<PathBuf>,
     /// Swarm name (processes backend): its services live under `swarm/<NAME>/`.
     #[arg(long, value_name = "NAME", default_value = "swarm", env = "SWARM_NAME")]
     pub swarm: String,

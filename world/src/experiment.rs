@@ -33,6 +33,7 @@ impl Runner for Processes {
                     swarm: format!("experiment-{}-{i}", std::process::id()),
                     topology: self.topology,
                     spawn_agents: true,
+                    agent_exe: None,
                     rate: None,
                     bounded: true,
                     tick_deadline: Duration::from_millis(250),

@@ -53,6 +53,8 @@ pub struct ProcessOptions {
     pub topology: Topology,
     /// Start the agents from this process.
     pub spawn_agents: bool,
+    /// What to start for each robot (default: the `swarm-agent` beside this executable).
+    pub agent_exe: Option<std::path::PathBuf>,
     /// Ticks per wall second, if paced.
     pub rate: Option<f64>,
     /// Stop after `config.steps` (else run until SIGINT/SIGTERM).
@@ -127,9 +129,19 @@ pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunS
     let ports = WorldPorts::create(&opts.swarm, n, &announcement.to_bytes(), opts.topology)
         .map_err(crate::ipc_error)?;
     let mut agents = if opts.spawn_agents {
-        Agents::spawn(&opts.swarm, RobotId::all(n), opts.join_timeout, || {
-            ports.serve_announcement();
-        })?
+        let exe = match &opts.agent_exe {
+            Some(path) => path.clone(),
+            None => crate::spawn::agent_executable()?,
+        };
+        Agents::spawn(
+            &opts.swarm,
+            &exe,
+            RobotId::all(n),
+            opts.join_timeout,
+            || {
+                ports.serve_announcement();
+            },
+        )?
     } else {
         Agents::default()
     };

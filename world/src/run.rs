@@ -102,6 +102,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         out::say!("{}", cfg.to_toml())?;
         return Ok(());
     }
+    if args.agent_exe.is_some() && args.backend != Backend::Processes {
+        return Err(UsageError("--agent-exe needs --backend processes".into()).into());
+    }
     if args.live && args.backend != Backend::Processes {
         return Err(UsageError("--live needs --backend processes".into()).into());
     }
@@ -136,10 +139,23 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         }
         (None, Backend::InProcess) => drive(&cfg, Simulation::new(&cfg).map_err(usage)?, &how)?,
         (None, Backend::Processes) => {
+            // Absolute: a bare name would otherwise be looked for on the PATH, not where it was
+            // checked.
+            let agent_exe =
+                match &args.agent_exe {
+                    Some(exe) => {
+                        crate::spawn::check_agent_exe(exe).map_err(UsageError)?;
+                        Some(std::fs::canonicalize(exe).map_err(|e| {
+                            UsageError(format!("--agent-exe {}: {e}", exe.display()))
+                        })?)
+                    }
+                    None => None,
+                };
             let opts = ProcessOptions {
                 swarm: args.swarm.clone(),
                 topology: args.topology.into(),
                 spawn_agents: args.spawn_agents,
+                agent_exe,
                 rate: args.rate,
                 bounded: !args.live,
                 tick_deadline: Duration::from_millis(args.tick_deadline_ms),

@@ -1,7 +1,7 @@
 //! Agents the world starts itself (`--spawn-agents`): found next to the world's executable,
 //! killed and reaped whatever way the run ends.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -22,6 +22,20 @@ pub fn agent_executable() -> anyhow::Result<PathBuf> {
     }
 }
 
+/// Checks an `--agent-exe`: an executable file, said in one line before anything starts.
+pub fn check_agent_exe(path: &Path) -> Result<(), String> {
+    use std::os::unix::fs::PermissionsExt as _;
+    let bad = |why: &str| format!("--agent-exe {}: {why}", path.display());
+    let meta = std::fs::metadata(path).map_err(|e| bad(&e.to_string()))?;
+    if !meta.is_file() {
+        return Err(bad("not a file"));
+    }
+    if meta.permissions().mode() & 0o111 == 0 {
+        return Err(bad("not executable (chmod +x it)"));
+    }
+    Ok(())
+}
+
 /// Agent processes of one run; dropping it kills and reaps any still running.
 #[derive(Debug, Default)]
 pub struct Agents {
@@ -35,18 +49,18 @@ impl Agents {
     /// last are still starting.
     pub fn spawn(
         swarm: &str,
+        exe: &Path,
         ids: impl IntoIterator<Item = RobotId>,
         join_timeout: Duration,
         mut between: impl FnMut(),
     ) -> anyhow::Result<Self> {
-        let exe = agent_executable()?;
         let mut agents = Self::default();
         let wait = join_timeout.as_secs_f64().to_string();
         for id in ids {
             if agents.children.len() % 16 == 15 {
                 between();
             }
-            let mut cmd = Command::new(&exe);
+            let mut cmd = Command::new(exe);
             cmd.args(["--swarm", swarm, "--id", &id.to_string()])
                 .env("SWARM_AGENT_WAIT_S", &wait);
             let domain = swarm_ipc::domain::current();

@@ -273,6 +273,8 @@ fn forge(
     let deadline = Instant::now() + forging;
     // The world hands its doorbell to anyone who connects to its name, as it does to agents.
     let (_, bell) = Doorbell::of_world(swarm).ok()?;
+    // A test starts the run's agents once it reads this.
+    eprintln!("forger: forging in robot {id}'s name on session {session}");
     let forged = |step: u64, flags: u8| PoseMsg {
         session,
         step,
