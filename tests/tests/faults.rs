@@ -182,6 +182,9 @@ fn storm(topology: &str) {
             );
         }
     }
+    // Gone before the world: a status watch that outlives its world's services has iceoryx2
+    // warn about storage already removed.
+    drop(watch);
     let s = summary(&w.wait(LONG_RUN));
     assert_eq!(s["steps"], 1500, "{topology}");
     assert_eq!(
@@ -203,7 +206,6 @@ fn storm(topology: &str) {
             r["id"]
         );
     }
-    drop(watch);
     finish(agents);
     assert_swarm_clean(&swarm);
 }

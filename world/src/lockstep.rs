@@ -40,7 +40,7 @@ use self::flocking::FlockingThread;
 use self::members::Members;
 use self::usage::UsageProbe;
 use crate::UsageError;
-use crate::pace::Pace;
+use crate::pace::{Pace, Refusals};
 use crate::recorder::{self, Recorder};
 use crate::spawn::Agents;
 
@@ -207,12 +207,9 @@ struct Lockstep<'a> {
     obs: IdVec<Option<Observation>>,
     /// Why the run ended before its last step, if it did for a reason of its own.
     ended_early: Option<String>,
-    /// Control requests refused (a rate out of range).
-    refused_controls: u64,
+    /// Control requests refused (a rate out of range, an unknown request).
+    refused: Refusals,
 }
-
-/// How many refused control requests the log shows before it only counts them.
-const REFUSALS_SHOWN: u64 = 5;
 
 impl<'a> Lockstep<'a> {
     fn new(
@@ -259,7 +256,7 @@ impl<'a> Lockstep<'a> {
             ignored_signals: 0,
             obs: IdVec::filled(n, None),
             ended_early: None,
-            refused_controls: 0,
+            refused: Refusals::new(format!("swarm-world: '{}'", opts.swarm)),
         }
     }
 
@@ -542,13 +539,7 @@ impl<'a> Lockstep<'a> {
             }
         };
         self.wall = start.elapsed().saturating_sub(self.pace.paused_total());
-        if self.refused_controls > REFUSALS_SHOWN {
-            swarm_common::eline!(
-                "swarm-world: '{}': refused {} control requests in all",
-                self.opts.swarm,
-                self.refused_controls
-            );
-        }
+        self.refused.sum_up();
         self.publish_status(RunState::Finished, 0.0);
         if let Some(track) = self.flocking.take().and_then(FlockingThread::finish) {
             self.metrics.put_flocking(track);
@@ -588,32 +579,15 @@ impl<'a> Lockstep<'a> {
                 Ok(Request::Resume) => self.pace.resume(self.step),
                 Ok(Request::SetRate) => {
                     if let Err(why) = self.pace.set_rate(c.rate_hz, self.step) {
-                        self.refuse_control(&why);
+                        self.refused.refuse(&why);
                     }
                 }
                 Ok(Request::Stop) => return false,
-                Err(unknown) => self.refuse_control(&unknown),
+                Err(unknown) => self.refused.refuse(&unknown),
             }
             self.publish_status(self.state(), 0.0);
         }
         true
-    }
-
-    /// Says why a monitor's request is ignored: the first few times, then a count at the end (a
-    /// process that asks in a loop, 4,000 lines in 8 s, must not fill the log).
-    fn refuse_control(&mut self, why: &dyn std::fmt::Display) {
-        self.refused_controls += 1;
-        if self.refused_controls <= REFUSALS_SHOWN {
-            swarm_common::eline!(
-                "swarm-world: '{}': a monitor asked for {why}; ignored{}",
-                self.opts.swarm,
-                if self.refused_controls == REFUSALS_SHOWN {
-                    " (further refusals are counted, not shown)"
-                } else {
-                    ""
-                }
-            );
-        }
     }
 
     fn publish_status(&self, state: RunState, ticks_per_s: f64) {

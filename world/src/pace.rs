@@ -144,3 +144,52 @@ mod tests {
         assert!(p.wait_for(10) <= Duration::from_millis(1));
     }
 }
+
+/// The refused requests of monitors, said the first few times and then counted: a process that
+/// asks in a loop (4,000 lines in 8 s) must not fill the log.
+#[derive(Debug)]
+pub struct Refusals {
+    /// Who says it (`swarm-world: 'NAME'`, `swarm-world: replay`).
+    who: String,
+    count: u64,
+}
+
+impl Refusals {
+    /// How many refusals the log shows before it only counts them.
+    pub const SHOWN: u64 = 5;
+
+    /// None yet, said as `who`.
+    pub fn new(who: impl Into<String>) -> Self {
+        Self {
+            who: who.into(),
+            count: 0,
+        }
+    }
+
+    /// A request refused, and why.
+    pub fn refuse(&mut self, why: &dyn std::fmt::Display) {
+        self.count += 1;
+        if self.count <= Self::SHOWN {
+            swarm_common::eline!(
+                "{}: a monitor asked for {why}; ignored{}",
+                self.who,
+                if self.count == Self::SHOWN {
+                    " (further refusals are counted, not shown)"
+                } else {
+                    ""
+                }
+            );
+        }
+    }
+
+    /// The count, once more were refused than were shown.
+    pub fn sum_up(&self) {
+        if self.count > Self::SHOWN {
+            swarm_common::eline!(
+                "{}: refused {} control requests in all",
+                self.who,
+                self.count
+            );
+        }
+    }
+}

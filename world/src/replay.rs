@@ -16,7 +16,7 @@ use swarm_ipc::wire::{Announcement, PoseMsg, Roster, StatusMsg, TickMsg, Topolog
 use swarm_ipc::wire::{Command, Request, RunState};
 use swarm_ipc::world::{PosePublisher, WorldPorts};
 
-use crate::pace::Pace;
+use crate::pace::{Pace, Refusals};
 
 /// Plays `path` into swarm `swarm` at `rate` steps per second (100 = real time at 0.01 s).
 pub fn replay(path: &Path, swarm: &str, rate: f64, paused: bool) -> anyhow::Result<u64> {
@@ -36,12 +36,13 @@ pub fn replay(path: &Path, swarm: &str, rate: f64, paused: bool) -> anyhow::Resu
     };
     let ports =
         WorldPorts::create(swarm, n, &ann.to_bytes(), Topology::Mesh).map_err(crate::ipc_error)?;
-    let player = Player {
+    let mut player = Player {
         poses: ports.pose_publisher()?,
         ports,
         session,
         robots: u32::try_from(n).unwrap_or(u32::MAX),
         dt_s: cfg.dt_s,
+        refused: Refusals::new("swarm-world: replay"),
     };
     let mut pace = Pace::new(Some(rate), 0);
     if paused {
@@ -75,6 +76,7 @@ pub fn replay(path: &Path, swarm: &str, rate: f64, paused: bool) -> anyhow::Resu
         shown = step;
         i += 1;
     }
+    player.refused.sum_up();
     player.status(shown, RunState::Finished, &pace, 0.0);
     player.ports.tick(&TickMsg {
         session,
@@ -101,11 +103,12 @@ struct Player {
     session: u64,
     robots: u32,
     dt_s: f64,
+    refused: Refusals,
 }
 
 impl Player {
     /// Applies the monitors' requests; false if one asked to stop.
-    fn obey(&self, pace: &mut Pace, step: u64) -> bool {
+    fn obey(&mut self, pace: &mut Pace, step: u64) -> bool {
         for c in self.ports.controls() {
             if c.session != self.session {
                 continue;
@@ -124,7 +127,7 @@ impl Player {
                 Err(unknown) => Some(unknown.to_string()),
             };
             if let Some(why) = refused {
-                swarm_common::eline!("swarm-world: replay: a monitor asked for {why}; ignored");
+                self.refused.refuse(&why);
             }
         }
         true
