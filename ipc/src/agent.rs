@@ -149,7 +149,16 @@ impl AgentPorts {
             // A restarted agent can come before the world has removed its dead predecessors,
             // whose ports still hold their slots: it removes them itself, once, and tries again.
             Err(e) if e.is_full() => {
-                crate::clean::inspect_within(swarm, true, crate::clean::CLEAN_WAIT)?;
+                swarm_common::eline!(
+                    "swarm-agent {id}: {e}: removing dead agents' ports and trying again"
+                );
+                // A clean-up that fails or is given up still leaves the retry: the world's own
+                // may have made the room meanwhile.
+                if let Err(why) =
+                    crate::clean::inspect_within(swarm, true, crate::clean::CLEAN_WAIT)
+                {
+                    swarm_common::eline!("swarm-agent {id}: {why}");
+                }
                 Ports::open(&node, &announcement, id)?
             }
             other => other?,

@@ -50,6 +50,9 @@ pub const FAR_DOMAIN: &str = "t-far-host";
 std::thread_local! {
     /// The swarms this test's thread named: what a failing test leaves of them is removed.
     static NAMED: std::cell::RefCell<Vec<String>> = const { std::cell::RefCell::new(Vec::new()) };
+    /// The child guards this thread holds: the last one dropped while a test fails cleans up,
+    /// once (a 256-robot test that cleaned at every guard spent four minutes doing it).
+    static GUARDS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
 }
 
 /// A swarm name no other test (or earlier run) uses.
@@ -66,8 +69,6 @@ pub fn unique_swarm(tag: &str) -> String {
 
 /// Removes what the dead processes of this thread's swarms left, in both test domains: a test
 /// that fails never reaches its own clean-up, and its swarm's files would stay in `/dev/shm`.
-/// (Files of a process still alive are not touched; the guards dropped after this one clean
-/// again.)
 fn clean_named_swarms() {
     let world = bin_dir().join("swarm-world");
     NAMED.with(|n| {
@@ -134,6 +135,7 @@ impl ChildGuard {
             .spawn()
             .unwrap_or_else(|e| panic!("cannot start {label}: {e}"));
         let drains = (drain(child.stdout.take()), drain(child.stderr.take()));
+        GUARDS.with(|g| g.set(g.get() + 1));
         Self {
             child: Some(child),
             drains: Some(drains),
@@ -213,9 +215,13 @@ impl Drop for ChildGuard {
         if let Some(mut c) = self.child.take() {
             let _ = c.kill();
             let _ = c.wait();
-            if std::thread::panicking() {
-                clean_named_swarms();
-            }
+        }
+        let last = GUARDS.with(|g| {
+            g.set(g.get().saturating_sub(1));
+            g.get() == 0
+        });
+        if last && std::thread::panicking() {
+            clean_named_swarms();
         }
     }
 }
@@ -620,9 +626,14 @@ pub fn wait_for_tick(swarm: &str, tick: u64, w: &mut ChildGuard) -> u64 {
             String::from_utf8_lossy(&out.stderr)
         );
     }
+    // The world's log ends with what its agents (whose stderr is the world's) said: why a robot
+    // did not join is in there.
+    let log = w.stderr_so_far();
+    let tail: Vec<&str> = log.lines().rev().take(20).collect();
     panic!(
-        "the world never reached tick {tick}: no progress for {NO_PROGRESS:?} (last status {:?})",
-        watch.latest()
+        "the world never reached tick {tick}: no progress for {NO_PROGRESS:?} (last status {:?}); the world's log ends:\n{}",
+        watch.latest(),
+        tail.into_iter().rev().collect::<Vec<_>>().join("\n")
     );
 }
 

@@ -514,15 +514,15 @@ fn restarts_that_outpace_the_worlds_clean_up_still_find_room() {
     for generation in 0..12 {
         let mut cmd = agent(&swarm, 2);
         cmd.env("SWARM_TRACE_JOIN", "1");
-        let a = ChildGuard::spawn(cmd, &format!("agent 2, generation {generation}"));
-        // The join trace is printed once every port is open.
+        let mut a = ChildGuard::spawn(cmd, &format!("agent 2, generation {generation}"));
+        // The join trace is printed once every port is open; an agent that found no room exits.
         let mut err = String::new();
-        let opened = wait_until(Duration::from_secs(30), || {
+        let ended = wait_until(Duration::from_secs(30), || {
             err = a.stderr_so_far();
-            err.contains("join trace") || err.contains("cannot")
+            err.contains("join trace") || !a.is_running()
         });
         assert!(
-            opened && !err.contains("cannot"),
+            ended && err.contains("join trace"),
             "generation {generation}: {err}"
         );
         if generation < 11 {

@@ -1,6 +1,7 @@
 //! A bounded chaos soak: N agents under random kills, hangs and restarts for a set number of
 //! ticks; then it stops by itself and reports faults injected and detected, detection and rejoin
-//! latency, ticks lost and files left. Run it with `scripts/chaos.sh` (release binaries).
+//! latency, ticks lost and files left. A hung agent is let go after 400 ms and must ask to join
+//! again by itself, as an evicted agent does. Run it with `scripts/chaos.sh` (release binaries).
 //!
 //! With `--far F` the last F robots run on a second "host" (an iceoryx2 domain of their own,
 //! joined by two `swarm-bridge` processes over TCP), and one fault in four strikes that host:
@@ -228,6 +229,8 @@ fn main() -> ExitCode {
     let mut heals: Vec<(u64, f64)> = Vec::new();
     // Stopped agents: when to let them go (after the tick deadline has evicted them).
     let mut stopped: Vec<(u64, Instant)> = Vec::new();
+    // Hung agents let go: each must ask to join again by itself, as an evicted agent does.
+    let mut woken: Vec<(u64, f64)> = Vec::new();
     // Killed or evicted agents: when to start them again.
     let mut down: Vec<(u64, Instant)> = Vec::new();
     // Restarted agents, spared until this instant.
@@ -245,8 +248,10 @@ fn main() -> ExitCode {
                         .args(["-CONT", &c.id().to_string()])
                         .stderr(Stdio::null())
                         .status();
+                    woken.push((id, unix_ms()));
                 }
-                down.push((id, now + Duration::from_millis(200)));
+                // Left alone while it rejoins.
+                cooling.push((id, now + Duration::from_secs(3)));
             } else {
                 stopped.push((id, at));
             }
@@ -428,12 +433,14 @@ fn main() -> ExitCode {
         .count();
     let (hung_lat, hung_missed) = swarm_tests::match_faults(&hangs, &events, "hung");
     let (rejoin_lat, _) = swarm_tests::match_faults(&restarts, &events, "rejoined");
+    let (mut wake_lat, wake_missed) = swarm_tests::match_faults(&woken, &events, "rejoined");
     let (mut heal_lat, heal_missed) = swarm_tests::match_faults(&heals, &events, "rejoined");
     let (died_found, hung_found, rejoined) = (died_lat.len(), hung_lat.len(), rejoin_lat.len());
     let (mut died_lat, mut hung_lat, mut rejoin_lat) = (died_lat, hung_lat, rejoin_lat);
     for (what, missed) in [
         ("kill", &died_missed),
         ("hang", &hung_missed),
+        ("wake", &wake_missed),
         ("heal", &heal_missed),
     ] {
         for (id, at) in missed {
@@ -494,6 +501,12 @@ fn main() -> ExitCode {
         "rejoin latency, restart → rejoined: {} ({rejoined} of {} restarts)",
         quantiles(&mut rejoin_lat),
         restarts.len()
+    );
+    println!(
+        "woken hung agents rejoined by themselves: {} of {}; wake → rejoined: {}",
+        woken.len() - wake_missed.len(),
+        woken.len(),
+        quantiles(&mut wake_lat)
     );
     println!("ticks lost: {}", ticks.saturating_sub(steps));
     println!(
