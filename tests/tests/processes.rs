@@ -156,10 +156,24 @@ fn a_second_agent_with_a_taken_id_is_refused() {
     let w = waiting_world(&swarm, "2");
     let mut first = ChildGuard::spawn(agent(&swarm, 1), "agent 1");
     // The first agent 1 is in once the swarm holds its node.
-    assert!(wait_until(Duration::from_secs(15), || {
-        swarm_ipc::clean::inspect(&swarm, false)
-            .is_ok_and(|l| l.alive_nodes.iter().any(|n| n.contains("/agent/1 ")))
-    }));
+    let mut seen = String::new();
+    let in_swarm = wait_until(Duration::from_secs(15), || match swarm_ipc::clean::inspect(
+        &swarm, false,
+    ) {
+        Ok(l) => {
+            seen = format!("{:?}", l.alive_nodes);
+            l.alive_nodes.iter().any(|n| n.contains("/agent/1 "))
+        }
+        Err(e) => {
+            seen = e.to_string();
+            false
+        }
+    });
+    assert!(
+        in_swarm,
+        "agent 1 never held its node (last seen: {seen}); agent 1 said: {}",
+        first.stderr_so_far()
+    );
     let out = ChildGuard::spawn(agent(&swarm, 1), "second agent 1").wait(Duration::from_secs(15));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
