@@ -283,17 +283,7 @@ fn issue_13_a_lost_far_host_is_evicted_the_run_goes_on_and_a_bridge_that_comes_b
     if !wait_until(Duration::from_secs(30), || {
         watch.latest().is_some_and(|st| st.alive == 4)
     }) {
-        let text = |g: ChildGuard| {
-            g.signal("TERM");
-            String::from_utf8_lossy(&g.wait(Duration::from_secs(10)).stderr).into_owned()
-        };
-        let far = text(s.far);
-        let agents: Vec<String> = s.far_agents.into_iter().map(text).collect();
-        let home = text(s.home);
-        panic!(
-            "the far host's robots did not rejoin\nfar bridge: {far}\nfar agents: {agents:?}\nhome bridge: {home}\nworld: {}",
-            text(s.world)
-        );
+        stuck(s, "the far host's robots did not rejoin");
     }
     drop(watch);
     let out = wait_out(&mut s.world, LONG);
