@@ -12,6 +12,29 @@ use crate::doorbell::Doorbell;
 use crate::error::{IpcError, Result, port};
 use crate::wire::service_names;
 
+/// Creates the node `builder` describes, and again if it fails: the last process of a swarm
+/// removes the swarm's empty directories on the way out, and a node made at that moment finds
+/// one gone under it (iceoryx2 says `InternalError`). A loaded machine stretched that moment
+/// past three quick retries, so attempts go on, further apart, for about a second. Every
+/// process that makes an iceoryx2 node of a swarm makes it here, the tests' forger included.
+pub fn create_node(
+    builder: &NodeBuilder,
+) -> std::result::Result<Node<ipc::Service>, iceoryx2::node::NodeCreationFailure> {
+    let mut pause = std::time::Duration::from_millis(5);
+    let mut waited = std::time::Duration::ZERO;
+    loop {
+        match builder.clone().create::<ipc::Service>() {
+            Ok(node) => return Ok(node),
+            Err(_) if waited < std::time::Duration::from_secs(1) => {
+                std::thread::sleep(pause);
+                waited += pause;
+                pause = (pause * 2).min(std::time::Duration::from_millis(100));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
+
 /// What a process is to its swarm; it decides the node's name and whether signals stop it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Role {
@@ -194,19 +217,7 @@ impl SwarmNode {
             let node_name: NodeName = n.as_str().try_into().map_err(port("name a node"))?;
             builder = builder.name(&node_name);
         }
-        // The last process of the swarm removes its empty directories on the way out; a node
-        // made at that moment can find one gone under it, and the next attempt makes it anew.
-        let mut attempts = 0;
-        let node = loop {
-            match builder.clone().create::<ipc::Service>() {
-                Ok(node) => break node,
-                Err(_) if attempts < 3 => {
-                    attempts += 1;
-                    std::thread::sleep(std::time::Duration::from_millis(10));
-                }
-                Err(e) => return Err(port("create an iceoryx2 node")(e)),
-            }
-        };
+        let node = create_node(&builder).map_err(port("create an iceoryx2 node"))?;
         Ok(Self {
             node,
             swarm: swarm.to_owned(),

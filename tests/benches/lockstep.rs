@@ -52,11 +52,10 @@ fn node() -> Node<ipc::Service> {
     config.global.node.cleanup_dead_nodes_on_creation = false;
     config.global.node.cleanup_dead_nodes_on_destruction = false;
     config.global.service.cleanup_dead_nodes_on_open = false;
-    NodeBuilder::new()
+    let builder = NodeBuilder::new()
         .config(&config)
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .expect("node")
+        .signal_handling_mode(SignalHandlingMode::Disabled);
+    swarm_ipc::node::create_node(&builder).expect("node")
 }
 
 /// One bare agent: wake → drain peers → publish → notify.
