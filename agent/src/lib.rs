@@ -22,6 +22,7 @@ use swarm_common::id::RobotId;
 use swarm_common::metrics::RobotMetrics;
 use swarm_common::params::ModelParams;
 use swarm_common::potential::Peers;
+use swarm_common::resume::RobotCheckpoint;
 use swarm_common::rng::Mt19937;
 use swarm_common::sensing::Perception;
 use swarm_common::state::{Pose, RobotState};
@@ -41,7 +42,7 @@ pub enum AgentError {
     #[error("{0}")]
     Usage(String),
     /// The world went away during the run.
-    #[error("the world of swarm '{swarm}' (pid {pid}) is gone; exiting")]
+    #[error("the world of swarm '{swarm}' (pid {pid}) is gone")]
     WorldGone {
         /// The swarm.
         swarm: String,
@@ -138,7 +139,7 @@ fn place(tick: &TickMsg, id: RobotId, member: bool, step: u64) -> Place {
 #[derive(Debug, Clone, Parser)]
 #[command(name = "swarm-agent", version, about, long_about = None, after_help =
     "Exit codes: 0 the world stopped the run, 1 runtime failure (no world, world gone), 2 bad usage \
-     (bad name, id not in the run, id taken, a limit of the machine too low).\nSWARM_AGENT_WAIT_S sets how long to wait for a world to take the swarm's name (default 10); once a live world holds it, the agent waits as long as that world lives. An agent the world evicts (hung, cut off with its host) asks to join again.")]
+     (bad name, id not in the run, id taken, a limit of the machine too low).\nSWARM_AGENT_WAIT_S sets how long to wait for a world to take the swarm's name (default 10); once a live world holds it, the agent waits as long as that world lives. When the world of a run with checkpoints dies, the agent waits as long again for a world that resumes the run (`swarm-world run --resume RECORD`) and joins it at its checkpoint; 0 makes it exit at once. An agent the world evicts (hung, cut off with its host) asks to join again.")]
 pub struct AgentArgs {
     /// Name of the swarm to join.
     #[arg(long, value_name = "NAME")]
@@ -163,10 +164,37 @@ pub fn run_with_fault(args: &AgentArgs, fault: Option<Fault>) -> Result<(), Agen
     let id = RobotId::new(args.id)
         .ok_or_else(|| AgentError::Usage("--id 0: robot ids start at 1".into()))?;
     let wait = wait_from_env(std::env::var("SWARM_AGENT_WAIT_S").ok().as_deref())?;
-    let link = AgentPorts::join(&args.swarm, id, wait)?;
-    let mut robot = Robot::new(link)?;
-    robot.fault = fault;
-    robot.run()
+    let mut link = AgentPorts::join(&args.swarm, id, wait)?;
+    loop {
+        let session = link.announcement().session;
+        // Only a run with checkpoints can be resumed: an agent of another has nothing to wait
+        // for when its world dies.
+        let resumable = link.announcement().checkpoint_every > 0 && !wait.is_zero();
+        let mut robot = Robot::new(link)?;
+        robot.fault = fault;
+        let gone = match robot.run() {
+            Err(gone @ AgentError::WorldGone { .. }) if resumable => gone,
+            other => return other,
+        };
+        // The world died: its run can go on from a checkpoint (`run --resume`), and the robot
+        // with it. Its ports on the dead world's services went with `run`, so that the new
+        // world can make them anew; it waits for a world as it did at its start.
+        swarm_common::eline!(
+            "swarm-agent {id}: {gone}; waiting up to {:.1} s for a world that resumes the run",
+            wait.as_secs_f64()
+        );
+        link = match AgentPorts::join(&args.swarm, id, wait) {
+            Ok(link) => link,
+            Err(IpcError::NoWorld { .. }) => return Err(gone),
+            Err(e) => return Err(e.into()),
+        };
+        if link.announcement().resume.map(|r| r.session) != Some(session) {
+            return Err(AgentError::Protocol(format!(
+                "a world started another run on swarm '{}' instead of resuming this one",
+                args.swarm
+            )));
+        }
+    }
 }
 
 /// The robot's own state between ticks.
@@ -186,6 +214,8 @@ struct Robot {
     perception: Perception,
     pid: u32,
     fault: Option<Fault>,
+    /// Whether sending its state for a checkpoint failed once (it is said once).
+    save_failed: bool,
 }
 
 impl Robot {
@@ -209,7 +239,12 @@ impl Robot {
             y: start.y,
             theta: start.theta,
         });
-        Ok(Self {
+        let resumed = link.take_resumed();
+        let state_then = match resumed.as_ref().and_then(|r| r.state.as_deref()) {
+            Some(bytes) => Some(Self::resumed(&link, bytes)?),
+            None => None,
+        };
+        let mut robot = Self {
             params: cfg.params_of(id),
             rng: Mt19937::per_robot(cfg.seed, id),
             perception: Perception::new(cfg.sensing, cfg.robots.len(), cfg.seed, id, 0),
@@ -218,11 +253,52 @@ impl Robot {
             metrics: RobotMetrics::default(),
             pid: std::process::id(),
             fault: None,
+            save_failed: false,
             state,
             step: 0,
             id,
             link,
-        })
+        };
+        if let Some(cp) = state_then {
+            robot
+                .peers
+                .start_at(cp.step, resumed.map(|r| r.positions).unwrap_or_default());
+            robot.state = cp.state;
+            robot.step = cp.step;
+            robot.rng = cp.rng;
+            robot.metrics = cp.metrics;
+            robot.perception = cp.perception;
+        }
+        Ok(robot)
+    }
+
+    /// The robot's state in the checkpoint a resumed run goes on from, checked against what
+    /// the announcement says the checkpoint is.
+    fn resumed(link: &AgentPorts, bytes: &[u8]) -> Result<RobotCheckpoint, AgentError> {
+        let from = link.announcement().resume;
+        let cp = RobotCheckpoint::decode(bytes).map_err(AgentError::Protocol)?;
+        if Some((cp.session, cp.step)) != from.map(|r| (r.session, r.step)) || cp.id != link.id() {
+            return Err(AgentError::Protocol(format!(
+                "the resumed run gave robot {} the state of robot {} at step {}",
+                link.id(),
+                cp.id,
+                cp.step
+            )));
+        }
+        Ok(cp)
+    }
+
+    /// This robot's state at its step, for a checkpoint.
+    fn checkpoint(&self) -> RobotCheckpoint {
+        RobotCheckpoint {
+            session: self.link.announcement().session,
+            id: self.id,
+            step: self.step,
+            state: self.state,
+            rng: self.rng.clone(),
+            metrics: self.metrics.clone(),
+            perception: self.perception.clone(),
+        }
     }
 
     fn pose_msg(&self, flags: u8, sep: Option<swarm_common::potential::Separation>) -> PoseMsg {
@@ -281,7 +357,7 @@ impl Robot {
                 // release's, and stepping on it would be a guess.
                 match tick.order() {
                     Ok(Command::Stop) => return Ok(()),
-                    Ok(Command::Step) => {}
+                    Ok(Command::Step | Command::Save) => {}
                     Err(unknown) => {
                         return Err(AgentError::Protocol(format!(
                             "the world of swarm '{}' sent a tick with an {unknown}: use one release for the world and its agents",
@@ -387,6 +463,19 @@ impl Robot {
 
     /// Steps from the tick's step to the next and publishes the pose, or reports why not.
     fn answer(&mut self, tick: &TickMsg, fault_reported: &mut bool) -> Result<(), AgentError> {
+        // Before the pose: when the world holds every answer, it holds every state too.
+        if tick.order() == Ok(Command::Save)
+            && let Err(e) = self.link.save_state(&self.checkpoint().encode())
+            && !self.save_failed
+        {
+            // The run goes on without this checkpoint (a far host's bridge has no state
+            // service to send it on); the world says so.
+            self.save_failed = true;
+            swarm_common::eline!(
+                "swarm-agent {}: cannot send its state for a checkpoint: {e}",
+                self.id
+            );
+        }
         self.peers.at_step(self.step);
         let (peers, id, step) = (&mut self.peers, self.id, self.step);
         // The relay's positions are read where they lie (the world sent them before the tick,

@@ -48,6 +48,21 @@ impl PeerTable {
         }
     }
 
+    /// Starts the table at `step` of a resumed run, with every robot where the checkpoint had
+    /// it (`positions`, by id): the run's first tick needs no message, as tick 0 does not.
+    pub fn start_at(&mut self, step: u64, positions: Vec<Position>) {
+        for ((_, slots), at) in self.latest.iter_mut().zip(positions) {
+            let mut fresh = [None, None];
+            fresh[parity(step)] = Some(Heard {
+                step,
+                at,
+                valid: true,
+            });
+            *slots = fresh;
+        }
+        self.at_step(step);
+    }
+
     /// Sets the agent's own step: only poses for it and the next are taken from now on. A pose
     /// labelled with any other step cannot come from an honest peer, and taking it would push
     /// out the one this step needs.
@@ -260,6 +275,8 @@ mod tests {
             topology: Topology::Mesh,
             bounded: true,
             config,
+            resume: None,
+            checkpoint_every: 0,
         })
     }
 

@@ -134,9 +134,12 @@ fn serve(link: &Link, args: &FarArgs, world: &Announcement) -> Result<(), Bridge
             args.robots.0, args.robots.1
         )));
     }
-    // To its agents this bridge is the world: the announcement names it.
+    // To its agents this bridge is the world: the announcement names it. Their states do not
+    // cross to the world's host, so their run is neither resumed here nor resumable.
     let mine = Announcement {
         world_pid: std::process::id(),
+        resume: None,
+        checkpoint_every: 0,
         ..world.clone()
     };
     let ports = WorldPorts::create(&args.swarm, n, &mine.to_bytes(), Topology::Relay)?;

@@ -33,6 +33,7 @@ pub mod params;
 pub mod potential;
 pub mod preset;
 pub mod record;
+pub mod resume;
 pub mod rng;
 pub mod sensing;
 pub mod sim;

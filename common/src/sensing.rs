@@ -172,9 +172,35 @@ fn keep(sensing: &Sensing) -> usize {
         .saturating_add(1)
 }
 
+/// A [`Sensing`] table with every field written, for encodings that have no field names.
+mod every_field {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    use super::Sensing;
+
+    #[allow(clippy::trivially_copy_pass_by_ref)] // serde's `with` passes a reference
+    pub(super) fn serialize<S: Serializer>(s: &Sensing, to: S) -> Result<S::Ok, S::Error> {
+        (s.range_m, s.noise_sd_m, s.delay_steps, s.loss).serialize(to)
+    }
+
+    pub(super) fn deserialize<'de, D: Deserializer<'de>>(from: D) -> Result<Sensing, D::Error> {
+        let (range_m, noise_sd_m, delay_steps, loss) = Deserialize::deserialize(from)?;
+        Ok(Sensing {
+            range_m,
+            noise_sd_m,
+            delay_steps,
+            loss,
+        })
+    }
+}
+
 /// One robot's perception of its peers under a [`Sensing`] table.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Perception {
+    // Not as the configuration writes it: a checkpoint is bincode, and the table's
+    // `skip_serializing_if` would leave out a field bincode then reads anyway (a perception
+    // with a range but no noise did not decode).
+    #[serde(with = "every_field")]
     sensing: Sensing,
     rng: Mt19937,
     /// Per peer, what the robot received of it over the delay (empty for a perception fed

@@ -33,6 +33,10 @@ pub struct AgentPorts {
     peers_in: PeersIn,
     admit: Subscriber<ipc::Service, AdmitMsg, ()>,
     last_sent: Cell<Option<PoseMsg>>,
+    /// Where the robot's state goes at a checkpoint, opened at the first.
+    state_out: RefCell<Option<Publisher<ipc::Service, [u8], ()>>>,
+    /// What a resumed run goes on from, until taken.
+    resumed: RefCell<Option<ResumedRun>>,
     /// Dropped last: dropping the node removes the agent's shared-memory resources.
     node: SwarmNode,
 }
@@ -163,7 +167,13 @@ impl AgentPorts {
             }
             other => other?,
         };
+        let resumed = match announcement.resume {
+            Some(_) => fetch_resumed(&node, &announcement, id)?,
+            None => None,
+        };
         let me = Self {
+            state_out: RefCell::new(None),
+            resumed: RefCell::new(resumed),
             tick: ports.tick,
             admit: ports.admit,
             pose_out: ports.pose_out,
@@ -333,10 +343,98 @@ impl AgentPorts {
         }
     }
 
+    /// What the run resumes from, if it is resumed; once.
+    pub fn take_resumed(&self) -> Option<ResumedRun> {
+        self.resumed.borrow_mut().take()
+    }
+
+    /// Sends the robot's state (encoded) to the world for a checkpoint.
+    pub fn save_state(&self, state: &[u8]) -> Result<()> {
+        let mut out = self.state_out.borrow_mut();
+        if out.is_none() {
+            // A state grows as its perception remembers more: the publisher makes room.
+            let publisher = services::open_slice::<u8>(&self.node, Service::State)?
+                .publisher_builder()
+                .initial_max_slice_len(state.len().max(1))
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .map_err(port("publish the robot's state"))?;
+            *out = Some(publisher);
+        }
+        let Some(publisher) = out.as_ref() else {
+            return Ok(());
+        };
+        publisher
+            .loan_slice_uninit(state.len())
+            .map_err(port("loan a state sample"))?
+            .write_from_slice(state)
+            .send()
+            .map_err(port("send the robot's state"))?;
+        Ok(())
+    }
+
     /// Whether the world's process lives. It reads `/proc` rather than listing iceoryx2
     /// nodes, which costs milliseconds per call and would make an idle swarm use measurable CPU.
     pub fn world_alive(&self) -> bool {
         self.world_seen && liveness::process_alive(self.announcement.world_pid)
+    }
+}
+
+/// What a resumed run gives one robot to go on from its checkpoint.
+#[derive(Clone, Debug)]
+pub struct ResumedRun {
+    /// Its state (a `swarm_common::resume::RobotCheckpoint`, encoded, as its agent sent it
+    /// then), or `None` if it was out of the roster.
+    pub state: Option<Vec<u8>>,
+    /// Every robot's position at the checkpoint, by id: its peers as it first sees them.
+    pub positions: Vec<swarm_common::geometry::Position>,
+}
+
+/// Robot `id`'s part of the states a resumed run goes on from, waited for as long as the
+/// announcing world lives.
+fn fetch_resumed(
+    node: &SwarmNode,
+    announcement: &Announcement,
+    id: RobotId,
+) -> Result<Option<ResumedRun>> {
+    let subscriber = services::open_slice::<u8>(node, Service::Resume)?
+        .subscriber_builder()
+        .create()
+        .map_err(port("subscribe to the robots' states"))?;
+    let mut looked = Instant::now();
+    loop {
+        if node.stop_flag().is_raised() {
+            return Err(IpcError::Interrupted("the robots' states"));
+        }
+        if let Some(sample) = subscriber
+            .receive()
+            .map_err(port("receive the robots' states"))?
+        {
+            use swarm_common::resume::table;
+            let table = sample.payload();
+            let positions = table::positions(table).map_err(IpcError::BadAnnouncement)?;
+            if positions.len() != announcement.config.robots.len() {
+                return Err(IpcError::BadAnnouncement(format!(
+                    "the resumed run's states are of {} robots, not {}",
+                    positions.len(),
+                    announcement.config.robots.len()
+                )));
+            }
+            let state = table::part(table, id)
+                .map(|p| p.map(<[u8]>::to_vec))
+                .map_err(IpcError::BadAnnouncement)?;
+            return Ok(Some(ResumedRun { state, positions }));
+        }
+        std::thread::sleep(Duration::from_millis(5));
+        if looked.elapsed() >= Duration::from_millis(200) {
+            if !liveness::process_alive(announcement.world_pid) {
+                return Err(IpcError::BadAnnouncement(format!(
+                    "world process {} announced a resumed run and died before it sent the robots' states",
+                    announcement.world_pid
+                )));
+            }
+            looked = Instant::now();
+        }
     }
 }
 

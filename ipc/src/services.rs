@@ -45,6 +45,10 @@ pub enum Service {
     Status,
     /// Control requests from monitors.
     Control,
+    /// The robots' states at a checkpoint, agents → world.
+    State,
+    /// The robots' states a resumed run goes on from, world → agents.
+    Resume,
 }
 
 impl Service {
@@ -60,6 +64,8 @@ impl Service {
             Self::Bindings => "bindings",
             Self::Status => "status",
             Self::Control => "control",
+            Self::State => "state",
+            Self::Resume => "resume",
         }
     }
 
@@ -74,6 +80,8 @@ impl Service {
             Self::Bindings => service_names::bindings(swarm),
             Self::Status => service_names::status(swarm),
             Self::Control => service_names::control(swarm),
+            Self::State => service_names::state(swarm),
+            Self::Resume => service_names::resume(swarm),
         }
     }
 
@@ -135,6 +143,8 @@ pub(crate) struct Created {
     pub status: PubSub<StatusMsg>,
     pub control: PubSub<ControlMsg>,
     pub admit: PubSub<AdmitMsg>,
+    pub state: PubSub<[u8]>,
+    pub resume: PubSub<[u8]>,
 }
 
 /// Whether a create failed only because the service exists.
@@ -246,6 +256,17 @@ impl Created {
             })?,
             admit: create(node, Service::Admit, |n| {
                 s.pubsub::<AdmitMsg>(node, n, 1, 4).history_size(0).create()
+            })?,
+            // Read by the world alone, once per checkpoint: a publisher's memory is its slice
+            // times the slots of its subscribers, so the slots are few.
+            state: create(node, Service::State, |n| {
+                s.pubsub::<[u8]>(node, n, s.ports, 2)
+                    .history_size(0)
+                    .max_subscribers(2)
+                    .create()
+            })?,
+            resume: create(node, Service::Resume, |n| {
+                s.pubsub::<[u8]>(node, n, 1, 1).create()
             })?,
             // Whole poses for the bridges (their far monitors show them); agents read only
             // the positions.

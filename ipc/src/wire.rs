@@ -58,7 +58,7 @@ pub mod world_to_agent;
 pub use agent_to_world::PoseMsg;
 pub use monitor::{ControlMsg, Request, RunState, StatusMsg};
 pub use world_to_agent::{
-    AdmitMsg, Announcement, BindingMsg, Command, PeerPos, Roster, TickMsg, Topology,
+    AdmitMsg, Announcement, BindingMsg, Command, PeerPos, ResumeFrom, Roster, TickMsg, Topology,
 };
 
 /// Robot ids fit in the roster bit set and in the event ids of the `done` service.

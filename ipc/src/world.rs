@@ -49,6 +49,11 @@ pub struct WorldPorts {
     pose_service: Vec<PubSub<PoseMsg>>,
     admit_out: Publisher<ipc::Service, AdmitMsg, ()>,
     control_in: Subscriber<ipc::Service, ControlMsg, ()>,
+    state_service: PubSub<[u8]>,
+    state_in: Subscriber<ipc::Service, [u8], ()>,
+    resume_service: PubSub<[u8]>,
+    /// The robots' states of a resumed run, once offered.
+    resume_out: Option<Publisher<ipc::Service, [u8], ()>>,
     /// Dropped last: dropping the node removes the world's shared-memory resources, which the
     /// ports above still use.
     node: SwarmNode,
@@ -117,6 +122,14 @@ impl WorldPorts {
                 .publisher_builder()
                 .create()
                 .map_err(port("create the admit publisher"))?,
+            state_in: services
+                .state
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to robots' states"))?,
+            state_service: services.state,
+            resume_service: services.resume,
+            resume_out: None,
             pose_service: services.pose,
             config_out,
             snapshot_out,
@@ -145,6 +158,46 @@ impl WorldPorts {
     /// publisher's connection updates).
     pub fn serve_announcement(&self) {
         let _ = self.config_out.update_connections();
+        if let Some(p) = &self.resume_out {
+            let _ = p.update_connections();
+        }
+    }
+
+    /// Publishes, with history, the robots' states a resumed run goes on from (a
+    /// `swarm_common::resume::table`); the announcement says the run is resumed.
+    pub fn offer_resume(&mut self, table: &[u8]) -> Result<()> {
+        let publisher = self
+            .resume_service
+            .publisher_builder()
+            .initial_max_slice_len(table.len().max(1))
+            .create()
+            .map_err(port("create the resume publisher"))?;
+        publisher
+            .loan_slice_uninit(table.len())
+            .map_err(port("loan the robots' states"))?
+            .write_from_slice(table)
+            .send()
+            .map_err(port("send the robots' states"))?;
+        self.resume_out = Some(publisher);
+        Ok(())
+    }
+
+    /// Calls `on` with every robot state received since the last call (at most what the
+    /// queues hold at once, see `services::drain`); what each says it is, the caller checks.
+    pub fn drain_states(&self, mut on: impl FnMut(&[u8])) -> Result<()> {
+        let bound =
+            self.state_service.static_config().max_publishers() * self.state_in.buffer_size();
+        for _ in 0..bound {
+            match self
+                .state_in
+                .receive()
+                .map_err(port("receive robots' states"))?
+            {
+                Some(s) => on(s.payload()),
+                None => break,
+            }
+        }
+        Ok(())
     }
 
     /// Publishes a tick and wakes the agents.

@@ -523,6 +523,8 @@ mod tests {
             topology: Topology::Mesh,
             bounded: false,
             config: cfg,
+            resume: None,
+            checkpoint_every: 0,
         });
         app.ingest_status(&StatusMsg {
             session: 1,

@@ -17,6 +17,8 @@ pub fn synthetic(robots: usize) -> App {
         topology: Topology::Relay,
         bounded: false,
         config: cfg.clone(),
+        resume: None,
+        checkpoint_every: 0,
     });
     for frame in 0..TRAIL_FRAMES {
         for (i, p) in cfg.robots.iter().enumerate() {

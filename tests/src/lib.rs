@@ -241,6 +241,32 @@ pub fn launch_script(args: &[&str], env: &[(&str, &str)]) -> ChildGuard {
     ChildGuard::spawn(cmd, "run-swarm.sh")
 }
 
+/// Waits until `count` processes of `swarm` run, for as long as the script started by
+/// [`launch_script`] makes progress: it builds the binaries first, which on a loaded machine
+/// took longer than any fixed wait, and its build prints as it goes. It fails after
+/// [`NO_PROGRESS`] with neither a new line from the script nor a new process.
+pub fn wait_for_script_start(script: &ChildGuard, swarm: &str, count: usize) {
+    let mut seen = (0, 0);
+    let mut since = Instant::now();
+    loop {
+        let now = (processes_of(swarm).len(), script.stderr_so_far().len());
+        if now.0 >= count {
+            return;
+        }
+        if now != seen {
+            seen = now;
+            since = Instant::now();
+        }
+        assert!(
+            since.elapsed() < NO_PROGRESS,
+            "{count} processes of swarm '{swarm}' did not start ({} running), and the script said nothing new for {NO_PROGRESS:?}: {}",
+            now.0,
+            script.stderr_so_far()
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
 /// Presses Ctrl-C on a script started by [`launch_script`] and asserts that it exits 130 and
 /// every process of `swarm` is gone within `within`, saying what still runs if not.
 pub fn ctrl_c(mut script: ChildGuard, swarm: &str, within: Duration) {

@@ -542,3 +542,150 @@ fn restarts_that_outpace_the_worlds_clean_up_still_find_room() {
     finish(agents);
     assert_swarm_clean(&swarm);
 }
+
+/// The configuration of the resume tests: 8 robots that sense each other imperfectly (a range,
+/// noise, a delay and losses), one of them with a gain and a law of its own, written to `dir`.
+fn resumable_config(dir: &std::path::Path) -> std::path::PathBuf {
+    let printed = world(&[
+        "run",
+        "--preset",
+        "flock-2d",
+        "--robots",
+        "8",
+        "--steps",
+        "500",
+        "--seed",
+        "5",
+        "--print-config",
+    ])
+    .output()
+    .unwrap();
+    let mut toml = String::from_utf8(printed.stdout).unwrap();
+    let third = toml.match_indices("[[robots]]").nth(2).unwrap().0 + "[[robots]]\n".len();
+    toml.insert_str(third, "k1 = 3.0\ncontroller = \"linear\"\n");
+    toml.push_str("\n[sensing]\nrange_m = 60.0\nnoise_sd_m = 0.2\ndelay_steps = 3\nloss = 0.1\n");
+    let path = dir.join("resumable.toml");
+    std::fs::write(&path, toml).unwrap();
+    path
+}
+
+/// Ticks to kill the world at, drawn from `seed` (an LCG: the same ticks on every machine),
+/// each past the first checkpoint and before the run's end.
+fn kill_ticks(seed: u64, count: usize) -> Vec<u64> {
+    let mut x = seed;
+    (0..count)
+        .map(|_| {
+            x = x
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            60 + (x >> 33) % 380
+        })
+        .collect()
+}
+
+#[test]
+fn issue_22_a_world_killed_at_random_ticks_resumes_to_the_uninterrupted_digest() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = resumable_config(dir.path());
+    let config = config.to_str().unwrap();
+    let uninterrupted = in_process_digest(&["--config", config]);
+    for (topology, tick) in ["mesh", "relay"].into_iter().zip(kill_ticks(22, 2)) {
+        let swarm = unique_swarm(&format!("resume-{topology}"));
+        let rec = dir.path().join(format!("{topology}.rec"));
+        let rest = dir.path().join(format!("{topology}-rest.rec"));
+        let common = ["--topology", topology, "--json"];
+        let mut first = common.to_vec();
+        let rec_arg = rec.to_str().unwrap();
+        first.extend_from_slice(&["--config", config, "--record", rec_arg]);
+        first.extend_from_slice(&["--checkpoint-every", "50"]);
+        first.extend_from_slice(&["--rate", "250"]);
+        let mut w = ChildGuard::spawn(processes_world(&swarm, &first), "world");
+        // The agents outlive their world: they wait for one that resumes their run.
+        let agents: Vec<ChildGuard> = (1..=8)
+            .map(|i| {
+                let mut cmd = agent(&swarm, i);
+                cmd.env("SWARM_AGENT_WAIT_S", "60");
+                ChildGuard::spawn(cmd, &format!("agent {i}"))
+            })
+            .collect();
+        wait_for_tick(&swarm, tick, &mut w);
+        w.signal("KILL");
+        drop(w);
+        let mut then = vec!["--resume", rec_arg, "--record", rest.to_str().unwrap()];
+        then.extend_from_slice(&common);
+        let out = ChildGuard::spawn(processes_world(&swarm, &then), "resumed world").wait(LONG_RUN);
+        let s = summary(&out);
+        assert_eq!(s["steps"], 500, "{topology}, killed after tick {tick}");
+        assert_eq!(
+            s["trajectory_digest"],
+            uninterrupted.as_str(),
+            "{topology}, killed after tick {tick}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let joined = events_of(&s, "joined");
+        let resumed: Vec<_> = joined
+            .iter()
+            .filter(|e| {
+                e["detail"]
+                    .as_str()
+                    .unwrap()
+                    .contains("resumed from the checkpoint")
+            })
+            .collect();
+        assert_eq!(resumed.len(), 8, "{topology}: {joined:?}");
+        let at = resumed[0]["tick"].as_u64().unwrap();
+        assert!(
+            at % 50 == 0 && at <= tick + 1,
+            "{topology}: resumed at {at}, killed after {tick}"
+        );
+        finish(agents);
+        assert_swarm_clean(&swarm);
+    }
+}
+
+#[test]
+fn issue_22_a_run_whose_agents_died_with_their_world_goes_on_with_new_agents() {
+    let dir = tempfile::tempdir().unwrap();
+    let config = resumable_config(dir.path());
+    let config = config.to_str().unwrap();
+    let rec = dir.path().join("run.rec");
+    let rec_arg = rec.to_str().unwrap();
+    let swarm = unique_swarm("resume-anew");
+    let tick = kill_ticks(7, 1)[0];
+    let mut w = spawned_world(
+        &swarm,
+        &[
+            "--config",
+            config,
+            "--record",
+            rec_arg,
+            "--checkpoint-every",
+            "50",
+            "--rate",
+            "250",
+        ],
+    );
+    wait_for_tick(&swarm, tick, &mut w);
+    // Everything of the swarm dies at once, agents with their world: only the record is left.
+    for pid in swarm_tests::processes_of(&swarm) {
+        let _ = Command::new("kill")
+            .args(["-KILL", &pid.to_string()])
+            .status();
+    }
+    drop(w);
+    assert!(
+        wait_until(Duration::from_secs(10), || swarm_tests::processes_of(
+            &swarm
+        )
+        .is_empty()),
+        "the swarm's processes outlived SIGKILL"
+    );
+    let s = summary(&spawned_world(&swarm, &["--resume", rec_arg]).wait(LONG_RUN));
+    assert_eq!(s["steps"], 500, "killed after tick {tick}");
+    assert_eq!(
+        s["trajectory_digest"],
+        in_process_digest(&["--config", config]).as_str(),
+        "killed after tick {tick}"
+    );
+    assert_swarm_clean(&swarm);
+}

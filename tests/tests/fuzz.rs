@@ -256,6 +256,8 @@ fn issue_11_no_mutated_announcement_panics_or_allocates_far_beyond_its_size() {
         bounded: true,
         replay: false,
         config,
+        resume: None,
+        checkpoint_every: 0,
     }
     .to_bytes();
     assert!(Announcement::from_bytes(&bytes).is_ok());

@@ -174,6 +174,9 @@ fn a_record_survives_a_kill_of_the_world_up_to_its_last_flush() {
             "500",
             "--record",
             path.to_str().unwrap(),
+            // No checkpoints: the agents of a run that cannot be resumed leave with their world.
+            "--checkpoint-every",
+            "0",
         ]),
         "world",
     );

@@ -366,12 +366,7 @@ fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
         "100",
     ];
     let script = swarm_tests::launch_script(&args, &[]);
-    assert!(
-        wait_until(Duration::from_secs(120), || processes_of(&swarm).len() == 5),
-        "world and 4 agents did not start ({} running): {}",
-        processes_of(&swarm).len(),
-        script.stderr_so_far()
-    );
+    swarm_tests::wait_for_script_start(&script, &swarm, 5);
     swarm_tests::ctrl_c(script, &swarm, Duration::from_secs(5));
     assert_swarm_clean(&swarm);
 }
@@ -514,14 +509,33 @@ fn issue_13_two_domains_on_one_machine_never_see_each_other() {
 #[test]
 fn issue_22_a_world_killed_outright_leaves_nothing_once_its_agents_have_gone() {
     let swarm = unique_swarm("world-killed");
-    let mut w = spawned_world(&swarm, &["--robots", "4", "--live", "--rate", "50"]);
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.rec");
+    // A run with checkpoints, whose agents wait 2 s (the join timeout) for a world to resume it.
+    let mut w = spawned_world(
+        &swarm,
+        &[
+            "--robots",
+            "4",
+            "--live",
+            "--rate",
+            "50",
+            "--record",
+            rec.to_str().unwrap(),
+            "--checkpoint-every",
+            "10",
+            "--join-timeout",
+            "2",
+        ],
+    );
     swarm_tests::wait_for_tick(&swarm, 5, &mut w);
     w.signal("KILL");
     drop(w);
-    // The agents see their world gone and leave; the last one out removes what the world left.
+    // The agents see their world gone, wait for a world that resumes their run, give up and
+    // leave; the last one out removes what the world left.
     assert!(
-        wait_until(Duration::from_secs(20), || processes_of(&swarm).is_empty()),
-        "the agents outlived their world"
+        wait_until(Duration::from_secs(30), || processes_of(&swarm).is_empty()),
+        "the agents outlived their world by more than their wait"
     );
     assert_swarm_clean(&swarm);
 }

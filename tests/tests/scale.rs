@@ -139,14 +139,7 @@ fn issue_10_the_launch_script_starts_and_stops_256_robots() {
         "300",
     ];
     let script = swarm_tests::launch_script(&args, &[("SWARM_AGENT_WAIT_S", "300")]);
-    let all = usize::try_from(N).unwrap() + 1;
-    assert!(
-        wait_until(Duration::from_secs(300), || processes_of(&swarm).len()
-            == all),
-        "world and {N} agents did not start: {} processes; {}",
-        processes_of(&swarm).len(),
-        script.stderr_so_far()
-    );
+    swarm_tests::wait_for_script_start(&script, &swarm, usize::try_from(N).unwrap() + 1);
     // 257 processes to stop on a loaded 2-core machine, in a debug build.
     swarm_tests::ctrl_c(script, &swarm, Duration::from_secs(30));
     assert_swarm_clean(&swarm);

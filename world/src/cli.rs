@@ -374,12 +374,16 @@ pub struct RunArgs {
     #[arg(long)]
     pub print_config: bool,
     /// Write a checkpoint into the record every K steps (0: none; default 1000): all a run
-    /// needs to go on from that step, to the same bits (in-process backend).
+    /// needs to go on from that step, to the same bits. In a processes run each agent sends its
+    /// robot's state at those steps, and its agents wait for a world that resumes the run
+    /// (for `SWARM_AGENT_WAIT_S`) when theirs dies.
     #[arg(long, value_name = "K")]
     pub checkpoint_every: Option<u64>,
-    /// Go on with the run recorded in RECORD from its last checkpoint (in-process backend):
-    /// the summary and its digest are the whole run's; with --record, the steps from the
-    /// checkpoint on are recorded to a new file.
+    /// Go on with the run recorded in RECORD from its last checkpoint, on the backend that
+    /// recorded it (give --backend processes for a processes run): the summary and its digest
+    /// are the whole run's; with --record, the steps from the checkpoint on are recorded to a
+    /// new file. A processes run's agents that wait for it join it; with --spawn-agents the
+    /// others are started.
     #[arg(long, value_name = "RECORD", conflicts_with_all = [
         "preset", "config", "robots", "seed", "tmax", "steps", "rng", "center", "controller",
         "live", "print_config",

@@ -40,6 +40,7 @@ impl Runner for Processes {
                     join_timeout: Duration::from_secs(60),
                     progress: false,
                     record: None,
+                    checkpoint_every: 0,
                 };
                 run_processes(cfg, &opts)
             })

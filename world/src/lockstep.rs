@@ -14,7 +14,7 @@
 use std::time::{Duration, Instant};
 
 use anyhow::bail;
-use swarm_common::config::{Config, RngMode};
+use swarm_common::config::Config;
 use swarm_common::digest::TrajectoryDigest;
 use swarm_common::event::EventKind;
 use swarm_common::id::{IdVec, RobotId};
@@ -22,24 +22,29 @@ use swarm_common::metrics::{Observation, SwarmMetrics};
 use swarm_common::sim::model_behaviours;
 use swarm_common::summary::RunSummary;
 use swarm_ipc::wire::agent_to_world::flags;
-use swarm_ipc::wire::{Announcement, StatusMsg, TickMsg, Topology, service_names};
 use swarm_ipc::wire::{Command, Request, RunState};
+use swarm_ipc::wire::{StatusMsg, TickMsg, Topology};
 use swarm_ipc::world::WorldPorts;
 
 mod admission;
+mod checkpoint;
 mod cleaner;
 mod faults;
 mod flocking;
 mod members;
 mod pidwatch;
+mod start;
 mod usage;
 
 use self::admission::Admission;
+pub(crate) use self::checkpoint::WorldCheckpoint;
+use self::checkpoint::{Pending, Resumed};
 use self::faults::{Faults, LIVENESS_POLL};
 use self::flocking::FlockingThread;
 use self::members::Members;
+pub(crate) use self::start::resume_processes;
+pub use self::start::run_processes;
 use self::usage::UsageProbe;
-use crate::UsageError;
 use crate::pace::{Pace, Refusals};
 use crate::recorder::{self, Recorder};
 use crate::spawn::Agents;
@@ -68,6 +73,8 @@ pub struct ProcessOptions {
     pub progress: bool,
     /// Write a run record here.
     pub record: Option<std::path::PathBuf>,
+    /// Ticks between two checkpoints in the record (0: none).
+    pub checkpoint_every: u64,
 }
 
 /// Extra time the first ticks get: connections between N publishers and N subscribers form on
@@ -94,88 +101,6 @@ pub fn session_id() -> u64 {
     #[allow(clippy::cast_possible_truncation)]
     let t = t as u64;
     t ^ (u64::from(std::process::id()) << 32)
-}
-
-/// Runs `cfg` with one `swarm-agent` process per robot.
-pub fn run_processes(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<RunSummary> {
-    let started = Instant::now();
-    if cfg.rng != RngMode::PerRobot {
-        return Err(UsageError(
-            "--backend processes needs --rng per-robot: the dissertation's shared stream exists only in-process".into(),
-        )
-        .into());
-    }
-    if !cfg.model.is_interacting() {
-        return Err(UsageError(format!(
-            "--backend processes runs the flock and pair models; {} runs in-process only",
-            cfg.model.name()
-        ))
-        .into());
-    }
-    service_names::validate(&opts.swarm).map_err(|e| UsageError(e.to_string()))?;
-    let n = cfg.robots.len();
-    swarm_ipc::limits::open_files(
-        swarm_ipc::limits::WORLD_FDS_PER_ROBOT * n as u64 + swarm_ipc::limits::BASE_FDS,
-    )
-    .map_err(|why| UsageError(format!("--robots {n}: {why}")))?;
-    let announcement = Announcement {
-        session: session_id(),
-        world_pid: std::process::id(),
-        topology: opts.topology,
-        bounded: opts.bounded,
-        replay: false,
-        config: cfg.clone(),
-    };
-    let ports = WorldPorts::create(&opts.swarm, n, &announcement.to_bytes(), opts.topology)
-        .map_err(crate::ipc_error)?;
-    let mut agents = if opts.spawn_agents {
-        let exe = match &opts.agent_exe {
-            Some(path) => path.clone(),
-            None => crate::spawn::agent_executable()?,
-        };
-        Agents::spawn(
-            &opts.swarm,
-            &exe,
-            RobotId::all(n),
-            opts.join_timeout,
-            || {
-                ports.serve_announcement();
-            },
-        )?
-    } else {
-        Agents::default()
-    };
-    let recorder = match &opts.record {
-        Some(path) => Some(Recorder::create(path, cfg, "processes")?),
-        None => None,
-    };
-    let mut run = Lockstep::new(cfg, announcement.session, ports, opts, recorder);
-    run.started = started;
-    let result = run.join(&mut agents).and_then(|()| run.run());
-    run.stop();
-    agents.reap(Duration::from_secs(2));
-    let Lockstep {
-        faults,
-        recorder,
-        ports,
-        ..
-    } = run;
-    let summary = result.map(|summary| (summary, faults.events.clone()));
-    // Whatever a killed agent left is removed now, not by the next user of the host: first the
-    // worker's pending sweeps, then one more after the world's own ports are gone.
-    drop(faults);
-    drop(ports);
-    if let Err(e) =
-        swarm_ipc::clean::inspect_within(&opts.swarm, true, swarm_ipc::clean::CLEAN_WAIT)
-    {
-        swarm_common::eline!("swarm-world: gave up the clean-up at the end of the run: {e}");
-    }
-    let (mut summary, events) = summary?;
-    summary.events = events;
-    if let Some(r) = recorder {
-        r.finish(&summary.events, summary.steps, &summary.trajectory_digest)?;
-    }
-    Ok(summary)
 }
 
 /// The world's side of one run.
@@ -209,6 +134,16 @@ struct Lockstep<'a> {
     ended_early: Option<String>,
     /// Control requests refused (a rate out of range, an unknown request).
     refused: Refusals,
+    /// The checkpoint under way, from its tick to the tick's end.
+    pending: Option<Pending>,
+    /// Checkpoints that could not be taken.
+    lost_checkpoints: u64,
+    /// Where the run was resumed from, if it was.
+    resumed: Option<Resumed>,
+    /// Whether the robots are joining (their publishers are bound as their poses come).
+    joining: bool,
+    /// The step this process started the run at (a resumed run's checkpoint, else 0).
+    first_step: u64,
 }
 
 impl<'a> Lockstep<'a> {
@@ -257,12 +192,19 @@ impl<'a> Lockstep<'a> {
             obs: IdVec::filled(n, None),
             ended_early: None,
             refused: Refusals::new(format!("swarm-world: '{}'", opts.swarm)),
+            pending: None,
+            lost_checkpoints: 0,
+            resumed: None,
+            joining: false,
+            first_step: 0,
         }
     }
 
-    /// Waits until every robot of the roster has published its step-0 pose and signalled it.
+    /// Waits until every robot of the roster has published its pose for the run's first step
+    /// (0, or a resumed run's checkpoint) and signalled it.
     fn join(&mut self, agents: &mut Agents) -> anyhow::Result<()> {
-        let n = self.cfg.robots.len();
+        let (n, step) = (self.members.roster.len(), self.step);
+        self.joining = true;
         // Paced by the machine: the wait ends only after `join_timeout` in which no robot
         // joined, so a big swarm on a busy machine joins as slowly as it must.
         let mut deadline = Instant::now() + self.opts.join_timeout;
@@ -285,7 +227,7 @@ impl<'a> Lockstep<'a> {
                 // Joined and missing by one rule (signalled): the two lists add up to n.
                 bail!(
                     "only {} of {n} agents joined swarm '{}', none in the last {:.0} s (missing: {})",
-                    self.members.signalled_count(),
+                    self.members.signalled_in_roster(),
                     self.opts.swarm,
                     self.opts.join_timeout.as_secs_f64(),
                     self.members.silent_list(),
@@ -306,27 +248,52 @@ impl<'a> Lockstep<'a> {
             self.members
                 .wait_signals(&self.ports, Duration::from_millis(20))?;
             if self.members.signalled_in_roster() == n {
-                count = self.confirm_signals(0, &mut first)?;
+                count = self.confirm_signals(step, &mut first)?;
             }
-            let now_joined = self.members.signalled_count();
+            let now_joined = self.members.signalled_in_roster();
             if now_joined > joined {
                 joined = now_joined;
                 deadline = Instant::now() + self.opts.join_timeout;
             }
         }
-        self.take_poses(0, None)?;
-        for id in RobotId::all(n) {
-            let pid = self.members.next[id].map_or(0, |p| p.pid);
-            self.members.pids[id] = pid;
-            self.members.current[id].pid = pid;
-            self.faults.watch(id, pid);
-            self.faults
-                .log(0, id, EventKind::Joined, format!("process {pid}"));
+        self.take_poses(step, None)?;
+        self.joining = false;
+        let ids: Vec<RobotId> = self.members.roster.ids().collect();
+        for id in ids {
+            let Some(p) = self.members.next[id] else {
+                continue;
+            };
+            let held = self.members.current[id];
+            if self.resumed.is_some()
+                && (p.x.to_bits(), p.y.to_bits(), p.theta.to_bits())
+                    != (held.x.to_bits(), held.y.to_bits(), held.theta.to_bits())
+            {
+                bail!(
+                    "robot {id} joined the resumed run at ({}, {}, {}), but the checkpoint has it at ({}, {}, {})",
+                    p.x,
+                    p.y,
+                    p.theta,
+                    held.x,
+                    held.y,
+                    held.theta
+                );
+            }
+            self.members.pids[id] = p.pid;
+            self.members.current[id].pid = p.pid;
+            self.faults.watch(id, p.pid);
+            let detail = match self.resumed {
+                Some(_) => format!(
+                    "process {}, resumed from the checkpoint of step {step}",
+                    p.pid
+                ),
+                None => format!("process {}", p.pid),
+            };
+            self.faults.log(step, id, EventKind::Joined, detail);
         }
         self.ports
             .bindings(self.session, self.members.senders.values())?;
         self.usage = Some(UsageProbe::after_join(self.started, &self.members.pids));
-        self.write_record(0)
+        self.write_record(step)
     }
 
     /// Takes the poses for `step` once every robot has signalled. An agent signals `done` only
@@ -342,8 +309,8 @@ impl<'a> Lockstep<'a> {
         let silent: Vec<RobotId> = self.members.unanswered().collect();
         let what = || tick.map_or_else(|| "joined".to_owned(), |k| format!("answered tick {k}"));
         for id in silent {
-            if step == 0 {
-                bail!("robot {id} {} without a pose for step 0", what());
+            if tick.is_none() {
+                bail!("robot {id} {} without a pose for step {step}", what());
             }
             self.faults.evict(
                 &mut self.members,
@@ -389,7 +356,10 @@ impl<'a> Lockstep<'a> {
             // whose process the kernel says holds the robot's name; later, that same publisher.
             let bound = match self.members.senders[id] {
                 Some(b) => b == from,
-                None if step == 0 && s.step == 0 && self.ports.agent_pid(id) == Some(s.pid) => {
+                None if self.joining
+                    && s.step == step
+                    && self.ports.agent_pid(id) == Some(s.pid) =>
+                {
                     self.members.senders[id] = Some(from);
                     true
                 }
@@ -457,7 +427,8 @@ impl<'a> Lockstep<'a> {
 
     fn run(&mut self) -> anyhow::Result<RunSummary> {
         let start = Instant::now();
-        self.pace = Pace::new(self.opts.rate, 0);
+        let rate = self.opts.rate.or(self.resumed.and_then(|r| r.rate_hz));
+        self.pace = Pace::new(rate, self.step);
         // Checking every robot costs a few microseconds each; keep it under 1% of a core.
         let idle_period =
             LIVENESS_POLL.max(Duration::from_micros(20 * self.cfg.robots.len() as u64));
@@ -623,7 +594,13 @@ impl<'a> Lockstep<'a> {
         self.admit_pending(k)?;
         self.members.begin_tick();
         self.ports.set_spin(self.agent_spin());
-        self.ports.tick(&self.tick_msg(Command::Step))?;
+        let command = if self.checkpoints_at(k) {
+            self.begin_checkpoint();
+            Command::Save
+        } else {
+            Command::Step
+        };
+        self.ports.tick(&self.tick_msg(command))?;
         let first_look = if k < 3 {
             // Connections between the ports form on the first sends.
             self.opts.tick_deadline.max(FIRST_TICKS_GRACE)
@@ -673,6 +650,7 @@ impl<'a> Lockstep<'a> {
         self.take_poses(k + 1, Some(k))?;
         self.record(k);
         self.write_record(k + 1)?;
+        self.end_checkpoint()?;
         Ok(true)
     }
 
@@ -853,11 +831,14 @@ impl<'a> Lockstep<'a> {
         );
         s.ignored_poses = self.ignored_poses;
         s.ignored_signals = self.ignored_signals;
+        // The wall time is this process's: so are the steps it is a rate of.
+        let ran = self.step.saturating_sub(self.first_step);
+        s.steps_per_second = ran as f64 / self.wall.as_secs_f64().max(1e-9);
         s.ended_early.clone_from(&self.ended_early);
         s.resources = self
             .usage
             .as_ref()
-            .map(|u| u.finish(self.step, &self.members.roster, &self.members.pids));
+            .map(|u| u.finish(ran, &self.members.roster, &self.members.pids));
         s
     }
 }

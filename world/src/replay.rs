@@ -33,6 +33,8 @@ pub fn replay(path: &Path, swarm: &str, rate: f64, paused: bool) -> anyhow::Resu
         bounded: true,
         replay: true,
         config: cfg.clone(),
+        resume: None,
+        checkpoint_every: 0,
     };
     let ports =
         WorldPorts::create(swarm, n, &ann.to_bytes(), Topology::Mesh).map_err(crate::ipc_error)?;

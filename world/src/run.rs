@@ -108,63 +108,29 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if args.live && args.backend != Backend::Processes {
         return Err(UsageError("--live needs --backend processes".into()).into());
     }
-    if args.checkpoint_every.is_some() && args.backend == Backend::Processes {
-        return Err(UsageError(
-            "--checkpoint-every: checkpoints are written by in-process runs only (a processes run cannot be resumed yet)".into(),
-        )
-        .into());
-    }
     let how = InProcess {
         rate: args.rate,
         record: args.record.as_deref(),
         checkpoint_every: args.checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
         progress: args.progress,
     };
+    if let Some(from) = &args.resume
+        && args.record.as_deref().is_some_and(|r| same_file(r, from))
+    {
+        return Err(UsageError(format!(
+            "--record {}: that is the record being resumed; record the rest to another file",
+            from.display()
+        ))
+        .into());
+    }
     let summary = match (&args.resume, args.backend) {
-        (Some(from), Backend::InProcess) => {
-            if args.record.as_deref().is_some_and(|r| same_file(r, from)) {
-                return Err(UsageError(format!(
-                    "--record {}: that is the record being resumed; record the rest to another file",
-                    from.display()
-                ))
-                .into());
-            }
-            resume(from, &how)?
-        }
-        (Some(_), Backend::Processes) => {
-            return Err(UsageError(
-                "--resume runs on the in-process backend only: resuming a processes run is not built yet".into(),
-            )
-            .into());
+        (Some(from), Backend::InProcess) => resume(from, &how)?,
+        (Some(from), Backend::Processes) => {
+            let (cfg, cp) = resume_point(from)?;
+            crate::lockstep::resume_processes(&cfg, &process_options(args)?, cp)?
         }
         (None, Backend::InProcess) => drive(&cfg, Simulation::new(&cfg).map_err(usage)?, &how)?,
-        (None, Backend::Processes) => {
-            // Absolute: a bare name would otherwise be looked for on the PATH, not where it was
-            // checked.
-            let agent_exe =
-                match &args.agent_exe {
-                    Some(exe) => {
-                        crate::spawn::check_agent_exe(exe).map_err(UsageError)?;
-                        Some(std::fs::canonicalize(exe).map_err(|e| {
-                            UsageError(format!("--agent-exe {}: {e}", exe.display()))
-                        })?)
-                    }
-                    None => None,
-                };
-            let opts = ProcessOptions {
-                swarm: args.swarm.clone(),
-                topology: args.topology.into(),
-                spawn_agents: args.spawn_agents,
-                agent_exe,
-                rate: args.rate,
-                bounded: !args.live,
-                tick_deadline: Duration::from_millis(args.tick_deadline_ms),
-                join_timeout: Duration::from_secs(args.join_timeout),
-                progress: args.progress,
-                record: args.record.clone(),
-            };
-            run_processes(&cfg, &opts)?
-        }
+        (None, Backend::Processes) => run_processes(&cfg, &process_options(args)?)?,
     };
     // The summary first: a report that fails (a record its reader refuses) must not take the
     // run's summary with it.
@@ -219,18 +185,72 @@ pub fn run_in_process(
     drive(cfg, Simulation::new(cfg).map_err(usage)?, &how)
 }
 
-/// Goes on with the in-process run recorded in `path` from its last checkpoint.
-fn resume(path: &Path, how: &InProcess<'_>) -> anyhow::Result<RunSummary> {
+/// How `args` run a swarm of processes; the agent executable checked and made absolute (a bare
+/// name would otherwise be looked for on the PATH, not where it was checked).
+fn process_options(args: &RunArgs) -> anyhow::Result<ProcessOptions> {
+    let agent_exe = match &args.agent_exe {
+        Some(exe) => {
+            crate::spawn::check_agent_exe(exe).map_err(UsageError)?;
+            Some(
+                std::fs::canonicalize(exe)
+                    .map_err(|e| UsageError(format!("--agent-exe {}: {e}", exe.display())))?,
+            )
+        }
+        None => None,
+    };
+    Ok(ProcessOptions {
+        swarm: args.swarm.clone(),
+        topology: args.topology.into(),
+        spawn_agents: args.spawn_agents,
+        agent_exe,
+        rate: args.rate,
+        bounded: !args.live,
+        tick_deadline: Duration::from_millis(args.tick_deadline_ms),
+        join_timeout: Duration::from_secs(args.join_timeout),
+        progress: args.progress,
+        record: args.record.clone(),
+        checkpoint_every: args.checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
+    })
+}
+
+/// The record at `path`, read for a resume: its configuration and its last checkpoint, which
+/// must be one of a run of the backend `backend` wrote.
+fn read_for_resume(path: &Path, backend: &str) -> anyhow::Result<(Config, u64, Vec<u8>)> {
     let rec = crate::recorder::read(path)?;
     let bad = |why: String| UsageError(format!("{}: {why}", path.display()));
     let cfg = rec.validate().map_err(|e| bad(e.to_string()))?;
-    let (_, state) = rec.last_checkpoint().ok_or_else(|| {
+    if let Some(other) = rec.backend().filter(|b| *b != backend) {
+        let flag = match other {
+            "processes" => "--backend processes",
+            _ => "--backend in-process",
+        };
+        return Err(bad(format!(
+            "the record is of a run of the {other} backend: resume it with {flag}"
+        ))
+        .into());
+    }
+    let (step, state) = rec.last_checkpoint().ok_or_else(|| {
         bad(
             "the record holds no checkpoint to resume from (record with --checkpoint-every K)"
                 .into(),
         )
     })?;
-    let checkpoint = swarm_common::sim::Checkpoint::decode(state).map_err(bad)?;
+    Ok((cfg, step, state.to_vec()))
+}
+
+/// Where a multi-process run recorded at `path` goes on from.
+fn resume_point(path: &Path) -> anyhow::Result<(Config, crate::lockstep::WorldCheckpoint)> {
+    let (cfg, _, state) = read_for_resume(path, "processes")?;
+    let cp = crate::lockstep::WorldCheckpoint::decode(&state, &cfg)
+        .map_err(|why| UsageError(format!("{}: {why}", path.display())))?;
+    Ok((cfg, cp))
+}
+
+/// Goes on with the in-process run recorded in `path` from its last checkpoint.
+fn resume(path: &Path, how: &InProcess<'_>) -> anyhow::Result<RunSummary> {
+    let bad = |why: String| UsageError(format!("{}: {why}", path.display()));
+    let (cfg, _, state) = read_for_resume(path, "in-process")?;
+    let checkpoint = swarm_common::sim::Checkpoint::decode(&state).map_err(bad)?;
     let sim = Simulation::resume(&cfg, checkpoint).map_err(bad)?;
     drive(&cfg, sim, how)
 }

@@ -36,6 +36,26 @@ pub fn check_agent_exe(path: &Path) -> Result<(), String> {
     Ok(())
 }
 
+/// How long a new run waits for the agents of a dead world's run to leave before it starts its
+/// own: they wait for a world that resumes their run, and leave once they read that this one
+/// does not (within a few polls of 20 ms).
+const OLD_AGENTS_GO_WITHIN: Duration = Duration::from_secs(3);
+
+/// Waits, up to [`OLD_AGENTS_GO_WITHIN`], until no process holds the name of any of the `robots`
+/// robots (`holder` says who does), calling `serve` while it waits. Agents started while an old
+/// one still held the name would be refused it.
+pub fn let_old_agents_go(
+    robots: usize,
+    holder: impl Fn(RobotId) -> Option<u32>,
+    mut serve: impl FnMut(),
+) {
+    let deadline = Instant::now() + OLD_AGENTS_GO_WITHIN;
+    while RobotId::all(robots).any(|id| holder(id).is_some()) && Instant::now() < deadline {
+        serve();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 /// Agent processes of one run; dropping it kills and reaps any still running.
 #[derive(Debug, Default)]
 pub struct Agents {

@@ -53,6 +53,14 @@ fn issue_22_a_run_resumed_from_a_torn_record_gives_the_uninterrupted_summary() {
         ),
     )
     .unwrap();
+    // A table with fields left at 0 (a range, no noise): the configuration leaves them out,
+    // and a checkpoint must not.
+    let range_only = dir.path().join("range.toml");
+    std::fs::write(
+        &range_only,
+        format!("{toml}\n[sensing]\nrange_m = 40.0\ndelay_steps = 2\n"),
+    )
+    .unwrap();
     // A heterogeneous swarm: robot 2 with its own gain and law.
     let mixed = dir.path().join("mixed.toml");
     let second = toml.match_indices("[[robots]]").nth(1).unwrap().0 + "[[robots]]\n".len();
@@ -100,6 +108,7 @@ fn issue_22_a_run_resumed_from_a_torn_record_gives_the_uninterrupted_summary() {
         ("pair", vec!["--preset", "pair-1b", "--steps", "400"]),
         ("apf", vec!["--preset", "apf-repulse", "--steps", "400"]),
         ("sensing", vec!["--config", arg(&sensing)]),
+        ("range-only", vec!["--config", arg(&range_only)]),
         ("mixed", vec!["--config", arg(&mixed)]),
     ];
     for (name, args) in cases {
@@ -176,7 +185,7 @@ fn issue_22_what_cannot_be_resumed_is_refused_in_one_line() {
         (vec!["run", "--resume", arg(&plain)], "no checkpoint"),
         (
             vec!["run", "--resume", arg(&with), "--backend", "processes"],
-            "in-process backend only",
+            "resume it with --backend in-process",
         ),
         (
             vec!["run", "--resume", arg(&with), "--record", arg(&with)],
@@ -185,10 +194,6 @@ fn issue_22_what_cannot_be_resumed_is_refused_in_one_line() {
         (
             vec!["run", "--resume", arg(&with), "--seed", "4"],
             "cannot be used with",
-        ),
-        (
-            vec!["run", "--backend", "processes", "--checkpoint-every", "10"],
-            "in-process runs only",
         ),
     ] {
         let out = world(&args);

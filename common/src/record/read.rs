@@ -510,6 +510,11 @@ impl Record {
             .map(|(step, state)| (*step, state.as_slice()))
     }
 
+    /// The backend that wrote the record (`in-process`, `processes`), if the header survived.
+    pub fn backend(&self) -> Option<&str> {
+        self.headers.first().map(|h| h.backend.as_str())
+    }
+
     /// The configuration, if the header survived.
     pub fn config_toml(&self) -> Option<&str> {
         self.headers.first().map(|h| h.config_toml.as_str())

@@ -73,6 +73,16 @@ pub fn positions(swarm: &str) -> String {
     format!("swarm/{swarm}/positions")
 }
 
+/// The robots' states at a checkpoint, agents → world.
+pub fn state(swarm: &str) -> String {
+    format!("swarm/{swarm}/state")
+}
+
+/// The robots' states a resumed run goes on from, world → agents (with history).
+pub fn resume(swarm: &str) -> String {
+    format!("swarm/{swarm}/resume")
+}
+
 /// Admissions of restarted agents, world → agents.
 pub fn admit(swarm: &str) -> String {
     format!("swarm/{swarm}/admit")

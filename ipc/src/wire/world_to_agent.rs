@@ -87,6 +87,24 @@ pub struct Announcement {
     pub replay: bool,
     /// The run's configuration.
     pub config: Config,
+    /// Where a resumed run goes on from; the robots' states are on the resume service.
+    #[serde(default)]
+    pub resume: Option<ResumeFrom>,
+    /// Ticks between the run's checkpoints (0: none). Only a run with checkpoints can be
+    /// resumed, so only its agents wait for a world to resume it when theirs dies.
+    #[serde(default)]
+    pub checkpoint_every: u64,
+}
+
+/// The checkpoint a resumed run goes on from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ResumeFrom {
+    /// The session of the world that took the checkpoint: an agent whose world died waits for
+    /// a world that resumes its own run, not another's.
+    pub session: u64,
+    /// The step the checkpoint was taken at, where the resumed run starts.
+    pub step: u64,
 }
 
 impl Announcement {
@@ -225,6 +243,8 @@ wire_codes! {
         Step = 0,
         /// The run is over: exit.
         Stop = 1,
+        /// Send the robot's state at `tick` (a checkpoint of it) to the world, then step.
+        Save = 2,
     }
 }
 
@@ -291,6 +311,8 @@ mod tests {
             bounded: true,
             replay: false,
             config: cfg,
+            resume: None,
+            checkpoint_every: 0,
         };
         assert_eq!(Announcement::from_bytes(&a.to_bytes()).unwrap(), a);
     }
@@ -319,6 +341,8 @@ mod tests {
             bounded: false,
             replay: false,
             config: cfg,
+            resume: None,
+            checkpoint_every: 0,
         };
         let back = Announcement::from_bytes(&a.to_bytes()).unwrap();
         for (r, b) in a.config.robots.iter().zip(&back.config.robots) {
@@ -374,6 +398,8 @@ mod announcement_checks {
             bounded: true,
             replay: false,
             config: preset::by_name("flock-2d").unwrap(),
+            resume: None,
+            checkpoint_every: 0,
         };
         edit(&mut a);
         Announcement::from_bytes(&a.to_bytes())

@@ -13,11 +13,19 @@ use swarm_common::state::Pose;
 
 type Present = Vec<(RobotId, Pose)>;
 
+/// What the world hands the thread.
+enum Msg {
+    /// One tick's robots.
+    Tick(Present),
+    /// A copy of the metrics so far, for a checkpoint.
+    Snapshot(Sender<FlockingTrack>),
+}
+
 /// Ticks the thread may fall behind before the world waits for it.
 const BEHIND: usize = 8;
 
 pub(super) struct FlockingThread {
-    ticks: Option<Sender<Present>>,
+    ticks: Option<Sender<Msg>>,
     /// Buffers the thread is done with, so a tick allocates nothing.
     spare: Receiver<Present>,
     handle: Option<JoinHandle<FlockingTrack>>,
@@ -25,16 +33,23 @@ pub(super) struct FlockingThread {
 
 impl FlockingThread {
     pub(super) fn start(mut track: FlockingTrack) -> Self {
-        let (ticks, rx) = bounded::<Present>(BEHIND);
+        let (ticks, rx) = bounded::<Msg>(BEHIND);
         let (give_back, spare) = bounded::<Present>(BEHIND + 2);
         let handle = std::thread::Builder::new()
             .name("swarm-flocking".into())
             .spawn(move || {
-                for present in rx {
-                    track.observe(&present, |i, j| {
-                        distance(present[i].1.position(), present[j].1.position())
-                    });
-                    let _ = give_back.try_send(present);
+                for msg in rx {
+                    match msg {
+                        Msg::Tick(present) => {
+                            track.observe(&present, |i, j| {
+                                distance(present[i].1.position(), present[j].1.position())
+                            });
+                            let _ = give_back.try_send(present);
+                        }
+                        Msg::Snapshot(to) => {
+                            let _ = to.send(track.clone());
+                        }
+                    }
                 }
                 track
             })
@@ -52,7 +67,14 @@ impl FlockingThread {
         let mut buf = self.spare.try_recv().unwrap_or_default();
         buf.clear();
         buf.extend_from_slice(present);
-        let _ = ticks.send(buf);
+        let _ = ticks.send(Msg::Tick(buf));
+    }
+
+    /// The metrics of every tick handed over so far (it waits for the thread to catch up).
+    pub(super) fn snapshot(&self) -> Option<FlockingTrack> {
+        let (to, from) = bounded(1);
+        self.ticks.as_ref()?.send(Msg::Snapshot(to)).ok()?;
+        from.recv().ok()
     }
 
     /// Waits for every tick handed over and returns the metrics.
