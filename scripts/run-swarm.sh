@@ -2,6 +2,7 @@
 # Starts a live swarm: the world, N agents (one OS process per robot) and the monitor.
 #
 #   scripts/run-swarm.sh [-n N] [--preset NAME] [--swarm NAME] [--agent-exe PATH] [--debug] [--no-monitor] [-- world args…]
+#   scripts/run-swarm.sh --resume RECORD [--swarm NAME] [--agent-exe PATH] [--debug] [--no-monitor] [-- world args…]
 #
 #   -n N            robots (default 4; 2 for the pair presets)
 #   --preset NAME   a preset of `swarm-world presets` (default demo)
@@ -11,6 +12,10 @@
 #                   agent under a wrapper); it is given --swarm NAME --id I
 #   --debug         use the debug build instead of the release build
 #   --no-monitor    no monitor: the world prints a status line every second
+#   --resume REC    go on with the run recorded in REC from its last checkpoint, on the same swarm
+#                   name: agents still waiting for it join, the world starts the others. The run
+#                   must have been started with a length and a record (-- --steps N --record REC;
+#                   it checkpoints every 1000 steps unless --checkpoint-every says otherwise).
 #   -- …            more `swarm-world run` flags, e.g. -- --rate 100 --steps 6000
 #                   (without --steps or --tmax the swarm runs until stopped)
 #
@@ -30,6 +35,7 @@ swarm=${SWARM_NAME:-swarm}
 profile=release
 monitor=yes
 agent_exe=""
+resume=""
 while [[ $# -gt 0 ]]; do
     case "$1" in
         -n) n=${2:?-n needs a number}; shift 2 ;;
@@ -39,6 +45,7 @@ while [[ $# -gt 0 ]]; do
         --agent-exe) agent_exe=${2:?--agent-exe needs a path}; shift 2 ;;
         --debug) profile=debug; shift ;;
         --no-monitor) monitor=no; shift ;;
+        --resume) resume=${2:?--resume needs a record}; shift 2 ;;
         -h|--help) usage; exit 0 ;;
         --) shift; break ;;
         *) echo "run-swarm.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
@@ -52,6 +59,10 @@ if ! [[ "$n" =~ ^[0-9]+$ ]] || (( n < 1 )); then
     exit 2
 fi
 
+if [[ -n "$resume" ]] && ! [[ -f "$resume" && -r "$resume" ]]; then
+    echo "run-swarm.sh: --resume $resume: not a readable file" >&2
+    exit 2
+fi
 if [[ -n "$agent_exe" ]] && ! [[ -f "$agent_exe" && -x "$agent_exe" ]]; then
     echo "run-swarm.sh: --agent-exe $agent_exe: not an executable file" >&2
     exit 2
@@ -108,25 +119,32 @@ if [[ "$monitor" == yes ]]; then
     : > "$log"
 fi
 
-world_args=(run --backend processes --swarm "$swarm" --preset "$preset" --robots "$n")
-# The original code's subswarm centre (the robot itself plus its peers, divided by the number of
-# peers) reproduces the dissertation's four-robot tables, but drags a larger flock onto one
-# point (every robot stacked within centimetres). A flock of another size than four gets the
-# equations' centre (the mean of the peers), which flocks, unless the world args choose.
-case "$preset $*" in
-    pair-*|apf-*|*--center*) ;;
-    *) if (( n != 4 )); then
-           world_args+=(--center peers)
-           echo "run-swarm.sh: $n robots flock with --center peers (the original code's centre collapses a flock of more than four; pass --center dissertation to see it)" >&2
-       fi ;;
-esac
-# The world checks its arguments before anything starts: a bad preset or flag is its own
-# one-line error on this terminal, with its exit code, not a log line behind a monitor.
-check=0
-"$bin/swarm-world" "${world_args[@]}" "$@" --print-config >/dev/null || check=$?
-(( check == 0 )) || exit "$check"
-# A live swarm runs until stopped, unless the world args give it a length.
-case " $* " in *" --steps "*|*" --tmax "*|*" --steps="*|*" --tmax="*) ;; *) world_args+=(--live) ;; esac
+if [[ -n "$resume" ]]; then
+    # The record says what the run is; the world starts the agents that are not waiting for it.
+    world_args=(run --backend processes --swarm "$swarm" --resume "$resume" --spawn-agents)
+    [[ -n "$agent_exe" ]] && world_args+=(--agent-exe "$agent_exe")
+    n=0
+else
+    world_args=(run --backend processes --swarm "$swarm" --preset "$preset" --robots "$n")
+    # The original code's subswarm centre (the robot itself plus its peers, divided by the number of
+    # peers) reproduces the dissertation's four-robot tables, but drags a larger flock onto one
+    # point (every robot stacked within centimetres). A flock of another size than four gets the
+    # equations' centre (the mean of the peers), which flocks, unless the world args choose.
+    case "$preset $*" in
+        pair-*|apf-*|*--center*) ;;
+        *) if (( n != 4 )); then
+               world_args+=(--center peers)
+               echo "run-swarm.sh: $n robots flock with --center peers (the original code's centre collapses a flock of more than four; pass --center dissertation to see it)" >&2
+           fi ;;
+    esac
+    # The world checks its arguments before anything starts: a bad preset or flag is its own
+    # one-line error on this terminal, with its exit code, not a log line behind a monitor.
+    check=0
+    "$bin/swarm-world" "${world_args[@]}" "$@" --print-config >/dev/null || check=$?
+    (( check == 0 )) || exit "$check"
+    # A live swarm runs until stopped, unless the world args give it a length.
+    case " $* " in *" --steps "*|*" --tmax "*|*" --steps="*|*" --tmax="*) ;; *) world_args+=(--live) ;; esac
+fi
 [[ "$monitor" == yes ]] || world_args+=(--progress)
 # The swarm's processes get a session of their own, so closing the terminal (SIGHUP) does not
 # kill a swarm the user left running; Ctrl-C still reaches them through this script's trap.

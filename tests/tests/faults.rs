@@ -689,3 +689,31 @@ fn issue_22_a_run_whose_agents_died_with_their_world_goes_on_with_new_agents() {
     );
     assert_swarm_clean(&swarm);
 }
+
+#[test]
+fn issue_22_the_soak_survives_world_kills_one_after_another_and_keeps_the_digest() {
+    // Each kill resumes from the record the previous resume wrote: a resumed run's own
+    // checkpoints resume too. The soak's own verdict also counts every file of the machine's
+    // swarms, which the tests running beside it change; its lines are checked instead.
+    let out = Command::new(swarm_tests::bin("chaos"))
+        .args([
+            "--robots", "4", "--ticks", "900", "--rate", "300", "--every", "0",
+        ])
+        .args(["--world-kills", "3", "--seed", "4"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("world kills survived: 3 of 3"), "{text}");
+    assert!(text.contains("ticks lost: 0"), "{text}");
+    assert!(text.contains("resources of the swarm left: 0"), "{text}");
+    let digests: Vec<&str> = text
+        .lines()
+        .find(|l| l.starts_with("digest: "))
+        .unwrap_or_else(|| panic!("no digest line: {text}"))
+        .split('"')
+        .skip(1)
+        .step_by(2)
+        .collect();
+    assert_eq!(digests.len(), 2, "{text}");
+    assert_eq!(digests[0], digests[1], "{text}");
+}

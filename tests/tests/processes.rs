@@ -372,6 +372,39 @@ fn ctrl_c_on_the_launch_script_stops_everything_and_leaves_nothing() {
 }
 
 #[test]
+fn issue_22_the_launch_script_resumes_a_run_it_was_stopped_in() {
+    let swarm = unique_swarm("script-resume");
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.rec");
+    let rec = rec.to_str().unwrap();
+    let length = ["--steps", "400"];
+    let mut args = vec!["--debug", "--no-monitor", "--swarm", &swarm, "--"];
+    args.extend_from_slice(&length);
+    args.extend_from_slice(&["--rate", "100", "--record", rec, "--checkpoint-every", "50"]);
+    let mut script = swarm_tests::launch_script(&args, &[]);
+    swarm_tests::wait_for_script_start(&script, &swarm, 5);
+    swarm_tests::wait_for_tick(&swarm, 120, &mut script);
+    swarm_tests::ctrl_c(script, &swarm, Duration::from_secs(5));
+    let resume = [
+        "--debug",
+        "--no-monitor",
+        "--swarm",
+        &swarm,
+        "--resume",
+        rec,
+        "--",
+        "--json",
+    ];
+    let out = swarm_tests::launch_script(&resume, &[]).wait(LONG_RUN);
+    let s = summary(&out);
+    assert_eq!(s["steps"], 400);
+    let mut whole = vec!["--preset", "demo", "--robots", "4"];
+    whole.extend_from_slice(&length);
+    assert_eq!(s["trajectory_digest"], in_process_digest(&whole).as_str());
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
 fn issue_12_the_launch_script_shows_the_worlds_own_error_for_bad_arguments_and_exits_2() {
     let swarm = unique_swarm("script-bad");
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");

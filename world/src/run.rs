@@ -281,6 +281,11 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
         |sim: &Simulation| -> Vec<(f64, f64)> { sim.ideals().iter().map(|p| (p.x, p.y)).collect() };
     let first = sim.step_index();
     if let Some(r) = &mut rec {
+        // A resumed run's record starts with the checkpoint it goes on from: killed before its
+        // own first checkpoint, it resumes from that one.
+        if first > 0 {
+            r.checkpoint(first, sim.checkpoint().encode())?;
+        }
         r.step(first, snapshot(&sim))?;
         if !sim.ideals().is_empty() {
             r.ideal(first, ideals(&sim))?;

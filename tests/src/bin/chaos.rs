@@ -11,7 +11,12 @@
 //! a veth pair where they can be made (as root), and this machine's loopback through a relay the
 //! soak cuts elsewhere.
 //!
-//! `chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS] [--far F]`
+//! With `--world-kills K` the run is recorded with checkpoints and its world is killed K times
+//! (SIGKILL, at ticks drawn from the seed); each time the soak resumes it from its record
+//! (`run --resume`), and the agents, which wait for that, join the resumed run. With `--every 0`
+//! (no other fault) the run must end with the uninterrupted run's digest.
+//!
+//! `chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS] [--far F] [--world-kills K]`
 
 use std::collections::HashMap;
 use std::process::{Child, Command, ExitCode, Stdio};
@@ -42,13 +47,15 @@ impl Rng {
 }
 
 fn arg(args: &[String], name: &str, default: u64) -> Result<u64, String> {
+    // 0 means "none" where none makes sense: no agent faults, no world kills.
+    let least = u64::from(!matches!(name, "--every" | "--world-kills"));
     match args.iter().position(|a| a == name) {
         None => Ok(default),
         Some(i) => args
             .get(i + 1)
             .and_then(|v| v.parse().ok())
-            .filter(|&v| v > 0)
-            .ok_or_else(|| format!("{name} needs a whole number greater than 0")),
+            .filter(|&v| v >= least)
+            .ok_or_else(|| format!("{name} needs a whole number of at least {least}")),
     }
 }
 
@@ -94,7 +101,9 @@ fn quantiles(v: &mut [f64]) -> String {
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     if args.iter().any(|a| a == "--help" || a == "-h") {
-        println!("chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS] [--far F]");
+        println!(
+            "chaos [--robots N] [--ticks T] [--rate HZ] [--seed S] [--every MS] [--far F] [--world-kills K]"
+        );
         return ExitCode::SUCCESS;
     }
     let parsed = (|| -> Result<_, String> {
@@ -109,9 +118,10 @@ fn main() -> ExitCode {
             } else {
                 0
             },
+            arg(&args, "--world-kills", 0)?,
         ))
     })();
-    let (robots, ticks, rate, seed, every, far) = match parsed {
+    let (robots, ticks, rate, seed, every, far, world_kills) = match parsed {
         Ok(v) => v,
         Err(e) => {
             eprintln!("chaos: {e}");
@@ -120,6 +130,18 @@ fn main() -> ExitCode {
     };
     if far >= robots {
         eprintln!("chaos: --far {far} leaves no robot on the world's host (--robots {robots})");
+        return ExitCode::from(2);
+    }
+    if world_kills > 0 && ticks < 300 {
+        eprintln!(
+            "chaos: --world-kills needs --ticks 300 or more (the first checkpoint is at 100)"
+        );
+        return ExitCode::from(2);
+    }
+    if world_kills > 0 && far > 0 {
+        eprintln!(
+            "chaos: --world-kills with --far: a far host's robots are not checkpointed, so their run cannot be resumed"
+        );
         return ExitCode::from(2);
     }
     // Robots first_far..=robots run on the far host.
@@ -139,28 +161,38 @@ fn main() -> ExitCode {
     } else {
         Hosts::loopback(port)
     };
-    let mut world = hosts
-        .home(&bin.join("swarm-world"))
-        .args([
-            "run",
-            "--backend",
-            "processes",
-            "--swarm",
-            &swarm,
-            "--robots",
-            &robots.to_string(),
-        ])
-        .args([
-            "--steps",
-            &ticks.to_string(),
-            "--rate",
-            &rate.to_string(),
-            "--json",
-        ])
-        .stdout(Stdio::piped())
-        .stderr(std::fs::File::create(&log).map_or_else(|_| Stdio::null(), Stdio::from))
-        .spawn()
-        .expect("swarm-world starts");
+    let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
+    let records = std::env::temp_dir().join(format!("{swarm}-records"));
+    let _ = std::fs::create_dir_all(&records);
+    let record_of = |i: u64| records.join(format!("run-{i}.rec"));
+    let run_args = [
+        "--robots".to_owned(),
+        robots.to_string(),
+        "--steps".to_owned(),
+        ticks.to_string(),
+    ];
+    let start_world = |extra: &[String]| -> Child {
+        let log_file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&log);
+        hosts
+            .home(&bin.join("swarm-world"))
+            .args(["run", "--backend", "processes", "--swarm", &swarm])
+            .args(extra)
+            .args(["--rate", &rate.to_string(), "--json"])
+            .stdout(Stdio::piped())
+            .stderr(log_file.map_or_else(|_| Stdio::null(), Stdio::from))
+            .spawn()
+            .expect("swarm-world starts")
+    };
+    let mut first_args = run_args.to_vec();
+    if world_kills > 0 {
+        let rec = record_of(0).to_string_lossy().into_owned();
+        first_args.extend(["--record".to_owned(), rec]);
+        first_args.extend(["--checkpoint-every".to_owned(), "100".to_owned()]);
+    }
+    let mut world = start_world(&first_args);
     let (listen, connect) = (hosts.listen(), hosts.connect());
     // One name for every soak: iceoryx2 keeps one management file per domain.
     let far_domain = "chaos-far".to_owned();
@@ -208,13 +240,14 @@ fn main() -> ExitCode {
         if id >= first_far {
             cmd.args(["--domain", &far_domain]);
         }
+        // Long enough for any resume the soak makes.
+        cmd.env("SWARM_AGENT_WAIT_S", "120");
         cmd.stdin(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
             .expect("swarm-agent starts")
     };
     let mut agents: HashMap<u64, Child> = (1..=robots).map(|id| (id, spawn(id))).collect();
-    let mut rng = Rng(seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1);
     let mut kills: Vec<(u64, f64)> = Vec::new();
     let mut hangs: Vec<(u64, f64)> = Vec::new();
     let mut restarts: Vec<(u64, f64)> = Vec::new();
@@ -237,6 +270,14 @@ fn main() -> ExitCode {
     let mut cooling: Vec<(u64, Instant)> = Vec::new();
     let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).expect("a node");
     let mut next_fault = Instant::now() + Duration::from_millis(every);
+    // The ticks to kill the world at, in order, and each resume's kill → running latency.
+    // Past the first checkpoint (tick 100): before it there is nothing to resume from.
+    let mut kill_at: Vec<u64> = (0..world_kills)
+        .map(|_| 150 + rng.below((ticks * 9 / 10).saturating_sub(150).max(1)))
+        .collect();
+    kill_at.sort_unstable();
+    let mut resumes: Vec<f64> = Vec::new();
+    let mut world_lost: Option<String> = None;
     let start = Instant::now();
     while matches!(world.try_wait(), Ok(None)) {
         std::thread::sleep(Duration::from_millis(10));
@@ -289,7 +330,45 @@ fn main() -> ExitCode {
                 down.push((id, at));
             }
         }
-        if now < next_fault || watch.tick() < 50 {
+        if kill_at.first().is_some_and(|&k| watch.tick() >= k) {
+            // The world dies outright; a new one resumes its run from the record's last
+            // checkpoint, and the waiting agents join it.
+            kill_at.remove(0);
+            let killed = Instant::now();
+            let _ = world.kill();
+            let _ = world.wait();
+            drop(watch);
+            let i = u64::try_from(resumes.len()).unwrap_or(0);
+            let resume = [
+                "--resume".to_owned(),
+                record_of(i).to_string_lossy().into_owned(),
+                "--record".to_owned(),
+                record_of(i + 1).to_string_lossy().into_owned(),
+            ];
+            world = start_world(&resume);
+            watch = swarm_ipc::watch::StatusWatch::new(&swarm).expect("a node");
+            let running = loop {
+                let state = watch.latest().and_then(|s| s.run_state().ok());
+                if state == Some(swarm_ipc::wire::RunState::Running) {
+                    break true;
+                }
+                if !matches!(world.try_wait(), Ok(None))
+                    || killed.elapsed() > Duration::from_secs(120)
+                {
+                    break false;
+                }
+                std::thread::sleep(Duration::from_millis(2));
+            };
+            if !running {
+                world_lost = Some(format!("the world resumed after kill {} never ran", i + 1));
+                break;
+            }
+            resumes.push(killed.elapsed().as_secs_f64() * 1e3);
+            // Restarted agents need a world to come back to: they are spared a little.
+            next_fault = Instant::now() + Duration::from_millis(every.max(200));
+            continue;
+        }
+        if every == 0 || now < next_fault || watch.tick() < 50 {
             continue;
         }
         next_fault = now + Duration::from_millis(every / 2 + rng.below(every));
@@ -508,12 +587,44 @@ fn main() -> ExitCode {
         woken.len(),
         quantiles(&mut wake_lat)
     );
+    let mut digest_kept = true;
+    if world_kills > 0 {
+        println!(
+            "world kills survived: {} of {world_kills} (SIGKILL, then run --resume from the record's last checkpoint); kill → resumed world running: {}",
+            resumes.len(),
+            quantiles(&mut resumes)
+        );
+        if let Some(why) = &world_lost {
+            println!("world lost: {why}");
+        }
+        if every == 0 {
+            // No other fault: the run is the uninterrupted one, to the bit.
+            let whole = Command::new(bin.join("swarm-world"))
+                .arg("run")
+                .args(&run_args)
+                .arg("--json")
+                .output()
+                .ok()
+                .and_then(|o| serde_json::from_slice::<serde_json::Value>(&o.stdout).ok());
+            let expected = whole.as_ref().map(|w| w["trajectory_digest"].clone());
+            digest_kept = expected.as_ref() == Some(&summary["trajectory_digest"]);
+            println!(
+                "digest: {} (uninterrupted, in-process: {})",
+                summary["trajectory_digest"],
+                expected.unwrap_or_default()
+            );
+        }
+    }
     println!("ticks lost: {}", ticks.saturating_sub(steps));
     println!(
         "resources of the swarm left: {left}; files in /dev/shm and /tmp/iceoryx2: {files_before} before, {files_after} after"
     );
     let _ = std::fs::remove_file(&log);
+    let _ = std::fs::remove_dir_all(&records);
     let ok = steps == ticks
+        && digest_kept
+        && world_lost.is_none()
+        && resumes.len() == usize::try_from(world_kills).unwrap_or(0)
         && left == 0
         && !far_left
         && lost_events >= host_losses.len() + link_losses.len()

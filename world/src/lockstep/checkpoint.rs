@@ -151,6 +151,20 @@ impl WorldCheckpoint {
         Ok(cp)
     }
 
+    /// The same checkpoint, as if `session` had taken it (a resumed run's copy of the one it goes
+    /// on from).
+    pub(crate) fn for_session(&self, session: u64) -> Self {
+        let mut cp = self.clone();
+        cp.session = session;
+        for state in cp.robots.iter_mut().flatten() {
+            if let Ok(mut robot) = RobotCheckpoint::decode(state) {
+                robot.session = session;
+                *state = robot.encode();
+            }
+        }
+        cp
+    }
+
     /// Every robot's position at the checkpoint, by id.
     pub(crate) fn positions(&self) -> Vec<swarm_common::geometry::Position> {
         self.held

@@ -77,10 +77,16 @@ fn run_from(
     } else {
         Agents::default()
     };
-    let recorder = match &opts.record {
+    let mut recorder = match &opts.record {
         Some(path) => Some(Recorder::create(path, cfg, "processes")?),
         None => None,
     };
+    // A resumed run's record starts with the checkpoint it goes on from, in this run's name:
+    // killed before its own first checkpoint, it resumes from that one, and the agents that
+    // wait for this run (not the one before) take it up.
+    if let (Some(r), Some(cp)) = (&mut recorder, &resume) {
+        r.checkpoint(cp.step, cp.for_session(announcement.session).encode())?;
+    }
     let mut run = Lockstep::new(cfg, announcement.session, ports, opts, recorder);
     run.started = started;
     if let Some(cp) = resume {
