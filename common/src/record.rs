@@ -124,6 +124,13 @@ pub enum Frame {
         /// The checkpoint's bytes.
         state: Vec<u8>,
     },
+    /// The record is the rest of a run resumed from another record's checkpoint.
+    Parent {
+        /// The record resumed from, as the resuming command named it.
+        record: String,
+        /// The step of the checkpoint it resumed from.
+        step: u64,
+    },
 }
 
 /// Encodes one frame with its length and checksum.

@@ -589,10 +589,11 @@ fn issue_22_a_world_killed_at_random_ticks_resumes_to_the_uninterrupted_digest()
     let config = resumable_config(dir.path());
     let config = config.to_str().unwrap();
     let uninterrupted = in_process_digest(&["--config", config]);
-    for (topology, tick) in ["mesh", "relay"].into_iter().zip(kill_ticks(22, 2)) {
+    let topologies = ["mesh", "relay", "mesh", "relay"];
+    for (topology, tick) in topologies.into_iter().zip(kill_ticks(22, 4)) {
         let swarm = unique_swarm(&format!("resume-{topology}"));
-        let rec = dir.path().join(format!("{topology}.rec"));
-        let rest = dir.path().join(format!("{topology}-rest.rec"));
+        let rec = dir.path().join(format!("{topology}-{tick}.rec"));
+        let rest = dir.path().join(format!("{topology}-{tick}-rest.rec"));
         let common = ["--topology", topology, "--json"];
         let mut first = common.to_vec();
         let rec_arg = rec.to_str().unwrap();
@@ -638,6 +639,8 @@ fn issue_22_a_world_killed_at_random_ticks_resumes_to_the_uninterrupted_digest()
             at % 50 == 0 && at <= tick + 1,
             "{topology}: resumed at {at}, killed after {tick}"
         );
+        let read = swarm_world::recorder::read(&rest).unwrap();
+        assert_eq!(read.parent(), Some((rec_arg, at)), "{topology}");
         finish(agents);
         assert_swarm_clean(&swarm);
     }

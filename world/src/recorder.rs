@@ -111,6 +111,15 @@ impl Recorder {
         Ok(true)
     }
 
+    /// Records that this is the rest of the run recorded in `parent`, resumed from its
+    /// checkpoint of `step`.
+    pub fn parent(&mut self, parent: &Path, step: u64) -> anyhow::Result<()> {
+        self.send(Msg::Frame(Frame::Parent {
+            record: parent.display().to_string(),
+            step,
+        }))
+    }
+
     /// Records the APF models' ideal points at `step`.
     pub fn ideal(&mut self, step: u64, points: Vec<(f64, f64)>) -> anyhow::Result<()> {
         self.send(Msg::Frame(Frame::Ideal { step, points }))

@@ -113,6 +113,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         record: args.record.as_deref(),
         checkpoint_every: args.checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
         progress: args.progress,
+        parent: args.resume.as_deref(),
     };
     if let Some(from) = &args.resume
         && args.record.as_deref().is_some_and(|r| same_file(r, from))
@@ -127,7 +128,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         (Some(from), Backend::InProcess) => resume(from, &how)?,
         (Some(from), Backend::Processes) => {
             let (cfg, cp) = resume_point(from)?;
-            crate::lockstep::resume_processes(&cfg, &process_options(args)?, cp)?
+            crate::lockstep::resume_processes(&cfg, &process_options(args)?, cp, from)?
         }
         (None, Backend::InProcess) => drive(&cfg, Simulation::new(&cfg).map_err(usage)?, &how)?,
         (None, Backend::Processes) => run_processes(&cfg, &process_options(args)?)?,
@@ -166,6 +167,8 @@ pub struct InProcess<'a> {
     pub checkpoint_every: u64,
     /// A status line to stderr once a second.
     pub progress: bool,
+    /// The record a resumed run goes on from (named in its own record).
+    pub parent: Option<&'a Path>,
 }
 
 /// Runs `cfg` on the in-process reference simulator, optionally paced to `rate` steps/s and
@@ -181,6 +184,7 @@ pub fn run_in_process(
         record,
         checkpoint_every: 0,
         progress,
+        parent: None,
     };
     drive(cfg, Simulation::new(cfg).map_err(usage)?, &how)
 }
@@ -284,6 +288,9 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
         // A resumed run's record starts with the checkpoint it goes on from: killed before its
         // own first checkpoint, it resumes from that one.
         if first > 0 {
+            if let Some(parent) = how.parent {
+                r.parent(parent, first)?;
+            }
             r.checkpoint(first, sim.checkpoint().encode())?;
         }
         r.step(first, snapshot(&sim))?;

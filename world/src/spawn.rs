@@ -41,7 +41,7 @@ pub fn check_agent_exe(path: &Path) -> Result<(), String> {
 /// does not (within a few polls of 20 ms).
 const OLD_AGENTS_GO_WITHIN: Duration = Duration::from_secs(3);
 
-/// Waits, up to [`OLD_AGENTS_GO_WITHIN`], until no process holds the name of any of the `robots`
+/// Waits, up to 3 s (`OLD_AGENTS_GO_WITHIN`), until no process holds the name of any of the `robots`
 /// robots (`holder` says who does), calling `serve` while it waits. Agents started while an old
 /// one still held the name would be refused it.
 pub fn let_old_agents_go(

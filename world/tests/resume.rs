@@ -145,6 +145,11 @@ fn torn_then_resumed(dir: &Path, name: &str, args: &[&str]) {
             arg(&rest),
         ]));
         assert_eq!(resumed, whole, "{name}, torn at byte {cut}");
+        // The rest names the record it goes on from, and starts with that checkpoint.
+        let read = swarm_world::recorder::read(&rest).unwrap();
+        let (parent, step) = read.parent().unwrap();
+        assert_eq!(parent, arg(&torn), "{name}");
+        assert_eq!(read.checkpoints_at().first(), Some(&step), "{name}");
         // The rest is a record of its own, readable to its end.
         let csv = dir.join("rest.csv");
         let out = world(&["export", arg(&rest), "--csv", arg(&csv)]);

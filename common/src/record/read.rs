@@ -106,6 +106,7 @@ enum Entry {
     Event(u32),
     End(u32),
     Checkpoint(u32),
+    Parent(u32),
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -136,6 +137,7 @@ pub struct Record {
     events: Vec<EventFrame>,
     ends: Vec<(u64, String)>,
     checkpoints: Vec<(u64, Vec<u8>)>,
+    parents: Vec<(String, u64)>,
     /// Set when the bytes ended inside a frame or a frame was corrupt.
     pub stop: Option<Stop>,
 }
@@ -191,6 +193,13 @@ pub enum FrameRef<'a> {
         /// The checkpoint's bytes.
         state: &'a [u8],
     },
+    /// See [`Frame::Parent`].
+    Parent {
+        /// The record resumed from.
+        record: &'a str,
+        /// The step of its checkpoint.
+        step: u64,
+    },
 }
 
 impl FrameRef<'_> {
@@ -235,6 +244,10 @@ impl FrameRef<'_> {
             Self::Checkpoint { step, state } => Frame::Checkpoint {
                 step,
                 state: state.to_vec(),
+            },
+            Self::Parent { record, step } => Frame::Parent {
+                record: record.to_owned(),
+                step,
             },
         }
     }
@@ -417,6 +430,13 @@ impl Record {
                 self.checkpoints.push((step, state));
                 Entry::Checkpoint(i)
             }
+            Frame::Parent { record, step } => {
+                let Ok(i) = u32::try_from(self.parents.len()) else {
+                    return false;
+                };
+                self.parents.push((record, step));
+                Entry::Parent(i)
+            }
         };
         grow(&mut self.entries, 1);
         self.entries.push(entry);
@@ -472,6 +492,13 @@ impl Record {
                 let (step, state) = &self.checkpoints[i as usize];
                 FrameRef::Checkpoint { step: *step, state }
             }
+            Entry::Parent(i) => {
+                let (record, step) = &self.parents[i as usize];
+                FrameRef::Parent {
+                    record,
+                    step: *step,
+                }
+            }
         }
     }
 
@@ -501,6 +528,17 @@ impl Record {
                 detail: e.detail.clone(),
             })
         })
+    }
+
+    /// The record this one goes on from, and the step it resumed at, if it is the rest of a
+    /// resumed run.
+    pub fn parent(&self) -> Option<(&str, u64)> {
+        self.parents.first().map(|(r, s)| (r.as_str(), *s))
+    }
+
+    /// The steps of the checkpoints read, in file order.
+    pub fn checkpoints_at(&self) -> Vec<u64> {
+        self.checkpoints.iter().map(|(s, _)| *s).collect()
     }
 
     /// The last checkpoint read, with its step: where a resumed run goes on from.

@@ -26,15 +26,17 @@ pub(crate) fn resume_processes(
     cfg: &Config,
     opts: &ProcessOptions,
     cp: WorldCheckpoint,
+    parent: &std::path::Path,
 ) -> anyhow::Result<RunSummary> {
-    run_from(cfg, opts, Some(cp))
+    run_from(cfg, opts, Some((cp, parent)))
 }
 
 fn run_from(
     cfg: &Config,
     opts: &ProcessOptions,
-    resume: Option<WorldCheckpoint>,
+    resume: Option<(WorldCheckpoint, &std::path::Path)>,
 ) -> anyhow::Result<RunSummary> {
+    let (resume, parent) = resume.unzip();
     let started = Instant::now();
     check_runnable(cfg, opts)?;
     let n = cfg.robots.len();
@@ -84,7 +86,8 @@ fn run_from(
     // A resumed run's record starts with the checkpoint it goes on from, in this run's name:
     // killed before its own first checkpoint, it resumes from that one, and the agents that
     // wait for this run (not the one before) take it up.
-    if let (Some(r), Some(cp)) = (&mut recorder, &resume) {
+    if let (Some(r), Some(cp), Some(parent)) = (&mut recorder, &resume, parent) {
+        r.parent(parent, cp.step)?;
         r.checkpoint(cp.step, cp.for_session(announcement.session).encode())?;
     }
     let mut run = Lockstep::new(cfg, announcement.session, ports, opts, recorder);
