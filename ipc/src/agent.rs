@@ -438,6 +438,9 @@ fn fetch_resumed(
     }
 }
 
+/// How long a subscription to the announcement may stay silent before it is made again.
+const STALE_ANNOUNCEMENT: Duration = Duration::from_secs(1);
+
 /// Waits for the run announcement of `node`'s swarm. `wait` bounds only the time without a
 /// world: once a live process holds the world's name, the agent waits as long as that process
 /// lives, however long a busy machine takes it to announce (a world starting 1,024 agents took
@@ -494,6 +497,7 @@ pub(crate) fn wait_for_announcement(
         // Should the world that holds the name change meanwhile (it died, another came), the
         // subscription is made again, on the new world's service.
         let mut looked = Instant::now();
+        let subscribed = Instant::now();
         while !stop.is_raised() {
             if let Some(sample) = subscriber
                 .receive()
@@ -508,6 +512,12 @@ pub(crate) fn wait_for_announcement(
                     break;
                 }
                 looked = Instant::now();
+            }
+            // A live world serves its announcement every few milliseconds while its robots
+            // join. Silence means the service opened is a dead world's, left over, and opened
+            // between a new world taking the name and making its own: it is opened again.
+            if subscribed.elapsed() >= STALE_ANNOUNCEMENT {
+                break;
             }
         }
     }

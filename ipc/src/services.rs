@@ -164,8 +164,14 @@ impl AlreadyExists for EventCreateError {
     }
 }
 
-/// Creates one service, retrying while a crashed world's agents still hold it: they exit within
-/// a second of noticing their world is gone.
+/// How long a world waits for a dead world's processes to let go of a service: an agent lets go
+/// within 200 ms of its world's death, or, waiting for a peer's pose that may be on its way, up
+/// to 2 s later; a loaded machine stretches both. (Another live world is refused before this,
+/// by the name's claim.)
+const HELD_BY_THE_DEAD: Duration = Duration::from_secs(10);
+
+/// Creates one service, retrying while a crashed world's agents still hold it (they let go of
+/// their ports when they notice, and wait for a world that resumes their run or leave).
 fn create<S, E>(
     node: &SwarmNode,
     service: Service,
@@ -175,7 +181,7 @@ where
     E: AlreadyExists + std::error::Error + Send + Sync + 'static,
 {
     let name = service.service_name(node.swarm())?;
-    let deadline = Instant::now() + Duration::from_secs(3);
+    let deadline = Instant::now() + HELD_BY_THE_DEAD;
     loop {
         match attempt(&name) {
             Ok(s) => return Ok(s),

@@ -111,7 +111,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let how = InProcess {
         rate: args.rate,
         record: args.record.as_deref(),
-        checkpoint_every: args.checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
+        checkpoint_every: checkpoint_every(args)?,
         progress: args.progress,
         parent: args.resume.as_deref(),
     };
@@ -213,7 +213,7 @@ fn process_options(args: &RunArgs) -> anyhow::Result<ProcessOptions> {
         join_timeout: Duration::from_secs(args.join_timeout),
         progress: args.progress,
         record: args.record.clone(),
-        checkpoint_every: args.checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
+        checkpoint_every: checkpoint_every(args)?,
     })
 }
 
@@ -240,6 +240,30 @@ fn read_for_resume(path: &Path, backend: &str) -> anyhow::Result<(Config, u64, V
         )
     })?;
     Ok((cfg, step, state.to_vec()))
+}
+
+/// Steps between checkpoints: as given; else, for a resumed run, as in the record it goes on
+/// from (the largest interval its checkpoints' steps are all multiples of: a resumed run that
+/// checkpointed every 1,000 steps where its parent did every 100 lost 900 steps at each kill);
+/// else the default.
+fn checkpoint_every(args: &RunArgs) -> anyhow::Result<u64> {
+    if let Some(every) = args.checkpoint_every {
+        return Ok(every);
+    }
+    let Some(path) = &args.resume else {
+        return Ok(DEFAULT_CHECKPOINT_EVERY);
+    };
+    let gcd = |mut a: u64, mut b: u64| {
+        while b != 0 {
+            (a, b) = (b, a % b);
+        }
+        a
+    };
+    let steps = crate::recorder::read(path)?.checkpoints_at();
+    Ok(match steps.into_iter().reduce(gcd) {
+        Some(every) if every > 0 => every,
+        _ => DEFAULT_CHECKPOINT_EVERY,
+    })
 }
 
 /// Where a multi-process run recorded at `path` goes on from.

@@ -59,6 +59,11 @@ fn arg(args: &[String], name: &str, default: u64) -> Result<u64, String> {
     }
 }
 
+/// Ticks without a new fault before the world is killed: more than the checkpoint interval
+/// (100) and the time a fault takes to be seen, so every fault's event is in the checkpoint the
+/// resumed run goes on from.
+const QUIET_BEFORE_KILL: u64 = 250;
+
 /// Files of swarms in shared memory: the segments in `/dev/shm` and the node and service files
 /// in each swarm's directory there. An older layout's management segments (`…global_mgmt`,
 /// one per domain, which no swarm removes) are not counted.
@@ -278,6 +283,9 @@ fn main() -> ExitCode {
     kill_at.sort_unstable();
     let mut resumes: Vec<f64> = Vec::new();
     let mut world_lost: Option<String> = None;
+    // Since when a resumed world has been gathering its robots.
+    let mut resuming: Option<Instant> = None;
+    let mut last_fault_tick = 0;
     let start = Instant::now();
     while matches!(world.try_wait(), Ok(None)) {
         std::thread::sleep(Duration::from_millis(10));
@@ -330,11 +338,35 @@ fn main() -> ExitCode {
                 down.push((id, at));
             }
         }
-        if kill_at.first().is_some_and(|&k| watch.tick() >= k) {
+        if let Some(killed) = resuming {
+            // No fault while the resumed world gathers its robots (the restarts and wake-ups
+            // above go on: a robot killed before the world was must come back to the new one).
+            let state = watch.latest().and_then(|s| s.run_state().ok());
+            if state == Some(swarm_ipc::wire::RunState::Running) {
+                resumes.push(killed.elapsed().as_secs_f64() * 1e3);
+                resuming = None;
+                next_fault = now + Duration::from_millis(every.max(200));
+            } else if killed.elapsed() > Duration::from_secs(120) {
+                world_lost = Some(format!(
+                    "the world resumed after kill {} never ran",
+                    resumes.len() + 1
+                ));
+                break;
+            }
+            continue;
+        }
+        // A stopped agent cannot let go of its ports on the dead world's services, and the
+        // next world cannot make its own while they are held: the world dies only while no
+        // agent is stopped.
+        let tick = watch.tick();
+        if stopped.is_empty()
+            && down.is_empty()
+            && tick >= last_fault_tick + QUIET_BEFORE_KILL
+            && kill_at.first().is_some_and(|&k| tick >= k)
+        {
             // The world dies outright; a new one resumes its run from the record's last
             // checkpoint, and the waiting agents join it.
             kill_at.remove(0);
-            let killed = Instant::now();
             let _ = world.kill();
             let _ = world.wait();
             drop(watch);
@@ -345,32 +377,23 @@ fn main() -> ExitCode {
                 "--record".to_owned(),
                 record_of(i + 1).to_string_lossy().into_owned(),
             ];
+            resuming = Some(Instant::now());
             world = start_world(&resume);
             watch = swarm_ipc::watch::StatusWatch::new(&swarm).expect("a node");
-            let running = loop {
-                let state = watch.latest().and_then(|s| s.run_state().ok());
-                if state == Some(swarm_ipc::wire::RunState::Running) {
-                    break true;
-                }
-                if !matches!(world.try_wait(), Ok(None))
-                    || killed.elapsed() > Duration::from_secs(120)
-                {
-                    break false;
-                }
-                std::thread::sleep(Duration::from_millis(2));
-            };
-            if !running {
-                world_lost = Some(format!("the world resumed after kill {} never ran", i + 1));
-                break;
-            }
-            resumes.push(killed.elapsed().as_secs_f64() * 1e3);
-            // Restarted agents need a world to come back to: they are spared a little.
-            next_fault = Instant::now() + Duration::from_millis(every.max(200));
             continue;
         }
         if every == 0 || now < next_fault || watch.tick() < 50 {
             continue;
         }
+        // The swarm is left alone before a world kill: a resumed run goes back to its last
+        // checkpoint, and a fault whose event came after it would be undone with the kill.
+        if kill_at
+            .first()
+            .is_some_and(|&k| watch.tick() + QUIET_BEFORE_KILL + 50 >= k)
+        {
+            continue;
+        }
+        last_fault_tick = watch.tick();
         next_fault = now + Duration::from_millis(every / 2 + rng.below(every));
         cooling.retain(|(_, until)| now < *until);
         let busy: Vec<u64> = stopped
@@ -619,8 +642,7 @@ fn main() -> ExitCode {
     println!(
         "resources of the swarm left: {left}; files in /dev/shm and /tmp/iceoryx2: {files_before} before, {files_after} after"
     );
-    let _ = std::fs::remove_file(&log);
-    let _ = std::fs::remove_dir_all(&records);
+
     let ok = steps == ticks
         && digest_kept
         && world_lost.is_none()
@@ -632,9 +654,12 @@ fn main() -> ExitCode {
         && files_after <= files_before
         && died_found == all_kills.len()
         && hung_found == hangs.len();
+    let _ = std::fs::remove_dir_all(&records);
     if ok {
+        let _ = std::fs::remove_file(&log);
         ExitCode::SUCCESS
     } else {
+        println!("the world's log is kept: {}", log.display());
         ExitCode::from(1)
     }
 }
