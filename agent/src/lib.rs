@@ -537,34 +537,19 @@ impl Robot {
 
 /// The whole `swarm-agent` program: parse, run, map errors to exit codes.
 pub fn main_entry() -> std::process::ExitCode {
-    let args = match AgentArgs::try_parse() {
+    let args: AgentArgs = match swarm_entry::parse("swarm-agent") {
         Ok(a) => a,
-        Err(e) if e.use_stderr() => {
-            swarm_common::eline!(
-                "swarm-agent: {}",
-                swarm_common::usage::one_line(&e.to_string())
-            );
-            return std::process::ExitCode::from(2);
-        }
-        Err(e) => {
-            let _ = e.print();
-            return std::process::ExitCode::SUCCESS;
-        }
+        Err(code) => return code,
     };
     swarm_ipc::start("swarm-agent");
-    match run(&args) {
-        Ok(()) => std::process::ExitCode::SUCCESS,
-        Err(e) => {
-            let mut line = e.to_string();
-            let mut cause = std::error::Error::source(&e);
-            while let Some(c) = cause {
-                line = format!("{line}: {c}");
-                cause = c.source();
-            }
-            swarm_common::eline!("swarm-agent {}: {line}", args.id);
-            std::process::ExitCode::from(e.exit_code())
-        }
-    }
+    let me = format!("swarm-agent {}", args.id);
+    swarm_entry::finish(
+        &me,
+        run(&args).map_err(|e| {
+            let code = e.exit_code();
+            (e, code)
+        }),
+    )
 }
 
 #[cfg(test)]

@@ -183,25 +183,15 @@ fn run(args: &Args) -> Result<(), BridgeError> {
 }
 
 fn main() -> ExitCode {
-    let args = match Args::try_parse() {
+    let args: Args = match swarm_entry::parse("swarm-bridge") {
         Ok(a) => a,
-        Err(e) if e.use_stderr() => {
-            swarm_common::eline!(
-                "swarm-bridge: {}",
-                swarm_common::usage::one_line(&e.to_string())
-            );
-            return ExitCode::from(2);
-        }
-        Err(e) => {
-            let _ = e.print();
-            return ExitCode::SUCCESS;
-        }
+        Err(code) => return code,
     };
-    match run(&args) {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            swarm_common::eline!("swarm-bridge: {e}");
-            ExitCode::from(e.exit_code())
-        }
-    }
+    swarm_entry::finish(
+        "swarm-bridge",
+        run(&args).map_err(|e| {
+            let code = e.exit_code();
+            (e, code)
+        }),
+    )
 }

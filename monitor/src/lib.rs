@@ -103,41 +103,28 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<Outcome> {
 
 /// The whole `swarm-monitor` program.
 pub fn main_entry() -> std::process::ExitCode {
-    let args = match MonitorArgs::try_parse() {
+    const ME: &str = "swarm-monitor";
+    let args: MonitorArgs = match swarm_entry::parse(ME) {
         Ok(a) => a,
-        Err(e) if e.use_stderr() => {
-            swarm_common::eline!(
-                "swarm-monitor: {}",
-                swarm_common::usage::one_line(&e.to_string())
-            );
-            return std::process::ExitCode::from(2);
-        }
-        Err(e) => {
-            let _ = e.print();
-            return std::process::ExitCode::SUCCESS;
-        }
+        Err(code) => return code,
     };
     if let Err(e) = swarm_ipc::wire::service_names::validate(&args.swarm) {
-        swarm_common::eline!("swarm-monitor: {e}");
-        return std::process::ExitCode::from(2);
+        return swarm_entry::fail(ME, &e.to_string(), swarm_entry::USAGE);
     }
     if let Err(e) = swarm_ipc::domain::select(args.domain.as_deref()) {
-        swarm_common::eline!("swarm-monitor: {e}");
-        return std::process::ExitCode::from(2);
+        return swarm_entry::fail(ME, &e.to_string(), swarm_entry::USAGE);
     }
     if !(std::io::stdout().is_terminal() && std::io::stdin().is_terminal()) {
-        swarm_common::eline!(
-            "swarm-monitor: needs a terminal (its input or output is not one); without one, start the swarm with `scripts/run-swarm.sh --no-monitor` or `swarm-world run … --progress`"
+        return swarm_entry::fail(
+            ME,
+            "needs a terminal (its input or output is not one); without one, start the swarm with `scripts/run-swarm.sh --no-monitor` or `swarm-world run … --progress`",
+            swarm_entry::USAGE,
         );
-        return std::process::ExitCode::from(2);
     }
-    swarm_ipc::start("swarm-monitor");
+    swarm_ipc::start(ME);
     match run(&args) {
         Ok(Outcome::Stopped) => std::process::ExitCode::SUCCESS,
         Ok(Outcome::LeftRunning) => std::process::ExitCode::from(EXIT_LEFT_RUNNING),
-        Err(e) => {
-            swarm_common::eline!("swarm-monitor: {e:#}");
-            std::process::ExitCode::from(1)
-        }
+        Err(e) => swarm_entry::fail(ME, &format!("{e:#}"), swarm_entry::FAILURE),
     }
 }

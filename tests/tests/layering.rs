@@ -50,12 +50,18 @@ fn imports_point_down() {
     );
     assert_eq!(swarm_deps("ipc"), ["swarm-common"]);
     assert_eq!(swarm_deps("lab"), ["swarm-common"]);
-    assert_eq!(swarm_deps("agent"), ["swarm-common", "swarm-ipc"]);
-    assert_eq!(swarm_deps("monitor"), ["swarm-common", "swarm-ipc"]);
-    assert_eq!(swarm_deps("bridge"), ["swarm-common", "swarm-ipc"]);
+    // How a binary starts and ends, shared by the four: above the model, beside the transport.
+    assert_eq!(swarm_deps("entry"), ["swarm-common"]);
+    for binary in ["agent", "monitor", "bridge"] {
+        assert_eq!(
+            swarm_deps(binary),
+            ["swarm-common", "swarm-entry", "swarm-ipc"],
+            "{binary}"
+        );
+    }
     assert_eq!(
         swarm_deps("world"),
-        ["swarm-common", "swarm-ipc", "swarm-lab"]
+        ["swarm-common", "swarm-entry", "swarm-ipc", "swarm-lab"]
     );
 }
 
@@ -67,6 +73,7 @@ fn the_model_is_pure_and_the_lab_never_touches_the_transport() {
             ["iceoryx2", "plotters", "mcap", "signal-hook", "rustix"].as_slice(),
         ),
         ("lab", ["iceoryx2", "swarm-ipc"].as_slice()),
+        ("entry", ["iceoryx2", "swarm-ipc"].as_slice()),
         ("world", ["plotters", "mcap", "iceoryx2"].as_slice()),
         ("agent", ["iceoryx2", "plotters"].as_slice()),
         ("monitor", ["iceoryx2", "plotters"].as_slice()),

@@ -25,8 +25,6 @@ pub mod spawn;
 
 use std::process::ExitCode;
 
-use clap::Parser as _;
-
 pub use swarm_common::usage::UsageError;
 
 /// A transport error as the world reports it: the user's (a swarm name in use, a bad name) as
@@ -98,40 +96,21 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
 
 /// The whole `swarm-world` program: parse, dispatch, map errors to exit codes.
 pub fn main_entry() -> ExitCode {
-    let cli = match cli::Cli::try_parse() {
+    const ME: &str = "swarm-world";
+    let cli: cli::Cli = match swarm_entry::parse(ME) {
         Ok(cli) => cli,
-        // Bare `swarm-world`: what it can do, not a one-line complaint.
-        Err(e) if e.kind() == clap::error::ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-            swarm_common::eline!("{}", e.render().to_string().trim_end());
-            return ExitCode::from(2);
-        }
-        Err(e) if e.use_stderr() => {
-            swarm_common::eline!(
-                "swarm-world: {}",
-                swarm_common::usage::one_line(&e.to_string())
-            );
-            return ExitCode::from(2);
-        }
-        Err(e) => {
-            let _ = e.print();
-            return ExitCode::SUCCESS;
-        }
+        Err(code) => return code,
     };
-    swarm_ipc::start("swarm-world");
+    swarm_ipc::start(ME);
     if let Err(e) = swarm_ipc::domain::select(cli.domain.as_deref()) {
-        swarm_common::eline!("swarm-world: {e}");
-        return ExitCode::from(2);
+        return swarm_entry::fail(ME, &e.to_string(), swarm_entry::USAGE);
     }
     match dispatch(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<out::StdoutClosed>().is_some() => ExitCode::SUCCESS,
         Err(e) if e.downcast_ref::<UsageError>().is_some() => {
-            swarm_common::eline!("swarm-world: {e}");
-            ExitCode::from(2)
+            swarm_entry::fail(ME, &e.to_string(), swarm_entry::USAGE)
         }
-        Err(e) => {
-            swarm_common::eline!("swarm-world: {e:#}");
-            ExitCode::from(1)
-        }
+        Err(e) => swarm_entry::fail(ME, &format!("{e:#}"), swarm_entry::FAILURE),
     }
 }
