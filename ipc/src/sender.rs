@@ -13,7 +13,8 @@ use crate::wire::{BindingMsg, PoseMsg};
 pub struct SenderId(u128);
 
 impl SenderId {
-    pub(crate) fn new(raw: u128) -> Self {
+    /// The publisher of id `raw` (a sample's header names it; tests name their own).
+    pub fn new(raw: u128) -> Self {
         Self(raw)
     }
 

@@ -11,9 +11,16 @@ use crate::node::{Role, SwarmNode};
 use crate::services::{self, Service};
 use crate::wire::StatusMsg;
 
+/// A subscriber to a swarm's run announcements.
+type Announcements = Subscriber<ipc::Service, [u8], ()>;
+
 /// A subscriber to one swarm's status.
 pub struct StatusWatch {
     status: Option<Subscriber<ipc::Service, StatusMsg, ()>>,
+    /// The announcement's subscriber while the watch waits for a live world's announcement: a
+    /// world publishes it once every service of its run is made, so the status service opened
+    /// after it is that world's, never a dead one's left over.
+    announcement: Option<(Announcements, Option<u32>)>,
     latest: Option<StatusMsg>,
     /// When the subscriber last received a status (or was made).
     heard: Instant,
@@ -30,6 +37,7 @@ impl StatusWatch {
         Ok(Self {
             node: SwarmNode::create(swarm, Role::Observer)?,
             status: None,
+            announcement: None,
             latest: None,
             heard: Instant::now(),
         })
@@ -44,7 +52,7 @@ impl StatusWatch {
         if self.status.is_some() && self.heard.elapsed() >= STALE {
             self.status = None;
         }
-        if self.status.is_none() && self.node.world_pid().is_some() {
+        if self.status.is_none() && self.live_world_announced() {
             self.status = services::open::<StatusMsg>(&self.node, Service::Status)
                 .ok()
                 .and_then(|s| s.subscriber_builder().create().ok());
@@ -57,6 +65,44 @@ impl StatusWatch {
             }
         }
         self.latest
+    }
+
+    /// Whether the process that holds the world's name has announced its run (so its services
+    /// are made). A subscription to the announcement that stays silent is made again, as the
+    /// status's is.
+    fn live_world_announced(&mut self) -> bool {
+        let holder = self.node.world_pid();
+        if holder.is_none() {
+            self.announcement = None;
+            return false;
+        }
+        if self
+            .announcement
+            .as_ref()
+            .is_some_and(|(_, seen)| *seen != holder)
+            || self.heard.elapsed() >= STALE
+        {
+            self.announcement = None;
+        }
+        if self.announcement.is_none() {
+            self.announcement = services::open_slice::<u8>(&self.node, Service::Config)
+                .ok()
+                .and_then(|s| s.subscriber_builder().create().ok())
+                .map(|sub| (sub, holder));
+            self.heard = Instant::now();
+        }
+        let Some((sub, _)) = &self.announcement else {
+            return false;
+        };
+        let mut announced = false;
+        while let Ok(Some(sample)) = sub.receive() {
+            announced |= crate::wire::Announcement::from_bytes(sample.payload())
+                .is_ok_and(|a| Some(a.world_pid) == holder);
+        }
+        if announced {
+            self.announcement = None;
+        }
+        announced
     }
 
     /// The newest tick seen (0 before any).

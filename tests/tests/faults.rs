@@ -707,7 +707,13 @@ fn issue_22_the_soak_survives_world_kills_one_after_another_and_keeps_the_digest
         .args(["--world-kills", "3", "--seed", "4"])
         .output()
         .unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
+    // What the soak said on stderr (the world's log, with its agents', when the run did not
+    // finish) goes with its report into a failure's message.
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert!(text.contains("world kills survived: 3 of 3"), "{text}");
     assert!(text.contains("ticks lost: 0"), "{text}");
     assert!(text.contains("resources of the swarm left: 0"), "{text}");

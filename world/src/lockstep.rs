@@ -21,7 +21,6 @@ use swarm_common::id::{IdVec, RobotId};
 use swarm_common::metrics::{Observation, SwarmMetrics};
 use swarm_common::sim::model_behaviours;
 use swarm_common::summary::RunSummary;
-use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::{Command, Request, RunState};
 use swarm_ipc::wire::{StatusMsg, TickMsg, Topology};
 use swarm_ipc::world::WorldPorts;
@@ -35,6 +34,7 @@ mod members;
 mod pidwatch;
 mod start;
 mod usage;
+mod verdict;
 
 use self::admission::Admission;
 pub(crate) use self::checkpoint::WorldCheckpoint;
@@ -45,6 +45,7 @@ use self::members::Members;
 pub(crate) use self::start::resume_processes;
 pub use self::start::run_processes;
 use self::usage::UsageProbe;
+use self::verdict::Verdict;
 use crate::pace::{Pace, Refusals};
 use crate::recorder::{self, Recorder};
 use crate::spawn::Agents;
@@ -334,7 +335,8 @@ impl<'a> Lockstep<'a> {
         Ok(self.members.answered_in_roster())
     }
 
-    /// Takes every pose received for `step` from the publisher bound to its robot.
+    /// Takes every pose received for `step` from the publisher bound to its robot, and carries
+    /// out the verdict on each (`verdict::judge`).
     fn gather_poses(&mut self, step: u64) -> anyhow::Result<()> {
         let mut inbox = std::mem::take(&mut self.inbox);
         inbox.clear();
@@ -344,82 +346,37 @@ impl<'a> Lockstep<'a> {
             }
         })?;
         for &(s, from) in &inbox {
-            let Some(id) = RobotId::new(s.id).filter(|&id| self.members.current.contains(id))
-            else {
-                continue;
+            let known = verdict::Known {
+                roster: &self.members.roster,
+                senders: &self.members.senders,
+                current: &self.members.current,
+                joining: self.joining,
             };
-            if !self.members.roster.contains(id) {
-                self.admission.note(&s, &self.members.roster, self.step);
-                continue;
+            let ports = &self.ports;
+            let judged = verdict::judge(&s, from, step, &known, |id| ports.agent_pid(id));
+            if let Some((id, from)) = judged.bind {
+                self.members.senders[id] = Some(from);
             }
-            // A pose counts only from the publisher bound to its robot: at the join, the one
-            // whose process the kernel says holds the robot's name; later, that same publisher.
-            let bound = match self.members.senders[id] {
-                Some(b) => b == from,
-                None if self.joining
-                    && s.step == step
-                    && self.ports.agent_pid(id) == Some(s.pid) =>
-                {
-                    self.members.senders[id] = Some(from);
-                    true
+            match judged.verdict {
+                Verdict::Stranger | Verdict::Repeated => {}
+                Verdict::Outsider(_) => self.admission.note(&s, &self.members.roster, self.step),
+                Verdict::Unbound => self.ignored_poses += 1,
+                Verdict::Gone(id, detail) => {
+                    self.faults
+                        .evict(&mut self.members, self.step, id, EventKind::Died, detail);
                 }
-                None => false,
-            };
-            if !bound {
-                self.ignored_poses += 1;
-                continue;
-            }
-            if s.step != step {
-                // The step before is the robot's last pose sent again while the ticks paused;
-                // any other step is a robot that lost count, and its `done` answers nothing.
-                if s.step + 1 != step {
-                    self.faults.evict(
-                        &mut self.members,
-                        self.step,
-                        id,
-                        EventKind::Quarantined,
-                        format!("sent a pose for step {} in the tick to step {step}", s.step),
-                    );
-                }
-                continue;
-            }
-            if s.flags & flags::GONE != 0 {
-                // A bridge speaks for robots on another host; it watches their agents there.
-                let detail = if s.flags & flags::HOST_LOST != 0 {
-                    format!(
-                        "lost with host '{}': its bridge or the connection to it is gone (reported by the bridge, process {}); unix_ms={:.1}",
-                        s.gone_host(),
-                        s.pid,
-                        faults::unix_ms()
-                    )
-                } else {
-                    format!(
-                        "its agent on host '{}' is gone (reported by the bridge, process {}); unix_ms={:.1}",
-                        s.gone_host(),
-                        s.pid,
-                        faults::unix_ms()
-                    )
-                };
-                self.faults
-                    .evict(&mut self.members, self.step, id, EventKind::Died, detail);
-                continue;
-            }
-            if s.flags & flags::PEER_FAULT != 0 {
-                bail!(
+                Verdict::PeerFault(id) => bail!(
                     "robot {id} could not step to {step}: a peer's pose was missing or for the wrong step"
-                );
-            }
-            if let Some(reason) = faults::implausible(&s, &self.members.current[id]) {
-                self.faults.evict(
+                ),
+                Verdict::Quarantine(id, reason) => self.faults.evict(
                     &mut self.members,
                     self.step,
                     id,
                     EventKind::Quarantined,
                     reason,
-                );
-                continue;
+                ),
+                Verdict::Accept(id) => self.members.accept(id, s),
             }
-            self.members.accept(id, s);
         }
         self.inbox = inbox;
         Ok(())

@@ -247,8 +247,10 @@ fn main() -> ExitCode {
         }
         // Long enough for any resume the soak makes.
         cmd.env("SWARM_AGENT_WAIT_S", "120");
+        // What an agent says goes to the world's log: a soak that fails keeps it.
+        let log_file = std::fs::OpenOptions::new().append(true).open(&log);
         cmd.stdin(Stdio::null())
-            .stderr(Stdio::null())
+            .stderr(log_file.map_or_else(|_| Stdio::null(), Stdio::from))
             .spawn()
             .expect("swarm-agent starts")
     };
@@ -501,7 +503,7 @@ fn main() -> ExitCode {
         Ok(v) => v,
         Err(e) => {
             let text = std::fs::read_to_string(&log).unwrap_or_default();
-            let tail: Vec<&str> = text.lines().rev().take(5).collect();
+            let tail: Vec<&str> = text.lines().rev().take(15).collect();
             eprintln!(
                 "chaos: the world did not finish its run ({e}); its log {} ends:",
                 log.display()
