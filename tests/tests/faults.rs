@@ -544,7 +544,7 @@ fn restarts_that_outpace_the_worlds_clean_up_still_find_room() {
 }
 
 /// The configuration of the resume tests: 8 robots that sense each other imperfectly (a range,
-/// noise, a delay and losses), one of them with a gain and a law of its own, written to `dir`.
+/// noise, a delay and losses), of all three laws, one with a gain of its own, written to `dir`.
 fn resumable_config(dir: &std::path::Path) -> std::path::PathBuf {
     let printed = world(&[
         "run",
@@ -561,6 +561,9 @@ fn resumable_config(dir: &std::path::Path) -> std::path::PathBuf {
     .output()
     .unwrap();
     let mut toml = String::from_utf8(printed.stdout).unwrap();
+    // Robot 3 with a gain and a law of its own, robot 6 with the additive law: every law.
+    let sixth = toml.match_indices("[[robots]]").nth(5).unwrap().0 + "[[robots]]\n".len();
+    toml.insert_str(sixth, "controller = \"additive\"\n");
     let third = toml.match_indices("[[robots]]").nth(2).unwrap().0 + "[[robots]]\n".len();
     toml.insert_str(third, "k1 = 3.0\ncontroller = \"linear\"\n");
     toml.push_str("\n[sensing]\nrange_m = 60.0\nnoise_sd_m = 0.2\ndelay_steps = 3\nloss = 0.1\n");
