@@ -233,7 +233,7 @@ impl Robot {
             )));
         }
         let id = link.id();
-        let start = cfg.robots[id.index()];
+        let start = &cfg.robots[id.index()];
         let state = RobotState::at(Pose {
             x: start.x,
             y: start.y,

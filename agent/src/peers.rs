@@ -32,7 +32,7 @@ impl PeerTable {
     pub fn new(a: &Announcement) -> Self {
         let robots = &a.config.robots;
         let latest = IdVec::from_fn(robots.len(), |id| {
-            let p = robots[id.index()];
+            let p = &robots[id.index()];
             let at_start = Heard {
                 step: 0,
                 at: Position::new(p.x, p.y),

@@ -92,7 +92,7 @@ impl CenterMode {
 }
 
 /// A robot's starting pose, metres and radians in the inertial frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct InitialPose {
     /// x, metres.
@@ -123,6 +123,10 @@ pub struct InitialPose {
     /// Its own control law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub controller: Option<Law>,
+    /// The program `--spawn-agents` starts for this robot instead of `swarm-agent` (or
+    /// `--agent-exe`): one swarm of built-in and custom robots.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agent: Option<String>,
 }
 
 impl InitialPose {

@@ -418,7 +418,7 @@ impl Simulation {
             .iter()
             .enumerate()
             .map(|(i, t)| {
-                let start = self.cfg.robots[i];
+                let start = &self.cfg.robots[i];
                 let actual = self.robots[i].pose;
                 let ideal = self.ideals[i];
                 ApfStart {

@@ -649,4 +649,35 @@ fn issue_27_the_world_starts_the_agent_it_is_given() {
     }
     let out = world(&["run", "--agent-exe", exe_arg]).output().unwrap();
     assert_eq!(out.status.code(), Some(2), "without --spawn-agents");
+    // One swarm of built-in and custom robots: robot 3's entry names its own program.
+    std::fs::remove_file(&log).unwrap();
+    let printed = world(&[&["run"][..], &args, &["--print-config"]].concat())
+        .output()
+        .unwrap();
+    let mut toml = String::from_utf8(printed.stdout).unwrap();
+    let third = toml.match_indices("[[robots]]").nth(2).unwrap().0 + "[[robots]]\n".len();
+    toml.insert_str(third, &format!("agent = \"{exe_arg}\"\n"));
+    let mixed = dir.path().join("mixed.toml");
+    std::fs::write(&mixed, &toml).unwrap();
+    let mixed_arg = mixed.to_str().unwrap();
+    let swarm = unique_swarm("mixed-agents");
+    let multi = spawned_run(&swarm, &["--config", mixed_arg]);
+    assert_eq!(
+        multi["trajectory_digest"],
+        in_process_digest(&args).as_str()
+    );
+    let started = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(started.trim_end(), format!("--swarm {swarm} --id 3"));
+    assert_swarm_clean(&swarm);
+    toml = toml.replace(exe_arg, "/nonexistent/robot");
+    std::fs::write(&mixed, &toml).unwrap();
+    let out = processes_world(&swarm, &["--spawn-agents", "--config", mixed_arg])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(
+        err.starts_with("swarm-world: robot 3's agent /nonexistent/robot: "),
+        "{err}"
+    );
 }

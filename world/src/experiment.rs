@@ -34,6 +34,7 @@ impl Runner for Processes {
                     topology: self.topology,
                     spawn_agents: true,
                     agent_exe: None,
+                    robot_exes: Vec::new(),
                     rate: None,
                     bounded: true,
                     tick_deadline: Duration::from_millis(250),

@@ -61,6 +61,9 @@ pub struct ProcessOptions {
     pub spawn_agents: bool,
     /// What to start for each robot (default: the `swarm-agent` beside this executable).
     pub agent_exe: Option<std::path::PathBuf>,
+    /// What to start for the robots whose `[[robots]]` entry names its own `agent`, by id
+    /// (checked and made absolute; empty: none does).
+    pub robot_exes: Vec<Option<std::path::PathBuf>>,
     /// Ticks per wall second, if paced.
     pub rate: Option<f64>,
     /// Stop after `config.steps` (else run until SIGINT/SIGTERM).

@@ -128,10 +128,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         (Some(from), Backend::InProcess) => resume(from, &how)?,
         (Some(from), Backend::Processes) => {
             let (cfg, cp) = resume_point(from)?;
-            crate::lockstep::resume_processes(&cfg, &process_options(args)?, cp, from)?
+            crate::lockstep::resume_processes(&cfg, &process_options(args, &cfg)?, cp, from)?
         }
         (None, Backend::InProcess) => drive(&cfg, Simulation::new(&cfg).map_err(usage)?, &how)?,
-        (None, Backend::Processes) => run_processes(&cfg, &process_options(args)?)?,
+        (None, Backend::Processes) => run_processes(&cfg, &process_options(args, &cfg)?)?,
     };
     // The summary first: a report that fails (a record its reader refuses) must not take the
     // run's summary with it.
@@ -191,22 +191,38 @@ pub fn run_in_process(
 
 /// How `args` run a swarm of processes; the agent executable checked and made absolute (a bare
 /// name would otherwise be looked for on the PATH, not where it was checked).
-fn process_options(args: &RunArgs) -> anyhow::Result<ProcessOptions> {
-    let agent_exe = match &args.agent_exe {
-        Some(exe) => {
-            crate::spawn::check_agent_exe(exe).map_err(UsageError)?;
-            Some(
-                std::fs::canonicalize(exe)
-                    .map_err(|e| UsageError(format!("--agent-exe {}: {e}", exe.display())))?,
-            )
-        }
-        None => None,
+fn process_options(args: &RunArgs, cfg: &Config) -> anyhow::Result<ProcessOptions> {
+    let agent_exe = args
+        .agent_exe
+        .as_deref()
+        .map(|exe| crate::spawn::resolve_exe(exe, "--agent-exe"))
+        .transpose()
+        .map_err(UsageError)?;
+    // Only `--spawn-agents` starts the robots' own programs: a script starts its own.
+    let robot_exes = if args.spawn_agents {
+        cfg.robots
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                r.agent
+                    .as_deref()
+                    .map(|exe| {
+                        let what = format!("robot {}'s agent", i + 1);
+                        crate::spawn::resolve_exe(Path::new(exe), &what)
+                    })
+                    .transpose()
+            })
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(UsageError)?
+    } else {
+        Vec::new()
     };
     Ok(ProcessOptions {
         swarm: args.swarm.clone(),
         topology: args.topology.into(),
         spawn_agents: args.spawn_agents,
         agent_exe,
+        robot_exes,
         rate: args.rate,
         bounded: !args.live,
         tick_deadline: Duration::from_millis(args.tick_deadline_ms),

@@ -24,8 +24,19 @@ pub fn agent_executable() -> anyhow::Result<PathBuf> {
 
 /// Checks an `--agent-exe`: an executable file, said in one line before anything starts.
 pub fn check_agent_exe(path: &Path) -> Result<(), String> {
+    check_exe(path, "--agent-exe")
+}
+
+/// The executable at `path`, checked and made absolute (a bare name would otherwise be looked
+/// for on the PATH, not where it was checked); `what` names it in the one-line refusal.
+pub fn resolve_exe(path: &Path, what: &str) -> Result<PathBuf, String> {
+    check_exe(path, what)?;
+    std::fs::canonicalize(path).map_err(|e| format!("{what} {}: {e}", path.display()))
+}
+
+fn check_exe(path: &Path, what: &str) -> Result<(), String> {
     use std::os::unix::fs::PermissionsExt as _;
-    let bad = |why: &str| format!("--agent-exe {}: {why}", path.display());
+    let bad = |why: &str| format!("{what} {}: {why}", path.display());
     let meta = std::fs::metadata(path).map_err(|e| bad(&e.to_string()))?;
     if !meta.is_file() {
         return Err(bad("not a file"));
@@ -67,9 +78,9 @@ impl Agents {
     /// it (`join_timeout`, handed down as `SWARM_AGENT_WAIT_S`). `between` runs after every few
     /// starts: the world serves its announcement there, so the first agents read it while the
     /// last are still starting.
-    pub fn spawn(
+    pub fn spawn<'a>(
         swarm: &str,
-        exe: &Path,
+        exe: impl Fn(RobotId) -> &'a Path,
         ids: impl IntoIterator<Item = RobotId>,
         join_timeout: Duration,
         mut between: impl FnMut(),
@@ -80,6 +91,7 @@ impl Agents {
             if agents.children.len() % 16 == 15 {
                 between();
             }
+            let exe = exe(id);
             let mut cmd = Command::new(exe);
             cmd.args(["--swarm", swarm, "--id", &id.to_string()])
                 .env("SWARM_AGENT_WAIT_S", &wait);

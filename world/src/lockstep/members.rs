@@ -39,7 +39,7 @@ impl Members {
         Self {
             roster: Roster::full(n),
             current: IdVec::from_fn(n, |id| {
-                let p = cfg.robots[id.index()];
+                let p = &cfg.robots[id.index()];
                 PoseMsg {
                     session,
                     id: id.get(),

@@ -73,7 +73,13 @@ fn run_from(
             Some(path) => path.clone(),
             None => crate::spawn::agent_executable()?,
         };
-        Agents::spawn(&opts.swarm, &exe, to_start, opts.join_timeout, || {
+        let exe_of = |id: RobotId| {
+            opts.robot_exes
+                .get(id.index())
+                .and_then(Option::as_deref)
+                .unwrap_or(&exe)
+        };
+        Agents::spawn(&opts.swarm, exe_of, to_start, opts.join_timeout, || {
             ports.serve_announcement();
         })?
     } else {
