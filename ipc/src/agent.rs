@@ -503,8 +503,15 @@ pub(crate) fn wait_for_announcement(
                 .receive()
                 .map_err(port("receive the run announcement"))?
             {
-                return Announcement::from_bytes(sample.payload())
-                    .map_err(IpcError::BadAnnouncement);
+                let announcement = Announcement::from_bytes(sample.payload())
+                    .map_err(IpcError::BadAnnouncement)?;
+                if Some(announcement.world_pid) == holder {
+                    return Ok(announcement);
+                }
+                // A dead world's announcement, read from its service before the world that now
+                // holds the name made its own: not an error, only too early.
+                std::thread::sleep(Duration::from_millis(20));
+                break;
             }
             std::thread::sleep(Duration::from_millis(5));
             if looked.elapsed() >= Duration::from_millis(200) {
