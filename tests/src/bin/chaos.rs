@@ -267,8 +267,11 @@ fn main() -> ExitCode {
     let mut link_losses: Vec<(u64, f64)> = Vec::new();
     let mut cut_until: Option<Instant> = None;
     let mut heals: Vec<(u64, f64)> = Vec::new();
-    // Stopped agents: when to let them go (after the tick deadline has evicted them).
-    let mut stopped: Vec<(u64, Instant)> = Vec::new();
+    // Stopped agents: when to let them go, the tick the swarm was at, and their entry in `hangs`.
+    let mut stopped: Vec<(u64, Instant, u64, usize)> = Vec::new();
+    // Hangs that fell inside one tick the robot had answered already (a tick stalled by another
+    // fault): the swarm never waited for the robot, so no eviction was due.
+    let mut unseen_hangs = 0;
     // Hung agents let go: each must ask to join again by itself, as an evicted agent does.
     let mut woken: Vec<(u64, f64)> = Vec::new();
     // Killed or evicted agents: when to start them again.
@@ -292,19 +295,27 @@ fn main() -> ExitCode {
     while matches!(world.try_wait(), Ok(None)) {
         std::thread::sleep(Duration::from_millis(10));
         let now = Instant::now();
-        for (id, at) in std::mem::take(&mut stopped) {
+        for (id, at, tick, hang) in std::mem::take(&mut stopped) {
             if now >= at {
+                let stalled = watch.tick() == tick;
+                if stalled {
+                    // Not a hang the world could see: it is not expected.
+                    hangs[hang].1 = f64::NAN;
+                    unseen_hangs += 1;
+                }
                 if let Some(c) = agents.get(&id) {
                     let _ = Command::new("kill")
                         .args(["-CONT", &c.id().to_string()])
                         .stderr(Stdio::null())
                         .status();
-                    woken.push((id, unix_ms()));
+                    if !stalled {
+                        woken.push((id, unix_ms()));
+                    }
                 }
                 // Left alone while it rejoins.
                 cooling.push((id, now + Duration::from_secs(3)));
             } else {
-                stopped.push((id, at));
+                stopped.push((id, at, tick, hang));
             }
         }
         if cut_until.is_some_and(|at| now >= at) {
@@ -384,7 +395,9 @@ fn main() -> ExitCode {
             watch = swarm_ipc::watch::StatusWatch::new(&swarm).expect("a node");
             continue;
         }
-        if every == 0 || now < next_fault || watch.tick() < 50 {
+        // Nor in the run's last half second: a fault the world has no tick left to see would
+        // count as missed (the one unmatched kill of a `--far 2` soak came in its last tick).
+        if every == 0 || now < next_fault || watch.tick() < 50 || watch.tick() + rate / 2 >= ticks {
             continue;
         }
         // The swarm is left alone before a world kill: a resumed run goes back to its last
@@ -400,9 +413,8 @@ fn main() -> ExitCode {
         cooling.retain(|(_, until)| now < *until);
         let busy: Vec<u64> = stopped
             .iter()
-            .chain(down.iter())
-            .chain(cooling.iter())
-            .map(|(id, _)| *id)
+            .map(|s| s.0)
+            .chain(down.iter().chain(cooling.iter()).map(|(id, _)| *id))
             .collect();
         // While the link is cut the far robots are out of reach: a fault there would be one
         // the world cannot see, and would take the cut's eviction for its own.
@@ -453,7 +465,12 @@ fn main() -> ExitCode {
                 .stderr(Stdio::null())
                 .status();
             hangs.push((id, at));
-            stopped.push((id, now + Duration::from_millis(400)));
+            stopped.push((
+                id,
+                now + Duration::from_millis(400),
+                watch.tick(),
+                hangs.len() - 1,
+            ));
         } else {
             let at = unix_ms();
             let _ = c.kill();
@@ -535,6 +552,7 @@ fn main() -> ExitCode {
                     .is_some_and(|d| d.contains("lost with host"))
         })
         .count();
+    hangs.retain(|(_, at)| !at.is_nan());
     let (hung_lat, hung_missed) = swarm_tests::match_faults(&hangs, &events, "hung");
     let (rejoin_lat, _) = swarm_tests::match_faults(&restarts, &events, "rejoined");
     let (mut wake_lat, wake_missed) = swarm_tests::match_faults(&woken, &events, "rejoined");
@@ -598,7 +616,7 @@ fn main() -> ExitCode {
         quantiles(&mut died_lat)
     );
     println!(
-        "detection latency, stop → hung: {} (the tick deadline is 250 ms)",
+        "detection latency, stop → hung: {} (the tick deadline is 250 ms); {unseen_hangs} stops fell inside one stalled tick the robot had answered, and are not counted",
         quantiles(&mut hung_lat)
     );
     println!(
