@@ -133,6 +133,23 @@ pub enum Frame {
     },
 }
 
+/// A checkpoint's state as bytes: bincode, through serde (every checkpoint of either backend).
+pub fn encode_state<T: Serialize>(state: &T) -> Vec<u8> {
+    bincode::serde::encode_to_vec(state, bincode::config::standard())
+        .expect("a checkpoint's state always encodes")
+}
+
+/// A state [`encode_state`] made, and how many bytes it took: every length inside is checked
+/// against `LIMIT` before anything is allocated, since a record is input. `what` names it in
+/// the error.
+pub fn decode_state<T: serde::de::DeserializeOwned, const LIMIT: usize>(
+    bytes: &[u8],
+    what: &str,
+) -> Result<(T, usize), String> {
+    bincode::serde::decode_from_slice(bytes, bincode::config::standard().with_limit::<LIMIT>())
+        .map_err(|e| format!("{what} does not decode: {e}"))
+}
+
 /// Encodes one frame with its length and checksum.
 pub fn encode(frame: &Frame) -> Vec<u8> {
     let payload =

@@ -38,18 +38,16 @@ pub struct RobotCheckpoint {
 impl RobotCheckpoint {
     /// The checkpoint as bytes (bincode, through serde).
     pub fn encode(&self) -> Vec<u8> {
-        bincode::serde::encode_to_vec(self, bincode::config::standard())
-            .expect("a robot checkpoint always encodes")
+        crate::record::encode_state(self)
     }
 
     /// A checkpoint from bytes [`Self::encode`] made, every length checked against a bound
     /// before anything is allocated; bytes left over are refused too.
     pub fn decode(bytes: &[u8]) -> Result<Self, String> {
-        let (cp, used): (Self, usize) = bincode::serde::decode_from_slice(
+        let (cp, used) = crate::record::decode_state::<Self, MAX_ROBOT_CHECKPOINT_BYTES>(
             bytes,
-            bincode::config::standard().with_limit::<MAX_ROBOT_CHECKPOINT_BYTES>(),
-        )
-        .map_err(|e| format!("the robot's checkpoint does not decode: {e}"))?;
+            "the robot's checkpoint",
+        )?;
         if used != bytes.len() {
             return Err(format!(
                 "the robot's checkpoint has {} bytes after its end",

@@ -130,19 +130,14 @@ impl Checkpoint {
 
     /// The checkpoint as bytes (bincode, through serde).
     pub fn encode(&self) -> Vec<u8> {
-        bincode::serde::encode_to_vec(self, bincode::config::standard())
-            .expect("a checkpoint always encodes")
+        crate::record::encode_state(self)
     }
 
     /// A checkpoint from bytes [`Self::encode`] made; every length inside is checked against a
     /// bound before anything is allocated.
     pub fn decode(bytes: &[u8]) -> Result<Self, String> {
-        bincode::serde::decode_from_slice(
-            bytes,
-            bincode::config::standard().with_limit::<MAX_CHECKPOINT_BYTES>(),
-        )
-        .map(|(cp, _)| cp)
-        .map_err(|e| format!("the checkpoint does not decode: {e}"))
+        crate::record::decode_state::<Self, MAX_CHECKPOINT_BYTES>(bytes, "the checkpoint")
+            .map(|(cp, _)| cp)
     }
 }
 

@@ -364,13 +364,7 @@ impl AgentPorts {
         let Some(publisher) = out.as_ref() else {
             return Ok(());
         };
-        publisher
-            .loan_slice_uninit(state.len())
-            .map_err(port("loan a state sample"))?
-            .write_from_slice(state)
-            .send()
-            .map_err(port("send the robot's state"))?;
-        Ok(())
+        services::send_slice(publisher, state, "the robot's state")
     }
 
     /// Whether the world's process lives. It reads `/proc` rather than listing iceoryx2

@@ -329,6 +329,21 @@ pub(crate) fn drain<T: std::fmt::Debug + ZeroCopySend>(
     Ok(())
 }
 
+/// Sends `items` as one sample of `publisher`; `what` names them in an error.
+pub(crate) fn send_slice<T: std::fmt::Debug + ZeroCopySend + Copy>(
+    publisher: &iceoryx2::port::publisher::Publisher<ipc::Service, [T], ()>,
+    items: &[T],
+    what: &str,
+) -> Result<()> {
+    publisher
+        .loan_slice_uninit(items.len())
+        .map_err(port(&format!("loan {what}")))?
+        .write_from_slice(items)
+        .send()
+        .map_err(port(&format!("send {what}")))?;
+    Ok(())
+}
+
 /// Opens the swarm's publish-subscribe service `service` carrying one `T` a sample.
 pub(crate) fn open<T: std::fmt::Debug + ZeroCopySend>(
     node: &SwarmNode,

@@ -13,7 +13,7 @@ use swarm_common::id::RobotId;
 
 use crate::error::{Result, port};
 use crate::node::{Role, SwarmNode};
-use crate::services::{Created, PubSub, Sizing};
+use crate::services::{Created, PubSub, Sizing, send_slice};
 use crate::wire::{
     AdmitMsg, BindingMsg, ControlMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, Topology, service_names,
 };
@@ -83,12 +83,7 @@ impl WorldPorts {
             .initial_max_slice_len(announcement.len())
             .create()
             .map_err(port("create the config publisher"))?;
-        config_out
-            .loan_slice_uninit(announcement.len())
-            .map_err(port("loan the announcement"))?
-            .write_from_slice(announcement)
-            .send()
-            .map_err(port("send the announcement"))?;
+        send_slice(&config_out, announcement, "the announcement")?;
         Ok(Self {
             tick_out: services
                 .tick
@@ -172,12 +167,7 @@ impl WorldPorts {
             .initial_max_slice_len(table.len().max(1))
             .create()
             .map_err(port("create the resume publisher"))?;
-        publisher
-            .loan_slice_uninit(table.len())
-            .map_err(port("loan the robots' states"))?
-            .write_from_slice(table)
-            .send()
-            .map_err(port("send the robots' states"))?;
+        send_slice(&publisher, table, "the robots' states")?;
         self.resume_out = Some(publisher);
         Ok(())
     }
@@ -311,11 +301,7 @@ impl WorldPorts {
                     publisher: s.map_or([0, 0], SenderId::to_wire),
                 })
                 .collect();
-            p.loan_slice_uninit(all.len())
-                .map_err(port("loan the bindings"))?
-                .write_from_slice(&all)
-                .send()
-                .map_err(port("send the bindings"))?;
+            send_slice(p, &all, "the bindings")?;
         }
         Ok(())
     }
@@ -324,11 +310,7 @@ impl WorldPorts {
     /// in the mesh).
     pub fn snapshot(&self, poses: &[PoseMsg]) -> Result<()> {
         if let Some(p) = &self.snapshot_out {
-            p.loan_slice_uninit(poses.len())
-                .map_err(port("loan a snapshot"))?
-                .write_from_slice(poses)
-                .send()
-                .map_err(port("send the snapshot"))?;
+            send_slice(p, poses, "the snapshot")?;
         }
         if let Some(p) = &self.positions_out {
             p.loan_slice_uninit(poses.len())

@@ -593,6 +593,15 @@ fn a_test_that_fails_leaves_nothing_of_its_swarm() {
     assert_swarm_clean(&swarm);
 }
 
+/// What `cmd` said when it refused to start: exit 2 and one line on stderr, asserted.
+fn refused(mut cmd: Command) -> String {
+    let out = cmd.output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.trim_end().lines().count(), 1, "{err}");
+    err
+}
+
 #[test]
 fn issue_27_the_world_starts_the_agent_it_is_given() {
     // A wrapper that notes how it was started, then is the agent: what a user's own robot, or
@@ -637,15 +646,11 @@ fn issue_27_the_world_starts_the_agent_it_is_given() {
         (dir.path().to_str().unwrap(), "not a file"),
         (plain.to_str().unwrap(), "not executable"),
     ] {
-        let out = processes_world(&swarm, &["--spawn-agents", "--agent-exe", bad])
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(2), "{bad}: {err}");
-        assert!(
-            err.contains(needle) && err.trim_end().lines().count() == 1,
-            "{bad}: {err}"
-        );
+        let err = refused(processes_world(
+            &swarm,
+            &["--spawn-agents", "--agent-exe", bad],
+        ));
+        assert!(err.contains(needle), "{bad}: {err}");
     }
     let out = world(&["run", "--agent-exe", exe_arg]).output().unwrap();
     assert_eq!(out.status.code(), Some(2), "without --spawn-agents");
@@ -671,11 +676,10 @@ fn issue_27_the_world_starts_the_agent_it_is_given() {
     assert_swarm_clean(&swarm);
     toml = toml.replace(exe_arg, "/nonexistent/robot");
     std::fs::write(&mixed, &toml).unwrap();
-    let out = processes_world(&swarm, &["--spawn-agents", "--config", mixed_arg])
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{err}");
+    let err = refused(processes_world(
+        &swarm,
+        &["--spawn-agents", "--config", mixed_arg],
+    ));
     assert!(
         err.starts_with("swarm-world: robot 3's agent /nonexistent/robot: "),
         "{err}"

@@ -268,10 +268,7 @@ impl<'a> Lockstep<'a> {
                 continue;
             };
             let held = self.members.current[id];
-            if self.resumed.is_some()
-                && (p.x.to_bits(), p.y.to_bits(), p.theta.to_bits())
-                    != (held.x.to_bits(), held.y.to_bits(), held.theta.to_bits())
-            {
+            if self.resumed.is_some() && !p.same_place(&held.state().pose) {
                 bail!(
                     "robot {id} joined the resumed run at ({}, {}, {}), but the checkpoint has it at ({}, {}, {})",
                     p.x,

@@ -111,7 +111,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     let how = InProcess {
         rate: args.rate,
         record: args.record.as_deref(),
-        checkpoint_every: checkpoint_every(args)?,
+        checkpoint_every: args.checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
         progress: args.progress,
         parent: args.resume.as_deref(),
     };
@@ -125,13 +125,14 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         .into());
     }
     let summary = match (&args.resume, args.backend) {
-        (Some(from), Backend::InProcess) => resume(from, &how)?,
+        (Some(from), Backend::InProcess) => resume(from, args.checkpoint_every, &how)?,
         (Some(from), Backend::Processes) => {
-            let (cfg, cp) = resume_point(from)?;
-            crate::lockstep::resume_processes(&cfg, &process_options(args, &cfg)?, cp, from)?
+            let (point, cp) = resume_point(from)?;
+            let opts = process_options(args, &point.cfg, Some(point.every))?;
+            crate::lockstep::resume_processes(&point.cfg, &opts, cp, from)?
         }
         (None, Backend::InProcess) => drive(&cfg, Simulation::new(&cfg).map_err(usage)?, &how)?,
-        (None, Backend::Processes) => run_processes(&cfg, &process_options(args, &cfg)?)?,
+        (None, Backend::Processes) => run_processes(&cfg, &process_options(args, &cfg, None)?)?,
     };
     // The summary first: a report that fails (a record its reader refuses) must not take the
     // run's summary with it.
@@ -191,7 +192,11 @@ pub fn run_in_process(
 
 /// How `args` run a swarm of processes; the agent executable checked and made absolute (a bare
 /// name would otherwise be looked for on the PATH, not where it was checked).
-fn process_options(args: &RunArgs, cfg: &Config) -> anyhow::Result<ProcessOptions> {
+fn process_options(
+    args: &RunArgs,
+    cfg: &Config,
+    parent_every: Option<u64>,
+) -> anyhow::Result<ProcessOptions> {
     let agent_exe = args
         .agent_exe
         .as_deref()
@@ -229,13 +234,28 @@ fn process_options(args: &RunArgs, cfg: &Config) -> anyhow::Result<ProcessOption
         join_timeout: Duration::from_secs(args.join_timeout),
         progress: args.progress,
         record: args.record.clone(),
-        checkpoint_every: checkpoint_every(args)?,
+        checkpoint_every: args
+            .checkpoint_every
+            .or(parent_every)
+            .unwrap_or(DEFAULT_CHECKPOINT_EVERY),
     })
 }
 
-/// The record at `path`, read for a resume: its configuration and its last checkpoint, which
-/// must be one of a run of the backend `backend` wrote.
-fn read_for_resume(path: &Path, backend: &str) -> anyhow::Result<(Config, u64, Vec<u8>)> {
+/// What a resume takes from the record it goes on from.
+struct ResumePoint {
+    /// The run's configuration.
+    cfg: Config,
+    /// Its last checkpoint's bytes.
+    state: Vec<u8>,
+    /// Steps between its checkpoints: the largest interval all their steps are multiples of (a
+    /// resumed run that checkpointed every 1,000 steps where its parent did every 100 lost 900
+    /// steps at each kill). A resumed run keeps it unless `--checkpoint-every` says otherwise.
+    every: u64,
+}
+
+/// The record at `path`, read (once) for a resume: it must be of a run of the backend
+/// `backend` wrote, and hold a checkpoint.
+fn read_for_resume(path: &Path, backend: &str) -> anyhow::Result<ResumePoint> {
     let rec = crate::recorder::read(path)?;
     let bad = |why: String| UsageError(format!("{}: {why}", path.display()));
     let cfg = rec.validate().map_err(|e| bad(e.to_string()))?;
@@ -249,54 +269,49 @@ fn read_for_resume(path: &Path, backend: &str) -> anyhow::Result<(Config, u64, V
         ))
         .into());
     }
-    let (step, state) = rec.last_checkpoint().ok_or_else(|| {
+    let (_, state) = rec.last_checkpoint().ok_or_else(|| {
         bad(
             "the record holds no checkpoint to resume from (record with --checkpoint-every K)"
                 .into(),
         )
     })?;
-    Ok((cfg, step, state.to_vec()))
-}
-
-/// Steps between checkpoints: as given; else, for a resumed run, as in the record it goes on
-/// from (the largest interval its checkpoints' steps are all multiples of: a resumed run that
-/// checkpointed every 1,000 steps where its parent did every 100 lost 900 steps at each kill);
-/// else the default.
-fn checkpoint_every(args: &RunArgs) -> anyhow::Result<u64> {
-    if let Some(every) = args.checkpoint_every {
-        return Ok(every);
-    }
-    let Some(path) = &args.resume else {
-        return Ok(DEFAULT_CHECKPOINT_EVERY);
-    };
     let gcd = |mut a: u64, mut b: u64| {
         while b != 0 {
             (a, b) = (b, a % b);
         }
         a
     };
-    let steps = crate::recorder::read(path)?.checkpoints_at();
-    Ok(match steps.into_iter().reduce(gcd) {
+    let every = match rec.checkpoints_at().into_iter().reduce(gcd) {
         Some(every) if every > 0 => every,
         _ => DEFAULT_CHECKPOINT_EVERY,
+    };
+    Ok(ResumePoint {
+        state: state.to_vec(),
+        cfg,
+        every,
     })
 }
 
 /// Where a multi-process run recorded at `path` goes on from.
-fn resume_point(path: &Path) -> anyhow::Result<(Config, crate::lockstep::WorldCheckpoint)> {
-    let (cfg, _, state) = read_for_resume(path, "processes")?;
-    let cp = crate::lockstep::WorldCheckpoint::decode(&state, &cfg)
+fn resume_point(path: &Path) -> anyhow::Result<(ResumePoint, crate::lockstep::WorldCheckpoint)> {
+    let point = read_for_resume(path, "processes")?;
+    let cp = crate::lockstep::WorldCheckpoint::decode(&point.state, &point.cfg)
         .map_err(|why| UsageError(format!("{}: {why}", path.display())))?;
-    Ok((cfg, cp))
+    Ok((point, cp))
 }
 
-/// Goes on with the in-process run recorded in `path` from its last checkpoint.
-fn resume(path: &Path, how: &InProcess<'_>) -> anyhow::Result<RunSummary> {
+/// Goes on with the in-process run recorded in `path` from its last checkpoint, checkpointing
+/// every `every` steps, or as the record did.
+fn resume(path: &Path, every: Option<u64>, how: &InProcess<'_>) -> anyhow::Result<RunSummary> {
     let bad = |why: String| UsageError(format!("{}: {why}", path.display()));
-    let (cfg, _, state) = read_for_resume(path, "in-process")?;
-    let checkpoint = swarm_common::sim::Checkpoint::decode(&state).map_err(bad)?;
-    let sim = Simulation::resume(&cfg, checkpoint).map_err(bad)?;
-    drive(&cfg, sim, how)
+    let point = read_for_resume(path, "in-process")?;
+    let checkpoint = swarm_common::sim::Checkpoint::decode(&point.state).map_err(bad)?;
+    let sim = Simulation::resume(&point.cfg, checkpoint).map_err(bad)?;
+    let how = InProcess {
+        checkpoint_every: every.unwrap_or(point.every),
+        ..*how
+    };
+    drive(&point.cfg, sim, &how)
 }
 
 /// Steps `sim`, a run of `cfg`, to its end as `how` says.

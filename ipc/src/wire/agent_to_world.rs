@@ -29,10 +29,20 @@ pub mod flags {
 /// Longest host name a bridge's report carries.
 pub const MAX_HOST_NAME: usize = 32;
 
-/// One robot's pose at one step, with what it decided and its own counters.
+/// One robot's pose at one step, with what it decided and its own counters. (Serde too: a
+/// multi-process checkpoint keeps every robot's last pose.)
 #[repr(C)]
 #[derive(
-    Clone, Copy, Debug, Default, PartialEq, ZeroCopySend, bincode::Encode, bincode::Decode,
+    Clone,
+    Copy,
+    Debug,
+    Default,
+    PartialEq,
+    ZeroCopySend,
+    bincode::Encode,
+    bincode::Decode,
+    serde::Serialize,
+    serde::Deserialize,
 )]
 pub struct PoseMsg {
     /// The world's session this pose belongs to.
@@ -73,6 +83,12 @@ pub struct PoseMsg {
 const _: () = assert!(std::mem::size_of::<PoseMsg>() == 128);
 
 impl PoseMsg {
+    /// Whether this pose is at `other`'s place, to the bit.
+    pub fn same_place(&self, other: &Pose) -> bool {
+        (self.x.to_bits(), self.y.to_bits(), self.theta.to_bits())
+            == (other.x.to_bits(), other.y.to_bits(), other.theta.to_bits())
+    }
+
     /// The robot state this pose describes.
     pub fn state(&self) -> RobotState {
         RobotState {

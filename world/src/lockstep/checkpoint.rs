@@ -20,72 +20,6 @@ use super::flocking::FlockingThread;
 /// Largest world checkpoint decoded (a record's frame is smaller still).
 const MAX_BYTES: usize = 64 << 20;
 
-/// A robot's last recorded pose, as a checkpoint keeps it (the wire's message is not serde).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub(crate) struct Held {
-    step: u64,
-    behaviour: u8,
-    flags: u8,
-    x: f64,
-    y: f64,
-    theta: f64,
-    v: f64,
-    omega: f64,
-    nearest: f64,
-    farthest: f64,
-    bsrt: [u64; 4],
-    switches: u64,
-}
-
-impl Held {
-    pub(crate) fn of(p: &PoseMsg) -> Self {
-        Self {
-            step: p.step,
-            behaviour: p.behaviour,
-            flags: p.flags,
-            x: p.x,
-            y: p.y,
-            theta: p.theta,
-            v: p.v,
-            omega: p.omega,
-            nearest: p.nearest,
-            farthest: p.farthest,
-            bsrt: p.bsrt,
-            switches: p.switches,
-        }
-    }
-
-    /// The pose as the world holds it in `session`, for robot `id` (its process is not known
-    /// until it joins).
-    pub(crate) fn to_pose(self, session: u64, id: RobotId) -> PoseMsg {
-        PoseMsg {
-            session,
-            step: self.step,
-            id: id.get(),
-            pid: 0,
-            behaviour: self.behaviour,
-            flags: self.flags,
-            reserved: [0; 6],
-            x: self.x,
-            y: self.y,
-            theta: self.theta,
-            v: self.v,
-            omega: self.omega,
-            nearest: self.nearest,
-            farthest: self.farthest,
-            bsrt: self.bsrt,
-            switches: self.switches,
-        }
-    }
-
-    /// Whether this pose is at (x, y, theta), to the bit.
-    pub(crate) fn at(&self, x: f64, y: f64, theta: f64) -> bool {
-        self.x.to_bits() == x.to_bits()
-            && self.y.to_bits() == y.to_bits()
-            && self.theta.to_bits() == theta.to_bits()
-    }
-}
-
 /// Everything a multi-process run needs to go on from a step.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub(crate) struct WorldCheckpoint {
@@ -97,8 +31,9 @@ pub(crate) struct WorldCheckpoint {
     pub(crate) digest: TrajectoryDigest,
     /// Who was in the roster.
     pub(crate) roster: Vec<RobotId>,
-    /// Every robot's last recorded pose, by id.
-    pub(crate) held: Vec<Held>,
+    /// Every robot's last recorded pose, by id (its process is the old world's business:
+    /// the pid is cleared when the run resumes).
+    pub(crate) held: Vec<PoseMsg>,
     pub(crate) events: Vec<Event>,
     pub(crate) ignored_poses: u64,
     pub(crate) ignored_signals: u64,
@@ -111,18 +46,14 @@ pub(crate) struct WorldCheckpoint {
 
 impl WorldCheckpoint {
     pub(crate) fn encode(&self) -> Vec<u8> {
-        bincode::serde::encode_to_vec(self, bincode::config::standard())
-            .expect("a checkpoint always encodes")
+        swarm_common::record::encode_state(self)
     }
 
     /// The checkpoint in `bytes`, if it is one of a run of `cfg` (bounded as a record's reader
     /// is: a forged length allocates nothing).
     pub(crate) fn decode(bytes: &[u8], cfg: &Config) -> Result<Self, String> {
-        let (cp, _): (Self, usize) = bincode::serde::decode_from_slice(
-            bytes,
-            bincode::config::standard().with_limit::<MAX_BYTES>(),
-        )
-        .map_err(|e| format!("the checkpoint does not decode: {e}"))?;
+        let (cp, _): (Self, usize) =
+            swarm_common::record::decode_state::<Self, MAX_BYTES>(bytes, "the checkpoint")?;
         let n = cfg.robots.len();
         let fits = cp.step <= cfg.steps
             && cp.held.len() == n
@@ -169,7 +100,7 @@ impl WorldCheckpoint {
     pub(crate) fn positions(&self) -> Vec<swarm_common::geometry::Position> {
         self.held
             .iter()
-            .map(|h| swarm_common::geometry::Position::new(h.x, h.y))
+            .map(|h| h.state().pose.position())
             .collect()
     }
 
@@ -212,9 +143,7 @@ impl Pending {
         let fits = robot.session == w.session
             && robot.step == w.step
             && w.roster.contains(&robot.id)
-            && w.held
-                .get(i)
-                .is_some_and(|h| h.at(pose.x, pose.y, pose.theta));
+            && w.held.get(i).is_some_and(|h| h.same_place(&pose));
         if !fits {
             return;
         }
@@ -278,7 +207,7 @@ impl super::Lockstep<'_> {
             metrics,
             digest: self.digest,
             roster: self.members.roster.ids().collect(),
-            held: current.values().iter().map(Held::of).collect(),
+            held: current.values().to_vec(),
             events: self.faults.events.clone(),
             ignored_poses: self.ignored_poses,
             ignored_signals: self.ignored_signals,
@@ -332,7 +261,11 @@ impl super::Lockstep<'_> {
     pub(super) fn restore(&mut self, cp: WorldCheckpoint) {
         self.members.roster = cp.roster();
         for (id, held) in self.members.current.iter_mut() {
-            *held = cp.held[id.index()].to_pose(self.session, id);
+            *held = PoseMsg {
+                session: self.session,
+                pid: 0,
+                ..cp.held[id.index()]
+            };
         }
         self.step = cp.step;
         self.first_step = cp.step;
