@@ -11,17 +11,60 @@
 //! # Ok(())
 //! # }
 //! ```
+//!
+//! # Your own robot
+//!
+//! A robot that steers by a law of your own is this crate and one trait,
+//! [`ControlLaw`]: implement it, and call [`main_with_law`] from `main`. The process joins a
+//! swarm as `swarm-agent` does (`--swarm`, `--id`, `--domain`), with everything else the
+//! built-in agent does: liveness, rejoin after eviction, resume after its world's death,
+//! sensing (range, noise, delay, loss), the drive model and its limits. Only the decision at
+//! each sampling step is yours. The law sees its peers as the robot perceives them, each with
+//! its id, position, heading and distance ([`Neighbour`]), and answers with a command or a
+//! point for the tracking controller to steer to ([`Decision`]).
+//!
+//! ```no_run
+//! use swarm_agent::{ControlLaw, Decision, Situation};
+//! use swarm_common::rng::Mt19937;
+//! use swarm_common::state::Behaviour;
+//!
+//! /// Steer to the perceived centre of every peer.
+//! struct ToTheCentre;
+//!
+//! impl ControlLaw for ToTheCentre {
+//!     fn name(&self) -> &str {
+//!         "to-the-centre"
+//!     }
+//!
+//!     fn decide(&self, at: &Situation<'_>, _rng: &mut Mt19937) -> Decision {
+//!         let n = at.peers.len().max(1) as f64;
+//!         let (x, y) = at.peers.iter().fold((0.0, 0.0), |(x, y), p| {
+//!             (x + p.position.x / n, y + p.position.y / n)
+//!         });
+//!         Decision::Target { behaviour: Behaviour::Attraction, x, y }
+//!     }
+//! }
+//!
+//! fn main() -> std::process::ExitCode {
+//!     swarm_agent::main_with_law("to-the-centre", ToTheCentre)
+//! }
+//! ```
+//!
+//! The same law runs in-process with `swarm_common::sim::Simulation::with_law`, so that its
+//! multi-process run can be checked against the in-process one by their digests.
 
 mod peers;
 
+use std::panic::AssertUnwindSafe;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use clap::Parser;
 use swarm_common::config::RngMode;
 use swarm_common::id::RobotId;
 use swarm_common::metrics::RobotMetrics;
+use swarm_common::neighbours::Peers;
 use swarm_common::params::ModelParams;
-use swarm_common::potential::Peers;
 use swarm_common::resume::RobotCheckpoint;
 use swarm_common::rng::Mt19937;
 use swarm_common::sensing::Perception;
@@ -31,6 +74,9 @@ use swarm_ipc::IpcError;
 use swarm_ipc::agent::AgentPorts;
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::{AdmitMsg, Command, PoseMsg, Roster, TickMsg, service_names};
+
+pub use swarm_common::law::{ControlLaw, Decision, Situation};
+pub use swarm_common::neighbours::Neighbour;
 
 /// Why an agent stopped.
 #[derive(Debug, thiserror::Error)]
@@ -52,6 +98,10 @@ pub enum AgentError {
     /// The lockstep broke.
     #[error("{0}")]
     Protocol(String),
+    /// The robot's own law failed (it panicked or gave a command that is not finite): the
+    /// robot left the swarm, which the world reports as a quarantine.
+    #[error("{0}")]
+    Law(String),
 }
 
 impl AgentError {
@@ -154,11 +204,26 @@ pub struct AgentArgs {
 
 /// Runs the robot until the world stops the run.
 pub fn run(args: &AgentArgs) -> Result<(), AgentError> {
-    run_with_fault(args, None)
+    run_robot(args, None, None)
 }
 
 /// [`run`], committing `fault` on the way.
 pub fn run_with_fault(args: &AgentArgs, fault: Option<Fault>) -> Result<(), AgentError> {
+    run_robot(args, fault, None)
+}
+
+/// [`run`], steering by `law` instead of the law the run's configuration gives the robot. The
+/// run must be of a flock (the other models have laws of their own).
+pub fn run_with_law(args: &AgentArgs, law: impl ControlLaw + 'static) -> Result<(), AgentError> {
+    let law: Arc<dyn ControlLaw> = Arc::new(law);
+    run_robot(args, None, Some(&law))
+}
+
+fn run_robot(
+    args: &AgentArgs,
+    fault: Option<Fault>,
+    law: Option<&Arc<dyn ControlLaw>>,
+) -> Result<(), AgentError> {
     service_names::validate(&args.swarm).map_err(IpcError::from)?;
     swarm_ipc::domain::select(args.domain.as_deref())?;
     let id = RobotId::new(args.id)
@@ -170,7 +235,7 @@ pub fn run_with_fault(args: &AgentArgs, fault: Option<Fault>) -> Result<(), Agen
         // Only a run with checkpoints can be resumed: an agent of another has nothing to wait
         // for when its world dies.
         let resumable = link.announcement().checkpoint_every > 0 && !wait.is_zero();
-        let mut robot = Robot::new(link)?;
+        let mut robot = Robot::new(link, law.cloned())?;
         robot.fault = fault;
         let gone = match robot.run() {
             Err(gone @ AgentError::WorldGone { .. }) if resumable => gone,
@@ -216,11 +281,22 @@ struct Robot {
     fault: Option<Fault>,
     /// Whether sending its state for a checkpoint failed once (it is said once).
     save_failed: bool,
+    /// The law of the robot's own program, if it is not the configuration's.
+    law: Option<Arc<dyn ControlLaw>>,
 }
 
 impl Robot {
-    fn new(link: AgentPorts) -> Result<Self, AgentError> {
+    fn new(link: AgentPorts, law: Option<Arc<dyn ControlLaw>>) -> Result<Self, AgentError> {
         let cfg = &link.announcement().config;
+        if let Some(law) = &law
+            && cfg.model != swarm_common::config::Model::Flock
+        {
+            return Err(AgentError::Usage(format!(
+                "the law '{}' steers a flock; this run is of model {}",
+                law.name(),
+                cfg.model.name()
+            )));
+        }
         if cfg.rng != RngMode::PerRobot {
             return Err(AgentError::Usage(
                 "agents need --rng per-robot (the shared stream exists only in-process)".into(),
@@ -254,6 +330,7 @@ impl Robot {
             pid: std::process::id(),
             fault: None,
             save_failed: false,
+            law,
             state,
             step: 0,
             id,
@@ -262,7 +339,7 @@ impl Robot {
         if let Some(cp) = state_then {
             robot
                 .peers
-                .start_at(cp.step, resumed.map(|r| r.positions).unwrap_or_default());
+                .start_at(cp.step, resumed.map(|r| r.poses).unwrap_or_default());
             robot.state = cp.state;
             robot.step = cp.step;
             robot.rng = cp.rng;
@@ -461,6 +538,35 @@ impl Robot {
         }
     }
 
+    /// Takes the robot out of the swarm after its law `name` failed (`panic`, or a command that
+    /// is not finite): it answers the tick with a pose the world quarantines, and stops.
+    fn leave(
+        &mut self,
+        name: &str,
+        panic: Option<Box<dyn std::any::Any + Send>>,
+    ) -> Result<(), AgentError> {
+        let why = match panic {
+            Some(p) => {
+                let text = p
+                    .downcast_ref::<&str>()
+                    .map(|s| (*s).to_owned())
+                    .or_else(|| p.downcast_ref::<String>().cloned())
+                    .unwrap_or_else(|| "a panic".into());
+                format!("panicked ({text})")
+            }
+            None => "gave a command that is not finite".into(),
+        };
+        let message = format!(
+            "robot {}'s law '{name}' {why} at step {}: the robot leaves the swarm",
+            self.id, self.step
+        );
+        let mut msg = self.pose_msg(0, None);
+        msg.step = self.step + 1;
+        msg.v = f64::NAN;
+        self.link.answer(&msg)?;
+        Err(AgentError::Law(message))
+    }
+
     /// Steps from the tick's step to the next and publishes the pose, or reports why not.
     fn answer(&mut self, tick: &TickMsg, fault_reported: &mut bool) -> Result<(), AgentError> {
         // Before the pose: when the world holds every answer, it holds every state too.
@@ -483,7 +589,7 @@ impl Robot {
         let relayed = self.link.latest_positions(|all| {
             peers
                 .positions_in(all, &tick.roster, id, step)
-                .map(<[_]>::len)
+                .map(|seen| seen.len())
                 .err()
         })?;
         let absent = match relayed {
@@ -495,18 +601,38 @@ impl Robot {
             Some(a) => Err(a),
         };
         match positions {
-            Ok(positions) => {
-                let seen = if self.perception.is_ideal() {
-                    positions
-                } else {
-                    let ids = tick.roster.ids().filter(|&j| j != self.id);
-                    let at = self.state.pose.position();
-                    self.perception
-                        .perceive(self.step, at, ids.zip(positions.iter().copied()))
-                };
+            Ok(heard) => {
                 let at = self.state.pose.position();
+                let seen = if self.perception.is_ideal() {
+                    heard
+                } else {
+                    let poses = heard.positions().iter().zip(heard.headings());
+                    let poses = poses.map(|(&p, &theta)| Pose::at(p, theta));
+                    self.perception
+                        .perceive(self.step, at, heard.ids().iter().copied().zip(poses))
+                };
                 let peers = Peers::measure(at, seen, &mut self.distances);
-                let out = step_robot(&self.params, self.step, &self.state, peers, &mut self.rng);
+                let law = match &self.law {
+                    Some(law) => law.as_ref(),
+                    None => self.params.law.get(),
+                };
+                let (p, k, me, rng) = (&self.params, self.step, &self.state, &mut self.rng);
+                // A law of a user's may panic or give a command that is not finite: its robot
+                // then leaves the swarm (the world quarantines its last pose), never the world.
+                let stepped = std::panic::catch_unwind(AssertUnwindSafe(|| {
+                    step_robot(p, law, k, me, peers, rng)
+                }));
+                let out = match stepped {
+                    Ok(out)
+                        if out.next.command.v.is_finite() && out.next.command.omega.is_finite() =>
+                    {
+                        out
+                    }
+                    failed => {
+                        let name = law.name().to_owned();
+                        return self.leave(&name, failed.err());
+                    }
+                };
                 self.metrics
                     .record(self.step, out.separation, out.next.command.behaviour, false);
                 self.state = out.next;
@@ -537,15 +663,36 @@ impl Robot {
 
 /// The whole `swarm-agent` program: parse, run, map errors to exit codes.
 pub fn main_entry() -> std::process::ExitCode {
-    let args: AgentArgs = match swarm_entry::parse("swarm-agent") {
+    main_of("swarm-agent", std::env::args_os(), None)
+}
+
+/// The whole program of an agent that steers by `law`, named `program` in its messages: parse
+/// `--swarm`, `--id` and `--domain` from the command line, join, run until the world stops the
+/// run, and map errors to exit codes (0 stopped by the world, 1 a runtime failure, 2 bad
+/// usage), as `swarm-agent` does.
+pub fn main_with_law(
+    program: &'static str,
+    law: impl ControlLaw + 'static,
+) -> std::process::ExitCode {
+    let law: Arc<dyn ControlLaw> = Arc::new(law);
+    main_of(program, std::env::args_os(), Some(&law))
+}
+
+/// The program on the arguments `args` (the program's name first).
+fn main_of(
+    program: &'static str,
+    args: impl IntoIterator<Item = std::ffi::OsString>,
+    law: Option<&Arc<dyn ControlLaw>>,
+) -> std::process::ExitCode {
+    let args: AgentArgs = match swarm_entry::parse_from(program, args) {
         Ok(a) => a,
         Err(code) => return code,
     };
-    swarm_ipc::start("swarm-agent");
-    let me = format!("swarm-agent {}", args.id);
+    swarm_ipc::start(program);
+    let me = format!("{program} {}", args.id);
     swarm_entry::finish(
         &me,
-        run(&args).map_err(|e| {
+        run_robot(&args, None, law).map_err(|e| {
             let code = e.exit_code();
             (e, code)
         }),

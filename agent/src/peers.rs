@@ -3,15 +3,17 @@
 
 use swarm_common::geometry::Position;
 use swarm_common::id::{IdVec, RobotId};
+use swarm_common::neighbours::Seen;
+use swarm_common::state::Pose;
 use swarm_ipc::wire::{Announcement, PeerPos, Roster};
 
-/// What the table keeps of a peer's pose: the step, the position and whether it may be used.
+/// What the table keeps of a peer's pose: the step, the pose and whether it may be used.
 /// (A whole `PoseMsg` is 168 bytes; copying 256 of them per tick was a tenth of an agent's
 /// time in a 256-robot relay.)
 #[derive(Clone, Copy, Debug)]
 struct Heard {
     step: u64,
-    at: Position,
+    at: Pose,
     /// Neither flagged as a peer fault nor non-finite.
     valid: bool,
 }
@@ -23,7 +25,33 @@ pub struct PeerTable {
     /// Steps that can be true right now: the agent's own and the next.
     window: (u64, u64),
     latest: IdVec<[Option<Heard>; 2]>,
+    found: Found,
+}
+
+/// The peers of the last step gathered, reused from step to step.
+#[derive(Default)]
+struct Found {
+    ids: Vec<RobotId>,
     positions: Vec<Position>,
+    headings: Vec<f64>,
+}
+
+impl Found {
+    fn clear(&mut self) {
+        self.ids.clear();
+        self.positions.clear();
+        self.headings.clear();
+    }
+
+    fn push(&mut self, id: RobotId, at: Pose) {
+        self.ids.push(id);
+        self.positions.push(at.position());
+        self.headings.push(at.theta);
+    }
+
+    fn seen(&self) -> Seen<'_> {
+        Seen::new(&self.ids, &self.positions, &self.headings)
+    }
 }
 
 impl PeerTable {
@@ -35,7 +63,11 @@ impl PeerTable {
             let p = &robots[id.index()];
             let at_start = Heard {
                 step: 0,
-                at: Position::new(p.x, p.y),
+                at: Pose {
+                    x: p.x,
+                    y: p.y,
+                    theta: p.theta,
+                },
                 valid: true,
             };
             [Some(at_start), None]
@@ -44,14 +76,14 @@ impl PeerTable {
             session: a.session,
             window: (0, 1),
             latest,
-            positions: Vec::with_capacity(a.config.robots.len()),
+            found: Found::default(),
         }
     }
 
     /// Starts the table at `step` of a resumed run, with every robot where the checkpoint had
-    /// it (`positions`, by id): the run's first tick needs no message, as tick 0 does not.
-    pub fn start_at(&mut self, step: u64, positions: Vec<Position>) {
-        for ((_, slots), at) in self.latest.iter_mut().zip(positions) {
+    /// it (`poses`, by id): the run's first tick needs no message, as tick 0 does not.
+    pub fn start_at(&mut self, step: u64, poses: Vec<Pose>) {
+        for ((_, slots), at) in self.latest.iter_mut().zip(poses) {
             let mut fresh = [None, None];
             fresh[parity(step)] = Some(Heard {
                 step,
@@ -83,19 +115,23 @@ impl PeerTable {
         if slot.is_none_or(|h| msg.step >= h.step) {
             *slot = Some(Heard {
                 step: msg.step,
-                at: Position::new(msg.x, msg.y),
+                at: Pose {
+                    x: msg.x,
+                    y: msg.y,
+                    theta: msg.theta,
+                },
                 valid: msg.usable == 1,
             });
         }
     }
 
-    /// The positions at `step` of every roster member but `me`, in id order, or why not.
+    /// The poses at `step` of every roster member but `me`, in id order, or why not.
     pub fn positions(
         &mut self,
         roster: &Roster,
         me: RobotId,
         step: u64,
-    ) -> Result<&[Position], Absent> {
+    ) -> Result<Seen<'_>, Absent> {
         self.gather(roster, me, step, |t, id| {
             let slots = t.latest.get(id).ok_or(Missing::NotInRun)?;
             let Some(p) = slots[parity(step)].filter(|h| h.step == step) else {
@@ -119,10 +155,10 @@ impl PeerTable {
         roster: &Roster,
         me: RobotId,
         step: u64,
-    ) -> Result<&[Position], Absent> {
+    ) -> Result<Seen<'_>, Absent> {
         // The common case in one plain pass: every member's entry is there and right. Only
         // when one is not does the careful pass below find which and why.
-        let mut out = std::mem::take(&mut self.positions);
+        let mut out = std::mem::take(&mut self.found);
         out.clear();
         let (session, mine, robots) = (self.session, me.index(), self.latest.len());
         let whole = roster.each_index(|i| {
@@ -137,15 +173,20 @@ impl PeerTable {
                         && p.usable == 1
                         && p.id as usize == i + 1 =>
                 {
-                    out.push(Position::new(p.x, p.y));
+                    let at = Pose {
+                        x: p.x,
+                        y: p.y,
+                        theta: p.theta,
+                    };
+                    out.push(RobotId::from_index(i), at);
                     true
                 }
                 _ => false,
             }
         });
-        self.positions = out;
+        self.found = out;
         if whole {
-            return Ok(self.positions.as_slice());
+            return Ok(self.found.seen());
         }
         self.gather(roster, me, step, |t, id| {
             t.latest.get(id).ok_or(Missing::NotInRun)?;
@@ -158,7 +199,11 @@ impl PeerTable {
             } else if p.usable != 1 {
                 Err(Missing::NotValid)
             } else {
-                Ok(Position::new(p.x, p.y))
+                Ok(Pose {
+                    x: p.x,
+                    y: p.y,
+                    theta: p.theta,
+                })
             }
         })
     }
@@ -170,24 +215,25 @@ impl PeerTable {
         roster: &Roster,
         me: RobotId,
         step: u64,
-        find: impl Fn(&Self, RobotId) -> Result<Position, Missing>,
-    ) -> Result<&[Position], Absent> {
-        let mut out = std::mem::take(&mut self.positions);
+        find: impl Fn(&Self, RobotId) -> Result<Pose, Missing>,
+    ) -> Result<Seen<'_>, Absent> {
+        let mut out = std::mem::take(&mut self.found);
         out.clear();
         let found = roster.ids().filter(|&j| j != me).try_for_each(|id| {
-            out.push(find(self, id).map_err(|m| Absent {
+            let at = find(self, id).map_err(|m| Absent {
                 in_flight: m.may_arrive(step),
                 message: m.explain(id, step),
-            })?);
+            })?;
+            out.push(id, at);
             Ok(())
         });
-        self.positions = out;
-        found.map(|()| self.positions.as_slice())
+        self.found = out;
+        found.map(|()| self.found.seen())
     }
 
-    /// The positions the last successful [`Self::positions`] or [`Self::positions_in`] found.
-    pub fn current(&self) -> &[Position] {
-        &self.positions
+    /// The peers the last successful [`Self::positions`] or [`Self::positions_in`] found.
+    pub fn current(&self) -> Seen<'_> {
+        self.found.seen()
     }
 }
 
@@ -288,6 +334,7 @@ mod tests {
             step,
             x: f64::from(id),
             y: -f64::from(id),
+            theta: f64::from(id) / 10.0,
             id,
             usable,
             reserved: [0; 3],
@@ -295,7 +342,12 @@ mod tests {
         let me = RobotId::FIRST;
         let all = [at(1, 4, 1), at(2, 4, 1), at(3, 4, 1), at(4, 4, 1)];
         let got = t.positions_in(&all, &Roster::full(4), me, 4).unwrap();
-        assert_eq!(got, &[2.0, 3.0, 4.0].map(|v| Position::new(v, -v)));
+        assert_eq!(
+            got.positions(),
+            &[2.0, 3.0, 4.0].map(|v| Position::new(v, -v))
+        );
+        assert_eq!(got.headings(), &[0.2, 0.3, 0.4]);
+        assert_eq!(got.ids(), &[2, 3, 4].map(|i| RobotId::new(i).unwrap()));
         let stale = [at(1, 4, 1), at(2, 4, 1), at(3, 3, 1), at(4, 4, 1)];
         let e = t.positions_in(&stale, &Roster::full(4), me, 4).unwrap_err();
         assert_eq!(
@@ -331,7 +383,7 @@ mod tests {
         let mut t = table();
         let p = t.positions(&Roster::full(4), RobotId::FIRST, 0).unwrap();
         let want = [(10.0, 0.0), (0.0, -10.0), (-10.0, 0.0)].map(|(x, y)| Position::new(x, y));
-        assert_eq!(p, &want);
+        assert_eq!(p.positions(), &want);
     }
 
     #[test]

@@ -10,21 +10,75 @@ mod linear;
 
 use serde::{Deserialize, Serialize};
 
+use crate::neighbours::Peers;
 use crate::params::ModelParams;
-use crate::potential::Subswarms;
+use crate::potential::{self, Subswarms};
 use crate::rng::Mt19937;
-use crate::state::{Command, Pose};
+use crate::state::{Behaviour, Command, RobotState};
 
 pub use additive::Additive;
 pub use lee::Lee;
 pub use linear::{Gains, Linear, LinearSchedule};
 
-/// How a robot turns its peers into a command.
-pub trait ControlLaw: Sync {
-    /// The command at a sampling step for a robot at `me`, its peers classified in `s`. `rng`
-    /// is the robot's model stream; a law draws from it only in free action, as the original
-    /// does (four draws), so that the laws share their random walks.
-    fn decide(&self, p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command;
+/// What a robot knows when it decides, at a sampling step.
+#[derive(Clone, Copy, Debug)]
+pub struct Situation<'a> {
+    /// Its parameters (gains, radii, limits, sampling period).
+    pub params: &'a ModelParams,
+    /// The step it decides at (the tick of the run).
+    pub step: u64,
+    /// Its own state: pose, last command and the velocity its body drove.
+    pub me: &'a RobotState,
+    /// Its peers as it perceives them, after sensing range, noise, delay and loss, in id order.
+    pub peers: &'a Peers<'a>,
+    /// The same peers split by the radii `r_rep` and `r_att` (the switched potential's sums).
+    pub subswarms: &'a Subswarms,
+}
+
+/// What a law decides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Decision {
+    /// Drive this command until the next sampling step.
+    Command(Command),
+    /// Steer to this point with the tracking controller (eq. 4.5, gains K1 and K2), labelled
+    /// `behaviour` for the behaviour state residency time.
+    Target {
+        /// The behaviour this target stands for.
+        behaviour: Behaviour,
+        /// The point, metres.
+        x: f64,
+        /// The point, metres.
+        y: f64,
+    },
+}
+
+impl Decision {
+    /// The command it gives a robot in `at`.
+    pub fn command(self, at: &Situation<'_>) -> Command {
+        match self {
+            Self::Command(c) => c,
+            Self::Target { behaviour, x, y } => {
+                let me = at.me.pose;
+                potential::steer(at.params, me, (behaviour, me.x - x, me.y - y))
+            }
+        }
+    }
+}
+
+/// How a robot turns its peers into a command: the three built-in laws, and any a user writes
+/// (see `examples/boids`).
+///
+/// A law is called at every sampling step of a flock (between them the robot holds its
+/// command) and must be deterministic in its inputs: the multi-process and the in-process run
+/// of one seed then give one trajectory, to the bit.
+pub trait ControlLaw: Send + Sync {
+    /// Its name, as summaries and the monitor show it.
+    fn name(&self) -> &str;
+
+    /// The command for a robot in `at`. `rng` is the robot's model stream; the built-in laws
+    /// draw from it only in free action, as the original does (four draws), so that they share
+    /// their random walks.
+    fn decide(&self, at: &Situation<'_>, rng: &mut Mt19937) -> Decision;
 }
 
 /// The name of a control law in a configuration (`controller = "…"`).

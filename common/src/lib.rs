@@ -27,6 +27,7 @@ pub mod id;
 pub mod kinematics;
 pub mod law;
 pub mod metrics;
+pub mod neighbours;
 pub mod pair;
 pub mod palette;
 pub mod params;

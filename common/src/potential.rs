@@ -3,7 +3,7 @@
 
 use crate::config::CenterMode;
 use crate::controller::{Velocity, track};
-use crate::geometry::{Displacement, Position, distance, distances_from};
+use crate::geometry::{Displacement, Position, distance};
 use crate::params::ModelParams;
 use crate::rng::Mt19937;
 use crate::state::{Behaviour, Command, Pose};
@@ -114,54 +114,7 @@ pub struct Subswarms {
     pub separation: Option<Separation>,
 }
 
-/// The peers of one robot at one step: their positions and their distances from it (as
-/// [`distance`] computes them), in ascending id order, as up to two runs of slices. The
-/// in-process simulator passes one row of its distance matrix split around the robot itself; an
-/// agent passes what it heard and measured.
-#[derive(Clone, Copy, Debug)]
-pub struct Peers<'a> {
-    runs: [(&'a [Position], &'a [f64]); 2],
-}
-
-impl<'a> Peers<'a> {
-    /// Peers at `positions`, `distances[j]` away from the robot.
-    pub fn new(positions: &'a [Position], distances: &'a [f64]) -> Self {
-        assert_eq!(positions.len(), distances.len(), "one distance per peer");
-        Self {
-            runs: [(positions, distances), (&[], &[])],
-        }
-    }
-
-    /// The robot at index `me` of `positions` among the others, with `row[j]` its distance to
-    /// robot `j` (`row[me]` is not read).
-    pub fn without(positions: &'a [Position], row: &'a [f64], me: usize) -> Self {
-        assert_eq!(positions.len(), row.len(), "one distance per robot");
-        Self {
-            runs: [
-                (&positions[..me], &row[..me]),
-                (&positions[me + 1..], &row[me + 1..]),
-            ],
-        }
-    }
-
-    /// Peers at `positions` seen from `me`, measured into `scratch`.
-    pub fn measure(me: Position, positions: &'a [Position], scratch: &'a mut Vec<f64>) -> Self {
-        scratch.clear();
-        scratch.resize(positions.len(), 0.0);
-        distances_from(me, positions, scratch);
-        Self::new(positions, scratch)
-    }
-
-    /// The runs, in id order.
-    fn runs(&self) -> impl Iterator<Item = (&'a [Position], &'a [f64])> + use<'a> {
-        self.runs.into_iter()
-    }
-
-    /// The first peer's position (the pair model's only peer).
-    pub fn first(&self) -> Option<Position> {
-        self.runs().find_map(|(p, _)| p.first().copied())
-    }
-}
+pub use crate::neighbours::{Neighbour, Peers, Seen};
 
 /// Classifies the peers of a robot at `me` (peers in id order, as the original loops over them),
 /// measuring each: for a one-off classification (tests, reports).
@@ -171,12 +124,11 @@ pub fn subswarms(
     peers: impl IntoIterator<Item = Position>,
 ) -> Subswarms {
     let positions: Vec<Position> = peers.into_iter().collect();
+    let ids: Vec<_> = crate::id::RobotId::all(positions.len()).collect();
+    let headings = vec![0.0; positions.len()];
+    let seen = Seen::new(&ids, &positions, &headings);
     let mut scratch = Vec::new();
-    subswarms_of(
-        p,
-        me,
-        Peers::measure(me.position(), &positions, &mut scratch),
-    )
+    subswarms_of(p, me, Peers::measure(me.position(), seen, &mut scratch))
 }
 
 /// The subswarms of a robot at `me` among `peers`.
@@ -191,7 +143,7 @@ pub fn subswarms_of(p: &ModelParams, me: Pose, peers: Peers<'_>) -> Subswarms {
     let (mut n_rep, mut n_att) = (0u32, 0u32);
     let (mut rep_sum, mut att_sum) = (Position::origin(), Position::origin());
     let mut scan = SeparationScan::default();
-    for (positions, distances) in peers.runs() {
+    for (positions, distances) in peers.positions() {
         scan.add_all(distances);
         for (peer, &r) in positions.iter().zip(distances) {
             // Without a branch: a peer outside a subswarm adds −0, which leaves every sum as it

@@ -59,20 +59,20 @@ impl RobotCheckpoint {
 }
 
 /// The checkpoints of every robot of a run in one buffer that each agent reads only its own part
-/// of, with the positions every robot had at the checkpoint (an agent's view of its peers at its
+/// of, with the poses every robot had at the checkpoint (an agent's view of its peers at its
 /// first step). A count N of robots, then `N + 2` offsets (little-endian u64) into the bytes after
 /// them, then the bytes: robot `id`'s part runs from offset `id - 1` to offset `id` (empty: a
-/// robot out of the roster when the checkpoint was taken), and the positions, 16 bytes a robot,
-/// from offset N to offset N + 1.
+/// robot out of the roster when the checkpoint was taken), and the poses, 24 bytes a robot (x,
+/// y, θ), from offset N to offset N + 1.
 pub mod table {
     use super::RobotId;
-    use crate::geometry::Position;
+    use crate::state::Pose;
 
-    /// The table of `parts` (robot 1's first) and of `positions` (one per robot).
-    pub fn encode(parts: &[Option<Vec<u8>>], positions: &[Position]) -> Vec<u8> {
-        let flat: Vec<u8> = positions
+    /// The table of `parts` (robot 1's first) and of `poses` (one per robot).
+    pub fn encode(parts: &[Option<Vec<u8>>], poses: &[Pose]) -> Vec<u8> {
+        let flat: Vec<u8> = poses
             .iter()
-            .flat_map(|p| [p.x.to_le_bytes(), p.y.to_le_bytes()])
+            .flat_map(|p| [p.x.to_le_bytes(), p.y.to_le_bytes(), p.theta.to_le_bytes()])
             .flatten()
             .collect();
         let body: usize = parts.iter().flatten().map(Vec::len).sum::<usize>() + flat.len();
@@ -93,7 +93,7 @@ pub mod table {
         out
     }
 
-    /// Part `i` of `table` (the robots', then the positions).
+    /// Part `i` of `table` (the robots', then the poses).
     fn nth(table: &[u8], i: usize) -> Result<Option<&[u8]>, String> {
         let word = |i: usize| -> Option<u64> {
             let b = table.get(8 * i..8 * i + 8)?;
@@ -138,19 +138,23 @@ pub mod table {
         Ok(nth(table, id.index())?.filter(|p| !p.is_empty()))
     }
 
-    /// Every robot's position at the checkpoint, by id.
-    pub fn positions(table: &[u8]) -> Result<Vec<Position>, String> {
-        let bad = || "the table's positions are damaged".to_owned();
+    /// Every robot's pose at the checkpoint, by id.
+    pub fn poses(table: &[u8]) -> Result<Vec<Pose>, String> {
+        let bad = || "the table's poses are damaged".to_owned();
         let n = count(table).ok_or_else(bad)?;
         let flat = nth(table, n)?.ok_or_else(bad)?;
-        if Some(flat.len()) != n.checked_mul(16) {
+        if Some(flat.len()) != n.checked_mul(24) {
             return Err(bad());
         }
         Ok(flat
-            .chunks_exact(16)
+            .chunks_exact(24)
             .map(|c| {
                 let f = |b: &[u8]| f64::from_le_bytes(b.try_into().unwrap_or([0; 8]));
-                Position::new(f(&c[..8]), f(&c[8..]))
+                Pose {
+                    x: f(&c[..8]),
+                    y: f(&c[8..16]),
+                    theta: f(&c[16..]),
+                }
             })
             .collect())
     }
@@ -165,15 +169,16 @@ mod tests {
     #[test]
     fn a_table_gives_each_robot_its_own_part_and_refuses_damage() {
         let id = |i| RobotId::new(i).unwrap();
-        let at = |x| crate::geometry::Position::new(x, -x);
+        let at = |x: f64| Pose {
+            x,
+            y: -x,
+            theta: x / 10.0,
+        };
         let t = table::encode(
             &[Some(vec![1, 2]), None, Some(vec![3])],
             &[at(1.0), at(2.0), at(3.5)],
         );
-        assert_eq!(
-            table::positions(&t).unwrap(),
-            vec![at(1.0), at(2.0), at(3.5)]
-        );
+        assert_eq!(table::poses(&t).unwrap(), vec![at(1.0), at(2.0), at(3.5)]);
         assert_eq!(table::part(&t, id(1)).unwrap(), Some(&[1u8, 2][..]));
         assert_eq!(table::part(&t, id(2)).unwrap(), None);
         assert_eq!(table::part(&t, id(3)).unwrap(), Some(&[3u8][..]));
@@ -181,7 +186,7 @@ mod tests {
         for cut in 0..t.len() {
             // A table cut short never gives a part that runs past its end, nor panics.
             let _ = table::part(&t[..cut], id(3));
-            assert!(table::positions(&t[..cut]).is_err());
+            assert!(table::poses(&t[..cut]).is_err());
         }
         let mut forged = t.clone();
         forged[..8].copy_from_slice(&u64::MAX.to_le_bytes());

@@ -16,7 +16,9 @@ use serde::{Deserialize, Serialize};
 use crate::config::ConfigError;
 use crate::geometry::{Position, distance};
 use crate::id::{IdVec, RobotId};
+use crate::neighbours::Seen;
 use crate::rng::Mt19937;
+use crate::state::Pose;
 
 /// The `[sensing]` table of a configuration. Every field absent or 0 is the dissertation's
 /// perfect, instant knowledge of every peer.
@@ -92,21 +94,20 @@ impl Sensing {
     }
 }
 
-/// The positions one robot has received of one peer, the newest last, as many as the delay
-/// needs.
+/// The poses one robot has received of one peer, the newest last, as many as the delay needs.
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
-struct Received(VecDeque<(u64, Position)>);
+struct Received(VecDeque<(u64, Pose)>);
 
 impl Received {
-    fn push(&mut self, step: u64, at: Position, keep: usize) {
+    fn push(&mut self, step: u64, at: Pose, keep: usize) {
         self.0.push_back((step, at));
         while self.0.len() > keep {
             self.0.pop_front();
         }
     }
 
-    /// The position of `step`, or the oldest kept (a peer met later than `step`).
-    fn at(&self, step: u64) -> Option<Position> {
+    /// The pose of `step`, or the oldest kept (a peer met later than `step`).
+    fn at(&self, step: u64) -> Option<Pose> {
         self.0
             .iter()
             .find(|(s, _)| *s == step)
@@ -115,14 +116,14 @@ impl Received {
     }
 }
 
-/// The true positions of a whole swarm over the last `delay_steps + 1` steps, the oldest first:
+/// The true poses of a whole swarm over the last `delay_steps + 1` steps, the oldest first:
 /// one history that every robot of an in-process run reads its delayed peers from. It is what
 /// each robot's own [`Perception`] would keep when every robot sees every peer from step 0, in
-/// N × (d + 1) positions instead of N² × (d + 1).
+/// N × (d + 1) poses instead of N² × (d + 1).
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct DelayLine {
     keep: usize,
-    rows: VecDeque<Vec<Position>>,
+    rows: VecDeque<Vec<Pose>>,
 }
 
 impl DelayLine {
@@ -146,12 +147,12 @@ impl DelayLine {
     pub fn bytes(sensing: &Sensing, robots: usize) -> u64 {
         (robots as u64)
             .saturating_mul(sensing.delay_steps.saturating_add(1))
-            .saturating_mul(std::mem::size_of::<Position>() as u64)
+            .saturating_mul(std::mem::size_of::<Pose>() as u64)
     }
 
-    /// Adds the true positions of the next step and gives the ones a robot perceives at it: those
-    /// of `delay_steps` steps before, or of the first step while there are not that many.
-    pub fn push<'a>(&'a mut self, now: &'a [Position]) -> &'a [Position] {
+    /// Adds the true poses of the next step and gives the ones a robot perceives at it: those of
+    /// `delay_steps` steps before, or of the first step while there are not that many.
+    pub fn push<'a>(&'a mut self, now: &'a [Pose]) -> &'a [Pose] {
         // The oldest row's allocation is reused once the line is full.
         let mut row = if self.rows.len() >= self.keep {
             self.rows.pop_front().unwrap_or_default()
@@ -208,9 +209,29 @@ pub struct Perception {
     received: IdVec<Received>,
     /// What the robot last perceived of each peer, the reading a lost one is replaced with
     /// (empty without losses, where no reading is ever replaced).
-    last: IdVec<Option<Position>>,
+    last: IdVec<Option<Pose>>,
     #[serde(skip)]
-    out: Vec<Position>,
+    out: Out,
+}
+
+/// What a [`Perception`] gives of one step, reused from step to step.
+#[derive(Clone, Debug, Default)]
+struct Out {
+    ids: Vec<RobotId>,
+    positions: Vec<Position>,
+    headings: Vec<f64>,
+}
+
+impl Out {
+    fn clear(&mut self) {
+        self.ids.clear();
+        self.positions.clear();
+        self.headings.clear();
+    }
+
+    fn seen(&self) -> Seen<'_> {
+        Seen::new(&self.ids, &self.positions, &self.headings)
+    }
 }
 
 impl Perception {
@@ -239,7 +260,7 @@ impl Perception {
             rng: Mt19937::sensing(seed, me, from),
             received: IdVec::from_fn(delayed_here, |_| Received::default()),
             last: IdVec::filled(if sensing.loss > 0.0 { count } else { 0 }, None),
-            out: Vec::with_capacity(count),
+            out: Out::default(),
         }
     }
 
@@ -249,7 +270,7 @@ impl Perception {
         if sensing.loss > 0.0 {
             (robots as u64)
                 .saturating_mul(robots as u64)
-                .saturating_mul(std::mem::size_of::<Option<Position>>() as u64)
+                .saturating_mul(std::mem::size_of::<Option<Pose>>() as u64)
         } else {
             0
         }
@@ -262,16 +283,17 @@ impl Perception {
 
     /// What the robot at `me` perceives at step `k` of the peers it was given, in their order.
     ///
-    /// `peers` are the true positions at step `k`, in ascending id order. Draws, per peer: one
-    /// for the loss (when `loss > 0`), then two for the noise (when `noise_sd_m > 0` and the
-    /// peer is seen and not lost). A peer out of range is not perceived; a lost one is
-    /// perceived where it was last perceived, or not at all if it never was.
+    /// `peers` are the true poses at step `k`, in ascending id order. Draws, per peer: one for
+    /// the loss (when `loss > 0`), then two for the noise (when `noise_sd_m > 0` and the peer is
+    /// seen and not lost). A peer out of range is not perceived; a lost one is perceived where
+    /// it was last perceived, or not at all if it never was. Noise is on the position; a
+    /// heading is read as it was at the delayed step.
     pub fn perceive(
         &mut self,
         k: u64,
         me: Position,
-        peers: impl IntoIterator<Item = (RobotId, Position)>,
-    ) -> &[Position] {
+        peers: impl IntoIterator<Item = (RobotId, Pose)>,
+    ) -> Seen<'_> {
         let (keep, delay) = (keep(&self.sensing), self.sensing.delay_steps);
         self.out.clear();
         for (id, now) in peers {
@@ -282,34 +304,38 @@ impl Perception {
             let delayed = received.at(k.saturating_sub(delay)).unwrap_or(now);
             self.sense(me, id, delayed);
         }
-        &self.out
+        self.out.seen()
     }
 
-    /// [`Self::perceive`] of peers whose positions are already those of the delayed step, as a
+    /// [`Self::perceive`] of peers whose poses are already those of the delayed step, as a
     /// [`DelayLine`] gives them: the same draws, in the same order, to the same result.
     pub fn perceive_delayed(
         &mut self,
         me: Position,
-        peers: impl IntoIterator<Item = (RobotId, Position)>,
-    ) -> &[Position] {
+        peers: impl IntoIterator<Item = (RobotId, Pose)>,
+    ) -> Seen<'_> {
         self.out.clear();
         for (id, delayed) in peers {
             self.sense(me, id, delayed);
         }
-        &self.out
+        self.out.seen()
     }
 
     /// Range, loss and noise on one peer seen at `delayed`.
-    fn sense(&mut self, me: Position, id: RobotId, delayed: Position) {
+    fn sense(&mut self, me: Position, id: RobotId, delayed: Pose) {
         let s = self.sensing;
         let lost = s.loss > 0.0 && self.rng.next_f64() < s.loss;
         let reading = if lost {
             self.last.get(id).copied().flatten()
         } else {
-            (s.range_m == 0.0 || distance(me, delayed) <= s.range_m).then(|| {
+            (s.range_m == 0.0 || distance(me, delayed.position()) <= s.range_m).then(|| {
                 if s.noise_sd_m > 0.0 {
                     let (nx, ny) = gaussian_pair(&mut self.rng);
-                    Position::new(delayed.x + s.noise_sd_m * nx, delayed.y + s.noise_sd_m * ny)
+                    Pose {
+                        x: delayed.x + s.noise_sd_m * nx,
+                        y: delayed.y + s.noise_sd_m * ny,
+                        theta: delayed.theta,
+                    }
                 } else {
                     delayed
                 }
@@ -319,7 +345,9 @@ impl Perception {
             *last = reading;
         }
         if let Some(p) = reading {
-            self.out.push(p);
+            self.out.ids.push(id);
+            self.out.positions.push(p.position());
+            self.out.headings.push(p.theta);
         }
     }
 }
@@ -347,18 +375,26 @@ mod tests {
     }
 
     /// Peers 2 and 3 at step k: x = k and x = 100 + k.
-    fn peers(k: u64) -> Vec<(RobotId, Position)> {
+    fn peers(k: u64) -> Vec<(RobotId, Pose)> {
         ids(3)
             .skip(1)
             .zip([k as f64, 100.0 + k as f64])
-            .map(|(id, x)| (id, Position::new(x, 0.0)))
+            .map(|(id, x)| (id, at(x, 0.0)))
             .collect()
+    }
+
+    /// A pose at (x, y) heading along x.
+    fn at(x: f64, y: f64) -> Pose {
+        Pose::at(Position::new(x, y), 0.0)
     }
 
     #[test]
     fn ideal_sensing_passes_the_true_positions_through() {
         let mut p = perception(Sensing::default());
-        let seen = p.perceive(5, Position::origin(), peers(5)).to_vec();
+        let seen = p
+            .perceive(5, Position::origin(), peers(5))
+            .positions()
+            .to_vec();
         assert_eq!(
             seen,
             vec![Position::new(5.0, 0.0), Position::new(105.0, 0.0)]
@@ -373,7 +409,7 @@ mod tests {
         });
         let mut xs = Vec::new();
         for k in 0..6 {
-            xs.push(p.perceive(k, Position::origin(), peers(k))[0].x);
+            xs.push(p.perceive(k, Position::origin(), peers(k)).positions()[0].x);
         }
         assert_eq!(xs, [0.0, 0.0, 0.0, 0.0, 1.0, 2.0]);
     }
@@ -387,9 +423,12 @@ mod tests {
             loss: 0.25,
         };
         let n = 5;
-        let truth = |k: u64| -> Vec<Position> {
+        let truth = |k: u64| -> Vec<Pose> {
             (0..n)
-                .map(|j| Position::new(k as f64 * (j as f64 + 1.0), 30.0 * j as f64))
+                .map(|j| Pose {
+                    theta: k as f64 * 0.01 * j as f64,
+                    ..at(k as f64 * (j as f64 + 1.0), 30.0 * j as f64)
+                })
                 .collect()
         };
         let mut own: Vec<Perception> = ids(n).map(|me| Perception::new(s, n, 9, me, 0)).collect();
@@ -401,21 +440,30 @@ mod tests {
             let now = truth(k);
             let delayed = line.push(&now).to_vec();
             for i in 0..n {
-                let others = |at: &[Position]| -> Vec<(RobotId, Position)> {
+                let others = |at: &[Pose]| -> Vec<(RobotId, Pose)> {
                     ids(n)
                         .zip(at.to_vec())
                         .filter(|(id, _)| id.index() != i)
                         .collect()
                 };
-                let a = own[i].perceive(k, now[i], others(&now)).to_vec();
-                let b = shared[i]
-                    .perceive_delayed(now[i], others(&delayed))
-                    .to_vec();
+                let me = now[i].position();
+                let a = own[i].perceive(k, me, others(&now));
+                let a = (
+                    a.positions().to_vec(),
+                    a.headings().to_vec(),
+                    a.ids().to_vec(),
+                );
+                let b = shared[i].perceive_delayed(me, others(&delayed));
+                let b = (
+                    b.positions().to_vec(),
+                    b.headings().to_vec(),
+                    b.ids().to_vec(),
+                );
                 assert_eq!(a, b, "robot {i} at step {k}");
             }
         }
         // The line keeps delay + 1 steps of the swarm, not one per robot and peer.
-        assert_eq!(DelayLine::bytes(&s, n), 5 * 5 * 16);
+        assert_eq!(DelayLine::bytes(&s, n), 5 * 5 * 24);
     }
 
     #[test]
@@ -442,7 +490,10 @@ mod tests {
         let two = RobotId::from_index(1);
         let (mut stale, steps) = (0u32, 20_000u64);
         for k in 0..steps {
-            let x = p.perceive(k, Position::origin(), [(two, Position::new(k as f64, 0.0))])[0].x;
+            let x = p
+                .perceive(k, Position::origin(), [(two, at(k as f64, 0.0))])
+                .positions()[0]
+                .x;
             assert!(x <= k as f64);
             stale += u32::from(x < k as f64);
         }
@@ -466,8 +517,8 @@ mod tests {
         let n = 20_000;
         let (mut sum, mut sum_sq) = (0.0, 0.0);
         for k in 0..n {
-            let e =
-                p.perceive(k, Position::origin(), [(two, Position::new(10.0, 0.0))])[0].x - 10.0;
+            let seen = p.perceive(k, Position::origin(), [(two, at(10.0, 0.0))]);
+            let e = seen.positions()[0].x - 10.0;
             sum += e;
             sum_sq += e * e;
         }
@@ -487,7 +538,11 @@ mod tests {
         let run = |me: RobotId| {
             let mut p = Perception::new(s, 3, 11, me, 0);
             (0..50)
-                .flat_map(|k| p.perceive(k, Position::origin(), peers(k)).to_vec())
+                .flat_map(|k| {
+                    p.perceive(k, Position::origin(), peers(k))
+                        .positions()
+                        .to_vec()
+                })
                 .collect::<Vec<_>>()
         };
         assert_eq!(run(RobotId::FIRST), run(RobotId::FIRST));

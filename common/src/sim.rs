@@ -8,9 +8,10 @@ use crate::controller::norm;
 use crate::digest::TrajectoryDigest;
 use crate::geometry::{Position, distances_from};
 use crate::id::RobotId;
+use crate::law::ControlLaw;
 use crate::metrics::{Observation, RobotSummary, SwarmMetrics};
+use crate::neighbours::{Peers, Seen};
 use crate::params::ModelParams;
-use crate::potential::Peers;
 use crate::rng::Mt19937;
 use crate::sensing::{DelayLine, Perception};
 use crate::state::{Behaviour, Pose, RobotState};
@@ -55,7 +56,14 @@ pub struct Simulation {
     streams: Streams,
     metrics: SwarmMetrics,
     digest: TrajectoryDigest,
+    /// This step's positions and headings, by robot index, and the ids they are of.
     positions: Vec<Position>,
+    headings: Vec<f64>,
+    ids: Vec<RobotId>,
+    /// This step's poses, for a delayed perception.
+    poses: Vec<Pose>,
+    /// The law every robot of a flock steers by, when not the configuration's.
+    law: Option<UserLaw>,
     /// `distances[i * n + j]`: from robot i to robot j at this step.
     distances: Vec<f64>,
     /// This step's observations, kept to reuse the allocation.
@@ -69,16 +77,26 @@ pub struct Simulation {
     scratch: Vec<f64>,
 }
 
+/// A law from outside the model, shared by every robot of a run.
+#[derive(Clone)]
+struct UserLaw(std::sync::Arc<dyn ControlLaw>);
+
+impl std::fmt::Debug for UserLaw {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "UserLaw({})", self.0.name())
+    }
+}
+
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize)]
 struct ApfTrack {
     max_deviation: f64,
     sum_deviation: f64,
 }
 
-/// Most memory the in-process simulator's perception may take: the true positions of the last
-/// `delay_steps + 1` steps, shared by every robot, N (d + 1) × 16 bytes (4,096 robots with a delay
-/// of 99 steps take 6.3 MiB), and, when readings can be lost, every robot's last reading of every
-/// peer, N² × 24 bytes (384 MiB at 4,096 robots).
+/// Most memory the in-process simulator's perception may take: the true poses of the last
+/// `delay_steps + 1` steps, shared by every robot, N (d + 1) × 24 bytes (4,096 robots with a delay
+/// of 99 steps take 9.4 MiB), and, when readings can be lost, every robot's last reading of every
+/// peer, N² × 32 bytes (512 MiB at 4,096 robots).
 pub const MAX_DELAY_BYTES: u64 = 2 << 30;
 
 /// Refuses a run whose perception would take more than [`MAX_DELAY_BYTES`].
@@ -94,7 +112,7 @@ fn check_memory(cfg: &Config) -> Result<(), ConfigError> {
     }
     let gib = |b: u64| b as f64 / f64::from(1u32 << 30);
     Err(ConfigError::Memory(format!(
-        "sensing.delay_steps = {} with {n} robots needs {:.1} GiB in-process ({:.1} GiB of delayed positions: robots × (delay_steps + 1) × 16 bytes); at most {} GiB: shorten the delay",
+        "sensing.delay_steps = {} with {n} robots needs {:.1} GiB in-process ({:.1} GiB of delayed poses: robots × (delay_steps + 1) × 24 bytes); at most {} GiB: shorten the delay",
         cfg.sensing.delay_steps,
         gib(bytes),
         gib(line),
@@ -247,6 +265,10 @@ impl Simulation {
             },
             delay: (!cfg.sensing.is_ideal()).then(|| DelayLine::new(&cfg.sensing)),
             positions: Vec::with_capacity(robots.len()),
+            headings: Vec::with_capacity(robots.len()),
+            ids: RobotId::all(robots.len()).collect(),
+            poses: Vec::new(),
+            law: None,
             distances: Vec::new(),
             obs: Vec::with_capacity(robots.len()),
             scratch: Vec::new(),
@@ -256,6 +278,26 @@ impl Simulation {
             digest,
             cfg: cfg.clone(),
         })
+    }
+
+    /// [`Self::new`] with every robot steering by `law` instead of the configuration's
+    /// `controller` (a flock only: the other models have laws of their own).
+    pub fn with_law(cfg: &Config, law: std::sync::Arc<dyn ControlLaw>) -> Result<Self, String> {
+        if cfg.model != Model::Flock {
+            return Err(format!(
+                "the law '{}' steers a flock; model '{}' has a law of its own",
+                law.name(),
+                cfg.model.name()
+            ));
+        }
+        let mut sim = Self::new(cfg).map_err(|e| e.to_string())?;
+        sim.law = Some(UserLaw(law));
+        Ok(sim)
+    }
+
+    /// The name of the law every robot steers by, when it is not the configuration's.
+    pub fn user_law_name(&self) -> Option<&str> {
+        self.law.as_ref().map(|UserLaw(law)| law.name())
     }
 
     /// The step the robots are at.
@@ -299,35 +341,47 @@ impl Simulation {
         self.positions.clear();
         self.positions
             .extend(self.robots.iter().map(|r| r.pose.position()));
+        self.headings.clear();
+        self.headings
+            .extend(self.robots.iter().map(|r| r.pose.theta));
         let interacting = self.cfg.model.is_interacting();
         let n = self.robots.len();
         if interacting {
             self.measure_pairs();
         }
         self.obs.clear();
-        let delayed = self.delay.as_mut().map(|d| d.push(&self.positions));
+        if self.delay.is_some() {
+            self.poses.clear();
+            self.poses.extend(self.robots.iter().map(|r| r.pose));
+        }
+        let delayed = self.delay.as_mut().map(|d| d.push(&self.poses));
         for i in 0..n {
             let me = self.robots[i];
+            let law = match &self.law {
+                Some(UserLaw(law)) => law.as_ref(),
+                None => self.params[i].law.get(),
+            };
             // Models without interaction have no peers and no distances.
             let row = self.distances.get(i * n..(i + 1) * n).unwrap_or_default();
             let out = if let Some(perception) = self.perception.get_mut(i) {
                 // Every robot perceives the same delayed true positions in id order, as an agent
                 // delays what it is given; what it perceives then has its own distances.
                 let at = me.pose.position();
-                let delayed = delayed.unwrap_or(&self.positions);
+                let delayed = delayed.unwrap_or(&self.poses);
                 let peers = (0..n)
                     .filter(|&j| interacting && j != i)
                     .map(|j| (RobotId::from_index(j), delayed[j]));
                 let seen = perception.perceive_delayed(at, peers);
                 let peers = Peers::measure(at, seen, &mut self.scratch);
-                step_robot(&self.params[i], k, &me, peers, self.streams.get(i))
+                step_robot(&self.params[i], law, k, &me, peers, self.streams.get(i))
             } else {
                 let peers = if interacting {
-                    Peers::without(&self.positions, row, i)
+                    let all = Seen::new(&self.ids, &self.positions, &self.headings);
+                    Peers::without(all, row, i)
                 } else {
-                    Peers::new(&[], &[])
+                    Peers::none()
                 };
-                step_robot(&self.params[i], k, &me, peers, self.streams.get(i))
+                step_robot(&self.params[i], law, k, &me, peers, self.streams.get(i))
             };
             self.obs.push(Observation {
                 pose: me.pose,

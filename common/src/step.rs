@@ -5,6 +5,7 @@ use crate::config::Model;
 use crate::controller::Velocity;
 use crate::drive::drive;
 use crate::kinematics::{step_heading_first, step_heading_last};
+use crate::law::{ControlLaw, Situation};
 use crate::params::ModelParams;
 use crate::potential::{self, Peers, Separation};
 use crate::rng::Mt19937;
@@ -24,11 +25,13 @@ pub struct StepOutcome {
 
 /// Advances one robot from step `k` to `k + 1`.
 ///
-/// `peers` are the other robots at step `k`, in ascending id order (the order the original sums
-/// them in, which matters for the last bit), with their distances. `rng` is the robot's stream,
-/// or the shared stream in `dissertation` mode; it is drawn from only in free action.
+/// `law` steers a flock (it is `p.law`'s unless the robot runs a law of its own). `peers` are
+/// the other robots at step `k`, in ascending id order (the order the original sums them in,
+/// which matters for the last bit), with their distances. `rng` is the robot's stream, or the
+/// shared stream in `dissertation` mode; the built-in laws draw from it only in free action.
 pub fn step_robot(
     p: &ModelParams,
+    law: &dyn ControlLaw,
     k: u64,
     me: &RobotState,
     peers: Peers<'_>,
@@ -42,7 +45,14 @@ pub fn step_robot(
         Model::Flock => {
             let s = potential::subswarms_of(p, pose, peers);
             let c = if sampled {
-                p.law.get().decide(p, pose, &s, rng)
+                let at = Situation {
+                    params: p,
+                    step: k,
+                    me,
+                    peers: &peers,
+                    subswarms: &s,
+                };
+                law.decide(&at, rng).command(&at)
             } else {
                 me.command
             };
@@ -105,6 +115,11 @@ mod tests {
     use crate::state::{Behaviour, Pose};
     use proptest::prelude::*;
 
+    /// Robot 2 at `at`, heading 0.
+    fn one(at: &[Position; 1]) -> crate::neighbours::Seen<'_> {
+        crate::neighbours::Seen::new(&[crate::id::RobotId::FIRST], at, &[0.0])
+    }
+
     proptest! {
         #[test]
         fn a_finite_pose_steps_to_a_finite_pose(
@@ -117,8 +132,8 @@ mod tests {
             let mut rng = Mt19937::per_robot(seed, crate::id::RobotId::FIRST);
             let peer = [Position::new(px, py)];
             let mut scratch = Vec::new();
-            let peers = Peers::measure(me.pose.position(), &peer, &mut scratch);
-            let out = step_robot(&p, 0, &me, peers, &mut rng);
+            let peers = Peers::measure(me.pose.position(), one(&peer), &mut scratch);
+            let out = step_robot(&p, p.law.get(), 0, &me, peers, &mut rng);
             prop_assert!(out.next.pose.is_finite(), "{:?}", out.next);
         }
     }
@@ -137,12 +152,12 @@ mod tests {
         });
         let mut scratch = Vec::new();
         let peer = [Position::new(10.0, 0.0)];
-        let peers = Peers::measure(me.pose.position(), &peer, &mut scratch);
-        let first = step_robot(&p, 0, &me, peers, &mut rng);
+        let peers = Peers::measure(me.pose.position(), one(&peer), &mut scratch);
+        let first = step_robot(&p, p.law.get(), 0, &me, peers, &mut rng);
         assert!(first.sampled);
         let peer = [Position::new(-50.0, 0.0)];
-        let peers = Peers::measure(first.next.pose.position(), &peer, &mut scratch);
-        let second = step_robot(&p, 1, &first.next, peers, &mut rng);
+        let peers = Peers::measure(first.next.pose.position(), one(&peer), &mut scratch);
+        let second = step_robot(&p, p.law.get(), 1, &first.next, peers, &mut rng);
         assert!(!second.sampled);
         assert_eq!(second.next.command, first.next.command);
         assert_eq!(first.next.command.behaviour, Behaviour::Repulsion);

@@ -62,8 +62,9 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     /// Steps per wall second.
     pub steps_per_second: f64,
-    /// The swarm's control law (a robot's own shows in its `params`).
-    pub controller: crate::law::Law,
+    /// The swarm's control law by name: a built-in one (a robot's own shows in its `params`),
+    /// or the law of a user's program.
+    pub controller: String,
     /// What the robots perceived of their peers, when not everything at once.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub sensing: Option<crate::sensing::Sensing>,
@@ -128,6 +129,9 @@ impl RunSummary {
             wall_seconds,
         );
         s.apf = sim.apf_summary();
+        if let Some(name) = sim.user_law_name() {
+            name.clone_into(&mut s.controller);
+        }
         s
     }
 
@@ -159,7 +163,7 @@ impl RunSummary {
             } else {
                 0.0
             },
-            controller: cfg.controller,
+            controller: cfg.controller.name().to_owned(),
             sensing: (!cfg.sensing.is_ideal()).then_some(cfg.sensing),
             per_robot: RobotId::all(cfg.robots.len())
                 .map(|id| {
@@ -195,7 +199,7 @@ impl RunSummary {
             self.seed,
             self.rng.name(),
             self.center.name(),
-            self.controller.name(),
+            self.controller,
             self.backend.name()
         );
         let _ = writeln!(s, "trajectory digest {}", self.trajectory_digest);

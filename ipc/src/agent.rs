@@ -380,8 +380,8 @@ pub struct ResumedRun {
     /// Its state (a `swarm_common::resume::RobotCheckpoint`, encoded, as its agent sent it
     /// then), or `None` if it was out of the roster.
     pub state: Option<Vec<u8>>,
-    /// Every robot's position at the checkpoint, by id: its peers as it first sees them.
-    pub positions: Vec<swarm_common::geometry::Position>,
+    /// Every robot's pose at the checkpoint, by id: its peers as it first sees them.
+    pub poses: Vec<swarm_common::state::Pose>,
 }
 
 /// Robot `id`'s part of the states a resumed run goes on from, waited for as long as the
@@ -406,18 +406,18 @@ fn fetch_resumed(
         {
             use swarm_common::resume::table;
             let table = sample.payload();
-            let positions = table::positions(table).map_err(IpcError::BadAnnouncement)?;
-            if positions.len() != announcement.config.robots.len() {
+            let poses = table::poses(table).map_err(IpcError::BadAnnouncement)?;
+            if poses.len() != announcement.config.robots.len() {
                 return Err(IpcError::BadAnnouncement(format!(
                     "the resumed run's states are of {} robots, not {}",
-                    positions.len(),
+                    poses.len(),
                     announcement.config.robots.len()
                 )));
             }
             let state = table::part(table, id)
                 .map(|p| p.map(<[u8]>::to_vec))
                 .map_err(IpcError::BadAnnouncement)?;
-            return Ok(Some(ResumedRun { state, positions }));
+            return Ok(Some(ResumedRun { state, poses }));
         }
         std::thread::sleep(Duration::from_millis(5));
         if looked.elapsed() >= Duration::from_millis(200) {

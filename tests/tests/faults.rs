@@ -240,7 +240,9 @@ fn agents_exit_within_a_second_of_a_world_crash_and_a_new_world_starts_cleanly()
 
 #[test]
 fn rogue_data_is_quarantined_and_never_used() {
-    for kind in ["nan", "wrong-step"] {
+    // A law of a user's that panics or gives a command that is not finite takes its robot out
+    // the same way, never the world (issue 27).
+    for kind in ["nan", "wrong-step", "law-panics", "law-nan"] {
         let swarm = unique_swarm("rogue");
         let w = ChildGuard::spawn(
             processes_world(&swarm, &["--robots", "4", "--steps", "300", "--json"]),

@@ -63,6 +63,12 @@ fn imports_point_down() {
         swarm_deps("world"),
         ["swarm-common", "swarm-entry", "swarm-ipc", "swarm-lab"]
     );
+    // A robot of a user's is built on the agent, as a user's own crate would be: never on the
+    // transport itself.
+    assert_eq!(
+        swarm_deps("examples/boids"),
+        ["swarm-agent", "swarm-common", "swarm-entry"]
+    );
 }
 
 #[test]
@@ -78,6 +84,7 @@ fn the_model_is_pure_and_the_lab_never_touches_the_transport() {
         ("agent", ["iceoryx2", "plotters"].as_slice()),
         ("monitor", ["iceoryx2", "plotters"].as_slice()),
         ("bridge", ["iceoryx2", "plotters", "mcap"].as_slice()),
+        ("examples/boids", ["iceoryx2", "swarm-ipc"].as_slice()),
     ] {
         let deps = all_deps(folder);
         for b in banned {
@@ -100,7 +107,9 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 #[test]
 fn only_the_transport_and_the_cross_process_tests_name_iceoryx2() {
     let mut files = Vec::new();
-    for folder in ["common", "lab", "agent", "world", "monitor", "bridge"] {
+    for folder in [
+        "common", "lab", "agent", "world", "monitor", "bridge", "examples",
+    ] {
         rust_files(&root().join(folder), &mut files);
     }
     assert!(files.len() > 20, "found only {} files", files.len());
@@ -202,7 +211,9 @@ fn issue_20_every_package_set_resolves_the_workspaces_features() {
     for dev in [false, true] {
         let whole = resolved(&["--workspace"], dev);
         for folder in &members {
-            let package = format!("swarm-{}", folder.trim_start_matches("swarm-"));
+            // The folder's last part names the package (`examples/boids` is swarm-boids).
+            let last = folder.rsplit('/').next().unwrap_or(folder);
+            let package = format!("swarm-{}", last.trim_start_matches("swarm-"));
             let alone = resolved(&["-p", &package], dev);
             let split: Vec<&String> = alone.difference(&whole).collect();
             assert!(

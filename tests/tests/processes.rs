@@ -685,3 +685,33 @@ fn issue_27_the_world_starts_the_agent_it_is_given() {
         "{err}"
     );
 }
+
+#[test]
+fn issue_27_boids_from_outside_the_model_give_their_in_process_trajectory_in_both_topologies() {
+    let boids = swarm_tests::bin("swarm-boids");
+    let boids_arg = boids.to_str().unwrap();
+    let args = ["--robots", "8", "--steps", "300", "--seed", "5"];
+    let alone = Command::new(&boids)
+        .args([&["simulate"][..], &args, &["--json"]].concat())
+        .output()
+        .unwrap();
+    let alone = summary(&alone);
+    assert_eq!(alone["controller"], "boids");
+    let digest = alone["trajectory_digest"].as_str().unwrap().to_owned();
+    // The law is not Lee's: the same start under Lee parts at once.
+    assert_ne!(digest, in_process_digest(&args));
+    for topology in ["relay", "mesh"] {
+        let swarm = unique_swarm(&format!("boids-{topology}"));
+        let extra = ["--agent-exe", boids_arg, "--topology", topology];
+        let multi = spawned_run(&swarm, &[&args[..], &extra].concat());
+        assert_eq!(multi["trajectory_digest"], digest.as_str(), "{topology}");
+        assert_swarm_clean(&swarm);
+    }
+    // Its own bad input is refused as the world refuses it.
+    let err = refused({
+        let mut c = Command::new(&boids);
+        c.args(["simulate", "--robots", "0"]);
+        c
+    });
+    assert!(err.starts_with("swarm-boids: "), "{err}");
+}

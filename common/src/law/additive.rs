@@ -10,7 +10,7 @@
 //! component the robot acts freely. The behaviour reported is the dominant priority: repulsion
 //! if any peer repels, else attraction, else free action, so BSRT means what it means for Lee.
 
-use super::ControlLaw;
+use super::{ControlLaw, Decision, Situation};
 use crate::params::ModelParams;
 use crate::potential::{Subswarms, free_action, steer};
 use crate::rng::Mt19937;
@@ -21,7 +21,18 @@ use crate::state::{Behaviour, Command, Pose};
 pub struct Additive;
 
 impl ControlLaw for Additive {
-    fn decide(&self, p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
+    fn name(&self) -> &'static str {
+        "additive"
+    }
+
+    fn decide(&self, at: &Situation<'_>, rng: &mut Mt19937) -> Decision {
+        Decision::Command(self.command(at.params, at.me.pose, at.subswarms, rng))
+    }
+}
+
+impl Additive {
+    /// The command for a robot at `me` among the subswarms `s`.
+    pub fn command(self, p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
         let (nr, na) = (f64::from(s.n_rep), f64::from(s.n_att));
         // Σ_k (x − x^k) = n x − Σ_k x^k over each subswarm.
         let rep = (nr * me.x - s.rep_sum.x, nr * me.y - s.rep_sum.y);
@@ -61,20 +72,19 @@ mod tests {
         let one = subswarms(&p, me, [Position::new(-5.0, 0.0)]);
         let two = subswarms(&p, me, [Position::new(-5.0, 0.0), Position::new(-5.0, 0.0)]);
         let (c1, c2) = (
-            Additive.decide(&p, me, &one, &mut rng),
-            Additive.decide(&p, me, &two, &mut rng),
+            Additive.command(&p, me, &one, &mut rng),
+            Additive.command(&p, me, &two, &mut rng),
         );
         assert_eq!(c1.behaviour, Behaviour::Repulsion);
         assert!((c2.v - 2.0 * c1.v).abs() < 1e-9, "{} vs {}", c2.v, c1.v);
         // Lee steers to the centre of the two, the same as one: the sum is what differs.
-        let lee = super::super::Lee;
         let (l1, l2) = (
-            lee.decide(&p, me, &one, &mut rng),
-            lee.decide(&p, me, &two, &mut rng),
+            crate::potential::decide(&p, me, &one, &mut rng),
+            crate::potential::decide(&p, me, &two, &mut rng),
         );
         assert!(l2.v < 2.0 * l1.v);
         let balanced = subswarms(&p, me, [Position::new(-5.0, 0.0), Position::new(5.0, 0.0)]);
-        let c = Additive.decide(&p, me, &balanced, &mut rng);
+        let c = Additive.command(&p, me, &balanced, &mut rng);
         assert!(c.v.abs() < 1e-12, "{c:?}");
     }
 }

@@ -18,7 +18,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use serde::{Deserialize, Serialize};
 
-use super::ControlLaw;
+use super::{ControlLaw, Decision, Situation};
 use crate::controller::norm;
 use crate::params::ModelParams;
 use crate::potential::{self, Subswarms};
@@ -93,7 +93,18 @@ impl LinearSchedule {
 }
 
 impl ControlLaw for Linear {
-    fn decide(&self, p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
+    fn name(&self) -> &'static str {
+        "linear"
+    }
+
+    fn decide(&self, at: &Situation<'_>, rng: &mut Mt19937) -> Decision {
+        Decision::Command(self.command(at.params, at.me.pose, at.subswarms, rng))
+    }
+}
+
+impl Linear {
+    /// The command for a robot at `me` among the subswarms `s`.
+    pub fn command(self, p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
         // The tracking vector e = x − x_d of each behaviour, as the switched potential sets it.
         let (behaviour, ex, ey) = potential::target(p, me, s, rng);
         let Gains { k_rho, k_alpha } = p.linear.gains(behaviour, p.k1, p.k2);
@@ -148,12 +159,12 @@ mod tests {
             y: 0.0,
             theta: 0.0,
         };
-        let ahead = Linear.decide(&p, me, &attracted_to(10.0, 0.0), &mut rng);
+        let ahead = Linear.command(&p, me, &attracted_to(10.0, 0.0), &mut rng);
         assert_eq!((ahead.v, ahead.omega), (p.k1 * 10.0, 0.0));
-        let behind = Linear.decide(&p, me, &attracted_to(-10.0, 0.0), &mut rng);
+        let behind = Linear.command(&p, me, &attracted_to(-10.0, 0.0), &mut rng);
         assert_eq!((behind.v, behind.omega), (-p.k1 * 10.0, 0.0));
         // A target to the left turns the robot left, in proportion to the bearing.
-        let left = Linear.decide(&p, me, &attracted_to(1.0, 1.0), &mut rng);
+        let left = Linear.command(&p, me, &attracted_to(1.0, 1.0), &mut rng);
         assert!((left.omega - p.k2 * std::f64::consts::FRAC_PI_4).abs() < 1e-12);
     }
 
@@ -170,7 +181,7 @@ mod tests {
             y: 0.0,
             theta: 0.0,
         };
-        let c = Linear.decide(&p, me, &attracted_to(10.0, 0.0), &mut rng);
+        let c = Linear.command(&p, me, &attracted_to(10.0, 0.0), &mut rng);
         assert_eq!(c.v, 5.0);
         assert_eq!(p.linear.gains(Behaviour::Free, 2.0, 10.0).k_rho, 2.0);
     }

@@ -18,12 +18,14 @@ use swarm_common::config::Config;
 pub struct PeerPos {
     /// The world's session of the pose.
     pub session: u64,
-    /// The step of `x, y`.
+    /// The step of `x, y, theta`.
     pub step: u64,
     /// x, metres.
     pub x: f64,
     /// y, metres.
     pub y: f64,
+    /// Heading, radians (a law of a user's may read its peers' headings).
+    pub theta: f64,
     /// Robot id.
     pub id: u32,
     /// 1 if a peer may step on it: not flagged as a peer fault and every number finite.
@@ -39,6 +41,7 @@ impl From<&PoseMsg> for PeerPos {
             step: p.step,
             x: p.x,
             y: p.y,
+            theta: p.theta,
             id: p.id,
             usable: u8::from(p.flags & flags::PEER_FAULT == 0 && p.is_finite()),
             reserved: [0; 3],

@@ -1,12 +1,40 @@
-//! A fixture: an agent that joins and steps like any other, then publishes a rogue pose.
-//! `rogue_agent --swarm NAME --id I nan|wrong-step STEP`.
+//! A fixture: an agent that joins and steps like any other, then publishes a rogue pose, or
+//! whose own law fails. `rogue_agent --swarm NAME --id I nan|wrong-step|law-panics|law-nan
+//! STEP`: the pose for step STEP is the rogue one (the law fails deciding it).
 
 use std::process::ExitCode;
+
+use swarm_agent::{ControlLaw, Decision, Situation};
+use swarm_common::rng::Mt19937;
+use swarm_common::state::Command;
+
+/// Lee's law until the pose for step `at`, which it fails to decide.
+struct Failing {
+    at: u64,
+    panics: bool,
+}
+
+impl ControlLaw for Failing {
+    fn name(&self) -> &'static str {
+        "failing"
+    }
+
+    fn decide(&self, s: &Situation<'_>, rng: &mut Mt19937) -> Decision {
+        if s.step + 1 == self.at {
+            assert!(!self.panics, "the law gave up at step {}", s.step);
+            return Decision::Command(Command {
+                omega: f64::INFINITY,
+                ..Command::PLACEHOLDER
+            });
+        }
+        swarm_common::law::Lee.decide(s, rng)
+    }
+}
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     let usage = || {
-        eprintln!("usage: rogue_agent --swarm NAME --id I nan|wrong-step STEP");
+        eprintln!("usage: rogue_agent --swarm NAME --id I nan|wrong-step|law-panics|law-nan STEP");
         ExitCode::from(2)
     };
     let (Some(swarm), Some(id), Some(kind), Some(step)) =
@@ -17,17 +45,22 @@ fn main() -> ExitCode {
     let (Ok(id), Ok(step)) = (id.parse(), step.parse()) else {
         return usage();
     };
-    let fault = match kind.as_str() {
-        "nan" => swarm_agent::Fault::NanAt(step),
-        "wrong-step" => swarm_agent::Fault::WrongStepAt(step),
-        _ => return usage(),
-    };
     let args = swarm_agent::AgentArgs {
         swarm: swarm.clone(),
         id,
         domain: None,
     };
-    match swarm_agent::run_with_fault(&args, Some(fault)) {
+    let law = |panics| Failing { at: step, panics };
+    let result = match kind.as_str() {
+        "nan" => swarm_agent::run_with_fault(&args, Some(swarm_agent::Fault::NanAt(step))),
+        "wrong-step" => {
+            swarm_agent::run_with_fault(&args, Some(swarm_agent::Fault::WrongStepAt(step)))
+        }
+        "law-panics" => swarm_agent::run_with_law(&args, law(true)),
+        "law-nan" => swarm_agent::run_with_law(&args, law(false)),
+        _ => return usage(),
+    };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("rogue_agent {id}: {e}");

@@ -97,11 +97,8 @@ impl WorldCheckpoint {
     }
 
     /// Every robot's position at the checkpoint, by id.
-    pub(crate) fn positions(&self) -> Vec<swarm_common::geometry::Position> {
-        self.held
-            .iter()
-            .map(|h| h.state().pose.position())
-            .collect()
+    pub(crate) fn poses(&self) -> Vec<swarm_common::state::Pose> {
+        self.held.iter().map(|h| h.state().pose).collect()
     }
 
     pub(crate) fn roster(&self) -> Roster {

@@ -63,7 +63,7 @@ fn run_from(
         ports
             .offer_resume(&swarm_common::resume::table::encode(
                 &cp.robots,
-                &cp.positions(),
+                &cp.poses(),
             ))
             .map_err(crate::ipc_error)?;
     }

@@ -1,0 +1,92 @@
+//! `swarm-boids`: a robot of the swarm that flies by Reynolds' boids, or, with `simulate`, a
+//! whole swarm of them in one process.
+
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::time::Instant;
+
+use clap::Parser;
+use swarm_boids::Boids;
+use swarm_common::preset;
+use swarm_common::sim::Simulation;
+use swarm_common::summary::{Backend, RunSummary};
+
+const PROGRAM: &str = "swarm-boids";
+
+/// `swarm-boids simulate`: the in-process simulator with every robot a boid.
+#[derive(Debug, Parser)]
+#[command(name = "swarm-boids simulate", version, about = "A swarm of boids in one process, summarised as `swarm-world run` summarises a run", long_about = None)]
+struct Simulate {
+    /// Number of robots (on a sunflower, as `swarm-world run --robots`).
+    #[arg(long, value_name = "N")]
+    robots: Option<usize>,
+    /// Steps to run (default: the demo preset's).
+    #[arg(long, value_name = "K")]
+    steps: Option<u64>,
+    /// Seed of the robots' random streams.
+    #[arg(long, value_name = "S")]
+    seed: Option<u64>,
+    /// The summary as JSON, with `trajectory_digest` (as `swarm-world run --json`).
+    #[arg(long)]
+    json: bool,
+}
+
+fn main() -> ExitCode {
+    let mut args: Vec<std::ffi::OsString> = std::env::args_os().collect();
+    if args.get(1).is_some_and(|a| a == "simulate") {
+        args.remove(1);
+        return simulate(args);
+    }
+    swarm_agent::main_with_law(PROGRAM, Boids::default())
+}
+
+fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
+    let s: Simulate = match swarm_entry::parse_from(PROGRAM, args) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let usage =
+        |e: &dyn std::fmt::Display| swarm_entry::fail(PROGRAM, &e.to_string(), swarm_entry::USAGE);
+    let mut cfg = match preset::by_name(preset::DEFAULT) {
+        Ok(cfg) => cfg,
+        Err(e) => return usage(&e),
+    };
+    if let Some(n) = s.robots
+        && let Err(e) = cfg.set_robot_count(n)
+    {
+        return usage(&e);
+    }
+    if let Some(seed) = s.seed {
+        cfg.seed = seed;
+    }
+    if let Some(steps) = s.steps {
+        cfg.steps = steps;
+    }
+    let mut sim = match Simulation::with_law(&cfg, Arc::new(Boids::default())) {
+        Ok(sim) => sim,
+        Err(e) => return usage(&e),
+    };
+    let start = Instant::now();
+    sim.run_with(|_| {});
+    let summary =
+        RunSummary::from_simulation(&sim, Backend::InProcess, start.elapsed().as_secs_f64());
+    let text = if s.json {
+        serde_json::to_string(&summary).map_err(|e| e.to_string())
+    } else {
+        Ok(summary.to_text())
+    };
+    match text {
+        Ok(t) => {
+            use std::io::Write as _;
+            let mut out = std::io::stdout().lock();
+            match writeln!(out, "{t}").and_then(|()| out.flush()) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+                Err(e) => {
+                    swarm_entry::fail(PROGRAM, &format!("cannot write to standard output: {e}"), 1)
+                }
+            }
+        }
+        Err(e) => swarm_entry::fail(PROGRAM, &e, 1),
+    }
+}
