@@ -283,6 +283,8 @@ struct Robot {
     save_failed: bool,
     /// The law of the robot's own program, if it is not the configuration's.
     law: Option<Arc<dyn ControlLaw>>,
+    /// The name of the law it steers by, as every pose says it.
+    law_name: [u8; swarm_ipc::wire::MAX_LAW_NAME],
 }
 
 impl Robot {
@@ -330,6 +332,10 @@ impl Robot {
             pid: std::process::id(),
             fault: None,
             save_failed: false,
+            law_name: PoseMsg::law_field(match &law {
+                Some(law) => law.name(),
+                None => cfg.params_of(id).law.name(),
+            }),
             law,
             state,
             step: 0,
@@ -402,6 +408,7 @@ impl Robot {
             farthest: sep.map_or(0.0, |s| s.farthest),
             bsrt: self.metrics.counts(),
             switches: self.metrics.switches(),
+            law: self.law_name,
         }
     }
 

@@ -8,7 +8,7 @@ use swarm_common::state::Pose;
 use swarm_ipc::wire::{Announcement, PeerPos, Roster};
 
 /// What the table keeps of a peer's pose: the step, the pose and whether it may be used.
-/// (A whole `PoseMsg` is 168 bytes; copying 256 of them per tick was a tenth of an agent's
+/// (A whole `PoseMsg` is 144 bytes; copying 256 of them per tick was a tenth of an agent's
 /// time in a 256-robot relay.)
 #[derive(Clone, Copy, Debug)]
 struct Heard {

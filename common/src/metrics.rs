@@ -409,6 +409,7 @@ impl SwarmMetrics {
             max_center_distance: r.max_center_distance,
             speed_commanded_max: r.max_commanded_v,
             speed_actual_max: r.max_step / self.dt_s,
+            controller: String::new(),
             params: None,
         }
     }
@@ -517,6 +518,10 @@ pub struct RobotSummary {
     pub speed_commanded_max: Option<f64>,
     /// Largest speed the robot moved at, m/s, measured from its poses (after `v_max`).
     pub speed_actual_max: f64,
+    /// The law the robot steered by, by name: a built-in one, or its own program's (as its
+    /// agent said it). Set by the run's summary.
+    #[serde(skip_serializing_if = "String::is_empty")]
+    pub controller: String,
     /// The robot's own parameters, in a heterogeneous swarm (absent when all robots share the
     /// swarm's).
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -62,8 +62,8 @@ pub struct RunSummary {
     pub wall_seconds: f64,
     /// Steps per wall second.
     pub steps_per_second: f64,
-    /// The swarm's control law by name: a built-in one (a robot's own shows in its `params`),
-    /// or the law of a user's program.
+    /// The law every robot steered by, by name (a built-in one, or a user's program's), or
+    /// `mixed`; each robot's is in `per_robot`.
     pub controller: String,
     /// What the robots perceived of their peers, when not everything at once.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -130,7 +130,7 @@ impl RunSummary {
         );
         s.apf = sim.apf_summary();
         if let Some(name) = sim.user_law_name() {
-            name.clone_into(&mut s.controller);
+            s.set_laws(|_| name.to_owned());
         }
         s
     }
@@ -146,7 +146,7 @@ impl RunSummary {
     ) -> Self {
         let names = model_behaviours(cfg.model);
         let interacting = cfg.model.is_interacting();
-        Self {
+        let mut s = Self {
             preset: cfg.preset.clone(),
             model: cfg.model,
             robots: cfg.robots.len(),
@@ -182,6 +182,24 @@ impl RunSummary {
             ignored_poses: 0,
             ignored_signals: 0,
             ended_early: None,
+        };
+        s.set_laws(|id| cfg.params_of(id).law.name().to_owned());
+        s
+    }
+
+    /// Names each robot's law (`law_of`), and the swarm's: the one every robot steered by, or
+    /// `mixed`.
+    pub fn set_laws(&mut self, law_of: impl Fn(RobotId) -> String) {
+        for r in &mut self.per_robot {
+            r.controller = law_of(r.id);
+        }
+        let mut names = self.per_robot.iter().map(|r| r.controller.as_str());
+        if let Some(first) = names.next() {
+            self.controller = if names.all(|n| n == first) {
+                first.to_owned()
+            } else {
+                "mixed".to_owned()
+            };
         }
     }
 

@@ -705,8 +705,35 @@ fn issue_27_boids_from_outside_the_model_give_their_in_process_trajectory_in_bot
         let extra = ["--agent-exe", boids_arg, "--topology", topology];
         let multi = spawned_run(&swarm, &[&args[..], &extra].concat());
         assert_eq!(multi["trajectory_digest"], digest.as_str(), "{topology}");
+        // Each agent said which law it runs: the world knows, though its configuration does not.
+        assert_eq!(multi["controller"], "boids", "{topology}");
+        assert_eq!(multi["per_robot"][7]["controller"], "boids", "{topology}");
         assert_swarm_clean(&swarm);
     }
+    // One boid among Lee's robots: each robot's law by name, and the swarm's is "mixed".
+    let printed = world(&[&["run"][..], &args, &["--print-config"]].concat())
+        .output()
+        .unwrap();
+    let mut toml = String::from_utf8(printed.stdout).unwrap();
+    let third = toml.match_indices("[[robots]]").nth(2).unwrap().0 + "[[robots]]\n".len();
+    toml.insert_str(third, &format!("agent = \"{boids_arg}\"\n"));
+    let dir = tempfile::tempdir().unwrap();
+    let mixed = dir.path().join("mixed.toml");
+    std::fs::write(&mixed, &toml).unwrap();
+    let swarm = unique_swarm("one-boid");
+    let multi = spawned_run(&swarm, &["--config", mixed.to_str().unwrap()]);
+    let laws: Vec<&str> = multi["per_robot"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["controller"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        laws,
+        ["lee", "lee", "boids", "lee", "lee", "lee", "lee", "lee"]
+    );
+    assert_eq!(multi["controller"], "mixed");
+    assert_swarm_clean(&swarm);
     // Its own bad input is refused as the world refuses it.
     let err = refused({
         let mut c = Command::new(&boids);

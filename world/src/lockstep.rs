@@ -788,6 +788,16 @@ impl<'a> Lockstep<'a> {
         );
         s.ignored_poses = self.ignored_poses;
         s.ignored_signals = self.ignored_signals;
+        // Each robot's law as its agent said it (a robot with a program of its own runs a law
+        // the configuration does not know); the configuration's for one that never said.
+        s.set_laws(|id| {
+            let said = self.members.current[id].law_name();
+            if said.is_empty() {
+                self.cfg.params_of(id).law.name().to_owned()
+            } else {
+                said
+            }
+        });
         // The wall time is this process's: so are the steps it is a rate of.
         let ran = self.step.saturating_sub(self.first_step);
         s.steps_per_second = ran as f64 / self.wall.as_secs_f64().max(1e-9);

@@ -45,6 +45,7 @@ pub fn replay(path: &Path, swarm: &str, rate: f64, paused: bool) -> anyhow::Resu
         robots: u32::try_from(n).unwrap_or(u32::MAX),
         dt_s: cfg.dt_s,
         refused: Refusals::new("swarm-world: replay"),
+        laws: IdVec::from_fn(n, |id| PoseMsg::law_field(cfg.params_of(id).law.name())),
     };
     let mut pace = Pace::new(Some(rate), 0);
     if paused {
@@ -106,6 +107,8 @@ struct Player {
     robots: u32,
     dt_s: f64,
     refused: Refusals,
+    /// Each robot's law, by id, as a pose names it.
+    laws: IdVec<[u8; swarm_ipc::wire::MAX_LAW_NAME]>,
 }
 
 impl Player {
@@ -187,6 +190,7 @@ impl Player {
                 farthest: sep.map_or(0.0, |s| s.farthest),
                 bsrt: m.counts(),
                 switches: m.switches(),
+                law: self.laws.get(r.id).copied().unwrap_or_default(),
                 ..PoseMsg::default()
             })?;
         }

@@ -241,8 +241,8 @@ fn issue_21_what_would_not_fit_in_memory_is_refused_with_its_figure() {
             "at most 1 GiB",
         ],
     );
-    // A delay of 99,999 steps for 4,096 robots in-process: 6.1 GiB of delayed positions (a delay
-    // of 99 takes 6.3 MiB, shared by every robot, where every robot keeping its own took 37.5 GiB).
+    // A delay of 99,999 steps for 4,096 robots in-process: 9.2 GiB of delayed poses (a delay of
+    // 99 takes 9.4 MiB, shared by every robot, where every robot keeping its own took 37.5 GiB).
     let cfg = dir.path().join("delay.toml");
     std::fs::write(
         &cfg,
@@ -255,6 +255,6 @@ fn issue_21_what_would_not_fit_in_memory_is_refused_with_its_figure() {
     one_line_exit(
         &finish(cmd, Duration::from_secs(60)),
         2,
-        &["needs 6.1 GiB in-process", "shorten the delay"],
+        &["needs 9.2 GiB in-process", "shorten the delay"],
     );
 }

@@ -6,7 +6,10 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use clap::Parser;
+use std::io::Read as _;
 use swarm_boids::Boids;
+
+use swarm_common::config::Config;
 use swarm_common::preset;
 use swarm_common::sim::Simulation;
 use swarm_common::summary::{Backend, RunSummary};
@@ -17,6 +20,10 @@ const PROGRAM: &str = "swarm-boids";
 #[derive(Debug, Parser)]
 #[command(name = "swarm-boids simulate", version, about = "A swarm of boids in one process, summarised as `swarm-world run` summarises a run", long_about = None)]
 struct Simulate {
+    /// A configuration file (as `swarm-world run --config`; default: the demo preset), so that
+    /// boids start where a run of a built-in law starts.
+    #[arg(long, value_name = "FILE")]
+    config: Option<std::path::PathBuf>,
     /// Number of robots (on a sunflower, as `swarm-world run --robots`).
     #[arg(long, value_name = "N")]
     robots: Option<usize>,
@@ -47,7 +54,11 @@ fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
     };
     let usage =
         |e: &dyn std::fmt::Display| swarm_entry::fail(PROGRAM, &e.to_string(), swarm_entry::USAGE);
-    let mut cfg = match preset::by_name(preset::DEFAULT) {
+    let cfg = match &s.config {
+        Some(path) => read_config(path),
+        None => preset::by_name(preset::DEFAULT).map_err(|e| e.to_string()),
+    };
+    let mut cfg = match cfg {
         Ok(cfg) => cfg,
         Err(e) => return usage(&e),
     };
@@ -61,6 +72,9 @@ fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
     }
     if let Some(steps) = s.steps {
         cfg.steps = steps;
+    }
+    if let Err(e) = cfg.validate() {
+        return usage(&e);
     }
     let mut sim = match Simulation::with_law(&cfg, Arc::new(Boids::default())) {
         Ok(sim) => sim,
@@ -89,4 +103,18 @@ fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
         }
         Err(e) => swarm_entry::fail(PROGRAM, &e, 1),
     }
+}
+
+/// The configuration in the file at `path`, or why not, in one line.
+fn read_config(path: &std::path::Path) -> Result<Config, String> {
+    let shown = path.display().to_string();
+    let mut text = String::new();
+    std::fs::File::open(path)
+        .and_then(|f| {
+            // No more than a configuration may be: a larger file is refused, not read whole.
+            let limit = swarm_common::config::MAX_CONFIG_BYTES as u64 + 1;
+            f.take(limit).read_to_string(&mut text)
+        })
+        .map_err(|e| format!("{shown}: {e}"))?;
+    Config::from_toml(&text, &shown).map_err(|e| e.to_string())
 }

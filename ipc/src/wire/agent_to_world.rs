@@ -77,10 +77,34 @@ pub struct PoseMsg {
     pub bsrt: [u64; 4],
     /// The agent's own behaviour switch count.
     pub switches: u64,
+    /// The name of the law the robot steers by (UTF-8, at most [`MAX_LAW_NAME`] bytes,
+    /// zero-padded): a robot with a law of its own says which, in every pose, so that a world
+    /// or a monitor that attaches at any time learns it.
+    pub law: [u8; MAX_LAW_NAME],
 }
 
+/// Longest law name a pose carries.
+pub const MAX_LAW_NAME: usize = 16;
+
 // The size the documents give, and what every reader of a pose service copies: kept in sight.
-const _: () = assert!(std::mem::size_of::<PoseMsg>() == 128);
+const _: () = assert!(std::mem::size_of::<PoseMsg>() == 144);
+
+/// `text` cut to at most `N` bytes on a character boundary, zero-padded.
+fn packed<const N: usize>(text: &str) -> [u8; N] {
+    let mut out = [0u8; N];
+    let mut cut = text.len().min(N);
+    while !text.is_char_boundary(cut) {
+        cut -= 1;
+    }
+    out[..cut].copy_from_slice(&text.as_bytes()[..cut]);
+    out
+}
+
+/// The text of zero-padded UTF-8 `bytes` (a forged name reads as what it holds, lossily).
+fn unpacked(bytes: &[u8]) -> String {
+    let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
+    String::from_utf8_lossy(&bytes[..end]).into_owned()
+}
 
 impl PoseMsg {
     /// Whether this pose is at `other`'s place, to the bit.
@@ -134,12 +158,7 @@ impl PoseMsg {
         host: &str,
         host_lost: bool,
     ) -> Self {
-        let mut name = [0u8; MAX_HOST_NAME];
-        let mut cut = host.len().min(MAX_HOST_NAME);
-        while !host.is_char_boundary(cut) {
-            cut -= 1;
-        }
-        name[..cut].copy_from_slice(&host.as_bytes()[..cut]);
+        let name: [u8; MAX_HOST_NAME] = packed(host);
         let mut bsrt = [0u64; 4];
         for (w, chunk) in bsrt.iter_mut().zip(name.chunks_exact(8)) {
             *w = u64::from_le_bytes(chunk.try_into().unwrap_or([0; 8]));
@@ -158,8 +177,18 @@ impl PoseMsg {
     /// The host named by a [`flags::GONE`] report.
     pub fn gone_host(&self) -> String {
         let bytes: Vec<u8> = self.bsrt.iter().flat_map(|w| w.to_le_bytes()).collect();
-        let end = bytes.iter().position(|&b| b == 0).unwrap_or(bytes.len());
-        String::from_utf8_lossy(&bytes[..end]).into_owned()
+        unpacked(&bytes)
+    }
+
+    /// The name of the law the robot steers by, as its agent says it (empty from a sender that
+    /// does not say).
+    pub fn law_name(&self) -> String {
+        unpacked(&self.law)
+    }
+
+    /// `name` as the [`Self::law`] field holds it.
+    pub fn law_field(name: &str) -> [u8; MAX_LAW_NAME] {
+        packed(name)
     }
 
     /// Whether every number is finite (rogue data is not).
@@ -173,6 +202,20 @@ impl PoseMsg {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_law_name_is_cut_on_a_character_boundary() {
+        let p = PoseMsg {
+            law: PoseMsg::law_field("boids"),
+            ..PoseMsg::default()
+        };
+        assert_eq!(p.law_name(), "boids");
+        let long = PoseMsg {
+            law: PoseMsg::law_field(&"é".repeat(10)),
+            ..PoseMsg::default()
+        };
+        assert_eq!(long.law_name(), "é".repeat(8));
+    }
 
     #[test]
     fn a_gone_report_names_its_host() {

@@ -11,7 +11,7 @@ use super::agent_to_world::flags;
 use swarm_common::config::Config;
 
 /// What an agent needs of one peer's pose, as the relay's positions carry it: a whole
-/// [`PoseMsg`] is 128 bytes, and each of N agents reads N of them each tick (at 256 robots that
+/// [`PoseMsg`] is 144 bytes, and each of N agents reads N of them each tick (at 256 robots that
 /// was a sixth of an agent's time).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, ZeroCopySend)]

@@ -12,13 +12,17 @@ use super::behaviour_color;
 use crate::app::{App, Liveness};
 
 /// Column names, in display order.
-const HEADERS: [&str; 13] = [
-    "id", "pid", "state", "x", "y", "θ", "v", "ω", "BSRT %", "near", "far", "sw", "live",
+const HEADERS: [&str; COLUMNS] = [
+    "id", "pid", "state", "law", "x", "y", "θ", "v", "ω", "BSRT %", "near", "far", "sw", "live",
 ];
 
+/// How many columns.
+const COLUMNS: usize = 14;
+
 /// The order in which columns are dropped when the table does not fit (index into
-/// [`HEADERS`]): the process id first, the robot id and its state never.
-const DROP_ORDER: [usize; 11] = [1, 5, 7, 6, 10, 11, 4, 3, 12, 9, 8];
+/// [`HEADERS`]): the process id first, then the law (the same for every robot of most
+/// swarms), the robot id and its state never.
+const DROP_ORDER: [usize; COLUMNS - 2] = [1, 3, 6, 8, 7, 11, 12, 5, 4, 13, 10, 9];
 
 /// One robot's cells as text, with the style of each.
 fn cells(app: &App, id: swarm_common::id::RobotId, tick: u64) -> Vec<(String, Style)> {
@@ -65,6 +69,15 @@ fn cells(app: &App, id: swarm_common::id::RobotId, tick: u64) -> Vec<(String, St
             p.pid.to_string()
         }),
         (b.name().to_owned(), Style::default().fg(behaviour_color(b))),
+        // As the robot's agent says it: a robot with a program of its own runs its own law.
+        plain(match p.law_name() {
+            name if name.is_empty() => "-".to_owned(),
+            // Whatever a sender put there, never a control character to the terminal.
+            name => name
+                .chars()
+                .map(|c| if c.is_control() { '?' } else { c })
+                .collect(),
+        }),
         plain(format!("{:.2}", p.x)),
         plain(format!("{:.2}", p.y)),
         plain(format!("{:.1}", p.theta)),
@@ -80,7 +93,7 @@ fn cells(app: &App, id: swarm_common::id::RobotId, tick: u64) -> Vec<(String, St
 
 /// The columns to show in `width` cells and the width of each: every column its widest value,
 /// dropping whole columns in [`DROP_ORDER`] until the rest fit (one cell between columns).
-pub fn fit_columns(needs: &[u16; 13], width: u16) -> Vec<usize> {
+pub fn fit_columns(needs: &[u16; COLUMNS], width: u16) -> Vec<usize> {
     let mut shown: Vec<usize> = (0..HEADERS.len()).collect();
     let total = |shown: &[usize]| -> u32 {
         shown.iter().map(|&c| u32::from(needs[c])).sum::<u32>()
@@ -100,7 +113,7 @@ pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
     let tick = app.status.map_or(0, |s| s.tick);
     let order = app.order();
     let rows: Vec<Vec<(String, Style)>> = order.iter().map(|&id| cells(app, id, tick)).collect();
-    let mut needs = [0u16; 13];
+    let mut needs = [0u16; COLUMNS];
     for (c, h) in HEADERS.iter().enumerate() {
         let widest = rows
             .iter()
@@ -199,10 +212,23 @@ mod tests {
 
     #[test]
     fn dropping_goes_in_order_and_keeps_the_id_and_state() {
-        let needs = [3, 7, 10, 7, 7, 5, 5, 5, 9, 5, 5, 4, 11];
-        assert_eq!(fit_columns(&needs, 500).len(), 13);
+        let needs = [3, 7, 10, 5, 7, 7, 5, 5, 5, 9, 5, 5, 4, 11];
+        assert_eq!(fit_columns(&needs, 500).len(), COLUMNS);
         let few = fit_columns(&needs, 20);
         assert!(few.contains(&0) && few.contains(&2), "{few:?}");
-        assert!(!fit_columns(&needs, 85).contains(&1));
+        let narrow = fit_columns(&needs, 85);
+        assert!(!narrow.contains(&1) && !narrow.contains(&3), "{narrow:?}");
+    }
+
+    #[test]
+    fn issue_27_each_robot_s_law_is_shown_as_its_agent_says_it() {
+        let mut app = crate::testing::synthetic(4);
+        let two = swarm_common::id::RobotId::new(2).unwrap();
+        if let Some(p) = app.robots[two].as_mut() {
+            p.law = swarm_ipc::wire::PoseMsg::law_field("boids\u{1b}[2J");
+        }
+        let text = screen(&app, 200);
+        assert!(text.contains("boids?[2J"), "{text}");
+        assert!(!text.contains('\u{1b}'));
     }
 }

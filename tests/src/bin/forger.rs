@@ -86,6 +86,13 @@ impl Rng {
             farthest: self.number(),
             bsrt: [self.next(), self.next(), self.next(), self.next()],
             switches: self.next(),
+            // Junk names too: not UTF-8, no terminating zero.
+            law: self
+                .next()
+                .to_le_bytes()
+                .repeat(2)
+                .try_into()
+                .unwrap_or_default(),
         }
     }
 
