@@ -1,8 +1,9 @@
 //! The flocking metrics swarm researchers compare swarms by (`SwarmLab`; Vásárhelyi et al. 2018):
-//! the order parameter (how aligned the headings are), collisions (pairs of robots of radius
-//! `robot_radius_m` that touch), the minimum separation, and the connected components of the
-//! graph of robots within the link radius (`r_att`: the distance up to which a robot is held
-//! by its peers). Measured at every step from the poses alone, in both backends.
+//! the order parameter (how aligned the velocities are), the polarisation of the headings,
+//! collisions (pairs of robots of radius `robot_radius_m` that touch), the minimum separation,
+//! and the connected components of the graph of robots within the link radius (`r_att`: the
+//! distance up to which a robot is held by its peers), with the largest one's share of the
+//! swarm. Measured at every step from the poses alone, in both backends.
 
 use std::collections::HashSet;
 
@@ -15,13 +16,27 @@ use crate::state::Pose;
 /// The run's flocking metrics.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct FlockingSummary {
-    /// Mean over the steps of `|Σ (cos θ_i, sin θ_i)| / N`: 1 when every heading is the same,
-    /// about `1/√N` when they are random.
-    pub order_parameter_mean: f64,
+    /// Vásárhelyi et al.'s (2018) order parameter, the mean over the steps of the mean
+    /// pairwise cosine of the moving robots' velocity directions (velocities from one step's
+    /// displacement): 1 when every robot moves the same way, 0 on average when their
+    /// directions are random, −1/(M−1) at worst. Steps with fewer than two moving robots do
+    /// not count; `None` if none did.
+    pub order_parameter_mean: Option<f64>,
     /// Its smallest value at one step.
-    pub order_parameter_min: f64,
-    /// Contacts that began: a pair closer than two robot radii that was not at the step before.
+    pub order_parameter_min: Option<f64>,
+    /// Mean over the steps of the headings' polarisation `|Σ (cos θ_i, sin θ_i)| / N`: 1 when
+    /// every heading is the same, about `1/√N` when they are random. (A robot that drives
+    /// backwards heads against its velocity: the order parameter is the measure of motion.)
+    pub polarisation_mean: f64,
+    /// Its smallest value at one step.
+    pub polarisation_min: f64,
+    /// Contacts that began: a pair that came closer than two robot radii, at this step or on
+    /// the way to it (the closest approach of their straight moves), and was not in contact at
+    /// the step before.
     pub collisions: u64,
+    /// The share of the robots in contact, mean over the steps (Vásárhelyi et al.'s collision
+    /// ratio).
+    pub contact_time_fraction: f64,
     /// The robot radius collisions are counted with, metres.
     pub robot_radius_m: f64,
     /// The smallest distance between two robots at any step, metres.
@@ -31,6 +46,10 @@ pub struct FlockingSummary {
     pub components_max: usize,
     /// Their mean over the steps.
     pub components_mean: f64,
+    /// Mean over the steps of the largest component's share of the robots (1: one flock).
+    pub largest_cluster_fraction_mean: f64,
+    /// Its smallest value at one step.
+    pub largest_cluster_fraction_min: f64,
     /// The link radius of that graph, metres.
     pub link_radius_m: f64,
 }
@@ -41,8 +60,18 @@ pub struct FlockingTrack {
     link: f64,
     radius: f64,
     steps: u64,
+    /// Steps with two robots or more moving, and their order parameters' sum and minimum.
+    order_steps: u64,
     order_sum: f64,
     order_min: f64,
+    polar_sum: f64,
+    polar_min: f64,
+    largest_sum: f64,
+    largest_min: f64,
+    /// Each robot's position at the step before, by id (none before its first step).
+    last: Vec<Option<(f64, f64)>>,
+    /// The sum over the steps of the share of robots in contact.
+    contact_sum: f64,
     collisions: u64,
     min_separation: Option<f64>,
     components_max: usize,
@@ -70,8 +99,15 @@ impl FlockingTrack {
             link: link_radius_m,
             radius: robot_radius_m,
             steps: 0,
+            order_steps: 0,
             order_sum: 0.0,
             order_min: f64::INFINITY,
+            polar_sum: 0.0,
+            polar_min: f64::INFINITY,
+            largest_sum: 0.0,
+            largest_min: f64::INFINITY,
+            last: Vec::new(),
+            contact_sum: 0.0,
             collisions: 0,
             min_separation: None,
             components_max: 0,
@@ -115,7 +151,7 @@ impl FlockingTrack {
             }
         }
         self.min_separation = min;
-        self.finish(n);
+        self.finish(robots);
     }
 
     /// The pairs of [`Self::observe`] from a grid of cells wider than `reach`.
@@ -224,17 +260,33 @@ impl FlockingTrack {
                 }
             }
         }
-        self.finish(n);
+        self.finish(robots);
     }
 
-    /// Starts a step: the order parameter, and no pair linked or touching yet.
+    /// Starts a step: the order parameter and the polarisation, and no pair linked or
+    /// touching yet.
     fn begin(&mut self, robots: &[(RobotId, Pose)]) {
         let (c, s) = robots.iter().fold((0.0, 0.0), |(c, s), (_, p)| {
             (c + p.theta.cos(), s + p.theta.sin())
         });
-        let order = c.hypot(s) / robots.len() as f64;
-        self.order_sum += order;
-        self.order_min = self.order_min.min(order);
+        let polar = c.hypot(s) / robots.len() as f64;
+        self.polar_sum += polar;
+        self.polar_min = self.polar_min.min(polar);
+        if let Some(top) = robots.iter().map(|(id, _)| id.index()).max()
+            && self.last.len() <= top
+        {
+            self.last.resize(top + 1, None);
+        }
+        let last = &self.last;
+        let moved = robots.iter().filter_map(|&(id, p)| {
+            let before = last[id.index()]?;
+            Some((p.x - before.0, p.y - before.1))
+        });
+        if let Some(order) = order_of(moved) {
+            self.order_steps += 1;
+            self.order_sum += order;
+            self.order_min = self.order_min.min(order);
+        }
         self.parent.clear();
         self.parent.extend(0..robots.len());
         self.touching_now.clear();
@@ -251,6 +303,11 @@ impl FlockingTrack {
         touching: bool,
         linked: bool,
     ) {
+        // A contact between two steps: the two moved along straight segments, and their
+        // closest approach on the way is what touched (a fast pass leaves no trace at either
+        // end). Only pairs near at this step are looked at, which misses none while a step's
+        // moves are shorter than half the link radius less a robot radius.
+        let touching = touching || ((linked) && self.swept_touch(robots, i, j));
         if touching {
             self.touching_now.insert((robots[i].0, robots[j].0));
         }
@@ -263,8 +320,51 @@ impl FlockingTrack {
         }
     }
 
-    /// Ends a step of `n` robots: contacts that began, and the components.
-    fn finish(&mut self, n: usize) {
+    /// Whether the i-th and j-th robots came closer than two radii on their way from the last
+    /// step's positions to these.
+    fn swept_touch(&self, robots: &[(RobotId, Pose)], i: usize, j: usize) -> bool {
+        let (a, b) = (robots[i], robots[j]);
+        let (Some(Some(a0)), Some(Some(b0))) =
+            (self.last.get(a.0.index()), self.last.get(b.0.index()))
+        else {
+            return false;
+        };
+        // r(t) = r0 + t·w, t in [0, 1]: the pair's offset on the way.
+        let (r0x, r0y) = (b0.0 - a0.0, b0.1 - a0.1);
+        let (wx, wy) = (
+            (b.1.x - b0.0) - (a.1.x - a0.0),
+            (b.1.y - b0.1) - (a.1.y - a0.1),
+        );
+        let ww = wx * wx + wy * wy;
+        let t = if ww > 0.0 {
+            (-(r0x * wx + r0y * wy) / ww).min(1.0)
+        } else {
+            0.0
+        };
+        if t <= 0.0 {
+            // Closest where they started: the step before saw that.
+            return false;
+        }
+        let (cx, cy) = (r0x + t * wx, r0y + t * wy);
+        let touch = 2.0 * self.radius;
+        cx * cx + cy * cy < touch * touch
+    }
+
+    /// Ends a step of the robots: contacts that began, the share in contact, the components,
+    /// and each robot's position for the next step's velocities.
+    fn finish(&mut self, robots: &[(RobotId, Pose)]) {
+        let n = robots.len();
+        for &(id, p) in robots {
+            self.last[id.index()] = Some((p.x, p.y));
+        }
+        let mut in_contact: Vec<RobotId> = self
+            .touching_now
+            .iter()
+            .flat_map(|&(a, b)| [a, b])
+            .collect();
+        in_contact.sort_unstable();
+        in_contact.dedup();
+        self.contact_sum += in_contact.len() as f64 / n as f64;
         self.collisions += self
             .touching_now
             .iter()
@@ -274,15 +374,37 @@ impl FlockingTrack {
         let components = (0..n).filter(|&i| root(&mut self.parent, i) == i).count();
         self.components_max = self.components_max.max(components);
         self.components_sum += components as u64;
+        // The largest component: the most robots under one root.
+        self.cells.clear();
+        for i in 0..n {
+            let r = root(&mut self.parent, i);
+            self.cells.push(((0, 0), r));
+        }
+        self.cells.sort_unstable_by_key(|&(_, r)| r);
+        let largest = self
+            .cells
+            .chunk_by(|a, b| a.1 == b.1)
+            .map(<[_]>::len)
+            .max()
+            .unwrap_or(0);
+        let share = largest as f64 / n as f64;
+        self.largest_sum += share;
+        self.largest_min = self.largest_min.min(share);
         self.steps += 1;
     }
 
     /// The summary, if any step was observed.
     pub fn summary(&self) -> Option<FlockingSummary> {
         (self.steps > 0).then(|| FlockingSummary {
-            order_parameter_mean: self.order_sum / self.steps as f64,
-            order_parameter_min: self.order_min,
+            order_parameter_mean: (self.order_steps > 0)
+                .then(|| self.order_sum / self.order_steps as f64),
+            order_parameter_min: (self.order_steps > 0).then_some(self.order_min),
+            polarisation_mean: self.polar_sum / self.steps as f64,
+            polarisation_min: self.polar_min,
+            largest_cluster_fraction_mean: self.largest_sum / self.steps as f64,
+            largest_cluster_fraction_min: self.largest_min,
             collisions: self.collisions,
+            contact_time_fraction: self.contact_sum / self.steps as f64,
             robot_radius_m: self.radius,
             min_separation: self.min_separation,
             components_max: self.components_max,
@@ -290,6 +412,26 @@ impl FlockingTrack {
             link_radius_m: self.link,
         })
     }
+}
+
+/// Vásárhelyi et al.'s order parameter of one step from the robots' displacements: the mean
+/// over ordered pairs of moving robots of the cosine between their directions,
+/// `(|Σ u_i|² − M) / (M (M − 1))` for the M unit directions `u_i` (the pairs' sum without
+/// the pairs themselves). A robot that did not move has no direction. `None` below two.
+pub fn order_of(displacements: impl IntoIterator<Item = (f64, f64)>) -> Option<f64> {
+    let (mut sx, mut sy, mut m) = (0.0, 0.0, 0u64);
+    for (dx, dy) in displacements {
+        let len = dx.hypot(dy);
+        if len > 0.0 && len.is_finite() {
+            sx += dx / len;
+            sy += dy / len;
+            m += 1;
+        }
+    }
+    (m >= 2).then(|| {
+        let m = m as f64;
+        ((sx * sx + sy * sy - m) / (m * (m - 1.0))).clamp(-1.0, 1.0)
+    })
 }
 
 /// Union-find root with path halving.
@@ -395,10 +537,73 @@ mod tests {
             ],
         );
         let s = t.summary().unwrap();
-        assert!((s.order_parameter_mean - 1.0).abs() < 1e-12);
+        assert!((s.polarisation_mean - 1.0).abs() < 1e-12);
+        assert_eq!(s.order_parameter_mean, None, "nobody has moved yet");
         assert_eq!(s.components_max, 2);
+        assert!((s.largest_cluster_fraction_min - 2.0 / 3.0).abs() < 1e-12);
         assert_eq!(s.min_separation, Some(5.0));
         assert_eq!(s.collisions, 0);
+    }
+
+    #[test]
+    fn issue_24_the_order_parameter_is_of_velocities_not_headings() {
+        // Two robots that head the same way but one drives backwards: polarised, not ordered.
+        let mut t = FlockingTrack::new(100.0, 0.5);
+        for k in 0..5 {
+            let x = f64::from(k);
+            observe(&mut t, &[at(1, x, 0.0, 0.0), at(2, -x, 10.0, 0.0)]);
+        }
+        let s = t.summary().unwrap();
+        assert!((s.polarisation_mean - 1.0).abs() < 1e-12);
+        assert_eq!(s.order_parameter_mean, Some(-1.0));
+        // Three moving one way and one still: the still one has no direction.
+        let mut t = FlockingTrack::new(100.0, 0.5);
+        for k in 0..3 {
+            let x = f64::from(k);
+            let theta = f64::from(k); // headings that say nothing of the motion
+            let robots = [
+                at(1, x, 0.0, theta),
+                at(2, x, 5.0, -theta),
+                at(3, x, 10.0, 2.0 * theta),
+                at(4, 50.0, 0.0, 0.0),
+            ];
+            observe(&mut t, &robots);
+        }
+        assert_eq!(t.summary().unwrap().order_parameter_min, Some(1.0));
+        // The pairwise form, measured pair by pair.
+        let dirs = [(1.0, 0.0), (0.0, 2.0), (-3.0, 0.1)];
+        let unit = |(x, y): (f64, f64)| (x / x.hypot(y), y / x.hypot(y));
+        let mut sum = 0.0;
+        for (i, a) in dirs.iter().enumerate() {
+            for (j, b) in dirs.iter().enumerate() {
+                if i != j {
+                    let (a, b) = (unit(*a), unit(*b));
+                    sum += a.0 * b.0 + a.1 * b.1;
+                }
+            }
+        }
+        let pairwise = sum / 6.0;
+        assert!((order_of(dirs).unwrap() - pairwise).abs() < 1e-12);
+        assert_eq!(
+            order_of([(1.0, 0.0), (0.0, 0.0)]),
+            None,
+            "one mover is no order"
+        );
+    }
+
+    #[test]
+    fn issue_24_a_pass_between_two_steps_is_a_contact() {
+        let mut t = FlockingTrack::new(10.0, 0.5);
+        observe(&mut t, &[at(1, -2.0, 0.0, 0.0), at(2, 2.0, 0.2, 0.0)]);
+        observe(&mut t, &[at(1, 2.0, 0.0, 0.0), at(2, -2.0, 0.2, 0.0)]);
+        let s = t.summary().unwrap();
+        assert_eq!(s.collisions, 1, "4 m apart at both steps, 0.2 m on the way");
+        assert!((s.contact_time_fraction - 0.5).abs() < 1e-12);
+        // Side by side the same way, 2 m apart all along: no contact.
+        let mut t = FlockingTrack::new(10.0, 0.5);
+        observe(&mut t, &[at(1, -2.0, 0.0, 0.0), at(2, -2.0, 2.0, 0.0)]);
+        observe(&mut t, &[at(1, 2.0, 0.0, 0.0), at(2, 2.0, 2.0, 0.0)]);
+        assert_eq!(t.summary().unwrap().collisions, 0);
     }
 
     #[test]
@@ -412,7 +617,7 @@ mod tests {
         observe(&mut t, &[at(1, 0.0, 0.0, 0.0), at(2, 0.5, 0.0, opposite)]);
         let s = t.summary().unwrap();
         assert_eq!(s.collisions, 2);
-        assert!(s.order_parameter_mean < 1e-12, "opposite headings cancel");
+        assert!(s.polarisation_mean < 1e-12, "opposite headings cancel");
         assert_eq!(s.components_max, 1);
     }
 

@@ -183,6 +183,9 @@ struct Cohesion {
     max_after_first_within: f64,
     last_radius: f64,
     last_center: Position,
+    /// The first step measured, and the last with a robot beyond `r_conv`.
+    first_step: Option<u64>,
+    last_outside: Option<u64>,
 }
 
 /// The metrics of a whole swarm.
@@ -339,9 +342,12 @@ impl SwarmMetrics {
         c.steps += 1;
         c.sum_radius += radius;
         c.max_radius = c.max_radius.max(radius);
+        c.first_step.get_or_insert(k);
         if radius <= self.r_conv {
             c.within += 1;
             c.first_within.get_or_insert(k);
+        } else {
+            c.last_outside = Some(k);
         }
         if c.first_within.is_some() {
             c.max_after_first_within = c.max_after_first_within.max(radius);
@@ -425,6 +431,12 @@ impl SwarmMetrics {
             fraction_within_r_conv: c.within as f64 / c.steps.max(1) as f64,
             first_step_within_r_conv: c.first_within,
             max_radius_after_first_within: c.first_within.map(|_| c.max_after_first_within),
+            // The time to cohesion: none while the last step measured has a robot outside.
+            stays_within_r_conv_from_step: if c.steps == 0 || c.last_radius > self.r_conv {
+                None
+            } else {
+                c.last_outside.map_or(c.first_step, |out| Some(out + 1))
+            },
             final_center: [c.last_center.x, c.last_center.y],
         }
     }
@@ -578,6 +590,9 @@ pub struct CohesionSummary {
     pub first_step_within_r_conv: Option<u64>,
     /// Largest radius from that step on.
     pub max_radius_after_first_within: Option<f64>,
+    /// The time to cohesion: the first step from which every robot stays within `r_conv` to
+    /// the end (`None` if the last step has a robot outside).
+    pub stays_within_r_conv_from_step: Option<u64>,
     /// Swarm centre at the last measured step.
     pub final_center: [f64; 2],
 }
@@ -696,6 +711,21 @@ mod tests {
         assert_eq!(c.max_radius, 5.0);
         assert_eq!(c.final_radius, 1.0);
         assert_eq!(c.first_step_within_r_conv, Some(1));
-        assert_eq!(c.fraction_within_r_conv, 0.5);
+        assert_eq!(c.stays_within_r_conv_from_step, Some(1));
+        // Out again, then in: the time to cohesion is the last return, not the first.
+        let pair = |x: f64| {
+            [
+                obs(-x, Behaviour::Free, 2.0 * x),
+                obs(x, Behaviour::Free, 2.0 * x),
+            ]
+        };
+        m.observe(2, &pair(6.0));
+        assert_eq!(m.cohesion_summary().stays_within_r_conv_from_step, None);
+        m.observe(3, &pair(1.0));
+        m.observe(4, &pair(2.0));
+        let c = m.cohesion_summary();
+        assert_eq!(c.first_step_within_r_conv, Some(1));
+        assert_eq!(c.stays_within_r_conv_from_step, Some(3));
+        assert_eq!(c.fraction_within_r_conv, 0.6);
     }
 }

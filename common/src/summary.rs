@@ -308,16 +308,18 @@ impl RunSummary {
         if let Some(f) = &self.flocking {
             let _ = writeln!(
                 s,
-                "flocking: order parameter mean {:.3} (min {:.3}), {} collisions (radius {} m), min separation {}, components max {} (mean {:.2}, link {} m)",
-                f.order_parameter_mean,
-                f.order_parameter_min,
+                "flocking: order parameter mean {} (min {}), polarisation {:.3}, {} collisions (radius {} m), min separation {}, components max {} (mean {:.2}, link {} m), largest cluster {:.0}% at least",
+                three(f.order_parameter_mean),
+                three(f.order_parameter_min),
+                f.polarisation_mean,
                 f.collisions,
                 f.robot_radius_m,
                 f.min_separation
                     .map_or_else(|| "-".to_owned(), |m| format!("{m:.3} m")),
                 f.components_max,
                 f.components_mean,
-                f.link_radius_m
+                f.link_radius_m,
+                100.0 * f.largest_cluster_fraction_min
             );
         }
         if self.per_robot.iter().any(|r| r.params.is_some()) {
@@ -364,4 +366,9 @@ impl RunSummary {
             );
         }
     }
+}
+
+/// `v` to three decimals, or `-` when there is none.
+fn three(v: Option<f64>) -> String {
+    v.map_or_else(|| "-".to_owned(), |v| format!("{v:.3}"))
 }

@@ -486,7 +486,8 @@ fn write_csv(plan: &Plan, per_case: &[&[RunSummary]], path: &Path) -> anyhow::Re
                 q(Quantity::Collisions),
                 q(Quantity::MinSeparation),
                 o.flocking
-                    .map_or_else(String::new, |f| f.order_parameter_mean.to_string()),
+                    .and_then(|f| f.order_parameter_mean)
+                    .map_or_else(String::new, |v| v.to_string()),
                 q(Quantity::SpeedCommanded),
                 q(Quantity::SpeedDriven),
             ])

@@ -345,7 +345,9 @@ fn run_one(
             .fold(0.0, f64::max),
         speed_actual_max: per.iter().map(|r| r.speed_actual_max).fold(0.0, f64::max),
         collisions: flock.map_or(0, |f| f.collisions),
-        order_parameter_mean: flock.map_or(f64::NAN, |f| f.order_parameter_mean),
+        order_parameter_mean: flock
+            .and_then(|f| f.order_parameter_mean)
+            .unwrap_or(f64::NAN),
         components_max: flock.map_or(0, |f| f.components_max),
         digest: sim.digest().hex(),
         free_mean: per

@@ -490,9 +490,10 @@ fn a_report_has_the_dissertations_tables_and_figures_that_decode() {
     let md = std::fs::read_to_string(out.join("report.md")).unwrap();
     // The flocking metrics, recomputed from the record, are the run's own.
     let row = format!(
-        "| {:.4} | {:.4} | {} | {:.4} | {} |",
+        "| {:.4} | {:.4} | {:.4} | {} | {:.4} | {} |",
         run["order_parameter_mean"].as_f64().unwrap(),
         run["order_parameter_min"].as_f64().unwrap(),
+        run["polarisation_mean"].as_f64().unwrap(),
         run["collisions"],
         run["min_separation"].as_f64().unwrap(),
         run["components_max"]

@@ -106,17 +106,24 @@ fn flocking(md: &mut String, s: &RunSummary) {
     };
     let _ = writeln!(
         md,
-        "\n## Flocking\n\n| order parameter mean | order parameter min | collisions | min separation (m) | components max | components mean |\n|---:|---:|---:|---:|---:|---:|\n| {:.4} | {:.4} | {} | {} | {} | {:.3} |\n\nCollisions are contacts that began between robots of radius {} m; components are those of the graph of pairs within {} m.\n",
-        f.order_parameter_mean,
-        f.order_parameter_min,
+        "\n## Flocking\n\n| order parameter mean | order parameter min | polarisation mean | collisions | min separation (m) | components max | components mean | largest cluster (min share) |\n|---:|---:|---:|---:|---:|---:|---:|---:|\n| {} | {} | {:.4} | {} | {} | {} | {:.3} | {:.3} |\n\nThe order parameter is the mean pairwise cosine of the moving robots' velocity directions (Vásárhelyi et al. 2018); the polarisation is that of their headings. Collisions are contacts that began between robots of radius {} m; components are those of the graph of pairs within {} m.\n",
+        four(f.order_parameter_mean),
+        four(f.order_parameter_min),
+        f.polarisation_mean,
         f.collisions,
         f.min_separation
             .map_or_else(|| "–".to_owned(), |d| format!("{d:.4}")),
         f.components_max,
         f.components_mean,
+        f.largest_cluster_fraction_min,
         f.robot_radius_m,
         f.link_radius_m
     );
+}
+
+/// `v` to four decimals, or a dash when there is none.
+fn four(v: Option<f64>) -> String {
+    v.map_or_else(|| "–".to_owned(), |v| format!("{v:.4}"))
 }
 
 fn percent_of(b: &BsrtPercent, of: Behaviour) -> Option<f64> {

@@ -121,9 +121,17 @@ fn flocking_line(app: &App) -> Line<'static> {
     let Some(f) = track.summary() else {
         return Line::from("flocking: no poses yet");
     };
+    // One screen has no step before it: each robot's velocity is its command along its heading
+    // (a negative v drives backwards), which is what its next step moves it by.
+    let moving = app.robots.iter().filter_map(|(_, p)| {
+        p.as_ref()
+            .map(|p| (p.v * p.theta.cos(), p.v * p.theta.sin()))
+    });
+    let order = swarm_common::flocking::order_of(moving)
+        .map_or_else(|| "-".to_owned(), |o| format!("{o:.3}"));
     Line::from(format!(
-        "order {:.3}   components {} (link {} m)   closest {}   in contact {} (radius {} m)",
-        f.order_parameter_mean,
+        "order {order}   polarisation {:.3}   components {} (link {} m)   closest {}   in contact {} (radius {} m)",
+        f.polarisation_mean,
         f.components_max,
         f.link_radius_m,
         f.min_separation
