@@ -20,5 +20,6 @@ pub mod export;
 pub mod figures;
 pub mod pool;
 pub mod report;
+pub mod stats;
 pub mod study;
 pub mod sweep;

@@ -1,6 +1,9 @@
 //! `swarm-world study NAME`: the dissertation's open questions (§5.1, "Further Research") asked
 //! of the model, each as a set of runs over seeds, a CSV of every run, a Markdown table and one
-//! figure. The studies are fixed so that a figure in the README is one command away:
+//! figure. Every case of a study runs on the same seeds, from the same random start of each seed
+//! (robots uniform in a disc, no pair inside `r_rep`, headings uniform) and by default with the
+//! equations' centre (`--center peers`), so that two cases differ in one thing and compare seed
+//! by seed. The studies are fixed so that a figure in the README is one command away:
 //!
 //! - `sensing`: BSRT and collisions against the perception delay and the position noise;
 //! - `heterogeneity`: a swarm whose half has another `r_att`, against the homogeneous one;
@@ -13,7 +16,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::{Context as _, anyhow};
-use swarm_common::config::Config;
+use swarm_common::config::{CenterMode, Config};
 use swarm_common::law::Law;
 use swarm_common::metrics::RobotSummary;
 use swarm_common::preset;
@@ -23,6 +26,7 @@ use swarm_common::summary::RunSummary;
 use swarm_common::usage::UsageError;
 
 use crate::experiment::Runner;
+use crate::stats::Interval;
 use plot::{Panel, Series, Spread};
 
 /// The studies: each a fixed set of runs that asks one of §5.1's open questions.
@@ -51,6 +55,79 @@ impl Study {
             Self::Laws => "laws",
         }
     }
+}
+
+/// Where a study's robots start.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Start {
+    /// Each seed its own start: the robots uniform in a disc of radius `r_att·√N/2`, no two
+    /// within `r_rep`, headings uniform; the same start for every case of that seed.
+    Random,
+    /// The preset's start (Table 4.1's four robots at the corners of a square), for every seed.
+    Preset,
+}
+
+/// How a study runs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    /// Seeds 1..=`seeds` per case.
+    pub seeds: u64,
+    /// Steps per run (default: the simulation's own).
+    pub steps: Option<u64>,
+    /// Robots per run (default: the simulation's own four).
+    pub robots: Option<usize>,
+    /// The subswarm centre of every run.
+    pub center: CenterMode,
+    /// Where the robots start.
+    pub start: Start,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            seeds: 30,
+            steps: None,
+            robots: None,
+            center: CenterMode::Peers,
+            start: Start::Random,
+        }
+    }
+}
+
+/// Places `cfg`'s robots for seed `seed` as [`Start::Random`] says, or says why it cannot.
+fn scatter(cfg: &mut Config, seed: u64) -> Result<(), String> {
+    use std::f64::consts::{PI, TAU};
+    let n = cfg.robots.len();
+    let radius = cfg.r_att * (n as f64).sqrt() / 2.0;
+    let gap = cfg.r_rep;
+    #[allow(clippy::cast_possible_truncation)] // the two halves of the seed
+    let key = [seed as u32, (seed >> 32) as u32, 0x5354_4152];
+    let mut rng = swarm_common::rng::Mt19937::from_key(&key);
+    let mut placed: Vec<(f64, f64)> = Vec::with_capacity(n);
+    for robot in &mut cfg.robots {
+        let mut tries = 0u32;
+        let (x, y) = loop {
+            let (u, a) = (rng.next_f64(), rng.next_f64());
+            let (x, y) = (
+                radius * u.sqrt() * (TAU * a).cos(),
+                radius * u.sqrt() * (TAU * a).sin(),
+            );
+            if placed.iter().all(|&(px, py)| (px - x).hypot(py - y) > gap) {
+                break (x, y);
+            }
+            tries += 1;
+            if tries > 100_000 {
+                return Err(format!(
+                    "cannot place {n} robots more than r_rep = {gap} m apart in a disc of radius {radius:.1} m"
+                ));
+            }
+        };
+        placed.push((x, y));
+        robot.x = x;
+        robot.y = y;
+        robot.theta = TAU * rng.next_f64() - PI;
+    }
+    Ok(())
 }
 
 /// Which robots of a run a case's numbers are about.
@@ -138,7 +215,7 @@ impl Quantity {
 
 /// A study: its panels (title, y axis, what each series is) and its cases.
 struct Plan {
-    title: &'static str,
+    title: String,
     panels: Vec<(String, &'static str, Vec<Quantity>)>,
     cases: Vec<Case>,
 }
@@ -152,20 +229,41 @@ const BSRT: [Quantity; 3] = [
 /// The base of the studies: Table 4.1's simulation 2d (four robots, `r_rep` 15, `r_att` 25),
 /// at its own length unless asked otherwise. (Eight robots cannot all be free in that band, so
 /// a larger swarm would sit in repulsion and hide every effect.)
-fn base(steps: Option<u64>) -> Config {
-    let mut cfg = preset::by_name("flock-2d").expect("preset exists");
-    if let Some(k) = steps {
-        cfg.steps = k;
-    }
-    cfg
+fn base(size: Size) -> Config {
+    size.apply(preset::by_name("flock-2d").expect("preset exists"))
 }
 
-fn plan(study: Study, steps: Option<u64>) -> Plan {
+/// How long and how large a study's runs are.
+#[derive(Clone, Copy, Debug)]
+struct Size {
+    steps: Option<u64>,
+    robots: Option<usize>,
+}
+
+impl Size {
+    /// `cfg` at this size (its own where none is asked).
+    fn apply(self, mut cfg: Config) -> Config {
+        if let Some(k) = self.steps {
+            cfg.steps = k;
+        }
+        if let Some(n) = self.robots {
+            cfg.set_robot_count(n).expect("the robot count was checked");
+        }
+        cfg
+    }
+
+    /// The robots of `cfg`, as a title says them.
+    fn robots(cfg: &Config) -> String {
+        format!("{} robots", cfg.robots.len())
+    }
+}
+
+fn plan(study: Study, size: Size) -> Plan {
     match study {
-        Study::Sensing => sensing(steps),
-        Study::Heterogeneity => heterogeneity(steps),
-        Study::Speed => speed(steps),
-        Study::Laws => laws(steps),
+        Study::Sensing => sensing(size),
+        Study::Heterogeneity => heterogeneity(size),
+        Study::Speed => speed(size),
+        Study::Laws => laws(size),
     }
 }
 
@@ -179,15 +277,15 @@ fn case(panels: &'static [usize], label: String, cfg: Config, robots: Robots) ->
     }
 }
 
-fn sensing(steps: Option<u64>) -> Plan {
+fn sensing(size: Size) -> Plan {
     let mut cases = Vec::new();
     for delay in [0, 10, 50, 100, 200] {
-        let mut cfg = base(steps);
+        let mut cfg = base(size);
         cfg.sensing.delay_steps = delay;
         cases.push(case(&[0, 1], delay.to_string(), cfg, Robots::All));
     }
     for noise in [0.0, 0.5, 1.0, 2.0, 4.0] {
-        let mut cfg = base(steps);
+        let mut cfg = base(size);
         cfg.sensing = Sensing {
             noise_sd_m: noise,
             ..Sensing::default()
@@ -195,7 +293,10 @@ fn sensing(steps: Option<u64>) -> Plan {
         cases.push(case(&[2, 3], format!("{noise}"), cfg, Robots::All));
     }
     Plan {
-        title: "Noisy and late peers: flock-2d (4 robots)",
+        title: format!(
+            "Noisy and late peers: flock-2d ({})",
+            Size::robots(&base(size))
+        ),
         panels: vec![
             (
                 "BSRT against delay_steps".into(),
@@ -222,9 +323,9 @@ fn sensing(steps: Option<u64>) -> Plan {
     }
 }
 
-fn heterogeneity(steps: Option<u64>) -> Plan {
-    let homogeneous = base(steps);
-    let mut mixed = base(steps);
+fn heterogeneity(size: Size) -> Plan {
+    let homogeneous = base(size);
+    let mut mixed = base(size);
     for r in mixed.robots.iter_mut().skip(1).step_by(2) {
         r.r_att = Some(20.0);
     }
@@ -249,7 +350,10 @@ fn heterogeneity(steps: Option<u64>) -> Plan {
         ),
     ];
     Plan {
-        title: "Heterogeneous swarm: flock-2d with robots 2 and 4 at r_att 20 instead of 25",
+        title: format!(
+            "Heterogeneous swarm: flock-2d ({}), the even robots at r_att 20 instead of 25",
+            Size::robots(&base(size))
+        ),
         panels: vec![
             ("BSRT by robots".into(), "time in state (%)", BSRT.to_vec()),
             (
@@ -262,10 +366,10 @@ fn heterogeneity(steps: Option<u64>) -> Plan {
     }
 }
 
-fn speed(steps: Option<u64>) -> Plan {
+fn speed(size: Size) -> Plan {
     let mut cases = Vec::new();
     for v_max in [0.0, 20.0, 10.0, 5.0, 2.0] {
-        let mut cfg = base(steps);
+        let mut cfg = base(size);
         cfg.v_max = v_max;
         let label = if v_max == 0.0 {
             "no limit".into()
@@ -275,7 +379,10 @@ fn speed(steps: Option<u64>) -> Plan {
         cases.push(case(&[0, 1], label, cfg, Robots::All));
     }
     Plan {
-        title: "Excessive speeds: the largest speed without and with v_max, flock-2d",
+        title: format!(
+            "Excessive speeds: the largest speed without and with v_max, flock-2d ({})",
+            Size::robots(&base(size))
+        ),
         panels: vec![
             (
                 "largest speed of any robot".into(),
@@ -288,16 +395,13 @@ fn speed(steps: Option<u64>) -> Plan {
     }
 }
 
-fn laws(asked_steps: Option<u64>) -> Plan {
+fn laws(size: Size) -> Plan {
     let mut cases = Vec::new();
     // The table's simulations at their own length, unless asked otherwise.
     for sim in ["flock-2a", "flock-2b", "flock-2c", "flock-2d"] {
         for law in Law::ALL {
-            let mut cfg = preset::by_name(sim).expect("preset exists");
+            let mut cfg = size.apply(preset::by_name(sim).expect("preset exists"));
             cfg.controller = law;
-            if let Some(k) = asked_steps {
-                cfg.steps = k;
-            }
             let label = sim.trim_start_matches("flock-").to_owned();
             cases.push(Case {
                 variant: Some(law.name()),
@@ -306,7 +410,10 @@ fn laws(asked_steps: Option<u64>) -> Plan {
         }
     }
     Plan {
-        title: "Control laws on Table 4.1's simulations (4 robots)",
+        title: format!(
+            "Control laws on Table 4.1's simulations ({})",
+            Size::robots(&base(size))
+        ),
         panels: vec![
             (
                 "free action".into(),
@@ -323,27 +430,46 @@ fn laws(asked_steps: Option<u64>) -> Plan {
     }
 }
 
-/// Runs `study` over seeds 1..=`seeds` on `runner` and writes `NAME.csv`, `NAME.md` and
-/// `NAME.png` into `out`; returns what it wrote.
+/// Runs `study` as `opts` say on `runner` and writes `NAME.csv`, `NAME.md` and `NAME.png` into
+/// `out`; returns what it wrote.
 pub fn run(
     study: Study,
-    seeds: u64,
-    steps: Option<u64>,
+    opts: &Options,
     out: &Path,
     runner: &dyn Runner,
 ) -> anyhow::Result<String> {
     let name = study.name();
-    let plan = plan(study, steps);
-    let jobs: Vec<Config> = plan
-        .cases
-        .iter()
-        .flat_map(|c| {
-            (1..=seeds).map(move |seed| Config {
-                seed,
-                ..c.cfg.clone()
-            })
+    let seeds = opts.seeds;
+    if let Some(n) = opts.robots {
+        // Checked here, where it can be said in one line, not in the middle of building cases.
+        base(Size {
+            steps: None,
+            robots: None,
         })
-        .collect();
+        .set_robot_count(n)
+        .map_err(|e| UsageError(format!("study {name}: {e}")))?;
+    }
+    let plan = plan(
+        study,
+        Size {
+            steps: opts.steps,
+            robots: opts.robots,
+        },
+    );
+    let mut jobs: Vec<Config> = Vec::new();
+    for c in &plan.cases {
+        for seed in 1..=seeds {
+            let mut cfg = Config {
+                seed,
+                center: opts.center,
+                ..c.cfg.clone()
+            };
+            if opts.start == Start::Random {
+                scatter(&mut cfg, seed).map_err(|e| UsageError(format!("study {name}: {e}")))?;
+            }
+            jobs.push(cfg);
+        }
+    }
     // Every run is checked before the folder is made: a study that cannot run leaves nothing.
     for cfg in &jobs {
         cfg.validate()
@@ -359,10 +485,10 @@ pub fn run(
         .collect();
     let panels = panels(&plan, &per_case);
     write_csv(&plan, &per_case, &out.join(format!("{name}.csv")))?;
-    let md = markdown(&plan, &panels, name, seeds, runner.name());
+    let md = markdown(&plan, &panels, name, opts, runner.name());
     std::fs::write(out.join(format!("{name}.md")), md)
         .with_context(|| format!("cannot write {name}.md"))?;
-    plot::draw(plan.title, &panels, &out.join(format!("{name}.png")))?;
+    plot::draw(&plan.title, &panels, &out.join(format!("{name}.png")))?;
     Ok(format!(
         "study {name}: {} runs ({} cases × {seeds} seeds, {}) written to {}: {name}.csv, {name}.md, {name}.png",
         jobs.len(),
@@ -395,6 +521,7 @@ fn panels(plan: &Plan, per_case: &[&[RunSummary]]) -> Vec<Panel> {
                 }
             }
             let mut series = Vec::new();
+            let series_at = |k: usize, v: usize| k * variants.len() + v;
             for (k, q) in quantities.iter().enumerate() {
                 for (v, variant) in variants.iter().enumerate() {
                     let values = categories
@@ -407,12 +534,12 @@ fn panels(plan: &Plan, per_case: &[&[RunSummary]]) -> Vec<Panel> {
                                         && &c.label == label
                                         && c.variant == *variant
                                 })
-                                .map_or(Spread::of(std::iter::empty()), |c| {
+                                .map_or_else(Vec::new, |c| {
                                     let robots = plan.cases[c].robots;
-                                    Spread::of(per_case[c].iter().map(|o| q.of(o, robots)))
+                                    per_case[c].iter().map(|o| q.of(o, robots)).collect()
                                 })
                         })
-                        .collect();
+                        .collect::<Vec<Vec<f64>>>();
                     series.push(Series {
                         name: variant
                             .map_or_else(|| q.name(), |name| format!("{name}: {}", q.name())),
@@ -421,7 +548,10 @@ fn panels(plan: &Plan, per_case: &[&[RunSummary]]) -> Vec<Panel> {
                         } else {
                             colour(*q, k)
                         },
-                        values,
+                        values: values.iter().map(|v| Spread::of(v)).collect(),
+                        raw: values,
+                        // A variant (a law) is compared with the first (Lee's) on each case.
+                        against: (variant.is_some() && v > 0).then(|| series_at(k, 0)),
                     });
                 }
             }
@@ -498,31 +628,159 @@ fn write_csv(plan: &Plan, per_case: &[&[RunSummary]], path: &Path) -> anyhow::Re
         .with_context(|| format!("cannot write {}", path.display()))
 }
 
-fn markdown(plan: &Plan, panels: &[Panel], name: &str, seeds: u64, backend: &str) -> String {
+fn markdown(plan: &Plan, panels: &[Panel], name: &str, opts: &Options, backend: &str) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Study {name}: {}\n", plan.title);
+    let start = match opts.start {
+        Start::Random => "a random start per seed (the same for every case)",
+        Start::Preset => "the preset's start",
+    };
     let _ = writeln!(
         md,
-        "Seeds 1..{seeds} per case, backend {backend}; each cell is the mean over the seeds [min..max].\n"
+        "Seeds 1..{} per case, centre `{}`, {start}, backend {backend}. Each cell is the mean over the seeds ± the half-width of its 95% t interval [smallest..largest run].\n",
+        opts.seeds,
+        opts.center.name()
     );
+    let cell = |v: crate::study::plot::Spread| {
+        format!("{:.2} ± {:.2} [{:.2}..{:.2}]", v.mean, v.half, v.min, v.max)
+    };
     for p in panels {
         let _ = writeln!(md, "## {}\n", p.title);
         let names: Vec<&str> = p.series.iter().map(|s| s.name.as_str()).collect();
         let _ = writeln!(md, "| case | {} |", names.join(" | "));
         let _ = writeln!(md, "|---|{}", "---:|".repeat(names.len()));
         for (c, label) in p.categories.iter().enumerate() {
-            let cells: Vec<String> = p
-                .series
+            let cells: Vec<String> = p.series.iter().map(|s| cell(s.values[c])).collect();
+            let _ = writeln!(md, "| {label} | {} |", cells.join(" | "));
+        }
+        let _ = writeln!(md);
+        paired(&mut md, p);
+    }
+    let _ = writeln!(md, "![{}]({name}.png)", plan.title);
+    md
+}
+
+/// The differences a panel measured, seed by seed: a variant (a law) against the first one on
+/// each case, or else each case against the panel's first. Each cell is the mean difference ±
+/// the half-width of its 95% interval, `n.s.` where that holds zero (no difference measured).
+fn paired(md: &mut String, p: &Panel) {
+    let diff = |a: &[f64], b: &[f64]| {
+        let d = Interval::paired(a, b);
+        let mark = if d.excludes_zero() { "" } else { " n.s." };
+        format!("{:+.2} ± {:.2}{mark}", d.mean, d.half)
+    };
+    let against: Vec<(usize, usize)> = p
+        .series
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| s.against.map(|b| (i, b)))
+        .collect();
+    if !against.is_empty() {
+        let names: Vec<String> = against
+            .iter()
+            .map(|&(i, b)| format!("{} − {}", p.series[i].name, p.series[b].name))
+            .collect();
+        let _ = writeln!(
+            md,
+            "Seed by seed, each against the first (difference ± 95% interval; n.s.: no difference measured):\n"
+        );
+        let _ = writeln!(md, "| case | {} |", names.join(" | "));
+        let _ = writeln!(md, "|---|{}", "---:|".repeat(names.len()));
+        for (c, label) in p.categories.iter().enumerate() {
+            let cells: Vec<String> = against
                 .iter()
-                .map(|s| {
-                    let v = s.values[c];
-                    format!("{:.2} [{:.2}..{:.2}]", v.mean, v.min, v.max)
-                })
+                .map(|&(i, b)| diff(&p.series[b].raw[c], &p.series[i].raw[c]))
                 .collect();
             let _ = writeln!(md, "| {label} | {} |", cells.join(" | "));
         }
         let _ = writeln!(md);
+        return;
     }
-    let _ = writeln!(md, "![{}]({name}.png)", plan.title);
-    md
+    let Some(base) = p.categories.first() else {
+        return;
+    };
+    if p.categories.len() < 2 {
+        return;
+    }
+    let names: Vec<&str> = p.series.iter().map(|s| s.name.as_str()).collect();
+    let _ = writeln!(
+        md,
+        "Against `{base}`, seed by seed (difference ± 95% interval; n.s.: no difference measured):\n"
+    );
+    let _ = writeln!(md, "| case | {} |", names.join(" | "));
+    let _ = writeln!(md, "|---|{}", "---:|".repeat(names.len()));
+    for (c, label) in p.categories.iter().enumerate().skip(1) {
+        let cells: Vec<String> = p
+            .series
+            .iter()
+            .map(|s| diff(&s.raw[0], &s.raw[c]))
+            .collect();
+        let _ = writeln!(md, "| {label} | {} |", cells.join(" | "));
+    }
+    let _ = writeln!(md);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn issue_24_a_random_start_is_the_seeds_own_and_keeps_every_pair_apart() {
+        for n in [4, 16, 64] {
+            let cfg = base(Size {
+                steps: None,
+                robots: Some(n),
+            });
+            let (mut a, mut b, mut c) = (cfg.clone(), cfg.clone(), cfg.clone());
+            scatter(&mut a, 7).unwrap();
+            scatter(&mut b, 7).unwrap();
+            scatter(&mut c, 8).unwrap();
+            let at = |c: &Config| -> Vec<(f64, f64, f64)> {
+                c.robots.iter().map(|r| (r.x, r.y, r.theta)).collect()
+            };
+            assert_eq!(at(&a), at(&b), "one seed, one start");
+            assert_ne!(at(&a), at(&c));
+            let radius = cfg.r_att * (n as f64).sqrt() / 2.0;
+            for (i, p) in a.robots.iter().enumerate() {
+                assert!(p.x.hypot(p.y) <= radius);
+                for q in &a.robots[i + 1..] {
+                    assert!((p.x - q.x).hypot(p.y - q.y) > cfg.r_rep);
+                }
+            }
+            a.validate().unwrap();
+        }
+    }
+
+    #[test]
+    fn issue_24_a_law_is_compared_with_lee_seed_by_seed() {
+        let plan = plan(
+            Study::Laws,
+            Size {
+                steps: Some(10),
+                robots: None,
+            },
+        );
+        // Two seeds' worth of fake runs is enough to see the pairing.
+        let series = |name: &str, against, raw: Vec<Vec<f64>>| Series {
+            name: name.into(),
+            colour: ink(0),
+            values: raw.iter().map(|v| Spread::of(v)).collect(),
+            raw,
+            against,
+        };
+        let panel = Panel {
+            title: "free action".into(),
+            y_desc: "%",
+            categories: vec!["2a".into()],
+            series: vec![
+                series("lee: free %", None, vec![vec![10.0, 50.0, 30.0]]),
+                series("additive: free %", Some(0), vec![vec![12.0, 52.1, 31.9]]),
+            ],
+        };
+        let mut md = String::new();
+        paired(&mut md, &panel);
+        assert!(md.contains("additive: free % − lee: free %"), "{md}");
+        assert!(md.contains("| 2a | +2.00 ± 0.25 |"), "{md}");
+        assert_eq!(plan.cases.len(), 12);
+    }
 }

@@ -165,12 +165,25 @@ pub enum LabCommand {
         /// Which study.
         #[arg(value_name = "NAME", value_enum)]
         name: StudyName,
-        /// Seeds 1..=S per case (the dissertation averaged 10 runs).
-        #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..=1_000))]
+        /// Seeds 1..=S per case (30 by default: enough for a t interval; the dissertation
+        /// averaged 10 runs).
+        #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..=1_000))]
         seeds: u64,
         /// Steps per run (default: the simulation's own, 6000).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         steps: Option<u64>,
+        /// Robots per run (default: the simulation's four); a random start scales its disc
+        /// with √N.
+        #[arg(long, value_name = "N")]
+        robots: Option<usize>,
+        /// The subswarm centre of every run (default: the equations' mean of the peers; the
+        /// original code's self-including centre is `dissertation`).
+        #[arg(long, value_enum, default_value_t = CenterArg::Peers)]
+        center: CenterArg,
+        /// Where the robots start: a random start per seed, the same for every case (robots
+        /// uniform in a disc, no two within `r_rep`), or the preset's.
+        #[arg(long, value_enum, default_value_t = StartArg::Random)]
+        start: StartArg,
         /// Where the runs run (processes: each run a swarm of agent processes, one at a time).
         #[arg(long, value_enum, default_value_t = Backend::InProcess)]
         backend: Backend,
@@ -178,6 +191,15 @@ pub enum LabCommand {
         #[arg(long, value_name = "DIR")]
         out: PathBuf,
     },
+}
+
+/// `study --start`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StartArg {
+    /// A random start per seed.
+    Random,
+    /// The preset's start.
+    Preset,
 }
 
 /// `--rng`.

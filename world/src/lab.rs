@@ -72,6 +72,9 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
             name,
             seeds,
             steps,
+            robots,
+            center,
+            start,
             backend,
             out,
         } => {
@@ -86,7 +89,21 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
             let runner = crate::experiment::runner(*backend);
             out::sayln!(
                 "{}",
-                swarm_lab::study::run(study, *seeds, *steps, out, runner.as_ref())?
+                swarm_lab::study::run(
+                    study,
+                    &swarm_lab::study::Options {
+                        seeds: *seeds,
+                        steps: *steps,
+                        robots: *robots,
+                        center: (*center).into(),
+                        start: match start {
+                            crate::cli::StartArg::Random => swarm_lab::study::Start::Random,
+                            crate::cli::StartArg::Preset => swarm_lab::study::Start::Preset,
+                        },
+                    },
+                    out,
+                    runner.as_ref()
+                )?
             )?;
             Ok(())
         }

@@ -880,7 +880,7 @@ fn issue_14_every_study_writes_its_runs_table_and_figure() {
     );
     let speed = std::fs::read_to_string(dir.path().join("speed.md")).unwrap();
     assert!(
-        speed.contains("| v_max 2 |") && speed.contains("| 2.00 [2.00..2.00] |"),
+        speed.contains("| v_max 2 |") && speed.contains("| 2.00 ± 0.00 [2.00..2.00] |"),
         "{speed}"
     );
     assert_usage_error(

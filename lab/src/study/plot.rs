@@ -1,16 +1,18 @@
 //! A study's figure: panels side by side (two per row), each a group of bars per case with the
-//! mean over the seeds and a whisker from the smallest to the largest run.
+//! mean over the seeds and a whisker over its 95% interval.
 
 use std::path::Path;
 
 use anyhow::anyhow;
 use plotters::prelude::*;
 
-/// The mean and range of one quantity over the seeds of a case.
+/// The mean of one quantity over the seeds of a case, its 95% interval and its range.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Spread {
     /// Mean over the runs.
     pub mean: f64,
+    /// Half-width of the 95% t interval of the mean.
+    pub half: f64,
     /// Smallest run.
     pub min: f64,
     /// Largest run.
@@ -19,25 +21,25 @@ pub struct Spread {
 
 impl Spread {
     /// The spread of `values` (all NaN for none).
-    pub fn of(values: impl Iterator<Item = f64>) -> Self {
-        let (mut sum, mut n, mut min, mut max) = (0.0, 0.0, f64::INFINITY, f64::NEG_INFINITY);
-        for v in values {
-            sum += v;
-            n += 1.0;
-            min = min.min(v);
-            max = max.max(v);
-        }
-        if n == 0.0 {
-            return Self {
-                mean: f64::NAN,
-                min: f64::NAN,
-                max: f64::NAN,
-            };
-        }
+    pub fn of(values: &[f64]) -> Self {
+        let i = crate::stats::Interval::of(values);
+        let (min, max) = values
+            .iter()
+            .fold((f64::NAN, f64::NAN), |(lo, hi), &v| (lo.min(v), hi.max(v)));
         Self {
-            mean: sum / n,
+            mean: i.mean,
+            half: i.half,
             min,
             max,
+        }
+    }
+
+    /// The whisker: the interval, or the mean alone when there is none.
+    fn whisker(&self) -> (f64, f64) {
+        if self.half.is_finite() {
+            (self.mean - self.half, self.mean + self.half)
+        } else {
+            (self.mean, self.mean)
         }
     }
 }
@@ -50,6 +52,11 @@ pub struct Series {
     pub colour: RGBColor,
     /// One value per case.
     pub values: Vec<Spread>,
+    /// Per case, the value of each seed, in seed order (what a paired comparison reads).
+    pub raw: Vec<Vec<f64>>,
+    /// The series this one is compared with, case by case (a law against Lee's); `None`: its
+    /// cases are compared with its first.
+    pub against: Option<usize>,
 }
 
 /// One chart of the figure.
@@ -87,7 +94,7 @@ fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> 
     let top = p
         .series
         .iter()
-        .flat_map(|s| s.values.iter().map(|v| v.max))
+        .flat_map(|s| s.values.iter().map(|v| v.whisker().1))
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
     let top = if top > 0.0 { top * 1.25 } else { 1.0 };
@@ -134,10 +141,11 @@ fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> 
             .values
             .iter()
             .enumerate()
-            .filter(|(_, v)| v.max > v.min)
+            .filter(|(_, v)| v.half > 0.0)
             .map(|(i, v)| {
                 let x = x0(i) + width * 0.45;
-                PathElement::new(vec![(x, v.min), (x, v.max)], BLACK.stroke_width(2))
+                let (lo, hi) = v.whisker();
+                PathElement::new(vec![(x, lo.max(0.0)), (x, hi)], BLACK.stroke_width(2))
             });
         chart.draw_series(whiskers).map_err(|e| anyhow!("{e}"))?;
     }
@@ -156,9 +164,10 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_spread_is_the_mean_and_the_range() {
-        let s = Spread::of([1.0, 4.0, 7.0].into_iter());
+    fn a_spread_is_the_mean_its_interval_and_the_range() {
+        let s = Spread::of(&[1.0, 4.0, 7.0]);
         assert_eq!((s.mean, s.min, s.max), (4.0, 1.0, 7.0));
-        assert!(Spread::of(std::iter::empty()).mean.is_nan());
+        assert!((s.half - 4.303 * 3.0 / 3f64.sqrt()).abs() < 1e-9);
+        assert!(Spread::of(&[]).mean.is_nan());
     }
 }

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Remakes the study figures in docs/figures/ (and their tables beside them) with the release
+# build: every figure the README shows of a study, from one command.
+#
+#   scripts/figures.sh [--seeds S]   S seeds per case (default: the studies' own, 30)
+#   scripts/figures.sh --help        this text
+#
+# Writes docs/figures/study-NAME.png and study-NAME.md for sensing, heterogeneity, speed and
+# laws. (docs/figures/monitor.png is a screenshot of the live monitor, not remade here.)
+set -euo pipefail
+usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
+seeds=()
+while [[ $# -gt 0 ]]; do
+    case "$1" in
+        --seeds) [[ $# -ge 2 ]] || { echo "figures.sh: --seeds needs a number" >&2; exit 2; }
+                 seeds=(--seeds "$2"); shift 2 ;;
+        -h|--help) usage; exit 0 ;;
+        *) echo "figures.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
+    esac
+done
+cd "$(dirname "$0")/.."
+scripts/build.sh swarm-world
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+for study in sensing heterogeneity speed laws; do
+    target/release/swarm-world study "$study" "${seeds[@]}" --out "$work"
+    cp "$work/$study.png" "docs/figures/study-$study.png"
+    # The table names its figure beside it.
+    sed "s/($study.png)/(study-$study.png)/" "$work/$study.md" > "docs/figures/study-$study.md"
+done
+echo "figures.sh: docs/figures/study-{sensing,heterogeneity,speed,laws}.{png,md} remade"
