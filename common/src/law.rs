@@ -16,7 +16,7 @@ use crate::potential::{self, Subswarms};
 use crate::rng::Mt19937;
 use crate::state::{Behaviour, Command, RobotState};
 
-pub use additive::Additive;
+pub use additive::{Additive, AdditiveMean};
 pub use lee::Lee;
 pub use linear::{Gains, Linear, LinearSchedule};
 
@@ -92,11 +92,14 @@ pub enum Law {
     Linear,
     /// The additive social potential: the sum of every peer's component (eqs. 4.10, 4.11).
     Additive,
+    /// The additive potential on the subswarms' mean components (Lemmas 3 and 5's form):
+    /// Lee's law without eq. 4.13's priority, repulsion and attraction superposed.
+    AdditiveMean,
 }
 
 impl Law {
     /// Every law, in the order they are documented.
-    pub const ALL: [Self; 3] = [Self::Lee, Self::Linear, Self::Additive];
+    pub const ALL: [Self; 4] = [Self::Lee, Self::Linear, Self::Additive, Self::AdditiveMean];
 
     /// The law itself.
     pub fn get(self) -> &'static dyn ControlLaw {
@@ -104,6 +107,7 @@ impl Law {
             Self::Lee => &Lee,
             Self::Linear => &Linear,
             Self::Additive => &Additive,
+            Self::AdditiveMean => &AdditiveMean,
         }
     }
 
@@ -113,6 +117,7 @@ impl Law {
             Self::Lee => "lee",
             Self::Linear => "linear",
             Self::Additive => "additive",
+            Self::AdditiveMean => "additive-mean",
         }
     }
 

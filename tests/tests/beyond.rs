@@ -222,7 +222,7 @@ fn issue_14_a_wheel_model_and_a_first_order_response_as_processes_give_the_in_pr
 
 #[test]
 fn issue_14_a_study_on_processes_gives_the_in_process_runs() {
-    // The laws study: 12 cases, one seed, every run a swarm of agent processes.
+    // The laws study: 16 cases, one seed, every run a swarm of agent processes.
     let dir = std::env::temp_dir().join(format!("study-{}", std::process::id()));
     let (multi_dir, single_dir) = (dir.join("processes"), dir.join("in-process"));
     let args = |out: &std::path::Path| {
@@ -259,12 +259,12 @@ fn issue_14_a_study_on_processes_gives_the_in_process_runs() {
             .collect::<Vec<_>>()
     };
     let multi = digests(&multi_dir);
-    assert_eq!(multi.len(), 12);
+    assert_eq!(multi.len(), 16);
     assert_eq!(multi, digests(&single_dir));
     let md = std::fs::read_to_string(multi_dir.join("laws.md")).unwrap();
     assert!(md.contains("backend processes"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
-    for run in 0..12 {
+    for run in 0..16 {
         assert_swarm_clean(&format!("experiment-{pid}-{run}"));
     }
 }

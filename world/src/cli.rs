@@ -229,6 +229,8 @@ pub enum ControllerArg {
     Linear,
     /// The additive social potential: every peer's component summed.
     Additive,
+    /// The additive potential on the subswarms' means: Lee's law without eq 4.13's priority.
+    AdditiveMean,
 }
 
 impl From<ControllerArg> for Law {
@@ -237,6 +239,7 @@ impl From<ControllerArg> for Law {
             ControllerArg::Lee => Self::Lee,
             ControllerArg::Linear => Self::Linear,
             ControllerArg::Additive => Self::Additive,
+            ControllerArg::AdditiveMean => Self::AdditiveMean,
         }
     }
 }

@@ -836,12 +836,12 @@ fn issue_14_bad_sensing_bodies_and_laws_get_one_line_and_exit_code_2() {
 #[test]
 fn issue_14_every_study_writes_its_runs_table_and_figure() {
     let dir = tempfile::tempdir().unwrap();
-    // Cases per study: 5 delays + 5 noises; 3 groups; 5 limits; 4 simulations × 3 laws.
+    // Cases per study: 5 delays + 5 noises; 3 groups; 5 limits; 4 simulations × 4 laws.
     for (name, cases) in [
         ("sensing", 10),
         ("heterogeneity", 3),
         ("speed", 5),
-        ("laws", 12),
+        ("laws", 16),
     ] {
         let out = world(&[
             "study",
@@ -875,7 +875,7 @@ fn issue_14_every_study_writes_its_runs_table_and_figure() {
     }
     assert_eq!(by_run.len(), 8, "{laws}");
     assert!(
-        by_run.values().all(|d| d.len() == 3),
+        by_run.values().all(|d| d.len() == 4),
         "a law changed nothing: {laws}"
     );
     let speed = std::fs::read_to_string(dir.path().join("speed.md")).unwrap();
