@@ -203,6 +203,8 @@ pub struct Perception {
     // with a range but no noise did not decode).
     #[serde(with = "every_field")]
     sensing: Sensing,
+    /// The robot itself: its own delayed position is what a range is measured from.
+    me: RobotId,
     rng: Mt19937,
     /// Per peer, what the robot received of it over the delay (empty for a perception fed
     /// delayed positions from a [`DelayLine`]).
@@ -257,6 +259,7 @@ impl Perception {
     ) -> Self {
         Self {
             sensing,
+            me,
             rng: Mt19937::sensing(seed, me, from),
             received: IdVec::from_fn(delayed_here, |_| Received::default()),
             last: IdVec::filled(if sensing.loss > 0.0 { count } else { 0 }, None),
@@ -287,7 +290,10 @@ impl Perception {
     /// the loss (when `loss > 0`), then two for the noise (when `noise_sd_m > 0` and the peer is
     /// seen and not lost). A peer out of range is not perceived; a lost one is perceived where
     /// it was last perceived, or not at all if it never was. Noise is on the position; a
-    /// heading is read as it was at the delayed step.
+    /// heading is read as it was at the delayed step. The range is measured between the peer
+    /// and the robot as both were at the delayed step: a delay is the age of a reading, and a
+    /// range compares the two of one moment (measured from the robot's position now, a peer
+    /// that moved with it would drift out of range over the delay).
     pub fn perceive(
         &mut self,
         k: u64,
@@ -295,6 +301,13 @@ impl Perception {
         peers: impl IntoIterator<Item = (RobotId, Pose)>,
     ) -> Seen<'_> {
         let (keep, delay) = (keep(&self.sensing), self.sensing.delay_steps);
+        let me = match self.received.get_mut(self.me) {
+            Some(own) if delay > 0 => {
+                own.push(k, Pose::at(me, 0.0), keep);
+                own.at(k.saturating_sub(delay)).map_or(me, |p| p.position())
+            }
+            _ => me,
+        };
         self.out.clear();
         for (id, now) in peers {
             let Some(received) = self.received.get_mut(id) else {
@@ -308,7 +321,8 @@ impl Perception {
     }
 
     /// [`Self::perceive`] of peers whose poses are already those of the delayed step, as a
-    /// [`DelayLine`] gives them: the same draws, in the same order, to the same result.
+    /// [`DelayLine`] gives them, seen from `me`, the robot's own position at that step: the
+    /// same draws, in the same order, to the same result.
     pub fn perceive_delayed(
         &mut self,
         me: Position,
@@ -453,7 +467,7 @@ mod tests {
                     a.headings().to_vec(),
                     a.ids().to_vec(),
                 );
-                let b = shared[i].perceive_delayed(me, others(&delayed));
+                let b = shared[i].perceive_delayed(delayed[i].position(), others(&delayed));
                 let b = (
                     b.positions().to_vec(),
                     b.headings().to_vec(),
@@ -464,6 +478,34 @@ mod tests {
         }
         // The line keeps delay + 1 steps of the swarm, not one per robot and peer.
         assert_eq!(DelayLine::bytes(&s, n), 5 * 5 * 24);
+    }
+
+    #[test]
+    fn issue_24_a_range_is_measured_between_two_positions_of_one_moment() {
+        // Robot 1 and its peer move together along x, 10 m apart, 1 m a step; the reading is 5
+        // steps old. Measured from where robot 1 is now, the peer's old place is 15 m away and
+        // out of a 12 m range; measured from where robot 1 was then, 10 m and in.
+        let mut p = Perception::new(
+            Sensing {
+                range_m: 12.0,
+                delay_steps: 5,
+                ..Sensing::default()
+            },
+            2,
+            1,
+            RobotId::FIRST,
+            0,
+        );
+        let two = RobotId::from_index(1);
+        for k in 0..20u64 {
+            let x = k as f64;
+            let seen = p.perceive(k, Position::new(x, 0.0), [(two, at(x + 10.0, 0.0))]);
+            assert_eq!(
+                seen.len(),
+                1,
+                "step {k}: the peer kept pace and stayed in range"
+            );
+        }
     }
 
     #[test]

@@ -368,10 +368,12 @@ impl Simulation {
                 // delays what it is given; what it perceives then has its own distances.
                 let at = me.pose.position();
                 let delayed = delayed.unwrap_or(&self.poses);
+                // The range is measured from where the robot was at the delayed step too.
+                let from = delayed.get(i).map_or(at, Pose::position);
                 let peers = (0..n)
                     .filter(|&j| interacting && j != i)
                     .map(|j| (RobotId::from_index(j), delayed[j]));
-                let seen = perception.perceive_delayed(at, peers);
+                let seen = perception.perceive_delayed(from, peers);
                 let peers = Peers::measure(at, seen, &mut self.scratch);
                 step_robot(&self.params[i], law, k, &me, peers, self.streams.get(i))
             } else {

@@ -781,6 +781,6 @@ mod tests {
         paired(&mut md, &panel);
         assert!(md.contains("additive: free % − lee: free %"), "{md}");
         assert!(md.contains("| 2a | +2.00 ± 0.25 |"), "{md}");
-        assert_eq!(plan.cases.len(), 12);
+        assert_eq!(plan.cases.len(), 16, "4 simulations × 4 laws");
     }
 }

@@ -86,6 +86,9 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         cfg.steps = swarm_common::config::MAX_STEPS;
     }
     let cfg = cfg;
+    if let Some(warning) = range_warning(&cfg) {
+        swarm_common::eline!("swarm-world: {warning}");
+    }
     if args.report.is_some() {
         crate::lab::require()?;
     }
@@ -406,6 +409,23 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
         r.finish(&[], summary.steps, &summary.trajectory_digest)?;
     }
     Ok(summary)
+}
+
+/// What a range shorter than a robot's attraction radius does, said before the run: a peer
+/// beyond the range is never seen, so no attraction to it ever acts (the run goes on as asked).
+fn range_warning(cfg: &Config) -> Option<String> {
+    let range = cfg.sensing.range_m;
+    if range <= 0.0 || cfg.model != swarm_common::config::Model::Flock {
+        return None;
+    }
+    let r_att = RobotId::all(cfg.robots.len())
+        .map(|id| cfg.params_of(id).r_att)
+        .fold(0.0, f64::max);
+    (range < r_att).then(|| {
+        format!(
+            "warning: sensing.range_m = {range} is below r_att = {r_att}: a peer beyond {range} m is never seen, so attraction to it never acts"
+        )
+    })
 }
 
 /// Whether `a` and `b` name one file (or `a` names no file yet and the two paths are equal).

@@ -910,3 +910,21 @@ fn issue_20_a_swarm_beyond_the_open_files_limit_is_refused_in_one_line_naming_it
         "{err}"
     );
 }
+
+#[test]
+fn issue_24_a_range_below_r_att_is_said_before_the_run_and_the_run_goes_on() {
+    let dir = tempfile::tempdir().unwrap();
+    for (range, warned) in [(20.0, true), (30.0, false)] {
+        let path = dir.path().join(format!("range-{range}.toml"));
+        std::fs::write(&path, format!("steps = 50\n[sensing]\nrange_m = {range}\n")).unwrap();
+        let out = world(&["run", "--config", path.to_str().unwrap(), "--json"]);
+        assert!(out.status.success());
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(
+            err.contains("warning: sensing.range_m = 20 is below r_att = 25"),
+            warned,
+            "{range}: {err}"
+        );
+        assert_eq!(err.lines().count(), usize::from(warned), "{err}");
+    }
+}
