@@ -81,7 +81,23 @@ fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
         Err(e) => return usage(&e),
     };
     let start = Instant::now();
-    sim.run_with(|_| {});
+    // In one process a law that fails has no robot to leave out: the run stops, in one line.
+    std::panic::set_hook(Box::new(|_| {}));
+    let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| sim.run_with(|_| {})));
+    let _ = std::panic::take_hook();
+    if let Err(panic) = ran {
+        let why = panic
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "a panic".into());
+        let at = sim.step_index();
+        return swarm_entry::fail(
+            PROGRAM,
+            &format!("the law panicked at step {at} ({why})"),
+            1,
+        );
+    }
     let summary =
         RunSummary::from_simulation(&sim, Backend::InProcess, start.elapsed().as_secs_f64());
     let text = if s.json {
