@@ -86,6 +86,9 @@ pub struct FlockingTrack {
     cells: Vec<((i64, i64), usize)>,
     /// From how many robots on the pairs come from the grid.
     grid_from: usize,
+    /// Each component's size by its root (kept to reuse the allocation).
+    #[serde(skip)]
+    sizes: Vec<usize>,
 }
 
 /// From how many robots on [`FlockingTrack::observe`] takes its pairs from a grid: below, every
@@ -117,6 +120,7 @@ impl FlockingTrack {
             parent: Vec::new(),
             cells: Vec::new(),
             grid_from: GRID_FROM,
+            sizes: Vec::new(),
         }
     }
 
@@ -357,14 +361,16 @@ impl FlockingTrack {
         for &(id, p) in robots {
             self.last[id.index()] = Some((p.x, p.y));
         }
-        let mut in_contact: Vec<RobotId> = self
-            .touching_now
-            .iter()
-            .flat_map(|&(a, b)| [a, b])
-            .collect();
-        in_contact.sort_unstable();
-        in_contact.dedup();
-        self.contact_sum += in_contact.len() as f64 / n as f64;
+        if !self.touching_now.is_empty() {
+            let mut in_contact: Vec<RobotId> = self
+                .touching_now
+                .iter()
+                .flat_map(|&(a, b)| [a, b])
+                .collect();
+            in_contact.sort_unstable();
+            in_contact.dedup();
+            self.contact_sum += in_contact.len() as f64 / n as f64;
+        }
         self.collisions += self
             .touching_now
             .iter()
@@ -374,19 +380,20 @@ impl FlockingTrack {
         let components = (0..n).filter(|&i| root(&mut self.parent, i) == i).count();
         self.components_max = self.components_max.max(components);
         self.components_sum += components as u64;
-        // The largest component: the most robots under one root.
-        self.cells.clear();
-        for i in 0..n {
-            let r = root(&mut self.parent, i);
-            self.cells.push(((0, 0), r));
-        }
-        self.cells.sort_unstable_by_key(|&(_, r)| r);
-        let largest = self
-            .cells
-            .chunk_by(|a, b| a.1 == b.1)
-            .map(<[_]>::len)
-            .max()
-            .unwrap_or(0);
+        // The largest component: the most robots under one root, counted in one pass.
+        let largest = if components == 1 {
+            n
+        } else {
+            let mut size = std::mem::take(&mut self.sizes);
+            size.clear();
+            size.resize(n, 0);
+            for i in 0..n {
+                size[root(&mut self.parent, i)] += 1;
+            }
+            let largest = size.iter().copied().max().unwrap_or(0);
+            self.sizes = size;
+            largest
+        };
         let share = largest as f64 / n as f64;
         self.largest_sum += share;
         self.largest_min = self.largest_min.min(share);

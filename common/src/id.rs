@@ -30,6 +30,7 @@ impl RobotId {
     pub const FIRST: Self = Self(NonZeroU32::MIN);
 
     /// The id `raw`, if it is one (ids start at 1).
+    #[inline]
     pub const fn new(raw: u32) -> Option<Self> {
         match NonZeroU32::new(raw) {
             Some(n) => Some(Self(n)),
@@ -42,6 +43,7 @@ impl RobotId {
     /// # Panics
     /// If `index + 1` does not fit a `u32`; robot counts are bounded far below that by
     /// [`crate::config::MAX_ROBOTS`].
+    #[inline]
     pub fn from_index(index: usize) -> Self {
         u32::try_from(index + 1)
             .ok()
@@ -50,11 +52,13 @@ impl RobotId {
     }
 
     /// The id as a number, as it goes on the wire and into files.
+    #[inline]
     pub const fn get(self) -> u32 {
         self.0.get()
     }
 
     /// Position in id order (robot 1 is index 0).
+    #[inline]
     pub const fn index(self) -> usize {
         (self.0.get() - 1) as usize
     }
