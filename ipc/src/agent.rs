@@ -115,15 +115,28 @@ impl Ports {
 
 impl AgentPorts {
     /// Joins `swarm` as robot `id`, waiting up to `wait` for a world to announce a run. With
-    /// `SWARM_TRACE_JOIN` set in the environment the agent prints when each phase of the join
-    /// ended, counted from its start (how the start-up time of a large swarm was profiled).
+    /// `SWARM_TRACE_JOIN` set in the environment the agent prints each phase of the join as it
+    /// ends (`join phase: …`), and at the end when each ended (`join trace: …`), counted from
+    /// its start: how the start-up time of a large swarm was profiled, and where a join that
+    /// stalls stopped.
     pub fn join(swarm: &str, id: RobotId, wait: Duration) -> Result<Self> {
         let t0 = Instant::now();
         let trace = std::env::var_os("SWARM_TRACE_JOIN").is_some();
+        // Each phase as it is reached, so that a join that stalls says where.
+        let reached = |phase: &str| {
+            if trace {
+                swarm_common::eline!(
+                    "swarm-agent {id}: join phase: {phase} after {:.1} ms",
+                    t0.elapsed().as_secs_f64() * 1e3
+                );
+            }
+        };
         let node = SwarmNode::create(swarm, Role::Agent(id))?;
         let t_node = t0.elapsed();
+        reached("node created");
         let announcement = wait_for_announcement(&node, &format!("swarm-agent {id}"), wait)?;
         let t_ann = t0.elapsed();
+        reached("announcement read");
         let robots = announcement.config.robots.len();
         if id.index() >= robots {
             return Err(IpcError::NotInRun {
@@ -149,6 +162,7 @@ impl AgentPorts {
         }
         let bell = node.world_doorbell(announcement.world_pid)?;
         let t_world = t0.elapsed();
+        reached("world's doorbell held");
         let ports = match Ports::open(&node, &announcement, id) {
             // A restarted agent can come before the world has removed its dead predecessors,
             // whose ports still hold their slots: it removes them itself, once, and tries again.
