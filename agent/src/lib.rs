@@ -553,14 +553,7 @@ impl Robot {
         panic: Option<Box<dyn std::any::Any + Send>>,
     ) -> Result<(), AgentError> {
         let why = match panic {
-            Some(p) => {
-                let text = p
-                    .downcast_ref::<&str>()
-                    .map(|s| (*s).to_owned())
-                    .or_else(|| p.downcast_ref::<String>().cloned())
-                    .unwrap_or_else(|| "a panic".into());
-                format!("panicked ({text})")
-            }
+            Some(p) => format!("panicked ({})", swarm_common::usage::panic_text(p.as_ref())),
             None => "gave a command that is not finite".into(),
         };
         let message = format!(

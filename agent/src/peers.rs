@@ -3,7 +3,7 @@
 
 use swarm_common::geometry::Position;
 use swarm_common::id::{IdVec, RobotId};
-use swarm_common::neighbours::Seen;
+use swarm_common::neighbours::{Gathered, Seen};
 use swarm_common::state::Pose;
 use swarm_ipc::wire::{Announcement, PeerPos, Roster};
 
@@ -25,33 +25,8 @@ pub struct PeerTable {
     /// Steps that can be true right now: the agent's own and the next.
     window: (u64, u64),
     latest: IdVec<[Option<Heard>; 2]>,
-    found: Found,
-}
-
-/// The peers of the last step gathered, reused from step to step.
-#[derive(Default)]
-struct Found {
-    ids: Vec<RobotId>,
-    positions: Vec<Position>,
-    headings: Vec<f64>,
-}
-
-impl Found {
-    fn clear(&mut self) {
-        self.ids.clear();
-        self.positions.clear();
-        self.headings.clear();
-    }
-
-    fn push(&mut self, id: RobotId, at: Pose) {
-        self.ids.push(id);
-        self.positions.push(at.position());
-        self.headings.push(at.theta);
-    }
-
-    fn seen(&self) -> Seen<'_> {
-        Seen::new(&self.ids, &self.positions, &self.headings)
-    }
+    /// The peers of the last step gathered.
+    found: Gathered,
 }
 
 impl PeerTable {
@@ -76,7 +51,7 @@ impl PeerTable {
             session: a.session,
             window: (0, 1),
             latest,
-            found: Found::default(),
+            found: Gathered::default(),
         }
     }
 
@@ -173,12 +148,7 @@ impl PeerTable {
                         && p.usable == 1
                         && p.id as usize == i + 1 =>
                 {
-                    let at = Pose {
-                        x: p.x,
-                        y: p.y,
-                        theta: p.theta,
-                    };
-                    out.push(RobotId::from_index(i), at);
+                    out.push(RobotId::from_index(i), Position::new(p.x, p.y), p.theta);
                     true
                 }
                 _ => false,
@@ -224,7 +194,7 @@ impl PeerTable {
                 in_flight: m.may_arrive(step),
                 message: m.explain(id, step),
             })?;
-            out.push(id, at);
+            out.push(id, at.position(), at.theta);
             Ok(())
         });
         self.found = out;

@@ -68,6 +68,36 @@ impl<'a> Seen<'a> {
     }
 }
 
+/// Peers gathered for one step (ids, positions and headings side by side), kept from step to
+/// step to reuse the allocations: what a perception or an agent's table hands to [`Peers`].
+#[derive(Clone, Debug, Default)]
+pub struct Gathered {
+    ids: Vec<RobotId>,
+    positions: Vec<Position>,
+    headings: Vec<f64>,
+}
+
+impl Gathered {
+    /// Forgets the last step's peers.
+    pub fn clear(&mut self) {
+        self.ids.clear();
+        self.positions.clear();
+        self.headings.clear();
+    }
+
+    /// Adds peer `id` at `position`, heading `heading` (peers are added in id order).
+    pub fn push(&mut self, id: RobotId, position: Position, heading: f64) {
+        self.ids.push(id);
+        self.positions.push(position);
+        self.headings.push(heading);
+    }
+
+    /// The peers gathered.
+    pub fn seen(&self) -> Seen<'_> {
+        Seen::new(&self.ids, &self.positions, &self.headings)
+    }
+}
+
 /// One peer as a control law sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Neighbour {

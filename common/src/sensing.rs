@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use crate::config::ConfigError;
 use crate::geometry::{Position, distance};
 use crate::id::{IdVec, RobotId};
-use crate::neighbours::Seen;
+use crate::neighbours::{Gathered, Seen};
 use crate::rng::Mt19937;
 use crate::state::Pose;
 
@@ -212,28 +212,9 @@ pub struct Perception {
     /// What the robot last perceived of each peer, the reading a lost one is replaced with
     /// (empty without losses, where no reading is ever replaced).
     last: IdVec<Option<Pose>>,
+    /// What it perceived at the last step.
     #[serde(skip)]
-    out: Out,
-}
-
-/// What a [`Perception`] gives of one step, reused from step to step.
-#[derive(Clone, Debug, Default)]
-struct Out {
-    ids: Vec<RobotId>,
-    positions: Vec<Position>,
-    headings: Vec<f64>,
-}
-
-impl Out {
-    fn clear(&mut self) {
-        self.ids.clear();
-        self.positions.clear();
-        self.headings.clear();
-    }
-
-    fn seen(&self) -> Seen<'_> {
-        Seen::new(&self.ids, &self.positions, &self.headings)
-    }
+    out: Gathered,
 }
 
 impl Perception {
@@ -263,7 +244,7 @@ impl Perception {
             rng: Mt19937::sensing(seed, me, from),
             received: IdVec::from_fn(delayed_here, |_| Received::default()),
             last: IdVec::filled(if sensing.loss > 0.0 { count } else { 0 }, None),
-            out: Out::default(),
+            out: Gathered::default(),
         }
     }
 
@@ -359,9 +340,7 @@ impl Perception {
             *last = reading;
         }
         if let Some(p) = reading {
-            self.out.ids.push(id);
-            self.out.positions.push(p.position());
-            self.out.headings.push(p.theta);
+            self.out.push(id, p.position(), p.theta);
         }
     }
 }

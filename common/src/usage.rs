@@ -106,6 +106,15 @@ pub fn write_line_to_stderr(line: &str) {
     let _ = std::io::Write::write_all(&mut std::io::stderr(), bytes.as_bytes());
 }
 
+/// What a panic said: its message, when it gave one as text.
+pub fn panic_text(payload: &(dyn std::any::Any + Send)) -> &str {
+    payload
+        .downcast_ref::<&str>()
+        .copied()
+        .or_else(|| payload.downcast_ref::<String>().map(String::as_str))
+        .unwrap_or("a panic")
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -50,12 +50,7 @@ pub(crate) fn contain(program: &'static str) {
         let Some(at) = info.location().filter(|l| l.file().contains("iceoryx2")) else {
             return default(info);
         };
-        let what = info
-            .payload()
-            .downcast_ref::<&str>()
-            .copied()
-            .or_else(|| info.payload().downcast_ref::<String>().map(String::as_str))
-            .unwrap_or("a panic");
+        let what = swarm_common::usage::panic_text(info.payload());
         // From the crate on: where cargo keeps its sources says nothing.
         let file = at.file();
         let file = file.find("iceoryx2").map_or(file, |i| &file[i..]);

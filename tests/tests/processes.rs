@@ -593,6 +593,17 @@ fn a_test_that_fails_leaves_nothing_of_its_swarm() {
     assert_swarm_clean(&swarm);
 }
 
+/// The configuration of a run with `args`, robot 3's entry naming `exe` as its program.
+fn with_robot_3_running(args: &[&str], exe: &str) -> String {
+    let printed = world(&[&["run"][..], args, &["--print-config"]].concat())
+        .output()
+        .unwrap();
+    let mut toml = String::from_utf8(printed.stdout).unwrap();
+    let third = toml.match_indices("[[robots]]").nth(2).unwrap().0 + "[[robots]]\n".len();
+    toml.insert_str(third, &format!("agent = \"{exe}\"\n"));
+    toml
+}
+
 /// What `cmd` said when it refused to start: exit 2 and one line on stderr, asserted.
 fn refused(mut cmd: Command) -> String {
     let out = cmd.output().unwrap();
@@ -656,12 +667,7 @@ fn issue_27_the_world_starts_the_agent_it_is_given() {
     assert_eq!(out.status.code(), Some(2), "without --spawn-agents");
     // One swarm of built-in and custom robots: robot 3's entry names its own program.
     std::fs::remove_file(&log).unwrap();
-    let printed = world(&[&["run"][..], &args, &["--print-config"]].concat())
-        .output()
-        .unwrap();
-    let mut toml = String::from_utf8(printed.stdout).unwrap();
-    let third = toml.match_indices("[[robots]]").nth(2).unwrap().0 + "[[robots]]\n".len();
-    toml.insert_str(third, &format!("agent = \"{exe_arg}\"\n"));
+    let mut toml = with_robot_3_running(&args, exe_arg);
     let mixed = dir.path().join("mixed.toml");
     std::fs::write(&mixed, &toml).unwrap();
     let mixed_arg = mixed.to_str().unwrap();
@@ -711,12 +717,7 @@ fn issue_27_boids_from_outside_the_model_give_their_in_process_trajectory_in_bot
         assert_swarm_clean(&swarm);
     }
     // One boid among Lee's robots: each robot's law by name, and the swarm's is "mixed".
-    let printed = world(&[&["run"][..], &args, &["--print-config"]].concat())
-        .output()
-        .unwrap();
-    let mut toml = String::from_utf8(printed.stdout).unwrap();
-    let third = toml.match_indices("[[robots]]").nth(2).unwrap().0 + "[[robots]]\n".len();
-    toml.insert_str(third, &format!("agent = \"{boids_arg}\"\n"));
+    let toml = with_robot_3_running(&args, boids_arg);
     let dir = tempfile::tempdir().unwrap();
     let mixed = dir.path().join("mixed.toml");
     std::fs::write(&mixed, &toml).unwrap();

@@ -86,11 +86,7 @@ fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
     let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| sim.run_with(|_| {})));
     let _ = std::panic::take_hook();
     if let Err(panic) = ran {
-        let why = panic
-            .downcast_ref::<&str>()
-            .map(|s| (*s).to_owned())
-            .or_else(|| panic.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "a panic".into());
+        let why = swarm_common::usage::panic_text(panic.as_ref());
         let at = sim.step_index();
         return swarm_entry::fail(
             PROGRAM,
