@@ -247,8 +247,14 @@ fn is_default_robot_radius(v: &f64) -> bool {
     *v == DEFAULT_ROBOT_RADIUS_M
 }
 
-/// The largest swarm a configuration may describe.
-pub const MAX_ROBOTS: usize = 4096;
+/// The largest swarm a configuration may describe: what the in-process simulator runs (with a
+/// sensing range, which lets it find each robot's neighbours on a grid; without one, every
+/// robot measures every other at every step, 10^10 distances a step at this bound).
+pub const MAX_ROBOTS: usize = 100_000;
+
+/// The largest swarm of processes, one agent process per robot, and the largest one shared
+/// memory carries to a monitor: the doorbell's page and the wire's rosters are sized for it.
+pub const MAX_PROCESS_ROBOTS: usize = 4096;
 
 /// The preset name of a configuration that is no preset.
 pub const CUSTOM: &str = "custom";
@@ -266,8 +272,9 @@ pub const MAX_PERIOD_S: f64 = 3600.0;
 /// kilometres a side. Sums of positions (centroids, extents) stay finite far beyond it.
 pub const MAX_START_M: f64 = 1e6;
 
-/// Largest configuration text read (a 4,096-robot configuration is about 300 KiB).
-pub const MAX_CONFIG_BYTES: usize = 4 << 20;
+/// Largest configuration text read (a 4,096-robot configuration is about 300 KiB, a
+/// 100,000-robot one about 8 MiB).
+pub const MAX_CONFIG_BYTES: usize = 16 << 20;
 
 /// The subset of keys a TOML config file may set; everything is optional and applied on top of
 /// `preset` (or the default preset).
@@ -441,6 +448,20 @@ impl Config {
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
         let steps = ratio as u64;
         steps.max(1)
+    }
+
+    /// Refuses a swarm larger than processes run ([`MAX_PROCESS_ROBOTS`]).
+    pub fn check_processes(&self) -> Result<(), ConfigError> {
+        let count = self.robots.len();
+        if count > MAX_PROCESS_ROBOTS {
+            return Err(ConfigError::RobotCount {
+                count,
+                rule: format!(
+                    "a swarm of processes has at most {MAX_PROCESS_ROBOTS} robots, one process each (in-process runs take up to {MAX_ROBOTS})"
+                ),
+            });
+        }
+        Ok(())
     }
 
     /// Checks every rule; a configuration that passes can be simulated without a panic.

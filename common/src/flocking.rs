@@ -78,12 +78,15 @@ pub struct FlockingTrack {
     components_sum: u64,
     touching: HashSet<(RobotId, RobotId)>,
     touching_now: HashSet<(RobotId, RobotId)>,
+    /// The square of the farthest apart two robots can be now and have touched on the way
+    /// (this step's).
+    #[serde(skip)]
+    sweep_sq: f64,
     #[serde(skip)]
     parent: Vec<usize>,
-    /// The grid of [`Self::observe`]: each robot's cell and index, sorted (kept to reuse the
-    /// allocation).
+    /// The grid of [`Self::observe`] (kept to reuse the allocation).
     #[serde(skip)]
-    cells: Vec<((i64, i64), usize)>,
+    grid: crate::grid::Grid,
     /// From how many robots on the pairs come from the grid.
     grid_from: usize,
     /// Each component's size by its root (kept to reuse the allocation).
@@ -117,8 +120,9 @@ impl FlockingTrack {
             components_sum: 0,
             touching: HashSet::new(),
             touching_now: HashSet::new(),
+            sweep_sq: f64::INFINITY,
             parent: Vec::new(),
-            cells: Vec::new(),
+            grid: crate::grid::Grid::default(),
             grid_from: GRID_FROM,
             sizes: Vec::new(),
         }
@@ -129,12 +133,14 @@ impl FlockingTrack {
     /// must have it; it is asked for only near a threshold).
     ///
     /// Only pairs within the link or contact radius (or nearer than the smallest separation so
-    /// far) change anything, so from [`GRID_FROM`] robots on, once the smallest separation is
-    /// within that reach, the pairs come from a grid of cells a little wider than the reach:
-    /// each robot looks at its own cell and the eight around it, not at every robot (at 1,024
-    /// robots, 524,000 pairs a tick were the flocking thread's whole time, on the core the
-    /// agents need). Every pair within the reach lies in neighbouring cells, so the metrics are
-    /// the ones every pair gives, to the bit (a test compares them on random swarms).
+    /// far) change anything, so from [`GRID_FROM`] robots on the pairs come from a
+    /// [`Grid`](crate::grid::Grid) of cells a little wider than that reach: each robot looks at
+    /// the robots of its own cell and the eight around it, not at every robot (at 1,024 robots,
+    /// 524,000 pairs a tick were the flocking thread's whole time, on the core the agents need).
+    /// Every pair within the reach lies in neighbouring cells, so the metrics are the ones every
+    /// pair gives, to the bit (a test compares them on random swarms). Only a step at which no
+    /// pair is within the reach, while no pair ever was, looks at every pair, for the smallest
+    /// separation alone.
     pub fn observe(&mut self, robots: &[(RobotId, Pose)], distance: impl Fn(usize, usize) -> f64) {
         let n = robots.len();
         if n == 0 {
@@ -143,14 +149,30 @@ impl FlockingTrack {
         self.begin(robots);
         let mut min = self.min_separation;
         let reach = self.link.max(2.0 * self.radius);
-        if n >= self.grid_from && min.is_some_and(|m| m <= reach) {
+        if n >= self.grid_from && reach > 0.0 {
             self.observe_cells(robots, &distance, &mut min, reach);
+            if min.is_none_or(|m| m > reach) {
+                // The nearest pair is beyond every cell's neighbours: only a pass over every
+                // pair finds it (it links nothing and touches nothing).
+                min = self.min_separation;
+                let mut bands = Bands::new(self.radius, self.link, min);
+                for i in 0..n {
+                    for j in i + 1..n {
+                        if bands.may_be_nearer(square(robots, i, j)) {
+                            let d = distance(i, j);
+                            min = Some(min.map_or(d, |m: f64| m.min(d)));
+                            bands.nearest(min);
+                        }
+                    }
+                }
+            }
         } else {
+            let mut bands = Bands::new(self.radius, self.link, min);
             for i in 0..n {
                 // Robot i's root, kept current across its pairs (half the lookups).
                 let mut ri = root(&mut self.parent, i);
                 for j in i + 1..n {
-                    self.consider(robots, &distance, &mut min, (i, &mut ri), j);
+                    self.consider(robots, &distance, (&mut min, &mut bands), (i, &mut ri), j);
                 }
             }
         }
@@ -166,71 +188,42 @@ impl FlockingTrack {
         min: &mut Option<f64>,
         reach: f64,
     ) {
-        // A hair wider than the reach: two points within it are never two cells apart, however
-        // the divisions round.
-        let cell = reach * (1.0 + 1e-6);
-        #[allow(clippy::cast_possible_truncation)] // far cells merge: more pairs, none missed
-        let key = |p: &Pose| ((p.x / cell).floor() as i64, (p.y / cell).floor() as i64);
-        let mut cells = std::mem::take(&mut self.cells);
-        cells.clear();
-        cells.extend(robots.iter().enumerate().map(|(i, (_, p))| (key(p), i)));
-        cells.sort_unstable();
-        for (i, (_, p)) in robots.iter().enumerate() {
-            let (cx, cy) = key(p);
+        let mut grid = std::mem::take(&mut self.grid);
+        grid.build(reach, robots.iter().map(|(_, p)| p.position()));
+        let mut bands = Bands::new(self.radius, self.link, *min);
+        grid.for_each_pair(|i, j| {
             let mut ri = root(&mut self.parent, i);
-            let mut seen = [(i64::MIN, i64::MIN); 9];
-            for (k, (dx, dy)) in (-1..=1)
-                .flat_map(|dx| (-1..=1).map(move |dy| (dx, dy)))
-                .enumerate()
-            {
-                let c = (cx.saturating_add(dx), cy.saturating_add(dy));
-                // At the ends of i64 two neighbours are one cell: look at it once.
-                if seen[..k].contains(&c) {
-                    continue;
-                }
-                seen[k] = c;
-                let from = cells.partition_point(|e| e.0 < c);
-                for &(at, j) in &cells[from..] {
-                    if at != c {
-                        break;
-                    }
-                    if j > i {
-                        self.consider(robots, distance, min, (i, &mut ri), j);
-                    }
-                }
-            }
-        }
-        self.cells = cells;
+            self.consider(robots, distance, (min, &mut bands), (i, &mut ri), j);
+        });
+        self.grid = grid;
     }
 
     /// One pair of [`Self::observe`]: `distance` is the original's norm (libm `pow`), and the
     /// summary must be it to the bit; but most pairs are far from every threshold (the
     /// smallest separation so far, contact, the link radius), which the plain square tells
-    /// apart. Only a pair whose square comes within a relative 1e-9 of one (rounding differs by
-    /// a few ulps, 1e-16) is measured.
+    /// apart ([`Bands`]). Only a pair whose square comes that close to one is measured.
     #[inline]
     fn consider(
         &mut self,
         robots: &[(RobotId, Pose)],
         distance: &impl Fn(usize, usize) -> f64,
-        min: &mut Option<f64>,
+        (min, bands): (&mut Option<f64>, &mut Bands),
         (i, ri): (usize, &mut usize),
         j: usize,
     ) {
-        let (touch, link) = (2.0 * self.radius, self.link);
-        let near = |q: f64, t: f64| (q - t * t).abs() <= 1e-9 * q.max(t * t);
-        let (pi, pj) = (robots[i].1, robots[j].1);
-        let (dx, dy) = (pj.x - pi.x, pj.y - pi.y);
-        let q = dx * dx + dy * dy;
-        let exact = min.is_none_or(|m| q <= m * m || near(q, m)) || near(q, touch) || near(q, link);
-        let (touching, linked) = if exact {
+        let q = square(robots, i, j);
+        let (touching, linked) = if bands.is_close(q) {
             let d = distance(i, j);
             *min = Some(min.map_or(d, |m: f64| m.min(d)));
-            (d < touch, d <= link)
+            bands.nearest(*min);
+            (d < bands.touch, d <= bands.link)
         } else {
-            (q < touch * touch, q <= link * link)
+            (q < bands.touch_sq, q <= bands.link_sq)
         };
-        self.pair(robots, (i, ri), j, touching, linked);
+        // Most pairs of a cell's neighbours are neither.
+        if touching || linked {
+            self.pair(robots, (i, ri), j, (q, touching, linked));
+        }
     }
 
     /// [`Self::observe`] with every distance at hand already: `distances[i * n + j]` between
@@ -260,7 +253,7 @@ impl FlockingTrack {
             for (j, &d) in (i + 1..n).zip(row) {
                 // Most pairs are neither: a comparison each.
                 if d <= link || d < touch {
-                    self.pair(robots, (i, &mut ri), j, d < touch, d <= link);
+                    self.pair(robots, (i, &mut ri), j, (d * d, d < touch, d <= link));
                 }
             }
         }
@@ -286,6 +279,16 @@ impl FlockingTrack {
             let before = last[id.index()]?;
             Some((p.x - before.0, p.y - before.1))
         });
+        // Two robots whose moves are at most D long came no nearer on the way than they are
+        // now less 2D: a pair farther than two radii and 2D cannot have touched between the
+        // steps (a NaN move is left out; it touches nothing).
+        let longest = moved
+            .clone()
+            .map(|(dx, dy)| dx * dx + dy * dy)
+            .fold(0.0, f64::max)
+            .sqrt();
+        let sweep = (2.0 * self.radius + 2.0 * longest) * (1.0 + 1e-6);
+        self.sweep_sq = sweep * sweep;
         if let Some(order) = order_of(moved) {
             self.order_steps += 1;
             self.order_sum += order;
@@ -304,16 +307,19 @@ impl FlockingTrack {
         robots: &[(RobotId, Pose)],
         (i, ri): (usize, &mut usize),
         j: usize,
-        touching: bool,
-        linked: bool,
+        (sq, touching, linked): (f64, bool, bool),
     ) {
         // A contact between two steps: the two moved along straight segments, and their
         // closest approach on the way is what touched (a fast pass leaves no trace at either
         // end). Only pairs near at this step are looked at, which misses none while a step's
-        // moves are shorter than half the link radius less a robot radius.
-        let touching = touching || ((linked) && self.swept_touch(robots, i, j));
+        // moves are shorter than half the link radius less a robot radius; and of those, only
+        // the ones the longest move could have brought together.
+        let touching =
+            touching || (linked && sq <= self.sweep_sq && self.swept_touch(robots, i, j));
         if touching {
-            self.touching_now.insert((robots[i].0, robots[j].0));
+            // One key per pair, whichever way round it was met.
+            let (a, b) = (robots[i].0, robots[j].0);
+            self.touching_now.insert((a.min(b), a.max(b)));
         }
         if linked {
             let rj = root(&mut self.parent, j);
@@ -439,6 +445,68 @@ pub fn order_of(displacements: impl IntoIterator<Item = (f64, f64)>) -> Option<f
         let m = m as f64;
         ((sx * sx + sy * sy - m) / (m * (m - 1.0))).clamp(-1.0, 1.0)
     })
+}
+
+/// The square of the offset between the i-th and j-th robots.
+#[inline]
+fn square(robots: &[(RobotId, Pose)], i: usize, j: usize) -> f64 {
+    let (pi, pj) = (robots[i].1, robots[j].1);
+    let (dx, dy) = (pj.x - pi.x, pj.y - pi.y);
+    dx * dx + dy * dy
+}
+
+/// The squares of the offsets the thresholds lie at, and a band around each that a pair's
+/// square must fall in to be measured: outside it the plain square, rounded a few parts in
+/// 10^16 off the exact one, is on the same side of the threshold as the original's distance.
+/// The bands are a part in 10^9 wide either side, far more than rounding moves a square.
+#[derive(Clone, Copy, Debug)]
+struct Bands {
+    touch: f64,
+    link: f64,
+    touch_sq: f64,
+    link_sq: f64,
+    around_touch: (f64, f64),
+    around_link: (f64, f64),
+    /// Below this a pair may be nearer than the nearest so far (infinite before any).
+    nearest_sq: f64,
+}
+
+impl Bands {
+    fn new(radius: f64, link: f64, min: Option<f64>) -> Self {
+        let touch = 2.0 * radius;
+        let around = |t: f64| (t * t * (1.0 - 1e-9), t * t * (1.0 + 1e-9));
+        let mut b = Self {
+            touch,
+            link,
+            touch_sq: touch * touch,
+            link_sq: link * link,
+            around_touch: around(touch),
+            around_link: around(link),
+            nearest_sq: f64::INFINITY,
+        };
+        b.nearest(min);
+        b
+    }
+
+    /// The smallest separation so far is `min`.
+    #[inline]
+    fn nearest(&mut self, min: Option<f64>) {
+        self.nearest_sq = min.map_or(f64::INFINITY, |m| m * m * (1.0 + 1e-9));
+    }
+
+    /// Whether a pair of square `q` may be as near as the nearest so far, or nearer. A NaN
+    /// may be: it is measured, as every pair was before a nearest one was known.
+    #[inline]
+    fn may_be_nearer(&self, q: f64) -> bool {
+        q.partial_cmp(&self.nearest_sq) != Some(std::cmp::Ordering::Greater)
+    }
+
+    /// Whether a pair of square `q` must be measured.
+    #[inline]
+    fn is_close(&self, q: f64) -> bool {
+        let within = |(lo, hi): (f64, f64)| q >= lo && q <= hi;
+        self.may_be_nearer(q) || within(self.around_touch) || within(self.around_link)
+    }
 }
 
 /// Union-find root with path halving.
@@ -674,5 +742,33 @@ mod tests {
                 "{n}: one flock only"
             );
         }
+    }
+
+    #[test]
+    fn issue_25_a_swarm_with_no_pair_within_reach_still_finds_its_nearest_pair() {
+        // 100 robots on a 30 km square: no pair within the link radius, so the grid finds none
+        // and the nearest pair is found over every pair; then two close in and the grid does.
+        let mut robots: Vec<(RobotId, Pose)> = (0..100u32)
+            .map(|i| {
+                let (a, b) = (f64::from(i * 7919 % 100), f64::from(i * 104_729 % 97));
+                at(i + 1, 300.0 * a + 0.37 * b, 309.0 * b + 0.11 * a, 0.0)
+            })
+            .collect();
+        let (link, radius) = (23.5, 0.5);
+        let mut grid = FlockingTrack::new(link, radius);
+        let mut every = FlockingTrack::new(link, radius);
+        every.grid_from = usize::MAX;
+        observe(&mut grid, &robots);
+        observe(&mut every, &robots);
+        assert!(grid.summary().unwrap().min_separation.unwrap() > link);
+        assert_eq!(grid.summary(), every.summary());
+        robots[1].1 = Pose {
+            x: robots[0].1.x + 3.0,
+            ..robots[0].1
+        };
+        observe(&mut grid, &robots);
+        observe(&mut every, &robots);
+        assert_eq!(grid.summary().unwrap().min_separation, Some(3.0));
+        assert_eq!(grid.summary(), every.summary());
     }
 }

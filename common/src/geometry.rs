@@ -23,6 +23,25 @@ pub fn distance(from: Position, to: Position) -> f64 {
     crate::controller::norm(to.x - from.x, to.y - from.y)
 }
 
+/// Whether [`distance`]`(from, to) <= r`, as that comparison finds, to the bit: the plain
+/// square of the offset tells most pairs apart (rounding moves it by a few parts in 10^16, the
+/// test leaves a margin of a part in 10^9); only one that close to the circle is measured.
+#[inline]
+pub fn within(from: Position, to: Position, r: f64) -> bool {
+    let (dx, dy) = (to.x - from.x, to.y - from.y);
+    let (q, rr) = (dx * dx + dy * dy, r * r);
+    // Far from under- and overflow, where the square is the square to those few parts.
+    if rr.is_finite() && rr > 1e-290 {
+        if q < rr * (1.0 - 1e-9) {
+            return true;
+        }
+        if q > rr * (1.0 + 1e-9) {
+            return false;
+        }
+    }
+    distance(from, to) <= r
+}
+
 /// [`distance`] from `from` to each of `to`, into `out` (as long as `to`), to the bit.
 ///
 /// The squares are taken in one branch-free pass that the compiler vectorizes; the few pairs
@@ -53,6 +72,36 @@ pub fn distances_from(from: Position, to: &[Position], out: &mut [f64]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn issue_25_within_is_the_comparison_of_the_distance() {
+        let from = Position::new(1.25, -3.5);
+        let mut x = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut uniform = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20_000 {
+            let r = 40.0 * uniform();
+            let a = std::f64::consts::TAU * uniform();
+            // On the circle, a hair either side, and anywhere near it.
+            for scale in [1.0, 1.0 - 1e-15, 1.0 + 1e-15, 2.0 * uniform()] {
+                let to = Position::new(from.x + r * scale * a.cos(), from.y + r * scale * a.sin());
+                assert_eq!(within(from, to, r), distance(from, to) <= r, "{to:?} {r}");
+            }
+        }
+        for (to, r) in [
+            (Position::new(f64::NAN, 0.0), 1.0),
+            (Position::new(f64::INFINITY, 0.0), 1.0),
+            (Position::new(1e200, 0.0), 1e300),
+            (Position::new(1.25 + 1e-170, -3.5), 1e-160),
+            (Position::new(1.25, -3.5), 0.0),
+        ] {
+            assert_eq!(within(from, to, r), distance(from, to) <= r, "{to:?} {r}");
+        }
+    }
 
     #[test]
     fn distance_is_the_original_norm_not_nalgebras() {

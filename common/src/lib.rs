@@ -23,6 +23,7 @@ pub mod event;
 pub mod extremes;
 pub mod flocking;
 pub mod geometry;
+pub mod grid;
 pub mod id;
 pub mod kinematics;
 pub mod law;

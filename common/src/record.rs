@@ -16,9 +16,10 @@ use crate::id::RobotId;
 pub const MAGIC: &[u8; 8] = b"SWARMREC";
 /// The version this code writes and reads.
 pub const VERSION: u32 = 1;
-/// Frames larger than this are refused as corrupt: a step of 4,096 robots is about 150 KiB and
-/// a header holds at most a configuration of [`crate::config::MAX_CONFIG_BYTES`].
-pub const MAX_FRAME: u32 = 8 << 20;
+/// Frames larger than this are refused as corrupt: a step of 4,096 robots is about 150 KiB, one
+/// of 100,000 about 3.6 MiB, and a header holds at most a configuration of
+/// [`crate::config::MAX_CONFIG_BYTES`].
+pub const MAX_FRAME: u32 = 32 << 20;
 
 /// Decodes one frame's payload. Every length inside it (a string, a list of robots) is checked
 /// against a limit that is the payload's own size rounded up to a power of four, before
@@ -40,7 +41,7 @@ fn decode_frame(payload: &[u8]) -> Result<Frame, bincode::error::DecodeError> {
         };
     }
     within!(
-        1024, 4096, 16_384, 65_536, 262_144, 1_048_576, 4_194_304, 16_777_216
+        1024, 4096, 16_384, 65_536, 262_144, 1_048_576, 4_194_304, 16_777_216, 67_108_864
     );
     Err(bincode::error::DecodeError::LimitExceeded)
 }

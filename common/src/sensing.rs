@@ -14,7 +14,7 @@ use std::collections::VecDeque;
 use serde::{Deserialize, Serialize};
 
 use crate::config::ConfigError;
-use crate::geometry::{Position, distance};
+use crate::geometry::{Position, within};
 use crate::id::{IdVec, RobotId};
 use crate::neighbours::{Gathered, Seen};
 use crate::rng::Mt19937;
@@ -260,6 +260,11 @@ impl Perception {
         }
     }
 
+    /// The range beyond which a peer is not perceived, metres (0: none).
+    pub fn range_m(&self) -> f64 {
+        self.sensing.range_m
+    }
+
     /// Whether this perception changes anything (else a caller may skip it).
     pub fn is_ideal(&self) -> bool {
         self.sensing.is_ideal()
@@ -316,6 +321,41 @@ impl Perception {
         self.out.seen()
     }
 
+    /// [`Self::perceive_delayed`] of peers its caller knows to be within the range (on a grid),
+    /// of a perception that loses no reading: the same draws, in the same order, to the same
+    /// result, without measuring the range again.
+    pub fn perceive_in_range(
+        &mut self,
+        peers: impl IntoIterator<Item = (RobotId, Pose)>,
+    ) -> Seen<'_> {
+        debug_assert!(
+            self.sensing.loss == 0.0,
+            "a lost reading draws for every peer"
+        );
+        self.out.clear();
+        for (id, delayed) in peers {
+            let p = self.noisy(delayed);
+            self.out.push(id, p.position(), p.theta);
+        }
+        self.out.seen()
+    }
+
+    /// `delayed` with the noise on its position.
+    #[inline]
+    fn noisy(&mut self, delayed: Pose) -> Pose {
+        let sd = self.sensing.noise_sd_m;
+        if sd > 0.0 {
+            let (nx, ny) = gaussian_pair(&mut self.rng);
+            Pose {
+                x: delayed.x + sd * nx,
+                y: delayed.y + sd * ny,
+                theta: delayed.theta,
+            }
+        } else {
+            delayed
+        }
+    }
+
     /// Range, loss and noise on one peer seen at `delayed`.
     fn sense(&mut self, me: Position, id: RobotId, delayed: Pose) {
         let s = self.sensing;
@@ -323,18 +363,8 @@ impl Perception {
         let reading = if lost {
             self.last.get(id).copied().flatten()
         } else {
-            (s.range_m == 0.0 || distance(me, delayed.position()) <= s.range_m).then(|| {
-                if s.noise_sd_m > 0.0 {
-                    let (nx, ny) = gaussian_pair(&mut self.rng);
-                    Pose {
-                        x: delayed.x + s.noise_sd_m * nx,
-                        y: delayed.y + s.noise_sd_m * ny,
-                        theta: delayed.theta,
-                    }
-                } else {
-                    delayed
-                }
-            })
+            (s.range_m == 0.0 || within(me, delayed.position(), s.range_m))
+                .then(|| self.noisy(delayed))
         };
         if let Some(last) = self.last.get_mut(id) {
             *last = reading;

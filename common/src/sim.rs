@@ -7,16 +7,24 @@ use crate::config::{Config, ConfigError, Model, RngMode};
 use crate::controller::norm;
 use crate::digest::TrajectoryDigest;
 use crate::geometry::{Position, distances_from};
+use crate::grid::Grid;
 use crate::id::RobotId;
 use crate::law::ControlLaw;
 use crate::metrics::{Observation, RobotSummary, SwarmMetrics};
-use crate::neighbours::{Peers, Seen};
+use crate::neighbours::Seen;
 use crate::params::ModelParams;
 use crate::rng::Mt19937;
 use crate::sensing::{DelayLine, Perception};
 use crate::state::{Behaviour, Pose, RobotState};
-use crate::step::step_robot;
+use crate::step::StepOutcome;
 use crate::{apf, metrics::CohesionSummary};
+
+mod moment;
+mod parallel;
+
+use moment::{Balance, Moment, Part, Rngs, Scratch};
+
+pub use parallel::ROBOTS_PER_THREAD;
 
 /// The random streams of a run.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -26,10 +34,32 @@ enum Streams {
 }
 
 impl Streams {
-    fn get(&mut self, i: usize) -> &mut Mt19937 {
+    /// Every robot's stream, for one part that steps them all.
+    fn whole(&mut self) -> Rngs<'_> {
         match self {
-            Self::Shared(rng) => rng,
-            Self::PerRobot(v) => &mut v[i],
+            Self::Shared(rng) => Rngs::One(rng.as_mut()),
+            Self::PerRobot(v) => Rngs::Each(v),
+        }
+    }
+
+    /// The streams of each part of `ranges`: the swarm's one stream goes to the part that
+    /// steps robots (there is one), each robot's to its part.
+    fn cut<'a>(&'a mut self, ranges: &[std::ops::Range<usize>]) -> Vec<Rngs<'a>> {
+        match self {
+            Self::Shared(rng) => {
+                let mut one = Some(rng.as_mut());
+                ranges
+                    .iter()
+                    .map(|r| match r.len() {
+                        0 => Rngs::Each(&mut []),
+                        _ => one.take().map_or(Rngs::Each(&mut []), Rngs::One),
+                    })
+                    .collect()
+            }
+            Self::PerRobot(v) => parallel::split(v, ranges)
+                .into_iter()
+                .map(Rngs::Each)
+                .collect(),
         }
     }
 }
@@ -64,7 +94,8 @@ pub struct Simulation {
     poses: Vec<Pose>,
     /// The law every robot of a flock steers by, when not the configuration's.
     law: Option<UserLaw>,
-    /// `distances[i * n + j]`: from robot i to robot j at this step.
+    /// `distances[i * n + j]`: from robot i to robot j at this step, each pair measured once
+    /// (one thread, up to [`MATRIX_UP_TO`] robots, perfect sensing or no grid).
     distances: Vec<f64>,
     /// This step's observations, kept to reuse the allocation.
     obs: Vec<Observation>,
@@ -73,8 +104,19 @@ pub struct Simulation {
     perception: Vec<Perception>,
     /// The true positions of the steps a delayed perception reads (under imperfect sensing).
     delay: Option<DelayLine>,
-    /// The distances to what a robot perceives, kept to reuse the allocation.
-    scratch: Vec<f64>,
+    /// With a sensing range and no lost readings, the range a robot looks for its peers in
+    /// on [`Self::grid`] instead of among every robot.
+    grid_range: Option<f64>,
+    grid: Grid,
+    /// Most threads a step may use, and the pool of those beside the caller's.
+    threads: usize,
+    pool: Option<std::sync::Arc<rayon::ThreadPool>>,
+    /// Each part's outcomes and buffers, kept to reuse the allocations.
+    outs: Vec<Vec<StepOutcome>>,
+    scratch: Vec<Scratch>,
+    /// Every robot and its pose at this step, for the flocking metrics.
+    present: Vec<(RobotId, Pose)>,
+    balance: Balance,
 }
 
 /// A law from outside the model, shared by every robot of a run.
@@ -94,12 +136,32 @@ struct ApfTrack {
 }
 
 /// Most memory the in-process simulator's perception may take: the true poses of the last
-/// `delay_steps + 1` steps, shared by every robot, N (d + 1) × 24 bytes (4,096 robots with a delay
-/// of 99 steps take 9.4 MiB), and, when readings can be lost, every robot's last reading of every
-/// peer, N² × 32 bytes (512 MiB at 4,096 robots).
-pub const MAX_DELAY_BYTES: u64 = 2 << 30;
+/// `delay_steps + 1` steps, shared by every robot, N (d + 1) × 24 bytes (4,096 robots with a
+/// delay of 99 steps take 9.4 MiB), and, when readings can be lost, every robot's last reading
+/// of every peer, N² × 32 bytes (512 MiB at 4,096 robots). No distance matrix is kept: each
+/// robot measures its own row, or looks on a grid.
+pub const MAX_MEMORY_BYTES: u64 = 2 << 30;
 
-/// Refuses a run whose perception would take more than [`MAX_DELAY_BYTES`].
+/// Most robots whose distances one thread keeps in a matrix, each pair measured once (128 MiB
+/// at this bound). Several threads, or more robots, measure each robot's row where it steps:
+/// every pair twice, but in passes along rows, where reading half of a shared matrix down its
+/// columns missed the cache from about 1,000 robots on.
+pub const MATRIX_UP_TO: usize = 4096;
+
+/// The range robots look for their peers in on a grid, when they can: a sensing range beyond
+/// which nothing is perceived, an interacting model, enough robots for the grid to cost less
+/// than every pair, and no lost readings (a lost reading draws for every peer, in range or
+/// not, and stands for a peer wherever it went since, so every peer must be visited).
+fn grid_range(cfg: &Config) -> Option<f64> {
+    let s = &cfg.sensing;
+    (s.range_m > 0.0
+        && s.loss == 0.0
+        && cfg.model.is_interacting()
+        && cfg.robots.len() >= crate::flocking::GRID_FROM)
+        .then_some(s.range_m)
+}
+
+/// Refuses a run whose perception would take more than [`MAX_MEMORY_BYTES`].
 fn check_memory(cfg: &Config) -> Result<(), ConfigError> {
     if cfg.sensing.is_ideal() {
         return Ok(());
@@ -107,7 +169,7 @@ fn check_memory(cfg: &Config) -> Result<(), ConfigError> {
     let n = cfg.robots.len();
     let line = DelayLine::bytes(&cfg.sensing, n);
     let bytes = line.saturating_add(Perception::swarm_bytes(&cfg.sensing, n));
-    if bytes <= MAX_DELAY_BYTES {
+    if bytes <= MAX_MEMORY_BYTES {
         return Ok(());
     }
     let gib = |b: u64| b as f64 / f64::from(1u32 << 30);
@@ -116,7 +178,7 @@ fn check_memory(cfg: &Config) -> Result<(), ConfigError> {
         cfg.sensing.delay_steps,
         gib(bytes),
         gib(line),
-        MAX_DELAY_BYTES >> 30,
+        MAX_MEMORY_BYTES >> 30,
     )))
 }
 
@@ -271,7 +333,14 @@ impl Simulation {
             law: None,
             distances: Vec::new(),
             obs: Vec::with_capacity(robots.len()),
+            grid_range: grid_range(cfg),
+            grid: Grid::default(),
+            threads: 1,
+            pool: None,
+            outs: Vec::new(),
             scratch: Vec::new(),
+            present: Vec::with_capacity(robots.len()),
+            balance: Balance::default(),
             metrics: cfg.swarm_metrics(),
             robots,
             streams,
@@ -293,6 +362,32 @@ impl Simulation {
         let mut sim = Self::new(cfg).map_err(|e| e.to_string())?;
         sim.law = Some(UserLaw(law));
         Ok(sim)
+    }
+
+    /// Lets a step use up to `threads` threads (at least one; [`ROBOTS_PER_THREAD`] robots
+    /// each at the fewest). The trajectory, the metrics and the digest are the same on any
+    /// number; only a swarm with one random stream for every robot (`rng = "dissertation"`,
+    /// drawn in id order) steps its robots on one, and shares its pairs' measurement only.
+    pub fn set_threads(&mut self, threads: usize) {
+        // More threads than parts ever has is as many as it can use.
+        let threads = parallel::threads_for(self.robots.len(), threads);
+        if threads != self.threads {
+            self.threads = threads;
+            self.pool = parallel::pool(threads);
+        }
+    }
+
+    /// Whether a robot looks for its peers on a grid of cells (a sensing range, and no lost
+    /// readings) rather than among every robot.
+    pub fn uses_grid(&self) -> bool {
+        self.grid_range.is_some()
+    }
+
+    /// Looks for peers among every robot even where a grid would do (`false`), or on a grid
+    /// where one can (`true`, the default): the same bits either way, at another cost, for a
+    /// benchmark or a test to compare.
+    pub fn set_grid(&mut self, on: bool) {
+        self.grid_range = if on { grid_range(&self.cfg) } else { None };
     }
 
     /// The name of the law every robot steers by, when it is not the configuration's.
@@ -346,7 +441,9 @@ impl Simulation {
             .extend(self.robots.iter().map(|r| r.pose.theta));
         let interacting = self.cfg.model.is_interacting();
         let n = self.robots.len();
-        if interacting {
+        let threads = parallel::threads_for(n, self.threads);
+        let matrix = interacting && self.grid_range.is_none() && threads == 1 && n <= MATRIX_UP_TO;
+        if matrix {
             self.measure_pairs();
         }
         self.obs.clear();
@@ -355,36 +452,71 @@ impl Simulation {
             self.poses.extend(self.robots.iter().map(|r| r.pose));
         }
         let delayed = self.delay.as_mut().map(|d| d.push(&self.poses));
-        for i in 0..n {
+        let grid = match (self.grid_range, delayed) {
+            (Some(range), Some(delayed)) => {
+                // The range is measured between positions of the delayed step.
+                self.grid.build(range, delayed.iter().map(Pose::position));
+                Some(&self.grid)
+            }
+            _ => None,
+        };
+        self.present.clear();
+        self.present.extend(
+            self.robots
+                .iter()
+                .enumerate()
+                .map(|(i, r)| (RobotId::from_index(i), r.pose)),
+        );
+        let mut flocking = self.metrics.take_flocking();
+        let at = Moment {
+            k,
+            params: &self.params,
+            law: self.law.as_ref().map(|UserLaw(law)| law.as_ref()),
+            robots: &self.robots,
+            all: Seen::new(&self.ids, &self.positions, &self.headings),
+            delayed,
+            grid,
+            interacting,
+            present: &self.present,
+            distances: matrix.then_some(self.distances.as_slice()),
+        };
+        if threads == 1 {
+            // One part, without the vectors that cut a step into several (at 4 robots a step
+            // takes a microsecond, and each allocation shows).
+            self.outs.resize_with(1, Vec::new);
+            self.scratch.resize_with(1, Scratch::default);
+            at.step(Part {
+                range: 0..n,
+                rngs: self.streams.whole(),
+                perception: &mut self.perception,
+                out: &mut self.outs[0],
+                scratch: &mut self.scratch[0],
+                flocking: flocking.as_mut(),
+            });
+        } else {
+            // One stream for the whole swarm is drawn in id order: one part steps every robot.
+            let shared = matches!(self.streams, Streams::Shared(_));
+            let ranges = self.balance.ranges(n, threads, flocking.is_some(), shared);
+            self.outs.resize_with(ranges.len(), Vec::new);
+            self.scratch.resize_with(ranges.len(), Scratch::default);
+            let parts = Part::cut(
+                &ranges,
+                self.streams.cut(&ranges),
+                parallel::split(&mut self.perception, &ranges),
+                (&mut self.outs, &mut self.scratch),
+                flocking.as_mut(),
+            );
+            let took = parallel::run(self.pool.as_deref(), parts, |part| at.run(part));
+            self.balance.learn(&ranges, &took);
+        }
+        self.finish_step(k, flocking);
+    }
+
+    /// Ends step `k` once every robot has stepped: the robots move, and the metrics, the APF
+    /// tracks and the digest take the step in.
+    fn finish_step(&mut self, k: u64, flocking: Option<crate::flocking::FlockingTrack>) {
+        for (i, out) in self.outs.iter().flatten().enumerate() {
             let me = self.robots[i];
-            let law = match &self.law {
-                Some(UserLaw(law)) => law.as_ref(),
-                None => self.params[i].law.get(),
-            };
-            // Models without interaction have no peers and no distances.
-            let row = self.distances.get(i * n..(i + 1) * n).unwrap_or_default();
-            let out = if let Some(perception) = self.perception.get_mut(i) {
-                // Every robot perceives the same delayed true positions in id order, as an agent
-                // delays what it is given; what it perceives then has its own distances.
-                let at = me.pose.position();
-                let delayed = delayed.unwrap_or(&self.poses);
-                // The range is measured from where the robot was at the delayed step too.
-                let from = delayed.get(i).map_or(at, Pose::position);
-                let peers = (0..n)
-                    .filter(|&j| interacting && j != i)
-                    .map(|j| (RobotId::from_index(j), delayed[j]));
-                let seen = perception.perceive_delayed(from, peers);
-                let peers = Peers::measure(at, seen, &mut self.scratch);
-                step_robot(&self.params[i], law, k, &me, peers, self.streams.get(i))
-            } else {
-                let peers = if interacting {
-                    let all = Seen::new(&self.ids, &self.positions, &self.headings);
-                    Peers::without(all, row, i)
-                } else {
-                    Peers::none()
-                };
-                step_robot(&self.params[i], law, k, &me, peers, self.streams.get(i))
-            };
             self.obs.push(Observation {
                 pose: me.pose,
                 separation: out.separation,
@@ -393,10 +525,10 @@ impl Simulation {
             });
             self.robots[i] = out.next;
         }
-        if interacting {
-            self.metrics.observe_measured(k, &self.obs, &self.distances);
-        } else {
-            self.metrics.observe(k, &self.obs);
+        // The flocking metrics were measured beside the robots' steps.
+        self.metrics.observe(k, &self.obs);
+        if let Some(track) = flocking {
+            self.metrics.put_flocking(track);
         }
         for (i, ideal) in self.ideals.iter_mut().enumerate() {
             *ideal = apf::step_ideal(&self.params[i], *ideal);

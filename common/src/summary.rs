@@ -146,6 +146,8 @@ impl RunSummary {
     ) -> Self {
         let names = model_behaviours(cfg.model);
         let interacting = cfg.model.is_interacting();
+        // Once, not per robot: at 10,000 robots the per-robot question was 10^8 looks.
+        let heterogeneous = cfg.is_heterogeneous();
         let mut s = Self {
             preset: cfg.preset.clone(),
             model: cfg.model,
@@ -168,8 +170,7 @@ impl RunSummary {
             per_robot: RobotId::all(cfg.robots.len())
                 .map(|id| {
                     let mut r = metrics.robot_summary(id, names, interacting);
-                    r.params = cfg
-                        .is_heterogeneous()
+                    r.params = heterogeneous
                         .then(|| crate::metrics::RobotParams::from(&cfg.params_of(id)));
                     r
                 })

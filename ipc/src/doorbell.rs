@@ -38,7 +38,7 @@ use rustix::fs::{MemfdFlags, SealFlags};
 use rustix::mm::{MapFlags, ProtFlags};
 use rustix::thread::futex;
 
-use swarm_common::config::MAX_ROBOTS;
+use swarm_common::config::MAX_PROCESS_ROBOTS;
 use swarm_common::id::RobotId;
 
 const MAGIC: u64 = u64::from_le_bytes(*b"swarmbel");
@@ -65,7 +65,7 @@ struct Page {
     /// The world's wake word: bumped by the last answer and by every other signal.
     up: AtomicU32,
     /// Each robot's signal count (index: id − 1).
-    signals: [AtomicU32; MAX_ROBOTS],
+    signals: [AtomicU32; MAX_PROCESS_ROBOTS],
 }
 
 /// A mapping of a doorbell page.

@@ -62,7 +62,7 @@ pub use world_to_agent::{
 };
 
 /// Robot ids fit in the roster bit set and in the event ids of the `done` service.
-pub const MAX_WIRE_ROBOTS: usize = swarm_common::config::MAX_ROBOTS;
+pub const MAX_WIRE_ROBOTS: usize = swarm_common::config::MAX_PROCESS_ROBOTS;
 
 #[cfg(test)]
 mod tests {

@@ -86,15 +86,18 @@ impl Runner for InProcess {
     }
 
     fn run_all(&self, cfgs: &[Config]) -> anyhow::Result<Vec<RunSummary>> {
-        pool::map(cfgs, pool::workers_for(cfgs.len()), run_in_process, |_| {})
+        let workers = pool::workers_for(cfgs.len());
+        let threads = pool::threads_per_run(workers);
+        pool::map(cfgs, workers, |cfg| run_in_process(cfg, threads), |_| {})
             .into_iter()
             .collect()
     }
 }
 
-/// One configuration on the in-process simulator.
-pub fn run_in_process(cfg: &Config) -> anyhow::Result<RunSummary> {
+/// One configuration on the in-process simulator, stepped on up to `threads` threads.
+pub fn run_in_process(cfg: &Config, threads: usize) -> anyhow::Result<RunSummary> {
     let mut sim = Simulation::new(cfg).map_err(|e| anyhow::anyhow!("{e}"))?;
+    sim.set_threads(threads);
     sim.run_with(|_| {});
     Ok(RunSummary::from_simulation(
         &sim,

@@ -11,6 +11,14 @@ pub fn workers_for(jobs: usize) -> usize {
         .min(jobs.max(1))
 }
 
+/// How many threads each run of a batch steps on when `workers` runs go at once: the cores
+/// they leave. Runs in parallel, or threads within a run, never both at full width (a batch of
+/// one run takes every core for it, a batch of many one core each).
+pub fn threads_per_run(workers: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    (cores / workers.max(1)).max(1)
+}
+
 /// Runs `f` on every job with `workers` threads and returns the results in job order;
 /// `on_done` is called on the caller's thread after each job finishes (for a progress bar).
 pub fn map<T: Sync, R: Send>(
@@ -53,6 +61,18 @@ pub fn map<T: Sync, R: Send>(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn issue_25_runs_and_their_threads_never_take_more_than_the_cores() {
+        let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+        for jobs in [1, 2, 3, 100] {
+            let workers = workers_for(jobs);
+            let threads = threads_per_run(workers);
+            assert!(threads >= 1);
+            assert!(workers * threads <= cores.max(workers), "{jobs} jobs");
+        }
+        assert_eq!(threads_per_run(1), cores, "one run takes every core");
+    }
 
     #[test]
     fn results_come_back_in_job_order_whatever_the_workers() {

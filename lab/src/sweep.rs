@@ -210,13 +210,15 @@ pub fn run(
         .collect();
     let total = jobs.len();
     let bar = progress_bar(total);
+    let workers = pool::workers_for(total);
+    let threads = pool::threads_per_run(workers);
     let rows = pool::map(
         &jobs,
-        pool::workers_for(total),
+        workers,
         |(values, seed)| Row {
             values: values.clone(),
             seed: *seed,
-            outcome: run_one(&base_cfg, axes, values, *seed, steps),
+            outcome: run_one(&base_cfg, axes, values, (*seed, threads), steps),
         },
         |done| bar.set_position(done as u64),
     );
@@ -320,7 +322,7 @@ fn run_one(
     base: &Config,
     axes: &[Axis],
     values: &[f64],
-    seed: u64,
+    (seed, threads): (u64, usize),
     steps: Option<u64>,
 ) -> Result<RunStats, String> {
     let mut cfg = base.clone();
@@ -334,6 +336,7 @@ fn run_one(
         set(&mut cfg, *v);
     }
     let mut sim = Simulation::new(&cfg).map_err(|e| e.to_string())?;
+    sim.set_threads(threads);
     sim.run_with(|_| {});
     let per = sim.robot_summaries();
     let n = per.len() as f64;
@@ -562,8 +565,22 @@ mod tests {
         assert_eq!(parse_axis("v_max=0,2").unwrap().values, [0.0, 2.0]);
         let mut cfg = preset::by_name("flock-2d").unwrap();
         cfg.steps = 300;
-        let limited = run_one(&cfg, &[parse_axis("v_max=2").unwrap()], &[2.0], 1, None).unwrap();
-        let free = run_one(&cfg, &[parse_axis("v_max=0").unwrap()], &[0.0], 1, None).unwrap();
+        let limited = run_one(
+            &cfg,
+            &[parse_axis("v_max=2").unwrap()],
+            &[2.0],
+            (1, 1),
+            None,
+        )
+        .unwrap();
+        let free = run_one(
+            &cfg,
+            &[parse_axis("v_max=0").unwrap()],
+            &[0.0],
+            (1, 1),
+            None,
+        )
+        .unwrap();
         assert!(limited.speed_actual_max <= 2.0 + 1e-9);
         assert!(free.speed_actual_max > 2.0);
         assert!(

@@ -336,6 +336,10 @@ pub struct RunArgs {
     /// Where the robots run.
     #[arg(long, value_enum, default_value_t = Backend::InProcess)]
     pub backend: Backend,
+    /// In-process: step the robots on up to N threads (default: one per core). Any N gives
+    /// the same trajectory, to the bit.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u16).range(1..=1024))]
+    pub threads: Option<u16>,
     /// With `--backend processes`: start the agents from the world (else agents started by a
     /// script join by `--swarm NAME --id I`).
     #[arg(long)]

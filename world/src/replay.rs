@@ -24,6 +24,9 @@ pub fn replay(path: &Path, swarm: &str, rate: f64, paused: bool) -> anyhow::Resu
     let cfg: Config = rec
         .validate()
         .map_err(|e| crate::UsageError(format!("{}: {e}", path.display())))?;
+    // A replay plays to monitors through the swarm's shared memory, sized as for processes.
+    cfg.check_processes()
+        .map_err(|e| crate::UsageError(format!("{}: {e}", path.display())))?;
     let n = cfg.robots.len();
     let session = crate::lockstep::session_id();
     let ann = Announcement {

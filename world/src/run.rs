@@ -86,7 +86,10 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
         cfg.steps = swarm_common::config::MAX_STEPS;
     }
     let cfg = cfg;
-    if let Some(warning) = range_warning(&cfg) {
+    for warning in range_warning(&cfg)
+        .into_iter()
+        .chain(all_pairs_warning(&cfg))
+    {
         swarm_common::eline!("swarm-world: {warning}");
     }
     if args.report.is_some() {
@@ -111,12 +114,20 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if args.live && args.backend != Backend::Processes {
         return Err(UsageError("--live needs --backend processes".into()).into());
     }
+    if args.threads.is_some() && args.backend != Backend::InProcess {
+        return Err(UsageError(
+            "--threads is for --backend in-process (a swarm of processes has a process a robot)"
+                .into(),
+        )
+        .into());
+    }
     let how = InProcess {
         rate: args.rate,
         record: args.record.as_deref(),
         checkpoint_every: args.checkpoint_every.unwrap_or(DEFAULT_CHECKPOINT_EVERY),
         progress: args.progress,
         parent: args.resume.as_deref(),
+        threads: args.threads.map_or_else(all_cores, usize::from),
     };
     if let Some(from) = &args.resume
         && args.record.as_deref().is_some_and(|r| same_file(r, from))
@@ -173,6 +184,13 @@ pub struct InProcess<'a> {
     pub progress: bool,
     /// The record a resumed run goes on from (named in its own record).
     pub parent: Option<&'a Path>,
+    /// Most threads a step may use.
+    pub threads: usize,
+}
+
+/// One thread per core, the default of `--threads`.
+fn all_cores() -> usize {
+    std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
 }
 
 /// Runs `cfg` on the in-process reference simulator, optionally paced to `rate` steps/s and
@@ -189,6 +207,7 @@ pub fn run_in_process(
         checkpoint_every: 0,
         progress,
         parent: None,
+        threads: all_cores(),
     };
     drive(cfg, Simulation::new(cfg).map_err(usage)?, &how)
 }
@@ -320,6 +339,7 @@ fn resume(path: &Path, every: Option<u64>, how: &InProcess<'_>) -> anyhow::Resul
 /// Steps `sim`, a run of `cfg`, to its end as `how` says.
 fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Result<RunSummary> {
     let (rate, progress) = (how.rate, how.progress);
+    sim.set_threads(how.threads);
     let mut rec = how
         .record
         .map(|p| Recorder::create(p, cfg, "in-process"))
@@ -424,6 +444,21 @@ fn range_warning(cfg: &Config) -> Option<String> {
     (range < r_att).then(|| {
         format!(
             "warning: sensing.range_m = {range} is below r_att = {r_att}: a peer beyond {range} m is never seen, so attraction to it never acts"
+        )
+    })
+}
+
+/// Robots from which a run without a sensing range is said to be slow: every robot measures
+/// every other at every step.
+const MANY_ROBOTS: usize = 16_384;
+
+/// What a large swarm without a range costs, said before the run (which goes on as asked).
+fn all_pairs_warning(cfg: &Config) -> Option<String> {
+    let n = cfg.robots.len();
+    (n > MANY_ROBOTS && cfg.sensing.range_m == 0.0 && cfg.model.is_interacting()).then(|| {
+        format!(
+            "warning: {n} robots without sensing.range_m: every robot measures every other at every step ({:.1e} distances a step); a range lets each look only near itself, on a grid",
+            (n as f64) * (n as f64)
         )
     })
 }

@@ -677,7 +677,8 @@ fn issue_11_devices_and_huge_files_are_refused_before_they_are_read() {
         &["/dev/zero", "regular file"],
     );
     let big = dir.path().join("big.toml");
-    std::fs::write(&big, "#".repeat(5 << 20)).unwrap();
+    let limit = swarm_common::config::MAX_CONFIG_BYTES;
+    std::fs::write(&big, "#".repeat(limit + 1)).unwrap();
     assert_usage_error(&["run", "--config", big.to_str().unwrap()], &["too large"]);
 }
 

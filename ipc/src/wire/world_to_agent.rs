@@ -120,7 +120,8 @@ impl Announcement {
     /// if its configuration keeps every rule (no NaN gain, no million robots) and it names a
     /// world process.
     pub fn from_bytes(bytes: &[u8]) -> Result<Self, String> {
-        if bytes.len() > swarm_common::config::MAX_CONFIG_BYTES + 4096 {
+        // A swarm of processes is small enough to say in 4 MiB (4,096 robots take about 400 KiB).
+        if bytes.len() > 4 << 20 {
             return Err(format!(
                 "{} bytes is too long for an announcement",
                 bytes.len()
@@ -128,6 +129,7 @@ impl Announcement {
         }
         let a: Self = serde_json::from_slice(bytes).map_err(|e| e.to_string())?;
         a.config.validate().map_err(|e| e.to_string())?;
+        a.config.check_processes().map_err(|e| e.to_string())?;
         if a.world_pid == 0 {
             return Err("world_pid = 0 names no process".into());
         }
@@ -415,5 +417,6 @@ mod announcement_checks {
         assert!(with(|a| a.config.r_rep = 30.0).is_err());
         assert!(with(|a| a.world_pid = 0).is_err());
         assert!(Announcement::from_bytes(&vec![b'#'; 8 << 20]).is_err());
+        assert!(with(|a| a.config.set_robot_count(4097).unwrap()).is_err());
     }
 }

@@ -144,6 +144,8 @@ fn check_runnable(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<()> {
         .into());
     }
     service_names::validate(&opts.swarm).map_err(|e| UsageError(e.to_string()))?;
+    cfg.check_processes()
+        .map_err(|e| UsageError(e.to_string()))?;
     let n = cfg.robots.len();
     swarm_ipc::limits::open_files(
         swarm_ipc::limits::WORLD_FDS_PER_ROBOT * n as u64 + swarm_ipc::limits::BASE_FDS,

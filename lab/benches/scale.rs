@@ -1,0 +1,165 @@
+//! The in-process simulator at scale: steps per second with every pair or a neighbour grid,
+//! on one thread or two, each figure beside the 1-thread every-pair run of the same swarm,
+//! measured in the same run.
+//!
+//! `cargo bench -p swarm-lab --bench scale` (or `scripts/bench.sh scale`). The swarm is
+//! flock-2d laid out as `--robots N` lays it out, steering by its peers' centre; "range" adds
+//! `[sensing] range_m = 40`. Each figure is the best of a few timed stretches of steps (set-up
+//! is not timed), so a busy machine inflates it least. The digests of one swarm must agree
+//! across its rows: a row that does not is printed as such.
+
+use std::time::{Duration, Instant};
+
+use swarm_common::config::{CenterMode, Config};
+use swarm_common::preset;
+use swarm_common::sim::Simulation;
+
+/// How one swarm is run.
+#[derive(Clone, Copy)]
+struct Case {
+    grid: bool,
+    threads: usize,
+}
+
+/// A swarm being run one way.
+struct Running {
+    name: &'static str,
+    case: Case,
+    sim: Simulation,
+    digest: String,
+    best: f64,
+}
+
+impl Running {
+    /// The swarm `cfg` run as `case`, after `check` steps (the same number for every case of
+    /// a swarm, so their digests must agree).
+    fn new(name: &'static str, cfg: &Config, case: Case, check: u64) -> Self {
+        let mut sim = Simulation::new(cfg).expect("a valid configuration");
+        sim.set_grid(case.grid);
+        sim.set_threads(case.threads);
+        for _ in 0..check {
+            sim.advance();
+        }
+        let digest = sim.digest().hex();
+        Self {
+            name,
+            case,
+            sim,
+            digest,
+            best: 0.0,
+        }
+    }
+
+    /// Steps for at least `stretch` (and two steps) and keeps the best rate so far.
+    fn stretch(&mut self, stretch: Duration) {
+        let (t, mut steps) = (Instant::now(), 0u64);
+        while (t.elapsed() < stretch || steps < 2) && !self.sim.is_done() {
+            self.sim.advance();
+            steps += 1;
+        }
+        self.best = self.best.max(steps as f64 / t.elapsed().as_secs_f64());
+    }
+}
+
+fn swarm(robots: usize, range: bool) -> Config {
+    let mut cfg = preset::by_name("flock-2d").expect("preset exists");
+    cfg.set_robot_count(robots).expect("a valid count");
+    cfg.center = CenterMode::Peers;
+    cfg.steps = 1_000_000;
+    if range {
+        cfg.sensing.range_m = 40.0;
+    }
+    cfg
+}
+
+fn main() {
+    // `cargo bench` passes `--bench`; `cargo test --benches` passes nothing and wants it quick.
+    let quick = !std::env::args().any(|a| a == "--bench");
+    let (reps, stretch) = if quick {
+        (1, Duration::ZERO)
+    } else {
+        (5, Duration::from_millis(400))
+    };
+    let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    println!(
+        "in-process simulator at scale, flock-2d, --center peers, {cores} cores (best of {reps})"
+    );
+    println!(
+        "{:>8} {:>6} {:>10} {:>8} {:>12} {:>10}  digest",
+        "robots", "range", "pairs", "threads", "steps/s", "x 1-thread"
+    );
+    let sizes: &[usize] = if quick {
+        &[64, 256]
+    } else {
+        &[64, 256, 1024, 10_000, 100_000]
+    };
+    for &robots in sizes {
+        for range in [false, true] {
+            let cfg = swarm(robots, range);
+            let label = if range { "40 m" } else { "-" };
+            let mut cases = vec![(
+                "every",
+                Case {
+                    grid: false,
+                    threads: 1,
+                },
+            )];
+            if range {
+                cases.push((
+                    "grid",
+                    Case {
+                        grid: true,
+                        threads: 1,
+                    },
+                ));
+            }
+            let parallel: Vec<_> = cases
+                .iter()
+                .map(|&(name, c)| (name, Case { threads: 2, ..c }))
+                .collect();
+            cases.extend(parallel);
+            let check = if robots >= 10_000 { 3 } else { 20 };
+            let mut running = Vec::new();
+            for (name, case) in cases {
+                if !case.grid && robots > 16_384 {
+                    println!(
+                        "{robots:>8} {label:>6} {name:>10} {:>8} {:>12} {:>10}  not run: every pair of {robots} robots is {:.0e} distances a step",
+                        case.threads,
+                        "-",
+                        "-",
+                        (robots * robots) as f64
+                    );
+                    continue;
+                }
+                running.push(Running::new(name, &cfg, case, check));
+            }
+            // The cases take turns, so that a machine that gets busier or quieter meanwhile
+            // moves every figure alike.
+            for _ in 0..reps {
+                for r in &mut running {
+                    r.stretch(stretch);
+                }
+            }
+            let base = running
+                .iter()
+                .find(|r| !r.case.grid && r.case.threads == 1)
+                .map(|r| r.best);
+            let first = running.first().map(|r| r.digest.clone());
+            for r in &running {
+                let ratio = base.map_or_else(|| "-".to_owned(), |b| format!("{:.2}x", r.best / b));
+                println!(
+                    "{robots:>8} {label:>6} {:>10} {:>8} {:>12.1} {ratio:>10}  {}{}",
+                    r.name,
+                    r.case.threads,
+                    r.best,
+                    r.digest,
+                    if first.as_ref() == Some(&r.digest) {
+                        ""
+                    } else {
+                        "  DIFFERS"
+                    }
+                );
+            }
+        }
+    }
+}
