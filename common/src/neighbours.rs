@@ -149,6 +149,23 @@ impl<'a> Peers<'a> {
         }
     }
 
+    /// [`Self::without`] with the robot's distances in two runs: `before[j]` to robot `j`
+    /// for the robots before it, `after[j]` to robot `me + 1 + j` for those after it.
+    ///
+    /// # Panics
+    /// If there is not one distance per robot.
+    pub fn around(all: Seen<'a>, before: &'a [f64], after: &'a [f64], me: usize) -> Self {
+        assert_eq!(
+            all.len(),
+            before.len() + 1 + after.len(),
+            "one distance per robot"
+        );
+        let (first, rest) = all.split(me);
+        Self {
+            runs: [(first, before), (rest.tail(1), after)],
+        }
+    }
+
     /// Peers `seen` from `me`, measured into `scratch`.
     pub fn measure(me: Position, seen: Seen<'a>, scratch: &'a mut Vec<f64>) -> Self {
         scratch.clear();

@@ -22,7 +22,7 @@ use crate::{apf, metrics::CohesionSummary};
 mod moment;
 mod parallel;
 
-use moment::{Balance, Moment, Part, Rngs, Scratch};
+use moment::{Balance, Matrix, Moment, Part, Rngs, Scratch};
 
 pub use parallel::ROBOTS_PER_THREAD;
 
@@ -143,10 +143,15 @@ struct ApfTrack {
 pub const MAX_MEMORY_BYTES: u64 = 2 << 30;
 
 /// Most robots whose distances one thread keeps in a matrix, each pair measured once (128 MiB
-/// at this bound). Several threads, or more robots, measure each robot's row where it steps:
-/// every pair twice, but in passes along rows, where reading half of a shared matrix down its
-/// columns missed the cache from about 1,000 robots on.
+/// at this bound). More robots measure each robot's row where it steps: every pair twice, but
+/// in passes along rows.
 pub const MATRIX_UP_TO: usize = 4096;
+
+/// Most robots whose distances several threads keep in a matrix: they share its upper half
+/// out by pairs, and each robot reads the first part of its row down its column, which misses
+/// the cache beyond about this many robots (2 MiB of distances). More robots, on several
+/// threads, measure their own rows.
+pub const SHARED_MATRIX_UP_TO: usize = 512;
 
 /// The range robots look for their peers in on a grid, when they can: a sensing range beyond
 /// which nothing is perceived, an interacting model, enough robots for the grid to cost less
@@ -442,9 +447,15 @@ impl Simulation {
         let interacting = self.cfg.model.is_interacting();
         let n = self.robots.len();
         let threads = parallel::threads_for(n, self.threads);
-        let matrix = interacting && self.grid_range.is_none() && threads == 1 && n <= MATRIX_UP_TO;
+        let matrix = interacting
+            && self.grid_range.is_none()
+            && n <= if threads == 1 {
+                MATRIX_UP_TO
+            } else {
+                SHARED_MATRIX_UP_TO
+            };
         if matrix {
-            self.measure_pairs();
+            self.measure_pairs(threads);
         }
         self.obs.clear();
         if self.delay.is_some() {
@@ -478,7 +489,10 @@ impl Simulation {
             grid,
             interacting,
             present: &self.present,
-            distances: matrix.then_some(self.distances.as_slice()),
+            distances: matrix.then_some(Matrix {
+                d: &self.distances,
+                full: threads == 1,
+            }),
         };
         if threads == 1 {
             // One part, without the vectors that cut a step into several (at 4 robots a step
@@ -552,17 +566,33 @@ impl Simulation {
 
     /// Every pair's distance at this step, each measured once: the distance from i to j is the
     /// distance from j to i to the bit (the differences only change sign, and a square does not
-    /// see the sign), so robot j reads what robot i's measurement found.
-    fn measure_pairs(&mut self) {
+    /// see the sign), so robot j reads what robot i's measurement found. One thread fills both
+    /// halves; several share the upper half's rows out by their pairs, and fill only it.
+    fn measure_pairs(&mut self, threads: usize) {
         let n = self.positions.len();
         self.distances.resize(n * n, 0.0);
-        for i in 0..n {
-            let row = &mut self.distances[i * n + i + 1..(i + 1) * n];
-            distances_from(self.positions[i], &self.positions[i + 1..], row);
-            for j in i + 1..n {
-                self.distances[j * n + i] = self.distances[i * n + j];
+        if threads == 1 {
+            for i in 0..n {
+                let row = &mut self.distances[i * n + i + 1..(i + 1) * n];
+                distances_from(self.positions[i], &self.positions[i + 1..], row);
+                for j in i + 1..n {
+                    self.distances[j * n + i] = self.distances[i * n + j];
+                }
             }
+            return;
         }
+        let ranges = parallel::triangle(n, threads);
+        let rows = parallel::split_rows(&mut self.distances, &ranges, n);
+        let positions = &self.positions;
+        parallel::run(
+            self.pool.as_deref(),
+            ranges.into_iter().zip(rows).collect(),
+            |(range, rows): (std::ops::Range<usize>, &mut [f64])| {
+                for (i, row) in range.zip(rows.chunks_mut(n)) {
+                    distances_from(positions[i], &positions[i + 1..], &mut row[i + 1..]);
+                }
+            },
+        );
     }
 
     /// Runs to the end, calling `observe` at step 0 and after every step.

@@ -85,7 +85,9 @@ fn issue_25_every_pair_on_any_number_of_threads_is_one_trajectory() {
         40,
     );
     for (what, cfg) in [
+        // 300 robots share one matrix of distances; 600 measure their own rows on 2 threads.
         ("per-robot streams", flock(300, Sensing::default(), 40)),
+        ("rows of their own", flock(600, Sensing::default(), 12)),
         ("one stream", shared),
         ("APF", apf),
         ("lossy", lossy),

@@ -33,8 +33,17 @@ pub(super) struct Moment<'a> {
     pub interacting: bool,
     /// Every robot and its pose at this step, for the flocking metrics.
     pub present: &'a [(RobotId, Pose)],
-    /// Every pair's distance, `[i * n + j]`, when one thread measured them all.
-    pub distances: Option<&'a [f64]>,
+    /// Every pair's distance, `[i * n + j]`, when they were measured before the step.
+    pub distances: Option<Matrix<'a>>,
+}
+
+/// The distances of every pair, measured once each, `[i * n + j]`.
+#[derive(Clone, Copy)]
+pub(super) struct Matrix<'a> {
+    pub d: &'a [f64],
+    /// Whether both halves are filled; else only `i < j` is, and a robot reads its row's
+    /// first part down its column.
+    pub full: bool,
 }
 
 /// One thread's buffers, kept from step to step to reuse the allocations.
@@ -42,7 +51,7 @@ pub(super) struct Moment<'a> {
 pub(super) struct Scratch {
     /// The distances to what a robot perceives.
     distances: Vec<f64>,
-    /// A robot's distance to every robot (perfect sensing).
+    /// A robot's distances to every robot, or to those before it (perfect sensing).
     row: Vec<f64>,
     /// The robots near it, from the grid.
     near: Vec<usize>,
@@ -132,7 +141,7 @@ impl Moment<'_> {
     fn observe_flocking(&self, track: &mut FlockingTrack) {
         let present = self.present;
         match self.distances {
-            Some(d) => track.observe_measured(present, d),
+            Some(m) => track.observe_measured(present, m.d),
             None => track.observe(present, |i, j| {
                 distance(present[i].1.position(), present[j].1.position())
             }),
@@ -154,17 +163,24 @@ impl Moment<'_> {
         let Some(perception) = perception else {
             // Models without interaction have no peers and no distances.
             let peers = if self.interacting {
-                let row = if let Some(d) = self.distances {
-                    let n = self.all.len();
-                    &d[i * n..(i + 1) * n]
-                } else {
-                    // Its own row ([`super::MATRIX_UP_TO`]).
-                    let all = self.all.positions();
-                    scratch.row.resize(all.len(), 0.0);
-                    distances_from(all[i], all, &mut scratch.row);
-                    &scratch.row
-                };
-                Peers::without(self.all, row, i)
+                let n = self.all.len();
+                match self.distances {
+                    Some(Matrix { d, full: true }) => {
+                        Peers::without(self.all, &d[i * n..(i + 1) * n], i)
+                    }
+                    Some(Matrix { d, full: false }) => {
+                        scratch.row.clear();
+                        scratch.row.extend((0..i).map(|j| d[j * n + i]));
+                        Peers::around(self.all, &scratch.row, &d[i * n + i + 1..(i + 1) * n], i)
+                    }
+                    None => {
+                        // Its own row ([`super::MATRIX_UP_TO`]).
+                        let all = self.all.positions();
+                        scratch.row.resize(n, 0.0);
+                        distances_from(all[i], all, &mut scratch.row);
+                        Peers::without(self.all, &scratch.row, i)
+                    }
+                }
             } else {
                 Peers::none()
             };

@@ -25,13 +25,44 @@ pub fn even(n: usize, parts: usize) -> Vec<Range<usize>> {
         .collect()
 }
 
+/// The `n` rows of the upper triangle of a pair matrix (row i has `n − 1 − i` pairs) in
+/// `parts` runs of about as many pairs each.
+pub fn triangle(n: usize, parts: usize) -> Vec<Range<usize>> {
+    if n == 0 {
+        return std::iter::once(0..0).collect();
+    }
+    let parts = parts.clamp(1, n);
+    let pairs = |rows: usize| rows * (2 * n - rows - 1) / 2; // pairs in rows 0..rows
+    let total = pairs(n);
+    let mut bounds = vec![0];
+    let mut row = 0;
+    for p in 1..parts {
+        let target = total * p / parts;
+        while row < n && pairs(row) < target {
+            row += 1;
+        }
+        bounds.push(row);
+    }
+    bounds.push(n);
+    bounds.windows(2).map(|w| w[0]..w[1]).collect()
+}
+
 /// `v` cut into the runs `ranges` (consecutive, from 0, covering `v` when it is as long as the
 /// last one ends; an empty `v`, as the perceptions of a perfectly sensing swarm, gives empty
 /// runs).
-pub fn split<'a, T>(mut v: &'a mut [T], ranges: &[Range<usize>]) -> Vec<&'a mut [T]> {
+pub fn split<'a, T>(v: &'a mut [T], ranges: &[Range<usize>]) -> Vec<&'a mut [T]> {
+    split_rows(v, ranges, 1)
+}
+
+/// [`split`] of a matrix of rows `width` long, the runs counting rows.
+pub fn split_rows<'a, T>(
+    mut v: &'a mut [T],
+    ranges: &[Range<usize>],
+    width: usize,
+) -> Vec<&'a mut [T]> {
     let mut out = Vec::with_capacity(ranges.len());
     for r in ranges {
-        let len = r.len().min(v.len());
+        let len = (r.len() * width).min(v.len());
         let (part, rest) = v.split_at_mut(len);
         out.push(part);
         v = rest;
@@ -91,12 +122,26 @@ mod tests {
     fn runs_cover_every_robot_once_in_order() {
         for n in [0, 1, 2, 63, 64, 257, 1024] {
             for parts in [1, 2, 3, 8] {
-                let ranges = even(n, parts);
-                assert_eq!(ranges.first().map_or(0, |r| r.start), 0);
-                assert_eq!(ranges.last().map_or(0, |r| r.end), n);
-                assert!(ranges.windows(2).all(|w| w[0].end == w[1].start));
+                for ranges in [even(n, parts), triangle(n, parts)] {
+                    assert_eq!(ranges.first().map_or(0, |r| r.start), 0);
+                    assert_eq!(ranges.last().map_or(0, |r| r.end), n);
+                    assert!(ranges.windows(2).all(|w| w[0].end == w[1].start));
+                }
             }
         }
+    }
+
+    #[test]
+    fn a_triangle_s_runs_hold_about_as_many_pairs() {
+        let n = 1024;
+        let ranges = triangle(n, 2);
+        let pairs = |r: &Range<usize>| r.clone().map(|i| n - 1 - i).sum::<usize>();
+        let (a, b) = (pairs(&ranges[0]), pairs(&ranges[1]));
+        assert!(a.abs_diff(b) < n, "{a} and {b}");
+        assert!(
+            ranges[0].len() < ranges[1].len(),
+            "the first rows are the longest"
+        );
     }
 
     #[test]
