@@ -17,7 +17,10 @@
 #                   must have been started with a length and a record (-- --steps N --record REC;
 #                   it checkpoints every 1000 steps unless --checkpoint-every says otherwise).
 #   -- …            more `swarm-world run` flags, e.g. -- --rate 100 --steps 6000
-#                   (without --steps or --tmax the swarm runs until stopped)
+#                   (without --steps or --tmax the swarm runs until stopped). With
+#                   -- --config FILE the file says the swarm: its robots (-n overrides the
+#                   count), its length (add -- --live to run until stopped), and the program
+#                   a [[robots]] entry names with agent = "PATH"; the world starts the agents.
 #
 # With the monitor, q asks whether to stop the swarm (y) or leave it running (n); the world's and
 # agents' output goes to ${TMPDIR:-/tmp}/run-swarm-NAME.log.
@@ -30,7 +33,7 @@ set -euo pipefail
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
 
 n=""
-preset=demo
+preset=""
 swarm=${SWARM_NAME:-swarm}
 profile=release
 monitor=yes
@@ -51,6 +54,17 @@ while [[ $# -gt 0 ]]; do
         *) echo "run-swarm.sh: unknown option '$1' (see --help)" >&2; exit 2 ;;
     esac
 done
+# A configuration file given to the world says what the swarm is.
+config=no
+for arg in "$@"; do
+    case "$arg" in --config|--config=*) config=yes ;; esac
+done
+if [[ "$config" == yes && -n "$preset" ]]; then
+    echo "run-swarm.sh: --preset $preset and -- --config: the configuration names its own preset" >&2
+    exit 2
+fi
+given_n=$n
+preset=${preset:-demo}
 if [[ -z "$n" ]]; then
     case "$preset" in pair-*) n=2 ;; *) n=4 ;; esac
 fi
@@ -93,7 +107,7 @@ stop_all() {
         { mapfile -d '' -t argv < "$proc/cmdline"; } 2>/dev/null || continue
         case " ${argv[*]} " in
             " $bin/swarm-"*" --swarm $swarm "*) pids+=("${proc#/proc/}") ;;
-            *" --swarm $swarm --id "*) [[ -n "$agent_exe" ]] && pids+=("${proc#/proc/}") ;;
+            *" --swarm $swarm --id "*) [[ -n "$agent_exe" || "$config" == yes ]] && pids+=("${proc#/proc/}") ;;
         esac
     done
     kill -TERM "${pids[@]}" 2>/dev/null || true
@@ -124,6 +138,13 @@ if [[ -n "$resume" ]]; then
     world_args=(run --backend processes --swarm "$swarm" --resume "$resume" --spawn-agents)
     [[ -n "$agent_exe" ]] && world_args+=(--agent-exe "$agent_exe")
     n=0
+elif [[ "$config" == yes ]]; then
+    # The configuration's robots, each with the program its entry names (or --agent-exe, or
+    # swarm-agent): the world starts them, as it does for a resumed run.
+    world_args=(run --backend processes --swarm "$swarm" --spawn-agents)
+    [[ -n "$given_n" ]] && world_args+=(--robots "$given_n")
+    [[ -n "$agent_exe" ]] && world_args+=(--agent-exe "$agent_exe")
+    n=0
 else
     world_args=(run --backend processes --swarm "$swarm" --preset "$preset" --robots "$n")
     # The original code's subswarm centre (the robot itself plus its peers, divided by the number of
@@ -137,13 +158,18 @@ else
                echo "run-swarm.sh: $n robots flock with --center peers (the original code's centre collapses a flock of more than four; pass --center dissertation to see it)" >&2
            fi ;;
     esac
+fi
+if [[ -z "$resume" ]]; then
     # The world checks its arguments before anything starts: a bad preset or flag is its own
     # one-line error on this terminal, with its exit code, not a log line behind a monitor.
     check=0
     "$bin/swarm-world" "${world_args[@]}" "$@" --print-config >/dev/null || check=$?
     (( check == 0 )) || exit "$check"
-    # A live swarm runs until stopped, unless the world args give it a length.
-    case " $* " in *" --steps "*|*" --tmax "*|*" --steps="*|*" --tmax="*) ;; *) world_args+=(--live) ;; esac
+    # A live swarm runs until stopped, unless the world args give it a length (a configuration
+    # file always does: its steps, or its preset's).
+    if [[ "$config" == no ]]; then
+        case " $* " in *" --steps "*|*" --tmax "*|*" --steps="*|*" --tmax="*) ;; *) world_args+=(--live) ;; esac
+    fi
 fi
 [[ "$monitor" == yes ]] || world_args+=(--progress)
 # The swarm's processes get a session of their own, so closing the terminal (SIGHUP) does not

@@ -405,6 +405,60 @@ fn issue_22_the_launch_script_resumes_a_run_it_was_stopped_in() {
 }
 
 #[test]
+fn issue_27_the_launch_script_runs_a_configuration_with_a_robot_of_its_own() {
+    // A configuration of three robots, the second with a program of its own (a wrapper that
+    // notes how it was started, then is the agent): the script lets the world start each.
+    let dir = tempfile::tempdir().unwrap();
+    let exe = dir.path().join("my-robot");
+    let log = dir.path().join("started");
+    std::fs::write(
+        &exe,
+        format!(
+            "#!/bin/sh\necho \"$*\" >> '{}'\nexec '{}' \"$@\"\n",
+            log.display(),
+            swarm_tests::bin("swarm-agent").display()
+        ),
+    )
+    .unwrap();
+    let mode = std::os::unix::fs::PermissionsExt::from_mode(0o755);
+    std::fs::set_permissions(&exe, mode).unwrap();
+    let args = ["--preset", "flock-2d", "--robots", "3", "--steps", "200"];
+    let printed = world(&[&["run"][..], &args, &["--print-config"]].concat())
+        .output()
+        .unwrap();
+    let mut toml = String::from_utf8(printed.stdout).unwrap();
+    let second = toml.match_indices("[[robots]]").nth(1).unwrap().0 + "[[robots]]\n".len();
+    toml.insert_str(second, &format!("agent = \"{}\"\n", exe.display()));
+    let config = dir.path().join("mine.toml");
+    std::fs::write(&config, toml).unwrap();
+    let swarm = unique_swarm("script-config");
+    let config = config.to_str().unwrap();
+    let run = [
+        "--debug",
+        "--no-monitor",
+        "--swarm",
+        &swarm,
+        "--",
+        "--config",
+        config,
+        "--json",
+    ];
+    let s = summary(&swarm_tests::launch_script(&run, &[]).wait(LONG_RUN));
+    assert_eq!(s["robots"], 3);
+    assert_eq!(s["trajectory_digest"], in_process_digest(&args).as_str());
+    let started = std::fs::read_to_string(&log).unwrap();
+    assert_eq!(started.trim_end(), format!("--swarm {swarm} --id 2"));
+    assert_swarm_clean(&swarm);
+    // A preset beside a configuration is one of the two too many.
+    let both = [
+        "--debug", "--preset", "demo", "--swarm", &swarm, "--", "--config", config,
+    ];
+    let out = swarm_tests::launch_script(&both, &[]).wait(Duration::from_secs(300));
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("names its own preset"));
+}
+
+#[test]
 fn issue_12_the_launch_script_shows_the_worlds_own_error_for_bad_arguments_and_exits_2() {
     let swarm = unique_swarm("script-bad");
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
