@@ -80,6 +80,8 @@ fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
         Ok(sim) => sim,
         Err(e) => return usage(&e),
     };
+    // Every core, as `swarm-world run` steps: the same trajectory on any number.
+    sim.set_threads(std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get));
     let start = Instant::now();
     // In one process a law that fails has no robot to leave out: the run stops, in one line.
     std::panic::set_hook(Box::new(|_| {}));
