@@ -181,6 +181,38 @@ fn my_uid() -> u32 {
     rustix::process::geteuid().as_raw()
 }
 
+/// How long a name held by a live process is asked for again before it is refused.
+const HELD_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// Binds and listens on the socket of the name at `path`, unless a live process holds it (one
+/// that died is cleared away first), under the directory's lock.
+fn bind_name(path: &Path) -> std::result::Result<OwnedFd, Refused> {
+    let addr = SocketAddrUnix::new(path)
+        .map_err(|e| Refused::Failed(format!("{}: {e}", path.display())))?;
+    let _lock = DirLock::acquire().map_err(Refused::Failed)?;
+    if let Some(dir) = path.parent() {
+        std::fs::DirBuilder::new()
+            .recursive(true)
+            .mode(0o700)
+            .create(dir)
+            .map_err(|e| Refused::Failed(format!("cannot make {}: {e}", dir.display())))?;
+    }
+    match probe(path) {
+        Probe::Live(pid, _, _) => return Err(Refused::Held(pid)),
+        Probe::Dead => {
+            let _ = std::fs::remove_file(path);
+        }
+        Probe::Absent => {}
+    }
+    let socket = unix_socket().map_err(|e| Refused::Failed(e.to_string()))?;
+    bind(&socket, &addr).map_err(|e| match e {
+        Errno::ADDRINUSE => Refused::Held(0),
+        e => Refused::Failed(format!("cannot bind {}: {e}", path.display())),
+    })?;
+    listen(&socket, 128).map_err(|e| Refused::Failed(e.to_string()))?;
+    Ok(socket)
+}
+
 /// Refusals are printed, but no more than this many: a process that knocks in a loop must not
 /// fill the holder's log.
 const REFUSALS_SHOWN: u64 = 5;
@@ -199,31 +231,17 @@ impl Claim {
         serve: Option<OwnedFd>,
     ) -> std::result::Result<Self, Refused> {
         let path = name.0.clone();
-        let addr = SocketAddrUnix::new(&*path)
-            .map_err(|e| Refused::Failed(format!("{}: {e}", path.display())))?;
-        let socket = {
-            let _lock = DirLock::acquire().map_err(Refused::Failed)?;
-            if let Some(dir) = path.parent() {
-                std::fs::DirBuilder::new()
-                    .recursive(true)
-                    .mode(0o700)
-                    .create(dir)
-                    .map_err(|e| Refused::Failed(format!("cannot make {}: {e}", dir.display())))?;
-            }
-            match probe(&path) {
-                Probe::Live(pid, _, _) => return Err(Refused::Held(pid)),
-                Probe::Dead => {
-                    let _ = std::fs::remove_file(&path);
+        // A process killed a moment ago holds its name until the kernel has closed its files,
+        // which on a busy machine took longer than a restart did: a name still held is asked
+        // for again, for a while, before the answer is no.
+        let asked = std::time::Instant::now();
+        let socket = loop {
+            match bind_name(&path) {
+                Err(Refused::Held(_)) if asked.elapsed() < HELD_GRACE => {
+                    std::thread::sleep(std::time::Duration::from_millis(10));
                 }
-                Probe::Absent => {}
+                other => break other?,
             }
-            let socket = unix_socket().map_err(|e| Refused::Failed(e.to_string()))?;
-            bind(&socket, &addr).map_err(|e| match e {
-                Errno::ADDRINUSE => Refused::Held(0),
-                e => Refused::Failed(format!("cannot bind {}: {e}", path.display())),
-            })?;
-            listen(&socket, 128).map_err(|e| Refused::Failed(e.to_string()))?;
-            socket
         };
         let socket = Arc::new(socket);
         let listener = Arc::clone(&socket);
