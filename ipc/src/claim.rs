@@ -181,8 +181,9 @@ fn my_uid() -> u32 {
     rustix::process::geteuid().as_raw()
 }
 
-/// How long a name held by a live process is asked for again before it is refused.
-const HELD_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
+/// How long the world and an agent ask again for a name a live process holds before they are
+/// refused.
+pub const HELD_GRACE: std::time::Duration = std::time::Duration::from_secs(2);
 
 /// Binds and listens on the socket of the name at `path`, unless a live process holds it (one
 /// that died is cleared away first), under the directory's lock.
@@ -230,14 +231,24 @@ impl Claim {
         name: &ClaimName,
         serve: Option<OwnedFd>,
     ) -> std::result::Result<Self, Refused> {
+        Self::take_within(name, serve, std::time::Duration::ZERO)
+    }
+
+    /// [`Self::take_serving`], asking again every 10 ms for as long as `grace` while a live
+    /// process holds the name: a process killed a moment ago holds its name until the kernel
+    /// has closed its files, which on a busy machine took longer than a restart did. The world
+    /// and an agent take their names so ([`HELD_GRACE`]); a question (is a world running?) or a
+    /// bridge claiming for another host's robots takes its answer at once.
+    pub fn take_within(
+        name: &ClaimName,
+        serve: Option<OwnedFd>,
+        grace: std::time::Duration,
+    ) -> std::result::Result<Self, Refused> {
         let path = name.0.clone();
-        // A process killed a moment ago holds its name until the kernel has closed its files,
-        // which on a busy machine took longer than a restart did: a name still held is asked
-        // for again, for a while, before the answer is no.
         let asked = std::time::Instant::now();
         let socket = loop {
             match bind_name(&path) {
-                Err(Refused::Held(_)) if asked.elapsed() < HELD_GRACE => {
+                Err(Refused::Held(_)) if asked.elapsed() < grace => {
                     std::thread::sleep(std::time::Duration::from_millis(10));
                 }
                 other => break other?,

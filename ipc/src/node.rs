@@ -7,7 +7,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use iceoryx2::prelude::*;
 use swarm_common::id::RobotId;
 
-use crate::claim::{Claim, ClaimName, Refused};
+use crate::claim::{Claim, ClaimName, HELD_GRACE, Refused};
 use crate::doorbell::Doorbell;
 use crate::error::{IpcError, Result, port};
 use crate::wire::service_names;
@@ -184,24 +184,28 @@ impl SwarmNode {
                     .transpose()
                     .map_err(|e| IpcError::Doorbell(e.to_string()))?;
                 let name = ClaimName::world(swarm)?;
-                Some(Claim::take_serving(&name, served).map_err(|r| match r {
-                    Refused::Held(pid) => IpcError::WorldRunning {
-                        swarm: swarm.to_owned(),
-                        pid,
-                    },
-                    Refused::Failed(why) => claim_failed(&name, why),
-                })?)
+                Some(
+                    Claim::take_within(&name, served, HELD_GRACE).map_err(|r| match r {
+                        Refused::Held(pid) => IpcError::WorldRunning {
+                            swarm: swarm.to_owned(),
+                            pid,
+                        },
+                        Refused::Failed(why) => claim_failed(&name, why),
+                    })?,
+                )
             }
             Role::Agent(id) => {
                 let name = ClaimName::agent(swarm, id.get())?;
-                Some(Claim::take(&name).map_err(|r| match r {
-                    Refused::Held(pid) => IpcError::IdTaken {
-                        swarm: swarm.to_owned(),
-                        id: id.get(),
-                        pid,
-                    },
-                    Refused::Failed(why) => claim_failed(&name, why),
-                })?)
+                Some(
+                    Claim::take_within(&name, None, HELD_GRACE).map_err(|r| match r {
+                        Refused::Held(pid) => IpcError::IdTaken {
+                            swarm: swarm.to_owned(),
+                            id: id.get(),
+                            pid,
+                        },
+                        Refused::Failed(why) => claim_failed(&name, why),
+                    })?,
+                )
             }
             Role::Monitor | Role::Bridge | Role::Observer => None,
         };
