@@ -16,6 +16,9 @@ use crate::geometry::Position;
 pub struct Grid {
     /// A cell's side, metres.
     cell: f64,
+    /// How many cells on each side of a point's own a lookup spans: cells are `1 / span` of
+    /// the reach.
+    span: i64,
     /// Each robot's cell, by index.
     keys: Vec<(i64, i64)>,
     /// The dense layout, if the cells allow one.
@@ -50,7 +53,20 @@ impl Grid {
     /// # Panics
     /// If there are more positions than a `u32` counts.
     pub fn build(&mut self, reach: f64, positions: impl IntoIterator<Item = Position>) {
-        self.cell = reach * (1.0 + 1e-6);
+        self.build_fine(reach, 1, positions);
+    }
+
+    /// [`Self::build`] with cells `1 / span` of the reach wide, which a lookup spans `span`
+    /// of on each side: fewer candidates beyond the reach, for more rows to read.
+    /// [`Self::for_each_pair`] needs a span of 1.
+    pub fn build_fine(
+        &mut self,
+        reach: f64,
+        span: u8,
+        positions: impl IntoIterator<Item = Position>,
+    ) {
+        self.span = i64::from(span.max(1));
+        self.cell = reach / self.span as f64 * (1.0 + 1e-6);
         let cell = self.cell;
         self.keys.clear();
         self.keys
@@ -88,22 +104,23 @@ impl Grid {
     #[inline]
     pub fn for_each_near(&self, at: Position, mut f: impl FnMut(usize)) {
         let (cx, cy) = key(self.cell, at);
+        let k = self.span;
         if let Some(d) = &self.dense {
-            for y in cy.saturating_sub(1)..=cy.saturating_add(1) {
-                d.each_in_row(cx.saturating_sub(1), cx.saturating_add(1), y, &mut f);
+            for y in cy.saturating_sub(k)..=cy.saturating_add(k) {
+                d.each_in_row(cx.saturating_sub(k), cx.saturating_add(k), y, &mut f);
             }
             return;
         }
         let mut last = None;
-        for dx in -1..=1 {
+        for dx in -k..=k {
             let x = cx.saturating_add(dx);
             // At the ends of i64 two neighbouring columns are one: look at it once.
             if last == Some(x) {
                 continue;
             }
             last = Some(x);
-            // Within one column the three cells are one run of the sorted list.
-            self.each_in_column(x, cy.saturating_sub(1), cy.saturating_add(1), &mut f);
+            // Within one column the cells are one run of the sorted list.
+            self.each_in_column(x, cy.saturating_sub(k), cy.saturating_add(k), &mut f);
         }
     }
 
@@ -112,6 +129,10 @@ impl Grid {
     /// looks of asking [`Self::for_each_near`] around every position.
     #[inline]
     pub fn for_each_pair(&self, mut f: impl FnMut(usize, usize)) {
+        debug_assert_eq!(
+            self.span, 1,
+            "pairs of neighbouring cells need cells as wide as the reach"
+        );
         if let Some(d) = &self.dense {
             for (i, &(x, y)) in self.keys.iter().enumerate() {
                 // Its own cell's later robots, the cell after it in its row, and the three
@@ -290,6 +311,34 @@ mod tests {
                 "a swarm spread evenly is laid out densely"
             );
         }
+    }
+
+    #[test]
+    fn issue_25_finer_cells_find_every_point_within_the_reach_too() {
+        let mut rng = Mt19937::from_u32(11);
+        let points: Vec<Position> = (0..400)
+            .map(|_| Position::new(90.0 * rng.next_f64(), 90.0 * rng.next_f64()))
+            .collect();
+        let reach = 7.0;
+        let (mut coarse, mut fine) = (Grid::default(), Grid::default());
+        coarse.build(reach, points.iter().copied());
+        fine.build_fine(reach, 2, points.iter().copied());
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        let within = |i: usize, j: usize| distance(points[i], points[j]) <= reach;
+        let mut fewer = 0;
+        for (i, &p) in points.iter().enumerate() {
+            coarse.near_sorted(p, i, |_| true, &mut a);
+            fine.near_sorted(p, i, |_| true, &mut b);
+            let keep = |v: &[usize]| {
+                v.iter()
+                    .copied()
+                    .filter(|&j| within(i, j))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(keep(&a), keep(&b), "robot {i}");
+            fewer += a.len() - b.len().min(a.len());
+        }
+        assert!(fewer > 0, "finer cells give fewer candidates");
     }
 
     #[test]

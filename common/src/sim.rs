@@ -466,7 +466,11 @@ impl Simulation {
         let grid = match (self.grid_range, delayed) {
             (Some(range), Some(delayed)) => {
                 // The range is measured between positions of the delayed step.
-                self.grid.build(range, delayed.iter().map(Pose::position));
+                // Cells of half the range, 5 × 5 of them around a robot: 6.25 r² of candidates against
+                // 9 r² for cells of the range (+9% at 10,000 robots on one thread; a third of the
+                // range was slower again).
+                self.grid
+                    .build_fine(range, 2, delayed.iter().map(Pose::position));
                 Some(&self.grid)
             }
             _ => None,
