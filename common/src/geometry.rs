@@ -76,13 +76,8 @@ mod tests {
     #[test]
     fn issue_25_within_is_the_comparison_of_the_distance() {
         let from = Position::new(1.25, -3.5);
-        let mut x = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut uniform = move || {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            (x >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::rng::Mt19937::from_u32(25);
+        let mut uniform = move || rng.next_f64();
         for _ in 0..20_000 {
             let r = 40.0 * uniform();
             let a = std::f64::consts::TAU * uniform();

@@ -23,8 +23,8 @@ pub struct Grid {
     keys: Vec<(i64, i64)>,
     /// The dense layout, if the cells allow one.
     dense: Option<Dense>,
-    /// Each robot's cell and index, sorted (without a dense layout): the robots of one column
-    /// of cells (one x key) lie together, in ascending y key.
+    /// Each robot's cell as (y, x) and its index, sorted (without a dense layout): the robots
+    /// of one row of cells lie together, in ascending x key, as in the dense rows.
     cells: Vec<((i64, i64), u32)>,
 }
 
@@ -84,8 +84,12 @@ impl Grid {
         }
         self.cells.clear();
         #[allow(clippy::cast_possible_truncation)] // checked above
-        self.cells
-            .extend(self.keys.iter().enumerate().map(|(i, &k)| (k, i as u32)));
+        self.cells.extend(
+            self.keys
+                .iter()
+                .enumerate()
+                .map(|(i, &(x, y))| ((y, x), i as u32)),
+        );
         self.cells.sort_unstable();
     }
 
@@ -99,28 +103,15 @@ impl Grid {
         self.keys.is_empty()
     }
 
-    /// Calls `f` with the index of every position in the 3 × 3 cells around `at` (in no
-    /// particular order, each once): a superset of those within the reach of `at`.
+    /// Calls `f` with the index of every position in the cells around `at`, `span` on each
+    /// side (in no particular order, each once): a superset of those within the reach of `at`.
     #[inline]
     pub fn for_each_near(&self, at: Position, mut f: impl FnMut(usize)) {
         let (cx, cy) = key(self.cell, at);
         let k = self.span;
-        if let Some(d) = &self.dense {
-            for y in cy.saturating_sub(k)..=cy.saturating_add(k) {
-                d.each_in_row(cx.saturating_sub(k), cx.saturating_add(k), y, &mut f);
-            }
-            return;
-        }
-        let mut last = None;
-        for dx in -k..=k {
-            let x = cx.saturating_add(dx);
-            // At the ends of i64 two neighbouring columns are one: look at it once.
-            if last == Some(x) {
-                continue;
-            }
-            last = Some(x);
-            // Within one column the cells are one run of the sorted list.
-            self.each_in_column(x, cy.saturating_sub(k), cy.saturating_add(k), &mut f);
+        // A range of rows never names one twice, even where i64 saturates.
+        for y in cy.saturating_sub(k)..=cy.saturating_add(k) {
+            self.each_in_row(cx.saturating_sub(k), cx.saturating_add(k), y, &mut f);
         }
     }
 
@@ -133,46 +124,33 @@ impl Grid {
             self.span, 1,
             "pairs of neighbouring cells need cells as wide as the reach"
         );
-        if let Some(d) = &self.dense {
-            for (i, &(x, y)) in self.keys.iter().enumerate() {
-                // Its own cell's later robots, the cell after it in its row, and the three
-                // cells above: every two neighbouring cells meet once.
-                d.each_in_row(x, x, y, |j| {
-                    if j > i {
-                        f(i, j);
-                    }
-                });
-                if let Some(x1) = x.checked_add(1) {
-                    d.each_in_row(x1, x1, y, |j| f(i, j));
-                }
-                if let Some(y1) = y.checked_add(1) {
-                    d.each_in_row(x.saturating_sub(1), x.saturating_add(1), y1, |j| f(i, j));
-                }
-            }
-            return;
-        }
         for (i, &(x, y)) in self.keys.iter().enumerate() {
-            // Its own cell's later robots, the cell above it, and the three cells of the next
-            // column: every two neighbouring cells meet once.
-            self.each_in_column(x, y, y, |j| {
+            // Its own cell's later robots, the cell after it in its row, and the three cells
+            // of the row above: every two neighbouring cells meet once.
+            self.each_in_row(x, x, y, |j| {
                 if j > i {
                     f(i, j);
                 }
             });
-            if let Some(y1) = y.checked_add(1) {
-                self.each_in_column(x, y1, y1, |j| f(i, j));
-            }
             if let Some(x1) = x.checked_add(1) {
-                self.each_in_column(x1, y.saturating_sub(1), y.saturating_add(1), |j| f(i, j));
+                self.each_in_row(x1, x1, y, |j| f(i, j));
+            }
+            if let Some(y1) = y.checked_add(1) {
+                self.each_in_row(x.saturating_sub(1), x.saturating_add(1), y1, |j| f(i, j));
             }
         }
     }
 
-    /// Without a dense layout: every robot in cells `(x, y0..=y1)`.
+    /// Every robot in cells `(x0..=x1, y)`: a run of the dense rows, or of the list sorted by
+    /// row and then column.
     #[inline]
-    fn each_in_column(&self, x: i64, y0: i64, y1: i64, mut f: impl FnMut(usize)) {
-        let from = self.cells.partition_point(|e| e.0 < (x, y0));
-        let to = from + self.cells[from..].partition_point(|e| e.0 <= (x, y1));
+    fn each_in_row(&self, x0: i64, x1: i64, y: i64, mut f: impl FnMut(usize)) {
+        if let Some(d) = &self.dense {
+            d.each_in_row(x0, x1, y, f);
+            return;
+        }
+        let from = self.cells.partition_point(|e| e.0 < (y, x0));
+        let to = from + self.cells[from..].partition_point(|e| e.0 <= (y, x1));
         for &(_, j) in &self.cells[from..to] {
             f(j as usize);
         }

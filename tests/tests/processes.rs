@@ -404,13 +404,12 @@ fn issue_22_the_launch_script_resumes_a_run_it_was_stopped_in() {
     assert_swarm_clean(&swarm);
 }
 
-#[test]
-fn issue_27_the_launch_script_runs_a_configuration_with_a_robot_of_its_own() {
-    // A configuration of three robots, the second with a program of its own (a wrapper that
-    // notes how it was started, then is the agent): the script lets the world start each.
-    let dir = tempfile::tempdir().unwrap();
-    let exe = dir.path().join("my-robot");
-    let log = dir.path().join("started");
+/// A wrapper in `dir` that notes how it was started (a line of arguments in the log it
+/// returns), then is the agent: what a user's own robot, or the agent under a profiler, looks
+/// like to the world.
+fn wrapped_agent(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let exe = dir.join("my-robot");
+    let log = dir.join("started");
     std::fs::write(
         &exe,
         format!(
@@ -422,6 +421,15 @@ fn issue_27_the_launch_script_runs_a_configuration_with_a_robot_of_its_own() {
     .unwrap();
     let mode = std::os::unix::fs::PermissionsExt::from_mode(0o755);
     std::fs::set_permissions(&exe, mode).unwrap();
+    (exe, log)
+}
+
+#[test]
+fn issue_27_the_launch_script_runs_a_configuration_with_a_robot_of_its_own() {
+    // A configuration of three robots, the second with a program of its own (a wrapper that
+    // notes how it was started, then is the agent): the script lets the world start each.
+    let dir = tempfile::tempdir().unwrap();
+    let (exe, log) = wrapped_agent(dir.path());
     let args = ["--preset", "flock-2d", "--robots", "3", "--steps", "200"];
     let printed = world(&[&["run"][..], &args, &["--print-config"]].concat())
         .output()
@@ -672,19 +680,7 @@ fn issue_27_the_world_starts_the_agent_it_is_given() {
     // A wrapper that notes how it was started, then is the agent: what a user's own robot, or
     // the agent under a profiler, looks like to the world.
     let dir = tempfile::tempdir().unwrap();
-    let exe = dir.path().join("my-robot");
-    let log = dir.path().join("started");
-    std::fs::write(
-        &exe,
-        format!(
-            "#!/bin/sh\necho \"$*\" >> '{}'\nexec '{}' \"$@\"\n",
-            log.display(),
-            swarm_tests::bin("swarm-agent").display()
-        ),
-    )
-    .unwrap();
-    let mode = std::os::unix::fs::PermissionsExt::from_mode(0o755);
-    std::fs::set_permissions(&exe, mode).unwrap();
+    let (exe, log) = wrapped_agent(dir.path());
     let swarm = unique_swarm("own-agent");
     let args = ["--robots", "4", "--steps", "300"];
     let exe_arg = exe.to_str().unwrap();

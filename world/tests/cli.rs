@@ -3,45 +3,15 @@
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 
-use std::process::{Command, Output};
+mod support;
+
+use std::process::Command;
 
 use serde_json::Value;
-
-fn world(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_swarm-world"))
-        .args(args)
-        .output()
-        .expect("swarm-world runs")
-}
-
-fn json(args: &[&str]) -> Value {
-    let out = world(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
-}
+use support::{assert_usage_error, json, world};
 
 fn digest(args: &[&str]) -> String {
     json(args)["trajectory_digest"].as_str().unwrap().to_owned()
-}
-
-/// Asserts a usage error: exit 2, exactly one line on stderr, mentioning every `needle`.
-fn assert_usage_error(args: &[&str], needles: &[&str]) {
-    let out = world(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(
-        err.trim_end().lines().count(),
-        1,
-        "{args:?}: not one line: {err}"
-    );
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: {err:?} does not mention {n:?}");
-    }
-    assert!(!err.contains("panicked"), "{err}");
 }
 
 #[test]

@@ -3,26 +3,10 @@
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 
-use std::process::{Command, Output};
+mod support;
 
 use serde_json::Value;
-
-fn world(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_swarm-world"))
-        .args(args)
-        .output()
-        .expect("swarm-world runs")
-}
-
-fn summary(args: &[&str]) -> Value {
-    let out = world(args);
-    assert!(
-        out.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("stdout is one JSON object")
-}
+use support::{assert_usage_error, json as summary};
 
 /// A configuration file with a sensing range, in a directory that goes with the test.
 fn ranged(dir: &tempfile::TempDir) -> String {
@@ -78,17 +62,6 @@ fn issue_25_ten_thousand_robots_with_a_range_run_in_process() {
     assert_eq!(s["steps"], 3);
     assert!(s["min_separation"].as_f64().unwrap() > 0.0);
     assert_eq!(s["sensing"]["range_m"], 40.0);
-}
-
-/// Asserts a usage error: exit 2, exactly one line on stderr, mentioning every `needle`.
-fn assert_usage_error(args: &[&str], needles: &[&str]) {
-    let out = world(args);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
-    for n in needles {
-        assert!(err.contains(n), "{args:?}: {err:?} does not mention {n:?}");
-    }
 }
 
 #[test]
