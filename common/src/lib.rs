@@ -39,6 +39,7 @@ pub mod resume;
 pub mod rng;
 pub mod sensing;
 pub mod sim;
+pub mod spectral;
 pub mod state;
 pub mod step;
 pub mod summary;

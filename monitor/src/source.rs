@@ -29,6 +29,25 @@ pub struct Source {
     node: SwarmNode,
 }
 
+/// What a front end keeps of a swarm: the monitor's [`App`], or another viewer's state. The
+/// [`Source`] attaches it to each world in turn.
+pub trait View: MonitorSink {
+    /// Whether the run it watches has said it finished.
+    fn is_finished(&self) -> bool;
+    /// The world's process is gone without saying it finished.
+    fn world_gone(&mut self);
+}
+
+impl View for App {
+    fn is_finished(&self) -> bool {
+        self.state == WorldState::Finished
+    }
+
+    fn world_gone(&mut self) {
+        self.state = WorldState::Gone;
+    }
+}
+
 impl MonitorSink for App {
     fn announcement(&mut self, a: Announcement) {
         self.attach(a);
@@ -58,7 +77,7 @@ impl Source {
     }
 
     /// Takes everything that arrived into `app`; never blocks.
-    pub fn poll(&mut self, app: &mut App) {
+    pub fn poll(&mut self, app: &mut impl View) {
         if self.attached.is_none() {
             if self.last_try.is_some_and(|t| t.elapsed() < RETRY) {
                 return;
@@ -81,7 +100,7 @@ impl Source {
             if at.session != Some(a.session) {
                 at.session = Some(a.session);
                 at.world_pid = a.world_pid;
-                app.attach(a);
+                app.announcement(a);
             }
         });
         if at.session.is_none() {
@@ -89,10 +108,10 @@ impl Source {
         }
         at.ports.drain(app);
         let gone = !process_alive(at.world_pid);
-        if gone || app.state == WorldState::Finished {
+        if gone || app.is_finished() {
             // A world that said it finished and then exited is finished, not gone.
-            if gone && app.state != WorldState::Finished {
-                app.state = WorldState::Gone;
+            if gone && !app.is_finished() {
+                app.world_gone();
             }
             // Let go of the old world's services so the next world can have the name.
             self.attached = None;

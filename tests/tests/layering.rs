@@ -61,7 +61,24 @@ fn imports_point_down() {
     }
     assert_eq!(
         swarm_deps("world"),
-        ["swarm-common", "swarm-entry", "swarm-ipc", "swarm-lab"]
+        [
+            "swarm-common",
+            "swarm-entry",
+            "swarm-ipc",
+            "swarm-lab",
+            "swarm-viz"
+        ]
+    );
+    // The Foxglove server reads the swarm as the monitor does, and draws what the lab exports.
+    assert_eq!(
+        swarm_deps("viz"),
+        [
+            "swarm-common",
+            "swarm-entry",
+            "swarm-ipc",
+            "swarm-lab",
+            "swarm-monitor"
+        ]
     );
     // A robot of a user's is built on the agent, as a user's own crate would be: never on the
     // transport itself.
@@ -84,6 +101,7 @@ fn the_model_is_pure_and_the_lab_never_touches_the_transport() {
         ("agent", ["iceoryx2", "plotters"].as_slice()),
         ("monitor", ["iceoryx2", "plotters"].as_slice()),
         ("bridge", ["iceoryx2", "plotters", "mcap"].as_slice()),
+        ("viz", ["iceoryx2", "plotters", "mcap"].as_slice()),
         ("examples/boids", ["iceoryx2", "swarm-ipc"].as_slice()),
     ] {
         let deps = all_deps(folder);
@@ -108,7 +126,7 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 fn only_the_transport_and_the_cross_process_tests_name_iceoryx2() {
     let mut files = Vec::new();
     for folder in [
-        "common", "lab", "agent", "world", "monitor", "bridge", "examples",
+        "common", "lab", "agent", "world", "monitor", "bridge", "viz", "examples",
     ] {
         rust_files(&root().join(folder), &mut files);
     }
@@ -121,8 +139,23 @@ fn only_the_transport_and_the_cross_process_tests_name_iceoryx2() {
 }
 
 #[test]
+fn only_the_viewer_crate_names_foxglove() {
+    for folder in [
+        "common", "ipc", "lab", "entry", "agent", "world", "monitor", "bridge", "tests",
+    ] {
+        assert!(
+            !all_deps(folder).iter().any(|d| d == "foxglove"),
+            "{folder} depends on foxglove"
+        );
+    }
+    assert!(all_deps("viz").iter().any(|d| d == "foxglove"));
+}
+
+#[test]
 fn only_the_bridge_depends_on_the_network_engine() {
-    for folder in ["common", "ipc", "lab", "agent", "world", "monitor", "tests"] {
+    for folder in [
+        "common", "ipc", "lab", "agent", "world", "monitor", "viz", "tests",
+    ] {
         assert!(
             !all_deps(folder).iter().any(|d| d == "zenoh"),
             "{folder} depends on zenoh"

@@ -40,7 +40,9 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
                 )?;
             }
             if let Some(path) = mcap {
-                let n = swarm_lab::export::export_mcap(&rec, path)?;
+                let mut scene =
+                    swarm_viz::export::SceneChannels::new(swarm_viz::export::TRAIL_POINTS);
+                let n = swarm_lab::export::export_mcap(&rec, path, Some(&mut scene))?;
                 out::sayln!("{n} messages written to {}", path.display())?;
             }
             Ok(())

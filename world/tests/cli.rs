@@ -424,8 +424,15 @@ fn an_mcap_export_reads_back_with_an_independent_reader() {
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
-        assert_eq!(m.channel.message_encoding, "json");
-        assert_eq!(m.channel.schema.as_ref().unwrap().encoding, "jsonschema");
+        // Our own channels are JSON; the scene's (`/swarm/…`, `/tf`) are Foxglove's Protobuf.
+        let ours = m.channel.topic.starts_with("/robot/") || m.channel.topic == "/events";
+        let (message, schema) = if ours {
+            ("json", "jsonschema")
+        } else {
+            ("protobuf", "protobuf")
+        };
+        assert_eq!(m.channel.message_encoding, message, "{}", m.channel.topic);
+        assert_eq!(m.channel.schema.as_ref().unwrap().encoding, schema);
         if m.channel.topic == "/robot/1/pose" && first_of_robot_1.is_none() {
             first_of_robot_1 = Some(serde_json::from_slice::<Value>(&m.data).unwrap());
         }

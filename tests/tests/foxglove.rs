@@ -1,0 +1,469 @@
+//! Issue 26: `swarm-foxglove` serves a running swarm over the Foxglove WebSocket protocol, and
+//! `swarm-world export --mcap` writes the same foxglove.* channels. A blocking WebSocket client
+//! (tungstenite, the crate the server is built on) asks for `foxglove.sdk.v1`, reads the
+//! advertisements, subscribes, and decodes the messages with the SDK's own types.
+
+#![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
+
+use std::collections::HashMap;
+use std::net::TcpStream;
+use std::time::{Duration, Instant};
+
+use swarm_common::record::Record;
+use swarm_tests::{ChildGuard, assert_swarm_clean, bin, spawned_world, unique_swarm, wait_until};
+use swarm_viz::foxglove::Decode as _;
+use swarm_viz::foxglove::messages::{Log, PosesInFrame, SceneUpdate};
+use tungstenite::client::IntoClientRequest as _;
+
+type Socket = tungstenite::WebSocket<TcpStream>;
+
+/// A Foxglove viewer.
+struct Viewer {
+    ws: Socket,
+    /// Channel ids by topic.
+    channels: HashMap<String, u64>,
+    /// Subscriptions: our id → topic.
+    subscribed: HashMap<u32, String>,
+}
+
+/// One message a viewer received.
+enum Got {
+    Json(serde_json::Value),
+    Data { topic: String, payload: Vec<u8> },
+    Other,
+}
+
+/// The port `swarm-foxglove` said it serves on.
+fn port_of(server: &ChildGuard) -> u16 {
+    let mut port = None;
+    assert!(
+        wait_until(Duration::from_secs(60), || {
+            port = server
+                .stderr_so_far()
+                .split("ws://127.0.0.1:")
+                .nth(1)
+                .and_then(|rest| rest.split_whitespace().next()?.parse().ok());
+            port.is_some()
+        }),
+        "the server never said where it serves: {}",
+        server.stderr_so_far()
+    );
+    port.unwrap()
+}
+
+impl Viewer {
+    fn connect(port: u16) -> Self {
+        let stream = TcpStream::connect(("127.0.0.1", port)).unwrap();
+        stream
+            .set_read_timeout(Some(Duration::from_secs(30)))
+            .unwrap();
+        let mut request = format!("ws://127.0.0.1:{port}/")
+            .into_client_request()
+            .unwrap();
+        request
+            .headers_mut()
+            .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+        let (ws, response) = tungstenite::client::client(request, stream).unwrap();
+        assert_eq!(
+            response.headers()["Sec-WebSocket-Protocol"],
+            "foxglove.sdk.v1"
+        );
+        Self {
+            ws,
+            channels: HashMap::new(),
+            subscribed: HashMap::new(),
+        }
+    }
+
+    fn next(&mut self) -> Got {
+        match self.ws.read().unwrap() {
+            tungstenite::Message::Text(t) => {
+                let v: serde_json::Value = serde_json::from_str(&t).unwrap();
+                if v["op"] == "advertise" {
+                    for c in v["channels"].as_array().unwrap() {
+                        self.channels.insert(
+                            c["topic"].as_str().unwrap().to_owned(),
+                            c["id"].as_u64().unwrap(),
+                        );
+                    }
+                }
+                Got::Json(v)
+            }
+            // Message data: opcode 1, subscription id, log time, payload.
+            tungstenite::Message::Binary(b) if b.first() == Some(&1) => {
+                let sub = u32::from_le_bytes(b[1..5].try_into().unwrap());
+                Got::Data {
+                    topic: self.subscribed[&sub].clone(),
+                    payload: b[13..].to_vec(),
+                }
+            }
+            _ => Got::Other,
+        }
+    }
+
+    /// Reads until every topic is advertised, checking their schemas.
+    fn advertised(&mut self, topics: &[(&str, &str)]) {
+        let mut schemas = HashMap::new();
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while topics.iter().any(|(t, _)| !schemas.contains_key(*t)) {
+            assert!(Instant::now() < deadline, "advertised only {schemas:?}");
+            if let Got::Json(v) = self.next()
+                && v["op"] == "advertise"
+            {
+                for c in v["channels"].as_array().unwrap() {
+                    schemas.insert(
+                        c["topic"].as_str().unwrap().to_owned(),
+                        c["schemaName"].as_str().unwrap().to_owned(),
+                    );
+                }
+            }
+        }
+        for (topic, schema) in topics {
+            assert_eq!(schemas[*topic], *schema, "{topic}");
+        }
+    }
+
+    fn subscribe(&mut self, topics: &[&str]) {
+        let subs: Vec<serde_json::Value> = topics
+            .iter()
+            .enumerate()
+            .map(|(i, t)| {
+                let id = u32::try_from(i).unwrap() + 1;
+                self.subscribed.insert(id, (*t).to_owned());
+                serde_json::json!({"id": id, "channelId": self.channels[*t]})
+            })
+            .collect();
+        self.send(&serde_json::json!({"op": "subscribe", "subscriptions": subs}));
+    }
+
+    fn send(&mut self, v: &serde_json::Value) {
+        self.ws
+            .send(tungstenite::Message::Text(v.to_string().into()))
+            .unwrap();
+    }
+
+    /// The next message on `topic`.
+    fn data(&mut self, topic: &str) -> Vec<u8> {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            assert!(Instant::now() < deadline, "nothing on {topic}");
+            if let Got::Data { topic: t, payload } = self.next()
+                && t == topic
+            {
+                return payload;
+            }
+        }
+    }
+
+    /// The next status whose state is `state`.
+    fn status_until(&mut self, state: &str) -> serde_json::Value {
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            assert!(Instant::now() < deadline, "the status never said {state}");
+            let s: serde_json::Value = serde_json::from_slice(&self.data("/swarm/status")).unwrap();
+            if s["state"] == state {
+                return s;
+            }
+        }
+    }
+}
+
+fn serve(swarm: &str) -> ChildGuard {
+    let mut cmd = std::process::Command::new(bin("swarm-foxglove"));
+    cmd.args(["--swarm", swarm, "--listen", "127.0.0.1:0"]);
+    ChildGuard::spawn(cmd, "swarm-foxglove")
+}
+
+/// The step of a simulated time at `dt = 0.01 s`.
+fn step_of(sec: u32, nsec: u32) -> u64 {
+    (u64::from(sec) * 1_000_000_000 + u64::from(nsec) + 5_000_000) / 10_000_000
+}
+
+/// What a viewer kept of a live run: scenes and metrics of ticks after the start.
+struct Seen {
+    scenes: Vec<SceneUpdate>,
+    metrics: Vec<serde_json::Value>,
+}
+
+/// Reads until three scenes and three metrics of moving robots and every robot's join came.
+fn watch(viewer: &mut Viewer, robots: usize) -> Seen {
+    let mut seen = Seen {
+        scenes: Vec::new(),
+        metrics: Vec::new(),
+    };
+    let mut joined = 0;
+    let deadline = Instant::now() + Duration::from_secs(120);
+    while seen.scenes.len() < 3 || seen.metrics.len() < 3 || joined < robots {
+        assert!(
+            Instant::now() < deadline,
+            "{} scenes, {} metrics, {joined} joins",
+            seen.scenes.len(),
+            seen.metrics.len()
+        );
+        let Got::Data { topic, payload } = viewer.next() else {
+            continue;
+        };
+        match topic.as_str() {
+            "/swarm/scene" => {
+                let s = SceneUpdate::decode(payload.as_slice()).unwrap();
+                let t = s.entities.first().and_then(|e| e.timestamp).unwrap();
+                if step_of(t.sec(), t.nsec()) > 0 {
+                    seen.scenes.push(s);
+                }
+            }
+            "/swarm/metrics" => {
+                let m: serde_json::Value = serde_json::from_slice(&payload).unwrap();
+                if m["tick"].as_u64().unwrap() > 0 {
+                    seen.metrics.push(m);
+                }
+            }
+            "/swarm/events" => {
+                let e = Log::decode(payload.as_slice()).unwrap();
+                joined += usize::from(e.name == "joined");
+            }
+            "/swarm/poses" => {
+                let p = PosesInFrame::decode(payload.as_slice()).unwrap();
+                assert_eq!(p.poses.len(), robots);
+            }
+            _ => {}
+        }
+    }
+    seen
+}
+
+/// Pauses from the viewer (the status says so and the ticks stop), resumes, and asks for a
+/// pace out of bounds.
+fn pause_and_resume(viewer: &mut Viewer) {
+    viewer.send(&serde_json::json!({"op": "setParameters", "id": "p",
+        "parameters": [{"name": "paused", "value": true}]}));
+    let paused = viewer.status_until("paused");
+    let tick = paused["tick"].as_u64().unwrap();
+    // Paused is a state, not a moment: any later status of it has the same tick.
+    std::thread::sleep(Duration::from_millis(300));
+    let still = viewer.status_until("paused");
+    assert_eq!(
+        still["tick"].as_u64().unwrap(),
+        tick,
+        "ticks went on while paused"
+    );
+    viewer.send(&serde_json::json!({"op": "setParameters", "id": "r",
+        "parameters": [{"name": "paused", "value": false}]}));
+    viewer.status_until("running");
+    viewer.send(&serde_json::json!({"op": "setParameters", "id": "x",
+        "parameters": [{"name": "pace_hz", "value": -3.0}]}));
+}
+
+/// What the viewer saw is what the world recorded at those ticks, to the bit.
+fn check_against(rec: &std::path::Path, seen: &Seen, robots: usize) {
+    let rec = Record::read_from(std::fs::File::open(rec).unwrap()).unwrap();
+    let steps: HashMap<u64, Vec<swarm_common::record::RobotRecord>> =
+        rec.steps().map(|(s, r)| (s, r.to_vec())).collect();
+    for s in &seen.scenes {
+        let t = s.entities[0].timestamp.unwrap();
+        let at = &steps[&step_of(t.sec(), t.nsec())];
+        assert_eq!(s.entities.len(), robots);
+        for (e, r) in s.entities.iter().zip(at) {
+            assert_eq!(e.id, format!("robot_{}", r.id));
+            let p = e.arrows[0].pose.unwrap().position.unwrap();
+            assert_eq!(
+                (p.x.to_bits(), p.y.to_bits()),
+                (r.x.to_bits(), r.y.to_bits())
+            );
+        }
+    }
+    for m in &seen.metrics {
+        let at = &steps[&m["tick"].as_u64().unwrap()];
+        let lines = m["robots"].as_array().unwrap();
+        assert_eq!(lines.len(), robots);
+        let mut closest = f64::INFINITY;
+        for (i, a) in at.iter().enumerate() {
+            for b in &at[i + 1..] {
+                closest = closest.min((a.x - b.x).hypot(a.y - b.y));
+            }
+        }
+        assert_eq!(m["closest_pair"]["distance"].as_f64().unwrap(), closest);
+        assert!(m["algebraic_connectivity"].as_f64().is_some(), "{m}");
+        let shares: f64 = lines[0]["bsrt_percent"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|v| v.as_f64().unwrap())
+            .sum();
+        assert!((shares - 100.0).abs() < 1e-6, "{m}");
+    }
+}
+
+const TOPICS: [(&str, &str); 6] = [
+    ("/swarm/scene", "foxglove.SceneUpdate"),
+    ("/tf", "foxglove.FrameTransforms"),
+    ("/swarm/poses", "foxglove.PosesInFrame"),
+    ("/swarm/events", "foxglove.Log"),
+    ("/swarm/metrics", "swarm.Metrics"),
+    ("/swarm/status", "swarm.Status"),
+];
+
+#[test]
+fn issue_26_a_viewer_sees_the_worlds_poses_and_metrics_and_pauses_the_swarm() {
+    let swarm = unique_swarm("fox");
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.rec");
+    let server = serve(&swarm);
+    let port = port_of(&server);
+    let world = spawned_world(
+        &swarm,
+        &[
+            "--preset", "demo", "--robots", "5", "--live", "--rate", "200",
+        ]
+        .into_iter()
+        .chain(["--record", rec.to_str().unwrap()])
+        .collect::<Vec<_>>(),
+    );
+    let mut viewer = Viewer::connect(port);
+    viewer.advertised(&TOPICS);
+    viewer.subscribe(&[
+        "/swarm/scene",
+        "/swarm/metrics",
+        "/swarm/status",
+        "/swarm/events",
+        "/swarm/poses",
+    ]);
+    let seen = watch(&mut viewer, 5);
+    pause_and_resume(&mut viewer);
+    world.signal("INT");
+    let out = world.wait(Duration::from_secs(60));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    drop(viewer);
+    server.signal("TERM");
+    let served = server.wait(Duration::from_secs(30));
+    let log = String::from_utf8_lossy(&served.stderr);
+    assert!(served.status.success(), "{log}");
+    assert!(log.contains("pace_hz must be 0"), "{log}");
+    check_against(&rec, &seen, 5);
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn issue_26_a_viewer_that_never_reads_or_dies_leaves_the_trajectory_as_it_was() {
+    let swarm = unique_swarm("fox-slow");
+    let server = serve(&swarm);
+    let port = port_of(&server);
+    let args = ["--preset", "demo", "--robots", "6", "--steps", "3000"];
+    let world = spawned_world(&swarm, &args);
+    // One viewer subscribes to everything and never reads again; another vanishes mid-run.
+    let mut frozen = Viewer::connect(port);
+    frozen.advertised(&TOPICS);
+    let all: Vec<&str> = TOPICS.iter().map(|(t, _)| *t).collect();
+    frozen.subscribe(&all);
+    let mut dying = Viewer::connect(port);
+    dying.advertised(&TOPICS);
+    dying.subscribe(&all);
+    dying.data("/swarm/scene");
+    drop(dying);
+    let summary = swarm_tests::summary(&world.wait(swarm_tests::LONG_RUN));
+    assert_eq!(summary["steps"], 3000, "{summary}");
+    assert!(
+        swarm_tests::events_of(&summary, "evicted").is_empty(),
+        "{summary}"
+    );
+    assert_eq!(
+        summary["trajectory_digest"].as_str().unwrap(),
+        swarm_tests::in_process_digest(&args),
+        "a viewer changed the trajectory"
+    );
+    drop(frozen);
+    server.signal("TERM");
+    let served = server.wait(Duration::from_secs(30));
+    assert!(
+        served.status.success(),
+        "{}",
+        String::from_utf8_lossy(&served.stderr)
+    );
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn issue_26_the_mcap_export_holds_the_scene_in_foxglove_types() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rec, out) = (dir.path().join("run.rec"), dir.path().join("run.mcap"));
+    let run = swarm_tests::world(&[
+        "run",
+        "--preset",
+        "demo",
+        "--robots",
+        "4",
+        "--steps",
+        "50",
+        "--record",
+        rec.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let export = swarm_tests::world(&[
+        "export",
+        rec.to_str().unwrap(),
+        "--mcap",
+        out.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    assert!(
+        export.status.success(),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    let record = Record::read_from(std::fs::File::open(&rec).unwrap()).unwrap();
+    let steps: HashMap<u64, Vec<swarm_common::record::RobotRecord>> =
+        record.steps().map(|(s, r)| (s, r.to_vec())).collect();
+    let bytes = std::fs::read(&out).unwrap();
+    let mut counts: HashMap<String, usize> = HashMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let topic = m.channel.topic.clone();
+        let schema = m.channel.schema.as_ref().unwrap();
+        match topic.as_str() {
+            "/swarm/scene" => {
+                assert_eq!(
+                    (schema.name.as_str(), schema.encoding.as_str()),
+                    ("foxglove.SceneUpdate", "protobuf")
+                );
+                assert_eq!(m.channel.message_encoding, "protobuf");
+                let s = SceneUpdate::decode(&*m.data).unwrap();
+                let t = s.entities[0].timestamp.unwrap();
+                let at = &steps[&step_of(t.sec(), t.nsec())];
+                assert_eq!(s.entities.len(), 4);
+                for (e, r) in s.entities.iter().zip(at) {
+                    let p = e.arrows[0].pose.unwrap().position.unwrap();
+                    assert_eq!((p.x, p.y), (r.x, r.y));
+                }
+            }
+            "/tf" => {
+                let tf = swarm_viz::foxglove::messages::FrameTransforms::decode(&*m.data).unwrap();
+                assert_eq!(tf.transforms.len(), 4);
+                assert_eq!(tf.transforms[0].child_frame_id, "robot_1");
+            }
+            "/swarm/poses" => {
+                assert_eq!(PosesInFrame::decode(&*m.data).unwrap().poses.len(), 4);
+            }
+            _ => {}
+        }
+        *counts.entry(topic).or_default() += 1;
+    }
+    // A message per recorded step on each foxglove channel, and the JSON channels still there.
+    for topic in ["/swarm/scene", "/tf", "/swarm/poses"] {
+        assert_eq!(counts.get(topic), Some(&steps.len()), "{topic}: {counts:?}");
+    }
+    assert_eq!(
+        counts.get("/robot/1/pose"),
+        Some(&steps.len()),
+        "{counts:?}"
+    );
+}
