@@ -26,28 +26,56 @@ pub fn algebraic_connectivity(points: &[(f64, f64)], link: f64) -> Option<f64> {
         return None;
     }
     let link_sq = link * link;
-    let mut laplacian = DMatrix::<f64>::zeros(n, n);
-    let mut parent: Vec<usize> = (0..n).collect();
+    let mut links = Vec::new();
     for i in 0..n {
         for j in i + 1..n {
             let (dx, dy) = (points[i].0 - points[j].0, points[i].1 - points[j].1);
             if dx * dx + dy * dy <= link_sq {
-                laplacian[(i, j)] = -1.0;
-                laplacian[(j, i)] = -1.0;
-                laplacian[(i, i)] += 1.0;
-                laplacian[(j, j)] += 1.0;
-                let (a, b) = (root(&mut parent, i), root(&mut parent, j));
-                parent[a.max(b)] = a.min(b);
+                links.push((i, j));
             }
         }
     }
+    Some(of_links(n, &links))
+}
+
+/// λ₂ of the graph of `n` vertices and the undirected `links` between them (a link given twice
+/// counts once). 0 for a split graph, found before any eigenvalue is computed.
+pub fn of_links(n: usize, links: &[(usize, usize)]) -> f64 {
+    if n < 2 {
+        return 0.0;
+    }
+    let mut parent: Vec<usize> = (0..n).collect();
+    for &(i, j) in links {
+        let (a, b) = (root(&mut parent, i), root(&mut parent, j));
+        parent[a.max(b)] = a.min(b);
+    }
     if (0..n).any(|i| root(&mut parent, i) != 0) {
-        return Some(0.0);
+        return 0.0;
+    }
+    let mut laplacian = DMatrix::<f64>::zeros(n, n);
+    for &(i, j) in links {
+        if i != j && laplacian[(i, j)] == 0.0 {
+            laplacian[(i, j)] = -1.0;
+            laplacian[(j, i)] = -1.0;
+            laplacian[(i, i)] += 1.0;
+            laplacian[(j, j)] += 1.0;
+        }
     }
     let mut values: Vec<f64> = laplacian.symmetric_eigenvalues().iter().copied().collect();
     values.sort_by(f64::total_cmp);
     // A connected graph's λ₂ is positive; rounding cannot take it below 0 by more than it is.
-    Some(values[1].max(0.0))
+    values[1].max(0.0)
+}
+
+/// The largest swarm whose run summary measures λ₂ (a 512-robot decomposition takes about
+/// 60 ms).
+pub const SUMMARY_UP_TO: usize = 512;
+
+/// Every how many observed steps the run summary measures λ₂ of `n` robots: the
+/// decomposition's O(n³) spread over steps that cost O(n) to O(n²), so that it adds about 2% at
+/// 4 and 64 robots and less above (100 steps is a second at T = 0.01 s).
+pub fn summary_stride(n: usize) -> u64 {
+    (n as u64 * n as u64 / 16).max(100)
 }
 
 fn root(parent: &mut [usize], mut i: usize) -> usize {
@@ -118,6 +146,16 @@ mod tests {
         }));
         let got = algebraic_connectivity(&star, 1.0 + 1e-9).unwrap();
         assert!(close(got, 1.0), "{got}");
+    }
+
+    #[test]
+    fn links_given_twice_count_once() {
+        let once = of_links(3, &[(0, 1), (1, 2)]);
+        assert_eq!(of_links(3, &[(0, 1), (1, 0), (1, 2), (1, 2)]), once);
+        assert!(close(once, 1.0), "{once}");
+        assert_eq!(of_links(3, &[(0, 1)]), 0.0);
+        assert_eq!(summary_stride(4), 100);
+        assert_eq!(summary_stride(256), 4096);
     }
 
     #[test]

@@ -309,7 +309,7 @@ impl RunSummary {
         if let Some(f) = &self.flocking {
             let _ = writeln!(
                 s,
-                "flocking: order parameter mean {} (min {}), polarisation {:.3}, {} collisions (radius {} m), min separation {}, components max {} (mean {:.2}, link {} m), largest cluster {:.0}% at least",
+                "flocking: order parameter mean {} (min {}), polarisation {:.3}, {} collisions (radius {} m), min separation {}, components max {} (mean {:.2}, link {} m), largest cluster {:.0}% at least, algebraic connectivity mean {} (min {})",
                 three(f.order_parameter_mean),
                 three(f.order_parameter_min),
                 f.polarisation_mean,
@@ -320,7 +320,9 @@ impl RunSummary {
                 f.components_max,
                 f.components_mean,
                 f.link_radius_m,
-                100.0 * f.largest_cluster_fraction_min
+                100.0 * f.largest_cluster_fraction_min,
+                three(f.algebraic_connectivity_mean),
+                three(f.algebraic_connectivity_min)
             );
         }
         if self.per_robot.iter().any(|r| r.params.is_some()) {

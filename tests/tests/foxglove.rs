@@ -467,3 +467,97 @@ fn issue_26_the_mcap_export_holds_the_scene_in_foxglove_types() {
         "{counts:?}"
     );
 }
+
+#[test]
+fn issue_26_a_record_is_served_and_plays_when_a_viewer_connects() {
+    let swarm = unique_swarm("fox-replay");
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.rec");
+    let run = swarm_tests::world(&[
+        "run",
+        "--preset",
+        "demo",
+        "--steps",
+        "300",
+        "--record",
+        rec.to_str().unwrap(),
+    ])
+    .output()
+    .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let mut cmd = std::process::Command::new(bin("swarm-foxglove"));
+    cmd.args(["--replay", rec.to_str().unwrap(), "--rate", "2000"]);
+    cmd.args(["--swarm", &swarm, "--listen", "127.0.0.1:0"]);
+    let server = ChildGuard::spawn(cmd, "swarm-foxglove --replay");
+    let port = port_of(&server);
+    let mut viewer = Viewer::connect(port);
+    viewer.advertised(&TOPICS);
+    viewer.subscribe(&["/swarm/scene", "/swarm/status"]);
+    // Every scene until the player finishes is the record's step, to the bit.
+    let record = Record::read_from(std::fs::File::open(&rec).unwrap()).unwrap();
+    let steps: HashMap<u64, Vec<swarm_common::record::RobotRecord>> =
+        record.steps().map(|(s, r)| (s, r.to_vec())).collect();
+    let (mut scenes, mut last) = (0, 0);
+    let deadline = Instant::now() + Duration::from_secs(120);
+    loop {
+        assert!(Instant::now() < deadline, "{scenes} scenes, last at {last}");
+        let Got::Data { topic, payload } = viewer.next() else {
+            continue;
+        };
+        if topic == "/swarm/status" {
+            let s: serde_json::Value = serde_json::from_slice(&payload).unwrap();
+            if s["state"] == "finished" && scenes > 0 {
+                break;
+            }
+            continue;
+        }
+        let s = SceneUpdate::decode(payload.as_slice()).unwrap();
+        let t = s.entities[0].timestamp.unwrap();
+        last = step_of(t.sec(), t.nsec());
+        for (e, r) in s.entities.iter().zip(&steps[&last]) {
+            let p = e.arrows[0].pose.unwrap().position.unwrap();
+            assert_eq!((p.x, p.y), (r.x, r.y), "step {last}");
+        }
+        scenes += 1;
+    }
+    assert!(last > 0, "the replay never played");
+    drop(viewer);
+    server.signal("TERM");
+    let out = server.wait(Duration::from_secs(30));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_swarm_clean(&swarm);
+}
+
+#[test]
+fn issue_26_bad_replays_and_addresses_are_refused_in_one_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.rec");
+    std::fs::write(&bad, b"not a record").unwrap();
+    for (args, says) in [
+        (
+            vec!["--replay", bad.to_str().unwrap(), "--listen", "127.0.0.1:0"],
+            "not a swarm record",
+        ),
+        (vec!["--listen", "0.0.0.0:8765"], "--allow-remote"),
+        (vec!["--listen", "localhost"], "not an IP address and port"),
+        (vec!["--rate", "5"], "--replay"),
+    ] {
+        let out = std::process::Command::new(bin("swarm-foxglove"))
+            .args(["--swarm", &unique_swarm("fox-bad")])
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
+    }
+}

@@ -22,6 +22,7 @@
 pub mod export;
 pub mod live;
 pub mod metrics;
+mod replay;
 pub mod scene;
 pub mod tracker;
 
@@ -110,6 +111,13 @@ pub struct ServeArgs {
     /// parameter changes it).
     #[arg(long, value_name = "ID")]
     pub selected: Option<u32>,
+    /// Serve a record instead of a live swarm: `swarm-world replay` plays it on a swarm name
+    /// of its own (`--swarm`, else `replay-<pid>`), paused and paced from the viewer.
+    #[arg(long, value_name = "RECORD")]
+    pub replay: Option<std::path::PathBuf>,
+    /// With `--replay`: steps per second at first (100 = real time at T = 0.01 s).
+    #[arg(long, value_name = "HZ", requires = "replay", default_value_t = 100.0)]
+    pub rate: f64,
     /// Trail length, derived.
     #[arg(skip)]
     pub trail: usize,
@@ -123,6 +131,10 @@ pub fn main_entry() -> std::process::ExitCode {
         Err(code) => return code,
     };
     args.trail = args.trail_points as usize;
+    if args.replay.is_some() && std::env::var_os("SWARM_NAME").is_none() && args.swarm == "swarm" {
+        // A replay's own name: never the live swarm's, never another replay's.
+        args.swarm = format!("replay-{}", std::process::id());
+    }
     if let Err(e) = swarm_ipc::wire::service_names::validate(&args.swarm) {
         return swarm_entry::fail(ME, &e.to_string(), swarm_entry::USAGE);
     }
@@ -142,6 +154,13 @@ pub fn main_entry() -> std::process::ExitCode {
     swarm_ipc::start(ME);
     match live::serve(&args) {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        // The player said why in its own line.
+        Err(e)
+            if e.downcast_ref::<replay::PlayerFailed>()
+                .is_some_and(|p| p.0 == 2) =>
+        {
+            std::process::ExitCode::from(swarm_entry::USAGE)
+        }
         Err(e) => swarm_entry::fail(ME, &format!("{e:#}"), swarm_entry::FAILURE),
     }
 }

@@ -96,6 +96,17 @@ struct Controls {
 enum Control {
     Send(Request),
     Select(u32),
+    /// A viewer connected.
+    Viewer,
+}
+
+/// Tells the loop when a viewer connects (a replay starts playing then).
+struct Arrivals(Sender<Control>);
+
+impl foxglove::websocket::ServerListener for Arrivals {
+    fn on_client_connect(&self) {
+        let _ = self.0.try_send(Control::Viewer);
+    }
 }
 
 /// A viewer's parameter, as a request: `Err` says why it is refused.
@@ -213,6 +224,21 @@ struct Served {
     last_scene: Option<Instant>,
     last_metrics: Option<Instant>,
     last_status: Option<(Instant, String)>,
+    /// With `--replay`: where the playback is.
+    replay: Option<Playback>,
+}
+
+/// A replay's playback.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Playback {
+    /// Paused until a viewer connects.
+    Waiting,
+    /// A viewer connected: play once the player is paused and attached.
+    Asked,
+    /// Playing (the viewer pauses and paces it from now on).
+    Playing,
+    /// The player finished.
+    Ended,
 }
 
 /// Serves `args.swarm` until a stop signal.
@@ -222,12 +248,29 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     let channels = Channels::new(&ctx)?;
     let (tx, rx) = crossbeam::channel::bounded(64);
     let shown = Arc::new(Mutex::new(Vec::new()));
+    let mut source = Source::new(&args.swarm)?;
+    let mut tracker = Tracker::new(&args.swarm);
+    let mut player = match &args.replay {
+        Some(record) => {
+            let mut p = crate::replay::Player::start(
+                record,
+                &args.swarm,
+                args.rate,
+                args.domain.as_deref(),
+            )?;
+            // A record the player refuses is refused before anything is served.
+            p.announced(&mut source, &mut tracker, &stop)?;
+            Some(p)
+        }
+        None => None,
+    };
     let (host, port) = args.listen.host_port();
     let server = WebSocketServer::new()
         .name("swarm-foxglove")
         .bind(host.clone(), port)
         .context(&ctx)
         .capabilities([Capability::Time])
+        .listener(Arc::new(Arrivals(tx.clone())))
         .parameter_handler(Arc::new(Controls {
             shown: Arc::clone(&shown),
             requests: tx,
@@ -235,13 +278,17 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         .start_blocking()
         .with_context(|| format!("cannot serve on {}", args.listen))?;
     eprintln!(
-        "swarm-foxglove: serving swarm '{}' on ws://{host}:{} (Foxglove: Open connection)",
+        "swarm-foxglove: serving {} '{}' on ws://{host}:{} (Foxglove: Open connection)",
+        if player.is_some() {
+            "the replay"
+        } else {
+            "swarm"
+        },
         args.swarm,
         server.port()
     );
-    let mut source = Source::new(&args.swarm)?;
     let mut served = Served {
-        tracker: Tracker::new(&args.swarm),
+        tracker,
         meter: Meter::default(),
         trails: Trails::new(args.trail),
         latest: None,
@@ -251,10 +298,18 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         last_scene: None,
         last_metrics: None,
         last_status: None,
+        replay: player.as_ref().map(|_| Playback::Waiting),
     };
     let scene_every = Duration::from_secs_f64(1.0 / f64::from(args.scene_hz));
     while !stop.is_raised() {
         let started = Instant::now();
+        if let Some(p) = player.as_mut()
+            && p.poll()?
+            && served.replay != Some(Playback::Ended)
+        {
+            served.replay = Some(Playback::Ended);
+            eprintln!("swarm-foxglove: the replay ended; stop with Ctrl-C");
+        }
         source.poll(&mut served.tracker);
         served.controls(&rx, &source);
         served.publish(&channels, scene_every);
@@ -285,7 +340,15 @@ impl Served {
                     self.selected = RobotId::new(id);
                     self.drawn = None;
                 }
+                Control::Viewer if self.replay == Some(Playback::Waiting) => {
+                    self.replay = Some(Playback::Asked);
+                }
+                Control::Viewer => {}
             }
+        }
+        if self.replay == Some(Playback::Asked) && self.tracker.app.state == WorldState::Paused {
+            source.send(Request::Resume);
+            self.replay = Some(Playback::Playing);
         }
     }
 

@@ -106,7 +106,7 @@ fn flocking(md: &mut String, s: &RunSummary) {
     };
     let _ = writeln!(
         md,
-        "\n## Flocking\n\n| order parameter mean | order parameter min | polarisation mean | collisions | min separation (m) | components max | components mean | largest cluster (min share) |\n|---:|---:|---:|---:|---:|---:|---:|---:|\n| {} | {} | {:.4} | {} | {} | {} | {:.3} | {:.3} |\n\nThe order parameter is the mean pairwise cosine of the moving robots' velocity directions (Vásárhelyi et al. 2018); the polarisation is that of their headings. Collisions are contacts that began between robots of radius {} m; components are those of the graph of pairs within {} m.\n",
+        "\n## Flocking\n\n| order parameter mean | order parameter min | polarisation mean | collisions | min separation (m) | components max | components mean | largest cluster (min share) | λ₂ mean | λ₂ min |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n| {} | {} | {:.4} | {} | {} | {} | {:.3} | {:.3} | {} | {} |\n\nThe order parameter is the mean pairwise cosine of the moving robots' velocity directions (Vásárhelyi et al. 2018); the polarisation is that of their headings. Collisions are contacts that began between robots of radius {} m; components are those of the graph of pairs within {} m, and λ₂ is its algebraic connectivity (0 when split, small when about to split), measured at {} steps.\n",
         four(f.order_parameter_mean),
         four(f.order_parameter_min),
         f.polarisation_mean,
@@ -116,8 +116,11 @@ fn flocking(md: &mut String, s: &RunSummary) {
         f.components_max,
         f.components_mean,
         f.largest_cluster_fraction_min,
+        four(f.algebraic_connectivity_mean),
+        four(f.algebraic_connectivity_min),
         f.robot_radius_m,
-        f.link_radius_m
+        f.link_radius_m,
+        f.algebraic_connectivity_steps
     );
 }
 

@@ -112,7 +112,10 @@ fn flocking_line(app: &App) -> Line<'static> {
         .iter()
         .filter_map(|(id, p)| p.as_ref().map(|p| (id, p.state().pose)))
         .collect();
-    let mut track = FlockingTrack::new(cfg.link_radius(), cfg.robot_radius_m);
+    // λ₂ of a frame costs O(n³): a monitor redrawing 20 times a second measures it for small
+    // swarms only.
+    let mut track =
+        FlockingTrack::new(cfg.link_radius(), cfg.robot_radius_m).with_lambda_up_to(128);
     track.observe(&robots, |i, j| {
         let (a, b) = (robots[i].1, robots[j].1);
         let (dx, dy) = (a.x - b.x, a.y - b.y);
@@ -130,10 +133,12 @@ fn flocking_line(app: &App) -> Line<'static> {
     let order = swarm_common::flocking::order_of(moving)
         .map_or_else(|| "-".to_owned(), |o| format!("{o:.3}"));
     Line::from(format!(
-        "order {order}   polarisation {:.3}   components {} (link {} m)   closest {}   in contact {} (radius {} m)",
+        "order {order}   polarisation {:.3}   components {} (link {} m)   λ₂ {}   closest {}   in contact {} (radius {} m)",
         f.polarisation_mean,
         f.components_max,
         f.link_radius_m,
+        f.algebraic_connectivity_mean
+            .map_or_else(|| "-".to_owned(), |l| format!("{l:.3}")),
         f.min_separation
             .map_or_else(|| "-".to_owned(), |d| format!("{d:.2} m")),
         f.collisions,
