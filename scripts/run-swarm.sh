@@ -16,8 +16,9 @@
 #                   name: agents still waiting for it join, the world starts the others. The run
 #                   must have been started with a length and a record (-- --steps N --record REC;
 #                   it checkpoints every 1000 steps unless --checkpoint-every says otherwise).
-#   -- …            more `swarm-world run` flags, e.g. -- --rate 100 --steps 6000
-#                   (without --steps or --tmax the swarm runs until stopped). With
+#   -- …            more `swarm-world run` flags, e.g. -- --rate 0 --steps 6000
+#                   (without --steps or --tmax the swarm runs until stopped, in real time
+#                   unless --rate says otherwise: 0 is as fast as it goes). With
 #                   -- --config FILE the file says the swarm: its robots (-n overrides the
 #                   count), its length (add -- --live to run until stopped), and the program
 #                   a [[robots]] entry names with agent = "PATH"; the world starts the agents.
@@ -168,7 +169,12 @@ if [[ -z "$resume" ]]; then
     # A live swarm runs until stopped, unless the world args give it a length (a configuration
     # file always does: its steps, or its preset's).
     if [[ "$config" == no ]]; then
-        case " $* " in *" --steps "*|*" --tmax "*|*" --steps="*|*" --tmax="*) ;; *) world_args+=(--live) ;; esac
+        case " $* " in
+            *" --steps "*|*" --tmax "*|*" --steps="*|*" --tmax="*) ;;
+            # Live, it runs in real time (T = 0.01 s) unless told a pace; + and - change it.
+            *" --rate "*|*" --rate="*) world_args+=(--live) ;;
+            *) world_args+=(--live --rate 100) ;;
+        esac
     fi
 fi
 [[ "$monitor" == yes ]] || world_args+=(--progress)

@@ -345,7 +345,9 @@ impl FlockingTrack {
         self.touching_now.clear();
         let n = robots.len();
         self.lambda_now = (2..=self.lambda_up_to).contains(&n)
-            && self.steps.is_multiple_of(crate::spectral::summary_stride(n));
+            && self
+                .steps
+                .is_multiple_of(crate::spectral::summary_stride(n));
         self.links.clear();
     }
 

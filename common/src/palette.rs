@@ -19,13 +19,25 @@ pub const OKABE_ITO: [(u8, u8, u8); 8] = [
     (0, 0, 0),
 ];
 
+/// Robots' colours: Okabe–Ito's without its yellow (hard to see on white) and its black (lost
+/// on a dark terminal), and a dark gold in their place, readable on both.
+pub const ROBOTS: [(u8, u8, u8); 7] = [
+    OKABE_ITO[0],
+    OKABE_ITO[1],
+    OKABE_ITO[2],
+    OKABE_ITO[4],
+    OKABE_ITO[5],
+    OKABE_ITO[6],
+    (150, 120, 0),
+];
+
 /// Reference circles and bands (`r_conv`, `r_rep`, `r_att`, `r_d ± ε`): grey, dashed where the
 /// medium allows.
 pub const REFERENCE: (u8, u8, u8) = (110, 110, 110);
 
 /// Robot `id`'s colour.
 pub fn robot(id: RobotId) -> (u8, u8, u8) {
-    OKABE_ITO[id.index() % OKABE_ITO.len()]
+    ROBOTS[id.index() % ROBOTS.len()]
 }
 
 /// A behaviour's colour: repulsion vermillion, attraction blue, free action bluish green,
@@ -50,6 +62,32 @@ mod tests {
             assert!(!b[i + 1..].contains(x));
         }
         assert!(!OKABE_ITO.contains(&REFERENCE));
-        assert_eq!(robot(RobotId::FIRST), robot(RobotId::from_index(8)));
+        assert_eq!(robot(RobotId::FIRST), robot(RobotId::from_index(7)));
+    }
+
+    /// WCAG's relative luminance of an sRGB colour.
+    fn luminance((r, g, b): (u8, u8, u8)) -> f64 {
+        let lin = |c: u8| {
+            let c = f64::from(c) / 255.0;
+            if c <= 0.04045 {
+                c / 12.92
+            } else {
+                ((c + 0.055) / 1.055).powf(2.4)
+            }
+        };
+        0.2126 * lin(r) + 0.7152 * lin(g) + 0.0722 * lin(b)
+    }
+
+    #[test]
+    fn issue_26_every_robot_stands_out_on_white_and_on_black() {
+        for (i, &c) in ROBOTS.iter().enumerate() {
+            let l = luminance(c);
+            // Contrast ratios against white and black; Okabe–Ito's yellow has 1.3 on white.
+            let (on_white, on_black) = (1.05 / (l + 0.05), (l + 0.05) / 0.05);
+            assert!(
+                on_white >= 2.0 && on_black >= 3.0,
+                "robot colour {i}: {on_white:.2} / {on_black:.2}"
+            );
+        }
     }
 }

@@ -91,9 +91,11 @@ pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Res
         .collect();
     let n = result.columns.len();
     let png = dir.join("experiment.png");
-    let root = BitMapBackend::new(&png, (1000, 600)).into_drawing_area();
+    let root = BitMapBackend::new(&png, (1100, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let mut chart = ChartBuilder::on(&root)
+    // The legend beside the bars, so that a bar at 100% is never under it.
+    let (bars_area, legend_area) = root.split_horizontally(820);
+    let mut chart = ChartBuilder::on(&bars_area)
         .caption(
             format!(
                 "{}: robot 1, ours (solid) and published (outlined)",
@@ -104,7 +106,7 @@ pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Res
         .margin(14)
         .x_label_area_size(44)
         .y_label_area_size(56)
-        .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..105.0)
+        .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..100.0)
         .map_err(|e| anyhow!("{e}"))?;
     let sims: Vec<&str> = result.columns.iter().map(|c| c.sim).collect();
     chart
@@ -120,6 +122,7 @@ pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Res
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
     let width = 0.8 / rows.len().max(1) as f64;
+    let mut entries = Vec::new();
     for (j, &row) in rows.iter().enumerate() {
         let name = result.columns[0].stats[row].name;
         let c = row_colour(name);
@@ -130,11 +133,8 @@ pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Res
                 c.filled(),
             )
         });
-        chart
-            .draw_series(ours)
-            .map_err(|e| anyhow!("{e}"))?
-            .label(name)
-            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], c.filled()));
+        chart.draw_series(ours).map_err(|e| anyhow!("{e}"))?;
+        entries.push((name.to_owned(), crate::figures::Sample::Fill(c)));
         let published = result.columns.iter().enumerate().map(|(i, col)| {
             let x = i as f64 - 0.4 + j as f64 * width;
             Rectangle::new(
@@ -156,11 +156,14 @@ pub fn write(result: &crate::experiment::TableResult, dir: &Path) -> anyhow::Res
         });
         chart.draw_series(spread).map_err(|e| anyhow!("{e}"))?;
     }
-    chart
-        .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-        .map_err(|e| anyhow!("{e}"))?
-        .label("outline: published; whisker: min-max of the runs")
-        .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], BLACK.stroke_width(2)));
-    crate::figures::legend(&mut chart)?;
+    entries.push((
+        "published".to_owned(),
+        crate::figures::Sample::Outline(BLACK),
+    ));
+    entries.push((
+        "whisker: min–max of the runs".to_owned(),
+        crate::figures::Sample::Whisker(BLACK),
+    ));
+    crate::figures::legend_beside(&legend_area, &entries)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }

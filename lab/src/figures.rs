@@ -104,3 +104,53 @@ pub fn circle(r: f64) -> Vec<(f64, f64)> {
 pub fn extent_of<'a>(points: impl Iterator<Item = &'a (f64, f64)>, at_least: f64) -> f64 {
     points.fold(at_least, |e, &(x, y)| e.max(x.abs()).max(y.abs())) * 1.08
 }
+
+/// What a legend entry shows.
+#[derive(Clone, Copy, Debug)]
+pub enum Sample {
+    /// A filled box: a bar.
+    Fill(RGBColor),
+    /// An outlined box.
+    Outline(RGBColor),
+    /// A vertical line: a whisker.
+    Whisker(RGBColor),
+}
+
+/// A legend in an area of its own beside the chart (so it never covers a bar): one line per
+/// entry, top down.
+pub fn legend_beside(area: &Area<'_>, entries: &[(String, Sample)]) -> anyhow::Result<()> {
+    let font = ("sans-serif", 14).into_font();
+    for (k, (label, sample)) in entries.iter().enumerate() {
+        let y = 40 + 26 * i32::try_from(k).unwrap_or(i32::MAX / 26);
+        let corners = [(6, y - 7), (22, y + 7)];
+        match *sample {
+            Sample::Fill(c) => area.draw(&Rectangle::new(corners, c.filled())),
+            Sample::Outline(c) => area.draw(&Rectangle::new(corners, c.stroke_width(2))),
+            Sample::Whisker(c) => area.draw(&PathElement::new(
+                vec![(14, y - 9), (14, y + 9)],
+                c.stroke_width(2),
+            )),
+        }
+        .map_err(|e| anyhow!("{e}"))?;
+        area.draw(&Text::new(label.clone(), (30, y - 8), font.clone()))
+            .map_err(|e| anyhow!("{e}"))?;
+    }
+    Ok(())
+}
+
+/// A legend sample of a dashed line, drawn with the plot's own dash and gap (pixels) over 24
+/// pixels, so two grey circles told apart by their dashes are told apart in the legend too.
+pub fn dashed_sample<'a, DB: DrawingBackend + 'a>(
+    (x, y): (i32, i32),
+    dash: i32,
+    gap: i32,
+    style: ShapeStyle,
+) -> impl IntoDynElement<'a, DB, (i32, i32)> {
+    const LENGTH: i32 = 24;
+    let segment = |k: i32| {
+        let from = (k * (dash + gap)).min(LENGTH);
+        let to = (from + dash).min(LENGTH);
+        PathElement::new(vec![(from, 0), (to, 0)], style)
+    };
+    EmptyElement::at((x, y)) + segment(0) + segment(1) + segment(2)
+}

@@ -213,12 +213,35 @@ impl Quantity {
     }
 }
 
-/// A study: its panels (title, y axis, what each series is) and its cases.
+/// A study: its panels and its cases.
 struct Plan {
     title: String,
-    panels: Vec<(String, &'static str, Vec<Quantity>)>,
+    panels: Vec<PanelPlan>,
     cases: Vec<Case>,
 }
+
+/// One panel of a study's figure: its title, its axes (one unit each) and its series.
+struct PanelPlan {
+    title: String,
+    x: &'static str,
+    y: &'static str,
+    quantities: Vec<Quantity>,
+}
+
+fn panel(title: &str, x: &'static str, y: &'static str, quantities: Vec<Quantity>) -> PanelPlan {
+    PanelPlan {
+        title: title.to_owned(),
+        x,
+        y,
+        quantities,
+    }
+}
+
+/// The axes the studies share.
+const PERCENT: &str = "time in state (%)";
+const DELAY: &str = "delay_steps (steps of 0.01 s)";
+const NOISE: &str = "noise_sd_m (m)";
+const TABLE_4_1: &str = "Table 4.1's simulation";
 
 const BSRT: [Quantity; 3] = [
     Quantity::Bsrt(Behaviour::Repulsion),
@@ -282,7 +305,7 @@ fn sensing(size: Size) -> Plan {
     for delay in [0, 10, 50, 100, 200] {
         let mut cfg = base(size);
         cfg.sensing.delay_steps = delay;
-        cases.push(case(&[0, 1], delay.to_string(), cfg, Robots::All));
+        cases.push(case(&[0, 1, 2], delay.to_string(), cfg, Robots::All));
     }
     for noise in [0.0, 0.5, 1.0, 2.0, 4.0] {
         let mut cfg = base(size);
@@ -290,7 +313,7 @@ fn sensing(size: Size) -> Plan {
             noise_sd_m: noise,
             ..Sensing::default()
         };
-        cases.push(case(&[2, 3], format!("{noise}"), cfg, Robots::All));
+        cases.push(case(&[3, 4, 5], format!("{noise}"), cfg, Robots::All));
     }
     Plan {
         title: format!(
@@ -298,25 +321,31 @@ fn sensing(size: Size) -> Plan {
             Size::robots(&base(size))
         ),
         panels: vec![
-            (
-                "BSRT against delay_steps".into(),
-                "time in state (%)",
-                BSRT.to_vec(),
+            panel("BSRT against delay", DELAY, PERCENT, BSRT.to_vec()),
+            panel(
+                "closest approach against delay",
+                DELAY,
+                "closest approach (m)",
+                vec![Quantity::MinSeparation],
             ),
-            (
-                "closest approach and collisions against delay_steps".into(),
-                "metres / count",
-                vec![Quantity::MinSeparation, Quantity::Collisions],
+            panel(
+                "collisions against delay",
+                DELAY,
+                "collisions (count)",
+                vec![Quantity::Collisions],
             ),
-            (
-                "BSRT against noise_sd_m (m)".into(),
-                "time in state (%)",
-                BSRT.to_vec(),
+            panel("BSRT against noise", NOISE, PERCENT, BSRT.to_vec()),
+            panel(
+                "closest approach against noise",
+                NOISE,
+                "closest approach (m)",
+                vec![Quantity::MinSeparation],
             ),
-            (
-                "closest approach and collisions against noise_sd_m (m)".into(),
-                "metres / count",
-                vec![Quantity::MinSeparation, Quantity::Collisions],
+            panel(
+                "collisions against noise",
+                NOISE,
+                "collisions (count)",
+                vec![Quantity::Collisions],
             ),
         ],
         cases,
@@ -355,10 +384,11 @@ fn heterogeneity(size: Size) -> Plan {
             Size::robots(&base(size))
         ),
         panels: vec![
-            ("BSRT by robots".into(), "time in state (%)", BSRT.to_vec()),
-            (
-                "speeds by robots".into(),
-                "m/s",
+            panel("BSRT by robots", "robots", PERCENT, BSRT.to_vec()),
+            panel(
+                "speeds by robots",
+                "robots",
+                "speed (m/s)",
                 vec![Quantity::SpeedCommanded, Quantity::SpeedDriven],
             ),
         ],
@@ -384,12 +414,13 @@ fn speed(size: Size) -> Plan {
             Size::robots(&base(size))
         ),
         panels: vec![
-            (
-                "largest speed of any robot".into(),
-                "m/s",
+            panel(
+                "largest speed of any robot",
+                "v_max (m/s)",
+                "speed (m/s)",
                 vec![Quantity::SpeedCommanded, Quantity::SpeedDriven],
             ),
-            ("BSRT".into(), "time in state (%)", BSRT.to_vec()),
+            panel("BSRT", "v_max (m/s)", PERCENT, BSRT.to_vec()),
         ],
         cases,
     }
@@ -415,14 +446,16 @@ fn laws(size: Size) -> Plan {
             Size::robots(&base(size))
         ),
         panels: vec![
-            (
-                "free action".into(),
-                "time in state (%)",
+            panel(
+                "free action",
+                TABLE_4_1,
+                PERCENT,
                 vec![Quantity::Bsrt(Behaviour::Free)],
             ),
-            (
-                "repulsion".into(),
-                "time in state (%)",
+            panel(
+                "repulsion",
+                TABLE_4_1,
+                PERCENT,
                 vec![Quantity::Bsrt(Behaviour::Repulsion)],
             ),
         ],
@@ -504,7 +537,8 @@ fn panels(plan: &Plan, per_case: &[&[RunSummary]]) -> Vec<Panel> {
     plan.panels
         .iter()
         .enumerate()
-        .map(|(i, (title, y, quantities))| {
+        .map(|(i, pp)| {
+            let (title, y, quantities) = (&pp.title, pp.y, &pp.quantities);
             let cases: Vec<&Case> = plan
                 .cases
                 .iter()
@@ -557,6 +591,7 @@ fn panels(plan: &Plan, per_case: &[&[RunSummary]]) -> Vec<Panel> {
             }
             Panel {
                 title: title.clone(),
+                x_desc: pp.x,
                 y_desc: y,
                 categories,
                 series,
@@ -770,6 +805,7 @@ mod tests {
         };
         let panel = Panel {
             title: "free action".into(),
+            x_desc: "case",
             y_desc: "%",
             categories: vec!["2a".into()],
             series: vec![

@@ -71,6 +71,29 @@ pub enum View {
     Relative,
 }
 
+/// The panel a terminal too small for all of them shows (Tab switches).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Panel {
+    /// The table of robots.
+    Robots,
+    /// The plot.
+    Plot,
+    /// The separations and the flocking line.
+    Separations,
+}
+
+impl Panel {
+    /// The one after this.
+    #[must_use]
+    pub fn next(self) -> Self {
+        match self {
+            Self::Robots => Self::Plot,
+            Self::Plot => Self::Separations,
+            Self::Separations => Self::Robots,
+        }
+    }
+}
+
 /// Table order.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SortKey {
@@ -156,6 +179,8 @@ pub struct App {
     pub view: View,
     /// Table order.
     pub sort: SortKey,
+    /// The one panel shown on a small terminal.
+    pub panel: Panel,
     /// Help overlay shown.
     pub help: bool,
     /// The quit question is open.
@@ -201,6 +226,7 @@ impl App {
             offset: 0,
             view: View::Swarm,
             sort: SortKey::Id,
+            panel: Panel::Robots,
             help: false,
             asking_quit: false,
             roster: None,
@@ -394,6 +420,10 @@ impl App {
             }
             KeyCode::Char('s') => {
                 self.sort = self.sort.next();
+                Action::None
+            }
+            KeyCode::Tab => {
+                self.panel = self.panel.next();
                 Action::None
             }
             KeyCode::Down | KeyCode::Char('j') => {

@@ -12,7 +12,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Wrap};
 use swarm_common::state::Behaviour;
 
-use crate::app::App;
+use crate::app::{App, Panel};
 
 pub use header::header;
 pub use plot::plot;
@@ -25,7 +25,10 @@ pub fn behaviour_color(b: Behaviour) -> Color {
     Color::Rgb(r, g, bl)
 }
 
-/// Draws the whole screen.
+/// The narrowest terminal that shows the table, the plot and the separations side by side.
+const FULL_WIDTH: u16 = 100;
+
+/// Draws the whole screen: every panel where they fit, else the one Tab picks, whole.
 pub fn draw(frame: &mut Frame, app: &App) {
     let area = frame.area();
     let n = app.robots.len();
@@ -35,20 +38,32 @@ pub fn draw(frame: &mut Frame, app: &App) {
     } else {
         10
     };
+    // The header, a table of up to 16 robots, the separations and the key line.
+    let full_height = 3 + (u16::try_from(n.min(16)).unwrap_or(16) + 3).max(6) + sep_height + 1;
+    let compact = area.height < full_height || area.width < FULL_WIDTH;
     let [top, middle, bottom, keys] = Layout::vertical([
         Constraint::Length(3),
         Constraint::Min(6),
-        Constraint::Length(sep_height.max(5)),
+        Constraint::Length(if compact { 0 } else { sep_height.max(5) }),
         Constraint::Length(1),
     ])
     .areas(area);
     frame.render_widget(header(app), top);
-    let [left, right] =
-        Layout::horizontal([Constraint::Percentage(64), Constraint::Percentage(36)]).areas(middle);
-    robot_table(frame, app, left);
-    frame.render_widget(plot(app), right);
-    frame.render_widget(separations(app), bottom);
-    frame.render_widget(key_line(), keys);
+    if compact {
+        match app.panel {
+            Panel::Robots => robot_table(frame, app, middle),
+            Panel::Plot => frame.render_widget(plot(app), middle),
+            Panel::Separations => frame.render_widget(separations(app, middle.width), middle),
+        }
+    } else {
+        let [left, right] =
+            Layout::horizontal([Constraint::Percentage(64), Constraint::Percentage(36)])
+                .areas(middle);
+        robot_table(frame, app, left);
+        frame.render_widget(plot(app), right);
+        frame.render_widget(separations(app, bottom.width), bottom);
+    }
+    frame.render_widget(key_line(compact), keys);
     if app.help {
         help(frame, area);
     }
@@ -57,9 +72,9 @@ pub fn draw(frame: &mut Frame, app: &App) {
     }
 }
 
-fn key_line() -> Paragraph<'static> {
+fn key_line(compact: bool) -> Paragraph<'static> {
     let k = |s: &'static str| Span::styled(s, Style::default().add_modifier(Modifier::BOLD));
-    Paragraph::new(Line::from(vec![
+    let mut keys = vec![
         k("q"),
         " quit  ".into(),
         k("↑↓"),
@@ -72,9 +87,12 @@ fn key_line() -> Paragraph<'static> {
         " pause  ".into(),
         k("+/-"),
         " pace  ".into(),
-        k("?"),
-        " help".into(),
-    ]))
+    ];
+    if compact {
+        keys.extend([k("Tab"), " panel  ".into()]);
+    }
+    keys.extend([k("?"), " help".into()]);
+    Paragraph::new(Line::from(keys))
 }
 
 fn centered(area: Rect, width: u16, height: u16) -> Rect {
@@ -96,6 +114,7 @@ fn help(frame: &mut Frame, area: Rect) {
             "v         plot: swarm centre (Fig. 4.3) / relative to the selected robot (Fig. 4.2)",
         ),
         Line::from("s         sort the table: id, state, nearest peer, switches"),
+        Line::from("Tab       on a small terminal: the table, the plot or the separations"),
         Line::from("p space   pause / resume the swarm"),
         Line::from("+ -       double / halve the pace (- from unpaced: real time)"),
         Line::from("? Esc     this help"),
@@ -103,7 +122,7 @@ fn help(frame: &mut Frame, area: Rect) {
         Line::from("colours: repulsion red, attraction blue, free green, convergence yellow"),
         Line::from("separations: red < r_rep, green between, blue >= r_att"),
     ];
-    let r = centered(area, 86, 13);
+    let r = centered(area, 86, 14);
     frame.render_widget(Clear, r);
     frame.render_widget(
         Paragraph::new(text)
@@ -210,6 +229,47 @@ mod tests {
     }
 
     #[test]
+    fn issue_26_at_80_by_24_sixteen_robots_get_one_whole_panel_at_a_time() {
+        let mut app = synthetic(16);
+        let (table, _) = screen(&app, 80, 24);
+        // Every robot's row, and the key that switches panels.
+        for id in 1..=16 {
+            assert!(
+                table
+                    .lines()
+                    .any(|l| l.trim_start().starts_with(&format!("│{id} "))
+                        || l.contains(&format!("│{id:<4}"))),
+                "robot {id} missing:\n{table}"
+            );
+        }
+        assert!(table.contains("Tab panel"), "{table}");
+        app.handle_key(ratatui::crossterm::event::KeyEvent::from(
+            ratatui::crossterm::event::KeyCode::Tab,
+        ));
+        let (plot, _) = screen(&app, 80, 24);
+        let rows = plot.lines().filter(|l| l.contains('│')).count();
+        assert!(plot.contains("relative to the swarm centre"), "{plot}");
+        assert!(rows >= 15, "the plot has {rows} rows:\n{plot}");
+        app.handle_key(ratatui::crossterm::event::KeyEvent::from(
+            ratatui::crossterm::event::KeyCode::Tab,
+        ));
+        let (pairs, _) = screen(&app, 80, 24);
+        assert!(pairs.contains("order"), "{pairs}");
+        // The matrix's last column is there.
+        assert!(
+            pairs.lines().any(|l| l.contains(" 15  16")),
+            "the matrix is cut:\n{pairs}"
+        );
+        // A terminal with room for everything shows everything.
+        let (all, _) = screen(&app, 160, 45);
+        assert!(
+            all.contains("relative to the swarm centre") && all.contains("order"),
+            "{all}"
+        );
+        assert!(!all.contains("Tab panel"), "{all}");
+    }
+
+    #[test]
     fn a_tiny_terminal_does_not_panic() {
         let app = synthetic(16);
         for (w, h) in [(1, 1), (20, 5), (80, 10)] {
@@ -222,7 +282,18 @@ mod tests {
         let mut app = synthetic(4);
         app.view = crate::app::View::Relative;
         app.selected = swarm_common::id::RobotId::from_index(2);
-        let (text, _) = screen(&app, 160, 40);
+        let (text, buf) = screen(&app, 160, 40);
         assert!(text.contains("relative to robot 3"), "{text}");
+        // The two grey circles are named, and each robot is labelled in its own colour.
+        assert!(text.contains("r_rep") && text.contains("r_att"), "{text}");
+        for id in swarm_common::id::RobotId::all(4) {
+            let (r, g, b) = swarm_common::palette::robot(id);
+            let labelled = (0..40u16).any(|y| {
+                (104..160u16).any(|x| {
+                    buf[(x, y)].symbol() == id.to_string() && buf[(x, y)].fg == Color::Rgb(r, g, b)
+                })
+            });
+            assert!(labelled, "robot {id} unlabelled:\n{text}");
+        }
     }
 }

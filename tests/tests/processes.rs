@@ -134,7 +134,7 @@ fn waiting_world(swarm: &str, robots: &str) -> ChildGuard {
 fn an_agent_whose_id_the_run_does_not_have_is_refused() {
     let swarm = unique_swarm("badid");
     let w = waiting_world(&swarm, "2");
-    let out = ChildGuard::spawn(agent(&swarm, 9), "agent 9").wait(Duration::from_secs(15));
+    let out = ChildGuard::spawn(agent(&swarm, 9), "agent 9").wait(swarm_tests::NO_PROGRESS);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
@@ -157,24 +157,26 @@ fn a_second_agent_with_a_taken_id_is_refused() {
     let mut first = ChildGuard::spawn(agent(&swarm, 1), "agent 1");
     // The first agent 1 is in once the swarm holds its node.
     let mut seen = String::new();
-    let in_swarm = wait_until(Duration::from_secs(15), || match swarm_ipc::clean::inspect(
-        &swarm, false,
-    ) {
-        Ok(l) => {
-            seen = format!("{:?}", l.alive_nodes);
-            l.alive_nodes.iter().any(|n| n.contains("/agent/1 "))
-        }
-        Err(e) => {
-            seen = e.to_string();
-            false
-        }
-    });
+    // Paced by the machine: a loaded one took more than 15 s to start an agent.
+    let in_swarm = wait_until(
+        swarm_tests::NO_PROGRESS,
+        || match swarm_ipc::clean::inspect(&swarm, false) {
+            Ok(l) => {
+                seen = format!("{:?}", l.alive_nodes);
+                l.alive_nodes.iter().any(|n| n.contains("/agent/1 "))
+            }
+            Err(e) => {
+                seen = e.to_string();
+                false
+            }
+        },
+    );
     assert!(
         in_swarm,
         "agent 1 never held its node (last seen: {seen}); agent 1 said: {}",
         first.stderr_so_far()
     );
-    let out = ChildGuard::spawn(agent(&swarm, 1), "second agent 1").wait(Duration::from_secs(15));
+    let out = ChildGuard::spawn(agent(&swarm, 1), "second agent 1").wait(swarm_tests::NO_PROGRESS);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(
@@ -192,12 +194,12 @@ fn a_second_agent_with_a_taken_id_is_refused() {
 fn a_second_world_on_a_swarm_name_in_use_is_refused() {
     let swarm = unique_swarm("twoworlds");
     let w = waiting_world(&swarm, "2");
-    assert!(wait_until(Duration::from_secs(15), || {
+    assert!(wait_until(swarm_tests::NO_PROGRESS, || {
         swarm_ipc::clean::inspect(&swarm, false)
             .is_ok_and(|l| l.services.iter().any(|s| s.ends_with("/config")))
     }));
     let out = ChildGuard::spawn(processes_world(&swarm, &["--steps", "10"]), "second world")
-        .wait(Duration::from_secs(20));
+        .wait(swarm_tests::NO_PROGRESS);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(

@@ -13,7 +13,8 @@ use swarm_common::summary::RunSummary;
 
 use super::Tracks;
 use crate::figures::{
-    behaviour_color, circle, color, extent_of, legend, reference_color, square, square_at,
+    Sample, behaviour_color, circle, color, dashed_sample, extent_of, legend, legend_beside,
+    reference_color, square, square_at,
 };
 
 pub(super) fn trajectories(path: &Path, t: &Tracks) -> anyhow::Result<()> {
@@ -113,7 +114,7 @@ pub(super) fn relative_to_centre(path: &Path, t: &Tracks, r_conv: f64) -> anyhow
         ))
         .map_err(|e| anyhow!("{e}"))?
         .label(format!("r_conv = {r_conv:.2} m"))
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], reference_color()));
+        .legend(|(x, y)| dashed_sample((x, y), 8, 5, reference_color().stroke_width(2)));
     legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }
@@ -155,7 +156,7 @@ pub(super) fn relative_to_robot(
             .draw_series(DashedLineSeries::new(circle(r), dash, 5, c.stroke_width(2)))
             .map_err(|e| anyhow!("{e}"))?
             .label(format!("{name} = {r:.2} m"))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
+            .legend(move |(x, y)| dashed_sample((x, y), dash, 5, c.stroke_width(2)));
     }
     legend(&mut chart)?;
     root.present().map_err(|e| anyhow!("{e}"))
@@ -189,12 +190,14 @@ pub(super) fn bsrt_bars(path: &Path, s: &RunSummary, cfg: &Config) -> anyhow::Re
     let n = s.per_robot.len();
     let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
-    let mut chart = ChartBuilder::on(&root)
+    // The legend beside the bars, so that a bar at 100% is never under it.
+    let (bars_area, legend_area) = root.split_horizontally(840);
+    let mut chart = ChartBuilder::on(&bars_area)
         .caption("Behavioural state residency time", ("sans-serif", 22))
         .margin(14)
         .x_label_area_size(44)
         .y_label_area_size(56)
-        .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..112.0)
+        .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..100.0)
         .map_err(|e| anyhow!("{e}"))?;
     chart
         .configure_mesh()
@@ -212,6 +215,7 @@ pub(super) fn bsrt_bars(path: &Path, s: &RunSummary, cfg: &Config) -> anyhow::Re
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
     let width = 0.8 / behaviours.len() as f64;
+    let mut entries = Vec::new();
     for (j, b) in behaviours.iter().enumerate() {
         let c = behaviour_color(*b);
         let bars = s.per_robot.iter().enumerate().map(|(i, r)| {
@@ -226,13 +230,10 @@ pub(super) fn bsrt_bars(path: &Path, s: &RunSummary, cfg: &Config) -> anyhow::Re
             let x = i as f64 - 0.4 + j as f64 * width;
             Rectangle::new([(x, 0.0), (x + width * 0.95, v)], c.filled())
         });
-        chart
-            .draw_series(bars)
-            .map_err(|e| anyhow!("{e}"))?
-            .label(b.name())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], c.filled()));
+        chart.draw_series(bars).map_err(|e| anyhow!("{e}"))?;
+        entries.push((b.name().to_owned(), Sample::Fill(c)));
     }
-    legend(&mut chart)?;
+    legend_beside(&legend_area, &entries)?;
     root.present().map_err(|e| anyhow!("{e}"))
 }
 

@@ -63,7 +63,9 @@ pub struct Series {
 pub struct Panel {
     /// Its caption.
     pub title: String,
-    /// The y axis.
+    /// The x axis.
+    pub x_desc: &'static str,
+    /// The y axis (a `%` in it makes it end at 100).
     pub y_desc: &'static str,
     /// The cases, left to right.
     pub categories: Vec<String>,
@@ -97,8 +99,17 @@ fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> 
         .flat_map(|s| s.values.iter().map(|v| v.whisker().1))
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
-    let top = if top > 0.0 { top * 1.25 } else { 1.0 };
-    let mut chart = ChartBuilder::on(area)
+    let top = if p.y_desc.contains('%') {
+        100.0
+    } else if top > 0.0 {
+        top * 1.1
+    } else {
+        1.0
+    };
+    // The legend beside the bars, so that it never covers one.
+    let (w, _) = area.dim_in_pixel();
+    let (bars_area, legend_area) = area.split_horizontally(w * 70 / 100);
+    let mut chart = ChartBuilder::on(&bars_area)
         .caption(&p.title, ("sans-serif", 18))
         .margin(14)
         .x_label_area_size(if n > 6 { 70 } else { 40 })
@@ -109,6 +120,7 @@ fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> 
     chart
         .configure_mesh()
         .disable_x_mesh()
+        .x_desc(p.x_desc)
         .y_desc(p.y_desc)
         .x_labels(n)
         .x_label_formatter(&|v| {
@@ -121,6 +133,7 @@ fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> 
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
     let width = 0.8 / p.series.len().max(1) as f64;
+    let mut entries = Vec::new();
     for (k, s) in p.series.iter().enumerate() {
         let c = s.colour;
         let x0 = |i: usize| i as f64 - 0.4 + k as f64 * width;
@@ -132,11 +145,8 @@ fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> 
             .map(|(i, v)| {
                 Rectangle::new([(x0(i), 0.0), (x0(i) + width * 0.9, v.mean)], c.filled())
             });
-        chart
-            .draw_series(bars)
-            .map_err(|e| anyhow!("{e}"))?
-            .label(s.name.clone())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 6), (x + 14, y + 6)], c.filled()));
+        chart.draw_series(bars).map_err(|e| anyhow!("{e}"))?;
+        entries.push((s.name.clone(), crate::figures::Sample::Fill(c)));
         let whiskers = s
             .values
             .iter()
@@ -149,14 +159,11 @@ fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> 
             });
         chart.draw_series(whiskers).map_err(|e| anyhow!("{e}"))?;
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .draw()
-        .map_err(|e| anyhow!("{e}"))
+    entries.push((
+        "whisker: 95% interval".to_owned(),
+        crate::figures::Sample::Whisker(BLACK),
+    ));
+    crate::figures::legend_beside(&legend_area, &entries)
 }
 
 #[cfg(test)]

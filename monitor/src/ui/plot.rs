@@ -10,6 +10,9 @@ use super::behaviour_color;
 use crate::app::{App, View};
 use swarm_common::id::{IdVec, RobotId};
 
+/// Up to this many robots each is labelled with its id.
+const LABELLED_UP_TO: usize = 16;
+
 /// The plot widget.
 pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas::Context<'_>)> {
     let (inner, outer) = app.bands();
@@ -53,18 +56,23 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
     {
         extent = extent.max(x.abs()).max(y.abs());
     }
-    let circles: Vec<(f64, Color)> = match app.view {
-        View::Swarm => vec![(r_conv, Color::Gray)],
-        // Reference circles are grey, never a robot's or a behaviour's colour.
-        View::Relative => vec![(inner, Color::DarkGray), (outer, Color::Gray)],
-    };
-    for (r, _) in &circles {
+    let circles = reference_circles(app.view, r_conv, (inner, outer));
+    for (r, _, _) in &circles {
         extent = extent.max(*r);
     }
     let extent = extent * 1.1;
     let behaviours: Vec<(f64, f64, Color)> = current
         .iter()
         .filter_map(|&(i, x, y)| app.robots[i].map(|p| (x, y, behaviour_color(p.behaviour()))))
+        .collect();
+    // Every robot's id beside it in a small swarm, the selected robot's in any.
+    let labels: Vec<(f64, f64, String, Color)> = current
+        .iter()
+        .filter(|&&(i, _, _)| current.len() <= LABELLED_UP_TO || i == selected)
+        .map(|&(i, x, y)| {
+            let (r, g, b) = swarm_common::palette::robot(i);
+            (x + extent / 30.0, y, i.to_string(), Color::Rgb(r, g, b))
+        })
         .collect();
     // The scale: the plot spans ±extent metres on both axes. (Robots are rings, trails dots.)
     let title = match app.view {
@@ -78,13 +86,15 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
         .x_bounds([-extent, extent])
         .y_bounds([-extent, extent])
         .paint(move |ctx| {
-            for &(r, color) in &circles {
+            for &(r, color, name) in &circles {
                 ctx.draw(&Circle {
                     x: 0.0,
                     y: 0.0,
                     radius: r,
                     color,
                 });
+                let d = r * std::f64::consts::FRAC_1_SQRT_2;
+                ctx.print(d, d, ratatui::text::Line::styled(name, color));
             }
             ctx.draw(&Points {
                 coords: &trails,
@@ -105,7 +115,26 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
                     color,
                 });
             }
+            for (x, y, id, color) in &labels {
+                ctx.print(*x, *y, ratatui::text::Line::styled(id.clone(), *color));
+            }
         })
+}
+
+/// Reference circles are grey, never a robot's or a behaviour's colour; each is named where it
+/// crosses the diagonal, so two greys need no legend to be told apart.
+fn reference_circles(
+    view: View,
+    r_conv: f64,
+    (inner, outer): (f64, f64),
+) -> Vec<(f64, Color, &'static str)> {
+    match view {
+        View::Swarm => vec![(r_conv, Color::Gray, "r_conv")],
+        View::Relative => vec![
+            (inner, Color::DarkGray, "r_rep"),
+            (outer, Color::Gray, "r_att"),
+        ],
+    }
 }
 
 fn centre(frame: &IdVec<Option<(f64, f64)>>) -> Option<(f64, f64)> {

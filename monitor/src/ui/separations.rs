@@ -27,8 +27,9 @@ fn band_color(d: f64, inner: f64, outer: f64) -> Color {
     })
 }
 
-/// The separations widget.
-pub fn separations(app: &App) -> Paragraph<'static> {
+/// The separations widget, for a panel `width` cells wide: the matrix's cells narrow (to whole
+/// metres at the narrowest) so that 16 robots fit 80 columns.
+pub fn separations(app: &App, width: u16) -> Paragraph<'static> {
     let (inner, outer) = app.bands();
     let pos = app.positions();
     // The model's own distance, so a separation here reads as the robots decided on it.
@@ -40,19 +41,22 @@ pub fn separations(app: &App) -> Paragraph<'static> {
     let title = format!(" separations (red < {inner}, green between, blue >= {outer}) ");
     let mut lines = vec![flocking_line(app)];
     if n <= MATRIX_MAX {
+        let room = usize::from(width.saturating_sub(2)).saturating_sub(5);
+        let w = [6, 5, 4].into_iter().find(|w| n * w <= room).unwrap_or(4);
+        let decimals = usize::from(w > 4);
         let mut head = vec![Span::raw("     ")];
-        head.extend(RobotId::all(n).map(|j| Span::raw(format!("{j:>6}"))));
+        head.extend(RobotId::all(n).map(|j| Span::raw(format!("{j:>w$}"))));
         lines.push(Line::from(head));
         for i in RobotId::all(n) {
             let mut row = vec![Span::raw(format!("{i:>4} "))];
             for j in RobotId::all(n) {
                 row.push(match (i == j, dist(i, j)) {
-                    (true, _) => Span::raw(format!("{:>6}", "·")),
+                    (true, _) => Span::raw(format!("{:>w$}", "·")),
                     (false, Some(d)) => Span::styled(
-                        format!("{d:>6.1}"),
+                        format!("{d:>w$.decimals$}"),
                         Style::default().fg(band_color(d, inner, outer)),
                     ),
-                    (false, None) => Span::raw(format!("{:>6}", "-")),
+                    (false, None) => Span::raw(format!("{:>w$}", "-")),
                 });
             }
             lines.push(Line::from(row));

@@ -11,10 +11,16 @@ use ratatui::widgets::{Block, Cell, Row, Table, TableState};
 use super::behaviour_color;
 use crate::app::{App, Liveness};
 
-/// Column names, in display order.
+/// Column names with their units, in display order.
 const HEADERS: [&str; COLUMNS] = [
-    "id", "pid", "state", "law", "x", "y", "θ", "v", "ω", "BSRT %", "near", "far", "sw", "live",
+    "id", "pid", "state", "law", "x m", "y m", "θ rad", "v m/s", "ω rad/s", "BSRT %", "near m",
+    "far m", "sw", "live",
 ];
+
+/// The least width of each column: as wide as the values it shows in a usual run (a state's
+/// longest name, a coordinate of four digits, a BSRT of three 100s), so that a column keeps its
+/// width when a robot changes state or moves; only a value wider than this widens it.
+const FLOORS: [u16; COLUMNS] = [4, 7, 11, 8, 8, 8, 6, 6, 7, 11, 6, 6, 5, 16];
 
 /// How many columns.
 const COLUMNS: usize = 14;
@@ -120,7 +126,9 @@ pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
             .map(|r| r[c].0.chars().count())
             .max()
             .unwrap_or(0);
-        needs[c] = u16::try_from(widest.max(h.chars().count())).unwrap_or(u16::MAX);
+        needs[c] = u16::try_from(widest.max(h.chars().count()))
+            .unwrap_or(u16::MAX)
+            .max(FLOORS[c]);
     }
     let shown = fit_columns(&needs, area.width.saturating_sub(2));
     let header = Row::new(shown.iter().map(|&c| HEADERS[c]))
@@ -150,7 +158,8 @@ pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
     let title = format!(" robots (sorted by {}; BSRT {legend}) ", app.sort.label());
     let table = Table::new(body, widths)
         .header(header)
-        .flex(Flex::SpaceBetween)
+        // Columns stay where they are: the slack goes to the right, not between them.
+        .flex(Flex::Start)
         .block(Block::bordered().title(title))
         .row_highlight_style(Style::default().add_modifier(Modifier::REVERSED));
     let mut state = TableState::default().with_selected(Some(app.selected_row()));
@@ -208,6 +217,30 @@ mod tests {
         for h in HEADERS {
             assert!(wide.contains(h), "{h} missing at 200 columns");
         }
+    }
+
+    #[test]
+    fn issue_26_columns_keep_their_place_when_a_robot_changes_state() {
+        let mut app = crate::testing::synthetic(4);
+        let at = |text: &str| {
+            text.lines()
+                .nth(1)
+                .map(|l| l.find("BSRT"))
+                .unwrap_or_default()
+        };
+        let before = screen(&app, 150);
+        let one = swarm_common::id::RobotId::FIRST;
+        if let Some(p) = app.robots[one].as_mut() {
+            // From a short state name to a long one, and a pose a digit wider.
+            p.behaviour = u8::try_from(swarm_common::state::Behaviour::Attraction.index()).unwrap();
+            p.x = -123.456;
+        }
+        let after = screen(&app, 150);
+        assert_eq!(at(&before), at(&after), "{before}\n{after}");
+        assert!(
+            after.contains("v m/s") && after.contains("near m"),
+            "{after}"
+        );
     }
 
     #[test]
