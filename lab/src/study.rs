@@ -320,34 +320,26 @@ fn sensing(size: Size) -> Plan {
             "Noisy and late peers: flock-2d ({})",
             Size::robots(&base(size))
         ),
-        panels: vec![
-            panel("BSRT against delay", DELAY, PERCENT, BSRT.to_vec()),
-            panel(
-                "closest approach against delay",
-                DELAY,
-                "closest approach (m)",
-                vec![Quantity::MinSeparation],
-            ),
-            panel(
-                "collisions against delay",
-                DELAY,
-                "collisions (count)",
-                vec![Quantity::Collisions],
-            ),
-            panel("BSRT against noise", NOISE, PERCENT, BSRT.to_vec()),
-            panel(
-                "closest approach against noise",
-                NOISE,
-                "closest approach (m)",
-                vec![Quantity::MinSeparation],
-            ),
-            panel(
-                "collisions against noise",
-                NOISE,
-                "collisions (count)",
-                vec![Quantity::Collisions],
-            ),
-        ],
+        // Per axis: the behaviours, the closest approach (m) and the collisions (a count).
+        panels: [("delay", DELAY), ("noise", NOISE)]
+            .into_iter()
+            .flat_map(|(against, x)| {
+                [
+                    (format!("BSRT against {against}"), PERCENT, BSRT.to_vec()),
+                    (
+                        format!("closest approach against {against}"),
+                        "closest approach (m)",
+                        vec![Quantity::MinSeparation],
+                    ),
+                    (
+                        format!("collisions against {against}"),
+                        "collisions (count)",
+                        vec![Quantity::Collisions],
+                    ),
+                ]
+                .map(|(title, y, q)| panel(&title, x, y, q))
+            })
+            .collect(),
         cases,
     }
 }
@@ -608,13 +600,15 @@ fn colour(q: Quantity, k: usize) -> plotters::style::RGBColor {
     }
 }
 
-/// Neutral inks for series that are not behaviours: black, grey, light grey.
+/// Inks for series that are not behaviours (quantities, control laws): four that no two series
+/// share (the laws study has four), apart from the behaviours' colours and readable on white.
 fn ink(k: usize) -> plotters::style::RGBColor {
     [
         plotters::style::RGBColor(30, 30, 30),
-        plotters::style::RGBColor(120, 120, 120),
-        plotters::style::RGBColor(190, 190, 190),
-    ][k % 3]
+        plotters::style::RGBColor(130, 130, 130),
+        crate::figures::rgb(swarm_common::palette::OKABE_ITO[1]),
+        crate::figures::rgb(swarm_common::palette::OKABE_ITO[6]),
+    ][k % 4]
 }
 
 fn write_csv(plan: &Plan, per_case: &[&[RunSummary]], path: &Path) -> anyhow::Result<()> {

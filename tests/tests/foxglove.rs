@@ -253,11 +253,37 @@ fn pause_and_resume(viewer: &mut Viewer) {
         "parameters": [{"name": "pace_hz", "value": -3.0}]}));
 }
 
+/// Every recorded step's robots, by step.
+type Steps = HashMap<u64, Vec<swarm_common::record::RobotRecord>>;
+
+/// The steps of the record at `path`.
+fn steps_of(path: &std::path::Path) -> Steps {
+    let rec = Record::read_from(std::fs::File::open(path).unwrap()).unwrap();
+    rec.steps().map(|(s, r)| (s, r.to_vec())).collect()
+}
+
+/// `swarm-world ARGS`, which must succeed.
+fn world_ok(args: &[&str]) {
+    let out = swarm_tests::world(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// Stops a server with SIGTERM; it must exit 0. Returns what it said.
+fn stop(server: ChildGuard) -> String {
+    server.signal("TERM");
+    let out = server.wait(Duration::from_secs(30));
+    let log = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert!(out.status.success(), "{log}");
+    log
+}
+
 /// What the viewer saw is what the world recorded at those ticks, to the bit.
 fn check_against(rec: &std::path::Path, seen: &Seen, robots: usize) {
-    let rec = Record::read_from(std::fs::File::open(rec).unwrap()).unwrap();
-    let steps: HashMap<u64, Vec<swarm_common::record::RobotRecord>> =
-        rec.steps().map(|(s, r)| (s, r.to_vec())).collect();
+    let steps = steps_of(rec);
     for s in &seen.scenes {
         let t = s.entities[0].timestamp.unwrap();
         let at = &steps[&step_of(t.sec(), t.nsec())];
@@ -337,10 +363,7 @@ fn issue_26_a_viewer_sees_the_worlds_poses_and_metrics_and_pauses_the_swarm() {
         String::from_utf8_lossy(&out.stderr)
     );
     drop(viewer);
-    server.signal("TERM");
-    let served = server.wait(Duration::from_secs(30));
-    let log = String::from_utf8_lossy(&served.stderr);
-    assert!(served.status.success(), "{log}");
+    let log = stop(server);
     assert!(log.contains("pace_hz must be 0"), "{log}");
     check_against(&rec, &seen, 5);
     assert_swarm_clean(&swarm);
@@ -375,13 +398,7 @@ fn issue_26_a_viewer_that_never_reads_or_dies_leaves_the_trajectory_as_it_was() 
         "a viewer changed the trajectory"
     );
     drop(frozen);
-    server.signal("TERM");
-    let served = server.wait(Duration::from_secs(30));
-    assert!(
-        served.status.success(),
-        "{}",
-        String::from_utf8_lossy(&served.stderr)
-    );
+    stop(server);
     assert_swarm_clean(&swarm);
 }
 
@@ -389,40 +406,12 @@ fn issue_26_a_viewer_that_never_reads_or_dies_leaves_the_trajectory_as_it_was() 
 fn issue_26_the_mcap_export_holds_the_scene_in_foxglove_types() {
     let dir = tempfile::tempdir().unwrap();
     let (rec, out) = (dir.path().join("run.rec"), dir.path().join("run.mcap"));
-    let run = swarm_tests::world(&[
-        "run",
-        "--preset",
-        "demo",
-        "--robots",
-        "4",
-        "--steps",
-        "50",
-        "--record",
-        rec.to_str().unwrap(),
-    ])
-    .output()
-    .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let export = swarm_tests::world(&[
-        "export",
-        rec.to_str().unwrap(),
-        "--mcap",
-        out.to_str().unwrap(),
-    ])
-    .output()
-    .unwrap();
-    assert!(
-        export.status.success(),
-        "{}",
-        String::from_utf8_lossy(&export.stderr)
-    );
-    let record = Record::read_from(std::fs::File::open(&rec).unwrap()).unwrap();
-    let steps: HashMap<u64, Vec<swarm_common::record::RobotRecord>> =
-        record.steps().map(|(s, r)| (s, r.to_vec())).collect();
+    let (rec_s, out_s) = (rec.to_str().unwrap(), out.to_str().unwrap());
+    world_ok(&[
+        "run", "--preset", "demo", "--steps", "50", "--record", rec_s,
+    ]);
+    world_ok(&["export", rec_s, "--mcap", out_s]);
+    let steps = steps_of(&rec);
     let bytes = std::fs::read(&out).unwrap();
     let mut counts: HashMap<String, usize> = HashMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
@@ -473,7 +462,7 @@ fn issue_26_a_record_is_served_and_plays_when_a_viewer_connects() {
     let swarm = unique_swarm("fox-replay");
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("run.rec");
-    let run = swarm_tests::world(&[
+    world_ok(&[
         "run",
         "--preset",
         "demo",
@@ -481,14 +470,7 @@ fn issue_26_a_record_is_served_and_plays_when_a_viewer_connects() {
         "300",
         "--record",
         rec.to_str().unwrap(),
-    ])
-    .output()
-    .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    ]);
     let mut cmd = std::process::Command::new(bin("swarm-foxglove"));
     cmd.args(["--replay", rec.to_str().unwrap(), "--rate", "2000"]);
     cmd.args(["--swarm", &swarm, "--listen", "127.0.0.1:0"]);
@@ -498,9 +480,7 @@ fn issue_26_a_record_is_served_and_plays_when_a_viewer_connects() {
     viewer.advertised(&TOPICS);
     viewer.subscribe(&["/swarm/scene", "/swarm/status"]);
     // Every scene until the player finishes is the record's step, to the bit.
-    let record = Record::read_from(std::fs::File::open(&rec).unwrap()).unwrap();
-    let steps: HashMap<u64, Vec<swarm_common::record::RobotRecord>> =
-        record.steps().map(|(s, r)| (s, r.to_vec())).collect();
+    let steps = steps_of(&rec);
     let (mut scenes, mut last) = (0, 0);
     let deadline = Instant::now() + Duration::from_secs(120);
     loop {
@@ -526,13 +506,7 @@ fn issue_26_a_record_is_served_and_plays_when_a_viewer_connects() {
     }
     assert!(last > 0, "the replay never played");
     drop(viewer);
-    server.signal("TERM");
-    let out = server.wait(Duration::from_secs(30));
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    stop(server);
     assert_swarm_clean(&swarm);
 }
 

@@ -258,3 +258,107 @@ impl View for Tracker {
         self.app.state = WorldState::Gone;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use swarm_common::preset;
+    use swarm_ipc::wire::{Roster, Topology};
+
+    fn attached(robots: usize) -> Tracker {
+        let mut cfg = preset::by_name("flock-2d").unwrap();
+        cfg.set_robot_count(robots).unwrap();
+        let mut t = Tracker::new("t");
+        t.announcement(Announcement {
+            session: 9,
+            world_pid: 1,
+            topology: Topology::Relay,
+            bounded: true,
+            replay: false,
+            config: cfg,
+            resume: None,
+            checkpoint_every: 0,
+        });
+        t
+    }
+
+    fn pose(id: u32, step: u64) -> PoseMsg {
+        PoseMsg {
+            session: 9,
+            step,
+            id,
+            x: f64::from(id),
+            y: step as f64,
+            ..PoseMsg::default()
+        }
+    }
+
+    fn tick(t: &mut Tracker, k: u64, roster: &Roster) {
+        t.tick(&TickMsg {
+            session: 9,
+            tick: k,
+            command: 0,
+            robots: 3,
+            roster: *roster,
+        });
+    }
+
+    #[test]
+    fn a_tick_is_whole_once_every_roster_robot_s_pose_came() {
+        let mut t = attached(3);
+        tick(&mut t, 0, &Roster::full(3));
+        t.pose(&pose(1, 1));
+        t.pose(&pose(3, 1));
+        assert!(t.take_ticks().is_empty(), "robot 2's pose is missing");
+        t.pose(&pose(2, 1));
+        let ticks = t.take_ticks();
+        assert_eq!(ticks.len(), 1);
+        assert_eq!(ticks[0].step, 1);
+        assert_eq!(
+            ticks[0].poses.iter().map(|p| p.id).collect::<Vec<_>>(),
+            [1, 2, 3]
+        );
+        // A pose of another session, or of a tick already drawn, changes nothing.
+        t.pose(&PoseMsg {
+            session: 8,
+            ..pose(1, 2)
+        });
+        t.pose(&pose(1, 1));
+        assert!(t.take_ticks().is_empty());
+    }
+
+    #[test]
+    fn a_tick_that_lost_a_pose_is_skipped_for_a_whole_later_one() {
+        let mut t = attached(2);
+        tick(&mut t, 0, &Roster::full(2));
+        tick(&mut t, 1, &Roster::full(2));
+        t.pose(&pose(1, 1));
+        t.pose(&pose(1, 2));
+        t.pose(&pose(2, 2));
+        let ticks = t.take_ticks();
+        assert_eq!(ticks.iter().map(|k| k.step).collect::<Vec<_>>(), [2]);
+        // Robot 2's late pose of step 1 is too old to draw now.
+        t.pose(&pose(2, 1));
+        assert!(t.take_ticks().is_empty());
+    }
+
+    #[test]
+    fn a_robot_that_leaves_the_roster_is_not_waited_for_and_is_an_event() {
+        let mut t = attached(2);
+        tick(&mut t, 0, &Roster::full(2));
+        let mut one = Roster::default();
+        one.insert(RobotId::FIRST);
+        tick(&mut t, 1, &one);
+        t.pose(&pose(1, 2));
+        assert_eq!(t.take_ticks().len(), 1, "step 2 needs robot 1 alone");
+        let events = t.take_events();
+        assert!(
+            events
+                .iter()
+                .any(|e| e.kind == "left" && e.message.contains("robot 2")),
+            "{events:?}"
+        );
+        tick(&mut t, 2, &Roster::full(2));
+        assert!(t.take_events().iter().any(|e| e.kind == "rejoined"));
+    }
+}
