@@ -9,13 +9,16 @@
 //! | `/swarm/scene` | `foxglove.SceneUpdate` | an arrow per robot coloured by behaviour, its id, a trail, the selected robot's `r_rep`/`r_att` circles |
 //! | `/tf` | `foxglove.FrameTransforms` | `world` → `robot_<id>` per tick |
 //! | `/swarm/poses` | `foxglove.PosesInFrame` | every robot's pose in `world` |
-//! | `/swarm/metrics` | JSON | per robot and per swarm, every tick (see [`metrics::Metrics`]) |
+//! | `/swarm/metrics` | JSON | per robot and per swarm, every tick up to `--metrics-hz` (see [`metrics::Metrics`]) |
 //! | `/swarm/events` | `foxglove.Log` | joins, robots that left the roster, rejoins, hosts lost, the run's state |
 //! | `/swarm/status` | JSON | the world's state, pace, session |
 //!
 //! A viewer pauses, resumes and paces the run by the parameters `paused` and `pace_hz`, and
 //! picks the robot whose circles are drawn by `selected_robot`; the requests take the
 //! monitor's path to the world, which checks them.
+//!
+//! It runs nicer than the swarm (nice 10) and wakes every 10 ms, so that on a machine the swarm
+//! keeps busy the scheduler gives the agents their cores first.
 //!
 //! This is the one crate of the workspace that names `foxglove`.
 
@@ -104,6 +107,11 @@ pub struct ServeArgs {
     /// Scenes per second at most.
     #[arg(long, value_name = "HZ", default_value_t = 30, value_parser = clap::value_parser!(u32).range(1..=240))]
     pub scene_hz: u32,
+    /// Metrics messages per second at most: every tick of a run paced up to this, a sample of
+    /// the ticks of a faster one (each costs the server tens of microseconds of a core the
+    /// swarm may need).
+    #[arg(long, value_name = "HZ", default_value_t = 250, value_parser = clap::value_parser!(u32).range(1..=10_000))]
+    pub metrics_hz: u32,
     /// Trail length, points per robot (0: no trails).
     #[arg(long, value_name = "POINTS", default_value_t = 120, value_parser = clap::value_parser!(u32).range(0..=10_000))]
     pub trail_points: u32,

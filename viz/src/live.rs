@@ -28,13 +28,19 @@ use crate::scene::{self, Robot, Style, Trails};
 use crate::tracker::{Level, Tick, Tracker};
 use crate::{ServeArgs, topics};
 
-/// How often the swarm's samples are read: below a tick at real-time pace (10 ms).
-const POLL: Duration = Duration::from_millis(2);
+/// How often the swarm's samples are read. Each robot's queue at the server holds 4 poses, so
+/// this catches every tick of a run paced up to 400 Hz (real time is 100); and a server that
+/// woke more often took the agents' cores from them more often (a 16-robot swarm that ran
+/// unpaced lost a quarter of its pace to a 2 ms poll).
+const POLL: Duration = Duration::from_millis(10);
 /// How often the status goes out when nothing changes.
 const STATUS_EVERY: Duration = Duration::from_millis(500);
 /// Above this many robots, metrics go out at the scene's rate, not every tick: a tick of
 /// 4,096 robots is 8 million pairs for the closest one, on the cores the swarm runs on.
 const METRICS_EVERY_TICK_UP_TO: usize = 256;
+/// How much nicer than the swarm the server runs: on a machine the swarm keeps busy, the
+/// scheduler gives the swarm the cores first.
+const NICER: i32 = 10;
 
 /// The server's channels.
 pub struct Channels {
@@ -244,6 +250,9 @@ enum Playback {
 /// Serves `args.swarm` until a stop signal.
 pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     let stop = StopFlag::on_signals()?;
+    // Before any thread starts, so that the SDK's threads inherit it. A server that cannot be
+    // nicer still serves.
+    let _ = rustix::process::nice(NICER);
     let ctx = Context::new();
     let channels = Channels::new(&ctx)?;
     let (tx, rx) = crossbeam::channel::bounded(64);
@@ -301,6 +310,7 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         replay: player.as_ref().map(|_| Playback::Waiting),
     };
     let scene_every = Duration::from_secs_f64(1.0 / f64::from(args.scene_hz));
+    let metrics_every = Duration::from_secs_f64(1.0 / f64::from(args.metrics_hz));
     while !stop.is_raised() {
         let started = Instant::now();
         if let Some(p) = player.as_mut()
@@ -312,7 +322,7 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         }
         source.poll(&mut served.tracker);
         served.controls(&rx, &source);
-        served.publish(&channels, scene_every);
+        served.publish(&channels, scene_every, metrics_every);
         if let Some(params) = served.status(&channels) {
             if let Ok(mut s) = shown.lock() {
                 s.clone_from(&params);
@@ -352,7 +362,7 @@ impl Served {
         }
     }
 
-    fn publish(&mut self, ch: &Channels, scene_every: Duration) {
+    fn publish(&mut self, ch: &Channels, scene_every: Duration, metrics_every: Duration) {
         let t = &mut self.tracker;
         let session = t.app.announcement.as_ref().map(|a| a.session);
         if session != self.session {
@@ -381,10 +391,15 @@ impl Served {
             return;
         };
         let ticks = t.take_ticks();
-        let every_tick = cfg.robots.len() <= METRICS_EVERY_TICK_UP_TO;
+        let every = if cfg.robots.len() <= METRICS_EVERY_TICK_UP_TO {
+            metrics_every
+        } else {
+            scene_every.max(metrics_every)
+        };
         for tick in ticks {
             self.trails.push(&robots_of(&tick));
-            let due = every_tick || self.last_metrics.is_none_or(|l| l.elapsed() >= scene_every);
+            // At most one a period: the first whole tick after it.
+            let due = self.last_metrics.is_none_or(|l| l.elapsed() >= every);
             if ch.metrics.has_sinks() && due {
                 self.last_metrics = Some(Instant::now());
                 let m = self.meter.measure(tick.step, &cfg, &tick.poses);
