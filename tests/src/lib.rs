@@ -624,6 +624,17 @@ pub fn match_faults(
 /// Waits until the world of `swarm` is past `tick`, and returns the tick it is at; fails the
 /// test with the world's stderr if it exits first.
 pub fn wait_for_tick(swarm: &str, tick: u64, w: &mut ChildGuard) -> u64 {
+    wait_for_tick_of(swarm, tick, w, &mut [])
+}
+
+/// [`wait_for_tick`] for a world whose agents the test started: a failure also says which
+/// robots hold no node in the swarm and what every agent that exited or spoke said.
+pub fn wait_for_tick_of(
+    swarm: &str,
+    tick: u64,
+    w: &mut ChildGuard,
+    agents: &mut [ChildGuard],
+) -> u64 {
     let mut watch = swarm_ipc::watch::StatusWatch::new(swarm).expect("watch the status");
     // Paced by the machine: the wait goes on while the world makes progress (robots joining,
     // ticks passing), and fails after a minute without any.
@@ -657,10 +668,45 @@ pub fn wait_for_tick(swarm: &str, tick: u64, w: &mut ChildGuard) -> u64 {
     let log = w.stderr_so_far();
     let tail: Vec<&str> = log.lines().rev().take(20).collect();
     panic!(
-        "the world never reached tick {tick}: no progress for {NO_PROGRESS:?} (last status {:?}); the world's log ends:\n{}",
+        "the world never reached tick {tick}: no progress for {NO_PROGRESS:?} (last status {:?}); the world's log ends:\n{}{}",
         watch.latest(),
-        tail.into_iter().rev().collect::<Vec<_>>().join("\n")
+        tail.into_iter().rev().collect::<Vec<_>>().join("\n"),
+        agents_report(swarm, agents)
     );
+}
+
+/// Which of `agents` (robots 1, 2, … in order) hold no node in `swarm`, and what those that
+/// exited or wrote anything said.
+fn agents_report(swarm: &str, agents: &mut [ChildGuard]) -> String {
+    use std::fmt::Write as _;
+    if agents.is_empty() {
+        return String::new();
+    }
+    let nodes = swarm_ipc::clean::inspect(swarm, false)
+        .map(|l| l.alive_nodes)
+        .unwrap_or_default();
+    let mut out = String::from("\nagents:");
+    for (i, a) in agents.iter_mut().enumerate() {
+        let id = i + 1;
+        let held = nodes.iter().any(|n| n.contains(&format!("/agent/{id} ")));
+        let said = a.stderr_so_far();
+        let running = a.is_running();
+        if !held || !running || !said.is_empty() {
+            let _ = write!(
+                out,
+                "\n  robot {id} (pid {}): {}, {}; said: {}",
+                a.pid(),
+                if running { "running" } else { "exited" },
+                if held {
+                    "holds its node"
+                } else {
+                    "holds no node"
+                },
+                said.trim_end()
+            );
+        }
+    }
+    out
 }
 
 /// How long a wait paced by the machine goes on without any progress before it fails.

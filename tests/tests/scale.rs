@@ -50,7 +50,7 @@ fn issue_10_a_256_robot_swarm_keeps_its_monitor_record_and_fault_detection() {
         .collect();
     let monitor = swarm_tests::bin("swarm-monitor");
     let tmux = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 200, 60);
-    wait_for_tick(&swarm, 60, &mut w);
+    swarm_tests::wait_for_tick_of(&swarm, 60, &mut w, &mut agents);
     let mut screen = String::new();
     assert!(
         wait_until(Duration::from_secs(60), || {
