@@ -584,6 +584,16 @@ impl Config {
         }
     }
 
+    /// The behaviour bands `(inner, outer)` the monitor, the figures and the viewer draw:
+    /// `r_rep`/`r_att`, or `r_d ∓ ε` for the pair model.
+    pub fn bands(&self) -> (f64, f64) {
+        if self.model == Model::Pair {
+            (self.r_desired - self.epsilon, self.r_desired + self.epsilon)
+        } else {
+            (self.r_rep, self.r_att)
+        }
+    }
+
     /// The radius within which two robots count as linked in the flocking metrics.
     pub fn link_radius(&self) -> f64 {
         if self.model == Model::Pair {

@@ -161,7 +161,7 @@ pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
             "All robots relative to the swarm centre (Fig. 4.3)",
             &|p| relative_to_centre(p, &t, cfg.r_conv()),
         )?;
-        let (inner, outer) = bands(&cfg);
+        let (inner, outer) = cfg.bands();
         fig(
             "robot1.png",
             "The other robots relative to robot 1 (Fig. 4.2)",
@@ -199,13 +199,5 @@ fn band_names(model: Model) -> (&'static str, &'static str) {
         ("r_d − ε", "r_d + ε")
     } else {
         ("r_rep", "r_att")
-    }
-}
-
-fn bands(cfg: &Config) -> (f64, f64) {
-    if cfg.model == Model::Pair {
-        (cfg.r_desired - cfg.epsilon, cfg.r_desired + cfg.epsilon)
-    } else {
-        (cfg.r_rep, cfg.r_att)
     }
 }

@@ -344,14 +344,9 @@ impl App {
 
     /// The behaviour bands `(inner, outer)`: `r_rep`/`r_att`, or `r_d ∓ ε` for the pair model.
     pub fn bands(&self) -> (f64, f64) {
-        match &self.announcement {
-            Some(a) if a.config.model == Model::Pair => (
-                a.config.r_desired - a.config.epsilon,
-                a.config.r_desired + a.config.epsilon,
-            ),
-            Some(a) => (a.config.r_rep, a.config.r_att),
-            None => (0.0, 0.0),
-        }
+        self.announcement
+            .as_ref()
+            .map_or((0.0, 0.0), |a| a.config.bands())
     }
 
     /// Every robot's latest position, if seen.

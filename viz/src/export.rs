@@ -79,7 +79,7 @@ fn channel<T: Encode>(out: &mut McapOut, topic: &str) -> anyhow::Result<u16> {
 
 impl McapChannels for SceneChannels {
     fn start(&mut self, out: &mut McapOut, config: &Config) -> anyhow::Result<()> {
-        self.style = Style::new(band_of(config), None);
+        self.style = Style::new(config.bands(), None);
         self.ids = Some(Ids {
             scene: channel::<foxglove::messages::SceneUpdate>(out, topics::SCENE)?,
             tf: channel::<foxglove::messages::FrameTransforms>(out, topics::TF)?,
@@ -107,7 +107,7 @@ impl McapChannels for SceneChannels {
             })
             .collect();
         self.trails.push(&robots);
-        let stamp = stamp_of(t_ns);
+        let stamp = scene::stamp(t_ns);
         let _ = step;
         let (s, tf, p) = {
             let ids = self.ids()?;
@@ -130,7 +130,7 @@ impl McapChannels for SceneChannels {
             _ => log::Level::Warning,
         };
         let msg = Log {
-            timestamp: Some(stamp_of(t_ns)),
+            timestamp: Some(scene::stamp(t_ns)),
             level: level as i32,
             message: if event.detail.is_empty() {
                 format!("robot {} {}", event.id, event.kind)
@@ -142,24 +142,5 @@ impl McapChannels for SceneChannels {
         };
         let events = self.ids()?.events;
         self.write(out, events, t_ns, &msg)
-    }
-}
-
-fn stamp_of(t_ns: u64) -> foxglove::messages::Timestamp {
-    let sec = u32::try_from(t_ns / 1_000_000_000).unwrap_or(u32::MAX);
-    #[allow(clippy::cast_possible_truncation)]
-    let nsec = (t_ns % 1_000_000_000) as u32;
-    foxglove::messages::Timestamp::new(sec, nsec)
-}
-
-/// The behaviour bands of a configuration (as the monitor shows them).
-pub fn band_of(config: &Config) -> (f64, f64) {
-    if config.model == swarm_common::config::Model::Pair {
-        (
-            config.r_desired - config.epsilon,
-            config.r_desired + config.epsilon,
-        )
-    } else {
-        (config.r_rep, config.r_att)
     }
 }

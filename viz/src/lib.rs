@@ -112,7 +112,7 @@ pub struct ServeArgs {
     /// swarm may need).
     #[arg(long, value_name = "HZ", default_value_t = 250, value_parser = clap::value_parser!(u32).range(1..=10_000))]
     pub metrics_hz: u32,
-    /// Trail length, points per robot (0: no trails).
+    /// Trail length, points per robot, one per scene (0: no trails).
     #[arg(long, value_name = "POINTS", default_value_t = 120, value_parser = clap::value_parser!(u32).range(0..=10_000))]
     pub trail_points: u32,
     /// The robot whose `r_rep`/`r_att` circles are drawn at first (the `selected_robot`
@@ -126,9 +126,6 @@ pub struct ServeArgs {
     /// With `--replay`: steps per second at first (100 = real time at T = 0.01 s).
     #[arg(long, value_name = "HZ", requires = "replay", default_value_t = 100.0)]
     pub rate: f64,
-    /// Trail length, derived.
-    #[arg(skip)]
-    pub trail: usize,
 }
 
 /// The whole `swarm-foxglove` program.
@@ -138,7 +135,6 @@ pub fn main_entry() -> std::process::ExitCode {
         Ok(a) => a,
         Err(code) => return code,
     };
-    args.trail = args.trail_points as usize;
     if args.replay.is_some() && std::env::var_os("SWARM_NAME").is_none() && args.swarm == "swarm" {
         // A replay's own name: never the live swarm's, never another replay's.
         args.swarm = format!("replay-{}", std::process::id());

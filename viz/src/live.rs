@@ -299,7 +299,7 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
     let mut served = Served {
         tracker,
         meter: Meter::default(),
-        trails: Trails::new(args.trail),
+        trails: Trails::new(args.trail_points as usize),
         latest: None,
         drawn: None,
         selected: args.selected.and_then(RobotId::new),
@@ -387,22 +387,21 @@ impl Served {
                 ..Log::default()
             });
         }
-        let Some(cfg) = t.app.announcement.as_ref().map(|a| a.config.clone()) else {
+        let ticks = t.take_ticks();
+        let Some(cfg) = self.tracker.app.announcement.as_ref().map(|a| &a.config) else {
             return;
         };
-        let ticks = t.take_ticks();
         let every = if cfg.robots.len() <= METRICS_EVERY_TICK_UP_TO {
             metrics_every
         } else {
             scene_every.max(metrics_every)
         };
         for tick in ticks {
-            self.trails.push(&robots_of(&tick));
             // At most one a period: the first whole tick after it.
             let due = self.last_metrics.is_none_or(|l| l.elapsed() >= every);
             if ch.metrics.has_sinks() && due {
                 self.last_metrics = Some(Instant::now());
-                let m = self.meter.measure(tick.step, &cfg, &tick.poses);
+                let m = self.meter.measure(tick.step, cfg, &tick.poses);
                 if let Ok(bytes) = serde_json::to_vec(&m) {
                     ch.metrics.log(&bytes);
                 }
@@ -419,6 +418,9 @@ impl Served {
         self.last_scene = Some(Instant::now());
         let stamp = scene::timestamp(latest.step, cfg.dt_s);
         let robots = robots_of(latest);
+        // A trail point per scene, as the monitor keeps one per frame: a trail spans the same
+        // wall time however fast the swarm runs.
+        self.trails.push(&robots);
         let style = Style::new(self.tracker.app.bands(), self.selected);
         ch.scene
             .log(&scene::scene(stamp, &robots, &self.trails, &style));

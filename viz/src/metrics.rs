@@ -10,7 +10,7 @@ use serde::Serialize;
 use swarm_common::config::Config;
 use swarm_common::flocking::{FlockingTrack, order_of};
 use swarm_common::id::RobotId;
-use swarm_common::spectral::{LAMBDA2_UP_TO, algebraic_connectivity};
+use swarm_common::spectral::LAMBDA2_UP_TO;
 use swarm_common::state::{Behaviour, Pose};
 use swarm_ipc::wire::PoseMsg;
 
@@ -98,16 +98,23 @@ impl Meter {
             .filter_map(|p| RobotId::new(p.id).map(|id| (id, p.state().pose)))
             .collect();
         let link = cfg.link_radius();
-        let mut track = FlockingTrack::new(link, cfg.robot_radius_m);
+        let n = robots.len();
+        let due = n <= LAMBDA2_UP_TO
+            && self.lambda2.is_none_or(|(_, _, at)| {
+                n <= LAMBDA2_EVERY_TICK_UP_TO || at.elapsed() >= Duration::from_secs(1)
+            });
+        // λ₂ from the links the track finds for the components, when it is due this tick.
+        let mut track = FlockingTrack::new(link, cfg.robot_radius_m).with_lambda_up_to(if due {
+            LAMBDA2_UP_TO
+        } else {
+            0
+        });
         track.observe(&robots, |i, j| distance(&robots[i].1, &robots[j].1));
         let summary = track.summary();
-        let points: Vec<(f64, f64)> = robots.iter().map(|(_, p)| (p.x, p.y)).collect();
-        let n = points.len();
-        let due = self.lambda2.is_none_or(|(_, _, at)| {
-            n <= LAMBDA2_EVERY_TICK_UP_TO || at.elapsed() >= Duration::from_secs(1)
-        });
-        if n <= LAMBDA2_UP_TO && due {
-            self.lambda2 = algebraic_connectivity(&points, link).map(|l| (tick, l, Instant::now()));
+        if due {
+            self.lambda2 = summary
+                .and_then(|s| s.algebraic_connectivity_mean)
+                .map(|l| (tick, l, Instant::now()));
         } else if n > LAMBDA2_UP_TO {
             self.lambda2 = None;
         }

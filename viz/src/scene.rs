@@ -105,7 +105,11 @@ impl Trails {
 
 /// Simulated time `step · dt` as a Foxglove timestamp (saturating: a run of 136 years).
 pub fn timestamp(step: u64, dt_s: f64) -> Timestamp {
-    let ns = nanos(step, dt_s);
+    stamp(nanos(step, dt_s))
+}
+
+/// `ns` nanoseconds of simulated time as a Foxglove timestamp.
+pub fn stamp(ns: u64) -> Timestamp {
     let sec = u32::try_from(ns / 1_000_000_000).unwrap_or(u32::MAX);
     #[allow(clippy::cast_possible_truncation)]
     let nsec = (ns % 1_000_000_000) as u32;
