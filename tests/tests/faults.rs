@@ -355,8 +355,11 @@ fn issue_20_a_forger_flooding_while_both_cores_are_busy_cannot_stop_a_run() {
         let mut all = vec!["--topology", topology];
         all.extend_from_slice(&args);
         let (s, forged, _) = forged_run(&swarm, &["600", "--flood"], &all);
+        // A reader holds 4 poses of a publisher: twice that for each of the 300 steps keeps
+        // every queue full. How far beyond it the forger gets is the machine's business: 9,278
+        // in a CI run with two more `yes` loops beside the two busy loops here.
         assert!(
-            forged > 10_000,
+            forged > 300 * 2 * 4,
             "{topology}: the forger sent only {forged} poses"
         );
         assert!(events_of(&s, "quarantined").is_empty(), "{topology}: {s}");
