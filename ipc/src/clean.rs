@@ -7,12 +7,13 @@
 
 use std::path::{Path, PathBuf};
 
-use iceoryx2::node::NodeView as _;
+use iceoryx2::node::{DeadNodeView, NodeView as _};
 use iceoryx2::prelude::*;
 
 use std::time::{Duration, Instant};
 
 use crate::error::{IpcError, Result, port};
+use crate::generation::Locked;
 use crate::wire::service_names;
 
 /// What a swarm still holds in shared memory.
@@ -27,10 +28,19 @@ pub struct Leftovers {
     /// Files of the swarm in `/dev/shm`: its segments (by its prefix) and everything in its own
     /// directory (while it runs, its files; once it is gone, whatever nobody removed).
     pub files: Vec<String>,
+    /// Dead nodes whose resources this look removed.
+    pub removed_dead_nodes: usize,
+    /// Files of the swarm this look removed (its dead nodes' among them).
+    pub removed_files: usize,
 }
 
 impl Leftovers {
-    /// Whether nothing of the swarm is left.
+    /// Whether anything was removed.
+    pub fn removed_any(&self) -> bool {
+        self.removed_dead_nodes > 0 || self.removed_files > 0
+    }
+
+    /// Whether nothing of the swarm is left (what was removed aside).
     pub fn is_empty(&self) -> bool {
         self.alive_nodes.is_empty()
             && self.dead_nodes.is_empty()
@@ -110,16 +120,41 @@ pub(crate) fn remove_remains_if_unused(swarm: &str) {
 /// How long the last process out of a swarm spends on a dead node's debris before it leaves.
 const LAST_OUT_WAIT: Duration = Duration::from_secs(2);
 
+/// The swarm's directory, locked for this process alone ([`Locked::Busy`] too if it cannot be
+/// looked at): while a process makes a node of the swarm, the swarm is not gone.
+fn lock_alone(swarm: &str) -> Locked {
+    crate::domain::root_dir(swarm)
+        .and_then(|root| crate::generation::alone(Path::new(&root)))
+        .unwrap_or(Locked::Busy)
+}
+
 /// [`remove_remains_if_unused`] without its clean-up of dead nodes; false if a node is left.
+/// Done only while no other process is making a node of the swarm (one that is will be out
+/// last itself), and the generation goes with the rest: the next start draws a new one.
 fn remove_remains(swarm: &str) -> bool {
-    let (Ok(config), Ok(root), Ok(claims)) = (
-        crate::domain::iceoryx2_config(swarm),
+    match lock_alone(swarm) {
+        Locked::Busy => true,
+        held => remove_remains_under(swarm, &held),
+    }
+}
+
+/// [`remove_remains`], with the swarm's directory locked already.
+fn remove_remains_under(swarm: &str, held: &Locked) -> bool {
+    let (Ok(root), Ok(claims)) = (
         crate::domain::root_dir(swarm),
         crate::claim::claims_dir(swarm),
     ) else {
         return true;
     };
-    let nodes = PathBuf::from(config.global.node_dir().to_string());
+    let root = PathBuf::from(root);
+    // The same for every generation (the configuration's directories do not depend on it).
+    let config = iceoryx2::config::Config::default();
+    let mut dirs = config.global.clone();
+    let root_path = iceoryx2::prelude::Path::new(root.as_os_str().as_encoded_bytes());
+    if let Ok(p) = &root_path {
+        dirs.set_root_path(p);
+    }
+    let nodes = PathBuf::from(dirs.node_dir().to_string());
     let any_node = std::fs::read_dir(&nodes).is_ok_and(|mut d| d.next().is_some());
     if any_node {
         return false;
@@ -131,15 +166,19 @@ fn remove_remains(swarm: &str) -> bool {
         }
     }
     // Each only if empty: a directory that still holds something is not removed.
-    let _ = std::fs::remove_dir(PathBuf::from(config.global.service_dir().to_string()));
+    let _ = std::fs::remove_dir(PathBuf::from(dirs.service_dir().to_string()));
     let _ = std::fs::remove_dir(&nodes);
     crate::claim::sweep(&claims);
+    if let Locked::Held(held) = held {
+        crate::generation::forget(&root, held);
+    }
     let _ = std::fs::remove_dir(root);
     true
 }
 
 /// Removes every file of swarm `swarm` (its segments in `/dev/shm` and its directory), when no
 /// process of it lives; whether nothing is left.
+/// Called with the swarm's directory locked alone (see [`lock_alone`]): its generation goes too.
 fn wipe(swarm: &str) -> bool {
     let (Ok(root), Ok(claims)) = (
         crate::domain::root_dir(swarm),
@@ -239,36 +278,72 @@ pub fn inspect_within(swarm: &str, remove_dead: bool, limit: Duration) -> Result
     }
 }
 
-/// Lists what `swarm` holds; with `remove_dead`, first removes the resources of its dead nodes
-/// (and, once no node of the swarm is left, its management segment).
-pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
-    service_names::validate(swarm)?;
-    let root = service_names::root(swarm);
-    let config = &crate::domain::iceoryx2_config(swarm)?;
-    let mut out = Leftovers::default();
-    let mut dead = Vec::new();
-    let ours = |name: &str| name.starts_with(&root);
+/// The swarm's nodes that iceoryx2 lists under `config`: the live ones named in `out`, the dead
+/// ones in `dead`, for removal. Every node in the swarm's directory is the swarm's, named for a
+/// role or not (an observer's): a live observer is as much the swarm as its world.
+fn list_nodes(
+    config: &iceoryx2::config::Config,
+    out: &mut Leftovers,
+    dead: &mut Vec<(String, DeadNodeView<ipc::Service>)>,
+) -> Result<()> {
     Node::<ipc::Service>::list(config, |state| {
         match state {
             NodeState::Alive(view) => {
-                if let Some(d) = view.details().as_ref().filter(|d| ours(d.name().as_str())) {
-                    out.alive_nodes.push(format!(
-                        "{} (pid {})",
-                        d.name().as_str(),
-                        d.process_id().value()
-                    ));
-                }
+                let pid = view
+                    .details()
+                    .as_ref()
+                    .map_or(0, |d| d.process_id().value());
+                let name = view
+                    .details()
+                    .as_ref()
+                    .map(|d| d.name().as_str())
+                    .filter(|n| !n.is_empty())
+                    .unwrap_or("an observer")
+                    .to_owned();
+                out.alive_nodes.push(format!("{name} (pid {pid})"));
             }
             NodeState::Dead(view) => {
-                if let Some(d) = view.details().as_ref().filter(|d| ours(d.name().as_str())) {
-                    dead.push((d.name().as_str().to_owned(), view));
-                }
+                let name = view
+                    .details()
+                    .as_ref()
+                    .map_or("an observer", |d| d.name().as_str())
+                    .to_owned();
+                dead.push((name, view));
             }
             NodeState::Inaccessible(_) | NodeState::Undefined(_) => {}
         }
         CallbackProgression::Continue
     })
     .map_err(port("list iceoryx2 nodes"))?;
+    Ok(())
+}
+
+/// Lists what `swarm` holds; with `remove_dead`, first removes the resources of its dead nodes
+/// (and, once no node of the swarm is left, its management segment).
+pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
+    service_names::validate(swarm)?;
+    let root = service_names::root(swarm);
+    let mut out = Leftovers::default();
+    let mut dead = Vec::new();
+    let ours = |name: &str| name.starts_with(&root);
+    // Held from the listing to the removal: a node made between them would be taken for
+    // garbage (and its generation with it).
+    let held = if remove_dead {
+        lock_alone(swarm)
+    } else {
+        Locked::Busy
+    };
+    let files_before = if remove_dead {
+        swarm_files(swarm).len()
+    } else {
+        0
+    };
+    // Without a generation no node or service of the swarm can be listed; whatever files are
+    // left are found by name below.
+    let config = crate::domain::existing_config(swarm)?;
+    if let Some(config) = &config {
+        list_nodes(config, &mut out, &mut dead)?;
+    }
     // Nothing of the swarm alive, and no world about to start (its name is held here for the
     // while): every file of the swarm is garbage, and goes at once, without asking iceoryx2 to
     // open any of it (a damaged service file kept iceoryx2's listing waiting for good).
@@ -276,6 +351,7 @@ pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
     // files takes milliseconds.
     let claims = crate::claim::claims_dir(swarm)?;
     let wiped = remove_dead
+        && !matches!(held, Locked::Busy)
         && out.alive_nodes.is_empty()
         && (!dead.is_empty() || swarm_files(swarm).iter().any(|f| !f.starts_with(&claims)))
         && match crate::claim::Claim::take(&crate::claim::ClaimName::world(swarm)?) {
@@ -289,31 +365,43 @@ pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
             Err(_) => false,
         };
     if wiped {
+        out.removed_dead_nodes = dead.len();
+        out.removed_files = files_before;
         return Ok(out);
     }
     for (name, view) in dead {
-        if !remove_dead {
+        if remove_dead {
+            match view.try_remove_stale_resources() {
+                Ok(()) => out.removed_dead_nodes += 1,
+                Err(e) => out.dead_nodes.push(format!("{name} (cleanup failed: {e})")),
+            }
+        } else {
             out.dead_nodes.push(name);
-        } else if let Err(e) = view.try_remove_stale_resources() {
-            out.dead_nodes.push(format!("{name} (cleanup failed: {e})"));
         }
     }
-    ipc::Service::list(config, |details| {
-        let name = details.static_details.name().as_str();
-        if ours(name) {
-            out.services.push(name.to_owned());
-        }
-        CallbackProgression::Continue
-    })
-    .map_err(port("list iceoryx2 services"))?;
+    if let Some(config) = &config {
+        ipc::Service::list(config, |details| {
+            let name = details.static_details.name().as_str();
+            if ours(name) {
+                out.services.push(name.to_owned());
+            }
+            CallbackProgression::Continue
+        })
+        .map_err(port("list iceoryx2 services"))?;
+    }
     out.services.sort();
-    if remove_dead && out.alive_nodes.is_empty() && out.dead_nodes.is_empty() {
-        remove_remains(swarm);
+    if remove_dead
+        && !matches!(held, Locked::Busy)
+        && out.alive_nodes.is_empty()
+        && out.dead_nodes.is_empty()
+    {
+        remove_remains_under(swarm, &held);
     }
     out.files = swarm_files(swarm)
         .iter()
         .map(|p| p.display().to_string())
         .collect();
     out.files.sort();
+    out.removed_files = files_before.saturating_sub(out.files.len());
     Ok(out)
 }

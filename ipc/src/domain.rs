@@ -8,11 +8,13 @@
 //! configuration is built here, never read from a `config/iceoryx2.toml` that happens to lie in
 //! the working directory.
 
+use std::path::Path;
 use std::sync::OnceLock;
 
 use iceoryx2::prelude::{FileName, SemanticString as _};
 
 use crate::error::{IpcError, Result};
+use crate::generation::{DirLock, Generation};
 
 static DOMAIN: OnceLock<String> = OnceLock::new();
 
@@ -91,8 +93,9 @@ pub fn root_dir(swarm: &str) -> Result<String> {
     ))
 }
 
-/// The iceoryx2 configuration of swarm `swarm` in this process's domain: iceoryx2's defaults,
-/// with the swarm's own file prefix ([`file_prefix`]) and directory ([`root_dir`]).
+/// The iceoryx2 configuration of swarm `swarm` in this process's domain, in generation
+/// `generation`: iceoryx2's defaults, with the swarm's own file prefix ([`file_prefix`] and the
+/// generation's tag, see [`crate::generation`]) and directory ([`root_dir`]).
 ///
 /// Every swarm is an iceoryx2 world of its own. iceoryx2 lists its nodes by reading its node
 /// directory and looking at every entry, whenever a world's node is made and whenever `clean`
@@ -100,16 +103,38 @@ pub fn root_dir(swarm: &str) -> Result<String> {
 /// 1,024-robot one paid for 4,000 nodes on every scan (16 s for a 100-step run, and 12,000
 /// `stat`s at a start even with a prefix of its own). A process that does not use this
 /// configuration (a stray, or iceoryx2's own tools with their defaults) does not see the swarm.
-pub fn iceoryx2_config(swarm: &str) -> Result<iceoryx2::config::Config> {
+fn config_of(swarm: &str, generation: Generation) -> Result<iceoryx2::config::Config> {
     let mut config = iceoryx2::config::Config::default();
-    if let Ok(prefix) = FileName::new(file_prefix(swarm).as_bytes()) {
-        config.global.prefix = prefix;
-    }
+    let prefix = format!("{}{}", file_prefix(swarm), generation.tag());
+    config.global.prefix = FileName::new(prefix.as_bytes())
+        .map_err(|e| IpcError::Private(format!("{prefix} is no iceoryx2 file name: {e:?}")))?;
     let root = root_dir(swarm)?;
     let root = iceoryx2::prelude::Path::new(root.as_bytes())
         .map_err(|e| IpcError::Private(format!("{root} is no iceoryx2 path: {e:?}")))?;
     config.global.set_root_path(&root);
     Ok(config)
+}
+
+/// The configuration of swarm `swarm` and the lock that keeps its generation while the caller
+/// makes its node (drop it once the node is made); the swarm's generation is drawn if it has
+/// none yet (see [`crate::generation`]).
+pub fn enter(swarm: &str) -> Result<(iceoryx2::config::Config, DirLock)> {
+    let (generation, held) = crate::generation::enter(Path::new(&root_dir(swarm)?))?;
+    Ok((config_of(swarm, generation)?, held))
+}
+
+/// The configuration of swarm `swarm` (its generation drawn if it has none): for a process
+/// that makes a node without [`enter`]'s lock (the tests' forger, the benches' floors).
+pub fn iceoryx2_config(swarm: &str) -> Result<iceoryx2::config::Config> {
+    enter(swarm).map(|(config, _)| config)
+}
+
+/// The configuration of swarm `swarm` as it is, without drawing a generation: `None` if the
+/// swarm has none (no node of it can then be found).
+pub(crate) fn existing_config(swarm: &str) -> Result<Option<iceoryx2::config::Config>> {
+    crate::generation::read(Path::new(&root_dir(swarm)?))?
+        .map(|g| config_of(swarm, g))
+        .transpose()
 }
 
 #[cfg(test)]
@@ -124,6 +149,30 @@ mod tests {
         assert!(a.ends_with("-a_") && ab.ends_with("-a_b_"));
         let longest = file_prefix(&"x".repeat(crate::wire::service_names::MAX_SWARM_NAME));
         assert!(FileName::new(longest.as_bytes()).is_ok(), "{longest}");
+    }
+
+    #[test]
+    fn the_longest_path_iceoryx2_makes_fits_its_limit() {
+        // iceoryx2 panics on a path past 255 bytes. Its longest: a node's service tag, under
+        // the directory of the largest uid in its last slot, the longest swarm name, the
+        // generation's tag, a 39-digit node id and a 40-digit service hash; and a connection
+        // in `/dev/shm`, named by two 39-digit port ids.
+        let prefix = format!(
+            "{}{:08x}_",
+            file_prefix(&"x".repeat(crate::wire::service_names::MAX_SWARM_NAME)),
+            u32::MAX
+        );
+        let id = u128::MAX.to_string();
+        let hash = "f".repeat(40);
+        let tag = format!(
+            "/dev/shm/swarm-{}.1023/sw-{:016x}/nodes/{id}/{prefix}{hash}.service_tag",
+            u32::MAX,
+            u64::MAX
+        );
+        let connection = format!("/dev/shm/{prefix}{hash}_{id}_{id}.connection");
+        for path in [tag, connection] {
+            assert!(path.len() <= 255, "{} bytes: {path}", path.len());
+        }
     }
 
     #[test]

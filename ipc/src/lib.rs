@@ -23,6 +23,7 @@ pub mod crash;
 pub mod domain;
 pub mod doorbell;
 pub mod error;
+pub mod generation;
 pub mod limits;
 pub mod liveness;
 pub mod monitor;

@@ -108,13 +108,32 @@ impl StopFlag {
 /// the first tick. Only the world keeps the scan on creation, which removes what a crashed
 /// predecessor left; dead agents are cleaned by the world's cleanup worker, which knows when one
 /// died, and by `swarm-world clean`.
-fn iceoryx2_config(swarm: &str, role: Role) -> Result<iceoryx2::config::Config> {
-    let mut config = crate::domain::iceoryx2_config(swarm)?;
+fn policy(config: &mut iceoryx2::config::Config, role: Role) {
     let global = &mut config.global;
     global.node.cleanup_dead_nodes_on_creation = role == Role::World;
     global.node.cleanup_dead_nodes_on_destruction = false;
     global.service.cleanup_dead_nodes_on_open = false;
-    Ok(config)
+}
+
+/// Closes the swarm's node counter to other users. iceoryx2 makes it writable by everyone (it
+/// serves every user of a domain), so any user who sees it in `/dev/shm` could cut it short
+/// and crash the next process to make a node; the swarm's processes are all of one user. The
+/// world does it, once its node (and so the counter) exists: one listing of `/dev/shm` a run.
+fn close_node_counter(config: &iceoryx2::config::Config) {
+    use std::os::unix::fs::PermissionsExt as _;
+    let prefix = config.global.prefix.to_string();
+    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+        return;
+    };
+    for e in entries.filter_map(std::result::Result::ok) {
+        let ours = e
+            .file_name()
+            .to_str()
+            .is_some_and(|n| n.starts_with(&prefix) && n.ends_with(".global_mgmt"));
+        if ours {
+            let _ = std::fs::set_permissions(e.path(), std::fs::Permissions::from_mode(0o600));
+        }
+    }
 }
 
 /// A claim that failed for a reason other than its name being held.
@@ -213,7 +232,9 @@ impl SwarmNode {
             Role::World | Role::Agent(_) | Role::Bridge => StopFlag::on_signals()?,
             Role::Monitor | Role::Observer => StopFlag::default(),
         };
-        let config = iceoryx2_config(swarm, role)?;
+        // The generation is held until the node exists (see `crate::generation`).
+        let (mut config, entered) = crate::domain::enter(swarm)?;
+        policy(&mut config, role);
         let mut builder = NodeBuilder::new()
             .config(&config)
             .signal_handling_mode(SignalHandlingMode::Disabled);
@@ -221,7 +242,19 @@ impl SwarmNode {
             let node_name: NodeName = n.as_str().try_into().map_err(port("name a node"))?;
             builder = builder.name(&node_name);
         }
-        let node = create_node(&builder).map_err(port("create an iceoryx2 node"))?;
+        let made = create_node(&builder);
+        drop(entered);
+        let node = match made {
+            Ok(node) => node,
+            Err(e) => {
+                // Nobody else may be left to remove the generation this process drew.
+                crate::clean::remove_remains_if_unused(swarm);
+                return Err(port("create an iceoryx2 node")(e));
+            }
+        };
+        if role == Role::World {
+            close_node_counter(&config);
+        }
         Ok(Self {
             node,
             swarm: swarm.to_owned(),

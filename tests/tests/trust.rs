@@ -191,6 +191,88 @@ fn issue_21_another_user_gets_nothing_from_a_swarm_and_blocks_none_of_its_names(
     assert!(events_of(&s, "hung").is_empty(), "{s}");
 }
 
+/// `uid`'s node counters of `swarm` in `/dev/shm` (the one file there whose name iceoryx2
+/// derives from the prefix alone), with their permission bits.
+fn node_counters(uid: u32, swarm: &str) -> Vec<(String, u32)> {
+    use std::os::unix::fs::MetadataExt as _;
+    let mark = format!("-{swarm}_");
+    std::fs::read_dir("/dev/shm")
+        .unwrap()
+        .filter_map(Result::ok)
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let meta = e.metadata().ok()?;
+            (meta.uid() == uid && name.contains(&mark) && name.ends_with(".global_mgmt"))
+                .then(|| (name, meta.mode() & 0o777))
+        })
+        .collect()
+}
+
+#[test]
+fn issue_21_a_name_another_user_saw_in_dev_shm_blocks_no_later_run() {
+    if !rustix::process::geteuid().is_root() {
+        eprintln!("skipped: only root can run the swarm and its squatter as other users");
+        return;
+    }
+    // Root opens any file whatever its mode, so the swarm runs as a user of its own.
+    let (owner, squatter) = (65_529, 65_530);
+    let _cleanup = UserDirs(vec![owner, squatter]);
+    let swarm = unique_swarm("squat");
+    let args = [
+        "--preset", "flock-2d", "--steps", "300", "--seed", "6", "--rate", "150",
+    ];
+    let run = |what: &str| {
+        let mut all = vec![
+            "run",
+            "--backend",
+            "processes",
+            "--spawn-agents",
+            "--swarm",
+            &swarm,
+            "--json",
+        ];
+        all.extend_from_slice(&args);
+        let world = ChildGuard::spawn(as_user(owner, &bin("swarm-world"), &all), what);
+        // What another user sees while the swarm runs: its node counter, closed to others once
+        // the world holds its node.
+        let mut seen = Vec::new();
+        let closed = wait_until(Duration::from_secs(60), || {
+            seen = node_counters(owner, &swarm);
+            !seen.is_empty() && seen.iter().all(|(_, mode)| *mode == 0o600)
+        });
+        assert!(
+            closed,
+            "{what}: node counters {seen:?}: {}",
+            world.stderr_so_far()
+        );
+        let s = summary(&world.wait(LONG_RUN));
+        assert_eq!(
+            s["trajectory_digest"],
+            in_process_digest(&args).as_str(),
+            "{what}"
+        );
+        seen.into_iter().map(|(name, _)| name).collect::<Vec<_>>()
+    };
+    let first = run("first run");
+    // The squatter takes every name it saw, closed to everyone else, once the run is over and
+    // its files are gone (the sticky bit of /dev/shm keeps the swarm's user from removing them).
+    let paths: Vec<String> = first.iter().map(|n| format!("/dev/shm/{n}")).collect();
+    assert!(wait_until(Duration::from_secs(30), || paths
+        .iter()
+        .all(|p| !Path::new(p).exists())));
+    let mut touch: Vec<&str> = vec!["-c", "umask 077 && touch \"$@\"", "squat"];
+    touch.extend(paths.iter().map(String::as_str));
+    let status = as_user(squatter, Path::new("sh"), &touch).status().unwrap();
+    assert!(status.success());
+    assert!(paths.iter().all(|p| Path::new(p).exists()));
+    // The next run draws a new generation: the names are new, and the run is whole.
+    let second = run("second run");
+    assert!(
+        second.iter().all(|n| !first.contains(n)),
+        "{first:?} {second:?}"
+    );
+}
+
 #[test]
 fn issue_21_a_doorbell_overwritten_by_the_swarms_own_user_costs_no_robot() {
     // The intruder is handed the page like any agent, and writes junk over the expected

@@ -76,8 +76,25 @@ fn say_left(swarm: &str, left: &swarm_ipc::clean::Leftovers) -> anyhow::Result<(
             out::sayln!("{what}: {item}")?;
         }
     }
+    let removed = if left.removed_any() {
+        format!(
+            "removed {} dead node{} and {} file{}; ",
+            left.removed_dead_nodes,
+            if left.removed_dead_nodes == 1 {
+                ""
+            } else {
+                "s"
+            },
+            left.removed_files,
+            if left.removed_files == 1 { "" } else { "s" },
+        )
+    } else {
+        String::new()
+    };
     if left.is_empty() {
-        out::sayln!("swarm '{swarm}': nothing left in shared memory")?;
+        out::sayln!("swarm '{swarm}': {removed}nothing left in shared memory")?;
+    } else if !removed.is_empty() {
+        out::sayln!("swarm '{swarm}': {removed}the rest is still there")?;
     }
     Ok(())
 }
