@@ -55,6 +55,52 @@ pub enum Outcome {
     LeftRunning,
 }
 
+/// What leaving by `q` means: the swarm was stopped or there was none, or it is left running.
+fn quit(app: &App) -> Outcome {
+    if app.state.is_live() {
+        Outcome::LeftRunning
+    } else {
+        Outcome::Stopped
+    }
+}
+
+/// What the terminal has for the monitor.
+enum Input {
+    /// Nothing within the wait.
+    None,
+    /// Bytes to read.
+    Ready,
+    /// The terminal is gone (its window closed, its tmux session killed).
+    HungUp,
+}
+
+/// Waits up to `wait` for the terminal's input. The wait is the monitor's own, not crossterm's:
+/// crossterm 0.29 reads a terminal that hung up again and again without end (a read of 0 bytes
+/// is not the end to it), and a monitor whose tmux session was killed spun there at full CPU
+/// for good, its node never dropped.
+fn terminal_input(wait: Duration) -> Input {
+    use rustix::event::{PollFd, PollFlags, Timespec};
+    let stdin = std::io::stdin();
+    let mut fds = [PollFd::new(&stdin, PollFlags::IN)];
+    let timeout = Timespec::try_from(wait).unwrap_or(Timespec {
+        tv_sec: 0,
+        tv_nsec: 0,
+    });
+    match rustix::event::poll(&mut fds, Some(&timeout)) {
+        // Nothing within the wait, or a signal (the loop looks at the stop flag).
+        Ok(0) | Err(rustix::io::Errno::INTR) => Input::None,
+        Ok(_) => {
+            let seen = fds[0].revents();
+            if seen.intersects(PollFlags::HUP | PollFlags::ERR | PollFlags::NVAL) {
+                Input::HungUp
+            } else {
+                Input::Ready
+            }
+        }
+        Err(_) => Input::HungUp,
+    }
+}
+
 /// Runs the monitor in the terminal until the user quits.
 pub fn run(args: &MonitorArgs) -> anyhow::Result<Outcome> {
     let mut source = Source::new(&args.swarm)?;
@@ -63,28 +109,38 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<Outcome> {
     // ratatui::init restores the terminal on panic too; a crash on a damaged segment puts back
     // what is kept here.
     swarm_ipc::crash::keep_terminal();
+    // A closed terminal (SIGHUP) or a `kill` ends the monitor as `q` does, so that its node goes
+    // with it: one killed by its tmux session left the swarm's files behind. In the raw
+    // terminal Ctrl-C is a key, not SIGINT.
+    let stop = swarm_ipc::node::StopFlag::on_signals()?;
     let mut terminal = ratatui::init();
     let result = (|| -> anyhow::Result<Outcome> {
         loop {
+            if stop.is_raised() {
+                return Ok(quit(&app));
+            }
             let started = Instant::now();
             source.poll(&mut app);
             app.push_frame();
             terminal.draw(|f| ui::draw(f, &app))?;
             // Keys are read until the frame is due: the frame rate is bounded, input is not.
+            // After an event crossterm may hold more from the same read, which the terminal no
+            // longer shows: it is asked first.
+            let mut held = false;
             while let Some(wait) = frame.checked_sub(started.elapsed()) {
-                if !event::poll(wait)? {
-                    break;
+                match terminal_input(if held { Duration::ZERO } else { wait }) {
+                    Input::HungUp => return Ok(quit(&app)),
+                    Input::None if !held => break,
+                    Input::None | Input::Ready => {}
+                }
+                held = event::poll(Duration::ZERO)?;
+                if !held {
+                    continue;
                 }
                 match event::read()? {
                     Event::Key(k) if k.kind != KeyEventKind::Release => match app.handle_key(k) {
                         Action::None => {}
-                        Action::Quit => {
-                            return Ok(if app.state.is_live() {
-                                Outcome::LeftRunning
-                            } else {
-                                Outcome::Stopped
-                            });
-                        }
+                        Action::Quit => return Ok(quit(&app)),
                         Action::StopAndQuit => {
                             source.send(Request::Stop);
                             return Ok(Outcome::Stopped);
@@ -97,7 +153,17 @@ pub fn run(args: &MonitorArgs) -> anyhow::Result<Outcome> {
             }
         }
     })();
-    ratatui::restore();
+    // With the terminal gone every write to it fails, and ratatui reports that (restoring the
+    // terminal, showing the cursor as the `Terminal` drops) with `eprintln!`, which panics on a
+    // failed write; a panic in ratatui's panic hook then aborts, the node left behind. So what
+    // is written goes nowhere instead.
+    if matches!(terminal_input(Duration::ZERO), Input::HungUp)
+        && let Ok(null) = std::fs::OpenOptions::new().write(true).open("/dev/null")
+    {
+        let _ = rustix::stdio::dup2_stdout(&null);
+        let _ = rustix::stdio::dup2_stderr(&null);
+    }
+    let _ = ratatui::try_restore();
     result
 }
 

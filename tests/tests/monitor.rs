@@ -496,3 +496,53 @@ fn issue_21_the_last_process_out_removes_what_a_killed_swarm_left() {
     drop(tmux);
     assert_swarm_clean(&swarm);
 }
+
+#[test]
+fn issue_21_a_monitor_whose_terminal_closes_leaves_nothing_behind() {
+    // The world ends first; the monitor, still showing the finished run, is the last process of
+    // the swarm when its terminal goes (tmux's server dies, and the monitor gets SIGHUP).
+    let swarm = unique_swarm("hangup");
+    let w = ChildGuard::spawn(
+        world(&[
+            "run",
+            "--backend",
+            "processes",
+            "--spawn-agents",
+            "--swarm",
+            &swarm,
+            "--steps",
+            "300",
+            "--rate",
+            "100",
+        ]),
+        "world",
+    );
+    let monitor = swarm_tests::bin("swarm-monitor");
+    let tmux = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 150, 40);
+    assert!(
+        wait_until(Duration::from_secs(60), || tmux
+            .screen()
+            .contains("robots 4/4")),
+        "{}",
+        tmux.screen()
+    );
+    let out = w.wait(LONG_RUN);
+    assert!(out.status.success(), "{out:?}");
+    assert!(
+        wait_until(Duration::from_secs(20), || tmux
+            .screen()
+            .contains("finished")),
+        "{}",
+        tmux.screen()
+    );
+    drop(tmux);
+    assert!(
+        wait_until(Duration::from_secs(20), || processes_of(&swarm).is_empty()),
+        "outlived the monitor's terminal: {:?}",
+        processes_of(&swarm)
+            .iter()
+            .map(|p| std::fs::read_to_string(format!("/proc/{p}/cmdline")).unwrap_or_default())
+            .collect::<Vec<_>>()
+    );
+    assert_swarm_clean(&swarm);
+}
