@@ -233,12 +233,33 @@ impl Drop for ChildGuard {
 pub fn launch_script(args: &[&str], env: &[(&str, &str)]) -> ChildGuard {
     use std::os::unix::process::CommandExt as _;
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    built_for_scripts(&root, args.contains(&"--debug"));
     let mut cmd = Command::new("env");
     cmd.args(["--default-signal=INT", "bash"]);
     cmd.arg(root.join("scripts/run-swarm.sh")).args(args);
     cmd.envs(env.iter().copied());
     cmd.process_group(0);
     ChildGuard::spawn(cmd, "run-swarm.sh")
+}
+
+/// Builds what `run-swarm.sh` builds, once per test binary and profile, before any script of
+/// the binary starts: scripts that started together waited on cargo's lock in silence while
+/// one of them built, and a silent minute on a loaded machine read as a hung script. cargo's
+/// own progress shows on the test's stderr; a failed build fails the test.
+fn built_for_scripts(root: &std::path::Path, debug: bool) {
+    static BUILT: [std::sync::OnceLock<bool>; 2] =
+        [std::sync::OnceLock::new(), std::sync::OnceLock::new()];
+    let ok = BUILT[usize::from(debug)].get_or_init(|| {
+        let mut cmd = Command::new(root.join("scripts/build.sh"));
+        if debug {
+            cmd.arg("--debug");
+        }
+        cmd.args(["swarm-world", "swarm-agent", "swarm-monitor"])
+            .stdin(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    });
+    assert!(*ok, "scripts/build.sh failed (its output is above)");
 }
 
 /// Waits until `count` processes of `swarm` run, for as long as the script started by
