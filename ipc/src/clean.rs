@@ -120,13 +120,29 @@ pub(crate) fn remove_remains_if_unused(swarm: &str) {
 /// How long the last process out of a swarm spends on a dead node's debris before it leaves.
 const LAST_OUT_WAIT: Duration = Duration::from_secs(2);
 
-/// The swarm's directory, locked for this process alone ([`Locked::Busy`] too if it cannot be
-/// looked at): while a process makes a node of the swarm, the swarm is not gone.
+/// The swarm's directory, locked for this process alone: [`Locked::Busy`] if another process
+/// holds the lock for longer than [`LOCK_WAIT`] (or the directory cannot be looked at). Others
+/// hold it briefly: one making its node (once it has, its node is seen), or one looking for
+/// remains as this one does. Two processes leaving at once each found the other's node, or the
+/// other holding the lock, and neither removed what the swarm left, had the lock not been awaited.
 fn lock_alone(swarm: &str) -> Locked {
-    crate::domain::root_dir(swarm)
-        .and_then(|root| crate::generation::alone(Path::new(&root)))
-        .unwrap_or(Locked::Busy)
+    let Ok(root) = crate::domain::root_dir(swarm) else {
+        return Locked::Busy;
+    };
+    let deadline = Instant::now() + LOCK_WAIT;
+    loop {
+        match crate::generation::alone(Path::new(&root)) {
+            Ok(Locked::Busy) if Instant::now() < deadline => {
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            Ok(held) => return held,
+            Err(_) => return Locked::Busy,
+        }
+    }
 }
+
+/// How long [`lock_alone`] waits for the swarm's directory.
+const LOCK_WAIT: Duration = Duration::from_secs(2);
 
 /// [`remove_remains_if_unused`] without its clean-up of dead nodes; false if a node is left.
 /// Done only while no other process is making a node of the swarm (one that is will be out

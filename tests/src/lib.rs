@@ -380,6 +380,12 @@ pub const LONG_RUN: Duration = Duration::from_secs(120);
 
 /// Starts `swarm-world run` on the processes backend with spawned agents, `args` and `--json`.
 pub fn spawned_world(swarm: &str, args: &[&str]) -> ChildGuard {
+    ChildGuard::spawn(world(&spawned_run_args(swarm, args)), "world")
+}
+
+/// The arguments of `swarm-world` for [`spawned_world`]: `args` run on the processes backend
+/// with spawned agents in `swarm`, the summary in JSON.
+pub fn spawned_run_args<'a>(swarm: &'a str, args: &[&'a str]) -> Vec<&'a str> {
     let mut all = vec![
         "run",
         "--backend",
@@ -390,7 +396,7 @@ pub fn spawned_world(swarm: &str, args: &[&str]) -> ChildGuard {
     ];
     all.extend_from_slice(args);
     all.push("--json");
-    ChildGuard::spawn(world(&all), "world")
+    all
 }
 
 /// Runs `args` on the processes backend with spawned agents and returns the summary.

@@ -438,6 +438,20 @@ fn issue_12_the_status_rate_is_the_pace_not_ten_percent_more() {
     assert_swarm_clean(&swarm);
 }
 
+/// A monitor of `swarm` in a terminal of its own, once it shows all four robots.
+fn monitor_of_four(swarm: &str) -> Tmux {
+    let monitor = swarm_tests::bin("swarm-monitor");
+    let tmux = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 150, 40);
+    assert!(
+        wait_until(Duration::from_secs(60), || tmux
+            .screen()
+            .contains("robots 4/4")),
+        "{}",
+        tmux.screen()
+    );
+    tmux
+}
+
 #[test]
 fn issue_21_the_last_process_out_removes_what_a_killed_swarm_left() {
     let swarm = unique_swarm("last-out");
@@ -455,15 +469,7 @@ fn issue_21_the_last_process_out_removes_what_a_killed_swarm_left() {
         ]),
         "world",
     );
-    let monitor = swarm_tests::bin("swarm-monitor");
-    let tmux = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 150, 40);
-    assert!(
-        wait_until(Duration::from_secs(60), || tmux
-            .screen()
-            .contains("robots 4/4")),
-        "{}",
-        tmux.screen()
-    );
+    let tmux = monitor_of_four(&swarm);
     // The world and its agents are killed outright, so none of them cleans up; the monitor is
     // the last one out.
     let is_monitor = |p: &u32| {
@@ -517,15 +523,7 @@ fn issue_21_a_monitor_whose_terminal_closes_leaves_nothing_behind() {
         ]),
         "world",
     );
-    let monitor = swarm_tests::bin("swarm-monitor");
-    let tmux = Tmux::start(&format!("{} --swarm {swarm}", monitor.display()), 150, 40);
-    assert!(
-        wait_until(Duration::from_secs(60), || tmux
-            .screen()
-            .contains("robots 4/4")),
-        "{}",
-        tmux.screen()
-    );
+    let tmux = monitor_of_four(&swarm);
     let out = w.wait(LONG_RUN);
     assert!(out.status.success(), "{out:?}");
     assert!(

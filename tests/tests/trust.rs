@@ -12,7 +12,7 @@ use std::time::Duration;
 
 use swarm_tests::{
     ChildGuard, LONG_RUN, Tmux, assert_swarm_clean, bin, events_of, in_process_digest,
-    spawned_world, summary, unique_swarm, wait_until,
+    spawned_run_args, spawned_world, summary, unique_swarm, wait_until,
 };
 
 /// `program args…` run as uid and gid `uid`, with no supplementary groups.
@@ -118,16 +118,7 @@ fn issue_21_another_user_gets_nothing_from_a_swarm_and_blocks_none_of_its_names(
     let args = [
         "--preset", "flock-2d", "--steps", "600", "--seed", "9", "--rate", "150",
     ];
-    let mut run = vec![
-        "run",
-        "--backend",
-        "processes",
-        "--spawn-agents",
-        "--swarm",
-        &swarm,
-        "--json",
-    ];
-    run.extend_from_slice(&args);
+    let run = spawned_run_args(&swarm, &args);
     let world = ChildGuard::spawn(as_user(owner, &bin("swarm-world"), &run), "world");
     // The owner's swarm went to a directory of the owner's own, past the squatter's.
     let mut claim = PathBuf::new();
@@ -222,16 +213,7 @@ fn issue_21_a_name_another_user_saw_in_dev_shm_blocks_no_later_run() {
         "--preset", "flock-2d", "--steps", "300", "--seed", "6", "--rate", "150",
     ];
     let run = |what: &str| {
-        let mut all = vec![
-            "run",
-            "--backend",
-            "processes",
-            "--spawn-agents",
-            "--swarm",
-            &swarm,
-            "--json",
-        ];
-        all.extend_from_slice(&args);
+        let all = spawned_run_args(&swarm, &args);
         let world = ChildGuard::spawn(as_user(owner, &bin("swarm-world"), &all), what);
         // What another user sees while the swarm runs: its node counter, closed to others once
         // the world holds its node.
@@ -598,10 +580,13 @@ fn issue_21_clean_all_heals_a_domain_whose_swarms_died_damaged() {
         "{said}{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert!(
-        said.contains(&format!("swarm '{swarm}': nothing left")),
-        "{said}"
-    );
+    // It says what it removed: the killed processes' nodes and files.
+    let line = said
+        .lines()
+        .find(|l| l.starts_with(&format!("swarm '{swarm}': removed ")))
+        .unwrap_or_else(|| panic!("{said}"));
+    assert!(line.ends_with("; nothing left in shared memory"), "{said}");
+    assert!(!line.contains(" and 0 files"), "{said}");
     assert!(files().is_empty(), "{:?}", files());
     let out = in_domain(swarm_tests::world(&["clean", "--all"]))
         .output()
