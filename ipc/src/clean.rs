@@ -125,18 +125,32 @@ const LAST_OUT_WAIT: Duration = Duration::from_secs(2);
 /// hold it briefly: one making its node (once it has, its node is seen), or one looking for
 /// remains as this one does. Two processes leaving at once each found the other's node, or the
 /// other holding the lock, and neither removed what the swarm left, had the lock not been awaited.
+///
+/// The directory is made first if it is not there: a process may make it (and its node, in a
+/// generation of its own) just after a look found none, and a clean-up that went on without the
+/// lock took that node for garbage and removed its generation (an agent then waited in a
+/// generation no world would ever use).
 fn lock_alone(swarm: &str) -> Locked {
     let Ok(root) = crate::domain::root_dir(swarm) else {
         return Locked::Busy;
     };
     let deadline = Instant::now() + LOCK_WAIT;
     loop {
-        match crate::generation::alone(Path::new(&root)) {
-            Ok(Locked::Busy) if Instant::now() < deadline => {
+        use std::os::unix::fs::DirBuilderExt as _;
+        let made = std::fs::DirBuilder::new()
+            .recursive(true)
+            .mode(0o700)
+            .create(&root);
+        match made
+            .map_err(|_| ())
+            .and_then(|()| crate::generation::alone(Path::new(&root)).map_err(|_| ()))
+        {
+            Ok(Locked::Held(held)) => return Locked::Held(held),
+            // Busy, or removed by another process between the `mkdir` and the lock.
+            Ok(_) if Instant::now() < deadline => {
                 std::thread::sleep(Duration::from_millis(2));
             }
-            Ok(held) => return held,
-            Err(_) => return Locked::Busy,
+            Ok(_) | Err(()) => return Locked::Busy,
         }
     }
 }
