@@ -117,16 +117,12 @@ fn config_of(swarm: &str, generation: Generation) -> Result<iceoryx2::config::Co
 
 /// The configuration of swarm `swarm` and the lock that keeps its generation while the caller
 /// makes its node (drop it once the node is made); the swarm's generation is drawn if it has
-/// none yet (see [`crate::generation`]).
+/// none yet (see [`crate::generation`]). Every node of a swarm is made under it: a node made
+/// after the lock was let go may be in a generation a clean-up has removed meanwhile (the
+/// tests' forger once made its node so, and never found the world it was to forge for).
 pub fn enter(swarm: &str) -> Result<(iceoryx2::config::Config, DirLock)> {
     let (generation, held) = crate::generation::enter(Path::new(&root_dir(swarm)?))?;
     Ok((config_of(swarm, generation)?, held))
-}
-
-/// The configuration of swarm `swarm` (its generation drawn if it has none): for a process
-/// that makes a node without [`enter`]'s lock (the tests' forger, the benches' floors).
-pub fn iceoryx2_config(swarm: &str) -> Result<iceoryx2::config::Config> {
-    enter(swarm).map(|(config, _)| config)
 }
 
 /// The configuration of swarm `swarm` as it is, without drawing a generation: `None` if the

@@ -48,14 +48,16 @@ const FLOORS: &str = "floors";
 /// A node with iceoryx2's dead-node scans off, as the project's own agents have them: with the
 /// scans, 1,024 bare agents starting together spend minutes scanning each other.
 fn node() -> Node<ipc::Service> {
-    let mut config = swarm_ipc::domain::iceoryx2_config(FLOORS).expect("a configuration");
+    let (mut config, entered) = swarm_ipc::domain::enter(FLOORS).expect("a configuration");
     config.global.node.cleanup_dead_nodes_on_creation = false;
     config.global.node.cleanup_dead_nodes_on_destruction = false;
     config.global.service.cleanup_dead_nodes_on_open = false;
     let builder = NodeBuilder::new()
         .config(&config)
         .signal_handling_mode(SignalHandlingMode::Disabled);
-    swarm_ipc::node::create_node(&builder).expect("node")
+    let node = swarm_ipc::node::create_node(&builder).expect("node");
+    drop(entered);
+    node
 }
 
 /// One bare agent: wake → drain peers → publish → notify.

@@ -218,10 +218,12 @@ fn main() -> ExitCode {
     set_log_level(LogLevel::Fatal);
     let forging = Duration::from_secs_f64(secs);
     // A neighbour that knows the swarm's name knows its file prefix too.
+    let (config, entered) = swarm_ipc::domain::enter(swarm).expect("a configuration");
     let builder = NodeBuilder::new()
-        .config(&swarm_ipc::domain::iceoryx2_config(swarm).expect("a configuration"))
+        .config(&config)
         .signal_handling_mode(SignalHandlingMode::Disabled);
     let node = swarm_ipc::node::create_node(&builder).expect("a node");
+    drop(entered);
     let sent = forge(&node, swarm, id, mode, forging);
     drop(node);
     // A process of the swarm's files, not of the project: it removes what iceoryx2 leaves of
