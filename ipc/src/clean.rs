@@ -136,21 +136,13 @@ fn lock_alone(swarm: &str) -> Locked {
     };
     let deadline = Instant::now() + LOCK_WAIT;
     loop {
-        use std::os::unix::fs::DirBuilderExt as _;
-        let made = std::fs::DirBuilder::new()
-            .recursive(true)
-            .mode(0o700)
-            .create(&root);
-        match made
-            .map_err(|_| ())
-            .and_then(|()| crate::generation::alone(Path::new(&root)).map_err(|_| ()))
-        {
+        match crate::generation::alone_made(Path::new(&root)) {
             Ok(Locked::Held(held)) => return Locked::Held(held),
             // Busy, or removed by another process between the `mkdir` and the lock.
             Ok(_) if Instant::now() < deadline => {
                 std::thread::sleep(Duration::from_millis(2));
             }
-            Ok(_) | Err(()) => return Locked::Busy,
+            Ok(_) | Err(_) => return Locked::Busy,
         }
     }
 }
@@ -363,11 +355,14 @@ pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
     } else {
         Locked::Busy
     };
-    let files_before = if remove_dead {
-        swarm_files(swarm).len()
+    // Listed once (the listing reads all of `/dev/shm`): what removal is measured against, and
+    // whether anything is there to wipe.
+    let before = if remove_dead {
+        swarm_files(swarm)
     } else {
-        0
+        Vec::new()
     };
+    let files_before = before.len();
     // Without a generation no node or service of the swarm can be listed; whatever files are
     // left are found by name below.
     let config = crate::domain::existing_config(swarm)?;
@@ -383,7 +378,7 @@ pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
     let wiped = remove_dead
         && !matches!(held, Locked::Busy)
         && out.alive_nodes.is_empty()
-        && (!dead.is_empty() || swarm_files(swarm).iter().any(|f| !f.starts_with(&claims)))
+        && (!dead.is_empty() || before.iter().any(|f| !f.starts_with(&claims)))
         && match crate::claim::Claim::take(&crate::claim::ClaimName::world(swarm)?) {
             Ok(held) => {
                 let wiped = wipe(swarm);

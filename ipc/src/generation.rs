@@ -148,14 +148,7 @@ pub(crate) fn enter(root: &Path) -> Result<(Generation, DirLock)> {
     // A few rounds: the last process of the swarm's previous run may remove the directory
     // between the `mkdir` and the lock.
     for _ in 0..64 {
-        match std::fs::DirBuilder::new()
-            .recursive(true)
-            .mode(0o700)
-            .create(root)
-        {
-            Ok(()) => {}
-            Err(e) => return Err(private("make", root, e)),
-        }
+        make(root)?;
         if let Locked::Held(held) = lock(root, FlockOperation::LockShared)? {
             let generation = match read(root)? {
                 Some(g) => g,
@@ -171,10 +164,26 @@ pub(crate) fn enter(root: &Path) -> Result<(Generation, DirLock)> {
     ))
 }
 
+/// Makes the swarm's directory `root` (private to the user) if it is not there.
+fn make(root: &Path) -> Result<()> {
+    std::fs::DirBuilder::new()
+        .recursive(true)
+        .mode(0o700)
+        .create(root)
+        .map_err(|e| private("make", root, e))
+}
+
 /// The lock on `root` alone, if no other process holds it now: whoever holds it is making a
 /// node of the swarm, and then the swarm is not gone.
 pub(crate) fn alone(root: &Path) -> Result<Locked> {
     lock(root, FlockOperation::NonBlockingLockExclusive)
+}
+
+/// [`alone`], with `root` made first if it is not there, so that nobody can make it (and a
+/// node in it) unseen while the caller looks.
+pub(crate) fn alone_made(root: &Path) -> Result<Locked> {
+    make(root)?;
+    alone(root)
 }
 
 /// Removes the generation of `root`, under [`alone`]'s lock: the next process of the swarm

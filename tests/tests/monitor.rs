@@ -508,21 +508,7 @@ fn issue_21_a_monitor_whose_terminal_closes_leaves_nothing_behind() {
     // The world ends first; the monitor, still showing the finished run, is the last process of
     // the swarm when its terminal goes (tmux's server dies, and the monitor gets SIGHUP).
     let swarm = unique_swarm("hangup");
-    let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--spawn-agents",
-            "--swarm",
-            &swarm,
-            "--steps",
-            "300",
-            "--rate",
-            "100",
-        ]),
-        "world",
-    );
+    let w = swarm_tests::spawned_world(&swarm, &["--steps", "300", "--rate", "100"]);
     let tmux = monitor_of_four(&swarm);
     let out = w.wait(LONG_RUN);
     assert!(out.status.success(), "{out:?}");
