@@ -45,10 +45,22 @@ enum PosesIn {
 /// the bench's last process).
 const FLOORS: &str = "floors";
 
+/// The floors' file prefix: `fl` and their generation's tag. iceoryx2 makes an event listener
+/// as a unix socket in the root directory named by the prefix and a listener id of up to 39
+/// digits; with a swarm's own prefix that path passes the 108 bytes a socket's name may have
+/// (the project's swarms make no iceoryx2 events: they ring the doorbell).
+fn floors_prefix(config: &iceoryx2::config::Config) -> String {
+    let prefix = String::from_utf8_lossy(config.global.prefix.as_bytes()).into_owned();
+    let tag = prefix.rsplit('_').nth(1).unwrap_or_default();
+    format!("fl{tag}_")
+}
+
 /// A node with iceoryx2's dead-node scans off, as the project's own agents have them: with the
 /// scans, 1,024 bare agents starting together spend minutes scanning each other.
 fn node() -> Node<ipc::Service> {
     let (mut config, entered) = swarm_ipc::domain::enter(FLOORS).expect("a configuration");
+    let prefix = floors_prefix(&config);
+    config.global.prefix = FileName::new(prefix.as_bytes()).expect("a file name");
     config.global.node.cleanup_dead_nodes_on_creation = false;
     config.global.node.cleanup_dead_nodes_on_destruction = false;
     config.global.service.cleanup_dead_nodes_on_open = false;
@@ -389,6 +401,25 @@ fn main() {
             );
         }
     }
-    // What iceoryx2 leaves of the floors' world once their processes are gone.
+    remove_floors_remains();
+}
+
+/// Removes what iceoryx2 leaves of the floors' world once their processes are gone: under
+/// their own prefix in /dev/shm (the node counter, which iceoryx2 never removes), then the
+/// swarm's.
+fn remove_floors_remains() {
+    if let Ok((config, entered)) = swarm_ipc::domain::enter(FLOORS) {
+        let prefix = floors_prefix(&config);
+        drop(entered);
+        for entry in std::fs::read_dir("/dev/shm")
+            .into_iter()
+            .flatten()
+            .flatten()
+        {
+            if entry.file_name().to_string_lossy().starts_with(&prefix) {
+                let _ = std::fs::remove_file(entry.path());
+            }
+        }
+    }
     let _ = swarm_ipc::clean::inspect(FLOORS, true);
 }
