@@ -14,8 +14,13 @@ use crate::id::RobotId;
 
 /// The first bytes of every record.
 pub const MAGIC: &[u8; 8] = b"SWARMREC";
-/// The version this code writes and reads.
-pub const VERSION: u32 = 1;
+/// The version this code writes. Version 2 keeps a checkpoint's random streams as their seeds
+/// and the words drawn since, where version 1 kept their 624 words; their other frames are
+/// the same.
+pub const VERSION: u32 = 2;
+/// The oldest version this code reads: every frame of version 1 reads, but its checkpoints do
+/// not resume.
+pub const OLDEST_READ: u32 = 1;
 /// Frames larger than this are refused as corrupt: a step of 4,096 robots is about 150 KiB, one
 /// of 100,000 about 3.6 MiB, and a header holds at most a configuration of
 /// [`crate::config::MAX_CONFIG_BYTES`].

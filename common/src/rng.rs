@@ -13,26 +13,55 @@ const MATRIX_A: u32 = 0x9908_b0df;
 const UPPER_MASK: u32 = 0x8000_0000;
 const LOWER_MASK: u32 = 0x7fff_ffff;
 
+/// Most words a checkpoint lets a generator be replayed over: a checkpoint keeps a stream as
+/// its seed and the words drawn since, replayed when it is read, while that takes at most a few
+/// milliseconds (2.5 ms for these 4 Mi words, release build); past it, as its 624 words.
+pub const MAX_REPLAYED_WORDS: u64 = 1 << 22;
+
+/// Longest seed key a checkpoint may name (the project's keys have at most 6 words).
+const MAX_KEY_WORDS: usize = 16;
+
 /// A 32-bit Mersenne Twister (MT19937) with the reference seeding routines.
 #[derive(Clone, serde::Serialize, serde::Deserialize)]
 #[serde(into = "SavedMt", try_from = "SavedMt")]
 pub struct Mt19937 {
     state: [u32; N],
     index: usize,
+    /// How it was seeded, while that is known (not after a checkpoint that kept the words).
+    seeding: Option<Seeding>,
+    /// Words drawn since it was seeded.
+    drawn: u64,
 }
 
-/// A generator as a checkpoint keeps it: serde has no arrays of 624.
+/// How a generator was seeded.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+enum Seeding {
+    /// `init_genrand(s)`.
+    Word(u32),
+    /// `init_by_array(key)`.
+    Key(Vec<u32>),
+}
+
+/// A generator as a checkpoint keeps it: its seed and the words drawn since (about 40 bytes, to
+/// be replayed), or, once that would be long to replay, its 624 words (2.5 KB, which were most
+/// of a robot's checkpoint).
 #[derive(serde::Serialize, serde::Deserialize)]
-struct SavedMt {
-    state: Vec<u32>,
-    index: usize,
+enum SavedMt {
+    Replay { seeding: Seeding, drawn: u64 },
+    State { state: Vec<u32>, index: usize },
 }
 
 impl From<Mt19937> for SavedMt {
     fn from(mt: Mt19937) -> Self {
-        Self {
-            state: mt.state.to_vec(),
-            index: mt.index,
+        match mt.seeding {
+            Some(seeding) if mt.drawn <= MAX_REPLAYED_WORDS => Self::Replay {
+                seeding,
+                drawn: mt.drawn,
+            },
+            _ => Self::State {
+                state: mt.state.to_vec(),
+                index: mt.index,
+            },
         }
     }
 }
@@ -41,18 +70,43 @@ impl TryFrom<SavedMt> for Mt19937 {
     type Error = String;
 
     fn try_from(saved: SavedMt) -> Result<Self, String> {
-        let len = saved.state.len();
-        let state: [u32; N] = saved
-            .state
-            .try_into()
-            .map_err(|_| format!("a generator's state has {len} words, not {N}"))?;
-        if saved.index > N {
-            return Err(format!("a generator's index {} is past {N}", saved.index));
+        match saved {
+            SavedMt::Replay { seeding, drawn } => {
+                // Input: a forged count must not hold the reader for hours.
+                if drawn > MAX_REPLAYED_WORDS {
+                    return Err(format!(
+                        "a generator is to be replayed over {drawn} words, more than the {MAX_REPLAYED_WORDS} a checkpoint may ask for"
+                    ));
+                }
+                let mut mt = match seeding {
+                    Seeding::Word(w) => Self::from_u32(w),
+                    Seeding::Key(key) if key.len() <= MAX_KEY_WORDS => Self::from_key(&key),
+                    Seeding::Key(key) => {
+                        return Err(format!(
+                            "a generator's seed key has {} words, more than {MAX_KEY_WORDS}",
+                            key.len()
+                        ));
+                    }
+                };
+                mt.skip(drawn);
+                Ok(mt)
+            }
+            SavedMt::State { state, index } => {
+                let len = state.len();
+                let state: [u32; N] = state
+                    .try_into()
+                    .map_err(|_| format!("a generator's state has {len} words, not {N}"))?;
+                if index > N {
+                    return Err(format!("a generator's index {index} is past {N}"));
+                }
+                Ok(Self {
+                    state,
+                    index,
+                    seeding: None,
+                    drawn: 0,
+                })
+            }
         }
-        Ok(Self {
-            state,
-            index: saved.index,
-        })
     }
 }
 
@@ -75,7 +129,12 @@ impl Mt19937 {
                 .wrapping_mul(prev ^ (prev >> 30))
                 .wrapping_add(u32::try_from(i).expect("i < 624"));
         }
-        Self { state, index: N }
+        Self {
+            state,
+            index: N,
+            seeding: Some(Seeding::Word(seed)),
+            drawn: 0,
+        }
     }
 
     /// The reference `init_by_array(key)`; an empty key is treated as `[0]`.
@@ -110,6 +169,7 @@ impl Mt19937 {
             }
         }
         s[0] = 0x8000_0000;
+        mt.seeding = Some(Seeding::Key(key.to_vec()));
         mt
     }
 
@@ -166,12 +226,37 @@ impl Mt19937 {
     }
 
     fn twist(&mut self) {
-        for i in 0..N {
-            let y = (self.state[i] & UPPER_MASK) | (self.state[(i + 1) % N] & LOWER_MASK);
-            let mag = if y & 1 == 0 { 0 } else { MATRIX_A };
-            self.state[i] = self.state[(i + M) % N] ^ (y >> 1) ^ mag;
+        // The reference's three loops, without its `% N`: the words past N − M are made from
+        // words this twist has already made, as there.
+        let s = &mut self.state;
+        let mix = |a: u32, b: u32, c: u32| {
+            let y = (a & UPPER_MASK) | (b & LOWER_MASK);
+            c ^ (y >> 1) ^ if y & 1 == 0 { 0 } else { MATRIX_A }
+        };
+        for i in 0..N - M {
+            s[i] = mix(s[i], s[i + 1], s[i + M]);
         }
+        for i in N - M..N - 1 {
+            s[i] = mix(s[i], s[i + 1], s[i + M - N]);
+        }
+        s[N - 1] = mix(s[N - 1], s[0], s[M - 1]);
         self.index = 0;
+    }
+
+    /// Moves on by `words` words, as that many [`Self::next_u32`] would (the tempering does not
+    /// touch the state, so only the twists are made).
+    fn skip(&mut self, words: u64) {
+        let mut left = words;
+        while left > 0 {
+            if self.index >= N {
+                self.twist();
+            }
+            let room = (N - self.index) as u64;
+            let take = left.min(room);
+            self.index += usize::try_from(take).expect("at most 624");
+            left -= take;
+        }
+        self.drawn += words;
     }
 
     /// The next tempered 32-bit word.
@@ -181,6 +266,7 @@ impl Mt19937 {
         }
         let mut y = self.state[self.index];
         self.index += 1;
+        self.drawn += 1;
         y ^= y >> 11;
         y ^= (y << 7) & 0x9d2c_5680;
         y ^= (y << 15) & 0xefc6_0000;
@@ -261,5 +347,83 @@ mod tests {
             let u = mt.next_f64();
             assert!((0.0..1.0).contains(&u));
         }
+    }
+
+    fn through_a_checkpoint(mt: &Mt19937) -> (Mt19937, usize) {
+        let bytes = crate::record::encode_state(mt);
+        let (back, used) =
+            crate::record::decode_state::<Mt19937, { 1 << 20 }>(&bytes, "mt").expect("decodes");
+        assert_eq!(used, bytes.len());
+        (back, bytes.len())
+    }
+
+    #[test]
+    fn a_checkpointed_stream_goes_on_as_the_stream_itself() {
+        // Around twists (0, 623, 624, 625 words drawn) and over many of them.
+        for drawn in [0u64, 1, 623, 624, 625, 1_248, 10_001, 100_000] {
+            for mut mt in [
+                Mt19937::per_robot(9, RobotId::from_index(2)),
+                Mt19937::from_u32(77),
+            ] {
+                for _ in 0..drawn {
+                    mt.next_u32();
+                }
+                let (mut back, size) = through_a_checkpoint(&mt);
+                assert!(size < 64, "{drawn} words drawn: {size} bytes");
+                for _ in 0..2_000 {
+                    assert_eq!(back.next_u32(), mt.next_u32(), "{drawn} words drawn");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_long_drawn_stream_is_kept_as_its_words_and_goes_on() {
+        let mut mt = Mt19937::sensing(3, RobotId::FIRST, 40);
+        mt.skip(MAX_REPLAYED_WORDS + 5);
+        let (mut back, size) = through_a_checkpoint(&mt);
+        assert!(size > 4 * N, "{size} bytes");
+        for _ in 0..2_000 {
+            assert_eq!(back.next_u32(), mt.next_u32());
+        }
+        // And so it stays, since its seed is no longer known.
+        assert!(through_a_checkpoint(&back).1 > 4 * N);
+    }
+
+    #[test]
+    fn skipping_draws_the_same_state_as_drawing() {
+        let mut a = Mt19937::dissertation(5);
+        let mut b = a.clone();
+        for _ in 0..3_000 {
+            a.next_u32();
+        }
+        b.skip(3_000);
+        assert_eq!(a.next_u32(), b.next_u32());
+    }
+
+    #[test]
+    fn a_forged_checkpoint_cannot_hold_its_reader() {
+        let decode = |saved: SavedMt| {
+            let bytes = crate::record::encode_state(&saved);
+            crate::record::decode_state::<Mt19937, { 1 << 20 }>(&bytes, "mt").map(|_| ())
+        };
+        let err = decode(SavedMt::Replay {
+            seeding: Seeding::Word(1),
+            drawn: u64::MAX,
+        })
+        .expect_err("refused");
+        assert!(err.contains("replayed over"), "{err}");
+        let err = decode(SavedMt::Replay {
+            seeding: Seeding::Key(vec![1; 10_000]),
+            drawn: 1,
+        })
+        .expect_err("refused");
+        assert!(err.contains("seed key"), "{err}");
+        let err = decode(SavedMt::State {
+            state: vec![0; 3],
+            index: 0,
+        })
+        .expect_err("refused");
+        assert!(err.contains("624"), "{err}");
     }
 }

@@ -402,7 +402,8 @@ pub struct RunArgs {
     /// Print the effective configuration as TOML and exit.
     #[arg(long)]
     pub print_config: bool,
-    /// Write a checkpoint into the record every K steps (0: none; default 1000): all a run
+    /// Write a checkpoint into the record every K steps (0: none; default 100, the record's
+    /// flush period, so a crash leaves a record that resumes from where it ends): all a run
     /// needs to go on from that step, to the same bits. In a processes run each agent sends its
     /// robot's state at those steps, and its agents wait for a world that resumes the run
     /// (for `SWARM_AGENT_WAIT_S`) when theirs dies.

@@ -167,9 +167,11 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     }
 }
 
-/// Steps between two checkpoints of a record unless `--checkpoint-every` says otherwise: about
-/// a tenth of a record of 4 robots (a checkpoint of 4 robots is about 13 KiB).
-pub const DEFAULT_CHECKPOINT_EVERY: u64 = 1000;
+/// Steps between two checkpoints of a record unless `--checkpoint-every` says otherwise: the
+/// record's flush period, so that whatever a crash leaves of a record can be resumed from its
+/// end. A robot's checkpoint is about 210 bytes (its random streams kept as seeds and counts),
+/// a thirteenth of what the same 100 steps of it take in the record.
+pub const DEFAULT_CHECKPOINT_EVERY: u64 = crate::recorder::FLUSH_EVERY;
 
 /// How an in-process run is driven: paced, recorded, checkpointed, shown.
 #[derive(Clone, Copy, Debug)]
@@ -288,6 +290,12 @@ fn read_for_resume(path: &Path, backend: &str) -> anyhow::Result<ResumePoint> {
         };
         return Err(bad(format!(
             "the record is of a run of the {other} backend: resume it with {flag}"
+        ))
+        .into());
+    }
+    if let Some(old) = rec.version().filter(|v| *v < swarm_common::record::VERSION) {
+        return Err(bad(format!(
+            "the record is of version {old}, whose checkpoints this build does not resume (it keeps random streams otherwise); it can still be viewed, reported, exported and replayed"
         ))
         .into());
     }

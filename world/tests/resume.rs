@@ -208,3 +208,74 @@ fn issue_22_what_cannot_be_resumed_is_refused_in_one_line() {
         assert!(err.contains(says), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn issue_22_a_record_holds_a_small_checkpoint_at_every_flush() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.rec");
+    let whole = summary(&world(&[
+        "run",
+        "--json",
+        "--preset",
+        "flock-2d",
+        "--steps",
+        "450",
+        "--record",
+        arg(&rec),
+    ]));
+    let read = swarm_world::recorder::read(&rec).unwrap();
+    let flush = swarm_world::recorder::FLUSH_EVERY;
+    let every_flush: Vec<u64> = (flush..450)
+        .step_by(usize::try_from(flush).unwrap())
+        .collect();
+    assert_eq!(read.checkpoints_at(), every_flush);
+    // Random streams kept as seeds and counts: with their 624 words, one robot's checkpoint
+    // alone was more than 2.5 KiB.
+    let (_, state) = read.last_checkpoint().unwrap();
+    assert!(
+        state.len() < 2048,
+        "a checkpoint of 4 robots takes {} bytes",
+        state.len()
+    );
+    // Torn just past the last checkpoint, the record goes on from it.
+    let bytes = std::fs::read(&rec).unwrap();
+    let torn = dir.path().join("torn.rec");
+    std::fs::write(&torn, &bytes[..bytes.len() - 40]).unwrap();
+    let resumed = summary(&world(&["run", "--json", "--resume", arg(&torn)]));
+    assert_eq!(resumed, whole);
+}
+
+#[test]
+fn issue_22_a_record_of_the_old_layout_is_read_but_not_resumed() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("run.rec");
+    let out = world(&["run", "--steps", "250", "--record", arg(&rec)]);
+    assert!(out.status.success());
+    // The same record with a version 1 header: frames are 4 bytes of length, 4 of checksum and
+    // the payload, after the 8 of the magic.
+    let bytes = std::fs::read(&rec).unwrap();
+    let len = u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize;
+    let read = swarm_world::recorder::read(&rec).unwrap();
+    let header = swarm_common::record::Frame::Header {
+        version: 1,
+        config_toml: read.config_toml().unwrap().to_owned(),
+        backend: read.backend().unwrap().to_owned(),
+    };
+    let mut old = swarm_common::record::MAGIC.to_vec();
+    old.extend(swarm_common::record::encode(&header));
+    old.extend(&bytes[16 + len..]);
+    let old_rec = dir.path().join("old.rec");
+    std::fs::write(&old_rec, old).unwrap();
+    let csv = dir.path().join("old.csv");
+    let out = world(&["export", arg(&old_rec), "--csv", arg(&csv)]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = world(&["run", "--resume", arg(&old_rec)]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("version 1"), "{err}");
+}

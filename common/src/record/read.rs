@@ -5,7 +5,7 @@
 
 use std::io::Read;
 
-use super::{Frame, MAGIC, MAX_FRAME, RobotRecord, VERSION, decode_frame};
+use super::{Frame, MAGIC, MAX_FRAME, OLDEST_READ, RobotRecord, VERSION, decode_frame};
 use crate::event::{Event, EventKind};
 use crate::id::RobotId;
 
@@ -25,7 +25,9 @@ pub enum RecordError {
     #[error("not a swarm record (it does not start with SWARMREC)")]
     NotARecord,
     /// A version this code does not read.
-    #[error("record version {0} is not supported (this build reads version {VERSION})")]
+    #[error(
+        "record version {0} is not supported (this build reads versions {OLDEST_READ} to {VERSION})"
+    )]
     Version(u32),
     /// The bytes could not be read.
     #[error("cannot read the record: {0}")]
@@ -342,7 +344,9 @@ impl Record {
                 break;
             }
             match decode_frame(&payload) {
-                Ok(Frame::Header { version, .. }) if version != VERSION => {
+                Ok(Frame::Header { version, .. })
+                    if !(OLDEST_READ..=VERSION).contains(&version) =>
+                {
                     return Err(RecordError::Version(version));
                 }
                 Ok(frame) => {
@@ -551,6 +555,11 @@ impl Record {
     /// The backend that wrote the record (`in-process`, `processes`), if the header survived.
     pub fn backend(&self) -> Option<&str> {
         self.headers.first().map(|h| h.backend.as_str())
+    }
+
+    /// The format version of the record, if the header survived.
+    pub fn version(&self) -> Option<u32> {
+        self.headers.first().map(|h| h.version)
     }
 
     /// The configuration, if the header survived.
