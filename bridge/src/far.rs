@@ -9,6 +9,7 @@
 use std::time::{Duration, Instant};
 
 use swarm_common::id::{IdVec, RobotId};
+use swarm_common::resume::RobotCheckpoint;
 use swarm_ipc::liveness;
 use swarm_ipc::wire::{Announcement, RunState, StatusMsg, Topology};
 use swarm_ipc::world::{PosePublisher, WorldPorts};
@@ -134,8 +135,10 @@ fn serve(link: &Link, args: &FarArgs, world: &Announcement) -> Result<(), Bridge
             args.robots.0, args.robots.1
         )));
     }
-    // To its agents this bridge is the world: the announcement names it. Their states do not
-    // cross to the world's host, so their run is neither resumed here nor resumable.
+    // To its agents this bridge is the world: the announcement names it. Their states cross to
+    // the world's checkpoints (a record of the run resumes on the world's host to the same
+    // bits), but a resumed run's states do not cross back: no run is resumed here, and the
+    // agents do not wait for one.
     let mine = Announcement {
         world_pid: std::process::id(),
         resume: None,
@@ -337,9 +340,17 @@ impl Far<'_> {
     fn hear_agents(&mut self) -> Result<(), BridgeError> {
         let mut dones: Vec<RobotId> = Vec::new();
         self.ports.wait_done(Duration::ZERO, |id| dones.push(id))?;
-        // Poses first: an agent signals only after its pose is out, so every pose a `done`
-        // stands for is drained here, and goes up ahead of it.
+        // States, then poses: an agent sends its state before its pose and signals only after
+        // its pose is out, so every state and pose a `done` stands for is drained here, and
+        // goes up ahead of it, in the order the world needs them.
         let (session, first, last, up) = (self.session, self.first, self.last, &mut self.up);
+        self.ports.drain_states(|bytes| {
+            if RobotCheckpoint::decode(bytes)
+                .is_ok_and(|cp| cp.session == session && (first..=last).contains(&cp.id.get()))
+            {
+                up.push(Up::State(bytes.to_vec()));
+            }
+        })?;
         self.ports.drain_poses(|p, _| {
             if p.session == session && (first..=last).contains(&p.id) {
                 up.push(Up::Pose(*p));

@@ -8,6 +8,7 @@ use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use swarm_common::id::{IdVec, RobotId};
+use swarm_common::resume::RobotCheckpoint;
 use swarm_ipc::claim::{Claim, Refused};
 use swarm_ipc::proxy::ProxyPorts;
 use swarm_ipc::wire::agent_to_world::flags;
@@ -320,6 +321,16 @@ impl Home {
                     self.ports.signal_done(id, answer);
                 } else {
                     self.drop_from(host, "a done");
+                }
+            }
+            Up::State(bytes) => {
+                match RobotCheckpoint::decode(&bytes)
+                    .ok()
+                    .map(|cp| cp.id)
+                    .filter(|&id| self.owned_by(id, host))
+                {
+                    Some(id) => self.ports.publish_state(id, &bytes)?,
+                    None => self.drop_from(host, "a state"),
                 }
             }
             Up::Gone(raw) => {

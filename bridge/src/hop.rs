@@ -1,6 +1,7 @@
 //! What crosses between the bridges: batches of messages, bincode-encoded, one zenoh sample per
 //! batch. Down is the world's host to the far hosts (the run, ticks with their snapshot,
-//! admissions, status); up is a far host to the world's host (poses, `done`s, deaths, control).
+//! admissions, status); up is a far host to the world's host (poses, `done`s, checkpoint states,
+//! deaths, control).
 //! One publisher per direction over one TCP link keeps each direction in order, which is what
 //! the lockstep needs: a robot's pose is published on the world's host before its `done`.
 
@@ -8,7 +9,7 @@ use bincode::{Decode, Encode};
 use swarm_ipc::wire::{AdmitMsg, ControlMsg, PoseMsg, StatusMsg, TickMsg};
 
 /// The version of this protocol: bridges of another version refuse each other.
-pub const PROTOCOL: u32 = 2;
+pub const PROTOCOL: u32 = 3;
 
 /// The largest batch a bridge decodes (a tick of the largest swarm with its snapshot fits many
 /// times over).
@@ -34,6 +35,9 @@ pub enum Up {
     Pose(PoseMsg),
     /// A far agent's `done`, after its pose.
     Done(u32),
+    /// A far agent's state for the world's checkpoint (an encoded
+    /// `swarm_common::resume::RobotCheckpoint`), ahead of its pose and `done`.
+    State(Vec<u8>),
     /// A far agent's process is gone.
     Gone(u32),
     /// A far monitor's request.
@@ -116,6 +120,7 @@ mod tests {
                 x: -1.5,
                 ..PoseMsg::default()
             }),
+            Up::State(vec![1, 2, 3]),
             Up::Done(3),
         ];
         assert_eq!(decode::<Up>(&encode(&up)).unwrap(), up);

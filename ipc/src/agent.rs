@@ -34,7 +34,7 @@ pub struct AgentPorts {
     admit: Subscriber<ipc::Service, AdmitMsg, ()>,
     last_sent: Cell<Option<PoseMsg>>,
     /// Where the robot's state goes at a checkpoint, opened at the first.
-    state_out: RefCell<Option<Publisher<ipc::Service, [u8], ()>>>,
+    state_out: services::StateOut,
     /// What a resumed run goes on from, until taken.
     resumed: RefCell<Option<ResumedRun>>,
     /// Dropped last: dropping the node removes the agent's shared-memory resources.
@@ -186,7 +186,7 @@ impl AgentPorts {
             None => None,
         };
         let me = Self {
-            state_out: RefCell::new(None),
+            state_out: services::StateOut::default(),
             resumed: RefCell::new(resumed),
             tick: ports.tick,
             admit: ports.admit,
@@ -364,21 +364,7 @@ impl AgentPorts {
 
     /// Sends the robot's state (encoded) to the world for a checkpoint.
     pub fn save_state(&self, state: &[u8]) -> Result<()> {
-        let mut out = self.state_out.borrow_mut();
-        if out.is_none() {
-            // A state grows as its perception remembers more: the publisher makes room.
-            let publisher = services::open_slice::<u8>(&self.node, Service::State)?
-                .publisher_builder()
-                .initial_max_slice_len(state.len().max(1))
-                .allocation_strategy(AllocationStrategy::PowerOfTwo)
-                .create()
-                .map_err(port("publish the robot's state"))?;
-            *out = Some(publisher);
-        }
-        let Some(publisher) = out.as_ref() else {
-            return Ok(());
-        };
-        services::send_slice(publisher, state, "the robot's state")
+        self.state_out.send(&self.node, state)
     }
 
     /// Whether the world's process lives. It reads `/proc` rather than listing iceoryx2

@@ -34,6 +34,9 @@ pub struct ProxyPorts {
     /// Each far robot's publisher, as its agent would have one: the world keeps a few samples
     /// per publisher, and binds each robot to its own.
     pose_out: RefCell<IdVec<Option<Publisher<ipc::Service, PoseMsg, ()>>>>,
+    /// Each far robot's publisher of its states for the world's checkpoints, made at its first
+    /// state: the world holds two samples per publisher, so one for all would lose states.
+    state_out: IdVec<services::StateOut>,
     bell: Doorbell,
     control_out: Publisher<ipc::Service, ControlMsg, ()>,
     /// Dropped last: dropping the node removes the bridge's shared-memory resources.
@@ -79,6 +82,9 @@ impl ProxyPorts {
                 .map(|shard| services::open::<PoseMsg>(&node, Service::Pose(shard)))
                 .collect::<Result<_>>()?,
             pose_out: RefCell::new(IdVec::from_fn(announcement.config.robots.len(), |_| None)),
+            state_out: IdVec::from_fn(announcement.config.robots.len(), |_| {
+                services::StateOut::default()
+            }),
             bell: node.world_doorbell(announcement.world_pid)?,
             control_out: services::open::<ControlMsg>(&node, Service::Control)?
                 .publisher_builder()
@@ -183,6 +189,16 @@ impl ProxyPorts {
                 .map_err(port("send a far robot's pose"))?;
         }
         Ok(())
+    }
+
+    /// Publishes far robot `id`'s state for a checkpoint (an encoded
+    /// `swarm_common::resume::RobotCheckpoint`, as its agent sent it on its host), before the
+    /// pose and the `done` of the tick that asked for it, as its agent would.
+    pub fn publish_state(&self, id: RobotId, state: &[u8]) -> Result<()> {
+        match self.state_out.get(id) {
+            Some(out) => out.send(&self.node, state),
+            None => Ok(()),
+        }
     }
 
     /// Signals `done` for far robot `id`; `answer`: it answers a tick (not a join or an

@@ -357,6 +357,34 @@ pub(crate) fn open<T: std::fmt::Debug + ZeroCopySend>(
 }
 
 /// Opens the swarm's publish-subscribe service `service` carrying a slice of `T` a sample.
+/// A publisher of one robot's states for the world's checkpoints, made when the first state
+/// goes out (most runs take no checkpoint).
+#[derive(Default)]
+pub(crate) struct StateOut(
+    std::cell::RefCell<Option<iceoryx2::port::publisher::Publisher<ipc::Service, [u8], ()>>>,
+);
+
+impl StateOut {
+    /// Sends `state`, an encoded `swarm_common::resume::RobotCheckpoint`.
+    pub(crate) fn send(&self, node: &SwarmNode, state: &[u8]) -> Result<()> {
+        let mut out = self.0.borrow_mut();
+        if out.is_none() {
+            // A state grows as its perception remembers more: the publisher makes room.
+            let publisher = open_slice::<u8>(node, Service::State)?
+                .publisher_builder()
+                .initial_max_slice_len(state.len().max(1))
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+                .map_err(port("publish the robot's state"))?;
+            *out = Some(publisher);
+        }
+        match out.as_ref() {
+            Some(publisher) => send_slice(publisher, state, "the robot's state"),
+            None => Ok(()),
+        }
+    }
+}
+
 pub(crate) fn open_slice<T: std::fmt::Debug + ZeroCopySend>(
     node: &SwarmNode,
     service: Service,

@@ -652,3 +652,70 @@ fn issue_22_a_link_down_longer_than_the_heal_period_stops_the_far_host() {
     assert_swarm_clean(&swarm);
     assert_far_clean(&swarm);
 }
+
+#[test]
+fn issue_22_a_two_host_record_holds_the_far_robots_and_resumes_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("two-hosts.rec");
+    let swarm = unique_swarm("two-host-rec");
+    let steps = "450";
+    let mut s = split(
+        &swarm,
+        8,
+        4,
+        &["--steps", steps, "--record", rec.to_str().unwrap()],
+    );
+    let out = wait_out(&mut s.world, LONG);
+    let whole = summary(&out);
+    end(s);
+    assert_swarm_clean(&swarm);
+    assert_far_clean(&swarm);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        !stderr.contains("checkpoint"),
+        "a checkpoint was skipped: {stderr}"
+    );
+    // Every checkpoint holds robots 5-8, whose agents ran on the far host.
+    let read = swarm_world::recorder::read(&rec).unwrap();
+    assert_eq!(read.checkpoints_at(), [100, 200, 300, 400]);
+    // Torn after its second checkpoint, the run goes on on the world's host alone (its own
+    // agents for every robot) to the bits of the run over two hosts.
+    let bytes = std::fs::read(&rec).unwrap();
+    let torn = dir.path().join("torn.rec");
+    let checkpoints_within = |at: usize| {
+        std::fs::write(&torn, &bytes[..at]).unwrap();
+        swarm_world::recorder::read(&torn).map_or(0, |r| r.checkpoints_at().len())
+    };
+    // The shortest prefix that holds two (a longer prefix never holds fewer).
+    let (mut lo, mut hi) = (0, bytes.len());
+    while lo < hi {
+        let mid = usize::midpoint(lo, hi);
+        if checkpoints_within(mid) >= 2 {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
+    }
+    assert_eq!(checkpoints_within(lo + 500), 2);
+    let resumed_swarm = unique_swarm("two-host-resumed");
+    let out = world(&[
+        "run",
+        "--resume",
+        torn.to_str().unwrap(),
+        "--backend",
+        "processes",
+        "--spawn-agents",
+        "--swarm",
+        &resumed_swarm,
+        "--json",
+    ])
+    .output()
+    .unwrap();
+    let resumed = summary(&out);
+    assert_eq!(resumed["trajectory_digest"], whole["trajectory_digest"]);
+    assert_eq!(
+        whole["trajectory_digest"],
+        in_process_digest(&["--robots", "8", "--steps", steps]).as_str()
+    );
+    assert_swarm_clean(&resumed_swarm);
+}
