@@ -40,20 +40,21 @@ pub fn run(args: &FarArgs) -> Result<(), BridgeError> {
         args.wait,
     )?
     .with_key(args.key.clone());
-    let announcement = match hello(&link, args) {
+    let (announcement, resume) = match hello(&link, args) {
         Ok(a) => a,
         Err(e) => {
             link.close();
             return Err(e);
         }
     };
-    let result = serve(&link, args, &announcement);
+    let result = serve(&link, args, &announcement, resume.as_deref());
     link.close();
     result
 }
 
-/// Introduces this host until the world's host answers; returns the run's announcement.
-fn hello(link: &Link, args: &FarArgs) -> Result<Announcement, BridgeError> {
+/// Introduces this host until the world's host answers; returns the run's announcement and,
+/// for a resumed run, the states it goes on from.
+fn hello(link: &Link, args: &FarArgs) -> Result<(Announcement, Option<Vec<u8>>), BridgeError> {
     let deadline = Instant::now() + args.wait;
     let mut asked: Option<Instant> = None;
     loop {
@@ -64,12 +65,22 @@ fn hello(link: &Link, args: &FarArgs) -> Result<Announcement, BridgeError> {
         if let Some((_, batch)) = link.recv::<Down>(Duration::from_millis(20))? {
             for d in batch {
                 match d {
-                    Down::Welcome { host, announcement } if host == args.host => {
-                        return Announcement::from_bytes(&announcement).map_err(|why| {
+                    Down::Welcome {
+                        host,
+                        announcement,
+                        resume,
+                    } if host == args.host => {
+                        let a = Announcement::from_bytes(&announcement).map_err(|why| {
                             BridgeError::Runtime(format!(
                                 "the world's host sent an announcement this bridge cannot use: {why}"
                             ))
-                        });
+                        })?;
+                        if a.resume.is_some() != resume.is_some() {
+                            return Err(BridgeError::Runtime(
+                                "the world's host sent a resumed run without its states, or states without a resumed run".into(),
+                            ));
+                        }
+                        return Ok((a, resume));
                     }
                     Down::Refused { host, reason } if host == args.host => {
                         return Err(BridgeError::Refused(reason));
@@ -127,7 +138,12 @@ struct Far<'a> {
     status: StatusMsg,
 }
 
-fn serve(link: &Link, args: &FarArgs, world: &Announcement) -> Result<(), BridgeError> {
+fn serve(
+    link: &Link,
+    args: &FarArgs,
+    world: &Announcement,
+    resume: Option<&[u8]>,
+) -> Result<(), BridgeError> {
     let n = world.config.robots.len();
     if args.robots.1 as usize > n {
         return Err(BridgeError::Refused(format!(
@@ -136,16 +152,19 @@ fn serve(link: &Link, args: &FarArgs, world: &Announcement) -> Result<(), Bridge
         )));
     }
     // To its agents this bridge is the world: the announcement names it. Their states cross to
-    // the world's checkpoints (a record of the run resumes on the world's host to the same
-    // bits), but a resumed run's states do not cross back: no run is resumed here, and the
-    // agents do not wait for one.
+    // the world's checkpoints, and a resumed run's come down with the welcome, so that agents
+    // started on this host for a resumed run take their robots up from its checkpoint. They do
+    // not wait for a resumed run when this bridge goes (`checkpoint_every` 0): a far host that
+    // is lost comes back with new agents, as it always has.
     let mine = Announcement {
         world_pid: std::process::id(),
-        resume: None,
         checkpoint_every: 0,
         ..world.clone()
     };
-    let ports = WorldPorts::create(&args.swarm, n, &mine.to_bytes(), Topology::Relay)?;
+    let mut ports = WorldPorts::create(&args.swarm, n, &mine.to_bytes(), Topology::Relay)?;
+    if let Some(table) = resume {
+        ports.offer_resume(table)?;
+    }
     swarm_common::eline!(
         "swarm-bridge: host '{}' carries robots {}-{} of swarm '{}' (session {})",
         args.host,

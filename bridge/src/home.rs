@@ -278,6 +278,7 @@ impl Home {
                     Ok(()) => Down::Welcome {
                         host: host.to_owned(),
                         announcement: self.ports.announcement().to_bytes(),
+                        resume: self.ports.resume_table().map(<[u8]>::to_vec),
                     },
                     Err(reason) => {
                         swarm_common::eline!("swarm-bridge: refused host '{host}': {reason}");

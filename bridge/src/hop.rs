@@ -53,6 +53,9 @@ pub enum Down {
         host: String,
         /// The world's announcement, as it published it.
         announcement: Vec<u8>,
+        /// A resumed run's states (a `swarm_common::resume::table`), for the far agents to take
+        /// their robots up from.
+        resume: Option<Vec<u8>>,
     },
     /// `host` is refused, and why.
     Refused {

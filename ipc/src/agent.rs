@@ -391,6 +391,18 @@ fn fetch_resumed(
     announcement: &Announcement,
     id: RobotId,
 ) -> Result<Option<ResumedRun>> {
+    use swarm_common::resume::table;
+    let table = resume_table(node, announcement)?;
+    let poses = table::poses(&table).map_err(IpcError::BadAnnouncement)?;
+    let state = table::part(&table, id)
+        .map(|p| p.map(<[u8]>::to_vec))
+        .map_err(IpcError::BadAnnouncement)?;
+    Ok(Some(ResumedRun { state, poses }))
+}
+
+/// The states a resumed run goes on from (a `swarm_common::resume::table` of every robot of
+/// the run), waited for as long as the announcing world lives.
+pub(crate) fn resume_table(node: &SwarmNode, announcement: &Announcement) -> Result<Vec<u8>> {
     let subscriber = services::open_slice::<u8>(node, Service::Resume)?
         .subscriber_builder()
         .create()
@@ -404,9 +416,9 @@ fn fetch_resumed(
             .receive()
             .map_err(port("receive the robots' states"))?
         {
-            use swarm_common::resume::table;
             let table = sample.payload();
-            let poses = table::poses(table).map_err(IpcError::BadAnnouncement)?;
+            let poses =
+                swarm_common::resume::table::poses(table).map_err(IpcError::BadAnnouncement)?;
             if poses.len() != announcement.config.robots.len() {
                 return Err(IpcError::BadAnnouncement(format!(
                     "the resumed run's states are of {} robots, not {}",
@@ -414,10 +426,7 @@ fn fetch_resumed(
                     announcement.config.robots.len()
                 )));
             }
-            let state = table::part(table, id)
-                .map(|p| p.map(<[u8]>::to_vec))
-                .map_err(IpcError::BadAnnouncement)?;
-            return Ok(Some(ResumedRun { state, poses }));
+            return Ok(table.to_vec());
         }
         std::thread::sleep(Duration::from_millis(5));
         if looked.elapsed() >= Duration::from_millis(200) {

@@ -37,6 +37,9 @@ pub struct ProxyPorts {
     /// Each far robot's publisher of its states for the world's checkpoints, made at its first
     /// state: the world holds two samples per publisher, so one for all would lose states.
     state_out: IdVec<services::StateOut>,
+    /// The states a resumed run goes on from, for the far hosts' agents (`None`: the run is
+    /// not resumed).
+    resume_table: Option<Vec<u8>>,
     bell: Doorbell,
     control_out: Publisher<ipc::Service, ControlMsg, ()>,
     /// Dropped last: dropping the node removes the bridge's shared-memory resources.
@@ -61,7 +64,12 @@ impl ProxyPorts {
                 announcement.topology.name()
             )));
         }
+        let resume_table = match announcement.resume {
+            Some(_) => Some(crate::agent::resume_table(&node, &announcement)?),
+            None => None,
+        };
         Ok(Self {
+            resume_table,
             tick: services::open::<TickMsg>(&node, Service::Tick)?
                 .subscriber_builder()
                 .create()
@@ -98,6 +106,12 @@ impl ProxyPorts {
     /// The run as the world announced it.
     pub fn announcement(&self) -> &Announcement {
         &self.announcement
+    }
+
+    /// The states a resumed run goes on from (a `swarm_common::resume::table`), if the run is
+    /// resumed: a far host's agents take their robots up from them.
+    pub fn resume_table(&self) -> Option<&[u8]> {
+        self.resume_table.as_deref()
     }
 
     /// Whether SIGINT, SIGTERM or SIGHUP arrived.

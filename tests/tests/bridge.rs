@@ -719,3 +719,71 @@ fn issue_22_a_two_host_record_holds_the_far_robots_and_resumes_to_the_same_bits(
     );
     assert_swarm_clean(&resumed_swarm);
 }
+
+#[test]
+fn issue_22_a_two_host_run_whose_world_is_killed_resumes_over_both_hosts_to_the_same_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("killed.rec");
+    let rec_arg = rec.to_str().unwrap();
+    let swarm = unique_swarm("two-host-kill");
+    let steps = "600";
+    let mut s = split(
+        &swarm,
+        8,
+        4,
+        &["--steps", steps, "--record", rec_arg, "--rate", "250"],
+    );
+    wait_for_tick(&swarm, 250, &mut s.world);
+    s.world.signal("KILL");
+    // The bridges end with the world, and the far agents with their bridge; the agents of the
+    // world's host wait for a world that resumes their run.
+    let _ = wait_out(&mut s.home, LONG);
+    let _ = wait_out(&mut s.far, LONG);
+    for a in &mut s.far_agents {
+        let _ = wait_out(a, LONG);
+    }
+    // The far host comes back with new agents, which take their robots up from the states
+    // that came down with the welcome.
+    let hosts = Hosts::loopback(port());
+    let mut cmd = hosts.home(&bin("swarm-world"));
+    cmd.args([
+        "run",
+        "--resume",
+        rec_arg,
+        "--backend",
+        "processes",
+        "--swarm",
+        &swarm,
+        "--json",
+    ]);
+    let mut world = ChildGuard::spawn(cmd, "resumed world");
+    let home = home_bridge(&swarm, &hosts);
+    let far = far_bridge(&swarm, &hosts, "5-8");
+    let far_agents: Vec<ChildGuard> = (5..=8).map(|i| far_agent(&swarm, i, &hosts)).collect();
+    let out = wait_out(&mut world, LONG);
+    let got = summary(&out);
+    assert_eq!(
+        got["trajectory_digest"],
+        in_process_digest(&["--robots", "8", "--steps", steps]).as_str(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let joined = events_of(&got, "joined");
+    let resumed = joined
+        .iter()
+        .filter(|e| {
+            e["detail"]
+                .as_str()
+                .is_some_and(|d| d.contains("resumed from the checkpoint"))
+        })
+        .count();
+    assert_eq!(resumed, 8, "{joined:?}");
+    let _ = home.wait(Duration::from_secs(10));
+    let _ = far.wait(Duration::from_secs(10));
+    finish(far_agents);
+    finish(std::mem::take(&mut s.near_agents));
+    drop(s);
+    drop(hosts);
+    assert_swarm_clean(&swarm);
+    assert_far_clean(&swarm);
+}

@@ -228,10 +228,18 @@ impl<'a> Lockstep<'a> {
                 );
             }
             if Instant::now() >= deadline {
+                let signalled = self.members.signalled_in_roster();
+                if signalled == n {
+                    bail!(
+                        "every agent of swarm '{}' signalled, but robot(s) {} sent no pose for step {step} in the last {:.0} s (agents of another run, or ones that did not take up the run's checkpoint)",
+                        self.opts.swarm,
+                        self.members.unposed_list(),
+                        self.opts.join_timeout.as_secs_f64(),
+                    );
+                }
                 // Joined and missing by one rule (signalled): the two lists add up to n.
                 bail!(
-                    "only {} of {n} agents joined swarm '{}', none in the last {:.0} s (missing: {})",
-                    self.members.signalled_in_roster(),
+                    "only {signalled} of {n} agents joined swarm '{}', none in the last {:.0} s (missing: {})",
                     self.opts.swarm,
                     self.opts.join_timeout.as_secs_f64(),
                     self.members.silent_list(),

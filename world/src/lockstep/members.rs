@@ -139,12 +139,12 @@ impl Members {
     /// [`Self::silent`], for messages: at most ten ids (a robot that has signalled is not
     /// missing, even before its pose is taken).
     pub(super) fn silent_list(&self) -> String {
-        let ids: Vec<String> = self.silent().map(|i| i.to_string()).collect();
-        if ids.len() > 10 {
-            format!("{}, …", ids[..10].join(", "))
-        } else {
-            ids.join(", ")
-        }
+        id_list(self.silent())
+    }
+
+    /// Roster robots that signalled but whose pose is not in, as a short list.
+    pub(super) fn unposed_list(&self) -> String {
+        id_list(self.unanswered().filter(|&id| self.signalled(id)))
     }
 
     /// Blocks until agents signal `done` or `timeout` passes, and marks every robot that did
@@ -160,5 +160,15 @@ impl Members {
                 *a |= DONE_IN;
             }
         })
+    }
+}
+
+/// `ids` as a list of at most ten, then an ellipsis.
+fn id_list(ids: impl Iterator<Item = RobotId>) -> String {
+    let ids: Vec<String> = ids.map(|i| i.to_string()).collect();
+    if ids.len() > 10 {
+        format!("{}, …", ids[..10].join(", "))
+    } else {
+        ids.join(", ")
     }
 }
