@@ -96,7 +96,20 @@ impl Runner for InProcess {
 
 /// One configuration on the in-process simulator, stepped on up to `threads` threads.
 pub fn run_in_process(cfg: &Config, threads: usize) -> anyhow::Result<RunSummary> {
-    let mut sim = Simulation::new(cfg).map_err(|e| anyhow::anyhow!("{e}"))?;
+    run_in_process_with(cfg, threads, None)
+}
+
+/// [`run_in_process`], every robot steering by `law` if one is given (a law of a user's).
+pub fn run_in_process_with(
+    cfg: &Config,
+    threads: usize,
+    law: Option<&std::sync::Arc<dyn swarm_common::law::ControlLaw>>,
+) -> anyhow::Result<RunSummary> {
+    let mut sim = match law {
+        Some(law) => Simulation::with_law(cfg, law.clone()),
+        None => Simulation::new(cfg).map_err(|e| e.to_string()),
+    }
+    .map_err(|e| anyhow::anyhow!("{e}"))?;
     sim.set_threads(threads);
     sim.run_with(|_| {});
     Ok(RunSummary::from_simulation(

@@ -14,10 +14,11 @@ mod plot;
 
 use std::fmt::Write as _;
 use std::path::Path;
+use std::sync::Arc;
 
 use anyhow::{Context as _, anyhow};
 use swarm_common::config::{CenterMode, Config};
-use swarm_common::law::Law;
+use swarm_common::law::{ControlLaw, Law};
 use swarm_common::metrics::RobotSummary;
 use swarm_common::preset;
 use swarm_common::sensing::Sensing;
@@ -156,8 +157,10 @@ struct Case {
     panels: &'static [usize],
     label: String,
     /// What tells apart cases of one label (a control law), drawn as series of their own.
-    variant: Option<&'static str>,
+    variant: Option<String>,
     cfg: Config,
+    /// A law of a user's that every robot of the case steers by, instead of `cfg`'s.
+    law: Option<Arc<dyn ControlLaw>>,
     robots: Robots,
 }
 
@@ -281,12 +284,12 @@ impl Size {
     }
 }
 
-fn plan(study: Study, size: Size) -> Plan {
+fn plan(study: Study, size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
     match study {
         Study::Sensing => sensing(size),
         Study::Heterogeneity => heterogeneity(size),
         Study::Speed => speed(size),
-        Study::Laws => laws(size),
+        Study::Laws => laws(size, extra),
     }
 }
 
@@ -296,6 +299,7 @@ fn case(panels: &'static [usize], label: String, cfg: Config, robots: Robots) ->
         label,
         variant: None,
         cfg,
+        law: None,
         robots,
     }
 }
@@ -418,17 +422,32 @@ fn speed(size: Size) -> Plan {
     }
 }
 
-fn laws(size: Size) -> Plan {
+fn laws(size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
     let mut cases = Vec::new();
     // The table's simulations at their own length, unless asked otherwise.
     for sim in ["flock-2a", "flock-2b", "flock-2c", "flock-2d"] {
+        let cfg = size.apply(preset::by_name(sim).expect("preset exists"));
+        let label = sim.trim_start_matches("flock-").to_owned();
         for law in Law::ALL {
-            let mut cfg = size.apply(preset::by_name(sim).expect("preset exists"));
-            cfg.controller = law;
-            let label = sim.trim_start_matches("flock-").to_owned();
             cases.push(Case {
-                variant: Some(law.name()),
-                ..case(&[0, 1], label, cfg, Robots::All)
+                variant: Some(law.name().to_owned()),
+                ..case(
+                    &[0, 1],
+                    label.clone(),
+                    Config {
+                        controller: law,
+                        ..cfg.clone()
+                    },
+                    Robots::All,
+                )
+            });
+        }
+        // A user's law, on the same simulation and starts as the built-in ones.
+        if let Some(law) = extra {
+            cases.push(Case {
+                variant: Some(law.name().to_owned()),
+                law: Some(law.clone()),
+                ..case(&[0, 1], label.clone(), cfg.clone(), Robots::All)
             });
         }
     }
@@ -463,6 +482,36 @@ pub fn run(
     out: &Path,
     runner: &dyn Runner,
 ) -> anyhow::Result<String> {
+    run_plan(study, opts, out, runner, None)
+}
+
+/// [`run`] with a law of a user's beside the built-in ones, in-process: each case of the
+/// `laws` study is run with it too, on the same simulation, seeds and starts, and drawn as a
+/// series of its own (and paired against Lee's, seed by seed). The other studies compare no
+/// laws, and are refused.
+pub fn run_with_law(
+    study: Study,
+    opts: &Options,
+    out: &Path,
+    law: &Arc<dyn ControlLaw>,
+) -> anyhow::Result<String> {
+    if study != Study::Laws {
+        return Err(UsageError(format!(
+            "study {} compares no control laws: a law of your own goes in study laws",
+            study.name()
+        ))
+        .into());
+    }
+    run_plan(study, opts, out, &crate::experiment::InProcess, Some(law))
+}
+
+fn run_plan(
+    study: Study,
+    opts: &Options,
+    out: &Path,
+    runner: &dyn Runner,
+    extra: Option<&Arc<dyn ControlLaw>>,
+) -> anyhow::Result<String> {
     let name = study.name();
     let seeds = opts.seeds;
     if let Some(n) = opts.robots {
@@ -480,6 +529,7 @@ pub fn run(
             steps: opts.steps,
             robots: opts.robots,
         },
+        extra,
     );
     let mut jobs: Vec<Config> = Vec::new();
     for c in &plan.cases {
@@ -502,9 +552,12 @@ pub fn run(
     }
     swarm_common::usage::check_output_dir(out, "study")?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let outcomes = runner
-        .run_all(&jobs)
-        .with_context(|| format!("study {name}"))?;
+    let outcomes = if extra.is_none() {
+        runner.run_all(&jobs)
+    } else {
+        in_process_with_laws(&plan, &jobs, seeds)
+    }
+    .with_context(|| format!("study {name}"))?;
     let per_case: Vec<&[RunSummary]> = outcomes
         .chunks(usize::try_from(seeds).expect("seeds fit usize"))
         .collect();
@@ -523,6 +576,33 @@ pub fn run(
     ))
 }
 
+/// Runs `jobs` (each case's configurations, seed after seed) in-process, each with its case's
+/// law: a runner runs configurations only, and a user's law is not one.
+fn in_process_with_laws(
+    plan: &Plan,
+    jobs: &[Config],
+    seeds: u64,
+) -> anyhow::Result<Vec<RunSummary>> {
+    let per_case = usize::try_from(seeds).expect("seeds fit usize");
+    let laws: Vec<(&Config, Option<&Arc<dyn ControlLaw>>)> = plan
+        .cases
+        .iter()
+        .flat_map(|c| std::iter::repeat_n(c.law.as_ref(), per_case))
+        .zip(jobs)
+        .map(|(law, cfg)| (cfg, law))
+        .collect();
+    let workers = crate::pool::workers_for(laws.len());
+    let threads = crate::pool::threads_per_run(workers);
+    crate::pool::map(
+        &laws,
+        workers,
+        |(cfg, law)| crate::experiment::run_in_process_with(cfg, threads, *law),
+        |_| {},
+    )
+    .into_iter()
+    .collect()
+}
+
 /// The panels' series: per category, the mean and range of each quantity over the seeds. Cases
 /// of one category that differ by their variant (a control law) are series of their own.
 fn panels(plan: &Plan, per_case: &[&[RunSummary]]) -> Vec<Panel> {
@@ -537,13 +617,13 @@ fn panels(plan: &Plan, per_case: &[&[RunSummary]]) -> Vec<Panel> {
                 .filter(|c| c.panels.contains(&i))
                 .collect();
             let mut categories: Vec<String> = Vec::new();
-            let mut variants: Vec<Option<&'static str>> = Vec::new();
+            let mut variants: Vec<Option<String>> = Vec::new();
             for c in &cases {
                 if !categories.contains(&c.label) {
                     categories.push(c.label.clone());
                 }
                 if !variants.contains(&c.variant) {
-                    variants.push(c.variant);
+                    variants.push(c.variant.clone());
                 }
             }
             let mut series = Vec::new();
@@ -568,6 +648,7 @@ fn panels(plan: &Plan, per_case: &[&[RunSummary]]) -> Vec<Panel> {
                         .collect::<Vec<Vec<f64>>>();
                     series.push(Series {
                         name: variant
+                            .as_ref()
                             .map_or_else(|| q.name(), |name| format!("{name}: {}", q.name())),
                         colour: if variant.is_some() {
                             ink(v)
@@ -600,15 +681,19 @@ fn colour(q: Quantity, k: usize) -> plotters::style::RGBColor {
     }
 }
 
-/// Inks for series that are not behaviours (quantities, control laws): four that no two series
-/// share (the laws study has four), apart from the behaviours' colours and readable on white.
+/// Inks for series that are not behaviours (quantities, control laws): five that no two series
+/// share (the laws study has four built-in laws and may have a user's), apart from the
+/// behaviours' colours and readable on white.
 fn ink(k: usize) -> plotters::style::RGBColor {
-    [
-        plotters::style::RGBColor(30, 30, 30),
-        plotters::style::RGBColor(130, 130, 130),
-        crate::figures::rgb(swarm_common::palette::OKABE_ITO[1]),
-        crate::figures::rgb(swarm_common::palette::OKABE_ITO[6]),
-    ][k % 4]
+    const INKS: [(u8, u8, u8); 5] = [
+        (30, 30, 30),
+        (130, 130, 130),
+        swarm_common::palette::OKABE_ITO[1],
+        swarm_common::palette::OKABE_ITO[6],
+        // The robots' dark gold, far enough from convergence's orange.
+        (150, 120, 0),
+    ];
+    crate::figures::rgb(INKS[k % INKS.len()])
 }
 
 fn write_csv(plan: &Plan, per_case: &[&[RunSummary]], path: &Path) -> anyhow::Result<()> {
@@ -635,7 +720,7 @@ fn write_csv(plan: &Plan, per_case: &[&[RunSummary]], path: &Path) -> anyhow::Re
             let q = |q: Quantity| q.of(o, case.robots).to_string();
             w.write_record([
                 case.label.clone(),
-                case.variant.unwrap_or_default().to_owned(),
+                case.variant.clone().unwrap_or_default(),
                 format!("{:?}", case.robots).to_lowercase(),
                 o.seed.to_string(),
                 o.trajectory_digest.clone(),
@@ -780,6 +865,68 @@ mod tests {
         }
     }
 
+    /// A law of a test's own: every robot drives straight on at 1 m/s.
+    struct Straight;
+
+    impl ControlLaw for Straight {
+        fn name(&self) -> &'static str {
+            "straight"
+        }
+
+        fn decide(
+            &self,
+            _: &swarm_common::law::Situation<'_>,
+            _: &mut swarm_common::rng::Mt19937,
+        ) -> swarm_common::law::Decision {
+            swarm_common::law::Decision::Command(swarm_common::state::Command {
+                behaviour: Behaviour::Free,
+                v: 1.0,
+                omega: 0.0,
+            })
+        }
+    }
+
+    #[test]
+    fn issue_27_a_law_of_a_users_runs_in_the_laws_study_beside_the_built_in_ones() {
+        let out = tempfile::tempdir().unwrap();
+        let law: Arc<dyn ControlLaw> = Arc::new(Straight);
+        let opts = Options {
+            seeds: 2,
+            steps: Some(50),
+            ..Options::default()
+        };
+        let said = run_with_law(Study::Laws, &opts, out.path(), &law).unwrap();
+        assert!(said.contains("40 runs (20 cases × 2 seeds"), "{said}");
+        let csv = std::fs::read_to_string(out.path().join("laws.csv")).unwrap();
+        let rows: Vec<Vec<&str>> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect())
+            .collect();
+        for sim in ["2a", "2b", "2c", "2d"] {
+            let of = |law: &str| -> Vec<&Vec<&str>> {
+                rows.iter().filter(|r| r[0] == sim && r[1] == law).collect()
+            };
+            let (lee, mine) = (of("lee"), of("straight"));
+            assert_eq!((lee.len(), mine.len()), (2, 2), "{sim}");
+            // The same seeds and starts, another law: another trajectory, all free action.
+            for (l, m) in lee.iter().zip(&mine) {
+                assert_eq!(l[3], m[3]);
+                assert_ne!(l[4], m[4], "{sim}: the law changed nothing");
+                assert_eq!(m[7], "100", "{sim}: {m:?}");
+            }
+        }
+        let md = std::fs::read_to_string(out.path().join("laws.md")).unwrap();
+        assert!(md.contains("straight: free %"), "{md}");
+        assert!(out.path().join("laws.png").is_file());
+        // The other studies compare no laws.
+        let err = run_with_law(Study::Speed, &opts, out.path(), &law).unwrap_err();
+        assert!(
+            err.to_string().contains("compares no control laws"),
+            "{err}"
+        );
+    }
+
     #[test]
     fn issue_24_a_law_is_compared_with_lee_seed_by_seed() {
         let plan = plan(
@@ -788,6 +935,7 @@ mod tests {
                 steps: Some(10),
                 robots: None,
             },
+            None,
         );
         // Two seeds' worth of fake runs is enough to see the pairing.
         let series = |name: &str, against, raw: Vec<Vec<f64>>| Series {

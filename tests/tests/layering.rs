@@ -81,10 +81,10 @@ fn imports_point_down() {
         ]
     );
     // A robot of a user's is built on the agent, as a user's own crate would be: never on the
-    // transport itself.
+    // transport itself. It studies its law with the lab.
     assert_eq!(
         swarm_deps("examples/boids"),
-        ["swarm-agent", "swarm-common", "swarm-entry"]
+        ["swarm-agent", "swarm-common", "swarm-entry", "swarm-lab"]
     );
 }
 

@@ -795,3 +795,31 @@ fn issue_27_boids_from_outside_the_model_give_their_in_process_trajectory_in_bot
     });
     assert!(err.starts_with("swarm-boids: "), "{err}");
 }
+
+#[test]
+fn issue_27_boids_run_in_the_laws_study_beside_the_built_in_laws() {
+    let boids = swarm_tests::bin("swarm-boids");
+    let out = tempfile::tempdir().unwrap();
+    let dir = out.path().join("study");
+    let run = Command::new(&boids)
+        .args(["study", "--seeds", "2", "--steps", "100", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{run:?}");
+    let md = std::fs::read_to_string(dir.join("laws.md")).unwrap();
+    for series in [
+        "lee: free %",
+        "boids: free %",
+        "boids: repulsion % − lee: repulsion %",
+    ] {
+        assert!(md.contains(series), "{series}:\n{md}");
+    }
+    assert!(dir.join("laws.png").is_file());
+    let err = refused({
+        let mut c = Command::new(&boids);
+        c.args(["study", "--seeds", "0", "--out"]).arg(out.path());
+        c
+    });
+    assert!(err.starts_with("swarm-boids: "), "{err}");
+}

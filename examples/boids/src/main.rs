@@ -1,5 +1,6 @@
 //! `swarm-boids`: a robot of the swarm that flies by Reynolds' boids, or, with `simulate`, a
-//! whole swarm of them in one process.
+//! whole swarm of them in one process, or, with `study`, boids beside the built-in laws in the
+//! laws study.
 
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -38,11 +39,58 @@ struct Simulate {
     json: bool,
 }
 
+/// `swarm-boids study`: the laws study (`swarm-world study laws`) with boids as a fourth law.
+#[derive(Debug, Parser)]
+#[command(name = "swarm-boids study", version, about = "The laws study with boids beside Lee's, the linear and the additive law: the same simulations, seeds and starts", long_about = None)]
+struct Study {
+    /// Seeds 1..=S per case.
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..=1_000))]
+    seeds: u64,
+    /// Steps per run (default: the simulation's own, 6000).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    steps: Option<u64>,
+    /// Robots per run (default: the simulation's four).
+    #[arg(long, value_name = "N")]
+    robots: Option<usize>,
+    /// The subswarm centre of the built-in laws' runs.
+    #[arg(long, value_enum, default_value_t = CenterArg::Peers)]
+    center: CenterArg,
+    /// Where the robots start: a random start per seed (the same for every law), or the
+    /// preset's.
+    #[arg(long, value_enum, default_value_t = StartArg::Random)]
+    start: StartArg,
+    /// Directory for laws.csv, laws.md and laws.png.
+    #[arg(long, value_name = "DIR")]
+    out: std::path::PathBuf,
+}
+
+/// `study --center`, as `swarm-world study` takes it.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum CenterArg {
+    /// The equations' mean of the peers.
+    Peers,
+    /// The original code's self-including centre.
+    Dissertation,
+}
+
+/// `study --start`, as `swarm-world study` takes it.
+#[derive(Clone, Copy, Debug, clap::ValueEnum)]
+enum StartArg {
+    /// A random start per seed.
+    Random,
+    /// The preset's start.
+    Preset,
+}
+
 fn main() -> ExitCode {
     let mut args: Vec<std::ffi::OsString> = std::env::args_os().collect();
     if args.get(1).is_some_and(|a| a == "simulate") {
         args.remove(1);
         return simulate(args);
+    }
+    if args.get(1).is_some_and(|a| a == "study") {
+        args.remove(1);
+        return study(args);
     }
     swarm_agent::main_with_law(PROGRAM, Boids::default())
 }
@@ -116,6 +164,48 @@ fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
             }
         }
         Err(e) => swarm_entry::fail(PROGRAM, &e, 1),
+    }
+}
+
+fn study(args: Vec<std::ffi::OsString>) -> ExitCode {
+    let s: Study = match swarm_entry::parse_from(PROGRAM, args) {
+        Ok(s) => s,
+        Err(code) => return code,
+    };
+    let opts = swarm_lab::study::Options {
+        seeds: s.seeds,
+        steps: s.steps,
+        robots: s.robots,
+        center: match s.center {
+            CenterArg::Peers => swarm_common::config::CenterMode::Peers,
+            CenterArg::Dissertation => swarm_common::config::CenterMode::Dissertation,
+        },
+        start: match s.start {
+            StartArg::Random => swarm_lab::study::Start::Random,
+            StartArg::Preset => swarm_lab::study::Start::Preset,
+        },
+    };
+    match swarm_lab::study::run_with_law(
+        swarm_lab::study::Study::Laws,
+        &opts,
+        &s.out,
+        &(Arc::new(Boids::default()) as Arc<dyn swarm_common::law::ControlLaw>),
+    ) {
+        Ok(said) => {
+            swarm_common::eline!("{PROGRAM}: {said}");
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            let code = if e
+                .downcast_ref::<swarm_common::usage::UsageError>()
+                .is_some()
+            {
+                swarm_entry::USAGE
+            } else {
+                1
+            };
+            swarm_entry::fail(PROGRAM, &format!("{e:#}"), code)
+        }
     }
 }
 
