@@ -9,7 +9,7 @@ use iceoryx2::prelude::*;
 use crate::error::{Result, port};
 use crate::node::SwarmNode;
 use crate::services::{self, Service};
-use crate::wire::{Announcement, ControlMsg, PoseMsg, StatusMsg, TickMsg, service_names};
+use crate::wire::{Announcement, ControlMsg, EventMsg, PoseMsg, StatusMsg, TickMsg, service_names};
 
 /// What a monitor hears from a swarm.
 pub trait MonitorSink {
@@ -21,6 +21,8 @@ pub trait MonitorSink {
     fn pose(&mut self, p: &PoseMsg);
     /// A tick.
     fn tick(&mut self, t: &TickMsg);
+    /// One of the run's events, as the world logged it (a sink that shows none ignores it).
+    fn event(&mut self, _e: &EventMsg) {}
 }
 
 /// The ports of a monitor attached to one world's services.
@@ -33,6 +35,7 @@ pub struct MonitorPorts {
         Subscriber<ipc::Service, PoseMsg, ()>,
     )>,
     ticks: Subscriber<ipc::Service, TickMsg, ()>,
+    events: Subscriber<ipc::Service, EventMsg, ()>,
     control: Publisher<ipc::Service, ControlMsg, ()>,
 }
 
@@ -53,6 +56,10 @@ impl MonitorPorts {
                 .subscriber_builder()
                 .create()
                 .map_err(port("subscribe to ticks"))?,
+            events: services::open::<EventMsg>(node, Service::Events)?
+                .subscriber_builder()
+                .create()
+                .map_err(port("subscribe to the events"))?,
             control: services::open::<ControlMsg>(node, Service::Control)?
                 .publisher_builder()
                 .create()
@@ -95,6 +102,9 @@ impl MonitorPorts {
         }
         while let Ok(Some(t)) = self.ticks.receive() {
             sink.tick(&t);
+        }
+        while let Ok(Some(e)) = self.events.receive() {
+            sink.event(&e);
         }
     }
 

@@ -12,7 +12,7 @@ use iceoryx2::service::port_factory::publish_subscribe;
 use crate::error::{IpcError, Result, port};
 use crate::node::SwarmNode;
 use crate::wire::{
-    AdmitMsg, BindingMsg, ControlMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, service_names,
+    AdmitMsg, BindingMsg, ControlMsg, EventMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, service_names,
 };
 
 /// A publish-subscribe service of the swarm carrying `T`.
@@ -23,6 +23,13 @@ pub const MONITORS: usize = 8;
 
 /// How many bridges (one per other host) may attach at once.
 pub const BRIDGES: usize = 8;
+
+/// Events a monitor's queue holds between two of its looks (a swarm of 1,024 whose robots all
+/// join in one look overflows it, and the monitor loses the oldest, as it would a pose).
+const EVENTS_QUEUED: usize = 256;
+
+/// Events kept for a monitor that attaches later.
+const EVENTS_KEPT: usize = 16;
 
 /// The swarm's services, each by role.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -43,6 +50,8 @@ pub enum Service {
     Bindings,
     /// The world's status, for monitors.
     Status,
+    /// The run's events as they are logged, for monitors.
+    Events,
     /// Control requests from monitors.
     Control,
     /// The robots' states at a checkpoint, agents → world.
@@ -63,6 +72,7 @@ impl Service {
             Self::Admit => "admit",
             Self::Bindings => "bindings",
             Self::Status => "status",
+            Self::Events => "events",
             Self::Control => "control",
             Self::State => "state",
             Self::Resume => "resume",
@@ -79,6 +89,7 @@ impl Service {
             Self::Admit => service_names::admit(swarm),
             Self::Bindings => service_names::bindings(swarm),
             Self::Status => service_names::status(swarm),
+            Self::Events => service_names::events(swarm),
             Self::Control => service_names::control(swarm),
             Self::State => service_names::state(swarm),
             Self::Resume => service_names::resume(swarm),
@@ -141,6 +152,7 @@ pub(crate) struct Created {
     pub positions: Option<PubSub<[PeerPos]>>,
     pub bindings: Option<PubSub<[BindingMsg]>>,
     pub status: PubSub<StatusMsg>,
+    pub events: PubSub<EventMsg>,
     pub control: PubSub<ControlMsg>,
     pub admit: PubSub<AdmitMsg>,
     pub state: PubSub<[u8]>,
@@ -252,6 +264,13 @@ impl Created {
                     })
                 })
                 .collect::<Result<_>>()?,
+            // For monitors alone; the last few kept for one that attaches late.
+            events: create(node, Service::Events, |n| {
+                s.pubsub::<EventMsg>(node, n, 1, EVENTS_QUEUED)
+                    .history_size(EVENTS_KEPT)
+                    .max_subscribers(MONITORS + BRIDGES)
+                    .create()
+            })?,
             status: create(node, Service::Status, |n| {
                 s.pubsub::<StatusMsg>(node, n, 1, 2).create()
             })?,

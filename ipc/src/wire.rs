@@ -56,7 +56,7 @@ pub mod service_names;
 pub mod world_to_agent;
 
 pub use agent_to_world::{MAX_LAW_NAME, PoseMsg};
-pub use monitor::{ControlMsg, Request, RunState, StatusMsg};
+pub use monitor::{ControlMsg, EventMsg, Request, RunState, StatusMsg};
 pub use world_to_agent::{
     AdmitMsg, Announcement, BindingMsg, Command, PeerPos, ResumeFrom, Roster, TickMsg, Topology,
 };

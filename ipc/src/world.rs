@@ -15,7 +15,8 @@ use crate::error::{Result, port};
 use crate::node::{Role, SwarmNode};
 use crate::services::{Created, PubSub, Sizing, send_slice};
 use crate::wire::{
-    AdmitMsg, BindingMsg, ControlMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, Topology, service_names,
+    AdmitMsg, BindingMsg, ControlMsg, EventMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, Topology,
+    service_names,
 };
 
 /// A publisher of up to `len` elements a sample on `service`, if the topology has it.
@@ -46,6 +47,7 @@ pub struct WorldPorts {
     positions_out: Option<Publisher<ipc::Service, [PeerPos], ()>>,
     bindings_out: Option<Publisher<ipc::Service, [BindingMsg], ()>>,
     status_out: Publisher<ipc::Service, StatusMsg, ()>,
+    events_out: Publisher<ipc::Service, EventMsg, ()>,
     pose_service: Vec<PubSub<PoseMsg>>,
     admit_out: Publisher<ipc::Service, AdmitMsg, ()>,
     control_in: Subscriber<ipc::Service, ControlMsg, ()>,
@@ -107,6 +109,11 @@ impl WorldPorts {
                 .publisher_builder()
                 .create()
                 .map_err(port("create the status publisher"))?,
+            events_out: services
+                .events
+                .publisher_builder()
+                .create()
+                .map_err(port("create the events publisher"))?,
             control_in: services
                 .control
                 .subscriber_builder()
@@ -274,6 +281,14 @@ impl WorldPorts {
             let _ = s.write_payload(*msg).send();
         }
         let _ = self.status_out.update_connections();
+    }
+
+    /// Publishes one of the run's events for monitors (a guest's queue that is full loses its
+    /// oldest; the run never waits for it).
+    pub fn event(&self, msg: &EventMsg) {
+        if let Ok(s) = self.events_out.loan_uninit() {
+            let _ = s.write_payload(*msg).send();
+        }
     }
 
     /// Control requests from monitors since the last call.

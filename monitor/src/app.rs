@@ -5,9 +5,10 @@ use std::collections::VecDeque;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use swarm_common::config::Model;
+use swarm_common::event::EventKind;
 use swarm_common::id::{IdVec, RobotId};
 use swarm_common::state::Behaviour;
-use swarm_ipc::wire::{Announcement, PoseMsg, Roster, RunState, StatusMsg, TickMsg};
+use swarm_ipc::wire::{Announcement, EventMsg, PoseMsg, Roster, RunState, StatusMsg, TickMsg};
 
 /// Frames of positions kept for the trails.
 pub const TRAIL_FRAMES: usize = 120;
@@ -191,6 +192,10 @@ pub struct App {
     pub out_since: IdVec<Option<u64>>,
     /// Per robot: the tick it came back, once it rejoined.
     pub rejoined_at: IdVec<Option<u64>>,
+    /// Per robot: why the world last took it out (died, hung, quarantined), from its events.
+    pub out_why: IdVec<Option<EventKind>>,
+    /// The run's latest event: tick, robot, what, detail.
+    pub last_event: Option<(u64, RobotId, EventKind, String)>,
     /// The pace last asked for, until the world's status shows it: every key press acts on
     /// what the previous one asked, however fast they come.
     pub pending_rate: Option<f64>,
@@ -232,6 +237,8 @@ impl App {
             roster: None,
             out_since: IdVec::default(),
             rejoined_at: IdVec::default(),
+            out_why: IdVec::default(),
+            last_event: None,
             pending_rate: None,
             pending_pause: None,
         }
@@ -280,6 +287,8 @@ impl App {
         self.robots = IdVec::filled(n, None);
         self.out_since = IdVec::filled(n, None);
         self.rejoined_at = IdVec::filled(n, None);
+        self.out_why = IdVec::filled(n, None);
+        self.last_event = None;
         self.roster = None;
         self.history.clear();
         self.selected = self.selected.min(RobotId::from_index(n.saturating_sub(1)));
@@ -288,6 +297,26 @@ impl App {
         self.pending_rate = None;
         self.pending_pause = None;
         self.announcement = Some(a);
+    }
+
+    /// Takes one of the run's events: why a robot is out, and the header's last event.
+    pub fn ingest_event(&mut self, e: &EventMsg) {
+        let Some(a) = &self.announcement else { return };
+        let (Ok(kind), Some(detail), Some(id)) = (e.event_kind(), e.detail(), RobotId::new(e.id))
+        else {
+            return;
+        };
+        if e.session != a.session || self.out_why.get(id).is_none() {
+            return;
+        }
+        match kind {
+            EventKind::Died | EventKind::Hung | EventKind::Quarantined => {
+                self.out_why[id] = Some(kind);
+            }
+            EventKind::Rejoined | EventKind::Joined => self.out_why[id] = None,
+            EventKind::Evicted => {}
+        }
+        self.last_event = Some((e.tick, id, kind, detail.to_owned()));
     }
 
     /// Takes a pose sample.

@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use swarm_ipc::liveness::process_alive;
 use swarm_ipc::monitor::{MonitorPorts, MonitorSink};
 use swarm_ipc::node::{Role, SwarmNode};
-use swarm_ipc::wire::{self, Announcement, ControlMsg, PoseMsg, StatusMsg, TickMsg};
+use swarm_ipc::wire::{self, Announcement, ControlMsg, EventMsg, PoseMsg, StatusMsg, TickMsg};
 
 use crate::app::{App, Request, WorldState};
 
@@ -63,6 +63,10 @@ impl MonitorSink for App {
 
     fn tick(&mut self, t: &TickMsg) {
         self.ingest_tick(t);
+    }
+
+    fn event(&mut self, e: &EventMsg) {
+        self.ingest_event(e);
     }
 }
 

@@ -535,3 +535,62 @@ fn issue_26_bad_replays_and_addresses_are_refused_in_one_line() {
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
     }
 }
+
+/// Reads `/swarm/events` until a log named `kind` that names robot `id`, and returns its text.
+fn event_log(viewer: &mut Viewer, kind: &str, id: u32) -> String {
+    let deadline = Instant::now() + Duration::from_secs(120);
+    let named = format!("robot {id} {kind}:");
+    loop {
+        assert!(Instant::now() < deadline, "no {kind} event for robot {id}");
+        let e = Log::decode(viewer.data("/swarm/events").as_slice()).unwrap();
+        if e.name == kind && e.message.starts_with(&named) {
+            return e.message;
+        }
+    }
+}
+
+#[test]
+fn issue_26_a_viewer_tells_a_death_from_a_hang_as_the_world_does() {
+    let swarm = unique_swarm("fox-events");
+    let server = serve(&swarm);
+    let port = port_of(&server);
+    let world = ChildGuard::spawn(
+        swarm_tests::processes_world(
+            &swarm,
+            &["--robots", "4", "--live", "--rate", "100", "--json"],
+        ),
+        "world",
+    );
+    let agents: Vec<ChildGuard> = (1..=4)
+        .map(|i| ChildGuard::spawn(swarm_tests::agent(&swarm, i), &format!("agent {i}")))
+        .collect();
+    let mut viewer = Viewer::connect(port);
+    viewer.advertised(&TOPICS);
+    viewer.subscribe(&["/swarm/events", "/swarm/status"]);
+    // Subscribed (what went out before is not sent again), the swarm running with its four.
+    while viewer.status_until("running")["alive"] != 4 {}
+    // The world's own events: a death and a hang told apart, then a rejoin.
+    agents[1].signal("KILL");
+    let died = event_log(&mut viewer, "died", 2);
+    agents[2].signal("STOP");
+    let hung = event_log(&mut viewer, "hung", 3);
+    agents[2].signal("CONT");
+    event_log(&mut viewer, "rejoined", 3);
+    world.signal("INT");
+    let out = world.wait(Duration::from_secs(60));
+    let s = swarm_tests::summary(&out);
+    // What the viewer said is what the world's summary says.
+    for (kind, id, said) in [("died", 2, &died), ("hung", 3, &hung)] {
+        let events = swarm_tests::events_of(&s, kind);
+        let e = events
+            .iter()
+            .find(|e| e["id"] == id)
+            .unwrap_or_else(|| panic!("no {kind} event for {id}: {s}"));
+        let detail = e["detail"].as_str().unwrap();
+        assert!(said.ends_with(detail), "{said} against {detail}");
+    }
+    drop(viewer);
+    stop(server);
+    swarm_tests::finish(agents);
+    assert_swarm_clean(&swarm);
+}

@@ -10,7 +10,7 @@
 //! | `/tf` | `foxglove.FrameTransforms` | `world` → `robot_<id>` per tick |
 //! | `/swarm/poses` | `foxglove.PosesInFrame` | every robot's pose in `world` |
 //! | `/swarm/metrics` | JSON | per robot and per swarm, every tick up to `--metrics-hz` (see [`metrics::Metrics`]) |
-//! | `/swarm/events` | `foxglove.Log` | joins, robots that left the roster, rejoins, hosts lost, the run's state |
+//! | `/swarm/events` | `foxglove.Log` | the world's events as it logs them (joined, died, hung, evicted, rejoined, quarantined, with their detail), hosts lost, the run's state; where the world's events do not come (a far host, a replay), what the ticks show: joins, robots that left the roster, rejoins |
 //! | `/swarm/status` | JSON | the world's state, pace, session |
 //!
 //! A viewer pauses, resumes and paces the run by the parameters `paused` and `pace_hz`, and

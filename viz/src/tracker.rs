@@ -5,10 +5,11 @@
 
 use std::collections::BTreeMap;
 
+use swarm_common::event::EventKind;
 use swarm_common::id::RobotId;
 use swarm_ipc::monitor::MonitorSink;
 use swarm_ipc::wire::agent_to_world::flags;
-use swarm_ipc::wire::{Announcement, PoseMsg, StatusMsg, TickMsg};
+use swarm_ipc::wire::{Announcement, EventMsg, PoseMsg, StatusMsg, TickMsg};
 use swarm_monitor::app::{App, WorldState};
 use swarm_monitor::source::View;
 
@@ -30,7 +31,9 @@ pub enum Level {
 pub struct Event {
     /// The tick it was seen at.
     pub tick: u64,
-    /// Its kind: `joined`, `left`, `rejoined`, `host-lost`, `run`.
+    /// Its kind: the world's (`joined`, `died`, `hung`, `evicted`, `rejoined`, `quarantined`),
+    /// or, where the world's events do not come (a far host, a replay), what the ticks show
+    /// (`joined`, `left`, `rejoined`), `host-lost`, `run`.
     pub kind: &'static str,
     /// What happened.
     pub message: String,
@@ -62,6 +65,8 @@ pub struct Tracker {
     events: Vec<Event>,
     seen: Vec<bool>,
     last_state: WorldState,
+    /// The world's own events came in this run: what the ticks show is not told again.
+    world_events: bool,
 }
 
 impl Tracker {
@@ -76,6 +81,7 @@ impl Tracker {
             events: Vec::new(),
             seen: Vec::new(),
             last_state: WorldState::NoWorld,
+            world_events: false,
         }
     }
 
@@ -164,6 +170,7 @@ impl MonitorSink for Tracker {
         self.ready.clear();
         self.last_step = None;
         self.seen = vec![false; n];
+        self.world_events = false;
     }
 
     fn status(&mut self, s: &StatusMsg) {
@@ -196,6 +203,7 @@ impl MonitorSink for Tracker {
         }
         if let Some(seen) = RobotId::new(p.id).and_then(|id| self.seen.get_mut(id.index()))
             && !*seen
+            && !self.world_events
         {
             *seen = true;
             self.events.push(Event {
@@ -209,6 +217,10 @@ impl MonitorSink for Tracker {
         if self.last_step.is_none_or(|l| p.step > l) && RobotId::new(p.id).is_some() {
             self.pending.entry(p.step).or_default().insert(p.id, *p);
         }
+    }
+
+    fn event(&mut self, e: &EventMsg) {
+        self.world_event(e);
     }
 
     fn tick(&mut self, t: &TickMsg) {
@@ -225,7 +237,7 @@ impl MonitorSink for Tracker {
         self.rosters.insert(t.tick, t.roster.len());
         for id in RobotId::all(self.app.robots.len()) {
             let (was, is) = (before.is_none_or(|r| r.contains(id)), t.roster.contains(id));
-            if was == is || (before.is_none() && !is) {
+            if was == is || (before.is_none() && !is) || self.world_events {
                 continue;
             }
             self.events.push(if is {
@@ -246,6 +258,33 @@ impl MonitorSink for Tracker {
                 }
             });
         }
+    }
+}
+
+impl Tracker {
+    fn world_event(&mut self, e: &EventMsg) {
+        let Some(a) = &self.app.announcement else {
+            return;
+        };
+        let (Ok(kind), Some(detail)) = (e.event_kind(), e.detail()) else {
+            return;
+        };
+        if e.session != a.session {
+            return;
+        }
+        self.world_events = true;
+        self.app.ingest_event(e);
+        self.events.push(Event {
+            tick: e.tick,
+            kind: kind.name(),
+            message: format!("robot {} {}: {detail}", e.id, kind.name()),
+            level: match kind {
+                EventKind::Joined | EventKind::Rejoined => Level::Info,
+                EventKind::Died | EventKind::Hung | EventKind::Evicted | EventKind::Quarantined => {
+                    Level::Warning
+                }
+            },
+        });
     }
 }
 

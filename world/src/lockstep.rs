@@ -22,7 +22,7 @@ use swarm_common::metrics::{Observation, SwarmMetrics};
 use swarm_common::sim::model_behaviours;
 use swarm_common::summary::RunSummary;
 use swarm_ipc::wire::{Command, Request, RunState};
-use swarm_ipc::wire::{StatusMsg, TickMsg, Topology};
+use swarm_ipc::wire::{EventMsg, StatusMsg, TickMsg, Topology};
 use swarm_ipc::world::WorldPorts;
 
 mod admission;
@@ -148,6 +148,8 @@ struct Lockstep<'a> {
     joining: bool,
     /// The step this process started the run at (a resumed run's checkpoint, else 0).
     first_step: u64,
+    /// The events published to monitors so far (a resumed run's old ones are not sent again).
+    events_sent: usize,
 }
 
 impl<'a> Lockstep<'a> {
@@ -201,6 +203,7 @@ impl<'a> Lockstep<'a> {
             resumed: None,
             joining: false,
             first_step: 0,
+            events_sent: 0,
         }
     }
 
@@ -739,8 +742,23 @@ impl<'a> Lockstep<'a> {
         }
     }
 
-    /// Adds step `step` (every robot present) and the new events to the record.
+    /// Publishes the events not yet published to the monitors.
+    fn publish_events(&mut self) {
+        for e in self
+            .faults
+            .events
+            .get(self.events_sent..)
+            .unwrap_or_default()
+        {
+            self.ports.event(&EventMsg::new(self.session, e));
+        }
+        self.events_sent = self.faults.events.len();
+    }
+
+    /// Adds step `step` (every robot present) and the new events to the record, and publishes
+    /// the new events to the monitors.
     fn write_record(&mut self, step: u64) -> anyhow::Result<()> {
+        self.publish_events();
         let Some(r) = &mut self.recorder else {
             return Ok(());
         };

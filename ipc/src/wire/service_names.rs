@@ -103,6 +103,11 @@ pub fn status(swarm: &str) -> String {
     format!("swarm/{swarm}/status")
 }
 
+/// The run's events, world → monitors.
+pub fn events(swarm: &str) -> String {
+    format!("swarm/{swarm}/events")
+}
+
 /// Control requests, monitors → world.
 pub fn control(swarm: &str) -> String {
     format!("swarm/{swarm}/control")

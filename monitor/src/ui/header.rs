@@ -4,6 +4,8 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph};
 
+use swarm_common::event::EventKind;
+
 use crate::app::{App, WorldState};
 
 /// The header widget.
@@ -65,7 +67,25 @@ pub fn header(app: &App) -> Paragraph<'static> {
     } else if app.state == WorldState::NoWorld {
         second.push(format!(" waiting for a world on swarm '{}'", app.swarm).into());
     }
-    Paragraph::new(vec![Line::from(spans), Line::from(second)]).block(Block::new())
+    let mut third = Vec::new();
+    if let Some((tick, id, kind, detail)) = &app.last_event {
+        let colour = match kind {
+            EventKind::Died | EventKind::Hung | EventKind::Quarantined | EventKind::Evicted => {
+                Color::Yellow
+            }
+            EventKind::Joined | EventKind::Rejoined => Color::Gray,
+        };
+        third.push(Span::styled(
+            format!(" tick {tick}: robot {id} {}: {detail}", kind.name()),
+            Style::default().fg(colour),
+        ));
+    }
+    Paragraph::new(vec![
+        Line::from(spans),
+        Line::from(second),
+        Line::from(third),
+    ])
+    .block(Block::new())
 }
 
 #[cfg(test)]

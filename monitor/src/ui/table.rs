@@ -49,7 +49,11 @@ fn cells(app: &App, id: swarm_common::id::RobotId, tick: u64) -> Vec<(String, St
         .map(|(_, v)| format!("{v:.0}"))
         .collect();
     let live = match app.liveness(id) {
-        Liveness::OutSince(t) => format!("out since {t}"),
+        // Why, when the world said (its events); out of the roster in any case.
+        Liveness::OutSince(t) => match app.out_why.get(id).copied().flatten() {
+            Some(why) => format!("{} since {t}", why.name()),
+            None => format!("out since {t}"),
+        },
         Liveness::Rejoined(t) => format!("rejoined {t}"),
         _ if p.step + 1 < tick => format!("quiet since {}", p.step),
         _ => "alive".to_owned(),
@@ -217,6 +221,49 @@ mod tests {
         for h in HEADERS {
             assert!(wide.contains(h), "{h} missing at 200 columns");
         }
+    }
+
+    #[test]
+    fn issue_26_a_robot_out_of_the_roster_says_why_when_the_world_said() {
+        use swarm_common::event::{Event, EventKind};
+        use swarm_common::id::RobotId;
+        use swarm_ipc::wire::{EventMsg, Roster, TickMsg};
+        let mut app = crate::testing::synthetic(4);
+        let (two, three) = (RobotId::from_index(1), RobotId::from_index(2));
+        let mut roster = Roster::full(4);
+        roster.remove(two);
+        roster.remove(three);
+        app.ingest_tick(&TickMsg {
+            session: 7,
+            tick: 200,
+            roster,
+            ..TickMsg::default()
+        });
+        let event = |session, id, kind| {
+            EventMsg::new(
+                session,
+                &Event {
+                    tick: 199,
+                    id,
+                    kind,
+                    detail: "no answer for 0.30 s".into(),
+                },
+            )
+        };
+        // Robot 3 hung, as the world says; robot 2's event is of another run.
+        app.ingest_event(&event(7, three, EventKind::Hung));
+        app.ingest_event(&event(8, two, EventKind::Died));
+        let text = screen(&app, 150);
+        assert!(text.contains("hung since 200"), "{text}");
+        assert!(text.contains("out since 200"), "{text}");
+        assert!(!text.contains("died"), "{text}");
+        assert_eq!(
+            app.last_event,
+            Some((199, three, EventKind::Hung, "no answer for 0.30 s".into()))
+        );
+        // Back in, it is no longer out for that reason.
+        app.ingest_event(&event(7, three, EventKind::Rejoined));
+        assert_eq!(app.out_why[three], None);
     }
 
     #[test]

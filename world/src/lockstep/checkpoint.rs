@@ -273,6 +273,7 @@ impl super::Lockstep<'_> {
             self.flocking = self.metrics.take_flocking().map(FlockingThread::start);
         }
         self.faults.events = cp.events;
+        self.events_sent = self.faults.events.len();
         self.ignored_poses = cp.ignored_poses;
         self.ignored_signals = cp.ignored_signals;
         self.resumed = Some(Resumed {
