@@ -458,6 +458,70 @@ fn issue_26_the_mcap_export_holds_the_scene_in_foxglove_types() {
 }
 
 #[test]
+fn issue_26_the_mcap_export_holds_the_metrics_measured_on_the_recorded_poses() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rec, out) = (dir.path().join("run.rec"), dir.path().join("run.mcap"));
+    let (rec_s, out_s) = (rec.to_str().unwrap(), out.to_str().unwrap());
+    let run = swarm_tests::world(&[
+        "run", "--preset", "demo", "--steps", "300", "--record", rec_s, "--json",
+    ])
+    .output()
+    .unwrap();
+    let summary = swarm_tests::summary(&run);
+    world_ok(&["export", rec_s, "--mcap", out_s]);
+    let steps = steps_of(&rec);
+    let bytes = std::fs::read(&out).unwrap();
+    let metrics: Vec<serde_json::Value> = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .filter(|m| m.channel.topic == "/swarm/metrics")
+        .map(|m| {
+            assert_eq!(m.channel.message_encoding, "json");
+            assert_eq!(m.channel.schema.as_ref().unwrap().name, "swarm.Metrics");
+            serde_json::from_slice(&m.data).unwrap()
+        })
+        .collect();
+    assert_eq!(metrics.len(), steps.len());
+    let last = metrics.last().unwrap();
+    let at = &steps[&last["tick"].as_u64().unwrap()];
+    // The closest pair is the closest of the recorded poses.
+    let mut closest = f64::INFINITY;
+    for (i, a) in at.iter().enumerate() {
+        for b in &at[i + 1..] {
+            closest = closest.min((a.x - b.x).hypot(a.y - b.y));
+        }
+    }
+    assert_eq!(last["closest_pair"]["distance"].as_f64().unwrap(), closest);
+    // BSRT from the recorded behaviours is the run's own, robot by robot.
+    for (mine, theirs) in last["robots"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(summary["per_robot"].as_array().unwrap())
+    {
+        for b in ["repulsion", "attraction", "free"] {
+            let (m, t) = (
+                mine["bsrt_percent"][b].as_f64().unwrap(),
+                theirs["bsrt_percent"][b].as_f64().unwrap(),
+            );
+            assert!(
+                (m - t).abs() < 1e-9,
+                "robot {}: {b} {m} against {t}",
+                mine["id"]
+            );
+        }
+        // Speeds come from one recorded step to the next, within the robot's limits.
+        assert!(mine["v"].as_f64().unwrap().is_finite(), "{mine}");
+    }
+    assert!(last["order_parameter"].as_f64().is_some(), "{last}");
+    assert!(last["algebraic_connectivity"].as_f64().is_some(), "{last}");
+    // One record, one file.
+    let again = dir.path().join("again.mcap");
+    world_ok(&["export", rec_s, "--mcap", again.to_str().unwrap()]);
+    assert_eq!(std::fs::read(&again).unwrap(), bytes);
+}
+
+#[test]
 fn issue_26_a_record_is_served_and_plays_when_a_viewer_connects() {
     let swarm = unique_swarm("fox-replay");
     let dir = tempfile::tempdir().unwrap();

@@ -1,19 +1,46 @@
 //! The foxglove.* channels of `swarm-world export --mcap`: the live server's scene, transforms,
 //! poses and events, Protobuf-encoded as the SDK encodes them, so that Foxglove and Rerun draw
-//! the robots in 3D from the file alone.
+//! the robots in 3D from the file alone; and its `/swarm/metrics`, measured on the recorded
+//! poses.
+//!
+//! A record holds each robot's pose and behaviour per step, not what its agent measured, so an
+//! export's metrics are measured from the poses: `v` and `omega` from one recorded step to the
+//! next (not the commands), `near` and `far` among every robot (not what a robot with a sensing
+//! range perceived), BSRT from the behaviours recorded since the record's first step. λ₂ is
+//! measured at every step up to [`LAMBDA2_EVERY_TICK_UP_TO`] robots and every
+//! [`LAMBDA2_EVERY`] steps above, and the metrics of more than [`METRICS_EVERY_STEP_UP_TO`]
+//! robots every [`METRICS_EVERY`] steps: by steps, so that one record makes one file.
 
 use foxglove::Encode;
 use foxglove::messages::{Log, log};
 use swarm_common::config::Config;
+use swarm_common::id::RobotId;
 use swarm_common::record::RobotRecord;
 use swarm_common::state::Behaviour;
 use swarm_lab::export::{McapChannels, McapOut, RecordedEvent};
 
+use std::collections::BTreeMap;
+
+use swarm_ipc::wire::PoseMsg;
+use swarm_ipc::wire::agent_to_world::flags;
+
+use crate::metrics::{LAMBDA2_EVERY_TICK_UP_TO, Meter};
 use crate::scene::{self, Robot, Style, Trails};
 use crate::topics;
 
 /// Trail points per robot in an exported scene.
 pub const TRAIL_POINTS: usize = 120;
+
+/// Steps between two measurements of λ₂ above [`LAMBDA2_EVERY_TICK_UP_TO`] robots: a second of
+/// simulated time at the default step, as the live server's once a second.
+pub const LAMBDA2_EVERY: u64 = 100;
+
+/// Up to this many robots the export measures the metrics at every step.
+pub const METRICS_EVERY_STEP_UP_TO: usize = 256;
+
+/// Steps between two metrics messages above [`METRICS_EVERY_STEP_UP_TO`] robots (each is
+/// O(N²)).
+pub const METRICS_EVERY: u64 = 10;
 
 /// The channels, once added.
 #[derive(Debug)]
@@ -22,6 +49,15 @@ struct Ids {
     tf: u16,
     poses: u16,
     events: u16,
+    metrics: u16,
+}
+
+/// What the metrics of a step need of the steps before it, per robot: its last recorded pose
+/// and step, and the steps it spent in each behaviour.
+#[derive(Debug, Default)]
+struct Past {
+    last: BTreeMap<RobotId, (u64, f64, f64, f64)>,
+    bsrt: BTreeMap<RobotId, [u64; 4]>,
 }
 
 /// Writes the foxglove.* channels of a record.
@@ -31,6 +67,9 @@ pub struct SceneChannels {
     style: Style,
     trails: Trails,
     buf: Vec<u8>,
+    config: Option<Config>,
+    meter: Meter,
+    past: Past,
 }
 
 impl SceneChannels {
@@ -41,13 +80,101 @@ impl SceneChannels {
             style: Style::new((0.0, 0.0), None),
             trails: Trails::new(trail),
             buf: Vec::new(),
+            config: None,
+            meter: Meter::default(),
+            past: Past::default(),
         }
+    }
+
+    /// The poses of step `step` as a live robot would have sent them, from the record: what
+    /// the metrics read.
+    fn poses_of(&mut self, step: u64, robots: &[RobotRecord], dt: f64) -> Vec<PoseMsg> {
+        let mut poses: Vec<PoseMsg> = robots
+            .iter()
+            .map(|r| {
+                let (v, omega) = match self.past.last.get(&r.id) {
+                    Some(&(k, x, y, theta)) if k + 1 == step => {
+                        let (dx, dy) = (r.x - x, r.y - y);
+                        // Signed along the heading it had, as a differential drive moves.
+                        let v = dx.hypot(dy) / dt * (dx * theta.cos() + dy * theta.sin()).signum();
+                        let turn = (r.theta - theta + std::f64::consts::PI)
+                            .rem_euclid(std::f64::consts::TAU)
+                            - std::f64::consts::PI;
+                        (v, turn / dt)
+                    }
+                    _ => (0.0, 0.0),
+                };
+                let counts = self.past.bsrt.entry(r.id).or_default();
+                if step > 0
+                    && let Some(c) = counts.get_mut(usize::from(r.behaviour))
+                {
+                    *c += 1;
+                }
+                PoseMsg {
+                    step,
+                    id: r.id.get(),
+                    x: r.x,
+                    y: r.y,
+                    theta: r.theta,
+                    behaviour: r.behaviour,
+                    bsrt: *counts,
+                    v,
+                    omega,
+                    ..PoseMsg::default()
+                }
+            })
+            .collect();
+        for r in robots {
+            self.past.last.insert(r.id, (step, r.x, r.y, r.theta));
+        }
+        // Nearest and farthest peer of each, among every robot of the step.
+        for i in 0..poses.len() {
+            let (mut near, mut far) = (f64::INFINITY, 0.0f64);
+            for j in 0..poses.len() {
+                if i != j {
+                    let d = (poses[i].x - poses[j].x).hypot(poses[i].y - poses[j].y);
+                    near = near.min(d);
+                    far = far.max(d);
+                }
+            }
+            if near.is_finite() {
+                poses[i].nearest = near;
+                poses[i].farthest = far;
+                poses[i].flags |= flags::HAS_SEPARATION;
+            }
+        }
+        poses
     }
 
     fn ids(&self) -> anyhow::Result<&Ids> {
         self.ids
             .as_ref()
             .ok_or_else(|| anyhow::anyhow!("the scene's channels were not added"))
+    }
+
+    /// The metrics of one recorded step on `/swarm/metrics`.
+    fn metrics(
+        &mut self,
+        out: &mut McapOut,
+        step: u64,
+        t_ns: u64,
+        recorded: &[RobotRecord],
+    ) -> anyhow::Result<()> {
+        let Some(cfg) = self.config.clone() else {
+            return Ok(());
+        };
+        let n = recorded.len();
+        // The past is kept at every step, so that v, ω and BSRT hold when the metrics skip some.
+        let poses = self.poses_of(step, recorded, cfg.dt_s);
+        if n > METRICS_EVERY_STEP_UP_TO && !step.is_multiple_of(METRICS_EVERY) {
+            return Ok(());
+        }
+        let due = n <= LAMBDA2_EVERY_TICK_UP_TO || step.is_multiple_of(LAMBDA2_EVERY);
+        let metrics = self.meter.measure_with(step, &cfg, &poses, due);
+        let json = serde_json::to_vec(&metrics)
+            .map_err(|e| anyhow::anyhow!("cannot encode the metrics: {e}"))?;
+        let channel = self.ids()?.metrics;
+        out.message(channel, t_ns, &json)
     }
 
     fn write<T: Encode>(
@@ -80,11 +207,19 @@ fn channel<T: Encode>(out: &mut McapOut, topic: &str) -> anyhow::Result<u16> {
 impl McapChannels for SceneChannels {
     fn start(&mut self, out: &mut McapOut, config: &Config) -> anyhow::Result<()> {
         self.style = Style::new(config.bands(), None);
+        self.config = Some(config.clone());
         self.ids = Some(Ids {
             scene: channel::<foxglove::messages::SceneUpdate>(out, topics::SCENE)?,
             tf: channel::<foxglove::messages::FrameTransforms>(out, topics::TF)?,
             poses: channel::<foxglove::messages::PosesInFrame>(out, topics::POSES)?,
             events: channel::<Log>(out, topics::EVENTS)?,
+            metrics: out.channel(
+                topics::METRICS,
+                "swarm.Metrics",
+                "jsonschema",
+                crate::metrics::schema().to_string().as_bytes(),
+                "json",
+            )?,
         });
         Ok(())
     }
@@ -94,9 +229,9 @@ impl McapChannels for SceneChannels {
         out: &mut McapOut,
         step: u64,
         t_ns: u64,
-        robots: &[RobotRecord],
+        recorded: &[RobotRecord],
     ) -> anyhow::Result<()> {
-        let robots: Vec<Robot> = robots
+        let robots: Vec<Robot> = recorded
             .iter()
             .map(|r| Robot {
                 id: r.id,
@@ -108,7 +243,6 @@ impl McapChannels for SceneChannels {
             .collect();
         self.trails.push(&robots);
         let stamp = scene::stamp(t_ns);
-        let _ = step;
         let (s, tf, p) = {
             let ids = self.ids()?;
             (ids.scene, ids.tf, ids.poses)
@@ -116,7 +250,9 @@ impl McapChannels for SceneChannels {
         let update = scene::scene(stamp, &robots, &self.trails, &self.style);
         self.write(out, s, t_ns, &update)?;
         self.write(out, tf, t_ns, &scene::transforms(stamp, &robots))?;
-        self.write(out, p, t_ns, &scene::poses(stamp, &robots))
+        self.write(out, p, t_ns, &scene::poses(stamp, &robots))?;
+        self.metrics(out, step, t_ns, recorded)?;
+        Ok(())
     }
 
     fn event(

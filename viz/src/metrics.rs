@@ -90,8 +90,26 @@ impl Meter {
         self.lambda2 = None;
     }
 
-    /// The metrics of `poses` (one per robot in the roster, by id) at `tick`.
+    /// The metrics of `poses` (one per robot in the roster, by id) at `tick`; λ₂ at most once
+    /// a second of wall time above [`LAMBDA2_EVERY_TICK_UP_TO`] robots.
     pub fn measure(&mut self, tick: u64, cfg: &Config, poses: &[PoseMsg]) -> Metrics {
+        let n = poses.len();
+        let due = n <= LAMBDA2_UP_TO
+            && self.lambda2.is_none_or(|(_, _, at)| {
+                n <= LAMBDA2_EVERY_TICK_UP_TO || at.elapsed() >= Duration::from_secs(1)
+            });
+        self.measure_with(tick, cfg, poses, due)
+    }
+
+    /// [`Self::measure`], λ₂ measured if `due` (an export decides by ticks, so that the same
+    /// record makes the same file).
+    pub fn measure_with(
+        &mut self,
+        tick: u64,
+        cfg: &Config,
+        poses: &[PoseMsg],
+        due: bool,
+    ) -> Metrics {
         let model = swarm_common::sim::model_behaviours(cfg.model);
         let robots: Vec<(RobotId, Pose)> = poses
             .iter()
@@ -99,10 +117,7 @@ impl Meter {
             .collect();
         let link = cfg.link_radius();
         let n = robots.len();
-        let due = n <= LAMBDA2_UP_TO
-            && self.lambda2.is_none_or(|(_, _, at)| {
-                n <= LAMBDA2_EVERY_TICK_UP_TO || at.elapsed() >= Duration::from_secs(1)
-            });
+        let due = due && n <= LAMBDA2_UP_TO;
         // λ₂ from the links the track finds for the components, when it is due this tick.
         let mut track = FlockingTrack::new(link, cfg.robot_radius_m).with_lambda_up_to(if due {
             LAMBDA2_UP_TO

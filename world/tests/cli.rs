@@ -424,8 +424,11 @@ fn an_mcap_export_reads_back_with_an_independent_reader() {
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         *per_topic.entry(m.channel.topic.clone()).or_default() += 1;
-        // Our own channels are JSON; the scene's (`/swarm/…`, `/tf`) are Foxglove's Protobuf.
-        let ours = m.channel.topic.starts_with("/robot/") || m.channel.topic == "/events";
+        // Our own channels are JSON (the metrics too, as the live server's); the scene's
+        // (`/swarm/…`, `/tf`) are Foxglove's Protobuf.
+        let ours = m.channel.topic.starts_with("/robot/")
+            || m.channel.topic == "/events"
+            || m.channel.topic == "/swarm/metrics";
         let (message, schema) = if ours {
             ("json", "jsonschema")
         } else {
