@@ -209,6 +209,14 @@ pub struct Config {
     /// command at once, as the dissertation's kinematics do).
     #[serde(default, skip_serializing_if = "is_zero")]
     pub tau_s: f64,
+    /// The largest linear acceleration, m/s²: the driven speed changes by at most `a_max·dt`
+    /// a step (0: unlimited). With `alpha_max`, the first body with inertia, §5.1's "true
+    /// dynamic model".
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub a_max: f64,
+    /// The largest angular acceleration, rad/s² (0: unlimited).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub alpha_max: f64,
     /// A robot's radius for counting collisions (two robots closer than twice it touch),
     /// metres; the model's robots are points, so it changes no trajectory.
     #[serde(
@@ -302,6 +310,8 @@ struct ConfigFile {
     wheel_base_m: Option<f64>,
     wheel_speed_max: Option<f64>,
     tau_s: Option<f64>,
+    a_max: Option<f64>,
+    alpha_max: Option<f64>,
     robot_radius_m: Option<f64>,
     controller: Option<Law>,
     linear: Option<LinearSchedule>,
@@ -361,6 +371,8 @@ impl Config {
             wheel_base_m,
             wheel_speed_max,
             tau_s,
+            a_max,
+            alpha_max,
             robot_radius_m,
             controller,
             linear,
@@ -505,6 +517,8 @@ impl Config {
         non_negative("wheel_base_m", self.wheel_base_m)?;
         non_negative("wheel_speed_max", self.wheel_speed_max)?;
         non_negative("tau_s", self.tau_s)?;
+        non_negative("a_max", self.a_max)?;
+        non_negative("alpha_max", self.alpha_max)?;
         if self.wheel_speed_max > 0.0 && self.wheel_base_m == 0.0 {
             return Err(ConfigError::OutOfRange {
                 name: "wheel_base_m",

@@ -7,7 +7,9 @@
 //! `wheel_speed_max` (m/s) by scaling both wheels alike, which keeps the path's curvature; then
 //! a first-order response with time constant `tau_s` moves the driven velocity towards that
 //! target, `u ← u + (1 − e^{−T/τ}) (u* − u)`, the exact discretisation of `τ u̇ = u* − u` over
-//! a step `T`, stable for any `τ`.
+//! a step `T`, stable for any `τ`; last, the driven speed and turn rate change by at most
+//! `a_max·T` and `alpha_max·T` from the step before (a body with inertia and motors of bounded
+//! torque: the first "true dynamic model" §5.1 asks for).
 
 use crate::controller::Velocity;
 use crate::params::ModelParams;
@@ -32,6 +34,14 @@ pub fn drive(p: &ModelParams, asked: Velocity, before: Velocity) -> Velocity {
         let a = 1.0 - (-p.dt_s / p.tau_s).exp();
         u.v = before.v + a * (u.v - before.v);
         u.omega = before.omega + a * (u.omega - before.omega);
+    }
+    if p.a_max > 0.0 {
+        let most = p.a_max * p.dt_s;
+        u.v = u.v.clamp(before.v - most, before.v + most);
+    }
+    if p.alpha_max > 0.0 {
+        let most = p.alpha_max * p.dt_s;
+        u.omega = u.omega.clamp(before.omega - most, before.omega + most);
     }
     u
 }
@@ -75,6 +85,28 @@ mod tests {
         let (right, left) = (u.v + 0.25 * u.omega, u.v - 0.25 * u.omega);
         assert!((right.abs().max(left.abs()) - 2.0).abs() < 1e-12, "{u:?}");
         assert!((u.omega / u.v - ASKED.omega / ASKED.v).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_driven_velocity_changes_no_faster_than_the_accelerations_allow() {
+        let p = ModelParams {
+            a_max: 5.0,
+            alpha_max: 20.0,
+            ..params()
+        };
+        // 0.05 m/s and 0.2 rad/s a step of 0.01 s, towards the command, and no further.
+        let mut u = REST;
+        for k in 1..=10 {
+            u = drive(&p, ASKED, u);
+            assert!((u.v - 0.05 * f64::from(k)).abs() < 1e-12, "{u:?}");
+            assert!((u.omega + 0.2 * f64::from(k)).abs() < 1e-12, "{u:?}");
+        }
+        // A command within reach is driven as asked.
+        let near = Velocity {
+            v: u.v + 0.01,
+            omega: u.omega,
+        };
+        assert_eq!(drive(&p, near, u), near);
     }
 
     #[test]

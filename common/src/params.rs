@@ -40,6 +40,10 @@ pub struct ModelParams {
     pub wheel_speed_max: f64,
     /// Time constant of the first-order velocity response, seconds (0: instant).
     pub tau_s: f64,
+    /// Largest linear acceleration, m/s² (0: unlimited).
+    pub a_max: f64,
+    /// Largest angular acceleration, rad/s² (0: unlimited).
+    pub alpha_max: f64,
     /// The control law (flock model).
     pub law: Law,
     /// The linear law's gains per behaviour.
@@ -66,6 +70,8 @@ impl From<&Config> for ModelParams {
             wheel_base_m: c.wheel_base_m,
             wheel_speed_max: c.wheel_speed_max,
             tau_s: c.tau_s,
+            a_max: c.a_max,
+            alpha_max: c.alpha_max,
             law: c.controller,
             linear: c.linear,
         }

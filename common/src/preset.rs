@@ -156,6 +156,8 @@ fn flock(r_att: f64, r_rep: f64) -> Config {
         wheel_base_m: 0.0,
         wheel_speed_max: 0.0,
         tau_s: 0.0,
+        a_max: 0.0,
+        alpha_max: 0.0,
         robot_radius_m: crate::config::DEFAULT_ROBOT_RADIUS_M,
         controller: crate::law::Law::Lee,
         linear: crate::law::LinearSchedule::default(),

@@ -8,6 +8,8 @@
 //! - `sensing`: BSRT and collisions against the perception delay and the position noise;
 //! - `heterogeneity`: a swarm whose half has another `r_att`, against the homogeneous one;
 //! - `speed`: the largest commanded and driven speed, without and with `v_max`;
+//! - `dynamics`: BSRT, closest approach and collisions against a body's largest linear and
+//!   angular accelerations (`a_max`, `alpha_max`), the first "true dynamic model";
 //! - `laws`: Lee's controller against the linear and additive laws on Table 4.1's simulations.
 
 mod plot;
@@ -39,13 +41,21 @@ pub enum Study {
     Heterogeneity,
     /// The largest speed without and with `v_max`.
     Speed,
+    /// BSRT and separations against the largest accelerations.
+    Dynamics,
     /// Lee's, the linear and the additive law on Table 4.1's simulations.
     Laws,
 }
 
 impl Study {
     /// Every study.
-    pub const ALL: [Self; 4] = [Self::Sensing, Self::Heterogeneity, Self::Speed, Self::Laws];
+    pub const ALL: [Self; 5] = [
+        Self::Sensing,
+        Self::Heterogeneity,
+        Self::Speed,
+        Self::Dynamics,
+        Self::Laws,
+    ];
 
     /// Its name, as the command line and the files it writes spell it.
     pub fn name(self) -> &'static str {
@@ -53,6 +63,7 @@ impl Study {
             Self::Sensing => "sensing",
             Self::Heterogeneity => "heterogeneity",
             Self::Speed => "speed",
+            Self::Dynamics => "dynamics",
             Self::Laws => "laws",
         }
     }
@@ -245,6 +256,8 @@ const PERCENT: &str = "time in state (%)";
 const DELAY: &str = "delay_steps (steps of 0.01 s)";
 const NOISE: &str = "noise_sd_m (m)";
 const TABLE_4_1: &str = "Table 4.1's simulation";
+const A_MAX: &str = "a_max (m/s², none: unlimited)";
+const ALPHA_MAX: &str = "alpha_max (rad/s², none: unlimited)";
 
 const BSRT: [Quantity; 3] = [
     Quantity::Bsrt(Behaviour::Repulsion),
@@ -289,6 +302,7 @@ fn plan(study: Study, size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
         Study::Sensing => sensing(size),
         Study::Heterogeneity => heterogeneity(size),
         Study::Speed => speed(size),
+        Study::Dynamics => dynamics(size),
         Study::Laws => laws(size, extra),
     }
 }
@@ -418,6 +432,57 @@ fn speed(size: Size) -> Plan {
             ),
             panel("BSRT", "v_max (m/s)", PERCENT, BSRT.to_vec()),
         ],
+        cases,
+    }
+}
+
+/// The limits of the dynamics study, each varied alone: none, then tighter and tighter (a free
+/// step's command jumps by tens of m/s and rad/s from one step to the next).
+const ACCELERATIONS: [f64; 4] = [0.0, 100.0, 20.0, 5.0];
+
+fn dynamics(size: Size) -> Plan {
+    let label = |v: f64| {
+        if v == 0.0 {
+            "none".to_owned()
+        } else {
+            format!("{v}")
+        }
+    };
+    let mut cases = Vec::new();
+    for a in ACCELERATIONS {
+        let mut cfg = base(size);
+        cfg.a_max = a;
+        cases.push(case(&[0, 1, 2], label(a), cfg, Robots::All));
+    }
+    for alpha in ACCELERATIONS {
+        let mut cfg = base(size);
+        cfg.alpha_max = alpha;
+        cases.push(case(&[3, 4, 5], label(alpha), cfg, Robots::All));
+    }
+    Plan {
+        title: format!(
+            "A body with inertia: flock-2d ({}), its largest accelerations each limited alone",
+            Size::robots(&base(size))
+        ),
+        panels: [("a_max", A_MAX), ("alpha_max", ALPHA_MAX)]
+            .into_iter()
+            .flat_map(|(against, x)| {
+                [
+                    (format!("BSRT against {against}"), PERCENT, BSRT.to_vec()),
+                    (
+                        format!("closest approach against {against}"),
+                        "closest approach (m)",
+                        vec![Quantity::MinSeparation],
+                    ),
+                    (
+                        format!("collisions against {against}"),
+                        "collisions (count)",
+                        vec![Quantity::Collisions],
+                    ),
+                ]
+                .map(|(title, y, q)| panel(&title, x, y, q))
+            })
+            .collect(),
         cases,
     }
 }

@@ -30,7 +30,7 @@ pub struct Axis {
 /// `sampling_period_s` instead).
 type Setter = fn(&mut Config, f64);
 
-const PARAMS: [(&str, Setter); 19] = [
+const PARAMS: [(&str, Setter); 21] = [
     ("k1", |c, v| c.k1 = v),
     ("k2", |c, v| c.k2 = v),
     ("k3", |c, v| c.k3 = v),
@@ -46,6 +46,8 @@ const PARAMS: [(&str, Setter); 19] = [
     ("wheel_base_m", |c, v| c.wheel_base_m = v),
     ("wheel_speed_max", |c, v| c.wheel_speed_max = v),
     ("tau_s", |c, v| c.tau_s = v),
+    ("a_max", |c, v| c.a_max = v),
+    ("alpha_max", |c, v| c.alpha_max = v),
     // The `[sensing]` table's keys.
     ("range_m", |c, v| c.sensing.range_m = v),
     ("noise_sd_m", |c, v| c.sensing.noise_sd_m = v),

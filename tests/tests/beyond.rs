@@ -221,6 +221,28 @@ fn issue_14_a_wheel_model_and_a_first_order_response_as_processes_give_the_in_pr
 }
 
 #[test]
+fn issue_24_a_body_with_bounded_accelerations_as_processes_gives_the_in_process_trajectory() {
+    let mut cfg = eight();
+    cfg.a_max = 20.0;
+    cfg.alpha_max = 50.0;
+    let multi = as_processes("inertia", &cfg, "mesh");
+    let digest = in_process_digest_of(&cfg, STEPS);
+    assert_eq!(multi["trajectory_digest"], digest.as_str());
+    // The limits move the trajectory: it is not the unlimited body's.
+    let mut free = cfg.clone();
+    (free.a_max, free.alpha_max) = (0.0, 0.0);
+    assert_ne!(in_process_digest_of(&free, STEPS), digest);
+    // The driven speed changes by at most a_max·dt a step, so it never jumps to the command.
+    for r in multi["per_robot"].as_array().unwrap() {
+        let (asked, driven) = (
+            r["speed_commanded_max"].as_f64().unwrap(),
+            r["speed_actual_max"].as_f64().unwrap(),
+        );
+        assert!(asked > driven, "{r}");
+    }
+}
+
+#[test]
 fn issue_14_a_study_on_processes_gives_the_in_process_runs() {
     // The laws study: 16 cases, one seed, every run a swarm of agent processes.
     let dir = std::env::temp_dir().join(format!("study-{}", std::process::id()));

@@ -108,6 +108,8 @@ pub enum StudyName {
     Heterogeneity,
     /// The largest speed without and with `v_max`.
     Speed,
+    /// BSRT and separations against the largest accelerations (`a_max`, `alpha_max`).
+    Dynamics,
     /// Lee's, the linear and the additive law on Table 4.1's simulations.
     Laws,
 }

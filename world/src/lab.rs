@@ -80,14 +80,7 @@ pub fn dispatch(cmd: &Command) -> anyhow::Result<()> {
             backend,
             out,
         } => {
-            use crate::cli::StudyName;
-            use swarm_lab::study::Study;
-            let study = match name {
-                StudyName::Sensing => Study::Sensing,
-                StudyName::Heterogeneity => Study::Heterogeneity,
-                StudyName::Speed => Study::Speed,
-                StudyName::Laws => Study::Laws,
-            };
+            let study = study_of(*name);
             let runner = crate::experiment::runner(*backend);
             out::sayln!(
                 "{}",
@@ -151,4 +144,18 @@ pub fn report(rec: &swarm_common::record::Record, dir: &std::path::Path) -> anyh
 #[cfg(not(feature = "lab"))]
 pub fn report(_: &swarm_common::record::Record, _: &std::path::Path) -> anyhow::Result<()> {
     Err(no_lab())
+}
+
+/// The lab's study of a name on the command line.
+#[cfg(feature = "lab")]
+fn study_of(name: crate::cli::StudyName) -> swarm_lab::study::Study {
+    use crate::cli::StudyName;
+    use swarm_lab::study::Study;
+    match name {
+        StudyName::Sensing => Study::Sensing,
+        StudyName::Heterogeneity => Study::Heterogeneity,
+        StudyName::Speed => Study::Speed,
+        StudyName::Dynamics => Study::Dynamics,
+        StudyName::Laws => Study::Laws,
+    }
 }

@@ -74,6 +74,8 @@ fn body_and_sensing(md: &mut String, cfg: &Config) {
         ("wheel_base_m", cfg.wheel_base_m, "m"),
         ("wheel_speed_max", cfg.wheel_speed_max, "m/s"),
         ("tau_s", cfg.tau_s, "s"),
+        ("a_max", cfg.a_max, "m/s²"),
+        ("alpha_max", cfg.alpha_max, "rad/s²"),
     ]
     .iter()
     .filter(|(_, v, _)| *v > 0.0)
