@@ -40,6 +40,13 @@ pub struct Sensing {
     /// the last reading it had of that peer.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub loss: f64,
+    /// The mean length of a run of lost readings of one peer, steps (0: each reading is lost on
+    /// its own, with chance `loss`). Above 0 the losses come in bursts, as a radio's do: each
+    /// link is a Gilbert–Elliott chain, good (heard) or bad (lost), that leaves the bad state
+    /// with chance `1/loss_burst_steps` a step and enters it so that `loss` of the readings are
+    /// lost in the long run. Every link starts good.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub loss_burst_steps: f64,
 }
 
 #[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
@@ -58,12 +65,19 @@ impl Sensing {
         *self == Self::default()
     }
 
+    /// A bursty link's chances a step: of leaving the bad state, and of entering it.
+    fn burst_chances(&self) -> (f64, f64) {
+        let leave = 1.0 / self.loss_burst_steps;
+        (leave, self.loss * leave / (1.0 - self.loss))
+    }
+
     /// Checks the table against a run of `steps` steps.
     pub fn validate(&self, steps: u64) -> Result<(), ConfigError> {
         for (name, value) in [
             ("sensing.range_m", self.range_m),
             ("sensing.noise_sd_m", self.noise_sd_m),
             ("sensing.loss", self.loss),
+            ("sensing.loss_burst_steps", self.loss_burst_steps),
         ] {
             if !value.is_finite() {
                 return Err(ConfigError::NotFinite { name, value });
@@ -82,6 +96,24 @@ impl Sensing {
                 value: self.loss,
                 rule: "below 1 (a robot that never hears a peer has no peer)",
             });
+        }
+        if self.loss_burst_steps > 0.0 {
+            if self.loss == 0.0 {
+                return Err(ConfigError::OutOfRange {
+                    name: "sensing.loss_burst_steps",
+                    value: self.loss_burst_steps,
+                    rule: "0 without a loss (set sensing.loss, the share of readings lost)",
+                });
+            }
+            // The chance of entering the bad state, loss / (L (1 − loss)), is at most 1.
+            let least = 1f64.max(self.loss / (1.0 - self.loss));
+            if self.loss_burst_steps < least {
+                return Err(ConfigError::OutOfRange {
+                    name: "sensing.loss_burst_steps",
+                    value: self.loss_burst_steps,
+                    rule: "at least 1, and at least loss / (1 − loss): no shorter bursts give that share of losses",
+                });
+            }
         }
         if self.delay_steps >= steps {
             return Err(ConfigError::OutOfRange {
@@ -181,16 +213,25 @@ mod every_field {
 
     #[allow(clippy::trivially_copy_pass_by_ref)] // serde's `with` passes a reference
     pub(super) fn serialize<S: Serializer>(s: &Sensing, to: S) -> Result<S::Ok, S::Error> {
-        (s.range_m, s.noise_sd_m, s.delay_steps, s.loss).serialize(to)
+        (
+            s.range_m,
+            s.noise_sd_m,
+            s.delay_steps,
+            s.loss,
+            s.loss_burst_steps,
+        )
+            .serialize(to)
     }
 
     pub(super) fn deserialize<'de, D: Deserializer<'de>>(from: D) -> Result<Sensing, D::Error> {
-        let (range_m, noise_sd_m, delay_steps, loss) = Deserialize::deserialize(from)?;
+        let (range_m, noise_sd_m, delay_steps, loss, loss_burst_steps) =
+            Deserialize::deserialize(from)?;
         Ok(Sensing {
             range_m,
             noise_sd_m,
             delay_steps,
             loss,
+            loss_burst_steps,
         })
     }
 }
@@ -212,6 +253,9 @@ pub struct Perception {
     /// What the robot last perceived of each peer, the reading a lost one is replaced with
     /// (empty without losses, where no reading is ever replaced).
     last: IdVec<Option<Pose>>,
+    /// Per peer, whether its link is in the bad state of its Gilbert–Elliott chain (empty
+    /// unless losses come in bursts).
+    bad: IdVec<bool>,
     /// What it perceived at the last step.
     #[serde(skip)]
     out: Gathered,
@@ -244,6 +288,14 @@ impl Perception {
             rng: Mt19937::sensing(seed, me, from),
             received: IdVec::from_fn(delayed_here, |_| Received::default()),
             last: IdVec::filled(if sensing.loss > 0.0 { count } else { 0 }, None),
+            bad: IdVec::filled(
+                if sensing.loss_burst_steps > 0.0 {
+                    count
+                } else {
+                    0
+                },
+                false,
+            ),
             out: Gathered::default(),
         }
     }
@@ -251,13 +303,14 @@ impl Perception {
     /// Bytes the perceptions of a whole swarm of `robots` take beyond their [`DelayLine`]: the
     /// last reading of every peer, when readings can be lost.
     pub fn swarm_bytes(sensing: &Sensing, robots: usize) -> u64 {
-        if sensing.loss > 0.0 {
-            (robots as u64)
-                .saturating_mul(robots as u64)
-                .saturating_mul(std::mem::size_of::<Option<Pose>>() as u64)
+        let per_link = if sensing.loss > 0.0 {
+            std::mem::size_of::<Option<Pose>>() as u64 + u64::from(sensing.loss_burst_steps > 0.0)
         } else {
             0
-        }
+        };
+        (robots as u64)
+            .saturating_mul(robots as u64)
+            .saturating_mul(per_link)
     }
 
     /// The range beyond which a peer is not perceived, metres (0: none).
@@ -359,7 +412,18 @@ impl Perception {
     /// Range, loss and noise on one peer seen at `delayed`.
     fn sense(&mut self, me: Position, id: RobotId, delayed: Pose) {
         let s = self.sensing;
-        let lost = s.loss > 0.0 && self.rng.next_f64() < s.loss;
+        // One draw per peer either way: a bursty link moves its chain with it.
+        let lost = s.loss > 0.0 && {
+            let u = self.rng.next_f64();
+            match self.bad.get_mut(id) {
+                Some(bad) => {
+                    let (leave, enter) = s.burst_chances();
+                    *bad = if *bad { u >= leave } else { u < enter };
+                    *bad
+                }
+                None => u < s.loss,
+            }
+        };
         let reading = if lost {
             self.last.get(id).copied().flatten()
         } else {
@@ -444,6 +508,7 @@ mod tests {
             noise_sd_m: 0.5,
             delay_steps: 4,
             loss: 0.25,
+            loss_burst_steps: 6.0,
         };
         let n = 5;
         let truth = |k: u64| -> Vec<Pose> {
@@ -550,6 +615,76 @@ mod tests {
         }
         let rate = f64::from(stale) / steps as f64;
         assert!((rate - 0.3).abs() < 0.02, "loss rate {rate}");
+    }
+
+    /// Over `steps` steps of one link under `s`: the share of readings lost, and the mean
+    /// length of a run of losses.
+    fn losses(s: Sensing, steps: u64) -> (f64, f64) {
+        let mut p = Perception::new(s, 2, 11, RobotId::FIRST, 0);
+        let two = RobotId::from_index(1);
+        let (mut lost, mut runs, mut was) = (0u64, 0u64, false);
+        for k in 0..steps {
+            // None at all: lost before any reading came.
+            let x = p
+                .perceive(k, Position::origin(), [(two, at(k as f64, 0.0))])
+                .positions()
+                .first()
+                .map_or(f64::NEG_INFINITY, |q| q.x);
+            // Readings move on a metre a step: an older one is a lost one.
+            let is = x < k as f64;
+            lost += u64::from(is);
+            runs += u64::from(is && !was);
+            was = is;
+        }
+        (lost as f64 / steps as f64, lost as f64 / runs.max(1) as f64)
+    }
+
+    #[test]
+    fn issue_24_bursty_losses_keep_their_share_and_come_in_runs_of_the_asked_length() {
+        let bernoulli = Sensing {
+            loss: 0.3,
+            ..Sensing::default()
+        };
+        let steps = 200_000;
+        let (share, run) = losses(bernoulli, steps);
+        // Independent losses: runs of 1 / (1 − loss) on average.
+        assert!((share - 0.3).abs() < 0.01, "{share}");
+        assert!((run - 1.0 / 0.7).abs() < 0.05, "{run}");
+        for burst in [5.0, 40.0] {
+            let (share, run) = losses(
+                Sensing {
+                    loss_burst_steps: burst,
+                    ..bernoulli
+                },
+                steps,
+            );
+            assert!((share - 0.3).abs() < 0.03, "{burst}: {share}");
+            assert!((run / burst - 1.0).abs() < 0.1, "{burst}: runs of {run}");
+        }
+    }
+
+    #[test]
+    fn issue_24_a_burst_length_without_a_loss_or_too_short_for_it_is_refused() {
+        for (loss, burst, says) in [
+            (0.0, 5.0, "without a loss"),
+            (0.3, 0.5, "at least 1"),
+            (0.8, 3.0, "loss / (1 − loss)"),
+            (0.3, -1.0, "0 or greater"),
+        ] {
+            let s = Sensing {
+                loss,
+                loss_burst_steps: burst,
+                ..Sensing::default()
+            };
+            let err = s.validate(100).unwrap_err().to_string();
+            assert!(err.contains(says), "{loss} {burst}: {err}");
+        }
+        let fine = Sensing {
+            loss: 0.8,
+            loss_burst_steps: 4.5,
+            ..Sensing::default()
+        };
+        assert!(fine.validate(100).is_ok());
     }
 
     #[test]

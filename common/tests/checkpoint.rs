@@ -15,6 +15,8 @@ fn sensing_flock() -> swarm_common::config::Config {
         noise_sd_m: 0.3,
         delay_steps: 5,
         loss: 0.2,
+        // Bursts: each link's chain state is part of what a checkpoint must hold.
+        loss_burst_steps: 8.0,
     };
     cfg
 }

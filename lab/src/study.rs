@@ -10,6 +10,8 @@
 //! - `speed`: the largest commanded and driven speed, without and with `v_max`;
 //! - `dynamics`: BSRT, closest approach and collisions against a body's largest linear and
 //!   angular accelerations (`a_max`, `alpha_max`), the first "true dynamic model";
+//! - `loss`: the same against lost readings, independent or in bursts of a radio link's
+//!   (Gilbert–Elliott), at one share of losses;
 //! - `laws`: Lee's controller against the linear and additive laws on Table 4.1's simulations.
 
 mod plot;
@@ -43,17 +45,20 @@ pub enum Study {
     Speed,
     /// BSRT and separations against the largest accelerations.
     Dynamics,
+    /// BSRT and separations against independent and bursty losses.
+    Loss,
     /// Lee's, the linear and the additive law on Table 4.1's simulations.
     Laws,
 }
 
 impl Study {
     /// Every study.
-    pub const ALL: [Self; 5] = [
+    pub const ALL: [Self; 6] = [
         Self::Sensing,
         Self::Heterogeneity,
         Self::Speed,
         Self::Dynamics,
+        Self::Loss,
         Self::Laws,
     ];
 
@@ -64,6 +69,7 @@ impl Study {
             Self::Heterogeneity => "heterogeneity",
             Self::Speed => "speed",
             Self::Dynamics => "dynamics",
+            Self::Loss => "loss",
             Self::Laws => "laws",
         }
     }
@@ -258,6 +264,7 @@ const NOISE: &str = "noise_sd_m (m)";
 const TABLE_4_1: &str = "Table 4.1's simulation";
 const A_MAX: &str = "a_max (m/s², none: unlimited)";
 const ALPHA_MAX: &str = "alpha_max (rad/s², none: unlimited)";
+const LOSSES: &str = "loss (share, mean burst in steps)";
 
 const BSRT: [Quantity; 3] = [
     Quantity::Bsrt(Behaviour::Repulsion),
@@ -303,6 +310,7 @@ fn plan(study: Study, size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
         Study::Heterogeneity => heterogeneity(size),
         Study::Speed => speed(size),
         Study::Dynamics => dynamics(size),
+        Study::Loss => loss(size),
         Study::Laws => laws(size, extra),
     }
 }
@@ -483,6 +491,52 @@ fn dynamics(size: Size) -> Plan {
                 .map(|(title, y, q)| panel(&title, x, y, q))
             })
             .collect(),
+        cases,
+    }
+}
+
+/// The share of readings the loss study loses, and the mean bursts it loses them in (0: each
+/// on its own).
+const LOSS: f64 = 0.3;
+const BURSTS: [f64; 3] = [0.0, 10.0, 100.0];
+
+fn loss(size: Size) -> Plan {
+    let mut cases = vec![case(&[0, 1, 2], "no loss".into(), base(size), Robots::All)];
+    for burst in BURSTS {
+        let mut cfg = base(size);
+        cfg.sensing = Sensing {
+            loss: LOSS,
+            loss_burst_steps: burst,
+            ..Sensing::default()
+        };
+        let label = if burst == 0.0 {
+            format!("{LOSS}, independent")
+        } else {
+            format!("{LOSS}, bursts of {burst}")
+        };
+        cases.push(case(&[0, 1, 2], label, cfg, Robots::All));
+    }
+    Plan {
+        title: format!(
+            "Lost readings, independent or in bursts: flock-2d ({}), {:.0}% of readings lost",
+            Size::robots(&base(size)),
+            100.0 * LOSS
+        ),
+        panels: vec![
+            panel("BSRT", LOSSES, PERCENT, BSRT.to_vec()),
+            panel(
+                "closest approach",
+                LOSSES,
+                "closest approach (m)",
+                vec![Quantity::MinSeparation],
+            ),
+            panel(
+                "collisions",
+                LOSSES,
+                "collisions (count)",
+                vec![Quantity::Collisions],
+            ),
+        ],
         cases,
     }
 }

@@ -30,7 +30,7 @@ pub struct Axis {
 /// `sampling_period_s` instead).
 type Setter = fn(&mut Config, f64);
 
-const PARAMS: [(&str, Setter); 21] = [
+const PARAMS: [(&str, Setter); 22] = [
     ("k1", |c, v| c.k1 = v),
     ("k2", |c, v| c.k2 = v),
     ("k3", |c, v| c.k3 = v),
@@ -55,6 +55,7 @@ const PARAMS: [(&str, Setter); 21] = [
     #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
     ("delay_steps", |c, v| c.sensing.delay_steps = v as u64),
     ("loss", |c, v| c.sensing.loss = v),
+    ("loss_burst_steps", |c, v| c.sensing.loss_burst_steps = v),
 ];
 
 fn setter(name: &str) -> Option<Setter> {

@@ -106,6 +106,7 @@ fn issue_14_noisy_late_lossy_sensing_as_processes_gives_the_in_process_trajector
         noise_sd_m: 0.5,
         delay_steps: 7,
         loss: 0.25,
+        loss_burst_steps: 0.0,
     };
     let cases = [
         (
@@ -133,6 +134,14 @@ fn issue_14_noisy_late_lossy_sensing_as_processes_gives_the_in_process_trajector
             "range",
             Sensing {
                 range_m: 25.0,
+                ..Sensing::default()
+            },
+        ),
+        (
+            "bursts",
+            Sensing {
+                loss: 0.4,
+                loss_burst_steps: 20.0,
                 ..Sensing::default()
             },
         ),

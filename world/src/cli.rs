@@ -110,6 +110,8 @@ pub enum StudyName {
     Speed,
     /// BSRT and separations against the largest accelerations (`a_max`, `alpha_max`).
     Dynamics,
+    /// BSRT and separations against lost readings, independent or in bursts.
+    Loss,
     /// Lee's, the linear and the additive law on Table 4.1's simulations.
     Laws,
 }

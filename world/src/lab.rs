@@ -156,6 +156,7 @@ fn study_of(name: crate::cli::StudyName) -> swarm_lab::study::Study {
         StudyName::Heterogeneity => Study::Heterogeneity,
         StudyName::Speed => Study::Speed,
         StudyName::Dynamics => Study::Dynamics,
+        StudyName::Loss => Study::Loss,
         StudyName::Laws => Study::Laws,
     }
 }
