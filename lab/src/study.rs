@@ -326,6 +326,29 @@ fn case(panels: &'static [usize], label: String, cfg: Config, robots: Robots) ->
     }
 }
 
+/// Per axis (its name, its label): the behaviours, the closest approach (m) and the collisions
+/// (a count) against it, three panels in that order.
+fn per_axis(axes: &[(&str, &'static str)]) -> Vec<PanelPlan> {
+    axes.iter()
+        .flat_map(|&(against, x)| {
+            [
+                (format!("BSRT against {against}"), PERCENT, BSRT.to_vec()),
+                (
+                    format!("closest approach against {against}"),
+                    "closest approach (m)",
+                    vec![Quantity::MinSeparation],
+                ),
+                (
+                    format!("collisions against {against}"),
+                    "collisions (count)",
+                    vec![Quantity::Collisions],
+                ),
+            ]
+            .map(|(title, y, q)| panel(&title, x, y, q))
+        })
+        .collect()
+}
+
 fn sensing(size: Size) -> Plan {
     let mut cases = Vec::new();
     for delay in [0, 10, 50, 100, 200] {
@@ -346,26 +369,7 @@ fn sensing(size: Size) -> Plan {
             "Noisy and late peers: flock-2d ({})",
             Size::robots(&base(size))
         ),
-        // Per axis: the behaviours, the closest approach (m) and the collisions (a count).
-        panels: [("delay", DELAY), ("noise", NOISE)]
-            .into_iter()
-            .flat_map(|(against, x)| {
-                [
-                    (format!("BSRT against {against}"), PERCENT, BSRT.to_vec()),
-                    (
-                        format!("closest approach against {against}"),
-                        "closest approach (m)",
-                        vec![Quantity::MinSeparation],
-                    ),
-                    (
-                        format!("collisions against {against}"),
-                        "collisions (count)",
-                        vec![Quantity::Collisions],
-                    ),
-                ]
-                .map(|(title, y, q)| panel(&title, x, y, q))
-            })
-            .collect(),
+        panels: per_axis(&[("delay", DELAY), ("noise", NOISE)]),
         cases,
     }
 }
@@ -472,25 +476,7 @@ fn dynamics(size: Size) -> Plan {
             "A body with inertia: flock-2d ({}), its largest accelerations each limited alone",
             Size::robots(&base(size))
         ),
-        panels: [("a_max", A_MAX), ("alpha_max", ALPHA_MAX)]
-            .into_iter()
-            .flat_map(|(against, x)| {
-                [
-                    (format!("BSRT against {against}"), PERCENT, BSRT.to_vec()),
-                    (
-                        format!("closest approach against {against}"),
-                        "closest approach (m)",
-                        vec![Quantity::MinSeparation],
-                    ),
-                    (
-                        format!("collisions against {against}"),
-                        "collisions (count)",
-                        vec![Quantity::Collisions],
-                    ),
-                ]
-                .map(|(title, y, q)| panel(&title, x, y, q))
-            })
-            .collect(),
+        panels: per_axis(&[("a_max", A_MAX), ("alpha_max", ALPHA_MAX)]),
         cases,
     }
 }
