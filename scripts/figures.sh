@@ -6,7 +6,7 @@
 #   scripts/figures.sh --help        this text
 #
 # Writes docs/figures/study-NAME.png and study-NAME.md for sensing, heterogeneity, speed,
-# dynamics, loss and laws. (docs/figures/monitor.png is a screenshot of the live monitor, not remade here.)
+# dynamics, loss, range and laws. (docs/figures/monitor.png is a screenshot of the live monitor, not remade here.)
 set -euo pipefail
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
 seeds=()
@@ -22,10 +22,10 @@ cd "$(dirname "$0")/.."
 scripts/build.sh swarm-world
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-for study in sensing heterogeneity speed dynamics loss laws; do
+for study in sensing heterogeneity speed dynamics loss range laws; do
     target/release/swarm-world study "$study" "${seeds[@]}" --out "$work"
     cp "$work/$study.png" "docs/figures/study-$study.png"
     # The table names its figure beside it.
     sed "s/($study.png)/(study-$study.png)/" "$work/$study.md" > "docs/figures/study-$study.md"
 done
-echo "figures.sh: docs/figures/study-{sensing,heterogeneity,speed,dynamics,loss,laws}.{png,md} remade"
+echo "figures.sh: docs/figures/study-{sensing,heterogeneity,speed,dynamics,loss,range,laws}.{png,md} remade"

@@ -12,6 +12,7 @@
 //!   angular accelerations (`a_max`, `alpha_max`), the first "true dynamic model";
 //! - `loss`: the same against lost readings, independent or in bursts of a radio link's
 //!   (Gilbert–Elliott), at one share of losses;
+//! - `range`: the same against how far a robot sees, down to below `r_att`;
 //! - `laws`: Lee's controller against the linear and additive laws on Table 4.1's simulations.
 
 mod plot;
@@ -47,18 +48,21 @@ pub enum Study {
     Dynamics,
     /// BSRT and separations against independent and bursty losses.
     Loss,
+    /// BSRT and separations against the sensing range.
+    Range,
     /// Lee's, the linear and the additive law on Table 4.1's simulations.
     Laws,
 }
 
 impl Study {
     /// Every study.
-    pub const ALL: [Self; 6] = [
+    pub const ALL: [Self; 7] = [
         Self::Sensing,
         Self::Heterogeneity,
         Self::Speed,
         Self::Dynamics,
         Self::Loss,
+        Self::Range,
         Self::Laws,
     ];
 
@@ -70,6 +74,7 @@ impl Study {
             Self::Speed => "speed",
             Self::Dynamics => "dynamics",
             Self::Loss => "loss",
+            Self::Range => "range",
             Self::Laws => "laws",
         }
     }
@@ -265,6 +270,7 @@ const TABLE_4_1: &str = "Table 4.1's simulation";
 const A_MAX: &str = "a_max (m/s², none: unlimited)";
 const ALPHA_MAX: &str = "alpha_max (rad/s², none: unlimited)";
 const LOSSES: &str = "loss (share, mean burst in steps)";
+const RANGE: &str = "range_m (m)";
 
 const BSRT: [Quantity; 3] = [
     Quantity::Bsrt(Behaviour::Repulsion),
@@ -311,6 +317,7 @@ fn plan(study: Study, size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
         Study::Speed => speed(size),
         Study::Dynamics => dynamics(size),
         Study::Loss => loss(size),
+        Study::Range => range(size),
         Study::Laws => laws(size, extra),
     }
 }
@@ -523,6 +530,37 @@ fn loss(size: Size) -> Plan {
                 vec![Quantity::Collisions],
             ),
         ],
+        cases,
+    }
+}
+
+/// The ranges of the range study, metres (0: every peer seen): from beyond any start's spread
+/// down to below `r_att` (25), where attraction to a peer out of sight never acts.
+const RANGES: [f64; 5] = [0.0, 60.0, 40.0, 30.0, 20.0];
+
+fn range(size: Size) -> Plan {
+    let cases = RANGES
+        .into_iter()
+        .map(|r| {
+            let mut cfg = base(size);
+            cfg.sensing = Sensing {
+                range_m: r,
+                ..Sensing::default()
+            };
+            let label = if r == 0.0 {
+                "unlimited".to_owned()
+            } else {
+                format!("{r}")
+            };
+            case(&[0, 1, 2], label, cfg, Robots::All)
+        })
+        .collect();
+    Plan {
+        title: format!(
+            "How far a robot sees: flock-2d ({}), r_rep 15, r_att 25",
+            Size::robots(&base(size))
+        ),
+        panels: per_axis(&[("range", RANGE)]),
         cases,
     }
 }

@@ -112,6 +112,8 @@ pub enum StudyName {
     Dynamics,
     /// BSRT and separations against lost readings, independent or in bursts.
     Loss,
+    /// BSRT and separations against the sensing range.
+    Range,
     /// Lee's, the linear and the additive law on Table 4.1's simulations.
     Laws,
 }

@@ -157,6 +157,7 @@ fn study_of(name: crate::cli::StudyName) -> swarm_lab::study::Study {
         StudyName::Speed => Study::Speed,
         StudyName::Dynamics => Study::Dynamics,
         StudyName::Loss => Study::Loss,
+        StudyName::Range => Study::Range,
         StudyName::Laws => Study::Laws,
     }
 }

@@ -818,13 +818,14 @@ fn issue_14_bad_sensing_bodies_and_laws_get_one_line_and_exit_code_2() {
 fn issue_14_every_study_writes_its_runs_table_and_figure() {
     let dir = tempfile::tempdir().unwrap();
     // Cases per study: 5 delays + 5 noises; 3 groups; 5 limits; 4 + 4 accelerations; no loss
-    // and 3 kinds of it; 4 simulations × 4 laws.
+    // and 3 kinds of it; 5 ranges; 4 simulations × 4 laws.
     for (name, cases) in [
         ("sensing", 10),
         ("heterogeneity", 3),
         ("speed", 5),
         ("dynamics", 8),
         ("loss", 4),
+        ("range", 5),
         ("laws", 16),
     ] {
         let out = world(&[
