@@ -194,6 +194,8 @@ enum Quantity {
     MinSeparation,
     SpeedCommanded,
     SpeedDriven,
+    /// Vásárhelyi's order parameter of the velocities, the run's mean.
+    Order,
 }
 
 impl Quantity {
@@ -204,6 +206,7 @@ impl Quantity {
             Self::MinSeparation => "closest approach (m)".into(),
             Self::SpeedCommanded => "largest commanded speed (m/s)".into(),
             Self::SpeedDriven => "largest driven speed (m/s)".into(),
+            Self::Order => "order parameter (mean)".into(),
         }
     }
 
@@ -234,6 +237,10 @@ impl Quantity {
                 .filter_map(|r| r.speed_commanded_max)
                 .fold(0.0, f64::max),
             Self::SpeedDriven => chosen().map(|r| r.speed_actual_max).fold(0.0, f64::max),
+            Self::Order => run
+                .flocking
+                .and_then(|f| f.order_parameter_mean)
+                .unwrap_or(f64::NAN),
         }
     }
 }
@@ -333,8 +340,8 @@ fn case(panels: &'static [usize], label: String, cfg: Config, robots: Robots) ->
     }
 }
 
-/// Per axis (its name, its label): the behaviours, the closest approach (m) and the collisions
-/// (a count) against it, three panels in that order.
+/// Per axis (its name, its label): the behaviours, the closest approach (m), the collisions (a
+/// count) and the order parameter against it, four panels in that order.
 fn per_axis(axes: &[(&str, &'static str)]) -> Vec<PanelPlan> {
     axes.iter()
         .flat_map(|&(against, x)| {
@@ -350,6 +357,11 @@ fn per_axis(axes: &[(&str, &'static str)]) -> Vec<PanelPlan> {
                     "collisions (count)",
                     vec![Quantity::Collisions],
                 ),
+                (
+                    format!("order against {against}"),
+                    "order parameter",
+                    vec![Quantity::Order],
+                ),
             ]
             .map(|(title, y, q)| panel(&title, x, y, q))
         })
@@ -361,7 +373,7 @@ fn sensing(size: Size) -> Plan {
     for delay in [0, 10, 50, 100, 200] {
         let mut cfg = base(size);
         cfg.sensing.delay_steps = delay;
-        cases.push(case(&[0, 1, 2], delay.to_string(), cfg, Robots::All));
+        cases.push(case(&[0, 1, 2, 3], delay.to_string(), cfg, Robots::All));
     }
     for noise in [0.0, 0.5, 1.0, 2.0, 4.0] {
         let mut cfg = base(size);
@@ -369,7 +381,7 @@ fn sensing(size: Size) -> Plan {
             noise_sd_m: noise,
             ..Sensing::default()
         };
-        cases.push(case(&[3, 4, 5], format!("{noise}"), cfg, Robots::All));
+        cases.push(case(&[4, 5, 6, 7], format!("{noise}"), cfg, Robots::All));
     }
     Plan {
         title: format!(
@@ -471,12 +483,12 @@ fn dynamics(size: Size) -> Plan {
     for a in ACCELERATIONS {
         let mut cfg = base(size);
         cfg.a_max = a;
-        cases.push(case(&[0, 1, 2], label(a), cfg, Robots::All));
+        cases.push(case(&[0, 1, 2, 3], label(a), cfg, Robots::All));
     }
     for alpha in ACCELERATIONS {
         let mut cfg = base(size);
         cfg.alpha_max = alpha;
-        cases.push(case(&[3, 4, 5], label(alpha), cfg, Robots::All));
+        cases.push(case(&[4, 5, 6, 7], label(alpha), cfg, Robots::All));
     }
     Plan {
         title: format!(
@@ -552,7 +564,7 @@ fn range(size: Size) -> Plan {
             } else {
                 format!("{r}")
             };
-            case(&[0, 1, 2], label, cfg, Robots::All)
+            case(&[0, 1, 2, 3], label, cfg, Robots::All)
         })
         .collect();
     Plan {

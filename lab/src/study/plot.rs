@@ -99,10 +99,25 @@ fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> 
         .flat_map(|s| s.values.iter().map(|v| v.whisker().1))
         .filter(|v| v.is_finite())
         .fold(0.0, f64::max);
+    // Below 0 only for a quantity whose means go there (an order parameter): a count or a
+    // distance keeps its axis from 0, its whiskers cut there.
+    let values = || p.series.iter().flat_map(|s| s.values.iter());
+    let negative = values().any(|v| v.mean < 0.0);
+    let bottom = if negative {
+        values()
+            .map(|v| v.whisker().0)
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::min)
+            * 1.1
+    } else {
+        0.0
+    };
     let top = if p.y_desc.contains('%') {
         100.0
     } else if top > 0.0 {
         top * 1.1
+    } else if negative {
+        -0.1 * bottom
     } else {
         1.0
     };
@@ -114,7 +129,7 @@ fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> 
         .margin(14)
         .x_label_area_size(if n > 6 { 70 } else { 40 })
         .y_label_area_size(60)
-        .build_cartesian_2d(-0.5..n as f64 - 0.5, 0.0..top)
+        .build_cartesian_2d(-0.5..n as f64 - 0.5, bottom..top)
         .map_err(|e| anyhow!("{e}"))?;
     let labels = &p.categories;
     chart
@@ -155,7 +170,7 @@ fn draw_panel(p: &Panel, area: &crate::figures::Area<'_>) -> anyhow::Result<()> 
             .map(|(i, v)| {
                 let x = x0(i) + width * 0.45;
                 let (lo, hi) = v.whisker();
-                PathElement::new(vec![(x, lo.max(0.0)), (x, hi)], BLACK.stroke_width(2))
+                PathElement::new(vec![(x, lo.max(bottom)), (x, hi)], BLACK.stroke_width(2))
             });
         chart.draw_series(whiskers).map_err(|e| anyhow!("{e}"))?;
     }
