@@ -375,7 +375,6 @@ pub(crate) fn open<T: std::fmt::Debug + ZeroCopySend>(
         .map_err(port(&format!("open the {} service", service.label())))
 }
 
-/// Opens the swarm's publish-subscribe service `service` carrying a slice of `T` a sample.
 /// A publisher of one robot's states for the world's checkpoints, made when the first state
 /// goes out (most runs take no checkpoint).
 #[derive(Default)]
@@ -404,6 +403,7 @@ impl StateOut {
     }
 }
 
+/// Opens the swarm's publish-subscribe service `service` carrying a slice of `T` a sample.
 pub(crate) fn open_slice<T: std::fmt::Debug + ZeroCopySend>(
     node: &SwarmNode,
     service: Service,

@@ -60,6 +60,72 @@ struct Past {
     bsrt: BTreeMap<RobotId, [u64; 4]>,
 }
 
+impl Past {
+    /// The poses of step `step` as live robots would have sent them, from the record, without
+    /// their separations ([`with_separations`]); the past moves on to this step.
+    fn poses(&mut self, step: u64, robots: &[RobotRecord], dt: f64) -> Vec<PoseMsg> {
+        let poses = robots
+            .iter()
+            .map(|r| {
+                let (v, omega) = match self.last.get(&r.id) {
+                    Some(&(k, x, y, theta)) if k + 1 == step => {
+                        let (dx, dy) = (r.x - x, r.y - y);
+                        // Signed along the heading it had, as a differential drive moves.
+                        let v = dx.hypot(dy) / dt * (dx * theta.cos() + dy * theta.sin()).signum();
+                        let turn = (r.theta - theta + std::f64::consts::PI)
+                            .rem_euclid(std::f64::consts::TAU)
+                            - std::f64::consts::PI;
+                        (v, turn / dt)
+                    }
+                    _ => (0.0, 0.0),
+                };
+                let counts = self.bsrt.entry(r.id).or_default();
+                if step > 0
+                    && let Some(c) = counts.get_mut(usize::from(r.behaviour))
+                {
+                    *c += 1;
+                }
+                PoseMsg {
+                    step,
+                    id: r.id.get(),
+                    x: r.x,
+                    y: r.y,
+                    theta: r.theta,
+                    behaviour: r.behaviour,
+                    bsrt: *counts,
+                    v,
+                    omega,
+                    ..PoseMsg::default()
+                }
+            })
+            .collect();
+        for r in robots {
+            self.last.insert(r.id, (step, r.x, r.y, r.theta));
+        }
+        poses
+    }
+}
+
+/// Gives each pose its nearest and farthest peer among every robot of the step (O(N²): only
+/// for the steps whose metrics go out).
+fn with_separations(poses: &mut [PoseMsg]) {
+    for i in 0..poses.len() {
+        let (mut near, mut far) = (f64::INFINITY, 0.0f64);
+        for j in 0..poses.len() {
+            if i != j {
+                let d = (poses[i].x - poses[j].x).hypot(poses[i].y - poses[j].y);
+                near = near.min(d);
+                far = far.max(d);
+            }
+        }
+        if near.is_finite() {
+            poses[i].nearest = near;
+            poses[i].farthest = far;
+            poses[i].flags |= flags::HAS_SEPARATION;
+        }
+    }
+}
+
 /// Writes the foxglove.* channels of a record.
 #[derive(Debug)]
 pub struct SceneChannels {
@@ -86,66 +152,6 @@ impl SceneChannels {
         }
     }
 
-    /// The poses of step `step` as a live robot would have sent them, from the record: what
-    /// the metrics read.
-    fn poses_of(&mut self, step: u64, robots: &[RobotRecord], dt: f64) -> Vec<PoseMsg> {
-        let mut poses: Vec<PoseMsg> = robots
-            .iter()
-            .map(|r| {
-                let (v, omega) = match self.past.last.get(&r.id) {
-                    Some(&(k, x, y, theta)) if k + 1 == step => {
-                        let (dx, dy) = (r.x - x, r.y - y);
-                        // Signed along the heading it had, as a differential drive moves.
-                        let v = dx.hypot(dy) / dt * (dx * theta.cos() + dy * theta.sin()).signum();
-                        let turn = (r.theta - theta + std::f64::consts::PI)
-                            .rem_euclid(std::f64::consts::TAU)
-                            - std::f64::consts::PI;
-                        (v, turn / dt)
-                    }
-                    _ => (0.0, 0.0),
-                };
-                let counts = self.past.bsrt.entry(r.id).or_default();
-                if step > 0
-                    && let Some(c) = counts.get_mut(usize::from(r.behaviour))
-                {
-                    *c += 1;
-                }
-                PoseMsg {
-                    step,
-                    id: r.id.get(),
-                    x: r.x,
-                    y: r.y,
-                    theta: r.theta,
-                    behaviour: r.behaviour,
-                    bsrt: *counts,
-                    v,
-                    omega,
-                    ..PoseMsg::default()
-                }
-            })
-            .collect();
-        for r in robots {
-            self.past.last.insert(r.id, (step, r.x, r.y, r.theta));
-        }
-        // Nearest and farthest peer of each, among every robot of the step.
-        for i in 0..poses.len() {
-            let (mut near, mut far) = (f64::INFINITY, 0.0f64);
-            for j in 0..poses.len() {
-                if i != j {
-                    let d = (poses[i].x - poses[j].x).hypot(poses[i].y - poses[j].y);
-                    near = near.min(d);
-                    far = far.max(d);
-                }
-            }
-            if near.is_finite() {
-                poses[i].nearest = near;
-                poses[i].farthest = far;
-                poses[i].flags |= flags::HAS_SEPARATION;
-            }
-        }
-        poses
-    }
-
     fn ids(&self) -> anyhow::Result<&Ids> {
         self.ids
             .as_ref()
@@ -160,17 +166,18 @@ impl SceneChannels {
         t_ns: u64,
         recorded: &[RobotRecord],
     ) -> anyhow::Result<()> {
-        let Some(cfg) = self.config.clone() else {
+        let Some(cfg) = &self.config else {
             return Ok(());
         };
         let n = recorded.len();
         // The past is kept at every step, so that v, ω and BSRT hold when the metrics skip some.
-        let poses = self.poses_of(step, recorded, cfg.dt_s);
+        let mut poses = self.past.poses(step, recorded, cfg.dt_s);
         if n > METRICS_EVERY_STEP_UP_TO && !step.is_multiple_of(METRICS_EVERY) {
             return Ok(());
         }
+        with_separations(&mut poses);
         let due = n <= LAMBDA2_EVERY_TICK_UP_TO || step.is_multiple_of(LAMBDA2_EVERY);
-        let metrics = self.meter.measure_with(step, &cfg, &poses, due);
+        let metrics = self.meter.measure_with(step, cfg, &poses, due);
         let json = serde_json::to_vec(&metrics)
             .map_err(|e| anyhow::anyhow!("cannot encode the metrics: {e}"))?;
         let channel = self.ids()?.metrics;
