@@ -55,7 +55,6 @@
 
 mod peers;
 
-use std::panic::AssertUnwindSafe;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -69,7 +68,7 @@ use swarm_common::resume::RobotCheckpoint;
 use swarm_common::rng::Mt19937;
 use swarm_common::sensing::Perception;
 use swarm_common::state::{Pose, RobotState};
-use swarm_common::step::step_robot;
+use swarm_common::step::{LawFailure, step_checked};
 use swarm_ipc::IpcError;
 use swarm_ipc::agent::AgentPorts;
 use swarm_ipc::wire::agent_to_world::flags;
@@ -547,15 +546,7 @@ impl Robot {
 
     /// Takes the robot out of the swarm after its law `name` failed (`panic`, or a command that
     /// is not finite): it answers the tick with a pose the world quarantines, and stops.
-    fn leave(
-        &mut self,
-        name: &str,
-        panic: Option<Box<dyn std::any::Any + Send>>,
-    ) -> Result<(), AgentError> {
-        let why = match panic {
-            Some(p) => format!("panicked ({})", swarm_common::usage::panic_text(p.as_ref())),
-            None => "gave a command that is not finite".into(),
-        };
+    fn leave(&mut self, name: &str, why: &LawFailure) -> Result<(), AgentError> {
         let message = format!(
             "robot {}'s law '{name}' {why} at step {}: the robot leaves the swarm",
             self.id, self.step
@@ -619,18 +610,11 @@ impl Robot {
                 let (p, k, me, rng) = (&self.params, self.step, &self.state, &mut self.rng);
                 // A law of a user's may panic or give a command that is not finite: its robot
                 // then leaves the swarm (the world quarantines its last pose), never the world.
-                let stepped = std::panic::catch_unwind(AssertUnwindSafe(|| {
-                    step_robot(p, law, k, me, peers, rng)
-                }));
-                let out = match stepped {
-                    Ok(out)
-                        if out.next.command.v.is_finite() && out.next.command.omega.is_finite() =>
-                    {
-                        out
-                    }
-                    failed => {
+                let out = match step_checked(p, law, self.id, k, me, peers, rng) {
+                    Ok(out) => out,
+                    Err(failure) => {
                         let name = law.name().to_owned();
-                        return self.leave(&name, failed.err());
+                        return self.leave(&name, &failure);
                     }
                 };
                 self.metrics

@@ -10,6 +10,7 @@ mod linear;
 
 use serde::{Deserialize, Serialize};
 
+use crate::id::RobotId;
 use crate::neighbours::Peers;
 use crate::params::ModelParams;
 use crate::potential::{self, Subswarms};
@@ -23,6 +24,8 @@ pub use linear::{Gains, Linear, LinearSchedule};
 /// What a robot knows when it decides, at a sampling step.
 #[derive(Clone, Copy, Debug)]
 pub struct Situation<'a> {
+    /// The robot that decides.
+    pub id: RobotId,
     /// Its parameters (gains, radii, limits, sampling period).
     pub params: &'a ModelParams,
     /// The step it decides at (the tick of the run).

@@ -21,8 +21,10 @@ use crate::{apf, metrics::CohesionSummary};
 
 mod moment;
 mod parallel;
+mod quarantine;
 
 use moment::{Balance, Matrix, Moment, Part, Rngs, Scratch};
+use quarantine::Quarantine;
 
 pub use parallel::ROBOTS_PER_THREAD;
 
@@ -117,6 +119,10 @@ pub struct Simulation {
     /// Every robot and its pose at this step, for the flocking metrics.
     present: Vec<(RobotId, Pose)>,
     balance: Balance,
+    /// The robots taken out because their law failed, and the swarm without them.
+    quarantine: Quarantine,
+    /// This step's observations, by id, once a robot is out (kept to reuse the allocation).
+    partial: crate::id::IdVec<Option<Observation>>,
 }
 
 /// A law from outside the model, shared by every robot of a run.
@@ -229,9 +235,11 @@ impl Checkpoint {
 impl Simulation {
     /// What [`Self::resume`] needs to go on from this step.
     pub fn checkpoint(&self) -> Checkpoint {
+        let mut robots = self.robots.clone();
+        self.quarantine.mark(&mut robots);
         Checkpoint {
             step: self.step,
-            robots: self.robots.clone(),
+            robots,
             ideals: self.ideals.clone(),
             streams: self.streams.clone(),
             metrics: self.metrics.clone(),
@@ -268,6 +276,7 @@ impl Simulation {
             ));
         }
         sim.step = cp.step;
+        sim.quarantine = Quarantine::of_checkpoint(&cp.robots);
         sim.robots = cp.robots;
         sim.ideals = cp.ideals;
         sim.streams = cp.streams;
@@ -346,6 +355,8 @@ impl Simulation {
             scratch: Vec::new(),
             present: Vec::with_capacity(robots.len()),
             balance: Balance::default(),
+            quarantine: Quarantine::default(),
+            partial: crate::id::IdVec::default(),
             metrics: cfg.swarm_metrics(),
             robots,
             streams,
@@ -393,6 +404,19 @@ impl Simulation {
     /// benchmark or a test to compare.
     pub fn set_grid(&mut self, on: bool) {
         self.grid_range = if on { grid_range(&self.cfg) } else { None };
+    }
+
+    /// The robots taken out so far, each as a `quarantined` event and an `evicted` one, as the
+    /// world logs an agent whose law failed: a law that panics or commands what is not finite
+    /// takes its own robot out of the swarm, never the run.
+    pub fn events(&self) -> &[crate::event::Event] {
+        self.quarantine.events()
+    }
+
+    /// Whether robot `id` has been taken out (see [`Self::events`]): it stays where it was,
+    /// and the digest and the metrics leave it out.
+    pub fn is_out(&self, id: RobotId) -> bool {
+        self.quarantine.is_gone(id.index())
     }
 
     /// The name of the law every robot steers by, when it is not the configuration's.
@@ -447,7 +471,9 @@ impl Simulation {
         let interacting = self.cfg.model.is_interacting();
         let n = self.robots.len();
         let threads = parallel::threads_for(n, self.threads);
+        // Once a robot is out, each robot measures its own row among those still in.
         let matrix = interacting
+            && !self.quarantine.any()
             && self.grid_range.is_none()
             && n <= if threads == 1 {
                 MATRIX_UP_TO
@@ -475,20 +501,35 @@ impl Simulation {
             }
             _ => None,
         };
+        // A user's law may fail, and the world leaves the robot it fails out of that step's
+        // flocking metrics: they are measured once every robot has stepped, not beside them.
+        let mut flocking = match self.law {
+            Some(_) => None,
+            None => self.metrics.take_flocking(),
+        };
+        let quarantine = &mut self.quarantine;
         self.present.clear();
-        self.present.extend(
-            self.robots
-                .iter()
-                .enumerate()
-                .map(|(i, r)| (RobotId::from_index(i), r.pose)),
-        );
-        let mut flocking = self.metrics.take_flocking();
+        if flocking.is_some() {
+            self.present.extend(
+                self.robots
+                    .iter()
+                    .enumerate()
+                    .filter(|&(i, _)| !quarantine.is_gone(i))
+                    .map(|(i, r)| (RobotId::from_index(i), r.pose)),
+            );
+        }
+        let (all, gone) = if quarantine.any() {
+            let (seen, gone, slots) = quarantine.still_in(&self.positions, &self.headings);
+            (seen, Some((gone, slots)))
+        } else {
+            (Seen::new(&self.ids, &self.positions, &self.headings), None)
+        };
         let at = Moment {
             k,
             params: &self.params,
             law: self.law.as_ref().map(|UserLaw(law)| law.as_ref()),
             robots: &self.robots,
-            all: Seen::new(&self.ids, &self.positions, &self.headings),
+            all,
             delayed,
             grid,
             interacting,
@@ -497,6 +538,7 @@ impl Simulation {
                 d: &self.distances,
                 full: threads == 1,
             }),
+            gone,
         };
         if threads == 1 {
             // One part, without the vectors that cut a step into several (at 4 robots a step
@@ -533,22 +575,46 @@ impl Simulation {
     /// Ends step `k` once every robot has stepped: the robots move, and the metrics, the APF
     /// tracks and the digest take the step in.
     fn finish_step(&mut self, k: u64, flocking: Option<crate::flocking::FlockingTrack>) {
+        let n = self.robots.len();
+        // A robot whose law failed at this step is out from now on (in id order: the parts
+        // are), and, as in the world, out of this step's metrics too.
+        for scratch in &mut self.scratch {
+            for (i, why) in scratch.failed.drain(..) {
+                self.quarantine.take_out(n, i, k, &why);
+            }
+        }
+        let partial = self.quarantine.any();
+        if partial && self.partial.len() != n {
+            self.partial = crate::id::IdVec::filled(n, None);
+        }
         for (i, out) in self.outs.iter().flatten().enumerate() {
             let me = self.robots[i];
-            self.obs.push(Observation {
+            let o = Observation {
                 pose: me.pose,
                 separation: out.separation,
                 behaviour: out.next.command.behaviour,
                 commanded_v: Some(out.next.command.v),
-            });
+            };
+            if partial {
+                self.partial[RobotId::from_index(i)] = (!self.quarantine.is_gone(i)).then_some(o);
+            } else {
+                self.obs.push(o);
+            }
             self.robots[i] = out.next;
         }
-        // The flocking metrics were measured beside the robots' steps.
-        self.metrics.observe(k, &self.obs);
+        // The flocking metrics were measured beside the robots' steps, if they were taken out.
+        if partial {
+            self.metrics.observe_partial(k, &self.partial);
+        } else {
+            self.metrics.observe(k, &self.obs);
+        }
         if let Some(track) = flocking {
             self.metrics.put_flocking(track);
         }
         for (i, ideal) in self.ideals.iter_mut().enumerate() {
+            if self.quarantine.is_gone(i) {
+                continue;
+            }
             *ideal = apf::step_ideal(&self.params[i], *ideal);
             let p = self.robots[i].pose;
             let d = norm(p.x - ideal.x, p.y - ideal.y);
@@ -558,13 +624,15 @@ impl Simulation {
         }
         self.step = k + 1;
         for (i, r) in self.robots.iter().enumerate() {
-            self.digest.add(
-                self.step,
-                RobotId::from_index(i),
-                r.pose.x,
-                r.pose.y,
-                r.pose.theta,
-            );
+            if !self.quarantine.is_gone(i) {
+                self.digest.add(
+                    self.step,
+                    RobotId::from_index(i),
+                    r.pose.x,
+                    r.pose.y,
+                    r.pose.theta,
+                );
+            }
         }
     }
 

@@ -4,6 +4,7 @@
 use crate::config::Model;
 use crate::controller::Velocity;
 use crate::drive::drive;
+use crate::id::RobotId;
 use crate::kinematics::{step_heading_first, step_heading_last};
 use crate::law::{ControlLaw, Situation};
 use crate::params::ModelParams;
@@ -32,6 +33,7 @@ pub struct StepOutcome {
 pub fn step_robot(
     p: &ModelParams,
     law: &dyn ControlLaw,
+    id: RobotId,
     k: u64,
     me: &RobotState,
     peers: Peers<'_>,
@@ -46,6 +48,7 @@ pub fn step_robot(
             let s = potential::subswarms_of(p, pose, peers);
             let c = if sampled {
                 let at = Situation {
+                    id,
                     params: p,
                     step: k,
                     me,
@@ -107,6 +110,48 @@ pub fn step_robot(
     }
 }
 
+/// Why a law gave its robot no step.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum LawFailure {
+    /// It panicked, saying this.
+    Panicked(String),
+    /// It commanded a speed or a turn rate that is not finite.
+    NotFinite,
+}
+
+impl std::fmt::Display for LawFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Panicked(why) => write!(f, "panicked ({why})"),
+            Self::NotFinite => f.write_str("gave a command that is not finite"),
+        }
+    }
+}
+
+/// [`step_robot`] with a law that may fail (a user's): a panic or a command that is not
+/// finite is the robot's failure, not its caller's. Both backends take that robot out of the
+/// swarm and go on without it.
+pub fn step_checked(
+    p: &ModelParams,
+    law: &dyn ControlLaw,
+    id: RobotId,
+    k: u64,
+    me: &RobotState,
+    peers: Peers<'_>,
+    rng: &mut Mt19937,
+) -> Result<StepOutcome, LawFailure> {
+    let stepped = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+        step_robot(p, law, id, k, me, peers, rng)
+    }));
+    match stepped {
+        Ok(out) if out.next.command.v.is_finite() && out.next.command.omega.is_finite() => Ok(out),
+        Ok(_) => Err(LawFailure::NotFinite),
+        Err(panic) => Err(LawFailure::Panicked(
+            crate::usage::panic_text(panic.as_ref()).to_owned(),
+        )),
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -133,7 +178,7 @@ mod tests {
             let peer = [Position::new(px, py)];
             let mut scratch = Vec::new();
             let peers = Peers::measure(me.pose.position(), one(&peer), &mut scratch);
-            let out = step_robot(&p, p.law.get(), 0, &me, peers, &mut rng);
+            let out = step_robot(&p, p.law.get(), RobotId::FIRST, 0, &me, peers, &mut rng);
             prop_assert!(out.next.pose.is_finite(), "{:?}", out.next);
         }
     }
@@ -153,11 +198,19 @@ mod tests {
         let mut scratch = Vec::new();
         let peer = [Position::new(10.0, 0.0)];
         let peers = Peers::measure(me.pose.position(), one(&peer), &mut scratch);
-        let first = step_robot(&p, p.law.get(), 0, &me, peers, &mut rng);
+        let first = step_robot(&p, p.law.get(), RobotId::FIRST, 0, &me, peers, &mut rng);
         assert!(first.sampled);
         let peer = [Position::new(-50.0, 0.0)];
         let peers = Peers::measure(first.next.pose.position(), one(&peer), &mut scratch);
-        let second = step_robot(&p, p.law.get(), 1, &first.next, peers, &mut rng);
+        let second = step_robot(
+            &p,
+            p.law.get(),
+            RobotId::FIRST,
+            1,
+            &first.next,
+            peers,
+            &mut rng,
+        );
         assert!(!second.sampled);
         assert_eq!(second.next.command, first.next.command);
         assert_eq!(first.next.command.behaviour, Behaviour::Repulsion);

@@ -129,6 +129,7 @@ impl RunSummary {
             wall_seconds,
         );
         s.apf = sim.apf_summary();
+        s.events = sim.events().to_vec();
         if let Some(name) = sim.user_law_name() {
             s.set_laws(|_| name.to_owned());
         }

@@ -103,3 +103,101 @@ fn issue_25_every_pair_on_any_number_of_threads_is_one_trajectory() {
         }
     }
 }
+
+/// Lee's law, except that robot `3 × j` panics deciding step `10 + j` (for j ≥ 1), and robot 5
+/// commands an infinite speed at step 20.
+struct Failing;
+
+impl swarm_common::law::ControlLaw for Failing {
+    fn name(&self) -> &'static str {
+        "failing"
+    }
+
+    fn decide(
+        &self,
+        s: &swarm_common::law::Situation<'_>,
+        rng: &mut swarm_common::rng::Mt19937,
+    ) -> swarm_common::law::Decision {
+        let i = s.id.index() as u64 + 1;
+        assert!(
+            !(i.is_multiple_of(3) && s.step == 10 + i / 3),
+            "robot {i} gave up"
+        );
+        if i == 5 && s.step == 20 {
+            return swarm_common::law::Decision::Command(swarm_common::state::Command {
+                v: f64::INFINITY,
+                ..swarm_common::state::Command::PLACEHOLDER
+            });
+        }
+        swarm_common::law::Lee.decide(s, rng)
+    }
+}
+
+#[test]
+fn issue_27_a_law_that_fails_takes_its_robot_out_on_every_path_alike() {
+    let late_and_noisy = Sensing {
+        range_m: 30.0,
+        noise_sd_m: 0.5,
+        delay_steps: 3,
+        ..Sensing::default()
+    };
+    let law: std::sync::Arc<dyn swarm_common::law::ControlLaw> = std::sync::Arc::new(Failing);
+    let run = |cfg: &Config, grid: bool, threads: usize| {
+        let mut sim = Simulation::with_law(cfg, law.clone()).unwrap();
+        sim.set_grid(grid);
+        sim.set_threads(threads);
+        sim.run_with(|_| {});
+        let events: Vec<_> = sim
+            .events()
+            .iter()
+            .map(|e| (e.tick, e.id, e.kind))
+            .collect();
+        let out = (0..cfg.robots.len())
+            .filter(|&i| sim.is_out(swarm_common::id::RobotId::from_index(i)))
+            .count();
+        let summaries = format!(
+            "{:?} {:?} {:?}",
+            sim.robot_summaries(),
+            sim.cohesion_summary(),
+            sim.metrics().flocking_summary(),
+        );
+        (sim.digest().hex(), summaries, events, out)
+    };
+    // Perfect sensing (the distance matrix until a robot is out), and a range with noise and
+    // delay (the grid): on one thread or several, grid or not, the same robots go out at the
+    // same ticks, and the others go on to the same bits.
+    for (n, sensing) in [(100, Sensing::default()), (256, late_and_noisy)] {
+        let cfg = flock(n, sensing, 60);
+        let first = run(&cfg, true, 1);
+        // Robots 3, 6, …, 150 fail at steps 11 to 60 (those of 99 and below within 100), and 5.
+        let failing = (1..=cfg.robots.len() / 3).filter(|j| 10 + j < 60).count() + 1;
+        assert_eq!(first.3, failing, "{n} robots");
+        assert_eq!(first.2.len(), 2 * failing, "{n}: {:?}", first.2);
+        assert_eq!(
+            first.2[..2],
+            [
+                (
+                    10 + 1,
+                    swarm_common::id::RobotId::from_index(2),
+                    swarm_common::event::EventKind::Quarantined
+                ),
+                (
+                    10 + 1,
+                    swarm_common::id::RobotId::from_index(2),
+                    swarm_common::event::EventKind::Evicted
+                ),
+            ]
+        );
+        for (grid, threads) in [(true, 2), (true, 3), (false, 1), (false, 2)] {
+            assert_eq!(
+                run(&cfg, grid, threads),
+                first,
+                "{n}: grid {grid}, {threads} threads"
+            );
+        }
+        // They are out of the others' sums: the others' trajectory is not the unbroken one.
+        let mut whole = Simulation::new(&cfg).unwrap();
+        whole.run_with(|_| {});
+        assert_ne!(whole.digest().hex(), first.0, "{n} robots");
+    }
+}

@@ -6,6 +6,7 @@
 
 #![allow(clippy::missing_panics_doc)] // a harness that cannot set up is a failed test
 
+pub mod failing;
 pub mod hosts;
 
 use std::path::PathBuf;

@@ -268,9 +268,50 @@ fn rogue_data_is_quarantined_and_never_used() {
                 r["id"]
             );
         }
+        if let Some(panics) = kind.strip_prefix("law-").map(|how| how == "panics") {
+            // In-process, the same law takes the same robot out at the same tick, and the
+            // others go on to the same bits.
+            let alone = failing_in_process(4, 300, 120, panics);
+            assert_eq!(s["trajectory_digest"], alone["trajectory_digest"], "{kind}");
+            let there = events_of(&alone, "quarantined");
+            assert_eq!(there.len(), 1, "{kind}: {}", alone["events"]);
+            assert_eq!(
+                (&there[0]["id"], &there[0]["tick"]),
+                (&q[0]["id"], &q[0]["tick"])
+            );
+            let why = there[0]["detail"].as_str().unwrap();
+            let said = if panics {
+                "its law 'failing' panicked (the law gave up at step 119) at step 119"
+            } else {
+                "its law 'failing' gave a command that is not finite at step 119"
+            };
+            assert_eq!(why, said);
+            assert_eq!(events_of(&alone, "evicted").len(), 1);
+            for key in ["cohesion", "flocking"] {
+                assert_eq!(s[key], alone[key], "{kind}: {key}");
+            }
+        }
         finish(agents);
         assert_swarm_clean(&swarm);
     }
+}
+
+/// The summary of an in-process run of the default preset with `robots` robots for `steps`,
+/// every robot steering by Lee's law but robot `robots`, whose law fails deciding step `at`.
+fn failing_in_process(robots: usize, steps: u64, at: u64, panics: bool) -> serde_json::Value {
+    use swarm_common::id::RobotId;
+    let mut cfg = swarm_common::preset::by_name(swarm_common::preset::DEFAULT).unwrap();
+    cfg.set_robot_count(robots).unwrap();
+    cfg.steps = steps;
+    let who = RobotId::from_index(robots - 1);
+    let law = swarm_tests::failing::Failing { who, at, panics };
+    let mut sim = swarm_common::sim::Simulation::with_law(&cfg, std::sync::Arc::new(law)).unwrap();
+    sim.run_with(|_| {});
+    let backend = swarm_common::summary::Backend::InProcess;
+    serde_json::to_value(swarm_common::summary::RunSummary::from_simulation(
+        &sim, backend, 0.0,
+    ))
+    .unwrap()
 }
 
 #[test]

@@ -356,6 +356,7 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
         sim.robots()
             .iter()
             .enumerate()
+            .filter(|&(i, _)| !sim.is_out(RobotId::from_index(i)))
             .map(|(i, r)| {
                 recorder::robot(
                     RobotId::from_index(i),
@@ -434,7 +435,7 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
         start.elapsed().as_secs_f64(),
     );
     if let Some(r) = rec {
-        r.finish(&[], summary.steps, &summary.trajectory_digest)?;
+        r.finish(&summary.events, summary.steps, &summary.trajectory_digest)?;
     }
     Ok(summary)
 }

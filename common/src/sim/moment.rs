@@ -15,7 +15,7 @@ use crate::params::ModelParams;
 use crate::rng::Mt19937;
 use crate::sensing::Perception;
 use crate::state::{Pose, RobotState};
-use crate::step::{StepOutcome, step_robot};
+use crate::step::{StepOutcome, step_checked};
 
 /// What every robot's step at one moment reads: the swarm as the step before left it.
 pub(super) struct Moment<'a> {
@@ -35,6 +35,9 @@ pub(super) struct Moment<'a> {
     pub present: &'a [(RobotId, Pose)],
     /// Every pair's distance, `[i * n + j]`, when they were measured before the step.
     pub distances: Option<Matrix<'a>>,
+    /// The robots taken out (by index), once any is: `all` then holds the others only, and
+    /// `slots[i]` is robot i's place in it.
+    pub gone: Option<(&'a [bool], &'a [usize])>,
 }
 
 /// The distances of every pair, measured once each, `[i * n + j]`.
@@ -55,6 +58,8 @@ pub(super) struct Scratch {
     row: Vec<f64>,
     /// The robots near it, from the grid.
     near: Vec<usize>,
+    /// The robots of this part whose law failed at this step, and how.
+    pub failed: Vec<(usize, String)>,
 }
 
 /// The random streams of one part of a step.
@@ -127,12 +132,29 @@ impl Moment<'_> {
             self.observe_flocking(track);
         }
         out.clear();
+        scratch.failed.clear();
         for (o, i) in range.enumerate() {
+            // A robot out stays where it was, and one whose law fails now stays at this step.
+            let stay = StepOutcome {
+                next: self.robots[i],
+                separation: None,
+                sampled: false,
+            };
+            if self.gone.is_some_and(|(gone, _)| gone[i]) {
+                out.push(stay);
+                continue;
+            }
             let rng = match &mut rngs {
                 Rngs::One(rng) => &mut **rng,
                 Rngs::Each(v) => &mut v[o],
             };
-            out.push(self.step_one(i, perception.get_mut(o), rng, scratch));
+            match self.step_one(i, perception.get_mut(o), rng, scratch) {
+                Ok(next) => out.push(next),
+                Err(why) => {
+                    scratch.failed.push((i, why));
+                    out.push(stay);
+                }
+            }
         }
     }
 
@@ -149,42 +171,56 @@ impl Moment<'_> {
     }
 
     /// Robot `i`'s step, perceiving through `perception` (imperfect sensing) and drawing from
-    /// `rng`.
+    /// `rng`, or why its law gave none.
     fn step_one(
         &self,
         i: usize,
         perception: Option<&mut Perception>,
         rng: &mut Mt19937,
         scratch: &mut Scratch,
-    ) -> StepOutcome {
+    ) -> Result<StepOutcome, String> {
         let me = self.robots[i];
         let p = &self.params[i];
+        let id = RobotId::from_index(i);
         let law = self.law.unwrap_or_else(|| p.law.get());
+        let mut step = |peers| {
+            step_checked(p, law, id, self.k, &me, peers, rng)
+                .map_err(|failure| format!("its law '{}' {failure}", law.name()))
+        };
         let Some(perception) = perception else {
             // Models without interaction have no peers and no distances.
             let peers = if self.interacting {
                 let n = self.all.len();
-                match self.distances {
-                    Some(Matrix { d, full: true }) => {
-                        Peers::without(self.all, &d[i * n..(i + 1) * n], i)
-                    }
-                    Some(Matrix { d, full: false }) => {
-                        scratch.row.clear();
-                        scratch.row.extend((0..i).map(|j| d[j * n + i]));
-                        Peers::around(self.all, &scratch.row, &d[i * n + i + 1..(i + 1) * n], i)
-                    }
-                    None => {
-                        // Its own row ([`super::MATRIX_UP_TO`]).
+                match (self.distances, self.gone) {
+                    (_, Some((_, slots))) => {
+                        // The robots still in, from its place among them.
                         let all = self.all.positions();
                         scratch.row.resize(n, 0.0);
-                        distances_from(all[i], all, &mut scratch.row);
-                        Peers::without(self.all, &scratch.row, i)
+                        distances_from(all[slots[i]], all, &mut scratch.row);
+                        Peers::without(self.all, &scratch.row, slots[i])
                     }
+                    (distances, None) => match distances {
+                        Some(Matrix { d, full: true }) => {
+                            Peers::without(self.all, &d[i * n..(i + 1) * n], i)
+                        }
+                        Some(Matrix { d, full: false }) => {
+                            scratch.row.clear();
+                            scratch.row.extend((0..i).map(|j| d[j * n + i]));
+                            Peers::around(self.all, &scratch.row, &d[i * n + i + 1..(i + 1) * n], i)
+                        }
+                        None => {
+                            // Its own row ([`super::MATRIX_UP_TO`]).
+                            let all = self.all.positions();
+                            scratch.row.resize(n, 0.0);
+                            distances_from(all[i], all, &mut scratch.row);
+                            Peers::without(self.all, &scratch.row, i)
+                        }
+                    },
                 }
             } else {
                 Peers::none()
             };
-            return step_robot(p, law, self.k, &me, peers, rng);
+            return step(peers);
         };
         // Every robot perceives the same delayed true positions in id order, as an agent
         // delays what it is given; what it perceives then has its own distances.
@@ -194,9 +230,10 @@ impl Moment<'_> {
         let from = delayed.get(i).map_or(at, Pose::position);
         // Out of range is not perceived and draws nothing (readings are never lost with a
         // grid): the robots near it, in id order, are perceived as every robot would be.
+        let out = |j: usize| self.gone.is_some_and(|(gone, _)| gone[j]);
         let seen = if let Some(grid) = self.grid {
             let range = perception.range_m();
-            let near = |j: usize| within(from, delayed[j].position(), range);
+            let near = |j: usize| !out(j) && within(from, delayed[j].position(), range);
             grid.near_sorted(from, i, near, &mut scratch.near);
             let peers = scratch
                 .near
@@ -205,12 +242,12 @@ impl Moment<'_> {
             perception.perceive_in_range(peers)
         } else {
             let peers = (0..delayed.len())
-                .filter(|&j| self.interacting && j != i)
+                .filter(|&j| self.interacting && j != i && !out(j))
                 .map(|j| (RobotId::from_index(j), delayed[j]));
             perception.perceive_delayed(from, peers)
         };
         let peers = Peers::measure(at, seen, &mut scratch.distances);
-        step_robot(p, law, self.k, &me, peers, rng)
+        step(peers)
     }
 }
 

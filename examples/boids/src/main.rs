@@ -131,7 +131,8 @@ fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
     // Every core, as `swarm-world run` steps: the same trajectory on any number.
     sim.set_threads(std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get));
     let start = Instant::now();
-    // In one process a law that fails has no robot to leave out: the run stops, in one line.
+    // A robot whose law panics, or commands what is not finite, leaves the swarm and the run
+    // goes on, as in a swarm of processes; its panic's message is said once, in its event.
     std::panic::set_hook(Box::new(|_| {}));
     let ran = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| sim.run_with(|_| {})));
     let _ = std::panic::take_hook();
@@ -140,9 +141,19 @@ fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
         let at = sim.step_index();
         return swarm_entry::fail(
             PROGRAM,
-            &format!("the law panicked at step {at} ({why})"),
+            &format!("the simulation panicked at step {at} ({why})"),
             1,
         );
+    }
+    for e in sim.events() {
+        if e.kind == swarm_common::event::EventKind::Quarantined {
+            swarm_common::eline!(
+                "{PROGRAM}: robot {} quarantined at step {}: {}; the run goes on without it",
+                e.id,
+                e.tick,
+                e.detail
+            );
+        }
     }
     let summary =
         RunSummary::from_simulation(&sim, Backend::InProcess, start.elapsed().as_secs_f64());

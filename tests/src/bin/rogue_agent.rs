@@ -4,32 +4,7 @@
 
 use std::process::ExitCode;
 
-use swarm_agent::{ControlLaw, Decision, Situation};
-use swarm_common::rng::Mt19937;
-use swarm_common::state::Command;
-
-/// Lee's law until the pose for step `at`, which it fails to decide.
-struct Failing {
-    at: u64,
-    panics: bool,
-}
-
-impl ControlLaw for Failing {
-    fn name(&self) -> &'static str {
-        "failing"
-    }
-
-    fn decide(&self, s: &Situation<'_>, rng: &mut Mt19937) -> Decision {
-        if s.step + 1 == self.at {
-            assert!(!self.panics, "the law gave up at step {}", s.step);
-            return Decision::Command(Command {
-                omega: f64::INFINITY,
-                ..Command::PLACEHOLDER
-            });
-        }
-        swarm_common::law::Lee.decide(s, rng)
-    }
-}
+use swarm_tests::failing::Failing;
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
@@ -50,7 +25,14 @@ fn main() -> ExitCode {
         id,
         domain: None,
     };
-    let law = |panics| Failing { at: step, panics };
+    let Some(who) = swarm_common::id::RobotId::new(id) else {
+        return usage();
+    };
+    let law = |panics| Failing {
+        who,
+        at: step,
+        panics,
+    };
     let result = match kind.as_str() {
         "nan" => swarm_agent::run_with_fault(&args, Some(swarm_agent::Fault::NanAt(step))),
         "wrong-step" => {
