@@ -6,7 +6,8 @@
 #   scripts/figures.sh --help        this text
 #
 # Writes docs/figures/study-NAME.png and study-NAME.md for sensing, heterogeneity, speed,
-# dynamics, loss, range and laws. (docs/figures/monitor.png is a screenshot of the live monitor, not remade here.)
+# dynamics, loss, range and laws, and study-boids-sensing: the sensing study asked of boids
+# (examples/boids), a flock with an order to lose. (docs/figures/monitor.png is a screenshot of the live monitor, not remade here.)
 set -euo pipefail
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
 seeds=()
@@ -19,7 +20,7 @@ while [[ $# -gt 0 ]]; do
     esac
 done
 cd "$(dirname "$0")/.."
-scripts/build.sh swarm-world
+scripts/build.sh swarm-world swarm-boids
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 for study in sensing heterogeneity speed dynamics loss range laws; do
@@ -28,4 +29,7 @@ for study in sensing heterogeneity speed dynamics loss range laws; do
     # The table names its figure beside it.
     sed "s/($study.png)/(study-$study.png)/" "$work/$study.md" > "docs/figures/study-$study.md"
 done
-echo "figures.sh: docs/figures/study-{sensing,heterogeneity,speed,dynamics,loss,range,laws}.{png,md} remade"
+target/release/swarm-boids study sensing "${seeds[@]}" --out "$work/boids"
+cp "$work/boids/sensing.png" docs/figures/study-boids-sensing.png
+sed "s/(sensing.png)/(study-boids-sensing.png)/" "$work/boids/sensing.md" > docs/figures/study-boids-sensing.md
+echo "figures.sh: docs/figures/study-{sensing,heterogeneity,speed,dynamics,loss,range,laws,boids-sensing}.{png,md} remade"

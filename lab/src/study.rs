@@ -78,6 +78,11 @@ impl Study {
             Self::Laws => "laws",
         }
     }
+
+    /// The study named `name`.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|s| s.name() == name)
+    }
 }
 
 /// Where a study's robots start.
@@ -317,16 +322,26 @@ impl Size {
     }
 }
 
+/// The plan of `study`. With a user's law (`extra`), the laws study runs it beside the
+/// built-in laws, and every other study asks its question of that law: each of its cases
+/// steers by it.
 fn plan(study: Study, size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
-    match study {
+    let mut plan = match study {
         Study::Sensing => sensing(size),
         Study::Heterogeneity => heterogeneity(size),
         Study::Speed => speed(size),
         Study::Dynamics => dynamics(size),
         Study::Loss => loss(size),
         Study::Range => range(size),
-        Study::Laws => laws(size, extra),
+        Study::Laws => return laws(size, extra),
+    };
+    if let Some(law) = extra {
+        for case in &mut plan.cases {
+            case.law = Some(law.clone());
+        }
+        plan.title = format!("{}, law '{}'", plan.title, law.name());
     }
+    plan
 }
 
 fn case(panels: &'static [usize], label: String, cfg: Config, robots: Robots) -> Case {
@@ -640,23 +655,17 @@ pub fn run(
     run_plan(study, opts, out, runner, None)
 }
 
-/// [`run`] with a law of a user's beside the built-in ones, in-process: each case of the
-/// `laws` study is run with it too, on the same simulation, seeds and starts, and drawn as a
-/// series of its own (and paired against Lee's, seed by seed). The other studies compare no
-/// laws, and are refused.
+/// [`run`] with a law of a user's, in-process. In the `laws` study it runs beside the
+/// built-in ones: each case is run with it too, on the same simulation, seeds and starts, and
+/// drawn as a series of its own (and paired against Lee's, seed by seed). Every other study
+/// asks its question of that law: each of its cases steers by it, on the seeds and starts the
+/// built-in law's study has.
 pub fn run_with_law(
     study: Study,
     opts: &Options,
     out: &Path,
     law: &Arc<dyn ControlLaw>,
 ) -> anyhow::Result<String> {
-    if study != Study::Laws {
-        return Err(UsageError(format!(
-            "study {} compares no control laws: a law of your own goes in study laws",
-            study.name()
-        ))
-        .into());
-    }
     run_plan(study, opts, out, &crate::experiment::InProcess, Some(law))
 }
 
@@ -1074,12 +1083,23 @@ mod tests {
         let md = std::fs::read_to_string(out.path().join("laws.md")).unwrap();
         assert!(md.contains("straight: free %"), "{md}");
         assert!(out.path().join("laws.png").is_file());
-        // The other studies compare no laws.
-        let err = run_with_law(Study::Speed, &opts, out.path(), &law).unwrap_err();
-        assert!(
-            err.to_string().contains("compares no control laws"),
-            "{err}"
-        );
+        // Another study asks its question of that law: every case steers by it.
+        let speed = tempfile::tempdir().unwrap();
+        let said = run_with_law(Study::Speed, &opts, speed.path(), &law).unwrap();
+        assert!(said.contains("× 2 seeds"), "{said}");
+        let csv = std::fs::read_to_string(speed.path().join("speed.csv")).unwrap();
+        let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+        let commanded = header
+            .iter()
+            .position(|h| *h == "speed_commanded_max")
+            .unwrap();
+        for row in csv.lines().skip(1) {
+            // Straight on at 1 m/s, whatever v_max a case sets above it.
+            let cells: Vec<&str> = row.split(',').collect();
+            assert_eq!(cells[commanded], "1", "{row}");
+        }
+        let md = std::fs::read_to_string(speed.path().join("speed.md")).unwrap();
+        assert!(md.contains("law 'straight'"), "{md}");
     }
 
     #[test]

@@ -816,10 +816,24 @@ fn issue_27_boids_run_in_the_laws_study_beside_the_built_in_laws() {
         assert!(md.contains(series), "{series}:\n{md}");
     }
     assert!(dir.join("laws.png").is_file());
-    let err = refused({
-        let mut c = Command::new(&boids);
-        c.args(["study", "--seeds", "0", "--out"]).arg(out.path());
-        c
-    });
-    assert!(err.starts_with("swarm-boids: "), "{err}");
+    // Another study asks its question of boids alone.
+    let sensing = out.path().join("sensing");
+    let run = Command::new(&boids)
+        .args([
+            "study", "sensing", "--seeds", "2", "--steps", "400", "--out",
+        ])
+        .arg(&sensing)
+        .output()
+        .unwrap();
+    assert!(run.status.success(), "{run:?}");
+    let md = std::fs::read_to_string(sensing.join("sensing.md")).unwrap();
+    assert!(md.contains("law 'boids'") && !md.contains("lee"), "{md}");
+    for args in [&["study", "--seeds", "0"][..], &["study", "nope"]] {
+        let err = refused({
+            let mut c = Command::new(&boids);
+            c.args(args).arg("--out").arg(out.path().join("never"));
+            c
+        });
+        assert!(err.starts_with("swarm-boids: "), "{err}");
+    }
 }

@@ -1,6 +1,6 @@
 //! `swarm-boids`: a robot of the swarm that flies by Reynolds' boids, or, with `simulate`, a
-//! whole swarm of them in one process, or, with `study`, boids beside the built-in laws in the
-//! laws study.
+//! whole swarm of them in one process, or, with `study`, boids in a study of
+//! `swarm-world study`'s: beside the built-in laws in the laws study, alone in the others.
 
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -39,10 +39,13 @@ struct Simulate {
     json: bool,
 }
 
-/// `swarm-boids study`: the laws study (`swarm-world study laws`) with boids as a fourth law.
+/// `swarm-boids study [NAME]`: a study of `swarm-world study` asked of boids.
 #[derive(Debug, Parser)]
-#[command(name = "swarm-boids study", version, about = "The laws study with boids beside Lee's, the linear and the additive law: the same simulations, seeds and starts", long_about = None)]
+#[command(name = "swarm-boids study", version, about = "A study of swarm-world's asked of boids: laws (the default) puts boids beside Lee's, the linear and the additive law on the same simulations, seeds and starts; every other study (sensing, heterogeneity, speed, dynamics, loss, range) runs each of its cases with boids", long_about = None)]
 struct Study {
+    /// The study: sensing, heterogeneity, speed, dynamics, loss, range or laws.
+    #[arg(value_name = "NAME", default_value = "laws", value_parser = study_named)]
+    name: swarm_lab::study::Study,
     /// Seeds 1..=S per case.
     #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..=1_000))]
     seeds: u64,
@@ -59,9 +62,20 @@ struct Study {
     /// preset's.
     #[arg(long, value_enum, default_value_t = StartArg::Random)]
     start: StartArg,
-    /// Directory for laws.csv, laws.md and laws.png.
+    /// Directory for NAME.csv, NAME.md and NAME.png.
     #[arg(long, value_name = "DIR")]
     out: std::path::PathBuf,
+}
+
+/// A study by the name `swarm-world study` gives it.
+fn study_named(name: &str) -> Result<swarm_lab::study::Study, String> {
+    swarm_lab::study::Study::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = swarm_lab::study::Study::ALL
+            .iter()
+            .map(|s| s.name())
+            .collect();
+        format!("no study '{name}' (the studies: {})", names.join(", "))
+    })
 }
 
 /// `study --center`, as `swarm-world study` takes it.
@@ -197,7 +211,7 @@ fn study(args: Vec<std::ffi::OsString>) -> ExitCode {
         },
     };
     match swarm_lab::study::run_with_law(
-        swarm_lab::study::Study::Laws,
+        s.name,
         &opts,
         &s.out,
         &(Arc::new(Boids::default()) as Arc<dyn swarm_common::law::ControlLaw>),
