@@ -8,6 +8,8 @@
 //! - `sensing`: BSRT and collisions against the perception delay and the position noise;
 //! - `heterogeneity`: a swarm whose half has another `r_att`, against the homogeneous one;
 //! - `speed`: the largest commanded and driven speed, without and with `v_max`;
+//! - `f3`: the same for §5.1's own case, Article 2's `f3` repulsion from an obstacle, unbounded
+//!   as a robot comes close, at 4 and 16 robots;
 //! - `dynamics`: BSRT, closest approach and collisions against a body's largest linear and
 //!   angular accelerations (`a_max`, `alpha_max`), the first "true dynamic model";
 //! - `loss`: the same against lost readings, independent or in bursts of a radio link's
@@ -15,6 +17,7 @@
 //! - `range`: the same against how far a robot sees, down to below `r_att`;
 //! - `laws`: Lee's controller against the linear and additive laws on Table 4.1's simulations.
 
+mod plans;
 mod plot;
 
 use std::fmt::Write as _;
@@ -22,17 +25,16 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{Context as _, anyhow};
-use swarm_common::config::{CenterMode, Config};
-use swarm_common::law::{ControlLaw, Law};
+use swarm_common::config::{CenterMode, Config, Model};
+use swarm_common::law::ControlLaw;
 use swarm_common::metrics::RobotSummary;
-use swarm_common::preset;
-use swarm_common::sensing::Sensing;
 use swarm_common::state::Behaviour;
 use swarm_common::summary::RunSummary;
 use swarm_common::usage::UsageError;
 
 use crate::experiment::Runner;
 use crate::stats::Interval;
+use plans::{BSRT, Size, base};
 use plot::{Panel, Series, Spread};
 
 /// The studies: each a fixed set of runs that asks one of §5.1's open questions.
@@ -44,6 +46,8 @@ pub enum Study {
     Heterogeneity,
     /// The largest speed without and with `v_max`.
     Speed,
+    /// The largest speed near an obstacle under Article 2's `f3`, without and with `v_max`.
+    F3,
     /// BSRT and separations against the largest accelerations.
     Dynamics,
     /// BSRT and separations against independent and bursty losses.
@@ -56,10 +60,11 @@ pub enum Study {
 
 impl Study {
     /// Every study.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 8] = [
         Self::Sensing,
         Self::Heterogeneity,
         Self::Speed,
+        Self::F3,
         Self::Dynamics,
         Self::Loss,
         Self::Range,
@@ -72,6 +77,7 @@ impl Study {
             Self::Sensing => "sensing",
             Self::Heterogeneity => "heterogeneity",
             Self::Speed => "speed",
+            Self::F3 => "f3",
             Self::Dynamics => "dynamics",
             Self::Loss => "loss",
             Self::Range => "range",
@@ -122,12 +128,20 @@ impl Default for Options {
     }
 }
 
-/// Places `cfg`'s robots for seed `seed` as [`Start::Random`] says, or says why it cannot.
+/// Places `cfg`'s robots for seed `seed` as [`Start::Random`] says, or says why it cannot. An
+/// APF model's robots act alone, each on the obstacle (or goal) at the origin. Under `f3`
+/// repulsion (`apf-repulse`), what matters is how close a robot starts: its distance is spread
+/// evenly in its logarithm, from `r_rep`/100 to `r_rep`, so that each decade of closeness has
+/// as many starts.
 fn scatter(cfg: &mut Config, seed: u64) -> Result<(), String> {
     use std::f64::consts::{PI, TAU};
     let n = cfg.robots.len();
-    let radius = cfg.r_att * (n as f64).sqrt() / 2.0;
-    let gap = cfg.r_rep;
+    let (radius, gap) = match cfg.model {
+        Model::ApfRepulse => (cfg.r_rep, 0.0),
+        Model::ApfAttract => (cfg.r_att, 0.0),
+        Model::Flock | Model::Pair => (cfg.r_att * (n as f64).sqrt() / 2.0, cfg.r_rep),
+    };
+    let log_spread = cfg.model == Model::ApfRepulse;
     #[allow(clippy::cast_possible_truncation)] // the two halves of the seed
     let key = [seed as u32, (seed >> 32) as u32, 0x5354_4152];
     let mut rng = swarm_common::rng::Mt19937::from_key(&key);
@@ -136,10 +150,12 @@ fn scatter(cfg: &mut Config, seed: u64) -> Result<(), String> {
         let mut tries = 0u32;
         let (x, y) = loop {
             let (u, a) = (rng.next_f64(), rng.next_f64());
-            let (x, y) = (
-                radius * u.sqrt() * (TAU * a).cos(),
-                radius * u.sqrt() * (TAU * a).sin(),
-            );
+            let r = if log_spread {
+                radius * 100f64.powf(u - 1.0)
+            } else {
+                radius * u.sqrt()
+            };
+            let (x, y) = (r * (TAU * a).cos(), r * (TAU * a).sin());
             if placed.iter().all(|&(px, py)| (px - x).hypot(py - y) > gap) {
                 break (x, y);
             }
@@ -201,6 +217,13 @@ enum Quantity {
     SpeedDriven,
     /// Vásárhelyi's order parameter of the velocities, the run's mean.
     Order,
+    /// The decimal logarithms of the largest commanded and driven speeds, and of how far from
+    /// the obstacle the robots end (their mean): under `f3` they span orders of magnitude.
+    SpeedCommandedLog,
+    SpeedDrivenLog,
+    EndDistanceLog,
+    /// The largest distance between a robot and its ideal point, the robots' mean (APF).
+    Deviation,
 }
 
 impl Quantity {
@@ -212,6 +235,10 @@ impl Quantity {
             Self::SpeedCommanded => "largest commanded speed (m/s)".into(),
             Self::SpeedDriven => "largest driven speed (m/s)".into(),
             Self::Order => "order parameter (mean)".into(),
+            Self::SpeedCommandedLog => "largest commanded speed (log10 m/s)".into(),
+            Self::SpeedDrivenLog => "largest driven speed (log10 m/s)".into(),
+            Self::EndDistanceLog => "distance from the obstacle at the end (log10 m)".into(),
+            Self::Deviation => "largest distance from the ideal point (m)".into(),
         }
     }
 
@@ -246,8 +273,18 @@ impl Quantity {
                 .flocking
                 .and_then(|f| f.order_parameter_mean)
                 .unwrap_or(f64::NAN),
+            Self::SpeedCommandedLog => Self::SpeedCommanded.of(run, robots).log10(),
+            Self::SpeedDrivenLog => Self::SpeedDriven.of(run, robots).log10(),
+            Self::EndDistanceLog => apf_mean(run, |a| a.actual_end_distance_to_goal.log10()),
+            Self::Deviation => apf_mean(run, |a| a.max_deviation),
         }
     }
+}
+
+/// The mean over a run's APF starts of `f` (NaN for a run of another model).
+fn apf_mean(run: &RunSummary, f: impl Fn(&swarm_common::sim::ApfStart) -> f64) -> f64 {
+    let n = run.apf.len() as f64;
+    run.apf.iter().map(f).sum::<f64>() / n
 }
 
 /// A study: its panels and its cases.
@@ -274,66 +311,19 @@ fn panel(title: &str, x: &'static str, y: &'static str, quantities: Vec<Quantity
     }
 }
 
-/// The axes the studies share.
-const PERCENT: &str = "time in state (%)";
-const DELAY: &str = "delay_steps (steps of 0.01 s)";
-const NOISE: &str = "noise_sd_m (m)";
-const TABLE_4_1: &str = "Table 4.1's simulation";
-const A_MAX: &str = "a_max (m/s², none: unlimited)";
-const ALPHA_MAX: &str = "alpha_max (rad/s², none: unlimited)";
-const LOSSES: &str = "loss (share, mean burst in steps)";
-const RANGE: &str = "range_m (m)";
-
-const BSRT: [Quantity; 3] = [
-    Quantity::Bsrt(Behaviour::Repulsion),
-    Quantity::Bsrt(Behaviour::Attraction),
-    Quantity::Bsrt(Behaviour::Free),
-];
-
-/// The base of the studies: Table 4.1's simulation 2d (four robots, `r_rep` 15, `r_att` 25),
-/// at its own length unless asked otherwise. (Eight robots cannot all be free in that band, so
-/// a larger swarm would sit in repulsion and hide every effect.)
-fn base(size: Size) -> Config {
-    size.apply(preset::by_name("flock-2d").expect("preset exists"))
-}
-
-/// How long and how large a study's runs are.
-#[derive(Clone, Copy, Debug)]
-struct Size {
-    steps: Option<u64>,
-    robots: Option<usize>,
-}
-
-impl Size {
-    /// `cfg` at this size (its own where none is asked).
-    fn apply(self, mut cfg: Config) -> Config {
-        if let Some(k) = self.steps {
-            cfg.steps = k;
-        }
-        if let Some(n) = self.robots {
-            cfg.set_robot_count(n).expect("the robot count was checked");
-        }
-        cfg
-    }
-
-    /// The robots of `cfg`, as a title says them.
-    fn robots(cfg: &Config) -> String {
-        format!("{} robots", cfg.robots.len())
-    }
-}
-
 /// The plan of `study`. With a user's law (`extra`), the laws study runs it beside the
 /// built-in laws, and every other study asks its question of that law: each of its cases
 /// steers by it.
 fn plan(study: Study, size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
     let mut plan = match study {
-        Study::Sensing => sensing(size),
-        Study::Heterogeneity => heterogeneity(size),
-        Study::Speed => speed(size),
-        Study::Dynamics => dynamics(size),
-        Study::Loss => loss(size),
-        Study::Range => range(size),
-        Study::Laws => return laws(size, extra),
+        Study::Sensing => plans::sensing(size),
+        Study::Heterogeneity => plans::heterogeneity(size),
+        Study::Speed => plans::speed(size),
+        Study::F3 => plans::f3(size),
+        Study::Dynamics => plans::dynamics(size),
+        Study::Loss => plans::loss(size),
+        Study::Range => plans::range(size),
+        Study::Laws => return plans::laws(size, extra),
     };
     if let Some(law) = extra {
         for case in &mut plan.cases {
@@ -342,306 +332,6 @@ fn plan(study: Study, size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
         plan.title = format!("{}, law '{}'", plan.title, law.name());
     }
     plan
-}
-
-fn case(panels: &'static [usize], label: String, cfg: Config, robots: Robots) -> Case {
-    Case {
-        panels,
-        label,
-        variant: None,
-        cfg,
-        law: None,
-        robots,
-    }
-}
-
-/// Per axis (its name, its label): the behaviours, the closest approach (m), the collisions (a
-/// count) and the order parameter against it, four panels in that order.
-fn per_axis(axes: &[(&str, &'static str)]) -> Vec<PanelPlan> {
-    axes.iter()
-        .flat_map(|&(against, x)| {
-            [
-                (format!("BSRT against {against}"), PERCENT, BSRT.to_vec()),
-                (
-                    format!("closest approach against {against}"),
-                    "closest approach (m)",
-                    vec![Quantity::MinSeparation],
-                ),
-                (
-                    format!("collisions against {against}"),
-                    "collisions (count)",
-                    vec![Quantity::Collisions],
-                ),
-                (
-                    format!("order against {against}"),
-                    "order parameter",
-                    vec![Quantity::Order],
-                ),
-            ]
-            .map(|(title, y, q)| panel(&title, x, y, q))
-        })
-        .collect()
-}
-
-fn sensing(size: Size) -> Plan {
-    let mut cases = Vec::new();
-    for delay in [0, 10, 50, 100, 200] {
-        let mut cfg = base(size);
-        cfg.sensing.delay_steps = delay;
-        cases.push(case(&[0, 1, 2, 3], delay.to_string(), cfg, Robots::All));
-    }
-    for noise in [0.0, 0.5, 1.0, 2.0, 4.0] {
-        let mut cfg = base(size);
-        cfg.sensing = Sensing {
-            noise_sd_m: noise,
-            ..Sensing::default()
-        };
-        cases.push(case(&[4, 5, 6, 7], format!("{noise}"), cfg, Robots::All));
-    }
-    Plan {
-        title: format!(
-            "Noisy and late peers: flock-2d ({})",
-            Size::robots(&base(size))
-        ),
-        panels: per_axis(&[("delay", DELAY), ("noise", NOISE)]),
-        cases,
-    }
-}
-
-fn heterogeneity(size: Size) -> Plan {
-    let homogeneous = base(size);
-    let mut mixed = base(size);
-    for r in mixed.robots.iter_mut().skip(1).step_by(2) {
-        r.r_att = Some(20.0);
-    }
-    let cases = vec![
-        case(
-            &[0, 1],
-            "homogeneous, r_att 25".into(),
-            homogeneous,
-            Robots::All,
-        ),
-        case(
-            &[0, 1],
-            "mixed: the r_att 25 half".into(),
-            mixed.clone(),
-            Robots::Odd,
-        ),
-        case(
-            &[0, 1],
-            "mixed: the r_att 20 half".into(),
-            mixed,
-            Robots::Even,
-        ),
-    ];
-    Plan {
-        title: format!(
-            "Heterogeneous swarm: flock-2d ({}), the even robots at r_att 20 instead of 25",
-            Size::robots(&base(size))
-        ),
-        panels: vec![
-            panel("BSRT by robots", "robots", PERCENT, BSRT.to_vec()),
-            panel(
-                "speeds by robots",
-                "robots",
-                "speed (m/s)",
-                vec![Quantity::SpeedCommanded, Quantity::SpeedDriven],
-            ),
-        ],
-        cases,
-    }
-}
-
-fn speed(size: Size) -> Plan {
-    let mut cases = Vec::new();
-    for v_max in [0.0, 20.0, 10.0, 5.0, 2.0] {
-        let mut cfg = base(size);
-        cfg.v_max = v_max;
-        let label = if v_max == 0.0 {
-            "no limit".into()
-        } else {
-            format!("v_max {v_max}")
-        };
-        cases.push(case(&[0, 1], label, cfg, Robots::All));
-    }
-    Plan {
-        title: format!(
-            "Excessive speeds: the largest speed without and with v_max, flock-2d ({})",
-            Size::robots(&base(size))
-        ),
-        panels: vec![
-            panel(
-                "largest speed of any robot",
-                "v_max (m/s)",
-                "speed (m/s)",
-                vec![Quantity::SpeedCommanded, Quantity::SpeedDriven],
-            ),
-            panel("BSRT", "v_max (m/s)", PERCENT, BSRT.to_vec()),
-        ],
-        cases,
-    }
-}
-
-/// The limits of the dynamics study, each varied alone: none, then tighter and tighter (a free
-/// step's command jumps by tens of m/s and rad/s from one step to the next).
-const ACCELERATIONS: [f64; 4] = [0.0, 100.0, 20.0, 5.0];
-
-fn dynamics(size: Size) -> Plan {
-    let label = |v: f64| {
-        if v == 0.0 {
-            "none".to_owned()
-        } else {
-            format!("{v}")
-        }
-    };
-    let mut cases = Vec::new();
-    for a in ACCELERATIONS {
-        let mut cfg = base(size);
-        cfg.a_max = a;
-        cases.push(case(&[0, 1, 2, 3], label(a), cfg, Robots::All));
-    }
-    for alpha in ACCELERATIONS {
-        let mut cfg = base(size);
-        cfg.alpha_max = alpha;
-        cases.push(case(&[4, 5, 6, 7], label(alpha), cfg, Robots::All));
-    }
-    Plan {
-        title: format!(
-            "A body with inertia: flock-2d ({}), its largest accelerations each limited alone",
-            Size::robots(&base(size))
-        ),
-        panels: per_axis(&[("a_max", A_MAX), ("alpha_max", ALPHA_MAX)]),
-        cases,
-    }
-}
-
-/// The share of readings the loss study loses, and the mean bursts it loses them in (0: each
-/// on its own).
-const LOSS: f64 = 0.3;
-const BURSTS: [f64; 3] = [0.0, 10.0, 100.0];
-
-fn loss(size: Size) -> Plan {
-    let mut cases = vec![case(&[0, 1, 2], "no loss".into(), base(size), Robots::All)];
-    for burst in BURSTS {
-        let mut cfg = base(size);
-        cfg.sensing = Sensing {
-            loss: LOSS,
-            loss_burst_steps: burst,
-            ..Sensing::default()
-        };
-        let label = if burst == 0.0 {
-            format!("{LOSS}, independent")
-        } else {
-            format!("{LOSS}, bursts of {burst}")
-        };
-        cases.push(case(&[0, 1, 2], label, cfg, Robots::All));
-    }
-    Plan {
-        title: format!(
-            "Lost readings, independent or in bursts: flock-2d ({}), {:.0}% of readings lost",
-            Size::robots(&base(size)),
-            100.0 * LOSS
-        ),
-        panels: vec![
-            panel("BSRT", LOSSES, PERCENT, BSRT.to_vec()),
-            panel(
-                "closest approach",
-                LOSSES,
-                "closest approach (m)",
-                vec![Quantity::MinSeparation],
-            ),
-            panel(
-                "collisions",
-                LOSSES,
-                "collisions (count)",
-                vec![Quantity::Collisions],
-            ),
-        ],
-        cases,
-    }
-}
-
-/// The ranges of the range study, metres (0: every peer seen): from beyond any start's spread
-/// down to below `r_att` (25), where attraction to a peer out of sight never acts.
-const RANGES: [f64; 5] = [0.0, 60.0, 40.0, 30.0, 20.0];
-
-fn range(size: Size) -> Plan {
-    let cases = RANGES
-        .into_iter()
-        .map(|r| {
-            let mut cfg = base(size);
-            cfg.sensing = Sensing {
-                range_m: r,
-                ..Sensing::default()
-            };
-            let label = if r == 0.0 {
-                "unlimited".to_owned()
-            } else {
-                format!("{r}")
-            };
-            case(&[0, 1, 2, 3], label, cfg, Robots::All)
-        })
-        .collect();
-    Plan {
-        title: format!(
-            "How far a robot sees: flock-2d ({}), r_rep 15, r_att 25",
-            Size::robots(&base(size))
-        ),
-        panels: per_axis(&[("range", RANGE)]),
-        cases,
-    }
-}
-
-fn laws(size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
-    let mut cases = Vec::new();
-    // The table's simulations at their own length, unless asked otherwise.
-    for sim in ["flock-2a", "flock-2b", "flock-2c", "flock-2d"] {
-        let cfg = size.apply(preset::by_name(sim).expect("preset exists"));
-        let label = sim.trim_start_matches("flock-").to_owned();
-        for law in Law::ALL {
-            cases.push(Case {
-                variant: Some(law.name().to_owned()),
-                ..case(
-                    &[0, 1],
-                    label.clone(),
-                    Config {
-                        controller: law,
-                        ..cfg.clone()
-                    },
-                    Robots::All,
-                )
-            });
-        }
-        // A user's law, on the same simulation and starts as the built-in ones.
-        if let Some(law) = extra {
-            cases.push(Case {
-                variant: Some(law.name().to_owned()),
-                law: Some(law.clone()),
-                ..case(&[0, 1], label.clone(), cfg.clone(), Robots::All)
-            });
-        }
-    }
-    Plan {
-        title: format!(
-            "Control laws on Table 4.1's simulations ({})",
-            Size::robots(&base(size))
-        ),
-        panels: vec![
-            panel(
-                "free action",
-                TABLE_4_1,
-                PERCENT,
-                vec![Quantity::Bsrt(Behaviour::Free)],
-            ),
-            panel(
-                "repulsion",
-                TABLE_4_1,
-                PERCENT,
-                vec![Quantity::Bsrt(Behaviour::Repulsion)],
-            ),
-        ],
-        cases,
-    }
 }
 
 /// Runs `study` as `opts` say on `runner` and writes `NAME.csv`, `NAME.md` and `NAME.png` into
@@ -666,6 +356,13 @@ pub fn run_with_law(
     out: &Path,
     law: &Arc<dyn ControlLaw>,
 ) -> anyhow::Result<String> {
+    if study == Study::F3 {
+        return Err(UsageError(format!(
+            "study f3 runs Article 2's APF model, which steers by its own potential, not by the law '{}'",
+            law.name()
+        ))
+        .into());
+    }
     run_plan(study, opts, out, &crate::experiment::InProcess, Some(law))
 }
 
@@ -1100,6 +797,50 @@ mod tests {
         }
         let md = std::fs::read_to_string(speed.path().join("speed.md")).unwrap();
         assert!(md.contains("law 'straight'"), "{md}");
+    }
+
+    #[test]
+    fn issue_24_the_f3_study_starts_robots_close_to_the_obstacle_and_holds_them_to_v_max() {
+        // Random starts of f3: between r_rep/100 and r_rep, each decade alike.
+        let mut cfg = swarm_common::preset::by_name("apf-repulse").unwrap();
+        cfg.set_robot_count(400).unwrap();
+        scatter(&mut cfg, 7).unwrap();
+        let r: Vec<f64> = cfg.robots.iter().map(|p| p.x.hypot(p.y)).collect();
+        assert!(r.iter().all(|&r| (0.05..=5.0).contains(&r)), "{r:?}");
+        let close = r.iter().filter(|&&r| r < 0.5).count();
+        assert!((150..250).contains(&close), "{close} of 400 within 0.5 m");
+        let out = tempfile::tempdir().unwrap();
+        let opts = Options {
+            seeds: 3,
+            steps: Some(300),
+            ..Options::default()
+        };
+        let said = run(Study::F3, &opts, out.path(), &crate::experiment::InProcess).unwrap();
+        assert!(said.contains("18 runs (6 cases × 3 seeds"), "{said}");
+        let csv = std::fs::read_to_string(out.path().join("f3.csv")).unwrap();
+        let rows: Vec<Vec<&str>> = csv
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').collect())
+            .collect();
+        let driven = |case: &str| -> Vec<f64> {
+            rows.iter()
+                .filter(|r| r[0] == case)
+                .map(|r| r[12].parse().unwrap())
+                .collect()
+        };
+        // Three seeds of 4 robots and three of 16: one start in them is close enough to be
+        // flung faster than 10 m/s, and a limit holds every robot to it.
+        assert!(driven("no limit").iter().any(|&v| v > 10.0), "{csv}");
+        assert!(
+            driven("v_max 10").iter().all(|&v| v <= 10.0 + 1e-9),
+            "{csv}"
+        );
+        assert!(driven("v_max 1").iter().all(|&v| v <= 1.0 + 1e-9), "{csv}");
+        // Its model has a law of its own.
+        let law: Arc<dyn ControlLaw> = Arc::new(Straight);
+        let err = run_with_law(Study::F3, &opts, out.path(), &law).unwrap_err();
+        assert!(err.to_string().contains("APF model"), "{err}");
     }
 
     #[test]

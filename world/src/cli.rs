@@ -108,6 +108,9 @@ pub enum StudyName {
     Heterogeneity,
     /// The largest speed without and with `v_max`.
     Speed,
+    /// The largest speed near an obstacle under Article 2's `f3` (apf-repulse), without and
+    /// with `v_max`, at 4 and 16 robots.
+    F3,
     /// BSRT and separations against the largest accelerations (`a_max`, `alpha_max`).
     Dynamics,
     /// BSRT and separations against lost readings, independent or in bursts.
@@ -178,8 +181,8 @@ pub enum LabCommand {
         /// Steps per run (default: the simulation's own, 6000).
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
         steps: Option<u64>,
-        /// Robots per run (default: the simulation's four); a random start scales its disc
-        /// with √N.
+        /// Robots per run (default: the simulation's four; f3: 4 and 16); a random start
+        /// scales its disc with √N.
         #[arg(long, value_name = "N")]
         robots: Option<usize>,
         /// The subswarm centre of every run (default: the equations' mean of the peers; the

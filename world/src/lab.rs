@@ -155,6 +155,7 @@ fn study_of(name: crate::cli::StudyName) -> swarm_lab::study::Study {
         StudyName::Sensing => Study::Sensing,
         StudyName::Heterogeneity => Study::Heterogeneity,
         StudyName::Speed => Study::Speed,
+        StudyName::F3 => Study::F3,
         StudyName::Dynamics => Study::Dynamics,
         StudyName::Loss => Study::Loss,
         StudyName::Range => Study::Range,
