@@ -6,7 +6,7 @@
 #   scripts/figures.sh --help        this text
 #
 # Writes docs/figures/study-NAME.png and study-NAME.md for sensing, heterogeneity, speed, f3,
-# dynamics, loss, range and laws, and study-boids-sensing: the sensing study asked of boids
+# dynamics, loss, range, schedule and laws, and study-boids-sensing: the sensing study asked of boids
 # (examples/boids), a flock with an order to lose. (docs/figures/monitor.png is a screenshot of the live monitor, not remade here.)
 set -euo pipefail
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
@@ -23,7 +23,7 @@ cd "$(dirname "$0")/.."
 scripts/build.sh swarm-world swarm-boids
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-for study in sensing heterogeneity speed f3 dynamics loss range laws; do
+for study in sensing heterogeneity speed f3 dynamics loss range schedule laws; do
     target/release/swarm-world study "$study" "${seeds[@]}" --out "$work"
     cp "$work/$study.png" "docs/figures/study-$study.png"
     # The table names its figure beside it.
@@ -32,4 +32,4 @@ done
 target/release/swarm-boids study sensing "${seeds[@]}" --out "$work/boids"
 cp "$work/boids/sensing.png" docs/figures/study-boids-sensing.png
 sed "s/(sensing.png)/(study-boids-sensing.png)/" "$work/boids/sensing.md" > docs/figures/study-boids-sensing.md
-echo "figures.sh: docs/figures/study-{sensing,heterogeneity,speed,f3,dynamics,loss,range,laws,boids-sensing}.{png,md} remade"
+echo "figures.sh: docs/figures/study-{sensing,heterogeneity,speed,f3,dynamics,loss,range,schedule,laws,boids-sensing}.{png,md} remade"

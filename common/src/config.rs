@@ -10,6 +10,7 @@ use serde::{Deserialize, Serialize};
 use crate::law::{Law, LinearSchedule};
 use crate::params::ModelParams;
 use crate::preset;
+use crate::schedule::Schedule;
 use crate::sensing::Sensing;
 
 mod error;
@@ -230,6 +231,10 @@ pub struct Config {
     /// The linear law's gains per behaviour (absent: `k1`, `k2` in every behaviour).
     #[serde(default, skip_serializing_if = "LinearSchedule::is_empty")]
     pub linear: LinearSchedule,
+    /// K1, K2, K3, `r_rep` and `r_att` per behaviour (flock; absent: a robot's own in every
+    /// behaviour).
+    #[serde(default, skip_serializing_if = "Schedule::is_empty")]
+    pub schedule: Schedule,
     /// What robots perceive of their peers (absent: everything, exactly, at once).
     #[serde(default, skip_serializing_if = "Sensing::is_ideal")]
     pub sensing: Sensing,
@@ -315,6 +320,7 @@ struct ConfigFile {
     robot_radius_m: Option<f64>,
     controller: Option<Law>,
     linear: Option<LinearSchedule>,
+    schedule: Option<Schedule>,
     sensing: Option<Sensing>,
     robots: Option<Vec<InitialPose>>,
 }
@@ -376,6 +382,7 @@ impl Config {
             robot_radius_m,
             controller,
             linear,
+            schedule,
             sensing,
             robots
         );
@@ -509,6 +516,7 @@ impl Config {
         for (name, value) in self.linear.given() {
             positive(name, value)?;
         }
+        self.check_schedule()?;
         positive("r_desired", self.r_desired)?;
         non_negative("epsilon", self.epsilon)?;
         non_negative("v_max", self.v_max)?;
@@ -638,6 +646,45 @@ impl Config {
 }
 
 /// The rules every set of gains and radii keeps, the swarm's and each robot's.
+impl Config {
+    /// Every scheduled constant is one its key may hold, and no robot in any behaviour has its
+    /// `r_rep` beyond its `r_att`.
+    fn check_schedule(&self) -> Result<(), ConfigError> {
+        if self.schedule.is_empty() {
+            return Ok(());
+        }
+        if self.model != Model::Flock {
+            return Err(ConfigError::ScheduleNeedsFlock {
+                model: self.model.name(),
+            });
+        }
+        for (name, value, must_be_positive) in self.schedule.given() {
+            if must_be_positive {
+                positive(name, value)?;
+            } else {
+                non_negative(name, value)?;
+            }
+        }
+        for id in crate::id::RobotId::all(self.robots.len()) {
+            let own = self.params_of(id);
+            for b in crate::schedule::BEHAVIOURS {
+                let p = self.schedule.apply(&own, b);
+                if p.r_rep > p.r_att {
+                    return Err(ConfigError::Robot {
+                        id,
+                        source: Box::new(ConfigError::ScheduledRadii {
+                            behaviour: b.name(),
+                            r_rep: p.r_rep,
+                            r_att: p.r_att,
+                        }),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
 fn check_gains(p: &ModelParams) -> Result<(), ConfigError> {
     positive("k1", p.k1)?;
     non_negative("k2", p.k2)?;

@@ -37,6 +37,7 @@ pub mod preset;
 pub mod record;
 pub mod resume;
 pub mod rng;
+pub mod schedule;
 pub mod sensing;
 pub mod sim;
 pub mod spectral;

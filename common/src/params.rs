@@ -2,6 +2,7 @@
 
 use crate::config::{CenterMode, Config, Model};
 use crate::law::{Law, LinearSchedule};
+use crate::schedule::Schedule;
 
 /// Everything [`crate::step::step_robot`] reads: small, `Copy`, the same in every process.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,6 +49,8 @@ pub struct ModelParams {
     pub law: Law,
     /// The linear law's gains per behaviour.
     pub linear: LinearSchedule,
+    /// K1, K2, K3, `r_rep` and `r_att` per behaviour (flock).
+    pub schedule: Schedule,
 }
 
 impl From<&Config> for ModelParams {
@@ -74,6 +77,7 @@ impl From<&Config> for ModelParams {
             alpha_max: c.alpha_max,
             law: c.controller,
             linear: c.linear,
+            schedule: c.schedule,
         }
     }
 }

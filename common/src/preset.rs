@@ -161,6 +161,7 @@ fn flock(r_att: f64, r_rep: f64) -> Config {
         robot_radius_m: crate::config::DEFAULT_ROBOT_RADIUS_M,
         controller: crate::law::Law::Lee,
         linear: crate::law::LinearSchedule::default(),
+        schedule: crate::schedule::Schedule::default(),
         sensing: crate::sensing::Sensing::default(),
         robots: poses(&[(0.0, 10.0), (10.0, 0.0), (0.0, -10.0), (-10.0, 0.0)]),
     }

@@ -43,6 +43,15 @@ pub fn step_robot(
     // fmod would hold on almost every step (docs/ORIGINAL.md §2).
     let sampled = k.is_multiple_of(p.hold_steps);
     let pose = me.pose;
+    // A flock robot steers and classifies by its behaviour's constants where they are
+    // scheduled: those of the behaviour it decided last.
+    let scheduled;
+    let p = if p.model == Model::Flock && !p.schedule.is_empty() {
+        scheduled = p.schedule.apply(p, me.command.behaviour);
+        &scheduled
+    } else {
+        p
+    };
     let (command, separation) = match p.model {
         Model::Flock => {
             let s = potential::subswarms_of(p, pose, peers);
@@ -181,6 +190,35 @@ mod tests {
             let out = step_robot(&p, p.law.get(), RobotId::FIRST, 0, &me, peers, &mut rng);
             prop_assert!(out.next.pose.is_finite(), "{:?}", out.next);
         }
+    }
+
+    #[test]
+    fn a_scheduled_radius_holds_a_robot_in_its_behaviour_across_the_band() {
+        // Hysteresis: in repulsion r_rep is 16, elsewhere 15; a peer 15.5 m away repels a robot
+        // already in repulsion, and leaves one in free action free.
+        let mut cfg = preset::by_name("flock-2d").unwrap();
+        cfg.schedule.repulsion = Some(crate::schedule::Scheduled {
+            r_rep: Some(16.0),
+            ..crate::schedule::Scheduled::default()
+        });
+        let p = ModelParams::from(&cfg);
+        let peer = [Position::new(15.5, 0.0)];
+        let mut scratch = Vec::new();
+        let decided = |was: Behaviour, scratch: &mut Vec<f64>| {
+            let mut me = RobotState::at(Pose::default());
+            me.command.behaviour = was;
+            let mut rng = Mt19937::per_robot(1, RobotId::FIRST);
+            let peers = Peers::measure(me.pose.position(), one(&peer), scratch);
+            step_robot(&p, p.law.get(), RobotId::FIRST, 0, &me, peers, &mut rng)
+                .next
+                .command
+                .behaviour
+        };
+        assert_eq!(
+            decided(Behaviour::Repulsion, &mut scratch),
+            Behaviour::Repulsion
+        );
+        assert_eq!(decided(Behaviour::Free, &mut scratch), Behaviour::Free);
     }
 
     #[test]

@@ -15,6 +15,8 @@
 //! - `loss`: the same against lost readings, independent or in bursts of a radio link's
 //!   (Gilbert–Elliott), at one share of losses;
 //! - `range`: the same against how far a robot sees, down to below `r_att`;
+//! - `schedule`: BSRT, switches and closest approach against gains and radii scheduled by
+//!   behaviour: a hysteresis band on `r_rep` and `r_att`, and a slower free action;
 //! - `laws`: Lee's controller against the linear and additive laws on Table 4.1's simulations.
 
 mod plans;
@@ -54,13 +56,15 @@ pub enum Study {
     Loss,
     /// BSRT and separations against the sensing range.
     Range,
+    /// BSRT, switches and separations against constants scheduled by behaviour.
+    Schedule,
     /// Lee's, the linear and the additive law on Table 4.1's simulations.
     Laws,
 }
 
 impl Study {
     /// Every study.
-    pub const ALL: [Self; 8] = [
+    pub const ALL: [Self; 9] = [
         Self::Sensing,
         Self::Heterogeneity,
         Self::Speed,
@@ -68,6 +72,7 @@ impl Study {
         Self::Dynamics,
         Self::Loss,
         Self::Range,
+        Self::Schedule,
         Self::Laws,
     ];
 
@@ -81,6 +86,7 @@ impl Study {
             Self::Dynamics => "dynamics",
             Self::Loss => "loss",
             Self::Range => "range",
+            Self::Schedule => "schedule",
             Self::Laws => "laws",
         }
     }
@@ -224,6 +230,8 @@ enum Quantity {
     EndDistanceLog,
     /// The largest distance between a robot and its ideal point, the robots' mean (APF).
     Deviation,
+    /// How often a robot changed behaviour, the robots' mean.
+    Switches,
 }
 
 impl Quantity {
@@ -239,6 +247,7 @@ impl Quantity {
             Self::SpeedDrivenLog => "largest driven speed (log10 m/s)".into(),
             Self::EndDistanceLog => "distance from the obstacle at the end (log10 m)".into(),
             Self::Deviation => "largest distance from the ideal point (m)".into(),
+            Self::Switches => "behaviour switches (count)".into(),
         }
     }
 
@@ -277,6 +286,7 @@ impl Quantity {
             Self::SpeedDrivenLog => Self::SpeedDriven.of(run, robots).log10(),
             Self::EndDistanceLog => apf_mean(run, |a| a.actual_end_distance_to_goal.log10()),
             Self::Deviation => apf_mean(run, |a| a.max_deviation),
+            Self::Switches => mean(&|r| r.switches as f64),
         }
     }
 }
@@ -323,6 +333,7 @@ fn plan(study: Study, size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
         Study::Dynamics => plans::dynamics(size),
         Study::Loss => plans::loss(size),
         Study::Range => plans::range(size),
+        Study::Schedule => plans::schedule(size),
         Study::Laws => return plans::laws(size, extra),
     };
     if let Some(law) = extra {
@@ -841,6 +852,41 @@ mod tests {
         let law: Arc<dyn ControlLaw> = Arc::new(Straight);
         let err = run_with_law(Study::F3, &opts, out.path(), &law).unwrap_err();
         assert!(err.to_string().contains("APF model"), "{err}");
+    }
+
+    #[test]
+    fn issue_24_the_schedule_study_changes_one_constant_set_at_a_time() {
+        let out = tempfile::tempdir().unwrap();
+        let opts = Options {
+            seeds: 2,
+            steps: Some(200),
+            ..Options::default()
+        };
+        let said = run(
+            Study::Schedule,
+            &opts,
+            out.path(),
+            &crate::experiment::InProcess,
+        )
+        .unwrap();
+        assert!(said.contains("14 runs (7 cases × 2 seeds"), "{said}");
+        let csv = std::fs::read_to_string(out.path().join("schedule.csv")).unwrap();
+        let digests = |case: &str| -> Vec<String> {
+            csv.lines()
+                .skip(1)
+                .filter(|l| l.split(',').next() == Some(case))
+                .map(|l| l.split(',').nth(4).unwrap().to_owned())
+                .collect()
+        };
+        // The unscheduled case of each axis is one run; every schedule moves it.
+        assert_eq!(digests("0"), digests("1 K1"));
+        for case in ["0.5", "1", "2", "0.5 K1", "0.25 K1"] {
+            let (moved, plain) = (digests(case), digests("0"));
+            assert_eq!(moved.len(), 2);
+            assert!(moved.iter().zip(&plain).all(|(a, b)| a != b), "{case}");
+        }
+        let md = std::fs::read_to_string(out.path().join("schedule.md")).unwrap();
+        assert!(md.contains("## switches against hysteresis"), "{md}");
     }
 
     #[test]

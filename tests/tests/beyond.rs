@@ -252,6 +252,33 @@ fn issue_24_a_body_with_bounded_accelerations_as_processes_gives_the_in_process_
 }
 
 #[test]
+fn issue_24_gains_scheduled_by_behaviour_as_processes_give_the_in_process_trajectory() {
+    use swarm_common::schedule::Scheduled;
+    let mut cfg = eight();
+    // Hysteresis on both radii, and a slower free action.
+    cfg.schedule.repulsion = Some(Scheduled {
+        r_rep: Some(16.0),
+        k3: Some(1.5),
+        ..Scheduled::default()
+    });
+    cfg.schedule.attraction = Some(Scheduled {
+        r_att: Some(24.0),
+        ..Scheduled::default()
+    });
+    cfg.schedule.free = Some(Scheduled {
+        k1: Some(0.5 * cfg.k1),
+        ..Scheduled::default()
+    });
+    let digest = in_process_digest_of(&cfg, STEPS);
+    let multi = as_processes("schedule", &cfg, "relay");
+    assert_eq!(multi["trajectory_digest"], digest.as_str());
+    // The schedule travels in the file and moves the trajectory.
+    assert_ne!(digest, plain_digest());
+    let back = Config::from_toml(&cfg.to_toml(), "test").unwrap();
+    assert_eq!(back, cfg);
+}
+
+#[test]
 fn issue_14_a_study_on_processes_gives_the_in_process_runs() {
     // The laws study: 16 cases, one seed, every run a swarm of agent processes.
     let dir = std::env::temp_dir().join(format!("study-{}", std::process::id()));

@@ -117,6 +117,8 @@ pub enum StudyName {
     Loss,
     /// BSRT and separations against the sensing range.
     Range,
+    /// BSRT, switches and separations against gains and radii scheduled by behaviour.
+    Schedule,
     /// Lee's, the linear and the additive law on Table 4.1's simulations.
     Laws,
 }

@@ -159,6 +159,7 @@ fn study_of(name: crate::cli::StudyName) -> swarm_lab::study::Study {
         StudyName::Dynamics => Study::Dynamics,
         StudyName::Loss => Study::Loss,
         StudyName::Range => Study::Range,
+        StudyName::Schedule => Study::Schedule,
         StudyName::Laws => Study::Laws,
     }
 }

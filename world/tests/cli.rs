@@ -756,7 +756,7 @@ fn issue_11_a_printed_custom_configuration_reads_back_to_the_same_run() {
 #[test]
 fn issue_14_bad_sensing_bodies_and_laws_get_one_line_and_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, &[&str]); 9] = [
+    let cases: [(&str, &[&str]); 13] = [
         (
             "[sensing]\nnoise_sd_m = -0.5\n",
             &["sensing.noise_sd_m = -0.5", "0 or greater"],
@@ -784,6 +784,20 @@ fn issue_14_bad_sensing_bodies_and_laws_get_one_line_and_exit_code_2() {
             "controller = \"linear\"\n[linear]\nfree = { k_rho = 0.0, k_alpha = 1.0 }\n",
             &["linear.free.k_rho = 0", "greater than 0"],
         ),
+        // Gains scheduled by behaviour (issue 24).
+        (
+            "[schedule.repulsion]\nr_rep = 30.0\n",
+            &["robot 1", "in repulsion", "r_rep = 30", "r_att = 25"],
+        ),
+        (
+            "[schedule.free]\nk1 = -1.0\n",
+            &["schedule.free.k1 = -1", "greater than 0"],
+        ),
+        (
+            "preset = \"apf-repulse\"\n[schedule.free]\nk1 = 1.0\n",
+            &["[schedule]", "apf-repulse"],
+        ),
+        ("[schedule.free]\nk4 = 1.0\n", &["k4", "unknown field"]),
     ];
     for (i, (text, needles)) in cases.iter().enumerate() {
         let p = dir.path().join(format!("{i}.toml"));

@@ -55,6 +55,25 @@ pub enum ConfigError {
         /// The model.
         model: &'static str,
     },
+    /// A `[schedule]` table on a model without behaviours to schedule.
+    #[error("[schedule] schedules a flock's constants by behaviour; model {model} has none")]
+    ScheduleNeedsFlock {
+        /// The model.
+        model: &'static str,
+    },
+    /// A behaviour's scheduled `r_rep` beyond its `r_att`.
+    #[error(
+        "in {behaviour}, [schedule] gives r_rep = {r_rep} beyond r_att = {r_att}: the repulsion \
+         radius must not exceed the attraction radius in any behaviour"
+    )]
+    ScheduledRadii {
+        /// The behaviour.
+        behaviour: &'static str,
+        /// Its repulsion radius.
+        r_rep: f64,
+        /// Its attraction radius.
+        r_att: f64,
+    },
     /// `r_rep > r_att`.
     #[error(
         "r_rep = {r_rep} is greater than r_att = {r_att}: the repulsion radius must not exceed \

@@ -41,9 +41,9 @@ struct Simulate {
 
 /// `swarm-boids study [NAME]`: a study of `swarm-world study` asked of boids.
 #[derive(Debug, Parser)]
-#[command(name = "swarm-boids study", version, about = "A study of swarm-world's asked of boids: laws (the default) puts boids beside Lee's, the linear and the additive law on the same simulations, seeds and starts; every other study (sensing, heterogeneity, speed, dynamics, loss, range) runs each of its cases with boids; f3 is of the APF model, which has no law to replace", long_about = None)]
+#[command(name = "swarm-boids study", version, about = "A study of swarm-world's asked of boids: laws (the default) puts boids beside Lee's, the linear and the additive law on the same simulations, seeds and starts; every other study (sensing, heterogeneity, speed, dynamics, loss, range, schedule) runs each of its cases with boids; f3 is of the APF model, which has no law to replace", long_about = None)]
 struct Study {
-    /// The study: sensing, heterogeneity, speed, dynamics, loss, range or laws.
+    /// The study: sensing, heterogeneity, speed, dynamics, loss, range, schedule or laws.
     #[arg(value_name = "NAME", default_value = "laws", value_parser = study_named)]
     name: swarm_lab::study::Study,
     /// Seeds 1..=S per case.

@@ -20,6 +20,9 @@ pub(super) const A_MAX: &str = "a_max (m/s², none: unlimited)";
 pub(super) const ALPHA_MAX: &str = "alpha_max (rad/s², none: unlimited)";
 pub(super) const LOSSES: &str = "loss (share, mean burst in steps)";
 pub(super) const RANGE: &str = "range_m (m)";
+const HYSTERESIS_AXIS: &str =
+    "hysteresis band (m): r_rep + h in repulsion, r_att − h in attraction";
+const FREE_K1_AXIS: &str = "K1 in free action (share of the swarm's)";
 
 pub(super) const BSRT: [Quantity; 3] = [
     Quantity::Bsrt(Behaviour::Repulsion),
@@ -368,6 +371,75 @@ pub(super) fn range(size: Size) -> Plan {
             Size::robots(&base(size))
         ),
         panels: per_axis(&[("range", RANGE)]),
+        cases,
+    }
+}
+
+/// The hysteresis bands of the schedule study, metres: in repulsion `r_rep` grows by it, in
+/// attraction `r_att` shrinks by it, so a robot leaves either only once it is that far past
+/// the radius it entered by.
+const HYSTERESIS: [f64; 4] = [0.0, 0.5, 1.0, 2.0];
+
+/// Free action's `K1` in the schedule study, as a share of the swarm's.
+const FREE_K1: [f64; 3] = [1.0, 0.5, 0.25];
+
+/// Gain scheduling by behaviour (§5.1): a hysteresis band on the radii, against chattering, and
+/// a slower free action, each alone.
+pub(super) fn schedule(size: Size) -> Plan {
+    use swarm_common::schedule::Scheduled;
+    let mut cases = Vec::new();
+    for h in HYSTERESIS {
+        let mut cfg = base(size);
+        if h > 0.0 {
+            cfg.schedule.repulsion = Some(Scheduled {
+                r_rep: Some(cfg.r_rep + h),
+                ..Scheduled::default()
+            });
+            cfg.schedule.attraction = Some(Scheduled {
+                r_att: Some(cfg.r_att - h),
+                ..Scheduled::default()
+            });
+        }
+        cases.push(case(&[0, 1, 2], format!("{h}"), cfg, Robots::All));
+    }
+    for share in FREE_K1 {
+        let mut cfg = base(size);
+        if share < 1.0 {
+            cfg.schedule.free = Some(Scheduled {
+                k1: Some(share * cfg.k1),
+                ..Scheduled::default()
+            });
+        }
+        cases.push(case(&[3, 4, 5], format!("{share} K1"), cfg, Robots::All));
+    }
+    let panels = [
+        ("hysteresis", HYSTERESIS_AXIS),
+        ("free action's K1", FREE_K1_AXIS),
+    ]
+    .into_iter()
+    .flat_map(|(against, x)| {
+        [
+            (format!("BSRT against {against}"), PERCENT, BSRT.to_vec()),
+            (
+                format!("switches against {against}"),
+                "switches per robot (count)",
+                vec![Quantity::Switches],
+            ),
+            (
+                format!("closest approach against {against}"),
+                "closest approach (m)",
+                vec![Quantity::MinSeparation],
+            ),
+        ]
+        .map(|(title, y, q)| panel(&title, x, y, q))
+    })
+    .collect();
+    Plan {
+        title: format!(
+            "Gains and radii scheduled by behaviour: flock-2d ({}), r_rep 15, r_att 25",
+            Size::robots(&base(size))
+        ),
+        panels,
         cases,
     }
 }
