@@ -281,19 +281,28 @@ fn issue_24_gains_scheduled_by_behaviour_as_processes_give_the_in_process_trajec
 #[test]
 fn issue_14_a_study_on_processes_gives_the_in_process_runs() {
     // The laws study: 16 cases, one seed, every run a swarm of agent processes.
-    let dir = std::env::temp_dir().join(format!("study-{}", std::process::id()));
+    study_both_ways("laws", &[], 16);
+}
+
+#[test]
+fn issue_24_a_study_of_16_robots_on_processes_gives_the_in_process_runs() {
+    // A larger swarm, and the schedule's constants carried to every agent: 7 cases.
+    study_both_ways("schedule", &["--robots", "16"], 7);
+}
+
+/// Runs study `name` with `extra` arguments, one seed of 200 steps, on the processes backend
+/// and in-process, and checks that its `cases` runs have the same digests both ways.
+fn study_both_ways(name: &str, extra: &[&str], cases: usize) {
+    let dir = std::env::temp_dir().join(format!("study-{name}-{}", std::process::id()));
     let (multi_dir, single_dir) = (dir.join("processes"), dir.join("in-process"));
     let args = |out: &std::path::Path| {
-        vec![
-            "study".to_owned(),
-            "laws".into(),
-            "--seeds".into(),
-            "1".into(),
-            "--steps".into(),
-            "200".into(),
-            "--out".into(),
-            out.to_string_lossy().into_owned(),
-        ]
+        let mut args: Vec<String> = ["study", name, "--seeds", "1", "--steps", "200"]
+            .into_iter()
+            .chain(extra.iter().copied())
+            .map(str::to_owned)
+            .collect();
+        args.extend(["--out".into(), out.to_string_lossy().into_owned()]);
+        args
     };
     let mut multi_args = args(&multi_dir);
     multi_args.extend(["--backend".into(), "processes".into()]);
@@ -310,19 +319,19 @@ fn issue_14_a_study_on_processes_gives_the_in_process_runs() {
     let refs: Vec<&str> = refs.iter().map(String::as_str).collect();
     assert!(swarm_tests::world(&refs).status().unwrap().success());
     let digests = |d: &std::path::Path| {
-        let csv = std::fs::read_to_string(d.join("laws.csv")).unwrap();
+        let csv = std::fs::read_to_string(d.join(format!("{name}.csv"))).unwrap();
         csv.lines()
             .skip(1)
             .map(|l| l.split(',').nth(4).unwrap().to_owned())
             .collect::<Vec<_>>()
     };
     let multi = digests(&multi_dir);
-    assert_eq!(multi.len(), 16);
+    assert_eq!(multi.len(), cases);
     assert_eq!(multi, digests(&single_dir));
-    let md = std::fs::read_to_string(multi_dir.join("laws.md")).unwrap();
+    let md = std::fs::read_to_string(multi_dir.join(format!("{name}.md"))).unwrap();
     assert!(md.contains("backend processes"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
-    for run in 0..16 {
+    for run in 0..cases {
         assert_swarm_clean(&format!("experiment-{pid}-{run}"));
     }
 }
