@@ -33,6 +33,13 @@ impl Backend {
             Self::Record => "record",
         }
     }
+
+    /// The backend a record names as the one that wrote it: `in-process` or `processes`.
+    pub fn of_record(name: &str) -> Option<Self> {
+        [Self::InProcess, Self::Processes]
+            .into_iter()
+            .find(|b| b.name() == name)
+    }
 }
 
 /// The summary of one run.

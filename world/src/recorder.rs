@@ -38,7 +38,11 @@ pub struct Recorder {
 
 impl Recorder {
     /// Creates `path` and writes the header.
-    pub fn create(path: &Path, cfg: &Config, backend: &str) -> anyhow::Result<Self> {
+    pub fn create(
+        path: &Path,
+        cfg: &Config,
+        backend: swarm_common::summary::Backend,
+    ) -> anyhow::Result<Self> {
         swarm_common::usage::check_output_file(path, "record")?;
         let file = File::create(path)
             .with_context(|| format!("cannot create the record {}", path.display()))?;
@@ -57,7 +61,7 @@ impl Recorder {
         r.send(Msg::Frame(Frame::Header {
             version: VERSION,
             config_toml: cfg.to_toml(),
-            backend: backend.to_owned(),
+            backend: backend.name().to_owned(),
         }))?;
         r.send(Msg::Flush)?;
         Ok(r)

@@ -11,6 +11,8 @@ use swarm_common::preset;
 use swarm_common::record::RobotRecord;
 use swarm_common::sim::Simulation;
 use swarm_common::summary::RunSummary;
+// The backend a run, its summary and its record name (the command line's is `cli::Backend`).
+use swarm_common::summary::Backend as Wrote;
 
 use crate::UsageError;
 use crate::cli::{Backend, RunArgs};
@@ -279,19 +281,24 @@ struct ResumePoint {
 
 /// The record at `path`, read (once) for a resume: it must be of a run of the backend
 /// `backend` wrote, and hold a checkpoint.
-fn read_for_resume(path: &Path, backend: &str) -> anyhow::Result<ResumePoint> {
+fn read_for_resume(path: &Path, backend: Wrote) -> anyhow::Result<ResumePoint> {
     let rec = crate::recorder::read(path)?;
     let bad = |why: String| UsageError(format!("{}: {why}", path.display()));
     let cfg = rec.validate().map_err(|e| bad(e.to_string()))?;
-    if let Some(other) = rec.backend().filter(|b| *b != backend) {
-        let flag = match other {
-            "processes" => "--backend processes",
-            _ => "--backend in-process",
-        };
-        return Err(bad(format!(
-            "the record is of a run of the {other} backend: resume it with {flag}"
-        ))
-        .into());
+    if let Some(name) = rec.backend() {
+        let other = Wrote::of_record(name).ok_or_else(|| {
+            bad(format!(
+                "the record names no backend this build knows ('{name}')"
+            ))
+        })?;
+        if other != backend {
+            return Err(bad(format!(
+                "the record is of a run of the {} backend: resume it with --backend {}",
+                other.name(),
+                other.name()
+            ))
+            .into());
+        }
     }
     if let Some(old) = rec.version().filter(|v| *v < swarm_common::record::VERSION) {
         return Err(bad(format!(
@@ -324,7 +331,7 @@ fn read_for_resume(path: &Path, backend: &str) -> anyhow::Result<ResumePoint> {
 
 /// Where a multi-process run recorded at `path` goes on from.
 fn resume_point(path: &Path) -> anyhow::Result<(ResumePoint, crate::lockstep::WorldCheckpoint)> {
-    let point = read_for_resume(path, "processes")?;
+    let point = read_for_resume(path, Wrote::Processes)?;
     let cp = crate::lockstep::WorldCheckpoint::decode(&point.state, &point.cfg)
         .map_err(|why| UsageError(format!("{}: {why}", path.display())))?;
     Ok((point, cp))
@@ -334,7 +341,7 @@ fn resume_point(path: &Path) -> anyhow::Result<(ResumePoint, crate::lockstep::Wo
 /// every `every` steps, or as the record did.
 fn resume(path: &Path, every: Option<u64>, how: &InProcess<'_>) -> anyhow::Result<RunSummary> {
     let bad = |why: String| UsageError(format!("{}: {why}", path.display()));
-    let point = read_for_resume(path, "in-process")?;
+    let point = read_for_resume(path, Wrote::InProcess)?;
     let checkpoint = swarm_common::sim::Checkpoint::decode(&point.state).map_err(bad)?;
     let sim = Simulation::resume(&point.cfg, checkpoint).map_err(bad)?;
     let how = InProcess {
@@ -350,7 +357,7 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
     sim.set_threads(how.threads);
     let mut rec = how
         .record
-        .map(|p| Recorder::create(p, cfg, "in-process"))
+        .map(|p| Recorder::create(p, cfg, Wrote::InProcess))
         .transpose()?;
     let snapshot = |sim: &Simulation| -> Vec<RobotRecord> {
         sim.robots()

@@ -86,7 +86,11 @@ fn run_from(
         Agents::default()
     };
     let mut recorder = match &opts.record {
-        Some(path) => Some(Recorder::create(path, cfg, "processes")?),
+        Some(path) => Some(Recorder::create(
+            path,
+            cfg,
+            swarm_common::summary::Backend::Processes,
+        )?),
         None => None,
     };
     // A resumed run's record starts with the checkpoint it goes on from, in this run's name:
