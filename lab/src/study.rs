@@ -211,6 +211,8 @@ struct Case {
     /// A law of a user's that every robot of the case steers by, instead of `cfg`'s.
     law: Option<Arc<dyn ControlLaw>>,
     robots: Robots,
+    /// The subswarm centre of this case, where it is not the study's (`--center`).
+    center: Option<CenterMode>,
 }
 
 /// A quantity drawn as one series.
@@ -408,7 +410,7 @@ fn run_plan(
         for seed in 1..=seeds {
             let mut cfg = Config {
                 seed,
-                center: opts.center,
+                center: c.center.unwrap_or(opts.center),
                 ..c.cfg.clone()
             };
             if opts.start == Start::Random {
@@ -553,17 +555,19 @@ fn colour(q: Quantity, k: usize) -> plotters::style::RGBColor {
     }
 }
 
-/// Inks for series that are not behaviours (quantities, control laws): five that no two series
-/// share (the laws study has four built-in laws and may have a user's), apart from the
+/// Inks for series that are not behaviours (quantities, control laws): six that no two series
+/// share (the laws study has five built-in cases of a simulation and may have a user's), apart from the
 /// behaviours' colours and readable on white.
 fn ink(k: usize) -> plotters::style::RGBColor {
-    const INKS: [(u8, u8, u8); 5] = [
+    const INKS: [(u8, u8, u8); 6] = [
         (30, 30, 30),
         (130, 130, 130),
         swarm_common::palette::OKABE_ITO[1],
         swarm_common::palette::OKABE_ITO[6],
         // The robots' dark gold, far enough from convergence's orange.
         (150, 120, 0),
+        // A brown, apart from repulsion's vermilion.
+        (110, 60, 30),
     ];
     crate::figures::rgb(INKS[k % INKS.len()])
 }
@@ -768,7 +772,7 @@ mod tests {
             ..Options::default()
         };
         let said = run_with_law(Study::Laws, &opts, out.path(), &law).unwrap();
-        assert!(said.contains("40 runs (20 cases × 2 seeds"), "{said}");
+        assert!(said.contains("48 runs (24 cases × 2 seeds"), "{said}");
         let csv = std::fs::read_to_string(out.path().join("laws.csv")).unwrap();
         let rows: Vec<Vec<&str>> = csv
             .lines()
@@ -921,6 +925,15 @@ mod tests {
         paired(&mut md, &panel);
         assert!(md.contains("additive: free % − lee: free %"), "{md}");
         assert!(md.contains("| 2a | +2.00 ± 0.25 |"), "{md}");
-        assert_eq!(plan.cases.len(), 16, "4 simulations × 4 laws");
+        assert_eq!(
+            plan.cases.len(),
+            20,
+            "4 simulations × 4 laws and Lee's with the original centre"
+        );
+        let original = plan
+            .cases
+            .iter()
+            .filter(|c| c.center == Some(CenterMode::Dissertation));
+        assert_eq!(original.count(), 4);
     }
 }

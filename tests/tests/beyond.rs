@@ -280,8 +280,9 @@ fn issue_24_gains_scheduled_by_behaviour_as_processes_give_the_in_process_trajec
 
 #[test]
 fn issue_14_a_study_on_processes_gives_the_in_process_runs() {
-    // The laws study: 16 cases, one seed, every run a swarm of agent processes.
-    study_both_ways("laws", &[], 16);
+    // The laws study: 20 cases (Lee's with the original centre among them), one seed, every
+    // run a swarm of agent processes.
+    study_both_ways("laws", &[], 20);
 }
 
 #[test]
@@ -317,7 +318,12 @@ fn study_both_ways(name: &str, extra: &[&str], cases: usize) {
     );
     let refs: Vec<String> = args(&single_dir);
     let refs: Vec<&str> = refs.iter().map(String::as_str).collect();
-    assert!(swarm_tests::world(&refs).status().unwrap().success());
+    let single = swarm_tests::world(&refs).output().unwrap();
+    assert!(
+        single.status.success(),
+        "{}",
+        String::from_utf8_lossy(&single.stderr)
+    );
     let digests = |d: &std::path::Path| {
         let csv = std::fs::read_to_string(d.join(format!("{name}.csv"))).unwrap();
         csv.lines()

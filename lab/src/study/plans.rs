@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use swarm_common::config::Config;
+use swarm_common::config::{CenterMode, Config};
 use swarm_common::law::{ControlLaw, Law};
 use swarm_common::preset;
 use swarm_common::sensing::Sensing;
@@ -70,6 +70,7 @@ pub(super) fn case(panels: &'static [usize], label: String, cfg: Config, robots:
         cfg,
         law: None,
         robots,
+        center: None,
     }
 }
 
@@ -444,6 +445,9 @@ pub(super) fn schedule(size: Size) -> Plan {
     }
 }
 
+/// The laws study's case of Lee's law with the original code's centre.
+const ORIGINAL_CENTRE: &str = "lee, original centre";
+
 pub(super) fn laws(size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
     let mut cases = Vec::new();
     // The table's simulations at their own length, unless asked otherwise.
@@ -464,6 +468,13 @@ pub(super) fn laws(size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
                 )
             });
         }
+        // Lee's law with the original code's centre (which includes the robot itself), labelled
+        // apart: the laws above differ from Lee's in the law alone.
+        cases.push(Case {
+            variant: Some(ORIGINAL_CENTRE.to_owned()),
+            center: Some(CenterMode::Dissertation),
+            ..case(&[0, 1], label.clone(), cfg.clone(), Robots::All)
+        });
         // A user's law, on the same simulation and starts as the built-in ones.
         if let Some(law) = extra {
             cases.push(Case {
