@@ -131,6 +131,18 @@ pub struct InitialPose {
 }
 
 impl InitialPose {
+    /// The gains and radii this robot has of its own.
+    pub fn own_gains(&self) -> crate::schedule::Scheduled {
+        crate::schedule::Scheduled {
+            k1: self.k1,
+            k2: self.k2,
+            k3: self.k3,
+            k_random: self.k_random,
+            r_rep: self.r_rep,
+            r_att: self.r_att,
+        }
+    }
+
     /// A robot at `(x, y)` heading `theta`, with the swarm's parameters.
     pub fn at(x: f64, y: f64, theta: f64) -> Self {
         Self {
@@ -143,17 +155,7 @@ impl InitialPose {
 
     /// Whether this robot overrides any of the swarm's parameters.
     pub fn overrides(&self) -> bool {
-        [
-            self.k1,
-            self.k2,
-            self.k3,
-            self.k_random,
-            self.r_rep,
-            self.r_att,
-        ]
-        .iter()
-        .any(Option::is_some)
-            || self.controller.is_some()
+        self.own_gains() != crate::schedule::Scheduled::default() || self.controller.is_some()
     }
 }
 
@@ -582,12 +584,7 @@ impl Config {
     pub fn params_of(&self, id: crate::id::RobotId) -> ModelParams {
         let mut p = ModelParams::from(self);
         if let Some(r) = self.robots.get(id.index()) {
-            p.k1 = r.k1.unwrap_or(p.k1);
-            p.k2 = r.k2.unwrap_or(p.k2);
-            p.k3 = r.k3.unwrap_or(p.k3);
-            p.k_random = r.k_random.unwrap_or(p.k_random);
-            p.r_rep = r.r_rep.unwrap_or(p.r_rep);
-            p.r_att = r.r_att.unwrap_or(p.r_att);
+            r.own_gains().apply_to(&mut p);
             p.law = r.controller.unwrap_or(p.law);
         }
         p

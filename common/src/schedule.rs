@@ -14,7 +14,8 @@ use serde::{Deserialize, Serialize};
 use crate::params::ModelParams;
 use crate::state::Behaviour;
 
-/// One behaviour's constants, each optional (absent: the robot's own).
+/// Gains and radii that replace some of a robot's, each optional (absent: the robot's own):
+/// one behaviour's in a schedule, and one robot's own in a `[[robots]]` entry.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scheduled {
@@ -27,12 +28,27 @@ pub struct Scheduled {
     /// `K3`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub k3: Option<f64>,
+    /// `K_random`, metres (a robot's own only: a schedule leaves free action's step alone).
+    #[serde(skip)]
+    pub k_random: Option<f64>,
     /// `r_rep`, metres.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r_rep: Option<f64>,
     /// `r_att`, metres.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub r_att: Option<f64>,
+}
+
+impl Scheduled {
+    /// `p` with these in place of its own.
+    pub fn apply_to(&self, p: &mut ModelParams) {
+        p.k1 = self.k1.unwrap_or(p.k1);
+        p.k2 = self.k2.unwrap_or(p.k2);
+        p.k3 = self.k3.unwrap_or(p.k3);
+        p.k_random = self.k_random.unwrap_or(p.k_random);
+        p.r_rep = self.r_rep.unwrap_or(p.r_rep);
+        p.r_att = self.r_att.unwrap_or(p.r_att);
+    }
 }
 
 /// The `[schedule]` table: constants per behaviour, each optional.
@@ -115,11 +131,7 @@ impl Schedule {
     pub fn apply(&self, p: &ModelParams, behaviour: Behaviour) -> ModelParams {
         let mut p = *p;
         if let Some(s) = self.of(behaviour) {
-            p.k1 = s.k1.unwrap_or(p.k1);
-            p.k2 = s.k2.unwrap_or(p.k2);
-            p.k3 = s.k3.unwrap_or(p.k3);
-            p.r_rep = s.r_rep.unwrap_or(p.r_rep);
-            p.r_att = s.r_att.unwrap_or(p.r_att);
+            s.apply_to(&mut p);
         }
         p
     }

@@ -756,7 +756,7 @@ fn issue_11_a_printed_custom_configuration_reads_back_to_the_same_run() {
 #[test]
 fn issue_14_bad_sensing_bodies_and_laws_get_one_line_and_exit_code_2() {
     let dir = tempfile::tempdir().unwrap();
-    let cases: [(&str, &[&str]); 13] = [
+    let cases: [(&str, &[&str]); 14] = [
         (
             "[sensing]\nnoise_sd_m = -0.5\n",
             &["sensing.noise_sd_m = -0.5", "0 or greater"],
@@ -798,6 +798,11 @@ fn issue_14_bad_sensing_bodies_and_laws_get_one_line_and_exit_code_2() {
             &["[schedule]", "apf-repulse"],
         ),
         ("[schedule.free]\nk4 = 1.0\n", &["k4", "unknown field"]),
+        // Free action's step is a robot's own, never scheduled.
+        (
+            "[schedule.free]\nk_random = 1.0\n",
+            &["k_random", "unknown field"],
+        ),
     ];
     for (i, (text, needles)) in cases.iter().enumerate() {
         let p = dir.path().join(format!("{i}.toml"));
