@@ -836,16 +836,19 @@ fn issue_14_bad_sensing_bodies_and_laws_get_one_line_and_exit_code_2() {
 #[test]
 fn issue_14_every_study_writes_its_runs_table_and_figure() {
     let dir = tempfile::tempdir().unwrap();
-    // Cases per study: 5 delays + 5 noises; 3 groups; 5 limits; 4 + 4 accelerations; no loss
-    // and 3 kinds of it; 5 ranges; 4 simulations × 4 laws.
+    // Cases per study: 5 delays + 5 noises; 3 groups; 5 limits; 3 limits at 4 and 16 robots;
+    // 4 + 4 accelerations; no loss and 3 kinds of it; 5 ranges; 4 bands + 3 gains;
+    // 4 simulations × (4 laws and Lee's with the original centre).
     for (name, cases) in [
         ("sensing", 10),
         ("heterogeneity", 3),
         ("speed", 5),
+        ("f3", 6),
         ("dynamics", 8),
         ("loss", 4),
         ("range", 5),
-        ("laws", 16),
+        ("schedule", 7),
+        ("laws", 20),
     ] {
         let out = world(&[
             "study",
@@ -879,8 +882,8 @@ fn issue_14_every_study_writes_its_runs_table_and_figure() {
     }
     assert_eq!(by_run.len(), 8, "{laws}");
     assert!(
-        by_run.values().all(|d| d.len() == 4),
-        "a law changed nothing: {laws}"
+        by_run.values().all(|d| d.len() == 5),
+        "a law or the centre changed nothing: {laws}"
     );
     let speed = std::fs::read_to_string(dir.path().join("speed.md")).unwrap();
     assert!(

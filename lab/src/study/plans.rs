@@ -446,7 +446,7 @@ pub(super) fn schedule(size: Size) -> Plan {
 }
 
 /// The laws study's case of Lee's law with the original code's centre.
-const ORIGINAL_CENTRE: &str = "lee, original centre";
+const ORIGINAL_CENTRE: &str = "lee (original centre)";
 
 pub(super) fn laws(size: Size, extra: Option<&Arc<dyn ControlLaw>>) -> Plan {
     let mut cases = Vec::new();
