@@ -30,7 +30,7 @@ pub struct Axis {
 /// `sampling_period_s` instead).
 type Setter = fn(&mut Config, f64);
 
-const PARAMS: [(&str, Setter); 22] = [
+const PARAMS: [(&str, Setter); 37] = [
     ("k1", |c, v| c.k1 = v),
     ("k2", |c, v| c.k2 = v),
     ("k3", |c, v| c.k3 = v),
@@ -56,6 +56,73 @@ const PARAMS: [(&str, Setter); 22] = [
     ("delay_steps", |c, v| c.sensing.delay_steps = v as u64),
     ("loss", |c, v| c.sensing.loss = v),
     ("loss_burst_steps", |c, v| c.sensing.loss_burst_steps = v),
+    // The `[schedule]` table's: one behaviour's constant each.
+    ("schedule.repulsion.k1", |c, v| {
+        c.schedule.repulsion.get_or_insert_with(Default::default).k1 = Some(v);
+    }),
+    ("schedule.repulsion.k2", |c, v| {
+        c.schedule.repulsion.get_or_insert_with(Default::default).k2 = Some(v);
+    }),
+    ("schedule.repulsion.k3", |c, v| {
+        c.schedule.repulsion.get_or_insert_with(Default::default).k3 = Some(v);
+    }),
+    ("schedule.repulsion.r_rep", |c, v| {
+        c.schedule
+            .repulsion
+            .get_or_insert_with(Default::default)
+            .r_rep = Some(v);
+    }),
+    ("schedule.repulsion.r_att", |c, v| {
+        c.schedule
+            .repulsion
+            .get_or_insert_with(Default::default)
+            .r_att = Some(v);
+    }),
+    ("schedule.attraction.k1", |c, v| {
+        c.schedule
+            .attraction
+            .get_or_insert_with(Default::default)
+            .k1 = Some(v);
+    }),
+    ("schedule.attraction.k2", |c, v| {
+        c.schedule
+            .attraction
+            .get_or_insert_with(Default::default)
+            .k2 = Some(v);
+    }),
+    ("schedule.attraction.k3", |c, v| {
+        c.schedule
+            .attraction
+            .get_or_insert_with(Default::default)
+            .k3 = Some(v);
+    }),
+    ("schedule.attraction.r_rep", |c, v| {
+        c.schedule
+            .attraction
+            .get_or_insert_with(Default::default)
+            .r_rep = Some(v);
+    }),
+    ("schedule.attraction.r_att", |c, v| {
+        c.schedule
+            .attraction
+            .get_or_insert_with(Default::default)
+            .r_att = Some(v);
+    }),
+    ("schedule.free.k1", |c, v| {
+        c.schedule.free.get_or_insert_with(Default::default).k1 = Some(v);
+    }),
+    ("schedule.free.k2", |c, v| {
+        c.schedule.free.get_or_insert_with(Default::default).k2 = Some(v);
+    }),
+    ("schedule.free.k3", |c, v| {
+        c.schedule.free.get_or_insert_with(Default::default).k3 = Some(v);
+    }),
+    ("schedule.free.r_rep", |c, v| {
+        c.schedule.free.get_or_insert_with(Default::default).r_rep = Some(v);
+    }),
+    ("schedule.free.r_att", |c, v| {
+        c.schedule.free.get_or_insert_with(Default::default).r_att = Some(v);
+    }),
 ];
 
 fn setter(name: &str) -> Option<Setter> {
@@ -547,12 +614,27 @@ mod tests {
             let v = if key == "delay_steps" { 3.0 } else { 0.123_456 };
             set(&mut cfg, v);
             let toml = cfg.to_toml();
+            // A table's key is written under its table's header.
+            let (table, name) = key.rsplit_once('.').unwrap_or(("", key));
             let line = if key == "delay_steps" {
                 "delay_steps = 3".to_owned()
             } else {
-                format!("{key} = {v}")
+                format!("{name} = {v}")
             };
-            assert!(toml.lines().any(|l| l.trim() == line), "{key}: {toml}");
+            let lines: Vec<&str> = toml.lines().map(str::trim).collect();
+            let at = lines.iter().position(|l| *l == line);
+            assert!(at.is_some(), "{key}: {toml}");
+            if table.starts_with("schedule.") {
+                let header = lines[..at.unwrap()]
+                    .iter()
+                    .rev()
+                    .find(|l| l.starts_with('['));
+                assert_eq!(
+                    header,
+                    Some(&format!("[{table}]").as_str()),
+                    "{key}: {toml}"
+                );
+            }
         }
     }
 
