@@ -163,7 +163,7 @@ impl<'a> Lockstep<'a> {
         let n = cfg.robots.len();
         let members = Members::new(cfg, session);
         let mut digest = TrajectoryDigest::default();
-        for (id, p) in members.current.iter() {
+        for (id, p) in members.current().iter() {
             digest.add(0, id, p.x, p.y, p.theta);
         }
         let mut metrics = cfg.swarm_metrics();
@@ -210,7 +210,7 @@ impl<'a> Lockstep<'a> {
     /// Waits until every robot of the roster has published its pose for the run's first step
     /// (0, or a resumed run's checkpoint) and signalled it.
     fn join(&mut self, agents: &mut Agents) -> anyhow::Result<()> {
-        let (n, step) = (self.members.roster.len(), self.step);
+        let (n, step) = (self.members.roster().len(), self.step);
         self.joining = true;
         // Paced by the machine: the wait ends only after `join_timeout` in which no robot
         // joined, so a big swarm on a busy machine joins as slowly as it must.
@@ -273,12 +273,12 @@ impl<'a> Lockstep<'a> {
         }
         self.take_poses(step, None)?;
         self.joining = false;
-        let ids: Vec<RobotId> = self.members.roster.ids().collect();
+        let ids: Vec<RobotId> = self.members.roster().ids().collect();
         for id in ids {
-            let Some(p) = self.members.next[id] else {
+            let Some(p) = self.members.next(id) else {
                 continue;
             };
-            let held = self.members.current[id];
+            let held = self.members.current()[id];
             if self.resumed.is_some() && !p.same_place(&held.state().pose) {
                 bail!(
                     "robot {id} joined the resumed run at ({}, {}, {}), but the checkpoint has it at ({}, {}, {})",
@@ -290,8 +290,7 @@ impl<'a> Lockstep<'a> {
                     held.theta
                 );
             }
-            self.members.pids[id] = p.pid;
-            self.members.current[id].pid = p.pid;
+            self.members.joined(id, p.pid);
             self.faults.watch(id, p.pid);
             let detail = match self.resumed {
                 Some(_) => format!(
@@ -303,8 +302,8 @@ impl<'a> Lockstep<'a> {
             self.faults.log(step, id, EventKind::Joined, detail);
         }
         self.ports
-            .bindings(self.session, self.members.senders.values())?;
-        self.usage = Some(UsageProbe::after_join(self.started, &self.members.pids));
+            .bindings(self.session, self.members.senders().values())?;
+        self.usage = Some(UsageProbe::after_join(self.started, self.members.pids()));
         self.write_record(step)
     }
 
@@ -315,7 +314,7 @@ impl<'a> Lockstep<'a> {
     /// `tick` is the tick the poses answer (`None`: the join).
     fn take_poses(&mut self, step: u64, tick: Option<u64>) -> anyhow::Result<()> {
         // After a tick that every robot answered, the poses are in already.
-        if self.members.answered_in_roster() < self.members.roster.len() {
+        if self.members.answered_in_roster() < self.members.roster().len() {
             self.gather_poses(step)?;
         }
         let silent: Vec<RobotId> = self.members.unanswered().collect();
@@ -358,19 +357,19 @@ impl<'a> Lockstep<'a> {
         })?;
         for &(s, from) in &inbox {
             let known = verdict::Known {
-                roster: &self.members.roster,
-                senders: &self.members.senders,
-                current: &self.members.current,
+                roster: self.members.roster(),
+                senders: self.members.senders(),
+                current: self.members.current(),
                 joining: self.joining,
             };
             let ports = &self.ports;
             let judged = verdict::judge(&s, from, step, &known, |id| ports.agent_pid(id));
             if let Some((id, from)) = judged.bind {
-                self.members.senders[id] = Some(from);
+                self.members.bind(id, from);
             }
             match judged.verdict {
                 Verdict::Stranger | Verdict::Repeated => {}
-                Verdict::Outsider(_) => self.admission.note(&s, &self.members.roster, self.step),
+                Verdict::Outsider(_) => self.admission.note(&s, self.members.roster(), self.step),
                 Verdict::Unbound => self.ignored_poses += 1,
                 Verdict::Gone(id, detail) => {
                     self.faults
@@ -419,7 +418,7 @@ impl<'a> Lockstep<'a> {
             }
             // Between ticks too, a robot killed while the swarm sleeps is found at once: by its
             // pidfd waking the sleep, or (without pidfds) by reading /proc every idle period.
-            let watched = self.faults.all_watched(&self.members.roster);
+            let watched = self.faults.all_watched(self.members.roster());
             if !watched && idle_check.elapsed() >= idle_period {
                 idle_check = Instant::now();
                 self.faults
@@ -441,7 +440,7 @@ impl<'a> Lockstep<'a> {
                     rate_from = (last_tick_at, self.step);
                 }
             }
-            if self.members.roster.is_empty() {
+            if self.members.roster().is_empty() {
                 // Every robot is gone: no tick until one comes back, and no waiting for good
                 // either: the run ends once none has come back for as long as a join may take.
                 let since = *empty_since.get_or_insert_with(Instant::now);
@@ -538,7 +537,7 @@ impl<'a> Lockstep<'a> {
             tick: self.step,
             state: state.code(),
             robots: count(self.cfg.robots.len()),
-            alive: count(self.members.roster.len()),
+            alive: count(self.members.roster().len()),
             joined: count(self.members.signalled_count()),
             rate_hz: self.pace.rate_hz().unwrap_or(0.0),
             ticks_per_s,
@@ -552,7 +551,7 @@ impl<'a> Lockstep<'a> {
             tick: self.step,
             command: command.code(),
             robots: u32::try_from(self.cfg.robots.len()).unwrap_or(u32::MAX),
-            roster: self.members.roster,
+            roster: *self.members.roster(),
         }
     }
 
@@ -577,12 +576,12 @@ impl<'a> Lockstep<'a> {
         };
         let hard = hard_ceiling(self.opts.tick_deadline).max(first_look);
         self.faults.begin_tick();
-        let watched = self.faults.all_watched(&self.members.roster);
+        let watched = self.faults.all_watched(self.members.roster());
         let tick_start = Instant::now();
         let mut next_look = tick_start + first_look;
         let (mut answered, mut first) = (0, true);
         let mut last_check = tick_start;
-        while answered < self.members.roster.len() {
+        while answered < self.members.roster().len() {
             if self.ports.stop_requested() {
                 return Ok(false);
             }
@@ -600,7 +599,7 @@ impl<'a> Lockstep<'a> {
             self.faults.waited(asked, now.elapsed());
             // Every roster robot has signalled: the poses are read (again, while one whose
             // `done` came first is still on its way, every poll).
-            if self.members.signalled_in_roster() >= self.members.roster.len() {
+            if self.members.signalled_in_roster() >= self.members.roster().len() {
                 answered = self.confirm_signals(k + 1, &mut first)?;
             }
             // With every robot's pidfd, one poll over them says whether any died; only then is
@@ -652,13 +651,13 @@ impl<'a> Lockstep<'a> {
 
     /// Admits every robot whose join request is ready, before tick `k`.
     fn admit_pending(&mut self, k: u64) -> anyhow::Result<()> {
-        let ready = self.admission.take_ready(k, &self.members.roster);
+        let ready = self.admission.take_ready(k, self.members.roster());
         for (id, request) in ready {
             // The kernel, not the request, says which process holds the robot's name.
             if self.ports.agent_pid(id) != Some(request.pid) {
                 continue;
             }
-            let resumed_from = self.members.current[id].step;
+            let resumed_from = self.members.current()[id].step;
             let Some((p, from)) = admission::confirm(
                 &self.ports,
                 &mut self.members,
@@ -670,14 +669,12 @@ impl<'a> Lockstep<'a> {
             else {
                 continue;
             };
-            self.members.senders[id] = Some(from);
+            self.members.bind(id, from);
             // Before the tick the newcomer first takes part in: its peers take its resume pose
             // once they know its publisher.
             self.ports
-                .bindings(self.session, self.members.senders.values())?;
-            self.members.roster.insert(id);
-            self.members.current[id] = p;
-            self.members.pids[id] = p.pid;
+                .bindings(self.session, self.members.senders().values())?;
+            self.members.rejoin(id, p);
             self.faults.watch(id, p.pid);
             let detail = format!(
                 "process {}, resumed at ({:.3}, {:.3}) from step {resumed_from}, {:.1} ms after its request; unix_ms={:.1}",
@@ -692,7 +689,7 @@ impl<'a> Lockstep<'a> {
                 self.opts.swarm
             );
             self.faults.log(k, id, EventKind::Rejoined, detail);
-            self.ports.snapshot(self.members.current.values())?;
+            self.ports.snapshot(self.members.current().values())?;
         }
         Ok(())
     }
@@ -704,41 +701,36 @@ impl<'a> Lockstep<'a> {
             (&mut self.admission, &self.members, self.session, self.step);
         self.ports.drain_poses(|s, _| {
             if s.session == session {
-                admission.note(s, &members.roster, step);
+                admission.note(s, members.roster(), step);
             }
         })?;
         self.admit_pending(self.step)
     }
 
     fn record(&mut self, k: u64) {
-        let members = &mut self.members;
-        for (id, o) in self.obs.iter_mut() {
-            // Robots out of the roster (evicted, not yet back) neither moved nor decided.
-            *o = members.next[id]
-                .filter(|_| members.roster.contains(id))
-                .map(|next| {
-                    let prev = std::mem::replace(&mut members.current[id], next);
-                    Observation {
-                        pose: prev.state().pose,
-                        separation: next.separation(),
-                        behaviour: next.behaviour(),
-                        // What the agent says it commanded; the actual speed is measured from
-                        // the poses.
-                        commanded_v: Some(next.v),
-                    }
-                });
-        }
+        let obs = &mut self.obs;
+        // Robots out of the roster (evicted, not yet back) neither moved nor decided.
+        self.members.advance(|id, moved| {
+            obs[id] = moved.map(|(prev, next)| Observation {
+                pose: prev.state().pose,
+                separation: next.separation(),
+                behaviour: next.behaviour(),
+                // What the agent says it commanded; the actual speed is measured from the
+                // poses.
+                commanded_v: Some(next.v),
+            });
+        });
         self.metrics.observe_partial(k, &self.obs);
         if let Some(f) = &self.flocking {
             f.observe(self.metrics.present());
         }
         self.step = k + 1;
-        for id in self.members.roster.ids() {
-            let p = &self.members.current[id];
+        for id in self.members.roster().ids() {
+            let p = &self.members.current()[id];
             self.digest.add(self.step, id, p.x, p.y, p.theta);
         }
         if self.ports.relays() {
-            let _ = self.ports.snapshot(self.members.current.values());
+            let _ = self.ports.snapshot(self.members.current().values());
         }
     }
 
@@ -764,10 +756,10 @@ impl<'a> Lockstep<'a> {
         };
         let robots = self
             .members
-            .roster
+            .roster()
             .ids()
             .map(|id| {
-                let p = &self.members.current[id];
+                let p = &self.members.current()[id];
                 recorder::robot(id, p.x, p.y, p.theta, p.behaviour())
             })
             .collect();
@@ -777,7 +769,7 @@ impl<'a> Lockstep<'a> {
 
     fn print_status(&self, elapsed: Duration) {
         let mut counts = [0usize; 4];
-        for p in self.members.current.values() {
+        for p in self.members.current().values() {
             counts[p.behaviour().index()] += 1;
         }
         let c = self.metrics.cohesion_summary();
@@ -791,7 +783,7 @@ impl<'a> Lockstep<'a> {
             self.step,
             self.step as f64 * self.cfg.dt_s,
             self.step as f64 / elapsed.as_secs_f64().max(1e-9),
-            self.members.roster.len(),
+            self.members.roster().len(),
             self.cfg.robots.len(),
             states.join(" "),
             c.final_radius
@@ -817,7 +809,7 @@ impl<'a> Lockstep<'a> {
         // Each robot's law as its agent said it (a robot with a program of its own runs a law
         // the configuration does not know); the configuration's for one that never said.
         s.set_laws(|id| {
-            let said = self.members.current[id].law_name();
+            let said = self.members.current()[id].law_name();
             if said.is_empty() {
                 self.cfg.params_of(id).law.name().to_owned()
             } else {
@@ -831,7 +823,7 @@ impl<'a> Lockstep<'a> {
         s.resources = self
             .usage
             .as_ref()
-            .map(|u| u.finish(ran, &self.members.roster, &self.members.pids));
+            .map(|u| u.finish(ran, self.members.roster(), self.members.pids()));
         s
     }
 }

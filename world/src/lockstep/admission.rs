@@ -94,7 +94,7 @@ pub(super) fn confirm(
         tick: k,
         id: id.get(),
         reserved: 0,
-        resume: members.current[id],
+        resume: members.current()[id],
     })?;
     let deadline = Instant::now() + CONFIRM_WITHIN;
     let mut confirmed: Option<(PoseMsg, SenderId)> = None;
@@ -108,7 +108,7 @@ pub(super) fn confirm(
             if s.id == id.get() && s.step == k && s.flags & flags::ADMITTED != 0 && s.pid == pid {
                 confirmed = Some((*s, from));
             } else {
-                admission.note(s, &members.roster, k);
+                admission.note(s, members.roster(), k);
             }
         })?;
         if confirmed.is_some() && members.signalled(id) {

@@ -197,13 +197,13 @@ impl super::Lockstep<'_> {
         if let Some(track) = self.flocking.as_ref().and_then(FlockingThread::snapshot) {
             metrics.put_flocking(track);
         }
-        let current = &self.members.current;
+        let current = self.members.current();
         self.pending = Some(Pending::new(WorldCheckpoint {
             session: self.session,
             step: self.step,
             metrics,
             digest: self.digest,
-            roster: self.members.roster.ids().collect(),
+            roster: self.members.roster().ids().collect(),
             held: current.values().to_vec(),
             events: self.faults.events.clone(),
             ignored_poses: self.ignored_poses,
@@ -256,14 +256,14 @@ impl super::Lockstep<'_> {
 
     /// Takes the run up where `cp` left it: the robots of its roster join at its step.
     pub(super) fn restore(&mut self, cp: WorldCheckpoint) {
-        self.members.roster = cp.roster();
-        for (id, held) in self.members.current.iter_mut() {
+        let session = self.session;
+        self.members.restore(&cp.roster(), |id, held| {
             *held = PoseMsg {
-                session: self.session,
+                session,
                 pid: 0,
                 ..cp.held[id.index()]
             };
-        }
+        });
         self.step = cp.step;
         self.first_step = cp.step;
         self.digest = cp.digest;

@@ -122,10 +122,9 @@ impl Faults {
         kind: EventKind,
         detail: String,
     ) {
-        if !members.roster.contains(id) {
+        if !members.evict(id) {
             return;
         }
-        members.roster.remove(id);
         self.pidfds.forget(id);
         swarm_common::eline!(
             "swarm-world: '{}' tick {tick}: robot {id} {kind} ({detail}); evicted",
@@ -153,15 +152,15 @@ impl Faults {
         only_silent: bool,
     ) -> usize {
         let dead: Vec<RobotId> = members
-            .roster
+            .roster()
             .ids()
             .filter(|&id| !only_silent || !members.signalled(id))
-            .filter(|&id| !process_alive(members.pids[id]))
+            .filter(|&id| !process_alive(members.pids()[id]))
             .collect();
         for &id in &dead {
             let detail = format!(
                 "process {} gone; noticed {:.1} ms into the tick, liveness polled every {} ms; unix_ms={:.1}",
-                members.pids[id],
+                members.pids()[id],
                 tick_start.elapsed().as_secs_f64() * 1e3,
                 LIVENESS_POLL.as_millis(),
                 unix_ms()
@@ -237,7 +236,7 @@ impl Faults {
         let unanswered: Vec<RobotId> = members.unanswered().collect();
         let waited_ms = tick_start.elapsed().as_secs_f64() * 1e3;
         for id in unanswered {
-            let pid = members.pids[id];
+            let pid = members.pids()[id];
             let Some(now) = activity(pid) else {
                 let detail = format!(
                     "process {pid} gone; noticed {waited_ms:.1} ms into the tick; unix_ms={:.1}",

@@ -20,15 +20,15 @@ const ANSWERED: u8 = POSE_IN | DONE_IN;
 /// Every robot of a run, in or out of the roster.
 pub(super) struct Members {
     /// Who takes part in the next tick.
-    pub(super) roster: Roster,
+    roster: Roster,
     /// Each robot's latest recorded pose.
-    pub(super) current: IdVec<PoseMsg>,
+    current: IdVec<PoseMsg>,
     /// Each robot's pose for the step the tick under way leads to.
-    pub(super) next: IdVec<Option<PoseMsg>>,
+    next: IdVec<Option<PoseMsg>>,
     /// Each robot's agent process.
-    pub(super) pids: IdVec<u32>,
+    pids: IdVec<u32>,
     /// The publisher each robot's poses must come from, once bound.
-    pub(super) senders: IdVec<Option<swarm_ipc::world::SenderId>>,
+    senders: IdVec<Option<swarm_ipc::world::SenderId>>,
     answered: IdVec<u8>,
 }
 
@@ -55,6 +55,80 @@ impl Members {
             pids: IdVec::filled(n, 0),
             senders: IdVec::filled(n, None),
             answered: IdVec::filled(n, 0),
+        }
+    }
+
+    /// Who takes part in the next tick.
+    pub(super) fn roster(&self) -> &Roster {
+        &self.roster
+    }
+
+    /// Each robot's latest recorded pose.
+    pub(super) fn current(&self) -> &IdVec<PoseMsg> {
+        &self.current
+    }
+
+    /// Robot `id`'s pose for the step the tick under way leads to, once it is in.
+    pub(super) fn next(&self, id: RobotId) -> Option<PoseMsg> {
+        self.next[id]
+    }
+
+    /// Each robot's agent process (0 before it joined).
+    pub(super) fn pids(&self) -> &IdVec<u32> {
+        &self.pids
+    }
+
+    /// The publisher each robot's poses must come from, once bound.
+    pub(super) fn senders(&self) -> &IdVec<Option<swarm_ipc::world::SenderId>> {
+        &self.senders
+    }
+
+    /// Binds robot `id`'s poses to the publisher `from`.
+    pub(super) fn bind(&mut self, id: RobotId, from: swarm_ipc::world::SenderId) {
+        self.senders[id] = Some(from);
+    }
+
+    /// Notes that robot `id` joined from process `pid`.
+    pub(super) fn joined(&mut self, id: RobotId, pid: u32) {
+        self.pids[id] = pid;
+        self.current[id].pid = pid;
+    }
+
+    /// Takes robot `id` back into the roster at pose `p`, from its process `p.pid`.
+    pub(super) fn rejoin(&mut self, id: RobotId, p: PoseMsg) {
+        self.roster.insert(id);
+        self.current[id] = p;
+        self.pids[id] = p.pid;
+    }
+
+    /// Takes robot `id` out of the roster; whether it was in it.
+    pub(super) fn evict(&mut self, id: RobotId) -> bool {
+        let was = self.roster.contains(id);
+        self.roster.remove(id);
+        was
+    }
+
+    /// The roster and the poses of a checkpoint: `roster`, and each robot's pose as `place`
+    /// sets it.
+    pub(super) fn restore(
+        &mut self,
+        roster: &Roster,
+        mut place: impl FnMut(RobotId, &mut PoseMsg),
+    ) {
+        self.roster = *roster;
+        for (id, held) in self.current.iter_mut() {
+            place(id, held);
+        }
+    }
+
+    /// Moves every roster robot to its pose for the next step, and gives what each was and
+    /// answered (`None` for a robot out of the roster, which neither moved nor decided).
+    pub(super) fn advance(&mut self, mut each: impl FnMut(RobotId, Option<(PoseMsg, PoseMsg)>)) {
+        for id in RobotId::all(self.current.len()) {
+            let moved = self.next[id]
+                .filter(|_| self.roster.contains(id))
+                .map(|next| (std::mem::replace(&mut self.current[id], next), next));
+            each(id, moved);
         }
     }
 
@@ -170,5 +244,40 @@ fn id_list(ids: impl Iterator<Item = RobotId>) -> String {
         format!("{}, …", ids[..10].join(", "))
     } else {
         ids.join(", ")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_roster_robots_move_and_an_evicted_one_comes_back_where_it_rejoins() {
+        let cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+        let mut m = Members::new(&cfg, 7);
+        let (one, two) = (RobotId::from_index(0), RobotId::from_index(1));
+        assert_eq!(m.roster().len(), 4);
+        let at = |x: u32| PoseMsg {
+            session: 7,
+            x: f64::from(x),
+            pid: 40 + x,
+            ..PoseMsg::default()
+        };
+        m.begin_tick();
+        m.accept(one, at(1));
+        m.accept(two, at(2));
+        assert!(m.posed(one) && !m.posed(RobotId::from_index(2)));
+        assert!(m.evict(two) && !m.evict(two), "evicted once");
+        let mut moved = Vec::new();
+        m.advance(|id, was| moved.push((id, was.map(|(_, next)| next.x))));
+        // Robot 2 sent a pose but is out: it neither moved nor decided; 3 and 4 sent none.
+        assert_eq!(moved[0], (one, Some(1.0)));
+        assert_eq!(moved[1], (two, None));
+        assert_eq!(moved[2].1, None);
+        assert_eq!(m.current()[one].x, 1.0);
+        assert_eq!(m.current()[two].x, cfg.robots[1].x);
+        m.rejoin(two, at(5));
+        assert!(m.roster().contains(two));
+        assert_eq!((m.current()[two].x, m.pids()[two]), (5.0, 45));
     }
 }
