@@ -120,3 +120,61 @@ pub(super) fn confirm(
         members.wait_signals(ports, CONFIRM_POLL)?;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn join(id: u32, pid: u32) -> PoseMsg {
+        PoseMsg {
+            id,
+            pid,
+            flags: flags::JOIN,
+            ..PoseMsg::default()
+        }
+    }
+
+    #[test]
+    fn a_request_is_admitted_only_once_a_whole_tick_has_passed_and_only_from_outside() {
+        let mut a = Admission::new(4);
+        let mut roster = Roster::full(4);
+        let three = RobotId::from_index(2);
+        roster.remove(three);
+        // A member's request, a pose without JOIN and an id beyond the run are not requests.
+        a.note(&join(1, 10), &roster, 5);
+        a.note(
+            &PoseMsg {
+                id: 3,
+                ..PoseMsg::default()
+            },
+            &roster,
+            5,
+        );
+        a.note(&join(9, 10), &roster, 5);
+        assert!(a.take_ready(100, &roster).is_empty());
+        a.note(&join(3, 33), &roster, 5);
+        // The first request stands; a repeat does not move it later.
+        a.note(&join(3, 34), &roster, 6);
+        assert!(
+            a.take_ready(6, &roster).is_empty(),
+            "the tick after it was seen"
+        );
+        let ready = a.take_ready(7, &roster);
+        assert_eq!(ready.len(), 1);
+        assert_eq!((ready[0].0, ready[0].1.pid), (three, 33));
+        assert!(a.take_ready(8, &roster).is_empty(), "taken once");
+    }
+
+    #[test]
+    fn an_empty_roster_admits_at_once_and_a_member_drops_its_request() {
+        let mut a = Admission::new(2);
+        let mut roster = Roster::full(2);
+        roster.remove(RobotId::from_index(0));
+        roster.remove(RobotId::from_index(1));
+        a.note(&join(1, 11), &roster, 5);
+        assert_eq!(a.take_ready(5, &roster).len(), 1, "no peers to wait for");
+        a.note(&join(2, 12), &roster, 5);
+        roster.insert(RobotId::from_index(1));
+        assert!(a.take_ready(9, &roster).is_empty(), "it joined meanwhile");
+    }
+}
