@@ -287,3 +287,54 @@ impl Faults {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_eviction_takes_a_robot_out_once_and_logs_why_then_that_it_left() {
+        let cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+        let mut members = Members::new(&cfg, 1);
+        // A swarm name no test runs: nothing here asks for a sweep (only a death does).
+        let mut faults = Faults::new("t-unit-evict", 4);
+        let two = RobotId::from_index(1);
+        faults.evict(&mut members, 9, two, EventKind::Hung, "asleep".into());
+        faults.evict(&mut members, 10, two, EventKind::Hung, "again".into());
+        assert!(!members.roster().contains(two) && members.roster().len() == 3);
+        let logged: Vec<(u64, EventKind)> =
+            faults.events.iter().map(|e| (e.tick, e.kind)).collect();
+        assert_eq!(logged, [(9, EventKind::Hung), (9, EventKind::Evicted)]);
+        assert_eq!(
+            faults.events[1].detail,
+            "hung; out of the roster from tick 10"
+        );
+    }
+
+    #[test]
+    fn a_pose_that_cannot_be_true_says_why() {
+        let at = |x: f64| PoseMsg {
+            id: 1,
+            x,
+            ..PoseMsg::default()
+        };
+        assert_eq!(implausible(&at(1.0), &at(0.0)), None);
+        assert!(
+            implausible(&at(f64::NAN), &at(0.0))
+                .unwrap()
+                .starts_with("non-finite")
+        );
+        assert!(
+            implausible(&at(2e9), &at(0.0))
+                .unwrap()
+                .starts_with("absurd")
+        );
+        assert!(
+            implausible(&at(9e8), &at(0.0))
+                .unwrap()
+                .starts_with("jumped")
+        );
+        // Before a robot's first pose there is nothing to jump from.
+        assert_eq!(implausible(&at(9e8), &PoseMsg::default()), None);
+    }
+}
