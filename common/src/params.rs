@@ -49,8 +49,9 @@ pub struct ModelParams {
     pub law: Law,
     /// The linear law's gains per behaviour.
     pub linear: LinearSchedule,
-    /// K1, K2, K3, `r_rep` and `r_att` per behaviour (flock).
-    pub schedule: Schedule,
+    /// K1, K2, K3, `r_rep` and `r_att` per behaviour (flock); `None` where none is scheduled,
+    /// so that a step without a schedule asks one question.
+    pub schedule: Option<Schedule>,
 }
 
 impl From<&Config> for ModelParams {
@@ -77,7 +78,7 @@ impl From<&Config> for ModelParams {
             alpha_max: c.alpha_max,
             law: c.controller,
             linear: c.linear,
-            schedule: c.schedule,
+            schedule: (!c.schedule.is_empty()).then_some(c.schedule),
         }
     }
 }

@@ -46,11 +46,12 @@ pub fn step_robot(
     // A flock robot steers and classifies by its behaviour's constants where they are
     // scheduled: those of the behaviour it decided last.
     let scheduled;
-    let p = if p.model == Model::Flock && !p.schedule.is_empty() {
-        scheduled = p.schedule.apply(p, me.command.behaviour);
-        &scheduled
-    } else {
-        p
+    let p = match &p.schedule {
+        Some(s) if p.model == Model::Flock => {
+            scheduled = s.apply(p, me.command.behaviour);
+            &scheduled
+        }
+        _ => p,
     };
     let (command, separation) = match p.model {
         Model::Flock => {

@@ -30,6 +30,21 @@ pub struct Axis {
 /// `sampling_period_s` instead).
 type Setter = fn(&mut Config, f64);
 
+/// The key `schedule.BEHAVIOUR.NAME` and its setter.
+macro_rules! scheduled {
+    ($behaviour:ident, $name:ident) => {
+        (
+            concat!("schedule.", stringify!($behaviour), ".", stringify!($name)),
+            |c: &mut Config, v| {
+                c.schedule
+                    .$behaviour
+                    .get_or_insert_with(Default::default)
+                    .$name = Some(v);
+            },
+        )
+    };
+}
+
 const PARAMS: [(&str, Setter); 37] = [
     ("k1", |c, v| c.k1 = v),
     ("k2", |c, v| c.k2 = v),
@@ -57,72 +72,21 @@ const PARAMS: [(&str, Setter); 37] = [
     ("loss", |c, v| c.sensing.loss = v),
     ("loss_burst_steps", |c, v| c.sensing.loss_burst_steps = v),
     // The `[schedule]` table's: one behaviour's constant each.
-    ("schedule.repulsion.k1", |c, v| {
-        c.schedule.repulsion.get_or_insert_with(Default::default).k1 = Some(v);
-    }),
-    ("schedule.repulsion.k2", |c, v| {
-        c.schedule.repulsion.get_or_insert_with(Default::default).k2 = Some(v);
-    }),
-    ("schedule.repulsion.k3", |c, v| {
-        c.schedule.repulsion.get_or_insert_with(Default::default).k3 = Some(v);
-    }),
-    ("schedule.repulsion.r_rep", |c, v| {
-        c.schedule
-            .repulsion
-            .get_or_insert_with(Default::default)
-            .r_rep = Some(v);
-    }),
-    ("schedule.repulsion.r_att", |c, v| {
-        c.schedule
-            .repulsion
-            .get_or_insert_with(Default::default)
-            .r_att = Some(v);
-    }),
-    ("schedule.attraction.k1", |c, v| {
-        c.schedule
-            .attraction
-            .get_or_insert_with(Default::default)
-            .k1 = Some(v);
-    }),
-    ("schedule.attraction.k2", |c, v| {
-        c.schedule
-            .attraction
-            .get_or_insert_with(Default::default)
-            .k2 = Some(v);
-    }),
-    ("schedule.attraction.k3", |c, v| {
-        c.schedule
-            .attraction
-            .get_or_insert_with(Default::default)
-            .k3 = Some(v);
-    }),
-    ("schedule.attraction.r_rep", |c, v| {
-        c.schedule
-            .attraction
-            .get_or_insert_with(Default::default)
-            .r_rep = Some(v);
-    }),
-    ("schedule.attraction.r_att", |c, v| {
-        c.schedule
-            .attraction
-            .get_or_insert_with(Default::default)
-            .r_att = Some(v);
-    }),
-    ("schedule.free.k1", |c, v| {
-        c.schedule.free.get_or_insert_with(Default::default).k1 = Some(v);
-    }),
-    ("schedule.free.k2", |c, v| {
-        c.schedule.free.get_or_insert_with(Default::default).k2 = Some(v);
-    }),
-    ("schedule.free.k3", |c, v| {
-        c.schedule.free.get_or_insert_with(Default::default).k3 = Some(v);
-    }),
-    ("schedule.free.r_rep", |c, v| {
-        c.schedule.free.get_or_insert_with(Default::default).r_rep = Some(v);
-    }),
-    ("schedule.free.r_att", |c, v| {
-        c.schedule.free.get_or_insert_with(Default::default).r_att = Some(v);
-    }),
+    scheduled!(repulsion, k1),
+    scheduled!(repulsion, k2),
+    scheduled!(repulsion, k3),
+    scheduled!(repulsion, r_rep),
+    scheduled!(repulsion, r_att),
+    scheduled!(attraction, k1),
+    scheduled!(attraction, k2),
+    scheduled!(attraction, k3),
+    scheduled!(attraction, r_rep),
+    scheduled!(attraction, r_att),
+    scheduled!(free, k1),
+    scheduled!(free, k2),
+    scheduled!(free, k3),
+    scheduled!(free, r_rep),
+    scheduled!(free, r_att),
 ];
 
 fn setter(name: &str) -> Option<Setter> {

@@ -133,15 +133,15 @@ impl Moment<'_> {
         }
         out.clear();
         scratch.failed.clear();
+        // A robot out stays where it was, and one whose law fails now stays at this step.
+        let stay = |i: usize| StepOutcome {
+            next: self.robots[i],
+            separation: None,
+            sampled: false,
+        };
         for (o, i) in range.enumerate() {
-            // A robot out stays where it was, and one whose law fails now stays at this step.
-            let stay = StepOutcome {
-                next: self.robots[i],
-                separation: None,
-                sampled: false,
-            };
             if self.gone.is_some_and(|(gone, _)| gone[i]) {
-                out.push(stay);
+                out.push(stay(i));
                 continue;
             }
             let rng = match &mut rngs {
@@ -152,7 +152,7 @@ impl Moment<'_> {
                 Ok(next) => out.push(next),
                 Err(why) => {
                     scratch.failed.push((i, why));
-                    out.push(stay);
+                    out.push(stay(i));
                 }
             }
         }

@@ -74,32 +74,39 @@ pub(super) fn case(panels: &'static [usize], label: String, cfg: Config, robots:
     }
 }
 
-/// Per axis (its name, its label): the behaviours, the closest approach (m), the collisions (a
-/// count) and the order parameter against it, four panels in that order.
-pub(super) fn per_axis(axes: &[(&str, &'static str)]) -> Vec<PanelPlan> {
+/// One kind of panel drawn against each axis of a study: its name, its unit and its series.
+type Column = (&'static str, &'static str, &'static [Quantity]);
+
+const BSRT_COLUMN: Column = ("BSRT", PERCENT, &BSRT);
+const CLOSEST: Column = (
+    "closest approach",
+    "closest approach (m)",
+    &[Quantity::MinSeparation],
+);
+
+/// The panels most studies draw against an axis: the behaviours, the closest approach, the
+/// collisions and the order parameter.
+const FLOCK_COLUMNS: [Column; 4] = [
+    BSRT_COLUMN,
+    CLOSEST,
+    ("collisions", "collisions (count)", &[Quantity::Collisions]),
+    ("order", "order parameter", &[Quantity::Order]),
+];
+
+/// Per axis (its name, its label), one panel of each of `columns` against it, in that order.
+fn against(axes: &[(&str, &'static str)], columns: &[Column]) -> Vec<PanelPlan> {
     axes.iter()
-        .flat_map(|&(against, x)| {
-            [
-                (format!("BSRT against {against}"), PERCENT, BSRT.to_vec()),
-                (
-                    format!("closest approach against {against}"),
-                    "closest approach (m)",
-                    vec![Quantity::MinSeparation],
-                ),
-                (
-                    format!("collisions against {against}"),
-                    "collisions (count)",
-                    vec![Quantity::Collisions],
-                ),
-                (
-                    format!("order against {against}"),
-                    "order parameter",
-                    vec![Quantity::Order],
-                ),
-            ]
-            .map(|(title, y, q)| panel(&title, x, y, q))
+        .flat_map(|&(axis, x)| {
+            columns.iter().map(move |&(name, y, q)| {
+                panel(&format!("{name} against {axis}"), x, y, q.to_vec())
+            })
         })
         .collect()
+}
+
+/// [`against`] with the [`FLOCK_COLUMNS`]: four panels per axis.
+pub(super) fn per_axis(axes: &[(&str, &'static str)]) -> Vec<PanelPlan> {
+    against(axes, &FLOCK_COLUMNS)
 }
 
 pub(super) fn sensing(size: Size) -> Plan {
@@ -413,28 +420,21 @@ pub(super) fn schedule(size: Size) -> Plan {
         }
         cases.push(case(&[3, 4, 5], format!("{share} K1"), cfg, Robots::All));
     }
-    let panels = [
-        ("hysteresis", HYSTERESIS_AXIS),
-        ("free action's K1", FREE_K1_AXIS),
-    ]
-    .into_iter()
-    .flat_map(|(against, x)| {
-        [
-            (format!("BSRT against {against}"), PERCENT, BSRT.to_vec()),
+    let panels = against(
+        &[
+            ("hysteresis", HYSTERESIS_AXIS),
+            ("free action's K1", FREE_K1_AXIS),
+        ],
+        &[
+            BSRT_COLUMN,
             (
-                format!("switches against {against}"),
+                "switches",
                 "switches per robot (count)",
-                vec![Quantity::Switches],
+                &[Quantity::Switches],
             ),
-            (
-                format!("closest approach against {against}"),
-                "closest approach (m)",
-                vec![Quantity::MinSeparation],
-            ),
-        ]
-        .map(|(title, y, q)| panel(&title, x, y, q))
-    })
-    .collect();
+            CLOSEST,
+        ],
+    );
     Plan {
         title: format!(
             "Gains and radii scheduled by behaviour: flock-2d ({}), r_rep 15, r_att 25",
