@@ -25,8 +25,8 @@
 //!
 //! ```no_run
 //! use swarm_agent::{ControlLaw, Decision, Situation};
-//! use swarm_common::rng::Mt19937;
-//! use swarm_common::state::Behaviour;
+//! use swarm_common::model::rng::Mt19937;
+//! use swarm_common::model::state::Behaviour;
 //!
 //! /// Steer to the perceived centre of every peer.
 //! struct ToTheCentre;
@@ -50,7 +50,7 @@
 //! }
 //! ```
 //!
-//! The same law runs in-process with `swarm_common::sim::Simulation::with_law`, so that its
+//! The same law runs in-process with `swarm_common::run::sim::Simulation::with_law`, so that its
 //! multi-process run can be checked against the in-process one by their digests.
 
 mod peers;
@@ -59,23 +59,23 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use clap::Parser;
-use swarm_common::config::RngMode;
-use swarm_common::id::RobotId;
-use swarm_common::metrics::RobotMetrics;
-use swarm_common::neighbours::Peers;
-use swarm_common::params::ModelParams;
-use swarm_common::resume::RobotCheckpoint;
-use swarm_common::rng::Mt19937;
-use swarm_common::sensing::Perception;
-use swarm_common::state::{Pose, RobotState};
-use swarm_common::step::{LawFailure, step_checked};
+use swarm_common::model::id::RobotId;
+use swarm_common::model::neighbours::Peers;
+use swarm_common::model::params::ModelParams;
+use swarm_common::model::rng::Mt19937;
+use swarm_common::model::sensing::Perception;
+use swarm_common::model::state::{Pose, RobotState};
+use swarm_common::model::step::{LawFailure, step_checked};
+use swarm_common::run::config::RngMode;
+use swarm_common::run::metrics::RobotMetrics;
+use swarm_common::run::resume::RobotCheckpoint;
 use swarm_ipc::IpcError;
 use swarm_ipc::agent::AgentPorts;
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::{AdmitMsg, Command, PoseMsg, Roster, TickMsg, service_names};
 
-pub use swarm_common::law::{ControlLaw, Decision, Situation};
-pub use swarm_common::neighbours::Neighbour;
+pub use swarm_common::model::law::{ControlLaw, Decision, Situation};
+pub use swarm_common::model::neighbours::Neighbour;
 
 /// Why an agent stopped.
 #[derive(Debug, thiserror::Error)]
@@ -290,7 +290,7 @@ impl Robot {
     fn new(link: AgentPorts, law: Option<Arc<dyn ControlLaw>>) -> Result<Self, AgentError> {
         let cfg = &link.announcement().config;
         if let Some(law) = &law
-            && cfg.model != swarm_common::config::Model::Flock
+            && cfg.model != swarm_common::run::config::Model::Flock
         {
             return Err(AgentError::Usage(format!(
                 "the law '{}' steers a flock; this run is of model {}",
@@ -383,7 +383,11 @@ impl Robot {
         }
     }
 
-    fn pose_msg(&self, flags: u8, sep: Option<swarm_common::potential::Separation>) -> PoseMsg {
+    fn pose_msg(
+        &self,
+        flags: u8,
+        sep: Option<swarm_common::model::potential::Separation>,
+    ) -> PoseMsg {
         let s = self.state;
         PoseMsg {
             session: self.link.announcement().session,

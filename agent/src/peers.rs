@@ -1,10 +1,10 @@
 //! The agent's view of its peers: the latest pose of every robot, checked against the step it
 //! must be for. Both topologies fill the same table, which keeps the topology behind one seam.
 
-use swarm_common::geometry::Position;
-use swarm_common::id::{IdVec, RobotId};
-use swarm_common::neighbours::{Gathered, Seen};
-use swarm_common::state::Pose;
+use swarm_common::model::geometry::Position;
+use swarm_common::model::id::{IdVec, RobotId};
+use swarm_common::model::neighbours::{Gathered, Seen};
+use swarm_common::model::state::Pose;
 use swarm_ipc::wire::{Announcement, PeerPos, Roster};
 
 /// What the table keeps of a peer's pose: the step, the pose and whether it may be used.
@@ -261,7 +261,7 @@ fn parity(step: u64) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarm_common::preset;
+    use swarm_common::run::preset;
     use swarm_ipc::wire::{PoseMsg, Topology};
 
     /// Offers a whole pose, as the relay's positions or the mesh carry it.

@@ -8,8 +8,8 @@
 
 use std::time::{Duration, Instant};
 
-use swarm_common::id::{IdVec, RobotId};
-use swarm_common::resume::RobotCheckpoint;
+use swarm_common::model::id::{IdVec, RobotId};
+use swarm_common::run::resume::RobotCheckpoint;
 use swarm_ipc::liveness;
 use swarm_ipc::wire::{Announcement, RunState, StatusMsg, Topology};
 use swarm_ipc::world::{PosePublisher, WorldPorts};

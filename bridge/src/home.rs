@@ -7,8 +7,8 @@
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
-use swarm_common::id::{IdVec, RobotId};
-use swarm_common::resume::RobotCheckpoint;
+use swarm_common::model::id::{IdVec, RobotId};
+use swarm_common::run::resume::RobotCheckpoint;
 use swarm_ipc::claim::{Claim, Refused};
 use swarm_ipc::proxy::ProxyPorts;
 use swarm_ipc::wire::agent_to_world::flags;

@@ -36,7 +36,7 @@ pub enum Up {
     /// A far agent's `done`, after its pose.
     Done(u32),
     /// A far agent's state for the world's checkpoint (an encoded
-    /// `swarm_common::resume::RobotCheckpoint`), ahead of its pose and `done`.
+    /// `swarm_common::run::resume::RobotCheckpoint`), ahead of its pose and `done`.
     State(Vec<u8>),
     /// A far agent's process is gone.
     Gone(u32),
@@ -53,7 +53,7 @@ pub enum Down {
         host: String,
         /// The world's announcement, as it published it.
         announcement: Vec<u8>,
-        /// A resumed run's states (a `swarm_common::resume::table`), for the far agents to take
+        /// A resumed run's states (a `swarm_common::run::resume::table`), for the far agents to take
         /// their robots up from.
         resume: Option<Vec<u8>>,
     },

@@ -2,11 +2,16 @@
 //! presets, the tracking controller, the switched social potential, metrics, the trajectory
 //! digest and the in-process reference simulator.
 //!
+//! Two layers, imported one way: [`model`] is one robot's step and everything it needs, and
+//! imports nothing above it; [`run`] is a whole run (configuration, presets, metrics, digest,
+//! record, summary and the simulator), built on the model. [`usage`] is the one error line both
+//! layers and every binary share.
+//!
 //! It is *not* the transport: no I/O, no clock, no global state. Time comes in as step counts and
 //! random streams are seeded explicitly, so one seed gives one trajectory in any process.
 //!
 //! ```
-//! use swarm_common::{config::RngMode, preset, sim::Simulation};
+//! use swarm_common::run::{config::RngMode, preset, sim::Simulation};
 //! let mut cfg = preset::by_name("flock-2d").unwrap();
 //! cfg.rng = RngMode::Dissertation;
 //! let mut sim = Simulation::new(&cfg).unwrap();
@@ -14,34 +19,6 @@
 //! assert_eq!(sim.digest().hex(), "cacb57527c266656"); // the original MATLAB code, seed 1
 //! ```
 
-pub mod apf;
-pub mod config;
-pub mod controller;
-pub mod digest;
-pub mod drive;
-pub mod event;
-pub mod extremes;
-pub mod flocking;
-pub mod geometry;
-pub mod grid;
-pub mod id;
-pub mod kinematics;
-pub mod law;
-pub mod metrics;
-pub mod neighbours;
-pub mod pair;
-pub mod palette;
-pub mod params;
-pub mod potential;
-pub mod preset;
-pub mod record;
-pub mod resume;
-pub mod rng;
-pub mod schedule;
-pub mod sensing;
-pub mod sim;
-pub mod spectral;
-pub mod state;
-pub mod step;
-pub mod summary;
+pub mod model;
+pub mod run;
 pub mod usage;

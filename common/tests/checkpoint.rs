@@ -3,11 +3,11 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use swarm_common::preset;
-use swarm_common::sensing::Sensing;
-use swarm_common::sim::{Checkpoint, Simulation};
+use swarm_common::model::sensing::Sensing;
+use swarm_common::run::preset;
+use swarm_common::run::sim::{Checkpoint, Simulation};
 
-fn sensing_flock() -> swarm_common::config::Config {
+fn sensing_flock() -> swarm_common::run::config::Config {
     let mut cfg = preset::by_name("flock-2d").unwrap();
     cfg.steps = 120;
     cfg.sensing = Sensing {

@@ -3,9 +3,9 @@
 
 #![allow(clippy::unwrap_used, clippy::cast_possible_truncation)] // test helpers: a failed unwrap is a failed test
 
-use swarm_common::config::{Config, RngMode};
-use swarm_common::preset;
-use swarm_common::sim::Simulation;
+use swarm_common::run::config::{Config, RngMode};
+use swarm_common::run::preset;
+use swarm_common::run::sim::Simulation;
 
 const FLOCK_2D: &str = include_str!("golden/flock-2d_seed1.csv");
 const PAIR_1C: &str = include_str!("golden/pair-1c_seed1.csv");

@@ -3,11 +3,11 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use swarm_common::config::Config;
-use swarm_common::id::RobotId;
-use swarm_common::preset;
-use swarm_common::sim::Simulation;
-use swarm_common::summary::RunSummary;
+use swarm_common::model::id::RobotId;
+use swarm_common::run::config::Config;
+use swarm_common::run::preset;
+use swarm_common::run::sim::Simulation;
+use swarm_common::run::summary::RunSummary;
 
 fn digest(cfg: &Config) -> String {
     let mut sim = Simulation::new(cfg).unwrap();
@@ -57,7 +57,8 @@ fn each_robot_steps_with_its_own_parameters() {
     assert_ne!(digest(&mixed), digest(&plain));
     let mut sim = Simulation::new(&mixed).unwrap();
     sim.run_with(|_| {});
-    let summary = RunSummary::from_simulation(&sim, swarm_common::summary::Backend::InProcess, 0.0);
+    let summary =
+        RunSummary::from_simulation(&sim, swarm_common::run::summary::Backend::InProcess, 0.0);
     let p3 = summary.per_robot[2]
         .params
         .expect("a heterogeneous summary lists parameters");
@@ -68,10 +69,10 @@ fn each_robot_steps_with_its_own_parameters() {
     let mut sim = Simulation::new(&plain).unwrap();
     sim.run_with(|_| {});
     assert!(
-        RunSummary::from_simulation(&sim, swarm_common::summary::Backend::InProcess, 0.0).per_robot
-            [0]
-        .params
-        .is_none()
+        RunSummary::from_simulation(&sim, swarm_common::run::summary::Backend::InProcess, 0.0)
+            .per_robot[0]
+            .params
+            .is_none()
     );
 }
 

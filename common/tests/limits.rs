@@ -3,15 +3,15 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use swarm_common::config::Config;
-use swarm_common::preset;
-use swarm_common::sim::Simulation;
-use swarm_common::summary::RunSummary;
+use swarm_common::run::config::Config;
+use swarm_common::run::preset;
+use swarm_common::run::sim::Simulation;
+use swarm_common::run::summary::RunSummary;
 
 fn run(cfg: &Config) -> RunSummary {
     let mut sim = Simulation::new(cfg).unwrap();
     sim.run_with(|_| {});
-    RunSummary::from_simulation(&sim, swarm_common::summary::Backend::InProcess, 0.0)
+    RunSummary::from_simulation(&sim, swarm_common::run::summary::Backend::InProcess, 0.0)
 }
 
 fn flock() -> Config {

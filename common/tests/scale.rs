@@ -3,10 +3,10 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use swarm_common::config::{CenterMode, Config, RngMode};
-use swarm_common::preset;
-use swarm_common::sensing::Sensing;
-use swarm_common::sim::Simulation;
+use swarm_common::model::sensing::Sensing;
+use swarm_common::run::config::{CenterMode, Config, RngMode};
+use swarm_common::run::preset;
+use swarm_common::run::sim::Simulation;
 
 /// `n` robots of flock-2d steering by the peers' centre, sensing as `sensing` says.
 fn flock(n: usize, sensing: Sensing, steps: u64) -> Config {
@@ -108,28 +108,30 @@ fn issue_25_every_pair_on_any_number_of_threads_is_one_trajectory() {
 /// commands an infinite speed at step 20.
 struct Failing;
 
-impl swarm_common::law::ControlLaw for Failing {
+impl swarm_common::model::law::ControlLaw for Failing {
     fn name(&self) -> &'static str {
         "failing"
     }
 
     fn decide(
         &self,
-        s: &swarm_common::law::Situation<'_>,
-        rng: &mut swarm_common::rng::Mt19937,
-    ) -> swarm_common::law::Decision {
+        s: &swarm_common::model::law::Situation<'_>,
+        rng: &mut swarm_common::model::rng::Mt19937,
+    ) -> swarm_common::model::law::Decision {
         let i = s.id.index() as u64 + 1;
         assert!(
             !(i.is_multiple_of(3) && s.step == 10 + i / 3),
             "robot {i} gave up"
         );
         if i == 5 && s.step == 20 {
-            return swarm_common::law::Decision::Command(swarm_common::state::Command {
-                v: f64::INFINITY,
-                ..swarm_common::state::Command::PLACEHOLDER
-            });
+            return swarm_common::model::law::Decision::Command(
+                swarm_common::model::state::Command {
+                    v: f64::INFINITY,
+                    ..swarm_common::model::state::Command::PLACEHOLDER
+                },
+            );
         }
-        swarm_common::law::Lee.decide(s, rng)
+        swarm_common::model::law::Lee.decide(s, rng)
     }
 }
 
@@ -141,7 +143,8 @@ fn issue_27_a_law_that_fails_takes_its_robot_out_on_every_path_alike() {
         delay_steps: 3,
         ..Sensing::default()
     };
-    let law: std::sync::Arc<dyn swarm_common::law::ControlLaw> = std::sync::Arc::new(Failing);
+    let law: std::sync::Arc<dyn swarm_common::model::law::ControlLaw> =
+        std::sync::Arc::new(Failing);
     let run = |cfg: &Config, grid: bool, threads: usize| {
         let mut sim = Simulation::with_law(cfg, law.clone()).unwrap();
         sim.set_grid(grid);
@@ -153,7 +156,7 @@ fn issue_27_a_law_that_fails_takes_its_robot_out_on_every_path_alike() {
             .map(|e| (e.tick, e.id, e.kind))
             .collect();
         let out = (0..cfg.robots.len())
-            .filter(|&i| sim.is_out(swarm_common::id::RobotId::from_index(i)))
+            .filter(|&i| sim.is_out(swarm_common::model::id::RobotId::from_index(i)))
             .count();
         let summaries = format!(
             "{:?} {:?} {:?}",
@@ -178,13 +181,13 @@ fn issue_27_a_law_that_fails_takes_its_robot_out_on_every_path_alike() {
             [
                 (
                     10 + 1,
-                    swarm_common::id::RobotId::from_index(2),
-                    swarm_common::event::EventKind::Quarantined
+                    swarm_common::model::id::RobotId::from_index(2),
+                    swarm_common::run::event::EventKind::Quarantined
                 ),
                 (
                     10 + 1,
-                    swarm_common::id::RobotId::from_index(2),
-                    swarm_common::event::EventKind::Evicted
+                    swarm_common::model::id::RobotId::from_index(2),
+                    swarm_common::run::event::EventKind::Evicted
                 ),
             ]
         );

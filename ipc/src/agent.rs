@@ -8,7 +8,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
 
 use crate::doorbell::Doorbell;
 use crate::error::{IpcError, Result, port};
@@ -377,11 +377,11 @@ impl AgentPorts {
 /// What a resumed run gives one robot to go on from its checkpoint.
 #[derive(Clone, Debug)]
 pub struct ResumedRun {
-    /// Its state (a `swarm_common::resume::RobotCheckpoint`, encoded, as its agent sent it
+    /// Its state (a `swarm_common::run::resume::RobotCheckpoint`, encoded, as its agent sent it
     /// then), or `None` if it was out of the roster.
     pub state: Option<Vec<u8>>,
     /// Every robot's pose at the checkpoint, by id: its peers as it first sees them.
-    pub poses: Vec<swarm_common::state::Pose>,
+    pub poses: Vec<swarm_common::model::state::Pose>,
 }
 
 /// Robot `id`'s part of the states a resumed run goes on from, waited for as long as the
@@ -391,7 +391,7 @@ fn fetch_resumed(
     announcement: &Announcement,
     id: RobotId,
 ) -> Result<Option<ResumedRun>> {
-    use swarm_common::resume::table;
+    use swarm_common::run::resume::table;
     let table = resume_table(node, announcement)?;
     let poses = table::poses(&table).map_err(IpcError::BadAnnouncement)?;
     let state = table::part(&table, id)
@@ -400,7 +400,7 @@ fn fetch_resumed(
     Ok(Some(ResumedRun { state, poses }))
 }
 
-/// The states a resumed run goes on from (a `swarm_common::resume::table` of every robot of
+/// The states a resumed run goes on from (a `swarm_common::run::resume::table` of every robot of
 /// the run), waited for as long as the announcing world lives.
 pub(crate) fn resume_table(node: &SwarmNode, announcement: &Announcement) -> Result<Vec<u8>> {
     let subscriber = services::open_slice::<u8>(node, Service::Resume)?
@@ -417,8 +417,8 @@ pub(crate) fn resume_table(node: &SwarmNode, announcement: &Announcement) -> Res
             .map_err(port("receive the robots' states"))?
         {
             let table = sample.payload();
-            let poses =
-                swarm_common::resume::table::poses(table).map_err(IpcError::BadAnnouncement)?;
+            let poses = swarm_common::run::resume::table::poses(table)
+                .map_err(IpcError::BadAnnouncement)?;
             if poses.len() != announcement.config.robots.len() {
                 return Err(IpcError::BadAnnouncement(format!(
                     "the resumed run's states are of {} robots, not {}",

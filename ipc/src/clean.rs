@@ -294,7 +294,7 @@ pub fn inspect_within(swarm: &str, remove_dead: bool, limit: Duration) -> Result
         match rx.recv_timeout(Duration::from_millis(20)) {
             Ok(found) => return found,
             Err(std::sync::mpsc::RecvTimeoutError::Timeout)
-                if Instant::now() < deadline && !crate::node::stop_signalled() => {}
+                if Instant::now() < deadline && !crate::stop::stop_signalled() => {}
             Err(_) => return Err(stuck()),
         }
     }

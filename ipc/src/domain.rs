@@ -64,10 +64,10 @@ pub fn current() -> &'static str {
 /// domain and the name (two users' swarms of one name are two swarms).
 fn swarm_key(swarm: &str) -> u64 {
     let uid = rustix::process::geteuid().as_raw();
-    let key = swarm_common::digest::fnv1a(None, &uid.to_le_bytes());
-    let key = swarm_common::digest::fnv1a(Some(key), current().as_bytes());
-    let key = swarm_common::digest::fnv1a(Some(key), b"\0");
-    swarm_common::digest::fnv1a(Some(key), swarm.as_bytes())
+    let key = swarm_common::run::digest::fnv1a(None, &uid.to_le_bytes());
+    let key = swarm_common::run::digest::fnv1a(Some(key), current().as_bytes());
+    let key = swarm_common::run::digest::fnv1a(Some(key), b"\0");
+    swarm_common::run::digest::fnv1a(Some(key), swarm.as_bytes())
 }
 
 /// The file prefix of swarm `swarm` in this process's domain: `sw-<16 hex digits>-<swarm>_`.

@@ -38,8 +38,8 @@ use rustix::fs::{MemfdFlags, SealFlags};
 use rustix::mm::{MapFlags, ProtFlags};
 use rustix::thread::futex;
 
-use swarm_common::config::MAX_PROCESS_ROBOTS;
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
+use swarm_common::run::config::MAX_PROCESS_ROBOTS;
 
 const MAGIC: u64 = u64::from_le_bytes(*b"swarmbel");
 /// The mapping's length: the page, in whole pages.

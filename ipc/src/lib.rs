@@ -32,6 +32,7 @@ pub mod private;
 pub mod proxy;
 pub mod sender;
 pub mod services;
+mod stop;
 pub mod watch;
 pub mod wire;
 pub mod world;

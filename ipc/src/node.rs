@@ -1,15 +1,15 @@
 //! The first layer: one iceoryx2 node per process, named for its role in one swarm, with the
 //! swarm's signal policy. Every process of the swarm gets its node here and nowhere else.
 
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
-
 use iceoryx2::prelude::*;
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
 
 use crate::claim::{Claim, ClaimName, HELD_GRACE, Refused};
 use crate::doorbell::Doorbell;
 use crate::error::{IpcError, Result, port};
+// Every process that has a node has this stop policy; it lives below the node so that a
+// clean-up can ask it too.
+pub use crate::stop::{StopFlag, stop_signalled};
 use crate::wire::service_names;
 
 /// Creates the node `builder` describes, and again if it fails: the last process of a swarm
@@ -49,55 +49,6 @@ pub enum Role {
     Bridge,
     /// A process that only watches (scripts, tests, `clean`): unnamed.
     Observer,
-}
-
-/// A flag that SIGINT, SIGTERM and SIGHUP set: each is a request to stop cleanly (a closed
-/// terminal included), so the process removes its shared memory on the way out. iceoryx2's own
-/// signal handling stays off: its `termination_requested` consumes the signal, so any library
-/// call could swallow a Ctrl-C.
-#[derive(Clone, Debug, Default)]
-pub struct StopFlag(Arc<AtomicBool>);
-
-/// Raised by the first SIGINT, SIGTERM or SIGHUP of a process that made a [`StopFlag`]: read
-/// by waits that hold no flag of their own (a clean-up with a deadline).
-static SIGNALLED: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
-
-/// Whether a stop signal arrived since this process first made a [`StopFlag`].
-pub fn stop_signalled() -> bool {
-    SIGNALLED.get().is_some_and(|f| f.load(Ordering::Relaxed))
-}
-
-impl StopFlag {
-    /// A flag raised by SIGINT, SIGTERM and SIGHUP from now on.
-    pub fn on_signals() -> Result<Self> {
-        let flag = Self::default();
-        if SIGNALLED.get().is_none() {
-            let global = Arc::new(AtomicBool::new(false));
-            for signal in [
-                signal_hook::consts::SIGINT,
-                signal_hook::consts::SIGTERM,
-                signal_hook::consts::SIGHUP,
-            ] {
-                signal_hook::flag::register(signal, Arc::clone(&global))
-                    .map_err(|source| IpcError::Signal { signal, source })?;
-            }
-            let _ = SIGNALLED.set(global);
-        }
-        for signal in [
-            signal_hook::consts::SIGINT,
-            signal_hook::consts::SIGTERM,
-            signal_hook::consts::SIGHUP,
-        ] {
-            signal_hook::flag::register(signal, Arc::clone(&flag.0))
-                .map_err(|source| IpcError::Signal { signal, source })?;
-        }
-        Ok(flag)
-    }
-
-    /// Whether a stop was requested.
-    pub fn is_raised(&self) -> bool {
-        self.0.load(Ordering::Relaxed)
-    }
 }
 
 /// iceoryx2's configuration for a process of `role` in `swarm`.

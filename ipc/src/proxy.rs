@@ -10,7 +10,7 @@ use std::time::Duration;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use swarm_common::id::{IdVec, RobotId};
+use swarm_common::model::id::{IdVec, RobotId};
 
 use crate::claim::{Claim, ClaimName, Refused};
 use crate::doorbell::Doorbell;
@@ -108,7 +108,7 @@ impl ProxyPorts {
         &self.announcement
     }
 
-    /// The states a resumed run goes on from (a `swarm_common::resume::table`), if the run is
+    /// The states a resumed run goes on from (a `swarm_common::run::resume::table`), if the run is
     /// resumed: a far host's agents take their robots up from them.
     pub fn resume_table(&self) -> Option<&[u8]> {
         self.resume_table.as_deref()
@@ -206,7 +206,7 @@ impl ProxyPorts {
     }
 
     /// Publishes far robot `id`'s state for a checkpoint (an encoded
-    /// `swarm_common::resume::RobotCheckpoint`, as its agent sent it on its host), before the
+    /// `swarm_common::run::resume::RobotCheckpoint`, as its agent sent it on its host), before the
     /// pose and the `done` of the tick that asked for it, as its agent would.
     pub fn publish_state(&self, id: RobotId, state: &[u8]) -> Result<()> {
         match self.state_out.get(id) {

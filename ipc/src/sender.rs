@@ -4,7 +4,7 @@
 
 use std::collections::VecDeque;
 
-use swarm_common::id::{IdVec, RobotId};
+use swarm_common::model::id::{IdVec, RobotId};
 
 use crate::wire::{BindingMsg, PoseMsg};
 

@@ -383,7 +383,7 @@ pub(crate) struct StateOut(
 );
 
 impl StateOut {
-    /// Sends `state`, an encoded `swarm_common::resume::RobotCheckpoint`.
+    /// Sends `state`, an encoded `swarm_common::run::resume::RobotCheckpoint`.
     pub(crate) fn send(&self, node: &SwarmNode, state: &[u8]) -> Result<()> {
         let mut out = self.0.borrow_mut();
         if out.is_none() {

@@ -2,7 +2,7 @@
 //! `#[repr(C)]` samples (iceoryx2 payload rules: `Copy`, no heap), grouped by direction, and the
 //! service names, built in one place.
 //! Robot ids travel as plain `u32`s (a sample is plain data) and become
-//! [`swarm_common::id::RobotId`]s the moment they are read.
+//! [`swarm_common::model::id::RobotId`]s the moment they are read.
 
 /// A closed set of codes carried as a `u32`: an enum with its wire code, read back with
 /// `TryFrom<u32>`, which refuses a code nobody defined (from a newer peer, or a forged sample)
@@ -62,7 +62,7 @@ pub use world_to_agent::{
 };
 
 /// Robot ids fit in the roster bit set and in the event ids of the `done` service.
-pub const MAX_WIRE_ROBOTS: usize = swarm_common::config::MAX_PROCESS_ROBOTS;
+pub const MAX_WIRE_ROBOTS: usize = swarm_common::run::config::MAX_PROCESS_ROBOTS;
 
 #[cfg(test)]
 mod tests {

@@ -9,7 +9,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::port::update_connections::UpdateConnections as _;
 use iceoryx2::prelude::*;
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
 
 use crate::error::{Result, port};
 use crate::node::{Role, SwarmNode};
@@ -166,7 +166,7 @@ impl WorldPorts {
     }
 
     /// Publishes, with history, the robots' states a resumed run goes on from (a
-    /// `swarm_common::resume::table`); the announcement says the run is resumed.
+    /// `swarm_common::run::resume::table`); the announcement says the run is resumed.
     pub fn offer_resume(&mut self, table: &[u8]) -> Result<()> {
         let publisher = self
             .resume_service

@@ -6,9 +6,9 @@
 
 use std::time::Instant;
 
-use swarm_common::config::RngMode;
-use swarm_common::preset;
-use swarm_common::sim::Simulation;
+use swarm_common::run::config::RngMode;
+use swarm_common::run::preset;
+use swarm_common::run::sim::Simulation;
 use swarm_lab::experiment::Runner as _;
 
 /// The original's speed for the 4-robot, 6,000-step run (docs/ORIGINAL.md §6).

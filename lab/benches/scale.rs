@@ -10,9 +10,9 @@
 
 use std::time::{Duration, Instant};
 
-use swarm_common::config::{CenterMode, Config};
-use swarm_common::preset;
-use swarm_common::sim::Simulation;
+use swarm_common::run::config::{CenterMode, Config};
+use swarm_common::run::preset;
+use swarm_common::run::sim::Simulation;
 
 /// How one swarm is run.
 #[derive(Clone, Copy)]

@@ -6,12 +6,12 @@ use std::fmt::Write as _;
 use std::time::Instant;
 
 use serde::Serialize;
-use swarm_common::config::{CenterMode, Config, RngMode};
-use swarm_common::law::Law;
-use swarm_common::metrics::RobotSummary;
-use swarm_common::preset;
-use swarm_common::sim::Simulation;
-use swarm_common::summary::RunSummary;
+use swarm_common::model::law::Law;
+use swarm_common::run::config::{CenterMode, Config, RngMode};
+use swarm_common::run::metrics::RobotSummary;
+use swarm_common::run::preset;
+use swarm_common::run::sim::Simulation;
+use swarm_common::run::summary::RunSummary;
 use swarm_common::usage::UsageError;
 
 use crate::pool;
@@ -103,7 +103,7 @@ pub fn run_in_process(cfg: &Config, threads: usize) -> anyhow::Result<RunSummary
 pub fn run_in_process_with(
     cfg: &Config,
     threads: usize,
-    law: Option<&std::sync::Arc<dyn swarm_common::law::ControlLaw>>,
+    law: Option<&std::sync::Arc<dyn swarm_common::model::law::ControlLaw>>,
 ) -> anyhow::Result<RunSummary> {
     let mut sim = match law {
         Some(law) => Simulation::with_law(cfg, law.clone()),
@@ -114,7 +114,7 @@ pub fn run_in_process_with(
     sim.run_with(|_| {});
     Ok(RunSummary::from_simulation(
         &sim,
-        swarm_common::summary::Backend::InProcess,
+        swarm_common::run::summary::Backend::InProcess,
         0.0,
     ))
 }

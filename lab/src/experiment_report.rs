@@ -8,7 +8,7 @@ use plotters::prelude::*;
 
 /// The behaviour a table row measures, for its colour (the shared code of every figure).
 fn row_colour(name: &str) -> RGBColor {
-    use swarm_common::state::Behaviour;
+    use swarm_common::model::state::Behaviour;
     let b = if name.starts_with("repulsion") {
         Behaviour::Repulsion
     } else if name.starts_with("attraction") {

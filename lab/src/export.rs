@@ -7,17 +7,17 @@ use std::io::{BufWriter, Write as _};
 use std::path::Path;
 
 use anyhow::Context as _;
-use swarm_common::config::Config;
-use swarm_common::id::RobotId;
-use swarm_common::record::{FrameRef, Record, RobotRecord};
-use swarm_common::state::Behaviour;
+use swarm_common::model::id::RobotId;
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::config::Config;
+use swarm_common::run::record::{FrameRef, Record, RobotRecord};
 use swarm_common::usage::UsageError;
 
 /// Writes `rec` as CSV, one row per robot per step; returns the digest of what was written.
 /// Doubles are printed in Rust's shortest round-trip form, so the CSV gives the same digest.
 pub fn export_csv(rec: &Record, path: &Path) -> anyhow::Result<String> {
     let two_state = rec.validate().map_err(|e| UsageError(e.to_string()))?.model
-        == swarm_common::config::Model::Pair;
+        == swarm_common::run::config::Model::Pair;
     swarm_common::usage::check_output_file(path, "CSV export")?;
     let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
     let mut out = BufWriter::new(file);

@@ -5,7 +5,7 @@ use anyhow::anyhow;
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
 
 /// The `DejaVu Sans` font, embedded so drawing needs no system font.
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
@@ -30,17 +30,17 @@ pub fn rgb((r, g, b): (u8, u8, u8)) -> RGBColor {
 
 /// The colour of robot `id`, the same in every figure and in the monitor.
 pub fn color(id: RobotId) -> RGBColor {
-    rgb(swarm_common::palette::robot(id))
+    rgb(swarm_common::run::palette::robot(id))
 }
 
 /// The colour of a behaviour, the same in every figure and in the monitor.
-pub fn behaviour_color(b: swarm_common::state::Behaviour) -> RGBColor {
-    rgb(swarm_common::palette::behaviour(b))
+pub fn behaviour_color(b: swarm_common::model::state::Behaviour) -> RGBColor {
+    rgb(swarm_common::run::palette::behaviour(b))
 }
 
 /// The colour of reference circles, which is never a robot's.
 pub fn reference_color() -> RGBColor {
-    rgb(swarm_common::palette::REFERENCE)
+    rgb(swarm_common::run::palette::REFERENCE)
 }
 
 /// A square plot of `extent` metres around the origin, axes in metres.

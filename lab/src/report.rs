@@ -8,14 +8,14 @@
 use std::path::Path;
 
 use anyhow::Context as _;
-use swarm_common::config::{Config, Model};
-use swarm_common::extremes::separations;
-use swarm_common::id::{IdVec, RobotId};
-use swarm_common::metrics::{Observation, SwarmMetrics};
-use swarm_common::potential::Separation;
-use swarm_common::record::{Record, RobotRecord};
-use swarm_common::state::{Behaviour, Pose};
-use swarm_common::summary::RunSummary;
+use swarm_common::model::id::{IdVec, RobotId};
+use swarm_common::model::potential::Separation;
+use swarm_common::model::state::{Behaviour, Pose};
+use swarm_common::run::config::{Config, Model};
+use swarm_common::run::extremes::separations;
+use swarm_common::run::metrics::{Observation, SwarmMetrics};
+use swarm_common::run::record::{Record, RobotRecord};
+use swarm_common::run::summary::RunSummary;
 use swarm_common::usage::UsageError;
 
 mod markdown;
@@ -137,7 +137,7 @@ pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
         steps,
         rec.digest(),
         &m,
-        swarm_common::summary::Backend::Record,
+        swarm_common::run::summary::Backend::Record,
         0.0,
     );
     let mut files = vec!["report.md".to_owned()];

@@ -27,11 +27,11 @@ use std::path::Path;
 use std::sync::Arc;
 
 use anyhow::{Context as _, anyhow};
-use swarm_common::config::{CenterMode, Config, Model};
-use swarm_common::law::ControlLaw;
-use swarm_common::metrics::RobotSummary;
-use swarm_common::state::Behaviour;
-use swarm_common::summary::RunSummary;
+use swarm_common::model::law::ControlLaw;
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::config::{CenterMode, Config, Model};
+use swarm_common::run::metrics::RobotSummary;
+use swarm_common::run::summary::RunSummary;
 use swarm_common::usage::UsageError;
 
 use crate::experiment::Runner;
@@ -150,7 +150,7 @@ fn scatter(cfg: &mut Config, seed: u64) -> Result<(), String> {
     let log_spread = cfg.model == Model::ApfRepulse;
     #[allow(clippy::cast_possible_truncation)] // the two halves of the seed
     let key = [seed as u32, (seed >> 32) as u32, 0x5354_4152];
-    let mut rng = swarm_common::rng::Mt19937::from_key(&key);
+    let mut rng = swarm_common::model::rng::Mt19937::from_key(&key);
     let mut placed: Vec<(f64, f64)> = Vec::with_capacity(n);
     for robot in &mut cfg.robots {
         let mut tries = 0u32;
@@ -294,7 +294,7 @@ impl Quantity {
 }
 
 /// The mean over a run's APF starts of `f` (NaN for a run of another model).
-fn apf_mean(run: &RunSummary, f: impl Fn(&swarm_common::sim::ApfStart) -> f64) -> f64 {
+fn apf_mean(run: &RunSummary, f: impl Fn(&swarm_common::run::sim::ApfStart) -> f64) -> f64 {
     let n = run.apf.len() as f64;
     run.apf.iter().map(f).sum::<f64>() / n
 }
@@ -562,8 +562,8 @@ fn ink(k: usize) -> plotters::style::RGBColor {
     const INKS: [(u8, u8, u8); 6] = [
         (30, 30, 30),
         (130, 130, 130),
-        swarm_common::palette::OKABE_ITO[1],
-        swarm_common::palette::OKABE_ITO[6],
+        swarm_common::run::palette::OKABE_ITO[1],
+        swarm_common::run::palette::OKABE_ITO[6],
         // The robots' dark gold, far enough from convergence's orange.
         (150, 120, 0),
         // A brown, apart from repulsion's vermilion.
@@ -751,10 +751,10 @@ mod tests {
 
         fn decide(
             &self,
-            _: &swarm_common::law::Situation<'_>,
-            _: &mut swarm_common::rng::Mt19937,
-        ) -> swarm_common::law::Decision {
-            swarm_common::law::Decision::Command(swarm_common::state::Command {
+            _: &swarm_common::model::law::Situation<'_>,
+            _: &mut swarm_common::model::rng::Mt19937,
+        ) -> swarm_common::model::law::Decision {
+            swarm_common::model::law::Decision::Command(swarm_common::model::state::Command {
                 behaviour: Behaviour::Free,
                 v: 1.0,
                 omega: 0.0,
@@ -817,7 +817,7 @@ mod tests {
     #[test]
     fn issue_24_the_f3_study_starts_robots_close_to_the_obstacle_and_holds_them_to_v_max() {
         // Random starts of f3: between r_rep/100 and r_rep, each decade alike.
-        let mut cfg = swarm_common::preset::by_name("apf-repulse").unwrap();
+        let mut cfg = swarm_common::run::preset::by_name("apf-repulse").unwrap();
         cfg.set_robot_count(400).unwrap();
         scatter(&mut cfg, 7).unwrap();
         let r: Vec<f64> = cfg.robots.iter().map(|p| p.x.hypot(p.y)).collect();

@@ -8,9 +8,9 @@ use std::path::Path;
 use anyhow::{Context as _, anyhow};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plotters::prelude::*;
-use swarm_common::config::{Config, Model};
-use swarm_common::preset;
-use swarm_common::sim::Simulation;
+use swarm_common::run::config::{Config, Model};
+use swarm_common::run::preset;
+use swarm_common::run::sim::Simulation;
 
 use swarm_common::usage::UsageError;
 
@@ -183,7 +183,7 @@ struct RunStats {
     /// The fastest any robot was commanded and moved, m/s.
     speed_commanded_max: f64,
     speed_actual_max: f64,
-    /// The flocking metrics (see `swarm_common::flocking`).
+    /// The flocking metrics (see `swarm_common::run::flocking`).
     collisions: u64,
     order_parameter_mean: f64,
     components_max: usize,

@@ -4,10 +4,10 @@
 use std::collections::VecDeque;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
-use swarm_common::config::Model;
-use swarm_common::event::EventKind;
-use swarm_common::id::{IdVec, RobotId};
-use swarm_common::state::Behaviour;
+use swarm_common::model::id::{IdVec, RobotId};
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::config::Model;
+use swarm_common::run::event::EventKind;
 use swarm_ipc::wire::{Announcement, EventMsg, PoseMsg, Roster, RunState, StatusMsg, TickMsg};
 
 /// Frames of positions kept for the trails.
@@ -533,7 +533,7 @@ impl App {
             return Vec::new();
         };
         let total: u64 = p.bsrt.iter().sum();
-        swarm_common::sim::model_behaviours(model)
+        swarm_common::run::sim::model_behaviours(model)
             .iter()
             .map(|&b| {
                 (
@@ -559,7 +559,7 @@ pub const MAX_RATE: f64 = 50_000.0;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarm_common::preset;
+    use swarm_common::run::preset;
     use swarm_ipc::wire::Topology;
 
     fn key(c: char) -> KeyEvent {

@@ -1,6 +1,6 @@
 //! A monitor state filled with a synthetic swarm, for tests and the frame benchmark.
 
-use swarm_common::preset;
+use swarm_common::run::preset;
 use swarm_ipc::wire::{Announcement, PoseMsg, RunState, StatusMsg, Topology};
 
 use crate::app::{App, TRAIL_FRAMES};
@@ -29,7 +29,7 @@ pub fn synthetic(robots: usize) -> App {
             app.ingest_pose(&PoseMsg {
                 session: 7,
                 step: frame as u64 + 1,
-                id: swarm_common::id::RobotId::from_index(i).get(),
+                id: swarm_common::model::id::RobotId::from_index(i).get(),
                 pid: 1000 + u32::try_from(i).expect("fits"),
                 behaviour,
                 flags: 2,

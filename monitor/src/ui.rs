@@ -10,7 +10,7 @@ use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Clear, Paragraph, Wrap};
-use swarm_common::state::Behaviour;
+use swarm_common::model::state::Behaviour;
 
 use crate::app::{App, Panel};
 
@@ -21,7 +21,7 @@ pub use table::robot_table;
 
 /// The colour of a behaviour, everywhere.
 pub fn behaviour_color(b: Behaviour) -> Color {
-    let (r, g, bl) = swarm_common::palette::behaviour(b);
+    let (r, g, bl) = swarm_common::run::palette::behaviour(b);
     Color::Rgb(r, g, bl)
 }
 
@@ -173,7 +173,7 @@ mod tests {
         let app = synthetic(4);
         for width in [80u16, 120] {
             let (text, _) = screen(&app, width, 30);
-            for id in swarm_common::id::RobotId::all(4) {
+            for id in swarm_common::model::id::RobotId::all(4) {
                 let p = app.robots[id].unwrap();
                 let bsrt: Vec<String> = app
                     .bsrt(&p)
@@ -281,13 +281,13 @@ mod tests {
     fn the_relative_view_draws_the_band_circles_around_the_selected_robot() {
         let mut app = synthetic(4);
         app.view = crate::app::View::Relative;
-        app.selected = swarm_common::id::RobotId::from_index(2);
+        app.selected = swarm_common::model::id::RobotId::from_index(2);
         let (text, buf) = screen(&app, 160, 40);
         assert!(text.contains("relative to robot 3"), "{text}");
         // The two grey circles are named, and each robot is labelled in its own colour.
         assert!(text.contains("r_rep") && text.contains("r_att"), "{text}");
-        for id in swarm_common::id::RobotId::all(4) {
-            let (r, g, b) = swarm_common::palette::robot(id);
+        for id in swarm_common::model::id::RobotId::all(4) {
+            let (r, g, b) = swarm_common::run::palette::robot(id);
             let labelled = (0..40u16).any(|y| {
                 (104..160u16).any(|x| {
                     buf[(x, y)].symbol() == id.to_string() && buf[(x, y)].fg == Color::Rgb(r, g, b)

@@ -3,9 +3,9 @@
 //! in a process, and the tests run it in-process to compare the two.
 
 use swarm_agent::{ControlLaw, Decision, Situation};
-use swarm_common::id::RobotId;
-use swarm_common::rng::Mt19937;
-use swarm_common::state::Command;
+use swarm_common::model::id::RobotId;
+use swarm_common::model::rng::Mt19937;
+use swarm_common::model::state::Command;
 
 /// Lee's law, until robot `who` decides the pose for step `at`, which its law fails to give.
 #[derive(Clone, Copy, Debug)]
@@ -31,6 +31,6 @@ impl ControlLaw for Failing {
                 ..Command::PLACEHOLDER
             });
         }
-        swarm_common::law::Lee.decide(s, rng)
+        swarm_common::model::law::Lee.decide(s, rng)
     }
 }

@@ -408,10 +408,10 @@ pub fn spawned_run(swarm: &str, args: &[&str]) -> serde_json::Value {
 }
 
 /// The in-process digest of `cfg` run for `steps`.
-pub fn in_process_digest_of(cfg: &swarm_common::config::Config, steps: u64) -> String {
+pub fn in_process_digest_of(cfg: &swarm_common::run::config::Config, steps: u64) -> String {
     let mut cfg = cfg.clone();
     cfg.steps = steps;
-    let mut sim = swarm_common::sim::Simulation::new(&cfg).expect("a valid configuration");
+    let mut sim = swarm_common::run::sim::Simulation::new(&cfg).expect("a valid configuration");
     sim.run_with(|_| {});
     sim.digest().hex()
 }

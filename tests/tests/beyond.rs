@@ -3,8 +3,8 @@
 
 #![allow(clippy::unwrap_used)] // test code: a failed unwrap is a failed test
 
-use swarm_common::config::Config;
-use swarm_common::sensing::Sensing;
+use swarm_common::model::sensing::Sensing;
+use swarm_common::run::config::Config;
 use swarm_tests::{
     assert_swarm_clean, in_process_digest, in_process_digest_of, spawned_run, unique_swarm,
 };
@@ -13,7 +13,7 @@ const STEPS: u64 = 400;
 
 /// An 8-robot flock-2d configuration to change.
 fn eight() -> Config {
-    let mut cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+    let mut cfg = swarm_common::run::preset::by_name("flock-2d").unwrap();
     cfg.set_robot_count(8).unwrap();
     cfg
 }
@@ -75,11 +75,11 @@ fn issue_14_a_heterogeneous_swarm_as_processes_gives_the_in_process_trajectory()
     // The flocking metrics come from the poses the world received: the in-process values.
     let mut c = cfg.clone();
     c.steps = STEPS;
-    let mut sim = swarm_common::sim::Simulation::new(&c).unwrap();
+    let mut sim = swarm_common::run::sim::Simulation::new(&c).unwrap();
     sim.run_with(|_| {});
-    let alone = serde_json::to_value(swarm_common::summary::RunSummary::from_simulation(
+    let alone = serde_json::to_value(swarm_common::run::summary::RunSummary::from_simulation(
         &sim,
-        swarm_common::summary::Backend::InProcess,
+        swarm_common::run::summary::Backend::InProcess,
         0.0,
     ))
     .unwrap();
@@ -172,7 +172,8 @@ fn issue_14_noisy_late_lossy_sensing_as_processes_gives_the_in_process_trajector
 
 #[test]
 fn issue_14_every_control_law_as_processes_gives_the_in_process_trajectory() {
-    use swarm_common::law::{Gains, Law};
+    use swarm_common::model::law::Law;
+    use swarm_common::model::schedule::LinearGains as Gains;
     let mut digests = Vec::new();
     for law in Law::ALL {
         let mut cfg = eight();
@@ -253,7 +254,7 @@ fn issue_24_a_body_with_bounded_accelerations_as_processes_gives_the_in_process_
 
 #[test]
 fn issue_24_gains_scheduled_by_behaviour_as_processes_give_the_in_process_trajectory() {
-    use swarm_common::schedule::Scheduled;
+    use swarm_common::model::schedule::Scheduled;
     let mut cfg = eight();
     // Hysteresis on both radii, and a slower free action.
     cfg.schedule.repulsion = Some(Scheduled {

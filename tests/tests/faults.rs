@@ -299,16 +299,17 @@ fn rogue_data_is_quarantined_and_never_used() {
 /// The summary of an in-process run of the default preset with `robots` robots for `steps`,
 /// every robot steering by Lee's law but robot `robots`, whose law fails deciding step `at`.
 fn failing_in_process(robots: usize, steps: u64, at: u64, panics: bool) -> serde_json::Value {
-    use swarm_common::id::RobotId;
-    let mut cfg = swarm_common::preset::by_name(swarm_common::preset::DEFAULT).unwrap();
+    use swarm_common::model::id::RobotId;
+    let mut cfg = swarm_common::run::preset::by_name(swarm_common::run::preset::DEFAULT).unwrap();
     cfg.set_robot_count(robots).unwrap();
     cfg.steps = steps;
     let who = RobotId::from_index(robots - 1);
     let law = swarm_tests::failing::Failing { who, at, panics };
-    let mut sim = swarm_common::sim::Simulation::with_law(&cfg, std::sync::Arc::new(law)).unwrap();
+    let mut sim =
+        swarm_common::run::sim::Simulation::with_law(&cfg, std::sync::Arc::new(law)).unwrap();
     sim.run_with(|_| {});
-    let backend = swarm_common::summary::Backend::InProcess;
-    serde_json::to_value(swarm_common::summary::RunSummary::from_simulation(
+    let backend = swarm_common::run::summary::Backend::InProcess;
+    serde_json::to_value(swarm_common::run::summary::RunSummary::from_simulation(
         &sim, backend, 0.0,
     ))
     .unwrap()

@@ -9,7 +9,7 @@ use std::collections::HashMap;
 use std::net::TcpStream;
 use std::time::{Duration, Instant};
 
-use swarm_common::record::Record;
+use swarm_common::run::record::Record;
 use swarm_tests::{ChildGuard, assert_swarm_clean, bin, spawned_world, unique_swarm, wait_until};
 use swarm_viz::foxglove::Decode as _;
 use swarm_viz::foxglove::messages::{Log, PosesInFrame, SceneUpdate};
@@ -254,7 +254,7 @@ fn pause_and_resume(viewer: &mut Viewer) {
 }
 
 /// Every recorded step's robots, by step.
-type Steps = HashMap<u64, Vec<swarm_common::record::RobotRecord>>;
+type Steps = HashMap<u64, Vec<swarm_common::run::record::RobotRecord>>;
 
 /// The steps of the record at `path`.
 fn steps_of(path: &std::path::Path) -> Steps {

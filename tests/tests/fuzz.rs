@@ -13,9 +13,9 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use swarm_common::config::Config;
-use swarm_common::id::RobotId;
-use swarm_common::record::{Frame, MAGIC, Record, RobotRecord, VERSION, encode};
+use swarm_common::model::id::RobotId;
+use swarm_common::run::config::Config;
+use swarm_common::run::record::{Frame, MAGIC, Record, RobotRecord, VERSION, encode};
 
 /// The system allocator, noting the largest single allocation since the last reset.
 struct Counting;
@@ -63,7 +63,7 @@ impl Rng {
 }
 
 fn payloads() -> Vec<Vec<u8>> {
-    let mut cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+    let mut cfg = swarm_common::run::preset::by_name("flock-2d").unwrap();
     cfg.steps = 3;
     let mut frames = vec![Frame::Header {
         version: VERSION,
@@ -213,7 +213,9 @@ fn issue_11_the_two_forged_records_of_the_report_are_refused() {
 
 #[test]
 fn issue_11_no_mutated_configuration_panics() {
-    let text = swarm_common::preset::by_name("flock-2c").unwrap().to_toml();
+    let text = swarm_common::run::preset::by_name("flock-2c")
+        .unwrap()
+        .to_toml();
     let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
     let bytes = text.as_bytes();
     let mut accepted = 0;
@@ -247,7 +249,7 @@ fn issue_11_no_mutated_configuration_panics() {
 #[test]
 fn issue_11_no_mutated_announcement_panics_or_allocates_far_beyond_its_size() {
     use swarm_ipc::wire::{Announcement, Topology};
-    let mut config = swarm_common::preset::by_name("flock-2c").unwrap();
+    let mut config = swarm_common::run::preset::by_name("flock-2c").unwrap();
     config.set_robot_count(12).unwrap();
     let bytes = Announcement {
         session: 0x1234_5678,

@@ -275,3 +275,174 @@ fn issue_20_every_package_set_resolves_the_workspaces_features() {
         "the tests' dev-dependencies change {changed:?}"
     );
 }
+
+/// The modules in `src` (a crate's, or a module's folder that `prefix` names), each with the
+/// others its shipped code names through `prefix` (a unit-test module, like a dev-dependency,
+/// may look up: it is not part of what depends on what).
+fn module_imports(
+    src: &Path,
+    prefix: &str,
+) -> std::collections::BTreeMap<String, BTreeSet<String>> {
+    let mut files = Vec::new();
+    rust_files(src, &mut files);
+    let module = |f: &Path| {
+        let rel = f.strip_prefix(src).unwrap();
+        let first = rel
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy();
+        first.trim_end_matches(".rs").to_owned()
+    };
+    let top: BTreeSet<String> = files
+        .iter()
+        .map(|f| module(f))
+        .filter(|m| m != "lib" && m != "main" && m != "bin")
+        .collect();
+    let mut imports = std::collections::BTreeMap::new();
+    for f in &files {
+        let m = module(f);
+        if !top.contains(&m) {
+            continue;
+        }
+        let text = std::fs::read_to_string(f).unwrap();
+        let shipped = text.split("#[cfg(test)]\nmod ").next().unwrap();
+        let code: String = shipped
+            .lines()
+            .map(|l| l.split("//").next().unwrap())
+            .collect::<Vec<_>>()
+            .join("\n");
+        let named: &mut BTreeSet<String> = imports.entry(m.clone()).or_default();
+        for (i, _) in code.match_indices(prefix) {
+            let rest = &code[i + prefix.len()..];
+            // `crate::{a::x, b}` names a and b; `crate::a::x` names a.
+            let names: Vec<&str> = match rest.strip_prefix('{') {
+                Some(group) => split_group(&group[..group.find(';').unwrap_or(group.len())]),
+                None => vec![rest],
+            };
+            for n in names {
+                let n: String = n
+                    .trim()
+                    .chars()
+                    .take_while(|c| c.is_alphanumeric() || *c == '_')
+                    .collect();
+                if top.contains(&n) && n != m {
+                    named.insert(n);
+                }
+            }
+        }
+    }
+    imports
+}
+
+/// The items of a brace group at its own depth.
+fn split_group(group: &str) -> Vec<&str> {
+    let (mut depth, mut start, mut items) = (0, 0, Vec::new());
+    for (i, c) in group.char_indices() {
+        match c {
+            '{' => depth += 1,
+            '}' if depth == 0 => {
+                items.push(&group[start..i]);
+                return items;
+            }
+            '}' => depth -= 1,
+            ',' if depth == 0 => {
+                items.push(&group[start..i]);
+                start = i + 1;
+            }
+            _ => {}
+        }
+    }
+    items.push(&group[start..]);
+    items
+}
+
+/// A module that reaches itself through the imports, with the way round, if there is one.
+fn circle(imports: &std::collections::BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn visit(
+        at: &str,
+        imports: &std::collections::BTreeMap<String, BTreeSet<String>>,
+        path: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+    ) -> Option<Vec<String>> {
+        if let Some(i) = path.iter().position(|p| p == at) {
+            let mut round = path[i..].to_vec();
+            round.push(at.to_owned());
+            return Some(round);
+        }
+        if !done.insert(at.to_owned()) {
+            return None;
+        }
+        path.push(at.to_owned());
+        for next in imports.get(at).into_iter().flatten() {
+            if let Some(round) = visit(next, imports, path, done) {
+                return Some(round);
+            }
+        }
+        path.pop();
+        None
+    }
+    let mut done = BTreeSet::new();
+    imports
+        .keys()
+        .find_map(|m| visit(m, imports, &mut Vec::new(), &mut done))
+}
+
+#[test]
+fn no_two_top_level_modules_of_any_crate_import_each_other_in_a_circle() {
+    let crates = [
+        "common",
+        "ipc",
+        "lab",
+        "entry",
+        "agent",
+        "world",
+        "monitor",
+        "bridge",
+        "viz",
+        "tests",
+        "examples/boids",
+    ];
+    let mut modules = 0;
+    for folder in crates {
+        let imports = module_imports(&root().join(folder).join("src"), "crate::");
+        modules += imports.len();
+        assert_eq!(circle(&imports), None, "{folder}: a circle of imports");
+    }
+    assert!(modules > 40, "found only {modules} modules");
+    // The same check inside the model and the run: their modules form no circle either.
+    for layer in ["model", "run"] {
+        let imports = module_imports(
+            &root().join("common/src").join(layer),
+            &format!("crate::{layer}::"),
+        );
+        assert!(imports.len() > 5, "{layer}: found {}", imports.len());
+        assert!(
+            imports.values().any(|i| !i.is_empty()),
+            "{layer}: no imports found"
+        );
+        assert_eq!(
+            circle(&imports),
+            None,
+            "common's {layer}: a circle of imports"
+        );
+    }
+    let common = module_imports(&root().join("common/src"), "crate::");
+    assert_eq!(
+        common
+            .get("model")
+            .map(|m| m.iter().map(String::as_str).collect::<Vec<_>>()),
+        Some(vec!["usage"]),
+        "the model names nothing of the run above it"
+    );
+    // The checker finds a circle where there is one.
+    let knot = [("a", "b"), ("b", "c"), ("c", "a")]
+        .into_iter()
+        .map(|(from, to)| (from.to_owned(), BTreeSet::from([to.to_owned()])))
+        .collect();
+    assert_eq!(
+        circle(&knot),
+        Some(vec!["a".into(), "b".into(), "c".into(), "a".into()])
+    );
+}

@@ -149,13 +149,13 @@ fn issue_10_the_launch_script_starts_and_stops_256_robots() {
 fn issue_25_a_256_robot_swarm_with_a_range_as_processes_gives_the_grid_s_trajectory() {
     // In-process the robots look for their peers on a grid, on two threads; as processes each
     // agent reads every peer and keeps those in range. The two must be one trajectory.
-    let mut cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+    let mut cfg = swarm_common::run::preset::by_name("flock-2d").unwrap();
     cfg.set_robot_count(usize::try_from(N).unwrap()).unwrap();
-    cfg.center = swarm_common::config::CenterMode::Peers;
+    cfg.center = swarm_common::run::config::CenterMode::Peers;
     cfg.sensing.range_m = 40.0;
     cfg.sensing.noise_sd_m = 0.3;
     cfg.steps = 40;
-    let mut sim = swarm_common::sim::Simulation::new(&cfg).unwrap();
+    let mut sim = swarm_common::run::sim::Simulation::new(&cfg).unwrap();
     assert!(sim.uses_grid());
     sim.set_threads(2);
     sim.run_with(|_| {});

@@ -13,10 +13,10 @@
 
 use foxglove::Encode;
 use foxglove::messages::{Log, log};
-use swarm_common::config::Config;
-use swarm_common::id::RobotId;
-use swarm_common::record::RobotRecord;
-use swarm_common::state::Behaviour;
+use swarm_common::model::id::RobotId;
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::config::Config;
+use swarm_common::run::record::RobotRecord;
 use swarm_lab::export::{McapChannels, McapOut, RecordedEvent};
 
 use std::collections::BTreeMap;

@@ -17,8 +17,8 @@ use foxglove::websocket::{
     SetParametersResponder,
 };
 use foxglove::{Channel, Context, RawChannel, Schema, WebSocketServer};
-use swarm_common::id::RobotId;
-use swarm_common::state::Behaviour;
+use swarm_common::model::id::RobotId;
+use swarm_common::model::state::Behaviour;
 use swarm_ipc::node::StopFlag;
 use swarm_monitor::app::{MAX_RATE, MIN_RATE, Request, WorldState};
 use swarm_monitor::source::Source;

@@ -7,11 +7,11 @@ use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
 
 use serde::Serialize;
-use swarm_common::config::Config;
-use swarm_common::flocking::{FlockingTrack, order_of};
-use swarm_common::id::RobotId;
-use swarm_common::spectral::LAMBDA2_UP_TO;
-use swarm_common::state::{Behaviour, Pose};
+use swarm_common::model::id::RobotId;
+use swarm_common::model::state::{Behaviour, Pose};
+use swarm_common::run::config::Config;
+use swarm_common::run::flocking::{FlockingTrack, order_of};
+use swarm_common::run::spectral::LAMBDA2_UP_TO;
 use swarm_ipc::wire::PoseMsg;
 
 /// One robot's line of a metrics message.
@@ -110,7 +110,7 @@ impl Meter {
         poses: &[PoseMsg],
         due: bool,
     ) -> Metrics {
-        let model = swarm_common::sim::model_behaviours(cfg.model);
+        let model = swarm_common::run::sim::model_behaviours(cfg.model);
         let robots: Vec<(RobotId, Pose)> = poses
             .iter()
             .filter_map(|p| RobotId::new(p.id).map(|id| (id, p.state().pose)))

@@ -11,9 +11,9 @@ use foxglove::messages::{
     Pose, PosesInFrame, Quaternion, SceneEntity, SceneEntityDeletion, SceneUpdate, TextPrimitive,
     Timestamp, Vector3, line_primitive, scene_entity_deletion,
 };
-use swarm_common::id::RobotId;
-use swarm_common::palette;
-use swarm_common::state::Behaviour;
+use swarm_common::model::id::RobotId;
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::palette;
 
 /// The frame every robot is drawn in.
 pub const WORLD_FRAME: &str = "world";

@@ -5,8 +5,8 @@
 
 use std::collections::BTreeMap;
 
-use swarm_common::event::EventKind;
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
+use swarm_common::run::event::EventKind;
 use swarm_ipc::monitor::MonitorSink;
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::{Announcement, EventMsg, PoseMsg, StatusMsg, TickMsg};
@@ -301,7 +301,7 @@ impl View for Tracker {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarm_common::preset;
+    use swarm_common::run::preset;
     use swarm_ipc::wire::{Roster, Topology};
 
     fn attached(robots: usize) -> Tracker {

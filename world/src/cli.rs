@@ -1,11 +1,11 @@
 //! Command-line interface of `swarm-world` (clap derive). Raw flags are turned into a checked
-//! [`swarm_common::config::Config`] by [`RunArgs::to_config`].
+//! [`swarm_common::run::config::Config`] by [`RunArgs::to_config`].
 
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
-use swarm_common::config::{CenterMode, RngMode};
-use swarm_common::law::Law;
+use swarm_common::model::law::Law;
+use swarm_common::run::config::{CenterMode, RngMode};
 use swarm_ipc::wire::Topology;
 
 const AFTER_HELP: &str = "Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad input.";
@@ -285,11 +285,11 @@ pub enum Backend {
 impl Backend {
     /// The name printed in summaries and written in records.
     pub fn name(self) -> &'static str {
-        swarm_common::summary::Backend::from(self).name()
+        swarm_common::run::summary::Backend::from(self).name()
     }
 }
 
-impl From<Backend> for swarm_common::summary::Backend {
+impl From<Backend> for swarm_common::run::summary::Backend {
     fn from(b: Backend) -> Self {
         match b {
             Backend::InProcess => Self::InProcess,

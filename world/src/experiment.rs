@@ -4,8 +4,8 @@
 
 use std::time::Duration;
 
-use swarm_common::config::Config;
-use swarm_common::summary::RunSummary;
+use swarm_common::run::config::Config;
+use swarm_common::run::summary::RunSummary;
 use swarm_ipc::wire::Topology;
 use swarm_lab::experiment::{self, ExperimentSpec, InProcess, Runner, TableResult};
 

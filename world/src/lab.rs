@@ -130,7 +130,10 @@ pub fn require() -> anyhow::Result<()> {
 
 /// Writes the report of `rec` into `dir` (`run --report`).
 #[cfg(feature = "lab")]
-pub fn report(rec: &swarm_common::record::Record, dir: &std::path::Path) -> anyhow::Result<()> {
+pub fn report(
+    rec: &swarm_common::run::record::Record,
+    dir: &std::path::Path,
+) -> anyhow::Result<()> {
     let files = swarm_lab::report::write(rec, dir)?;
     swarm_common::eline!(
         "swarm-world: report written to {}: {}",
@@ -142,7 +145,7 @@ pub fn report(rec: &swarm_common::record::Record, dir: &std::path::Path) -> anyh
 
 /// Without the lab there is no report; [`require`] refused the run before it started.
 #[cfg(not(feature = "lab"))]
-pub fn report(_: &swarm_common::record::Record, _: &std::path::Path) -> anyhow::Result<()> {
+pub fn report(_: &swarm_common::run::record::Record, _: &std::path::Path) -> anyhow::Result<()> {
     Err(no_lab())
 }
 

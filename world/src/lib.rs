@@ -68,7 +68,7 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
             Ok(())
         }
         cli::Command::Diff { a, b } => {
-            use swarm_common::record::diff::{Parting, config_difference, first_parting};
+            use swarm_common::run::record::diff::{Parting, config_difference, first_parting};
             let (ra, rb) = (recorder::read(a)?, recorder::read(b)?);
             let parting = first_parting(&ra, &rb);
             out::sayln!("{parting}")?;
@@ -86,8 +86,8 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
             }
         }
         cli::Command::Presets => {
-            for name in swarm_common::preset::NAMES {
-                out::sayln!("{name:<12} {}", swarm_common::preset::describe(name))?;
+            for name in swarm_common::run::preset::NAMES {
+                out::sayln!("{name:<12} {}", swarm_common::run::preset::describe(name))?;
             }
             Ok(())
         }

@@ -14,13 +14,13 @@
 use std::time::{Duration, Instant};
 
 use anyhow::bail;
-use swarm_common::config::Config;
-use swarm_common::digest::TrajectoryDigest;
-use swarm_common::event::EventKind;
-use swarm_common::id::{IdVec, RobotId};
-use swarm_common::metrics::{Observation, SwarmMetrics};
-use swarm_common::sim::model_behaviours;
-use swarm_common::summary::RunSummary;
+use swarm_common::model::id::{IdVec, RobotId};
+use swarm_common::run::config::Config;
+use swarm_common::run::digest::TrajectoryDigest;
+use swarm_common::run::event::EventKind;
+use swarm_common::run::metrics::{Observation, SwarmMetrics};
+use swarm_common::run::sim::model_behaviours;
+use swarm_common::run::summary::RunSummary;
 use swarm_ipc::wire::{Command, Request, RunState};
 use swarm_ipc::wire::{EventMsg, StatusMsg, TickMsg, Topology};
 use swarm_ipc::world::WorldPorts;
@@ -801,7 +801,7 @@ impl<'a> Lockstep<'a> {
             self.step,
             self.digest,
             &self.metrics,
-            swarm_common::summary::Backend::Processes,
+            swarm_common::run::summary::Backend::Processes,
             self.wall.as_secs_f64(),
         );
         s.ignored_poses = self.ignored_poses;

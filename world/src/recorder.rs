@@ -1,4 +1,4 @@
-//! Writing run records (`--record FILE`). The format is `swarm_common::record`; this is the
+//! Writing run records (`--record FILE`). The format is `swarm_common::run::record`; this is the
 //! file side of it. Frames are encoded and written by one writer thread fed through a bounded
 //! crossbeam channel, so the tick path never waits on the disk (unless the disk falls a whole
 //! channel behind). Every [`FLUSH_EVERY`] steps the writer flushes: a crash loses at most that
@@ -11,11 +11,11 @@ use std::thread::JoinHandle;
 
 use anyhow::{Context as _, anyhow};
 use crossbeam::channel::{Receiver, Sender, bounded};
-use swarm_common::config::Config;
-use swarm_common::event::Event;
-use swarm_common::id::RobotId;
-use swarm_common::record::{Frame, MAGIC, RobotRecord, VERSION, encode};
-use swarm_common::state::Behaviour;
+use swarm_common::model::id::RobotId;
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::config::Config;
+use swarm_common::run::event::Event;
+use swarm_common::run::record::{Frame, MAGIC, RobotRecord, VERSION, encode};
 
 /// Steps between two flushes: a crash loses at most this many.
 pub const FLUSH_EVERY: u64 = 100;
@@ -41,7 +41,7 @@ impl Recorder {
     pub fn create(
         path: &Path,
         cfg: &Config,
-        backend: swarm_common::summary::Backend,
+        backend: swarm_common::run::summary::Backend,
     ) -> anyhow::Result<Self> {
         swarm_common::usage::check_output_file(path, "record")?;
         let file = File::create(path)
@@ -106,7 +106,7 @@ impl Recorder {
     /// from; false (and nothing written) if it is too large for a frame.
     pub fn checkpoint(&mut self, step: u64, state: Vec<u8>) -> anyhow::Result<bool> {
         // The frame's own fields and lengths take a few bytes beyond the state.
-        if state.len() + 32 > swarm_common::record::MAX_FRAME as usize {
+        if state.len() + 32 > swarm_common::run::record::MAX_FRAME as usize {
             return Ok(false);
         }
         self.send(Msg::Frame(Frame::Checkpoint { step, state }))?;
@@ -279,10 +279,10 @@ pub fn read_bounded(path: &Path, max: u64, what: &str) -> anyhow::Result<Vec<u8>
 /// the user's error, reported in one line.
 ///
 /// The file is read frame by frame through a buffer: its bytes are never held whole.
-pub fn read(path: &Path) -> anyhow::Result<swarm_common::record::Record> {
+pub fn read(path: &Path) -> anyhow::Result<swarm_common::run::record::Record> {
     let size = bounded_size(path, MAX_RECORD_BYTES, "record")?;
     let mut file = std::io::BufReader::with_capacity(64 << 10, Sized::open(path, size, "record")?);
-    let rec = swarm_common::record::Record::read_from(&mut file);
+    let rec = swarm_common::run::record::Record::read_from(&mut file);
     file.get_ref().check(path)?;
     let rec = rec.map_err(|e| crate::UsageError(format!("{}: {e}", path.display())))?;
     rec.validate()

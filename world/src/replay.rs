@@ -6,11 +6,11 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use swarm_common::config::Config;
-use swarm_common::id::IdVec;
-use swarm_common::metrics::RobotMetrics;
-use swarm_common::record::RobotRecord;
-use swarm_common::state::Behaviour;
+use swarm_common::model::id::IdVec;
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::config::Config;
+use swarm_common::run::metrics::RobotMetrics;
+use swarm_common::run::record::RobotRecord;
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::{Announcement, PoseMsg, Roster, StatusMsg, TickMsg, Topology};
 use swarm_ipc::wire::{Command, Request, RunState};
@@ -166,7 +166,7 @@ impl Player {
         let mut roster = Roster::default();
         // Every robot's nearest and farthest at once, without measuring every pair.
         let positions: Vec<_> = robots.iter().map(RobotRecord::position).collect();
-        let separations = swarm_common::extremes::separations(&positions);
+        let separations = swarm_common::run::extremes::separations(&positions);
         for (r, &sep) in robots.iter().zip(&separations) {
             roster.insert(r.id);
             let b = Behaviour::from_index(r.behaviour).unwrap_or(Behaviour::Free);

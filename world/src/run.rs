@@ -5,14 +5,14 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
-use swarm_common::config::{Config, ConfigError};
-use swarm_common::id::RobotId;
-use swarm_common::preset;
-use swarm_common::record::RobotRecord;
-use swarm_common::sim::Simulation;
-use swarm_common::summary::RunSummary;
+use swarm_common::model::id::RobotId;
+use swarm_common::run::config::{Config, ConfigError};
+use swarm_common::run::preset;
+use swarm_common::run::record::RobotRecord;
+use swarm_common::run::sim::Simulation;
+use swarm_common::run::summary::RunSummary;
 // The backend a run, its summary and its record name (the command line's is `cli::Backend`).
-use swarm_common::summary::Backend as Wrote;
+use swarm_common::run::summary::Backend as Wrote;
 
 use crate::UsageError;
 use crate::cli::{Backend, RunArgs};
@@ -25,7 +25,7 @@ impl RunArgs {
         let mut cfg = if let Some(path) = &self.config {
             let bytes = crate::recorder::read_bounded(
                 path,
-                swarm_common::config::MAX_CONFIG_BYTES as u64,
+                swarm_common::run::config::MAX_CONFIG_BYTES as u64,
                 "configuration",
             )?;
             let text = String::from_utf8(bytes).map_err(|_| {
@@ -85,7 +85,7 @@ pub fn run(args: &RunArgs) -> anyhow::Result<()> {
     if args.live {
         // Until stopped: as many steps as a run may have, which is what its record then says
         // (a record's steps are checked against its header's count).
-        cfg.steps = swarm_common::config::MAX_STEPS;
+        cfg.steps = swarm_common::run::config::MAX_STEPS;
     }
     let cfg = cfg;
     for warning in range_warning(&cfg)
@@ -300,7 +300,10 @@ fn read_for_resume(path: &Path, backend: Wrote) -> anyhow::Result<ResumePoint> {
             .into());
         }
     }
-    if let Some(old) = rec.version().filter(|v| *v < swarm_common::record::VERSION) {
+    if let Some(old) = rec
+        .version()
+        .filter(|v| *v < swarm_common::run::record::VERSION)
+    {
         return Err(bad(format!(
             "the record is of version {old}, whose checkpoints this build does not resume (it keeps random streams otherwise); it can still be viewed, reported, exported and replayed"
         ))
@@ -342,7 +345,7 @@ fn resume_point(path: &Path) -> anyhow::Result<(ResumePoint, crate::lockstep::Wo
 fn resume(path: &Path, every: Option<u64>, how: &InProcess<'_>) -> anyhow::Result<RunSummary> {
     let bad = |why: String| UsageError(format!("{}: {why}", path.display()));
     let point = read_for_resume(path, Wrote::InProcess)?;
-    let checkpoint = swarm_common::sim::Checkpoint::decode(&point.state).map_err(bad)?;
+    let checkpoint = swarm_common::run::sim::Checkpoint::decode(&point.state).map_err(bad)?;
     let sim = Simulation::resume(&point.cfg, checkpoint).map_err(bad)?;
     let how = InProcess {
         checkpoint_every: every.unwrap_or(point.every),
@@ -424,7 +427,7 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
                 too_large_said = true;
                 swarm_common::eline!(
                     "swarm-world: step {k}: the checkpoint is too large for a record's frame ({} MiB at most); the run goes on without checkpoints",
-                    swarm_common::record::MAX_FRAME >> 20
+                    swarm_common::run::record::MAX_FRAME >> 20
                 );
             }
         }
@@ -438,7 +441,7 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
     }
     let summary = RunSummary::from_simulation(
         &sim,
-        swarm_common::summary::Backend::InProcess,
+        swarm_common::run::summary::Backend::InProcess,
         start.elapsed().as_secs_f64(),
     );
     if let Some(r) = rec {
@@ -451,7 +454,7 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
 /// beyond the range is never seen, so no attraction to it ever acts (the run goes on as asked).
 fn range_warning(cfg: &Config) -> Option<String> {
     let range = cfg.sensing.range_m;
-    if range <= 0.0 || cfg.model != swarm_common::config::Model::Flock {
+    if range <= 0.0 || cfg.model != swarm_common::run::config::Model::Flock {
         return None;
     }
     let r_att = RobotId::all(cfg.robots.len())

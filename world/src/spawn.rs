@@ -6,7 +6,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
 
 /// The `swarm-agent` executable beside this one.
 pub fn agent_executable() -> anyhow::Result<PathBuf> {

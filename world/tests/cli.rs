@@ -657,16 +657,16 @@ fn issue_11_devices_and_huge_files_are_refused_before_they_are_read() {
         &["/dev/zero", "regular file"],
     );
     let big = dir.path().join("big.toml");
-    let limit = swarm_common::config::MAX_CONFIG_BYTES;
+    let limit = swarm_common::run::config::MAX_CONFIG_BYTES;
     std::fs::write(&big, "#".repeat(limit + 1)).unwrap();
     assert_usage_error(&["run", "--config", big.to_str().unwrap()], &["too large"]);
 }
 
 /// A record of `robots` (each `(id, x)`) at one step, with a valid header.
 fn record_with(path: &std::path::Path, robots: &[(u32, f64)]) {
-    use swarm_common::record::{Frame, MAGIC, RobotRecord, VERSION, encode};
+    use swarm_common::run::record::{Frame, MAGIC, RobotRecord, VERSION, encode};
     let mut bytes = MAGIC.to_vec();
-    let cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+    let cfg = swarm_common::run::preset::by_name("flock-2d").unwrap();
     bytes.extend(encode(&Frame::Header {
         version: VERSION,
         config_toml: cfg.to_toml(),
@@ -677,7 +677,7 @@ fn record_with(path: &std::path::Path, robots: &[(u32, f64)]) {
         robots: robots
             .iter()
             .map(|&(id, x)| RobotRecord {
-                id: swarm_common::id::RobotId::new(id).unwrap(),
+                id: swarm_common::model::id::RobotId::new(id).unwrap(),
                 x,
                 y: 0.0,
                 theta: 0.0,

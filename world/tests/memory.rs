@@ -9,7 +9,7 @@ use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use swarm_common::record::{Frame, MAGIC, RobotRecord, VERSION, encode};
+use swarm_common::run::record::{Frame, MAGIC, RobotRecord, VERSION, encode};
 
 /// Runs `cmd` to its end (killed past a deadline) and gives its peak resident size, bytes.
 #[allow(clippy::zombie_processes)] // reaped by wait4, which std's wait cannot replace here
@@ -66,7 +66,7 @@ fn record(path: &Path, steps: u64, robots: usize) -> u64 {
     for step in 0..steps {
         let robots = (0..robots)
             .map(|i| RobotRecord {
-                id: swarm_common::id::RobotId::from_index(i),
+                id: swarm_common::model::id::RobotId::from_index(i),
                 x: step as f64,
                 y: i as f64,
                 theta: 0.0,

@@ -209,7 +209,7 @@ fn printed_config(args: &[&str]) -> String {
 
 #[test]
 fn issue_21_what_would_not_fit_in_memory_is_refused_with_its_figure() {
-    use swarm_common::record::{Frame, MAGIC, VERSION, encode};
+    use swarm_common::run::record::{Frame, MAGIC, VERSION, encode};
     let dir = tempfile::tempdir().unwrap();
     // A report of 4,096 robots over 40,000 (empty) recorded steps: 3.7 GiB of tracks from a
     // file of a few hundred kilobytes.

@@ -256,13 +256,13 @@ fn issue_22_a_record_of_the_old_layout_is_read_but_not_resumed() {
     let bytes = std::fs::read(&rec).unwrap();
     let len = u32::from_le_bytes(bytes[8..12].try_into().unwrap()) as usize;
     let read = swarm_world::recorder::read(&rec).unwrap();
-    let header = swarm_common::record::Frame::Header {
+    let header = swarm_common::run::record::Frame::Header {
         version: 1,
         config_toml: read.config_toml().unwrap().to_owned(),
         backend: read.backend().unwrap().to_owned(),
     };
-    let mut old = swarm_common::record::MAGIC.to_vec();
-    old.extend(swarm_common::record::encode(&header));
+    let mut old = swarm_common::run::record::MAGIC.to_vec();
+    old.extend(swarm_common::run::record::encode(&header));
     old.extend(&bytes[16 + len..]);
     let old_rec = dir.path().join("old.rec");
     std::fs::write(&old_rec, old).unwrap();

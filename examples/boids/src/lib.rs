@@ -9,8 +9,8 @@
 //! controller steers to (eq. 4.5). With no neighbour, a boid flies straight on.
 
 use swarm_agent::{ControlLaw, Decision, Situation};
-use swarm_common::rng::Mt19937;
-use swarm_common::state::Behaviour;
+use swarm_common::model::rng::Mt19937;
+use swarm_common::model::state::Behaviour;
 
 /// The boids law and its weights.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -96,10 +96,10 @@ impl ControlLaw for Boids {
 mod tests {
     use super::*;
     use std::sync::Arc;
-    use swarm_common::preset;
-    use swarm_common::sim::Simulation;
+    use swarm_common::run::preset;
+    use swarm_common::run::sim::Simulation;
 
-    fn run(cfg: &swarm_common::config::Config) -> Simulation {
+    fn run(cfg: &swarm_common::run::config::Config) -> Simulation {
         let mut sim = Simulation::with_law(cfg, Arc::new(Boids::default())).unwrap();
         sim.run_with(|_| {});
         sim

@@ -10,10 +10,10 @@ use clap::Parser;
 use std::io::Read as _;
 use swarm_boids::Boids;
 
-use swarm_common::config::Config;
-use swarm_common::preset;
-use swarm_common::sim::Simulation;
-use swarm_common::summary::{Backend, RunSummary};
+use swarm_common::run::config::Config;
+use swarm_common::run::preset;
+use swarm_common::run::sim::Simulation;
+use swarm_common::run::summary::{Backend, RunSummary};
 
 const PROGRAM: &str = "swarm-boids";
 
@@ -160,7 +160,7 @@ fn simulate(args: Vec<std::ffi::OsString>) -> ExitCode {
         );
     }
     for e in sim.events() {
-        if e.kind == swarm_common::event::EventKind::Quarantined {
+        if e.kind == swarm_common::run::event::EventKind::Quarantined {
             swarm_common::eline!(
                 "{PROGRAM}: robot {} quarantined at step {}: {}; the run goes on without it",
                 e.id,
@@ -202,8 +202,8 @@ fn study(args: Vec<std::ffi::OsString>) -> ExitCode {
         steps: s.steps,
         robots: s.robots,
         center: match s.center {
-            CenterArg::Peers => swarm_common::config::CenterMode::Peers,
-            CenterArg::Dissertation => swarm_common::config::CenterMode::Dissertation,
+            CenterArg::Peers => swarm_common::run::config::CenterMode::Peers,
+            CenterArg::Dissertation => swarm_common::run::config::CenterMode::Dissertation,
         },
         start: match s.start {
             StartArg::Random => swarm_lab::study::Start::Random,
@@ -214,7 +214,7 @@ fn study(args: Vec<std::ffi::OsString>) -> ExitCode {
         s.name,
         &opts,
         &s.out,
-        &(Arc::new(Boids::default()) as Arc<dyn swarm_common::law::ControlLaw>),
+        &(Arc::new(Boids::default()) as Arc<dyn swarm_common::model::law::ControlLaw>),
     ) {
         Ok(said) => {
             swarm_common::eline!("{PROGRAM}: {said}");
@@ -241,7 +241,7 @@ fn read_config(path: &std::path::Path) -> Result<Config, String> {
     std::fs::File::open(path)
         .and_then(|f| {
             // No more than a configuration may be: a larger file is refused, not read whole.
-            let limit = swarm_common::config::MAX_CONFIG_BYTES as u64 + 1;
+            let limit = swarm_common::run::config::MAX_CONFIG_BYTES as u64 + 1;
             f.take(limit).read_to_string(&mut text)
         })
         .map_err(|e| format!("{shown}: {e}"))?;

@@ -1,9 +1,9 @@
 //! Agent → world, peers and monitor: the pose sample each agent publishes every step.
 
 use iceoryx2::prelude::ZeroCopySend;
-use swarm_common::controller::Velocity;
-use swarm_common::potential::Separation;
-use swarm_common::state::{Behaviour, Command, Pose, RobotState};
+use swarm_common::model::controller::Velocity;
+use swarm_common::model::potential::Separation;
+use swarm_common::model::state::{Behaviour, Command, Pose, RobotState};
 
 /// Bits of [`PoseMsg::flags`].
 pub mod flags {

@@ -1,7 +1,7 @@
 //! World ⇄ monitor: the world's status, and the monitor's control requests (pause, pace, stop).
 
 use iceoryx2::prelude::ZeroCopySend;
-use swarm_common::event::{Event, EventKind};
+use swarm_common::run::event::{Event, EventKind};
 
 wire_codes! {
     /// What the world is doing, as its status says.
@@ -91,7 +91,7 @@ impl ControlMsg {
 }
 
 wire_codes! {
-    /// What happened to a robot, as the world's event says (`swarm_common::event::EventKind`).
+    /// What happened to a robot, as the world's event says (`swarm_common::run::event::EventKind`).
     pub enum EventCode("event kind") {
         /// It joined at the start of the run.
         Joined = 0,
@@ -193,7 +193,7 @@ impl EventMsg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarm_common::id::RobotId;
+    use swarm_common::model::id::RobotId;
 
     #[test]
     fn an_event_crosses_with_its_kind_and_its_detail_cut_at_a_character() {

@@ -1,7 +1,7 @@
 //! The only place service and node names are built. Everything of one swarm lives under
 //! `swarm/<name>/`, so two swarms on one host never see each other.
 
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
 
 /// Longest swarm name: iceoryx2 names are at most 255 bytes (services) and 128 (nodes).
 pub const MAX_SWARM_NAME: usize = 64;

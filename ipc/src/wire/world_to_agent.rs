@@ -3,12 +3,12 @@
 use iceoryx2::prelude::ZeroCopySend;
 use serde::{Deserialize, Serialize};
 
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
 
 use super::MAX_WIRE_ROBOTS;
 use super::PoseMsg;
 use super::agent_to_world::flags;
-use swarm_common::config::Config;
+use swarm_common::run::config::Config;
 
 /// What an agent needs of one peer's pose, as the relay's positions carry it: a whole
 /// [`PoseMsg`] is 144 bytes, and each of N agents reads N of them each tick (at 256 robots that
@@ -286,7 +286,7 @@ impl TickMsg {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use swarm_common::preset;
+    use swarm_common::run::preset;
 
     #[test]
     fn roster_ids_round_trip() {
@@ -393,7 +393,7 @@ pub struct AdmitMsg {
 #[cfg(test)]
 mod announcement_checks {
     use super::*;
-    use swarm_common::preset;
+    use swarm_common::run::preset;
 
     fn with(edit: impl FnOnce(&mut Announcement)) -> Result<Announcement, String> {
         let mut a = Announcement {

@@ -3,13 +3,13 @@
 
 use std::fmt::Write as _;
 
-use swarm_common::config::Config;
-use swarm_common::event::EventKind;
-use swarm_common::metrics::{BsrtCounts, BsrtPercent};
-use swarm_common::record::Record;
-use swarm_common::sim::model_behaviours;
-use swarm_common::state::Behaviour;
-use swarm_common::summary::RunSummary;
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::config::Config;
+use swarm_common::run::event::EventKind;
+use swarm_common::run::metrics::{BsrtCounts, BsrtPercent};
+use swarm_common::run::record::Record;
+use swarm_common::run::sim::model_behaviours;
+use swarm_common::run::summary::RunSummary;
 
 /// The whole document.
 pub(super) fn markdown(

@@ -4,12 +4,12 @@ use std::path::Path;
 
 use anyhow::anyhow;
 use plotters::prelude::*;
-use swarm_common::config::Config;
-use swarm_common::id::{IdVec, RobotId};
-use swarm_common::record::Record;
-use swarm_common::sim::model_behaviours;
-use swarm_common::state::Behaviour;
-use swarm_common::summary::RunSummary;
+use swarm_common::model::id::{IdVec, RobotId};
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::config::Config;
+use swarm_common::run::record::Record;
+use swarm_common::run::sim::model_behaviours;
+use swarm_common::run::summary::RunSummary;
 
 use super::Tracks;
 use crate::figures::{
@@ -284,7 +284,7 @@ pub(super) fn f3_curve(path: &Path, k3: f64, r0: f64) -> anyhow::Result<()> {
     let pts: Vec<(f64, f64)> = (0..100_000)
         .map(|i| 1.0 + 0.01 * f64::from(i))
         .take_while(|r| *r <= r0)
-        .map(|r| (r, swarm_common::apf::f3_curve(k3, r0, r)))
+        .map(|r| (r, swarm_common::model::apf::f3_curve(k3, r0, r)))
         .collect();
     let top = pts.iter().map(|p| p.1).fold(0.0f64, f64::max) * 1.1;
     let root = BitMapBackend::new(path, (900, 600)).into_drawing_area();

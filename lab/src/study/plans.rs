@@ -3,11 +3,11 @@
 
 use std::sync::Arc;
 
-use swarm_common::config::{CenterMode, Config};
-use swarm_common::law::{ControlLaw, Law};
-use swarm_common::preset;
-use swarm_common::sensing::Sensing;
-use swarm_common::state::Behaviour;
+use swarm_common::model::law::{ControlLaw, Law};
+use swarm_common::model::sensing::Sensing;
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::config::{CenterMode, Config};
+use swarm_common::run::preset;
 
 use super::{Case, PanelPlan, Plan, Quantity, Robots, panel};
 
@@ -394,7 +394,7 @@ const FREE_K1: [f64; 3] = [1.0, 0.5, 0.25];
 /// Gain scheduling by behaviour (§5.1): a hysteresis band on the radii, against chattering, and
 /// a slower free action, each alone.
 pub(super) fn schedule(size: Size) -> Plan {
-    use swarm_common::schedule::Scheduled;
+    use swarm_common::model::schedule::Scheduled;
     let mut cases = Vec::new();
     for h in HYSTERESIS {
         let mut cfg = base(size);

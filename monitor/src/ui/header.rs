@@ -4,7 +4,7 @@ use ratatui::style::{Color, Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Paragraph};
 
-use swarm_common::event::EventKind;
+use swarm_common::run::event::EventKind;
 
 use crate::app::{App, WorldState};
 

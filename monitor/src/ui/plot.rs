@@ -8,7 +8,7 @@ use ratatui::widgets::canvas::{Canvas, Circle, Points};
 
 use super::behaviour_color;
 use crate::app::{App, View};
-use swarm_common::id::{IdVec, RobotId};
+use swarm_common::model::id::{IdVec, RobotId};
 
 /// Up to this many robots each is labelled with its id.
 const LABELLED_UP_TO: usize = 16;
@@ -70,7 +70,7 @@ pub fn plot(app: &App) -> Canvas<'static, impl Fn(&mut ratatui::widgets::canvas:
         .iter()
         .filter(|&&(i, _, _)| current.len() <= LABELLED_UP_TO || i == selected)
         .map(|&(i, x, y)| {
-            let (r, g, b) = swarm_common::palette::robot(i);
+            let (r, g, b) = swarm_common::run::palette::robot(i);
             (x + extent / 30.0, y, i.to_string(), Color::Rgb(r, g, b))
         })
         .collect();

@@ -7,10 +7,10 @@ use ratatui::widgets::{Block, Paragraph};
 
 use super::behaviour_color;
 use crate::app::App;
-use swarm_common::controller::norm;
-use swarm_common::flocking::FlockingTrack;
-use swarm_common::id::RobotId;
-use swarm_common::state::{Behaviour, Pose};
+use swarm_common::model::controller::norm;
+use swarm_common::model::id::RobotId;
+use swarm_common::model::state::{Behaviour, Pose};
+use swarm_common::run::flocking::FlockingTrack;
 
 /// Largest swarm shown as a matrix.
 pub const MATRIX_MAX: usize = 16;
@@ -134,7 +134,7 @@ fn flocking_line(app: &App) -> Line<'static> {
         p.as_ref()
             .map(|p| (p.v * p.theta.cos(), p.v * p.theta.sin()))
     });
-    let order = swarm_common::flocking::order_of(moving)
+    let order = swarm_common::run::flocking::order_of(moving)
         .map_or_else(|| "-".to_owned(), |o| format!("{o:.3}"));
     Line::from(format!(
         "order {order}   polarisation {:.3}   components {} (link {} m)   λ₂ {}   closest {}   in contact {} (radius {} m)",

@@ -31,7 +31,7 @@ const COLUMNS: usize = 14;
 const DROP_ORDER: [usize; COLUMNS - 2] = [1, 3, 6, 8, 7, 11, 12, 5, 4, 13, 10, 9];
 
 /// One robot's cells as text, with the style of each.
-fn cells(app: &App, id: swarm_common::id::RobotId, tick: u64) -> Vec<(String, Style)> {
+fn cells(app: &App, id: swarm_common::model::id::RobotId, tick: u64) -> Vec<(String, Style)> {
     let plain = |s: String| (s, Style::default());
     let Some(p) = app.robots[id] else {
         let mut row = vec![
@@ -65,7 +65,7 @@ fn cells(app: &App, id: swarm_common::id::RobotId, tick: u64) -> Vec<(String, St
             "-".to_owned()
         }
     };
-    let (r, g, bl) = swarm_common::palette::robot(id);
+    let (r, g, bl) = swarm_common::run::palette::robot(id);
     vec![
         // The robot's own colour, as in every figure.
         (
@@ -152,7 +152,7 @@ pub fn robot_table(frame: &mut Frame, app: &App, area: Rect) {
     let legend = app
         .model()
         .map(|m| {
-            swarm_common::sim::model_behaviours(m)
+            swarm_common::run::sim::model_behaviours(m)
                 .iter()
                 .map(|b| &b.name()[..3])
                 .collect::<Vec<_>>()
@@ -196,7 +196,7 @@ mod tests {
         let app = crate::testing::synthetic(4);
         for width in [60u16, 80, 120, 200] {
             let text = screen(&app, width);
-            for id in swarm_common::id::RobotId::all(4) {
+            for id in swarm_common::model::id::RobotId::all(4) {
                 let p = app.robots[id].unwrap();
                 let x = format!("{:.2}", p.x);
                 let bsrt: Vec<String> = app
@@ -225,8 +225,8 @@ mod tests {
 
     #[test]
     fn issue_26_a_robot_out_of_the_roster_says_why_when_the_world_said() {
-        use swarm_common::event::{Event, EventKind};
-        use swarm_common::id::RobotId;
+        use swarm_common::model::id::RobotId;
+        use swarm_common::run::event::{Event, EventKind};
         use swarm_ipc::wire::{EventMsg, Roster, TickMsg};
         let mut app = crate::testing::synthetic(4);
         let (two, three) = (RobotId::from_index(1), RobotId::from_index(2));
@@ -276,10 +276,11 @@ mod tests {
                 .unwrap_or_default()
         };
         let before = screen(&app, 150);
-        let one = swarm_common::id::RobotId::FIRST;
+        let one = swarm_common::model::id::RobotId::FIRST;
         if let Some(p) = app.robots[one].as_mut() {
             // From a short state name to a long one, and a pose a digit wider.
-            p.behaviour = u8::try_from(swarm_common::state::Behaviour::Attraction.index()).unwrap();
+            p.behaviour =
+                u8::try_from(swarm_common::model::state::Behaviour::Attraction.index()).unwrap();
             p.x = -123.456;
         }
         let after = screen(&app, 150);
@@ -303,7 +304,7 @@ mod tests {
     #[test]
     fn issue_27_each_robot_s_law_is_shown_as_its_agent_says_it() {
         let mut app = crate::testing::synthetic(4);
-        let two = swarm_common::id::RobotId::new(2).unwrap();
+        let two = swarm_common::model::id::RobotId::new(2).unwrap();
         if let Some(p) = app.robots[two].as_mut() {
             p.law = swarm_ipc::wire::PoseMsg::law_field("boids\u{1b}[2J");
         }

@@ -8,7 +8,7 @@ use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
 use swarm_ipc::claim::{self, Claim};
 use swarm_ipc::doorbell::{Doorbell, MAX_SPIN};
 use swarm_ipc::wire::{PeerPos, PoseMsg};

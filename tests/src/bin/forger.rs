@@ -21,7 +21,7 @@ use std::process::ExitCode;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
-use swarm_common::id::RobotId;
+use swarm_common::model::id::RobotId;
 use swarm_ipc::doorbell::Doorbell;
 use swarm_ipc::wire::Request;
 use swarm_ipc::wire::agent_to_world::flags;

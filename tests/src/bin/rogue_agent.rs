@@ -25,7 +25,7 @@ fn main() -> ExitCode {
         id,
         domain: None,
     };
-    let Some(who) = swarm_common::id::RobotId::new(id) else {
+    let Some(who) = swarm_common::model::id::RobotId::new(id) else {
         return usage();
     };
     let law = |panics| Failing {

@@ -5,7 +5,7 @@
 
 use std::time::{Duration, Instant};
 
-use swarm_common::id::{IdVec, RobotId};
+use swarm_common::model::id::{IdVec, RobotId};
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::{AdmitMsg, PoseMsg, Roster};
 use swarm_ipc::world::{SenderId, WorldPorts};

@@ -7,12 +7,12 @@
 //! their world.
 
 use serde::{Deserialize, Serialize};
-use swarm_common::config::Config;
-use swarm_common::digest::TrajectoryDigest;
-use swarm_common::event::Event;
-use swarm_common::id::RobotId;
-use swarm_common::metrics::SwarmMetrics;
-use swarm_common::resume::RobotCheckpoint;
+use swarm_common::model::id::RobotId;
+use swarm_common::run::config::Config;
+use swarm_common::run::digest::TrajectoryDigest;
+use swarm_common::run::event::Event;
+use swarm_common::run::metrics::SwarmMetrics;
+use swarm_common::run::resume::RobotCheckpoint;
 use swarm_ipc::wire::{PoseMsg, Roster};
 
 use super::flocking::FlockingThread;
@@ -46,14 +46,14 @@ pub(crate) struct WorldCheckpoint {
 
 impl WorldCheckpoint {
     pub(crate) fn encode(&self) -> Vec<u8> {
-        swarm_common::record::encode_state(self)
+        swarm_common::run::record::encode_state(self)
     }
 
     /// The checkpoint in `bytes`, if it is one of a run of `cfg` (bounded as a record's reader
     /// is: a forged length allocates nothing).
     pub(crate) fn decode(bytes: &[u8], cfg: &Config) -> Result<Self, String> {
         let (cp, _): (Self, usize) =
-            swarm_common::record::decode_state::<Self, MAX_BYTES>(bytes, "the checkpoint")?;
+            swarm_common::run::record::decode_state::<Self, MAX_BYTES>(bytes, "the checkpoint")?;
         let n = cfg.robots.len();
         let fits = cp.step <= cfg.steps
             && cp.held.len() == n
@@ -97,7 +97,7 @@ impl WorldCheckpoint {
     }
 
     /// Every robot's position at the checkpoint, by id.
-    pub(crate) fn poses(&self) -> Vec<swarm_common::state::Pose> {
+    pub(crate) fn poses(&self) -> Vec<swarm_common::model::state::Pose> {
         self.held.iter().map(|h| h.state().pose).collect()
     }
 
@@ -228,7 +228,7 @@ impl super::Lockstep<'_> {
                 } else {
                     Err(format!(
                         "it is larger than a record's frame ({} MiB)",
-                        swarm_common::record::MAX_FRAME >> 20
+                        swarm_common::run::record::MAX_FRAME >> 20
                     ))
                 }
             }

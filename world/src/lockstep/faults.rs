@@ -6,8 +6,8 @@
 use std::collections::VecDeque;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 
-use swarm_common::event::{Event, EventKind};
-use swarm_common::id::{IdVec, RobotId};
+use swarm_common::model::id::{IdVec, RobotId};
+use swarm_common::run::event::{Event, EventKind};
 use swarm_ipc::liveness::{Activity, activity, process_alive};
 use swarm_ipc::wire::{PoseMsg, Roster};
 
@@ -294,7 +294,7 @@ mod tests {
 
     #[test]
     fn an_eviction_takes_a_robot_out_once_and_logs_why_then_that_it_left() {
-        let cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+        let cfg = swarm_common::run::preset::by_name("flock-2d").unwrap();
         let mut members = Members::new(&cfg, 1);
         // A swarm name no test runs: nothing here asks for a sweep (only a death does).
         let mut faults = Faults::new("t-unit-evict", 4);

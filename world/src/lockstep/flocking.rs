@@ -6,10 +6,10 @@
 use std::thread::JoinHandle;
 
 use crossbeam::channel::{Receiver, Sender, bounded};
-use swarm_common::flocking::FlockingTrack;
-use swarm_common::geometry::distance;
-use swarm_common::id::RobotId;
-use swarm_common::state::Pose;
+use swarm_common::model::geometry::distance;
+use swarm_common::model::id::RobotId;
+use swarm_common::model::state::Pose;
+use swarm_common::run::flocking::FlockingTrack;
 
 type Present = Vec<(RobotId, Pose)>;
 

@@ -4,9 +4,9 @@
 
 use std::time::Duration;
 
-use swarm_common::config::Config;
-use swarm_common::id::{IdVec, RobotId};
-use swarm_common::state::Behaviour;
+use swarm_common::model::id::{IdVec, RobotId};
+use swarm_common::model::state::Behaviour;
+use swarm_common::run::config::Config;
 use swarm_ipc::wire::{PoseMsg, Roster};
 use swarm_ipc::world::WorldPorts;
 
@@ -253,7 +253,7 @@ mod tests {
 
     #[test]
     fn only_roster_robots_move_and_an_evicted_one_comes_back_where_it_rejoins() {
-        let cfg = swarm_common::preset::by_name("flock-2d").unwrap();
+        let cfg = swarm_common::run::preset::by_name("flock-2d").unwrap();
         let mut m = Members::new(&cfg, 7);
         let (one, two) = (RobotId::from_index(0), RobotId::from_index(1));
         assert_eq!(m.roster().len(), 4);

@@ -3,9 +3,9 @@
 
 use std::time::{Duration, Instant};
 
-use swarm_common::config::{Config, RngMode};
-use swarm_common::id::RobotId;
-use swarm_common::summary::RunSummary;
+use swarm_common::model::id::RobotId;
+use swarm_common::run::config::{Config, RngMode};
+use swarm_common::run::summary::RunSummary;
 use swarm_ipc::wire::{Announcement, service_names};
 use swarm_ipc::world::WorldPorts;
 
@@ -61,7 +61,7 @@ fn run_from(
         .map_err(crate::ipc_error)?;
     if let Some(cp) = &resume {
         ports
-            .offer_resume(&swarm_common::resume::table::encode(
+            .offer_resume(&swarm_common::run::resume::table::encode(
                 &cp.robots,
                 &cp.poses(),
             ))
@@ -89,7 +89,7 @@ fn run_from(
         Some(path) => Some(Recorder::create(
             path,
             cfg,
-            swarm_common::summary::Backend::Processes,
+            swarm_common::run::summary::Backend::Processes,
         )?),
         None => None,
     };

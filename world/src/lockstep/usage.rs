@@ -5,8 +5,8 @@
 
 use std::time::Instant;
 
-use swarm_common::id::IdVec;
-use swarm_common::summary::Resources;
+use swarm_common::model::id::IdVec;
+use swarm_common::run::summary::Resources;
 use swarm_ipc::liveness::activity;
 use swarm_ipc::wire::Roster;
 

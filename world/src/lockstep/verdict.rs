@@ -2,7 +2,7 @@
 //! from the pose and what the world knows of its robot, and carried out by the lockstep. Kept
 //! apart so that every rule has a test of its own.
 
-use swarm_common::id::{IdVec, RobotId};
+use swarm_common::model::id::{IdVec, RobotId};
 use swarm_ipc::wire::agent_to_world::flags;
 use swarm_ipc::wire::{PoseMsg, Roster};
 use swarm_ipc::world::SenderId;

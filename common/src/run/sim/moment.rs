@@ -1,0 +1,333 @@
+//! One step of the in-process simulator, shared among threads: what every robot's step reads
+//! (the swarm as the step before left it), and the parts the robots are cut into, one of
+//! which also measures the flocking metrics of the step's poses meanwhile.
+
+use std::ops::Range;
+use std::time::{Duration, Instant};
+
+use crate::model::geometry::{distance, distances_from, within};
+use crate::model::grid::Grid;
+use crate::model::id::RobotId;
+use crate::model::law::ControlLaw;
+use crate::model::neighbours::{Peers, Seen};
+use crate::model::params::ModelParams;
+use crate::model::rng::Mt19937;
+use crate::model::sensing::Perception;
+use crate::model::state::{Pose, RobotState};
+use crate::model::step::{StepOutcome, step_checked};
+use crate::run::flocking::FlockingTrack;
+
+/// What every robot's step at one moment reads: the swarm as the step before left it.
+pub(super) struct Moment<'a> {
+    pub k: u64,
+    pub params: &'a [ModelParams],
+    /// The law every robot steers by, when not its configuration's.
+    pub law: Option<&'a dyn ControlLaw>,
+    pub robots: &'a [RobotState],
+    /// Every robot's id, position and heading, in id order.
+    pub all: Seen<'a>,
+    /// The poses a delayed perception reads (imperfect sensing).
+    pub delayed: Option<&'a [Pose]>,
+    /// The robots of `delayed` by cell, when a range lets a robot look only near itself.
+    pub grid: Option<&'a Grid>,
+    pub interacting: bool,
+    /// Every robot and its pose at this step, for the flocking metrics.
+    pub present: &'a [(RobotId, Pose)],
+    /// Every pair's distance, `[i * n + j]`, when they were measured before the step.
+    pub distances: Option<Matrix<'a>>,
+    /// The robots taken out (by index), once any is: `all` then holds the others only, and
+    /// `slots[i]` is robot i's place in it.
+    pub gone: Option<(&'a [bool], &'a [usize])>,
+}
+
+/// The distances of every pair, measured once each, `[i * n + j]`.
+#[derive(Clone, Copy)]
+pub(super) struct Matrix<'a> {
+    pub d: &'a [f64],
+    /// Whether both halves are filled; else only `i < j` is, and a robot reads its row's
+    /// first part down its column.
+    pub full: bool,
+}
+
+/// One thread's buffers, kept from step to step to reuse the allocations.
+#[derive(Clone, Debug, Default)]
+pub(super) struct Scratch {
+    /// The distances to what a robot perceives.
+    distances: Vec<f64>,
+    /// A robot's distances to every robot, or to those before it (perfect sensing).
+    row: Vec<f64>,
+    /// The robots near it, from the grid.
+    near: Vec<usize>,
+    /// The robots of this part whose law failed at this step, and how.
+    pub failed: Vec<(usize, String)>,
+}
+
+/// The random streams of one part of a step.
+pub(super) enum Rngs<'a> {
+    /// The swarm's one stream.
+    One(&'a mut Mt19937),
+    /// One per robot of the part.
+    Each(&'a mut [Mt19937]),
+}
+
+/// The robots one thread steps, with what their steps change, and perhaps the flocking
+/// metrics to measure as well.
+pub(super) struct Part<'a> {
+    pub range: Range<usize>,
+    pub rngs: Rngs<'a>,
+    /// The robots' perceptions (empty under perfect sensing).
+    pub perception: &'a mut [Perception],
+    pub out: &'a mut Vec<StepOutcome>,
+    pub scratch: &'a mut Scratch,
+    pub flocking: Option<&'a mut FlockingTrack>,
+}
+
+impl<'a> Part<'a> {
+    /// The parts `ranges` of a step, with their streams, perceptions, outcomes and buffers;
+    /// the first measures the flocking metrics too.
+    pub fn cut(
+        ranges: &[Range<usize>],
+        rngs: Vec<Rngs<'a>>,
+        perceptions: Vec<&'a mut [Perception]>,
+        (outs, scratch): (&'a mut [Vec<StepOutcome>], &'a mut [Scratch]),
+        mut flocking: Option<&'a mut FlockingTrack>,
+    ) -> Vec<Self> {
+        ranges
+            .iter()
+            .cloned()
+            .zip(rngs)
+            .zip(perceptions)
+            .zip(outs.iter_mut().zip(scratch))
+            .map(|(((range, rngs), perception), (out, scratch))| Self {
+                range,
+                rngs,
+                perception,
+                out,
+                scratch,
+                flocking: flocking.take(),
+            })
+            .collect()
+    }
+}
+
+impl Moment<'_> {
+    /// [`Self::step`] of `part`, timed, for the balance of several parts.
+    pub fn run(&self, part: Part<'_>) -> Duration {
+        let started = Instant::now();
+        self.step(part);
+        started.elapsed()
+    }
+
+    /// Steps `part`: its flocking metrics first, then its robots.
+    pub fn step(&self, part: Part<'_>) {
+        let Part {
+            range,
+            mut rngs,
+            perception,
+            out,
+            scratch,
+            flocking,
+        } = part;
+        if let Some(track) = flocking {
+            self.observe_flocking(track);
+        }
+        out.clear();
+        scratch.failed.clear();
+        // A robot out stays where it was, and one whose law fails now stays at this step.
+        let stay = |i: usize| StepOutcome {
+            next: self.robots[i],
+            separation: None,
+            sampled: false,
+        };
+        for (o, i) in range.enumerate() {
+            if self.gone.is_some_and(|(gone, _)| gone[i]) {
+                out.push(stay(i));
+                continue;
+            }
+            let rng = match &mut rngs {
+                Rngs::One(rng) => &mut **rng,
+                Rngs::Each(v) => &mut v[o],
+            };
+            match self.step_one(i, perception.get_mut(o), rng, scratch) {
+                Ok(next) => out.push(next),
+                Err(why) => {
+                    scratch.failed.push((i, why));
+                    out.push(stay(i));
+                }
+            }
+        }
+    }
+
+    /// The flocking metrics of this step's poses: from the distances already measured, or from
+    /// the track's own grid (as the world measures them; the same bits).
+    fn observe_flocking(&self, track: &mut FlockingTrack) {
+        let present = self.present;
+        match self.distances {
+            Some(m) => track.observe_measured(present, m.d),
+            None => track.observe(present, |i, j| {
+                distance(present[i].1.position(), present[j].1.position())
+            }),
+        }
+    }
+
+    /// Robot `i`'s step, perceiving through `perception` (imperfect sensing) and drawing from
+    /// `rng`, or why its law gave none.
+    fn step_one(
+        &self,
+        i: usize,
+        perception: Option<&mut Perception>,
+        rng: &mut Mt19937,
+        scratch: &mut Scratch,
+    ) -> Result<StepOutcome, String> {
+        let me = self.robots[i];
+        let p = &self.params[i];
+        let id = RobotId::from_index(i);
+        let law = self.law.unwrap_or_else(|| p.law.get());
+        let mut step = |peers| {
+            step_checked(p, law, id, self.k, &me, peers, rng)
+                .map_err(|failure| format!("its law '{}' {failure}", law.name()))
+        };
+        let Some(perception) = perception else {
+            // Models without interaction have no peers and no distances.
+            let peers = if self.interacting {
+                let n = self.all.len();
+                match (self.distances, self.gone) {
+                    (_, Some((_, slots))) => {
+                        // The robots still in, from its place among them.
+                        let all = self.all.positions();
+                        scratch.row.resize(n, 0.0);
+                        distances_from(all[slots[i]], all, &mut scratch.row);
+                        Peers::without(self.all, &scratch.row, slots[i])
+                    }
+                    (distances, None) => match distances {
+                        Some(Matrix { d, full: true }) => {
+                            Peers::without(self.all, &d[i * n..(i + 1) * n], i)
+                        }
+                        Some(Matrix { d, full: false }) => {
+                            scratch.row.clear();
+                            scratch.row.extend((0..i).map(|j| d[j * n + i]));
+                            Peers::around(self.all, &scratch.row, &d[i * n + i + 1..(i + 1) * n], i)
+                        }
+                        None => {
+                            // Its own row ([`super::MATRIX_UP_TO`]).
+                            let all = self.all.positions();
+                            scratch.row.resize(n, 0.0);
+                            distances_from(all[i], all, &mut scratch.row);
+                            Peers::without(self.all, &scratch.row, i)
+                        }
+                    },
+                }
+            } else {
+                Peers::none()
+            };
+            return step(peers);
+        };
+        // Every robot perceives the same delayed true positions in id order, as an agent
+        // delays what it is given; what it perceives then has its own distances.
+        let at = me.pose.position();
+        let delayed = self.delayed.unwrap_or_default();
+        // The range is measured from where the robot was at the delayed step too.
+        let from = delayed.get(i).map_or(at, Pose::position);
+        // Out of range is not perceived and draws nothing (readings are never lost with a
+        // grid): the robots near it, in id order, are perceived as every robot would be.
+        let out = |j: usize| self.gone.is_some_and(|(gone, _)| gone[j]);
+        let seen = if let Some(grid) = self.grid {
+            let range = perception.range_m();
+            let near = |j: usize| !out(j) && within(from, delayed[j].position(), range);
+            grid.near_sorted(from, i, near, &mut scratch.near);
+            let peers = scratch
+                .near
+                .iter()
+                .map(|&j| (RobotId::from_index(j), delayed[j]));
+            perception.perceive_in_range(peers)
+        } else {
+            let peers = (0..delayed.len())
+                .filter(|&j| self.interacting && j != i && !out(j))
+                .map(|j| (RobotId::from_index(j), delayed[j]));
+            perception.perceive_delayed(from, peers)
+        };
+        let peers = Peers::measure(at, seen, &mut scratch.distances);
+        step(peers)
+    }
+}
+
+/// How many robots the part that also measures the flocking metrics steps, learnt from the
+/// last steps' times: the parts then end together. Only where a robot is stepped depends on
+/// it (and so on the clock), never what its step computes.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Balance {
+    /// That part's robots as a share of an even part's: below 1 when the flocking metrics take
+    /// long, above when its thread runs faster than the others.
+    share: f64,
+}
+
+impl Default for Balance {
+    fn default() -> Self {
+        Self { share: 1.0 }
+    }
+}
+
+impl Balance {
+    /// The parts `n` robots are cut into on `threads` threads, the first of which also
+    /// measures the flocking metrics if `flocking`. With one stream for the swarm (`shared`),
+    /// one part steps every robot, and the flocking metrics have a thread of their own.
+    pub fn ranges(
+        self,
+        n: usize,
+        threads: usize,
+        flocking: bool,
+        shared: bool,
+    ) -> Vec<Range<usize>> {
+        if shared {
+            return if flocking && threads > 1 {
+                vec![0..0, 0..n]
+            } else {
+                std::iter::once(0..n).collect()
+            };
+        }
+        if !flocking || threads < 2 {
+            return super::parallel::even(n, threads);
+        }
+        #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)] // share >= 0
+        let first = ((n as f64 / threads as f64) * self.share).round() as usize;
+        let first = first.min(n);
+        std::iter::once(0..first)
+            .chain(
+                super::parallel::even(n - first, threads - 1)
+                    .into_iter()
+                    .map(|r| r.start + first..r.end + first),
+            )
+            .collect()
+    }
+
+    /// Learns from the times `took` of the parts `ranges` (the first measured the flocking
+    /// metrics too): what the flocking metrics cost, and so how many robots the first part
+    /// should have for the parts to end together.
+    pub fn learn(&mut self, ranges: &[Range<usize>], took: &[Duration]) {
+        let (Some(first), Some(others)) = (ranges.first(), ranges.get(1..)) else {
+            return;
+        };
+        let robots: usize = others.iter().map(Range::len).sum();
+        let time: f64 = took
+            .get(1..)
+            .unwrap_or_default()
+            .iter()
+            .map(Duration::as_secs_f64)
+            .sum();
+        if robots == 0 || others.is_empty() || time <= 0.0 {
+            return;
+        }
+        let per_robot = time / robots as f64;
+        let even = (robots + first.len()) as f64 / ranges.len() as f64;
+        let flocking = took[0].as_secs_f64() - per_robot * first.len() as f64;
+        // The first part ends with the others when its robots take what theirs do less the
+        // flocking metrics: n₀ = (n − F (T − 1) / ρ) / T.
+        let parts = ranges.len() as f64;
+        let n = robots as f64 + first.len() as f64;
+        // (A negative F: its thread ran faster than the others.)
+        let want = (n - flocking * (parts - 1.0) / per_robot) / parts;
+        let share = (want / even).clamp(0.0, parts);
+        // Halfway there each step: one noisy step moves it little.
+        self.share = 0.5 * (self.share + share);
+    }
+}
