@@ -7,6 +7,7 @@
 pub mod apf;
 pub mod controller;
 pub mod drive;
+pub mod gains;
 pub mod geometry;
 pub mod grid;
 pub mod id;

@@ -27,12 +27,12 @@ fn overrides_equal_to_the_swarms_values_give_todays_trajectory_to_the_bit() {
     let plain = flock(600);
     let mut same = plain.clone();
     for r in &mut same.robots {
-        r.k1 = Some(plain.k1);
-        r.k2 = Some(plain.k2);
-        r.k3 = Some(plain.k3);
-        r.k_random = Some(plain.k_random);
-        r.r_rep = Some(plain.r_rep);
-        r.r_att = Some(plain.r_att);
+        r.own.k1 = Some(plain.gains.k1);
+        r.own.k2 = Some(plain.gains.k2);
+        r.own.k3 = Some(plain.gains.k3);
+        r.own.k_random = Some(plain.gains.k_random);
+        r.own.r_rep = Some(plain.gains.r_rep);
+        r.own.r_att = Some(plain.gains.r_att);
     }
     assert!(same.is_heterogeneous());
     assert_eq!(digest(&same), digest(&plain));
@@ -46,13 +46,13 @@ fn overrides_equal_to_the_swarms_values_give_todays_trajectory_to_the_bit() {
 fn each_robot_steps_with_its_own_parameters() {
     let plain = flock(600);
     let mut mixed = plain.clone();
-    mixed.robots[2].r_rep = Some(5.0);
-    mixed.robots[2].k3 = Some(20.0);
-    mixed.robots[5].k1 = Some(0.5);
+    mixed.robots[2].own.r_rep = Some(5.0);
+    mixed.robots[2].own.k3 = Some(20.0);
+    mixed.robots[5].own.k1 = Some(0.5);
     let id = |i| RobotId::new(i).unwrap();
-    assert_eq!(mixed.params_of(id(3)).r_rep, 5.0);
-    assert_eq!(mixed.params_of(id(3)).r_att, plain.r_att);
-    assert_eq!(mixed.params_of(id(6)).k1, 0.5);
+    assert_eq!(mixed.params_of(id(3)).gains.r_rep, 5.0);
+    assert_eq!(mixed.params_of(id(3)).gains.r_att, plain.gains.r_att);
+    assert_eq!(mixed.params_of(id(6)).gains.k1, 0.5);
     assert_eq!(mixed.params_of(id(1)), plain.params_of(id(1)));
     assert_ne!(digest(&mixed), digest(&plain));
     let mut sim = Simulation::new(&mixed).unwrap();
@@ -62,8 +62,8 @@ fn each_robot_steps_with_its_own_parameters() {
     let p3 = summary.per_robot[2]
         .params
         .expect("a heterogeneous summary lists parameters");
-    assert_eq!((p3.r_rep, p3.k3), (5.0, 20.0));
-    assert_eq!(summary.per_robot[5].params.map(|p| p.k1), Some(0.5));
+    assert_eq!((p3.gains.r_rep, p3.gains.k3), (5.0, 20.0));
+    assert_eq!(summary.per_robot[5].params.map(|p| p.gains.k1), Some(0.5));
     assert!(summary.to_text().contains("K1"), "{}", summary.to_text());
     // A homogeneous swarm's summary stays as it was.
     let mut sim = Simulation::new(&plain).unwrap();
@@ -79,11 +79,11 @@ fn each_robot_steps_with_its_own_parameters() {
 #[test]
 fn a_robots_own_parameters_keep_the_swarms_rules() {
     let mut cfg = flock(10);
-    cfg.robots[3].r_rep = Some(cfg.r_att + 1.0);
+    cfg.robots[3].own.r_rep = Some(cfg.gains.r_att + 1.0);
     let err = cfg.validate().unwrap_err().to_string();
     assert!(err.starts_with("robot 4:"), "{err}");
     let mut cfg = flock(10);
-    cfg.robots[0].k1 = Some(f64::NAN);
+    cfg.robots[0].own.k1 = Some(f64::NAN);
     assert!(cfg.validate().unwrap_err().to_string().contains("robot 1"));
     let text = flock(10).to_toml().replacen("theta", "k9 = 1.0\ntheta", 1);
     assert!(

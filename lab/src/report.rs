@@ -178,7 +178,9 @@ pub fn write(rec: &Record, dir: &Path) -> anyhow::Result<Vec<String>> {
         fig("star.png", title, &|p| star(p, rec, &t))?;
         if cfg.model == Model::ApfRepulse {
             let title = "The repulsive function f3 (Fig. 3.3, code B.3)";
-            fig("f3.png", title, &|p| f3_curve(p, cfg.k3, cfg.r_rep))?;
+            fig("f3.png", title, &|p| {
+                f3_curve(p, cfg.gains.k3, cfg.gains.r_rep)
+            })?;
         }
     }
     fig(

@@ -143,9 +143,9 @@ fn scatter(cfg: &mut Config, seed: u64) -> Result<(), String> {
     use std::f64::consts::{PI, TAU};
     let n = cfg.robots.len();
     let (radius, gap) = match cfg.model {
-        Model::ApfRepulse => (cfg.r_rep, 0.0),
-        Model::ApfAttract => (cfg.r_att, 0.0),
-        Model::Flock | Model::Pair => (cfg.r_att * (n as f64).sqrt() / 2.0, cfg.r_rep),
+        Model::ApfRepulse => (cfg.gains.r_rep, 0.0),
+        Model::ApfAttract => (cfg.gains.r_att, 0.0),
+        Model::Flock | Model::Pair => (cfg.gains.r_att * (n as f64).sqrt() / 2.0, cfg.gains.r_rep),
     };
     let log_spread = cfg.model == Model::ApfRepulse;
     #[allow(clippy::cast_possible_truncation)] // the two halves of the seed
@@ -730,11 +730,11 @@ mod tests {
             };
             assert_eq!(at(&a), at(&b), "one seed, one start");
             assert_ne!(at(&a), at(&c));
-            let radius = cfg.r_att * (n as f64).sqrt() / 2.0;
+            let radius = cfg.gains.r_att * (n as f64).sqrt() / 2.0;
             for (i, p) in a.robots.iter().enumerate() {
                 assert!(p.x.hypot(p.y) <= radius);
                 for q in &a.robots[i + 1..] {
-                    assert!((p.x - q.x).hypot(p.y - q.y) > cfg.r_rep);
+                    assert!((p.x - q.x).hypot(p.y - q.y) > cfg.gains.r_rep);
                 }
             }
             a.validate().unwrap();

@@ -8,7 +8,8 @@ use std::path::Path;
 use anyhow::{Context as _, anyhow};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use plotters::prelude::*;
-use swarm_common::run::config::{Config, Model};
+use swarm_common::model::gains::Gain;
+use swarm_common::run::config::{Config, Model, NumericKey};
 use swarm_common::run::preset;
 use swarm_common::run::sim::Simulation;
 
@@ -25,72 +26,9 @@ pub struct Axis {
     pub values: Vec<f64>,
 }
 
-/// A parameter a sweep may set: its key and how it is set. One table for both, so that no key
-/// can be accepted without its own setter (a key missing from a separate match once set
-/// `sampling_period_s` instead).
-type Setter = fn(&mut Config, f64);
-
-/// The key `schedule.BEHAVIOUR.NAME` and its setter.
-macro_rules! scheduled {
-    ($behaviour:ident, $name:ident) => {
-        (
-            concat!("schedule.", stringify!($behaviour), ".", stringify!($name)),
-            |c: &mut Config, v| {
-                c.schedule
-                    .$behaviour
-                    .get_or_insert_with(Default::default)
-                    .$name = Some(v);
-            },
-        )
-    };
-}
-
-const PARAMS: [(&str, Setter); 37] = [
-    ("k1", |c, v| c.k1 = v),
-    ("k2", |c, v| c.k2 = v),
-    ("k3", |c, v| c.k3 = v),
-    ("k_random", |c, v| c.k_random = v),
-    ("r_rep", |c, v| c.r_rep = v),
-    ("r_att", |c, v| c.r_att = v),
-    ("r_desired", |c, v| c.r_desired = v),
-    ("epsilon", |c, v| c.epsilon = v),
-    ("sampling_period_s", |c, v| c.sampling_period_s = v),
-    ("v_max", |c, v| c.v_max = v),
-    ("omega_max", |c, v| c.omega_max = v),
-    ("robot_radius_m", |c, v| c.robot_radius_m = v),
-    ("wheel_base_m", |c, v| c.wheel_base_m = v),
-    ("wheel_speed_max", |c, v| c.wheel_speed_max = v),
-    ("tau_s", |c, v| c.tau_s = v),
-    ("a_max", |c, v| c.a_max = v),
-    ("alpha_max", |c, v| c.alpha_max = v),
-    // The `[sensing]` table's keys.
-    ("range_m", |c, v| c.sensing.range_m = v),
-    ("noise_sd_m", |c, v| c.sensing.noise_sd_m = v),
-    // A whole number of 0 or more: `parse_axis` checked it.
-    #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)]
-    ("delay_steps", |c, v| c.sensing.delay_steps = v as u64),
-    ("loss", |c, v| c.sensing.loss = v),
-    ("loss_burst_steps", |c, v| c.sensing.loss_burst_steps = v),
-    // The `[schedule]` table's: one behaviour's constant each.
-    scheduled!(repulsion, k1),
-    scheduled!(repulsion, k2),
-    scheduled!(repulsion, k3),
-    scheduled!(repulsion, r_rep),
-    scheduled!(repulsion, r_att),
-    scheduled!(attraction, k1),
-    scheduled!(attraction, k2),
-    scheduled!(attraction, k3),
-    scheduled!(attraction, r_rep),
-    scheduled!(attraction, r_att),
-    scheduled!(free, k1),
-    scheduled!(free, k2),
-    scheduled!(free, k3),
-    scheduled!(free, r_rep),
-    scheduled!(free, r_att),
-];
-
-fn setter(name: &str) -> Option<Setter> {
-    PARAMS.iter().find(|(k, _)| *k == name).map(|&(_, f)| f)
+/// The key a sweep may set called `name`: the configuration's numeric keys are the sweep's.
+fn setter(name: &str) -> Option<NumericKey> {
+    NumericKey::named(name)
 }
 
 /// Parses `name=a:b:n` (n values from a to b) or `name=v1,v2,…`.
@@ -98,7 +36,10 @@ pub fn parse_axis(text: &str) -> Result<Axis, UsageError> {
     let bad = |why: &str| {
         UsageError(format!(
             "--param {text}: {why} (use NAME=FROM:TO:COUNT or NAME=V1,V2,…; NAME one of {})",
-            PARAMS.map(|(k, _)| k).join(", ")
+            NumericKey::all()
+                .map(NumericKey::name)
+                .collect::<Vec<_>>()
+                .join(", ")
         ))
     };
     let (name, spec) = text.split_once('=').ok_or_else(|| bad("no '='"))?;
@@ -291,7 +232,8 @@ fn band_of(axes: &[Axis], values: &[f64], base: &Config) -> (f64, f64) {
             .find(|(a, _)| a.name == k)
             .map_or(d, |(_, v)| *v)
     };
-    (get("r_rep", base.r_rep), get("r_att", base.r_att))
+    let band = |g: Gain| get(g.key(), g.of(&base.gains));
+    (band(Gain::RRep), band(Gain::RAtt))
 }
 
 fn write_csv(
@@ -365,9 +307,9 @@ fn run_one(
         cfg.steps = k;
     }
     for (a, v) in axes.iter().zip(values) {
-        let set =
+        let key =
             setter(&a.name).ok_or_else(|| format!("{} is not a sweepable parameter", a.name))?;
-        set(&mut cfg, *v);
+        key.set(&mut cfg, *v);
     }
     let mut sim = Simulation::new(&cfg).map_err(|e| e.to_string())?;
     sim.set_threads(threads);
@@ -572,11 +514,12 @@ mod tests {
 
     #[test]
     fn issue_23_every_sweepable_key_sets_its_own_field() {
-        for (key, set) in PARAMS {
+        for k in NumericKey::all() {
+            let key = k.name();
             let mut cfg = preset::by_name("flock-2d").unwrap();
             // A value no preset has, whole for the one integer key.
             let v = if key == "delay_steps" { 3.0 } else { 0.123_456 };
-            set(&mut cfg, v);
+            k.set(&mut cfg, v);
             let toml = cfg.to_toml();
             // A table's key is written under its table's header.
             let (table, name) = key.rsplit_once('.').unwrap_or(("", key));

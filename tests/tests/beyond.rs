@@ -56,10 +56,10 @@ fn issue_14_a_heterogeneous_swarm_as_processes_gives_the_in_process_trajectory()
     // Each agent steps with its own gains and radii, which it reads from the announcement,
     // and drives within the swarm's speed limit.
     let mut cfg = eight();
-    cfg.robots[1].r_rep = Some(6.0);
-    cfg.robots[1].k3 = Some(25.0);
-    cfg.robots[4].k1 = Some(0.6);
-    cfg.robots[6].r_att = Some(40.0);
+    cfg.robots[1].own.r_rep = Some(6.0);
+    cfg.robots[1].own.k3 = Some(25.0);
+    cfg.robots[4].own.k1 = Some(0.6);
+    cfg.robots[6].own.r_att = Some(40.0);
     cfg.v_max = 3.0;
     let multi = as_processes("hetero", &cfg, "relay");
     assert_eq!(
@@ -254,7 +254,7 @@ fn issue_24_a_body_with_bounded_accelerations_as_processes_gives_the_in_process_
 
 #[test]
 fn issue_24_gains_scheduled_by_behaviour_as_processes_give_the_in_process_trajectory() {
-    use swarm_common::model::schedule::Scheduled;
+    use swarm_common::model::gains::Scheduled;
     let mut cfg = eight();
     // Hysteresis on both radii, and a slower free action.
     cfg.schedule.repulsion = Some(Scheduled {
@@ -267,7 +267,7 @@ fn issue_24_gains_scheduled_by_behaviour_as_processes_give_the_in_process_trajec
         ..Scheduled::default()
     });
     cfg.schedule.free = Some(Scheduled {
-        k1: Some(0.5 * cfg.k1),
+        k1: Some(0.5 * cfg.gains.k1),
         ..Scheduled::default()
     });
     let digest = in_process_digest_of(&cfg, STEPS);

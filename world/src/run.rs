@@ -458,7 +458,7 @@ fn range_warning(cfg: &Config) -> Option<String> {
         return None;
     }
     let r_att = RobotId::all(cfg.robots.len())
-        .map(|id| cfg.params_of(id).r_att)
+        .map(|id| cfg.params_of(id).gains.r_att)
         .fold(0.0, f64::max);
     (range < r_att).then(|| {
         format!(

@@ -16,7 +16,7 @@ pub fn decide(p: &ModelParams, me: Pose) -> Command {
         } else {
             (Behaviour::Free, me.x, me.y)
         };
-        let Velocity { v, omega } = track(p.k1, p.k2, me.theta, me.x - xd, me.y - yd);
+        let Velocity { v, omega } = track(p.gains.k1, p.gains.k2, me.theta, me.x - xd, me.y - yd);
         return Command {
             behaviour,
             v,
@@ -25,11 +25,11 @@ pub fn decide(p: &ModelParams, me: Pose) -> Command {
     }
     // B.2: inside r_rep, track the effective position x − (K3/K1) f3 (x − x_d).
     let r = norm(me.x - 0.0, me.y - 0.0);
-    if r < p.r_rep {
-        let f3 = (1.0 / p.r_rep - 1.0 / r) * (1.0 / cube(r));
-        let ex = me.x - (me.x - (p.k3 / p.k1) * f3 * (me.x - 0.0));
-        let ey = me.y - (me.y - (p.k3 / p.k1) * f3 * (me.y - 0.0));
-        let Velocity { v, omega } = track(p.k1, p.k2, me.theta, ex, ey);
+    if r < p.gains.r_rep {
+        let f3 = (1.0 / p.gains.r_rep - 1.0 / r) * (1.0 / cube(r));
+        let ex = me.x - (me.x - (p.gains.k3 / p.gains.k1) * f3 * (me.x - 0.0));
+        let ey = me.y - (me.y - (p.gains.k3 / p.gains.k1) * f3 * (me.y - 0.0));
+        let Velocity { v, omega } = track(p.gains.k1, p.gains.k2, me.theta, ex, ey);
         Command {
             behaviour: Behaviour::Repulsion,
             v,
@@ -57,16 +57,16 @@ pub fn step_ideal(p: &ModelParams, me: Pose) -> Pose {
             let (gx, gy) = (me.x - xd, me.y - yd);
             let r = norm(gx, gy);
             let heading = gy.atan2(gx);
-            let v = -p.k1 * r;
+            let v = -p.gains.k1 * r;
             (v * heading.cos(), v * heading.sin(), heading)
         }
         _ => {
-            if norm(me.x - 0.0, me.y - 0.0) < p.r_rep {
+            if norm(me.x - 0.0, me.y - 0.0) < p.gains.r_rep {
                 let (gx, gy) = (me.x - 0.0, me.y - 0.0);
                 let r = norm(gx, gy);
                 let heading = gy.atan2(gx);
-                let f3 = (1.0 / p.r_rep - 1.0 / r) * (1.0 / cube(r));
-                let v = -p.k3 * f3 * r;
+                let f3 = (1.0 / p.gains.r_rep - 1.0 / r) * (1.0 / cube(r));
+                let v = -p.gains.k3 * f3 * r;
                 (v * heading.cos(), v * heading.sin(), heading)
             } else {
                 (0.0, 0.0, 0.0)
@@ -117,6 +117,6 @@ mod tests {
         for _ in 0..10_000 {
             q = step_ideal(&p, q);
         }
-        assert!(q.x > 1.0 && q.x <= p.r_rep + 1e-9, "{}", q.x);
+        assert!(q.x > 1.0 && q.x <= p.gains.r_rep + 1e-9, "{}", q.x);
     }
 }

@@ -21,10 +21,10 @@ pub fn decide(p: &ModelParams, me: Pose, peer: Position, rng: &mut Mt19937) -> C
     } else {
         // A.1 adds the random step (target x + Δ), unlike C.1's x − Δ; the difference is
         // computed as written, not simplified, to keep the rounding of the original.
-        let d = free_delta(p.k_random, rng);
+        let d = free_delta(p.gains.k_random, rng);
         (Behaviour::Free, me.x + d.x, me.y + d.y)
     };
-    let Velocity { v, omega } = track(p.k1, p.k2, me.theta, me.x - xd, me.y - yd);
+    let Velocity { v, omega } = track(p.gains.k1, p.gains.k2, me.theta, me.x - xd, me.y - yd);
     Command {
         behaviour,
         v,

@@ -1,7 +1,8 @@
 //! The parameters one robot's step needs, cut from a run's configuration once per run.
 
+use crate::model::gains::{Gains, Scheduled};
 use crate::model::mode::{CenterMode, Law, Model};
-use crate::model::schedule::{LinearSchedule, Schedule, Scheduled};
+use crate::model::schedule::{LinearSchedule, Schedule};
 use crate::model::state::Behaviour;
 
 /// Everything [`crate::model::step::step_robot`] reads: small, `Copy`, the same in every process.
@@ -15,18 +16,8 @@ pub struct ModelParams {
     pub dt_s: f64,
     /// Steps between two samples of the sample-and-hold.
     pub hold_steps: u64,
-    /// Gains.
-    pub k1: f64,
-    /// Heading gain.
-    pub k2: f64,
-    /// Repulsion gain.
-    pub k3: f64,
-    /// Free-action step bound per axis, metres.
-    pub k_random: f64,
-    /// Repulsion radius, metres.
-    pub r_rep: f64,
-    /// Attraction radius, metres.
-    pub r_att: f64,
+    /// K1, K2, K3, `K_random`, `r_rep` and `r_att`.
+    pub gains: Gains,
     /// Pair model desired separation, metres.
     pub r_desired: f64,
     /// Pair model tolerance / APF goal precision, metres.
@@ -57,12 +48,7 @@ pub struct ModelParams {
 impl ModelParams {
     /// These with `s`'s gains and radii in place of their own, where `s` gives them.
     pub fn override_with(&mut self, s: &Scheduled) {
-        self.k1 = s.k1.unwrap_or(self.k1);
-        self.k2 = s.k2.unwrap_or(self.k2);
-        self.k3 = s.k3.unwrap_or(self.k3);
-        self.k_random = s.k_random.unwrap_or(self.k_random);
-        self.r_rep = s.r_rep.unwrap_or(self.r_rep);
-        self.r_att = s.r_att.unwrap_or(self.r_att);
+        self.gains = self.gains.with(s);
     }
 
     /// These as a robot in `behaviour` uses them under `schedule`.

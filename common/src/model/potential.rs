@@ -149,7 +149,7 @@ pub fn subswarms_of(p: &ModelParams, me: Pose, peers: Peers<'_>) -> Subswarms {
             // Without a branch: a peer outside a subswarm adds −0, which leaves every sum as it
             // was, to the bit (even a −0 or a NaN), and a swarm's peers fall on either side of
             // the radii too irregularly for a branch to be predicted.
-            let (rep, att) = (r <= p.r_rep, r >= p.r_att);
+            let (rep, att) = (r <= p.gains.r_rep, r >= p.gains.r_att);
             let (xr, yr) = (or_minus_zero(peer.x, rep), or_minus_zero(peer.y, rep));
             let (xa, ya) = (or_minus_zero(peer.x, att), or_minus_zero(peer.y, att));
             rx += xr;
@@ -217,8 +217,8 @@ pub fn target(
 ) -> (Behaviour, f64, f64) {
     if s.n_rep > 0 {
         // Eq. 4.15: desired position x + (K3/K1)(x − x̄_rep).
-        let xd = me.x + (p.k3 / p.k1) * (me.x - s.rep.x);
-        let yd = me.y + (p.k3 / p.k1) * (me.y - s.rep.y);
+        let xd = me.x + (p.gains.k3 / p.gains.k1) * (me.x - s.rep.x);
+        let yd = me.y + (p.gains.k3 / p.gains.k1) * (me.y - s.rep.y);
         (Behaviour::Repulsion, me.x - xd, me.y - yd)
     } else if s.n_att > 0 {
         (Behaviour::Attraction, me.x - s.att.x, me.y - s.att.y)
@@ -230,13 +230,13 @@ pub fn target(
 /// Free action: the tracking vector `x − x_d` is the random step itself (the target is
 /// `x − Δ`).
 pub fn free_action(p: &ModelParams, rng: &mut Mt19937) -> (Behaviour, f64, f64) {
-    let d = free_delta(p.k_random, rng);
+    let d = free_delta(p.gains.k_random, rng);
     (Behaviour::Free, d.x, d.y)
 }
 
 /// Lee's tracking controller (eq. 4.5) on the tracking vector `(ex, ey)`, as `behaviour`.
 pub fn steer(p: &ModelParams, me: Pose, (behaviour, ex, ey): (Behaviour, f64, f64)) -> Command {
-    let Velocity { v, omega } = track(p.k1, p.k2, me.theta, ex, ey);
+    let Velocity { v, omega } = track(p.gains.k1, p.gains.k2, me.theta, ex, ey);
     Command {
         behaviour,
         v,
@@ -273,7 +273,7 @@ mod tests {
         let me = me_at(0.0, 0.0);
         let s = subswarms(&p, me, [position(5.0, 0.0), position(20.0, 0.0)]);
         assert_eq!((s.n_rep, s.n_att), (1, 0));
-        let xd = me.x + (p.k3 / p.k1) * (me.x - s.rep.x);
+        let xd = me.x + (p.gains.k3 / p.gains.k1) * (me.x - s.rep.x);
         assert!(
             xd < me.x,
             "repulsion target {xd} must be on the far side of the peer at +5"

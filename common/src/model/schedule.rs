@@ -14,32 +14,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::model::gains::{Gain, Scheduled};
 use crate::model::state::Behaviour;
-
-/// Gains and radii that replace some of a robot's, each optional (absent: the robot's own):
-/// one behaviour's in a schedule, and one robot's own in a `[[robots]]` entry.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Scheduled {
-    /// `K1`, 1/s.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k1: Option<f64>,
-    /// `K2`, 1/s.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k2: Option<f64>,
-    /// `K3`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k3: Option<f64>,
-    /// `K_random`, metres (a robot's own only: a schedule leaves free action's step alone).
-    #[serde(skip)]
-    pub k_random: Option<f64>,
-    /// `r_rep`, metres.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub r_rep: Option<f64>,
-    /// `r_att`, metres.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub r_att: Option<f64>,
-}
 
 /// The `[schedule]` table: constants per behaviour, each optional.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -77,44 +53,61 @@ impl Schedule {
         }
     }
 
-    /// Every constant given, with its key and whether it must be greater than 0 (K1, the
-    /// radii) or only not below it (K2, K3), for validation.
-    pub fn given(&self) -> impl Iterator<Item = (&'static str, f64, bool)> {
-        const KEYS: [[&str; 5]; 3] = [
-            [
-                "schedule.repulsion.k1",
-                "schedule.repulsion.k2",
-                "schedule.repulsion.k3",
-                "schedule.repulsion.r_rep",
-                "schedule.repulsion.r_att",
-            ],
-            [
-                "schedule.attraction.k1",
-                "schedule.attraction.k2",
-                "schedule.attraction.k3",
-                "schedule.attraction.r_rep",
-                "schedule.attraction.r_att",
-            ],
-            [
-                "schedule.free.k1",
-                "schedule.free.k2",
-                "schedule.free.k3",
-                "schedule.free.r_rep",
-                "schedule.free.r_att",
-            ],
-        ];
-        [self.repulsion, self.attraction, self.free]
+    /// The entry of `behaviour`, to write.
+    pub fn of_mut(&mut self, behaviour: Behaviour) -> &mut Option<Scheduled> {
+        match behaviour {
+            Behaviour::Repulsion => &mut self.repulsion,
+            Behaviour::Attraction => &mut self.attraction,
+            Behaviour::Convergence | Behaviour::Free => &mut self.free,
+        }
+    }
+
+    /// Every constant given, with its key (`schedule.BEHAVIOUR.KEY`) and what it is, for
+    /// validation.
+    pub fn given(&self) -> impl Iterator<Item = (&'static str, Gain, f64)> + '_ {
+        BEHAVIOURS
             .into_iter()
-            .zip(KEYS)
-            .filter_map(|(s, keys)| s.map(|s| (s, keys)))
-            .flat_map(|(s, keys)| {
-                let values = [s.k1, s.k2, s.k3, s.r_rep, s.r_att];
-                let positive = [true, false, false, true, true];
-                keys.into_iter()
-                    .zip(values)
-                    .zip(positive)
-                    .filter_map(|((k, v), p)| v.map(|v| (k, v, p)))
+            .filter_map(|b| self.of(b).map(|s| (b, s)))
+            .flat_map(|(b, s)| {
+                Gain::ALL
+                    .into_iter()
+                    .filter_map(move |g| g.given(&s).map(|v| (key(b, g), g, v)))
             })
+    }
+}
+
+/// The key of `gain` in `behaviour`'s entry, `schedule.BEHAVIOUR.KEY`: made once, kept for the
+/// process's life so that an error can name it as it names every other key.
+pub fn key(behaviour: Behaviour, gain: Gain) -> &'static str {
+    static KEYS: std::sync::OnceLock<Vec<(Behaviour, Gain, &'static str)>> =
+        std::sync::OnceLock::new();
+    let keys = KEYS.get_or_init(|| {
+        BEHAVIOURS
+            .into_iter()
+            .flat_map(|b| Gain::ALL.into_iter().map(move |g| (b, g)))
+            .map(|(b, g)| {
+                let name: &'static str =
+                    Box::leak(format!("schedule.{}.{}", table_name(b), g.key()).into_boxed_str());
+                (b, g, name)
+            })
+            .collect()
+    });
+    let table = match behaviour {
+        Behaviour::Convergence => Behaviour::Free,
+        b => b,
+    };
+    keys.iter()
+        .find(|(b, g, _)| *b == table && *g == gain)
+        .map(|(_, _, k)| *k)
+        .expect("every behaviour's table and every gain have a key")
+}
+
+/// The name of `behaviour`'s entry in the `[schedule]` table.
+pub fn table_name(behaviour: Behaviour) -> &'static str {
+    match behaviour {
+        Behaviour::Repulsion => "repulsion",
+        Behaviour::Attraction => "attraction",
+        Behaviour::Convergence | Behaviour::Free => "free",
     }
 }
 
@@ -208,8 +201,31 @@ mod tests {
             .is_empty()
         );
         let q = p.scheduled(&s, Behaviour::Repulsion);
-        assert_eq!((q.r_rep, q.k3, q.r_att, q.k1), (16.0, 4.0, p.r_att, p.k1));
+        assert_eq!(
+            (q.gains.r_rep, q.gains.k3, q.gains.r_att, q.gains.k1),
+            (16.0, 4.0, p.gains.r_att, p.gains.k1)
+        );
         assert_eq!(p.scheduled(&s, Behaviour::Attraction), p);
         assert_eq!(p.scheduled(&s, Behaviour::Free), p);
+    }
+
+    #[test]
+    fn each_behaviour_and_gain_has_its_key() {
+        assert_eq!(key(Behaviour::Repulsion, Gain::K1), "schedule.repulsion.k1");
+        assert_eq!(
+            key(Behaviour::Convergence, Gain::RAtt),
+            "schedule.free.r_att"
+        );
+        let s = Schedule {
+            attraction: Some(Scheduled {
+                k2: Some(3.0),
+                ..Scheduled::default()
+            }),
+            ..Schedule::default()
+        };
+        assert_eq!(
+            s.given().collect::<Vec<_>>(),
+            [("schedule.attraction.k2", Gain::K2, 3.0)]
+        );
     }
 }

@@ -198,9 +198,9 @@ mod tests {
         // Hysteresis: in repulsion r_rep is 16, elsewhere 15; a peer 15.5 m away repels a robot
         // already in repulsion, and leaves one in free action free.
         let mut cfg = preset::by_name("flock-2d").unwrap();
-        cfg.schedule.repulsion = Some(crate::model::schedule::Scheduled {
+        cfg.schedule.repulsion = Some(crate::model::gains::Scheduled {
             r_rep: Some(16.0),
-            ..crate::model::schedule::Scheduled::default()
+            ..crate::model::gains::Scheduled::default()
         });
         let p = ModelParams::from(&cfg);
         let peer = [Position::new(15.5, 0.0)];

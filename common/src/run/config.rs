@@ -7,6 +7,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::model::gains::{Gain, Gains, Scheduled};
 use crate::model::law::Law;
 use crate::model::params::ModelParams;
 use crate::model::schedule::LinearSchedule;
@@ -14,10 +15,12 @@ use crate::model::schedule::Schedule;
 use crate::model::sensing::Sensing;
 
 mod error;
+mod keys;
 mod layout;
 mod sensing;
 
 pub use error::{ConfigError, PresetError};
+pub use keys::NumericKey;
 pub(crate) use layout::dissertation_star;
 pub use layout::{circle_starts, ring_layout, sunflower_layout};
 // The model's own modes, named here too because a configuration is where a user meets them.
@@ -55,24 +58,10 @@ pub struct InitialPose {
     /// Heading, radians, counter-clockwise from +x.
     #[serde(default)]
     pub theta: f64,
-    /// This robot's `K1`, where it differs from the swarm's (a heterogeneous swarm, §5.1).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k1: Option<f64>,
-    /// This robot's `K2`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k2: Option<f64>,
-    /// This robot's `K3`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k3: Option<f64>,
-    /// This robot's `K_random`, metres.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub k_random: Option<f64>,
-    /// This robot's `r_rep`, metres.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub r_rep: Option<f64>,
-    /// This robot's `r_att`, metres.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub r_att: Option<f64>,
+    /// This robot's own K1, K2, K3, `K_random`, `r_rep` and `r_att`, where they differ from
+    /// the swarm's (a heterogeneous swarm, §5.1): keys of the robot's entry.
+    #[serde(flatten)]
+    pub own: Scheduled,
     /// Its own control law.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub controller: Option<Law>,
@@ -83,18 +72,6 @@ pub struct InitialPose {
 }
 
 impl InitialPose {
-    /// The gains and radii this robot has of its own.
-    pub fn own_gains(&self) -> crate::model::schedule::Scheduled {
-        crate::model::schedule::Scheduled {
-            k1: self.k1,
-            k2: self.k2,
-            k3: self.k3,
-            k_random: self.k_random,
-            r_rep: self.r_rep,
-            r_att: self.r_att,
-        }
-    }
-
     /// A robot at `(x, y)` heading `theta`, with the swarm's parameters.
     pub fn at(x: f64, y: f64, theta: f64) -> Self {
         Self {
@@ -107,8 +84,7 @@ impl InitialPose {
 
     /// Whether this robot overrides any of the swarm's parameters.
     pub fn overrides(&self) -> bool {
-        self.own_gains() != crate::model::schedule::Scheduled::default()
-            || self.controller.is_some()
+        !self.own.is_empty() || self.controller.is_some()
     }
 }
 
@@ -132,18 +108,9 @@ pub struct Config {
     pub rng: RngMode,
     /// How subswarm centres are computed (flock model).
     pub center: CenterMode,
-    /// Tracking controller gain `K1` (distance), 1/s.
-    pub k1: f64,
-    /// Tracking controller gain `K2` (heading), 1/s.
-    pub k2: f64,
-    /// Repulsion gain `K3` (flock, apf-repulse).
-    pub k3: f64,
-    /// Largest free-action step per axis `K_random`, metres (flock, pair).
-    pub k_random: f64,
-    /// Repulsion radius `r_rep`, metres (flock, apf-repulse).
-    pub r_rep: f64,
-    /// Attraction radius `r_att`, metres (flock).
-    pub r_att: f64,
+    /// K1, K2, K3, `K_random`, `r_rep` and `r_att`: top-level keys of the file.
+    #[serde(flatten)]
+    pub gains: Gains,
     /// Desired separation `r_d`, metres (pair).
     pub r_desired: f64,
     /// Tolerance `ε`, metres (pair: free action inside `r_d ± ε`; apf-attract: goal precision).
@@ -265,7 +232,7 @@ impl Config {
             return Ok(());
         }
         self.robots = match self.model {
-            Model::Flock => sunflower_layout(count, 0.5 * (self.r_rep + self.r_att)),
+            Model::Flock => sunflower_layout(count, 0.5 * (self.gains.r_rep + self.gains.r_att)),
             Model::Pair => {
                 return Err(ConfigError::RobotCount {
                     count,
@@ -428,7 +395,7 @@ impl Config {
     pub fn params_of(&self, id: crate::model::id::RobotId) -> ModelParams {
         let mut p = ModelParams::from(self);
         if let Some(r) = self.robots.get(id.index()) {
-            p.override_with(&r.own_gains());
+            p.override_with(&r.own);
             p.law = r.controller.unwrap_or(p.law);
         }
         p
@@ -453,7 +420,7 @@ impl Config {
         if self.model == Model::Pair {
             (self.r_desired - self.epsilon, self.r_desired + self.epsilon)
         } else {
-            (self.r_rep, self.r_att)
+            (self.gains.r_rep, self.gains.r_att)
         }
     }
 
@@ -465,7 +432,7 @@ impl Config {
             // Robots that cannot see each other are not linked, whatever the model would do.
             self.sensing.range_m
         } else {
-            self.r_att
+            self.gains.r_att
         }
     }
 
@@ -481,7 +448,7 @@ impl Config {
             0.5 * (self.r_desired + self.epsilon)
         } else {
             let m = self.robots.len() as f64;
-            (m - 1.0) / m * self.r_att
+            (m - 1.0) / m * self.gains.r_att
         }
     }
 }
@@ -499,8 +466,15 @@ impl Config {
                 model: self.model.name(),
             });
         }
-        for (name, value, must_be_positive) in self.schedule.given() {
-            if must_be_positive {
+        for (name, gain, value) in self.schedule.given() {
+            if gain == Gain::KRandom {
+                return Err(ConfigError::OutOfRange {
+                    name,
+                    value,
+                    rule: "absent: free action's step is a robot's own, never a behaviour's",
+                });
+            }
+            if gain.is_positive() {
                 positive(name, value)?;
             } else {
                 non_negative(name, value)?;
@@ -510,13 +484,13 @@ impl Config {
             let own = self.params_of(id);
             for b in crate::model::schedule::BEHAVIOURS {
                 let p = own.scheduled(&self.schedule, b);
-                if p.r_rep > p.r_att {
+                if p.gains.r_rep > p.gains.r_att {
                     return Err(ConfigError::Robot {
                         id,
                         source: Box::new(ConfigError::ScheduledRadii {
                             behaviour: b.name(),
-                            r_rep: p.r_rep,
-                            r_att: p.r_att,
+                            r_rep: p.gains.r_rep,
+                            r_att: p.gains.r_att,
                         }),
                     });
                 }
@@ -527,22 +501,23 @@ impl Config {
 }
 
 fn check_gains(p: &ModelParams) -> Result<(), ConfigError> {
-    positive("k1", p.k1)?;
-    non_negative("k2", p.k2)?;
-    non_negative("k3", p.k3)?;
-    non_negative("k_random", p.k_random)?;
-    positive("r_rep", p.r_rep)?;
-    positive("r_att", p.r_att)?;
+    for g in Gain::ALL {
+        if g.is_positive() {
+            positive(g.key(), g.of(&p.gains))?;
+        } else {
+            non_negative(g.key(), g.of(&p.gains))?;
+        }
+    }
     if p.model != Model::Flock && p.law != Law::Lee {
         return Err(ConfigError::LawNeedsFlock {
             law: p.law.name(),
             model: p.model.name(),
         });
     }
-    if p.model == Model::Flock && p.r_rep > p.r_att {
+    if p.model == Model::Flock && p.gains.r_rep > p.gains.r_att {
         return Err(ConfigError::RepulsionBeyondAttraction {
-            r_rep: p.r_rep,
-            r_att: p.r_att,
+            r_rep: p.gains.r_rep,
+            r_att: p.gains.r_att,
         });
     }
     Ok(())
@@ -590,12 +565,7 @@ impl From<&Config> for ModelParams {
             center: c.center,
             dt_s: c.dt_s,
             hold_steps: c.hold_steps(),
-            k1: c.k1,
-            k2: c.k2,
-            k3: c.k3,
-            k_random: c.k_random,
-            r_rep: c.r_rep,
-            r_att: c.r_att,
+            gains: c.gains,
             r_desired: c.r_desired,
             epsilon: c.epsilon,
             v_max: c.v_max,
@@ -620,7 +590,7 @@ mod tests {
     #[test]
     fn repulsion_beyond_attraction_is_refused() {
         let mut cfg = preset::by_name("flock-2d").unwrap();
-        cfg.r_rep = 30.0;
+        cfg.gains.r_rep = 30.0;
         let err = cfg.validate().unwrap_err().to_string();
         assert!(
             err.contains("r_rep = 30") && err.contains("r_att = 25"),
@@ -631,9 +601,9 @@ mod tests {
     #[test]
     fn negative_and_non_finite_gains_are_refused() {
         let mut cfg = preset::by_name("flock-2d").unwrap();
-        cfg.k2 = -1.0;
+        cfg.gains.k2 = -1.0;
         assert!(cfg.validate().unwrap_err().to_string().contains("k2 = -1"));
-        cfg.k2 = f64::NAN;
+        cfg.gains.k2 = f64::NAN;
         assert!(cfg.validate().unwrap_err().to_string().contains("k2 = NaN"));
     }
 

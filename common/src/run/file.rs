@@ -4,9 +4,10 @@
 
 use serde::Deserialize;
 
+use crate::model::gains::{Gain, Scheduled};
 use crate::model::law::Law;
 use crate::model::schedule::LinearSchedule;
-use crate::model::schedule::Schedule;
+use crate::model::schedule::{BEHAVIOURS, Schedule, table_name};
 use crate::model::sensing::Sensing;
 use crate::run::config::{
     CUSTOM, CenterMode, Config, ConfigError, InitialPose, MAX_CONFIG_BYTES, Model, RngMode,
@@ -26,12 +27,8 @@ struct ConfigFile {
     sampling_period_s: Option<f64>,
     rng: Option<RngMode>,
     center: Option<CenterMode>,
-    k1: Option<f64>,
-    k2: Option<f64>,
-    k3: Option<f64>,
-    k_random: Option<f64>,
-    r_rep: Option<f64>,
-    r_att: Option<f64>,
+    #[serde(flatten)]
+    gains: Scheduled,
     r_desired: Option<f64>,
     epsilon: Option<f64>,
     v_max: Option<f64>,
@@ -64,10 +61,33 @@ impl Config {
                 bytes: text.len(),
             });
         }
-        let file: ConfigFile = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            origin: origin.to_owned(),
-            message: e.message().replace('\n', " "),
+        let file: ConfigFile = toml::from_str(text).map_err(|e| {
+            let mut message = e.message().replace('\n', " ");
+            // serde lists the expected keys only for a table without flattened parts, and the
+            // swarm's and a robot's constants are flattened in.
+            if message.starts_with("unknown field") && !message.contains("expected") {
+                message.push_str(" (every key is one that --print-config writes)");
+            }
+            ConfigError::Parse {
+                origin: origin.to_owned(),
+                message,
+            }
         })?;
+        // A schedule entry reads the same keys as a robot's, but free action's step is no
+        // behaviour's: refused as the key it is, where it is.
+        if let Some(b) = file.schedule.as_ref().and_then(|s| {
+            BEHAVIOURS
+                .into_iter()
+                .find(|&b| s.of(b).is_some_and(|e| Gain::KRandom.given(&e).is_some()))
+        }) {
+            return Err(ConfigError::Parse {
+                origin: origin.to_owned(),
+                message: format!(
+                    "unknown field `k_random` in [schedule.{}]: free action's step is a robot's own, never a behaviour's",
+                    table_name(b)
+                ),
+            });
+        }
         // `custom` is what `to_toml` writes for a configuration that is no preset: every key is
         // given, so the base hardly matters; it is the default one.
         let custom = file.preset.as_deref().is_none_or(|p| p == CUSTOM);
@@ -88,12 +108,6 @@ impl Config {
             sampling_period_s,
             rng,
             center,
-            k1,
-            k2,
-            k3,
-            k_random,
-            r_rep,
-            r_att,
             r_desired,
             epsilon,
             v_max,
@@ -110,6 +124,7 @@ impl Config {
             sensing,
             robots
         );
+        cfg.gains = cfg.gains.with(&file.gains);
         if custom {
             CUSTOM.clone_into(&mut cfg.preset);
         }
@@ -151,6 +166,28 @@ mod tests {
         let cfg =
             Config::from_toml("preset = \"flock-2a\"\nseed = 9\nr_rep = 16.0\n", "t").unwrap();
         assert_eq!(cfg.preset, "flock-2a");
-        assert_eq!((cfg.seed, cfg.r_rep, cfg.r_att), (9, 16.0, 23.0));
+        assert_eq!(
+            (cfg.seed, cfg.gains.r_rep, cfg.gains.r_att),
+            (9, 16.0, 23.0)
+        );
+    }
+
+    #[test]
+    fn issue_23_the_flattened_constants_read_and_write_as_top_level_and_robot_keys() {
+        let text = "preset = \"flock-2d\"\nk3 = 3.0\n[schedule.repulsion]\nr_rep = 16.0\n\
+                    [[robots]]\nx = 0.0\ny = 10.0\nk1 = 4.0\n[[robots]]\nx = 1.0\ny = 0.0\n";
+        let cfg = Config::from_toml(text, "t").unwrap();
+        assert_eq!((cfg.gains.k3, cfg.gains.k1), (3.0, 2.0));
+        assert_eq!(cfg.robots[0].own.k1, Some(4.0));
+        assert!(cfg.robots[1].own.is_empty());
+        assert_eq!(Config::from_toml(&cfg.to_toml(), "t").unwrap(), cfg);
+        for (bad, key) in [
+            ("k9 = 1.0\n", "k9"),
+            ("[[robots]]\nx = 0.0\ny = 0.0\nk4 = 1.0\n", "k4"),
+            ("[schedule.free]\nk_random = 3.0\n", "k_random"),
+        ] {
+            let err = Config::from_toml(bad, "t").unwrap_err().to_string();
+            assert!(err.contains(key) && err.contains("unknown field"), "{err}");
+        }
     }
 }

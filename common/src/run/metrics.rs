@@ -543,18 +543,9 @@ pub struct RobotSummary {
 /// The gains and radii one robot stepped with.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct RobotParams {
-    /// `K1`, 1/s.
-    pub k1: f64,
-    /// `K2`, 1/s.
-    pub k2: f64,
-    /// `K3`.
-    pub k3: f64,
-    /// `K_random`, metres.
-    pub k_random: f64,
-    /// `r_rep`, metres.
-    pub r_rep: f64,
-    /// `r_att`, metres.
-    pub r_att: f64,
+    /// K1, K2, K3, `K_random`, `r_rep` and `r_att`.
+    #[serde(flatten)]
+    pub gains: crate::model::gains::Gains,
     /// The control law.
     pub controller: &'static str,
 }
@@ -562,12 +553,7 @@ pub struct RobotParams {
 impl From<&crate::model::params::ModelParams> for RobotParams {
     fn from(p: &crate::model::params::ModelParams) -> Self {
         Self {
-            k1: p.k1,
-            k2: p.k2,
-            k3: p.k3,
-            k_random: p.k_random,
-            r_rep: p.r_rep,
-            r_att: p.r_att,
+            gains: p.gains,
             controller: p.law.name(),
         }
     }

@@ -1,5 +1,6 @@
 //! The dissertation's simulations as named presets (Tables 2.1 and 4.1, codes A.1, B.1, B.2, C.1).
 
+use crate::model::gains::Gains;
 use crate::run::config::{
     CenterMode, Config, InitialPose, Model, PresetError, RngMode, dissertation_star,
 };
@@ -82,8 +83,11 @@ pub fn by_name(name: &str) -> Result<Config, PresetError> {
             steps: 5_000,
             dt_s: 0.001,
             sampling_period_s: 0.001,
-            k1: 1.0,
-            k2: 5.0,
+            gains: Gains {
+                k1: 1.0,
+                k2: 5.0,
+                ..FLOCK_GAINS
+            },
             epsilon: 1.0,
             robots: dissertation_star(1000.0),
             ..flock(25.0, 15.0)
@@ -92,11 +96,11 @@ pub fn by_name(name: &str) -> Result<Config, PresetError> {
             preset: name.into(),
             model: Model::ApfRepulse,
             steps: 10_000,
-            k1: 2.0,
-            k2: 10.0,
-            k3: 2.0,
-            r_rep: 5.0,
-            r_att: 25.0,
+            gains: Gains {
+                r_rep: 5.0,
+                r_att: 25.0,
+                ..FLOCK_GAINS
+            },
             robots: dissertation_star(1.0),
             ..flock(25.0, 15.0)
         },
@@ -133,6 +137,17 @@ pub fn describe(name: &str) -> &'static str {
     }
 }
 
+/// Article 3's constants (chapter 4): `K1 = 2, K2 = 10, K3 = 2, K_random = 10`, with Table 4.1
+/// simulation 2d's radii.
+const FLOCK_GAINS: Gains = Gains {
+    k1: 2.0,
+    k2: 10.0,
+    k3: 2.0,
+    k_random: 10.0,
+    r_rep: 15.0,
+    r_att: 25.0,
+};
+
 fn flock(r_att: f64, r_rep: f64) -> Config {
     Config {
         preset: "custom".into(),
@@ -143,12 +158,11 @@ fn flock(r_att: f64, r_rep: f64) -> Config {
         sampling_period_s: 0.01,
         rng: RngMode::PerRobot,
         center: CenterMode::Dissertation,
-        k1: 2.0,
-        k2: 10.0,
-        k3: 2.0,
-        k_random: 10.0,
-        r_rep,
-        r_att,
+        gains: Gains {
+            r_rep,
+            r_att,
+            ..FLOCK_GAINS
+        },
         r_desired: 50.0,
         epsilon: 1.0,
         v_max: 0.0,
@@ -170,11 +184,14 @@ fn flock(r_att: f64, r_rep: f64) -> Config {
 fn pair(epsilon: f64) -> Config {
     Config {
         model: Model::Pair,
-        k1: 20.0,
-        k2: 20.0,
-        k3: 0.0,
-        // Table 2.1's text says 10; the listing's 5 does not reproduce Table 2.2 (docs/ORIGINAL.md §3).
-        k_random: 10.0,
+        gains: Gains {
+            k1: 20.0,
+            k2: 20.0,
+            k3: 0.0,
+            // Table 2.1's text says 10; the listing's 5 does not reproduce Table 2.2 (docs/ORIGINAL.md §3).
+            k_random: 10.0,
+            ..FLOCK_GAINS
+        },
         r_desired: 50.0,
         epsilon,
         robots: poses(&[(20.0, 0.0), (0.0, 20.0)]),

@@ -344,7 +344,14 @@ impl RunSummary {
                     let _ = writeln!(
                         s,
                         "{:>5}  {:>8} {:>8} {:>8} {:>9} {:>8} {:>8}  {:<10}",
-                        r.id, p.k1, p.k2, p.k3, p.k_random, p.r_rep, p.r_att, p.controller
+                        r.id,
+                        p.gains.k1,
+                        p.gains.k2,
+                        p.gains.k3,
+                        p.gains.k_random,
+                        p.gains.r_rep,
+                        p.gains.r_att,
+                        p.controller
                     );
                 }
             }

@@ -48,14 +48,14 @@ impl ControlLaw for Boids {
         for q in at
             .peers
             .iter()
-            .filter(|q| q.distance <= self.reach * p.r_att)
+            .filter(|q| q.distance <= self.reach * p.gains.r_att)
         {
             n += 1.0;
             centre = (centre.0 + q.position.x, centre.1 + q.position.y);
             head = (head.0 + q.heading.cos(), head.1 + q.heading.sin());
-            if q.distance < p.r_rep && q.distance > 0.0 {
+            if q.distance < p.gains.r_rep && q.distance > 0.0 {
                 // Away from the peer, harder the closer it is: r_rep/d − 1 of its offset.
-                let push = p.r_rep / q.distance - 1.0;
+                let push = p.gains.r_rep / q.distance - 1.0;
                 sep = (
                     sep.0 + push * (me.x - q.position.x),
                     sep.1 + push * (me.y - q.position.y),
@@ -67,14 +67,14 @@ impl ControlLaw for Boids {
             // Straight on: a point one r_rep ahead.
             return Decision::Target {
                 behaviour: Behaviour::Free,
-                x: me.x + p.r_rep * me.theta.cos(),
-                y: me.y + p.r_rep * me.theta.sin(),
+                x: me.x + p.gains.r_rep * me.theta.cos(),
+                y: me.y + p.gains.r_rep * me.theta.sin(),
             };
         }
         // Alignment: one r_rep along the neighbours' mean heading (zero if they cancel out).
         let norm = head.0.hypot(head.1);
         let align = if norm > 0.0 {
-            (p.r_rep * head.0 / norm, p.r_rep * head.1 / norm)
+            (p.gains.r_rep * head.0 / norm, p.gains.r_rep * head.1 / norm)
         } else {
             (0.0, 0.0)
         };

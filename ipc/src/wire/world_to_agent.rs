@@ -413,8 +413,8 @@ mod announcement_checks {
     #[test]
     fn issue_11_an_announcement_that_cannot_be_a_run_is_refused() {
         assert!(with(|_| {}).is_ok());
-        assert!(with(|a| a.config.k1 = f64::NAN).is_err());
-        assert!(with(|a| a.config.r_rep = 30.0).is_err());
+        assert!(with(|a| a.config.gains.k1 = f64::NAN).is_err());
+        assert!(with(|a| a.config.gains.r_rep = 30.0).is_err());
         assert!(with(|a| a.world_pid = 0).is_err());
         assert!(Announcement::from_bytes(&vec![b'#'; 8 << 20]).is_err());
         assert!(with(|a| a.config.set_robot_count(4097).unwrap()).is_err());

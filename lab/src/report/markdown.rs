@@ -55,12 +55,12 @@ fn header(md: &mut String, rec: &Record, cfg: &Config, s: &RunSummary) {
     let _ = writeln!(
         md,
         "Gains K1 = {}, K2 = {}, K3 = {}, K_random = {}; r_rep = {}, r_att = {}; controller {}.\n",
-        cfg.k1,
-        cfg.k2,
-        cfg.k3,
-        cfg.k_random,
-        cfg.r_rep,
-        cfg.r_att,
+        cfg.gains.k1,
+        cfg.gains.k2,
+        cfg.gains.k3,
+        cfg.gains.k_random,
+        cfg.gains.r_rep,
+        cfg.gains.r_att,
         cfg.controller.name()
     );
     body_and_sensing(md, cfg);
@@ -166,12 +166,12 @@ fn robot_parameters(md: &mut String, cfg: &Config, s: &RunSummary) {
             md,
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.id,
-            p.k1,
-            p.k2,
-            p.k3,
-            p.k_random,
-            p.r_rep,
-            p.r_att,
+            p.gains.k1,
+            p.gains.k2,
+            p.gains.k3,
+            p.gains.k_random,
+            p.gains.r_rep,
+            p.gains.r_att,
             p.law.name(),
             b(Behaviour::Repulsion),
             b(Behaviour::Attraction),
@@ -215,7 +215,7 @@ fn separations(md: &mut String, cfg: &Config, s: &RunSummary) {
     let _ = writeln!(
         md,
         "Ratt = {:.2}, Rrep = {:.2}. The delay window is C.1's: from the last robot's first free action.\n",
-        cfg.r_att, cfg.r_rep
+        cfg.gains.r_att, cfg.gains.r_rep
     );
     let _ = writeln!(
         md,

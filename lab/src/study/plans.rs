@@ -138,7 +138,7 @@ pub(super) fn heterogeneity(size: Size) -> Plan {
     let homogeneous = base(size);
     let mut mixed = base(size);
     for r in mixed.robots.iter_mut().skip(1).step_by(2) {
-        r.r_att = Some(20.0);
+        r.own.r_att = Some(20.0);
     }
     let cases = vec![
         case(
@@ -394,17 +394,17 @@ const FREE_K1: [f64; 3] = [1.0, 0.5, 0.25];
 /// Gain scheduling by behaviour (§5.1): a hysteresis band on the radii, against chattering, and
 /// a slower free action, each alone.
 pub(super) fn schedule(size: Size) -> Plan {
-    use swarm_common::model::schedule::Scheduled;
+    use swarm_common::model::gains::Scheduled;
     let mut cases = Vec::new();
     for h in HYSTERESIS {
         let mut cfg = base(size);
         if h > 0.0 {
             cfg.schedule.repulsion = Some(Scheduled {
-                r_rep: Some(cfg.r_rep + h),
+                r_rep: Some(cfg.gains.r_rep + h),
                 ..Scheduled::default()
             });
             cfg.schedule.attraction = Some(Scheduled {
-                r_att: Some(cfg.r_att - h),
+                r_att: Some(cfg.gains.r_att - h),
                 ..Scheduled::default()
             });
         }
@@ -414,7 +414,7 @@ pub(super) fn schedule(size: Size) -> Plan {
         let mut cfg = base(size);
         if share < 1.0 {
             cfg.schedule.free = Some(Scheduled {
-                k1: Some(share * cfg.k1),
+                k1: Some(share * cfg.gains.k1),
                 ..Scheduled::default()
             });
         }

@@ -73,15 +73,15 @@ fn superposed(p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937, mean:
         (na * me.y - s.att_sum.y) / da,
     );
     let chosen = if s.n_rep + s.n_att > 0 {
-        let vx = p.k3 * rep.0 - p.k1 * att.0;
-        let vy = p.k3 * rep.1 - p.k1 * att.1;
+        let vx = p.gains.k3 * rep.0 - p.gains.k1 * att.0;
+        let vy = p.gains.k3 * rep.1 - p.gains.k1 * att.1;
         let behaviour = if s.n_rep > 0 {
             Behaviour::Repulsion
         } else {
             Behaviour::Attraction
         };
         // e = x − x_d = −ẋ_d / K1.
-        (behaviour, -vx / p.k1, -vy / p.k1)
+        (behaviour, -vx / p.gains.k1, -vy / p.gains.k1)
     } else {
         free_action(p, rng)
     };

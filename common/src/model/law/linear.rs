@@ -43,7 +43,7 @@ impl Linear {
     pub fn command(self, p: &ModelParams, me: Pose, s: &Subswarms, rng: &mut Mt19937) -> Command {
         // The tracking vector e = x − x_d of each behaviour, as the switched potential sets it.
         let (behaviour, ex, ey) = potential::target(p, me, s, rng);
-        let LinearGains { k_rho, k_alpha } = p.linear.gains(behaviour, p.k1, p.k2);
+        let LinearGains { k_rho, k_alpha } = p.linear.gains(behaviour, p.gains.k1, p.gains.k2);
         let rho = norm(ex, ey);
         let alpha = wrap((-ey).atan2(-ex) - me.theta);
         let (v, omega) = if alpha.abs() <= FRAC_PI_2 {
@@ -97,12 +97,12 @@ mod tests {
             theta: 0.0,
         };
         let ahead = Linear.command(&p, me, &attracted_to(10.0, 0.0), &mut rng);
-        assert_eq!((ahead.v, ahead.omega), (p.k1 * 10.0, 0.0));
+        assert_eq!((ahead.v, ahead.omega), (p.gains.k1 * 10.0, 0.0));
         let behind = Linear.command(&p, me, &attracted_to(-10.0, 0.0), &mut rng);
-        assert_eq!((behind.v, behind.omega), (-p.k1 * 10.0, 0.0));
+        assert_eq!((behind.v, behind.omega), (-p.gains.k1 * 10.0, 0.0));
         // A target to the left turns the robot left, in proportion to the bearing.
         let left = Linear.command(&p, me, &attracted_to(1.0, 1.0), &mut rng);
-        assert!((left.omega - p.k2 * std::f64::consts::FRAC_PI_4).abs() < 1e-12);
+        assert!((left.omega - p.gains.k2 * std::f64::consts::FRAC_PI_4).abs() < 1e-12);
     }
 
     #[test]
