@@ -57,6 +57,7 @@ mod peers;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+use swarm_ipc::wire::service_names::SwarmName;
 
 use clap::Parser;
 use swarm_common::model::id::RobotId;
@@ -72,7 +73,7 @@ use swarm_common::run::resume::RobotCheckpoint;
 use swarm_ipc::IpcError;
 use swarm_ipc::agent::AgentPorts;
 use swarm_ipc::wire::agent_to_world::flags;
-use swarm_ipc::wire::{AdmitMsg, Command, PoseMsg, Roster, TickMsg, service_names};
+use swarm_ipc::wire::{AdmitMsg, Command, PoseMsg, Roster, TickMsg};
 
 pub use swarm_common::model::law::{ControlLaw, Decision, Situation};
 pub use swarm_common::model::neighbours::Neighbour;
@@ -90,7 +91,7 @@ pub enum AgentError {
     #[error("the world of swarm '{swarm}' (pid {pid}) is gone")]
     WorldGone {
         /// The swarm.
-        swarm: String,
+        swarm: SwarmName,
         /// The world's process.
         pid: u32,
     },
@@ -192,7 +193,7 @@ fn place(tick: &TickMsg, id: RobotId, member: bool, step: u64) -> Place {
 pub struct AgentArgs {
     /// Name of the swarm to join.
     #[arg(long, value_name = "NAME")]
-    pub swarm: String,
+    pub swarm: SwarmName,
     /// This robot's id, from 1.
     #[arg(long, value_name = "I")]
     pub id: u32,
@@ -223,7 +224,6 @@ fn run_robot(
     fault: Option<Fault>,
     law: Option<&Arc<dyn ControlLaw>>,
 ) -> Result<(), AgentError> {
-    service_names::validate(&args.swarm).map_err(IpcError::from)?;
     swarm_ipc::domain::select(args.domain.as_deref())?;
     let id = RobotId::new(args.id)
         .ok_or_else(|| AgentError::Usage("--id 0: robot ids start at 1".into()))?;

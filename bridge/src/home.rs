@@ -6,6 +6,7 @@
 
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
+use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_common::model::id::{IdVec, RobotId};
 use swarm_common::run::resume::RobotCheckpoint;
@@ -106,7 +107,7 @@ fn check_hello(
 }
 
 struct Home {
-    swarm: String,
+    swarm: SwarmName,
     ports: ProxyPorts,
     link: Link,
     hosts: HashMap<String, FarHost>,

@@ -10,11 +10,12 @@ pub mod key;
 pub mod link;
 
 use std::time::Duration;
+use swarm_ipc::wire::service_names::SwarmName;
 
 /// What the world-host bridge needs.
 pub struct HomeArgs {
     /// The swarm.
-    pub swarm: String,
+    pub swarm: SwarmName,
     /// Where far hosts connect.
     pub listen: String,
     /// How long to wait for the world's announcement.
@@ -26,7 +27,7 @@ pub struct HomeArgs {
 /// What a far bridge needs.
 pub struct FarArgs {
     /// The swarm.
-    pub swarm: String,
+    pub swarm: SwarmName,
     /// How long to wait for the world's host.
     pub wait: Duration,
     /// The world's host's bridge.

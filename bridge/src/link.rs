@@ -3,6 +3,7 @@
 //! by zenoh) and liveliness tokens for host presence.
 
 use std::time::Duration;
+use swarm_ipc::wire::service_names::SwarmName;
 
 use zenoh::Wait as _;
 use zenoh::handlers::FifoChannelHandler;
@@ -111,7 +112,12 @@ impl Link {
     /// Opens the session. The world's host publishes down and hears every far host; a far
     /// host publishes up under its name and hears the world's host.
     /// A far host tries to reach the world's host for up to `wait`.
-    pub fn open(side: &Side, swarm: &str, host: &str, wait: Duration) -> Result<Self, LinkError> {
+    pub fn open(
+        side: &Side,
+        swarm: &SwarmName,
+        host: &str,
+        wait: Duration,
+    ) -> Result<Self, LinkError> {
         let mut config = zenoh::Config::default();
         let set = |c: &mut zenoh::Config, k: &str, v: &str| {
             c.insert_json5(k, v)

@@ -5,6 +5,7 @@
 
 use std::process::ExitCode;
 use std::time::Duration;
+use swarm_ipc::wire::service_names::SwarmName;
 
 use clap::Parser;
 use swarm_bridge::{BridgeError, FarArgs, HomeArgs, far, home, link};
@@ -33,7 +34,7 @@ when the link is back. Only the relay topology crosses hosts. Exit codes: 0 the 
 struct Args {
     /// Name of the swarm.
     #[arg(long, value_name = "NAME")]
-    swarm: String,
+    swarm: SwarmName,
     /// On the world's host: where far hosts connect (tcp/ADDR:PORT; alone, this machine's
     /// loopback).
     #[arg(
@@ -110,8 +111,6 @@ fn machine_host_name() -> String {
 }
 
 fn run(args: &Args) -> Result<(), BridgeError> {
-    swarm_ipc::wire::service_names::validate(&args.swarm)
-        .map_err(|e| BridgeError::Usage(e.to_string()))?;
     swarm_ipc::domain::select(args.domain.as_deref())?;
     swarm_ipc::start("swarm-bridge");
     if !(0.0..=MAX_WAIT_S).contains(&args.wait_s) {

@@ -31,7 +31,7 @@ fn issue_21_a_peer_that_never_said_hello_cannot_pause_pace_or_stop_the_world() {
 
     let rogue = Link::open(
         &Side::Connect(endpoint.clone()),
-        &swarm,
+        &swarm_tests::swarm_name(&swarm),
         "rogue",
         Duration::from_secs(60),
     )
@@ -110,7 +110,7 @@ fn key_file(dir: &std::path::Path, name: &str, bytes: &[u8]) -> std::path::PathB
 
 /// The session of `swarm`'s running world, read from its status.
 fn session_of(swarm: &str) -> u64 {
-    let mut watch = swarm_ipc::watch::StatusWatch::new(swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(swarm)).unwrap();
     let by = Instant::now() + LONG_RUN;
     loop {
         if let Some(s) = watch.latest().filter(|s| s.session != 0) {
@@ -216,7 +216,7 @@ fn issue_21_with_a_shared_key_a_peer_without_it_cannot_pass_for_a_welcomed_host(
         .map(|k| {
             Link::open(
                 &Side::Connect(endpoint.clone()),
-                &swarm,
+                &swarm_tests::swarm_name(&swarm),
                 "far",
                 Duration::from_secs(60),
             )

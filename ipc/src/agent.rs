@@ -2,6 +2,7 @@
 //! (from their publishers in the mesh, from the world's snapshot in the relay) and publishes
 //! its pose. The world created every service; the agent only opens them.
 
+use crate::wire::service_names::SwarmName;
 use std::cell::{Cell, RefCell};
 use std::time::{Duration, Instant};
 
@@ -119,7 +120,7 @@ impl AgentPorts {
     /// ends (`join phase: …`), and at the end when each ended (`join trace: …`), counted from
     /// its start: how the start-up time of a large swarm was profiled, and where a join that
     /// stalls stopped.
-    pub fn join(swarm: &str, id: RobotId, wait: Duration) -> Result<Self> {
+    pub fn join(swarm: &SwarmName, id: RobotId, wait: Duration) -> Result<Self> {
         let t0 = Instant::now();
         let trace = std::env::var_os("SWARM_TRACE_JOIN").is_some();
         // Each phase as it is reached, so that a join that stalls says where.
@@ -140,7 +141,7 @@ impl AgentPorts {
         let robots = announcement.config.robots.len();
         if id.index() >= robots {
             return Err(IpcError::NotInRun {
-                swarm: swarm.to_owned(),
+                swarm: swarm.to_string(),
                 id: id.get(),
                 robots,
             });
@@ -224,7 +225,7 @@ impl AgentPorts {
     }
 
     /// The swarm's name.
-    pub fn swarm(&self) -> &str {
+    pub fn swarm(&self) -> &SwarmName {
         self.node.swarm()
     }
 
@@ -457,7 +458,7 @@ pub(crate) fn wait_for_announcement(
     let mut deadline = started + wait;
     let stop: &StopFlag = node.stop_flag();
     let no_world = || IpcError::NoWorld {
-        swarm: node.swarm().to_owned(),
+        swarm: node.swarm().to_string(),
         waited_s: wait.as_secs_f64(),
     };
     let mut said_waiting = false;

@@ -13,6 +13,7 @@
 //! which the kernel drops with its holder), so two processes never both find a name dead and
 //! both take it.
 
+use crate::wire::service_names::SwarmName;
 use std::io::{IoSlice, IoSliceMut};
 use std::mem::MaybeUninit;
 use std::os::fd::{AsFd as _, BorrowedFd, OwnedFd};
@@ -32,7 +33,6 @@ use rustix::net::{
 };
 
 use crate::error::{IpcError, Result};
-use crate::wire::service_names;
 
 /// How long a connection to a holder may take: one that neither accepts nor refuses (a world
 /// stopped by SIGSTOP, its queue full) is taken as holding the name.
@@ -47,14 +47,12 @@ pub struct ClaimName(PathBuf);
 
 impl ClaimName {
     /// The name of swarm `swarm`'s world, in this process's domain.
-    pub fn world(swarm: &str) -> Result<Self> {
-        service_names::validate(swarm)?;
+    pub fn world(swarm: &SwarmName) -> Result<Self> {
         Ok(Self(claims_dir(swarm)?.join("world")))
     }
 
     /// The name of robot `id`'s agent in swarm `swarm`, in this process's domain.
-    pub fn agent(swarm: &str, id: u32) -> Result<Self> {
-        service_names::validate(swarm)?;
+    pub fn agent(swarm: &SwarmName, id: u32) -> Result<Self> {
         Ok(Self(claims_dir(swarm)?.join(format!("agent-{id}"))))
     }
 
@@ -72,7 +70,7 @@ impl ClaimName {
 }
 
 /// Where the claims of swarm `swarm` lie: in its own directory.
-pub(crate) fn claims_dir(swarm: &str) -> Result<PathBuf> {
+pub(crate) fn claims_dir(swarm: &SwarmName) -> Result<PathBuf> {
     Ok(PathBuf::from(crate::domain::root_dir(swarm)?).join("claims"))
 }
 

@@ -5,6 +5,7 @@
 //! lies in its own directory ([`crate::domain::root_dir`]), so what is left of a swarm is found
 //! by name, and looking costs what the swarm's own nodes cost, whatever else runs on the host.
 
+use crate::wire::service_names::SwarmName;
 use std::path::{Path, PathBuf};
 
 use iceoryx2::node::{DeadNodeView, NodeView as _};
@@ -80,7 +81,7 @@ fn files_under(dir: &Path, out: &mut Vec<PathBuf>) {
 
 /// Every file of swarm `swarm`: its segments in `/dev/shm` (by prefix) and everything in its
 /// own directory.
-fn swarm_files(swarm: &str) -> Vec<PathBuf> {
+fn swarm_files(swarm: &SwarmName) -> Vec<PathBuf> {
     let shm = Path::new("/dev/shm");
     let mut out: Vec<PathBuf> = names_with(shm, &crate::domain::file_prefix(swarm))
         .into_iter()
@@ -104,7 +105,7 @@ fn swarm_files(swarm: &str) -> Vec<PathBuf> {
 /// remove it while a monitor is still attached (iceoryx2 left a killed agent's node in 1 of about
 /// 20 runs of 256 robots), and without a world nobody sweeps again. Once no claim is held (no
 /// world, no agent about to join), whatever is left is a dead swarm's, and is cleaned up.
-pub(crate) fn remove_remains_if_unused(swarm: &str) {
+pub(crate) fn remove_remains_if_unused(swarm: &SwarmName) {
     if !remove_remains(swarm) {
         let claims = crate::claim::claims_dir(swarm);
         let world = crate::claim::ClaimName::world(swarm);
@@ -130,7 +131,7 @@ const LAST_OUT_WAIT: Duration = Duration::from_secs(2);
 /// generation of its own) just after a look found none, and a clean-up that went on without the
 /// lock took that node for garbage and removed its generation (an agent then waited in a
 /// generation no world would ever use).
-fn lock_alone(swarm: &str) -> Locked {
+fn lock_alone(swarm: &SwarmName) -> Locked {
     let Ok(root) = crate::domain::root_dir(swarm) else {
         return Locked::Busy;
     };
@@ -153,7 +154,7 @@ const LOCK_WAIT: Duration = Duration::from_secs(2);
 /// [`remove_remains_if_unused`] without its clean-up of dead nodes; false if a node is left.
 /// Done only while no other process is making a node of the swarm (one that is will be out
 /// last itself), and the generation goes with the rest: the next start draws a new one.
-fn remove_remains(swarm: &str) -> bool {
+fn remove_remains(swarm: &SwarmName) -> bool {
     match lock_alone(swarm) {
         Locked::Busy => true,
         held => remove_remains_under(swarm, &held),
@@ -161,7 +162,7 @@ fn remove_remains(swarm: &str) -> bool {
 }
 
 /// [`remove_remains`], with the swarm's directory locked already.
-fn remove_remains_under(swarm: &str, held: &Locked) -> bool {
+fn remove_remains_under(swarm: &SwarmName, held: &Locked) -> bool {
     let (Ok(root), Ok(claims)) = (
         crate::domain::root_dir(swarm),
         crate::claim::claims_dir(swarm),
@@ -201,7 +202,7 @@ fn remove_remains_under(swarm: &str, held: &Locked) -> bool {
 /// Removes every file of swarm `swarm` (its segments in `/dev/shm` and its directory), when no
 /// process of it lives; whether nothing is left.
 /// Called with the swarm's directory locked alone (see [`lock_alone`]): its generation goes too.
-fn wipe(swarm: &str) -> bool {
+fn wipe(swarm: &SwarmName) -> bool {
     let (Ok(root), Ok(claims)) = (
         crate::domain::root_dir(swarm),
         crate::claim::claims_dir(swarm),
@@ -244,20 +245,16 @@ fn collect_dirs(dir: &Path, out: &mut Vec<PathBuf>) {
 /// The names of this user's swarms in this process's domain that hold segments in `/dev/shm`,
 /// sorted: a segment's name carries its swarm's, and the key before it says whose swarm of
 /// which domain it is (see [`crate::domain::file_prefix`]).
-pub fn swarms_here() -> Vec<String> {
-    let mut names: Vec<String> = names_with(Path::new("/dev/shm"), "sw-")
+pub fn swarms_here() -> Vec<SwarmName> {
+    let mut names: Vec<SwarmName> = names_with(Path::new("/dev/shm"), "sw-")
         .into_iter()
         .filter_map(|n| {
             // sw-<16 hex>-<swarm>_<rest>: the swarm name has no '_'-free guarantee, so every
             // cut at a '_' is tried and the one whose prefix is this user's wins.
             let rest = n.get(20..)?;
             rest.match_indices('_')
-                .map(|(i, _)| &rest[..i])
-                .find(|name| {
-                    service_names::validate(name).is_ok()
-                        && n.starts_with(&crate::domain::file_prefix(name))
-                })
-                .map(str::to_owned)
+                .filter_map(|(i, _)| SwarmName::new(&rest[..i]).ok())
+                .find(|name| n.starts_with(&crate::domain::file_prefix(name)))
         })
         .collect();
     names.sort();
@@ -275,9 +272,9 @@ pub const CLEAN_WAIT: Duration = Duration::from_secs(10);
 /// [`inspect`], given up after `limit` or as soon as a stop signal arrives (see
 /// [`crate::node::stop_signalled`]). What was left running is a thread that dies with the
 /// process.
-pub fn inspect_within(swarm: &str, remove_dead: bool, limit: Duration) -> Result<Leftovers> {
+pub fn inspect_within(swarm: &SwarmName, remove_dead: bool, limit: Duration) -> Result<Leftovers> {
     let stuck = || IpcError::Stuck {
-        swarm: swarm.to_owned(),
+        swarm: swarm.to_string(),
         what: if remove_dead { "clean" } else { "inspect" },
         waited_s: limit.as_secs_f64(),
     };
@@ -342,8 +339,7 @@ fn list_nodes(
 
 /// Lists what `swarm` holds; with `remove_dead`, first removes the resources of its dead nodes
 /// (and, once no node of the swarm is left, its management segment).
-pub fn inspect(swarm: &str, remove_dead: bool) -> Result<Leftovers> {
-    service_names::validate(swarm)?;
+pub fn inspect(swarm: &SwarmName, remove_dead: bool) -> Result<Leftovers> {
     let root = service_names::root(swarm);
     let mut out = Leftovers::default();
     let mut dead = Vec::new();

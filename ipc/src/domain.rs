@@ -8,6 +8,7 @@
 //! configuration is built here, never read from a `config/iceoryx2.toml` that happens to lie in
 //! the working directory.
 
+use crate::wire::service_names::SwarmName;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -62,18 +63,18 @@ pub fn current() -> &'static str {
 
 /// The key of swarm `swarm` of this user in this process's domain: FNV-1a of the user, the
 /// domain and the name (two users' swarms of one name are two swarms).
-fn swarm_key(swarm: &str) -> u64 {
+fn swarm_key(swarm: &SwarmName) -> u64 {
     let uid = rustix::process::geteuid().as_raw();
     let key = swarm_common::run::digest::fnv1a(None, &uid.to_le_bytes());
     let key = swarm_common::run::digest::fnv1a(Some(key), current().as_bytes());
     let key = swarm_common::run::digest::fnv1a(Some(key), b"\0");
-    swarm_common::run::digest::fnv1a(Some(key), swarm.as_bytes())
+    swarm_common::run::digest::fnv1a(Some(key), swarm.as_str().as_bytes())
 }
 
 /// The file prefix of swarm `swarm` in this process's domain: `sw-<16 hex digits>-<swarm>_`.
 /// The digits (`swarm_key`) come first and have one length, so no swarm's prefix is the start
 /// of another's (`a` and `a_b`); the name keeps `/dev/shm` readable.
-pub fn file_prefix(swarm: &str) -> String {
+pub fn file_prefix(swarm: &SwarmName) -> String {
     format!("sw-{:016x}-{swarm}_", swarm_key(swarm))
 }
 
@@ -84,7 +85,7 @@ pub fn file_prefix(swarm: &str) -> String {
 /// two thirds of an agent's start-up CPU went to ext4 allocating inodes under `/tmp`; 1.9–2.8 s
 /// from the command to the first tick there, 1.2 s here, alternating on one loaded machine).
 /// Short, because iceoryx2 paths end at 255 bytes and the file names in it carry the prefix.
-pub fn root_dir(swarm: &str) -> Result<String> {
+pub fn root_dir(swarm: &SwarmName) -> Result<String> {
     let private = crate::private::dir().map_err(IpcError::Private)?;
     Ok(format!(
         "{}/sw-{:016x}/",
@@ -103,7 +104,7 @@ pub fn root_dir(swarm: &str) -> Result<String> {
 /// 1,024-robot one paid for 4,000 nodes on every scan (16 s for a 100-step run, and 12,000
 /// `stat`s at a start even with a prefix of its own). A process that does not use this
 /// configuration (a stray, or iceoryx2's own tools with their defaults) does not see the swarm.
-fn config_of(swarm: &str, generation: Generation) -> Result<iceoryx2::config::Config> {
+fn config_of(swarm: &SwarmName, generation: Generation) -> Result<iceoryx2::config::Config> {
     let mut config = iceoryx2::config::Config::default();
     let prefix = format!("{}{}", file_prefix(swarm), generation.tag());
     config.global.prefix = FileName::new(prefix.as_bytes())
@@ -120,14 +121,14 @@ fn config_of(swarm: &str, generation: Generation) -> Result<iceoryx2::config::Co
 /// none yet (see [`crate::generation`]). Every node of a swarm is made under it: a node made
 /// after the lock was let go may be in a generation a clean-up has removed meanwhile (the
 /// tests' forger once made its node so, and never found the world it was to forge for).
-pub fn enter(swarm: &str) -> Result<(iceoryx2::config::Config, DirLock)> {
+pub fn enter(swarm: &SwarmName) -> Result<(iceoryx2::config::Config, DirLock)> {
     let (generation, held) = crate::generation::enter(Path::new(&root_dir(swarm)?))?;
     Ok((config_of(swarm, generation)?, held))
 }
 
 /// The configuration of swarm `swarm` as it is, without drawing a generation: `None` if the
 /// swarm has none (no node of it can then be found).
-pub(crate) fn existing_config(swarm: &str) -> Result<Option<iceoryx2::config::Config>> {
+pub(crate) fn existing_config(swarm: &SwarmName) -> Result<Option<iceoryx2::config::Config>> {
     crate::generation::read(Path::new(&root_dir(swarm)?))?
         .map(|g| config_of(swarm, g))
         .transpose()
@@ -137,13 +138,19 @@ pub(crate) fn existing_config(swarm: &str) -> Result<Option<iceoryx2::config::Co
 mod tests {
     use super::*;
 
+    fn name(s: &str) -> SwarmName {
+        SwarmName::new(s).unwrap()
+    }
+
     #[test]
     fn no_swarms_prefix_begins_another_swarms() {
-        let (a, ab) = (file_prefix("a"), file_prefix("a_b"));
+        let (a, ab) = (file_prefix(&name("a")), file_prefix(&name("a_b")));
         assert!(!ab.starts_with(&a) && !a.starts_with(&ab), "{a} {ab}");
         assert_eq!(a.len(), "sw-0123456789abcdef-a_".len());
         assert!(a.ends_with("-a_") && ab.ends_with("-a_b_"));
-        let longest = file_prefix(&"x".repeat(crate::wire::service_names::MAX_SWARM_NAME));
+        let longest = file_prefix(&name(
+            &"x".repeat(crate::wire::service_names::MAX_SWARM_NAME),
+        ));
         assert!(FileName::new(longest.as_bytes()).is_ok(), "{longest}");
     }
 
@@ -155,7 +162,9 @@ mod tests {
         // in `/dev/shm`, named by two 39-digit port ids.
         let prefix = format!(
             "{}{:08x}_",
-            file_prefix(&"x".repeat(crate::wire::service_names::MAX_SWARM_NAME)),
+            file_prefix(&name(
+                &"x".repeat(crate::wire::service_names::MAX_SWARM_NAME)
+            )),
             u32::MAX
         );
         let id = u128::MAX.to_string();

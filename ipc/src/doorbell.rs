@@ -29,6 +29,7 @@
 // The one place the project maps memory itself; every unsafe block says why it is sound.
 #![allow(unsafe_code)]
 
+use crate::wire::service_names::SwarmName;
 use std::os::fd::{AsFd, BorrowedFd, OwnedFd};
 use std::ptr::NonNull;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering::SeqCst};
@@ -139,7 +140,7 @@ impl Doorbell {
 
     /// The doorbell of swarm `swarm`'s world (in this process's domain) and the pid of the
     /// process the kernel says handed it over, or why not.
-    pub fn of_world(swarm: &str) -> std::io::Result<(u32, Self)> {
+    pub fn of_world(swarm: &SwarmName) -> std::io::Result<(u32, Self)> {
         let name = crate::claim::ClaimName::world(swarm)
             .map_err(|e| std::io::Error::new(std::io::ErrorKind::NotFound, e.to_string()))?;
         let (pid, fd) = crate::claim::fetch(&name, HANDOVER_WAIT).ok_or_else(|| {

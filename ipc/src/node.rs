@@ -1,6 +1,7 @@
 //! The first layer: one iceoryx2 node per process, named for its role in one swarm, with the
 //! swarm's signal policy. Every process of the swarm gets its node here and nowhere else.
 
+use crate::wire::service_names::SwarmName;
 use iceoryx2::prelude::*;
 use swarm_common::model::id::RobotId;
 
@@ -98,7 +99,7 @@ pub(crate) fn claim_failed(name: &ClaimName, why: String) -> IpcError {
 /// A process's node in one swarm.
 pub struct SwarmNode {
     node: Node<ipc::Service>,
-    swarm: String,
+    swarm: SwarmName,
     stop: StopFlag,
     /// The world's doorbell (the world only; agents map it through [`Self::world_doorbell`]).
     doorbell: Option<Doorbell>,
@@ -111,7 +112,7 @@ pub struct SwarmNode {
 /// Removes what iceoryx2 leaves of the swarm when the process's node is gone and no other
 /// node of the swarm is left. The node is gone only when every port made from it is: a holder
 /// of ports keeps them in fields before the one that holds the node.
-struct LastOut(String);
+struct LastOut(SwarmName);
 
 impl Drop for LastOut {
     fn drop(&mut self) {
@@ -123,8 +124,7 @@ impl SwarmNode {
     /// Creates the node of `role` in `swarm`. A world or an agent first claims its name (the
     /// swarm's world, the robot id); one that finds the name held by a live process leaves
     /// before it creates anything, so the process already running keeps it.
-    pub fn create(swarm: &str, role: Role) -> Result<Self> {
-        service_names::validate(swarm)?;
+    pub fn create(swarm: &SwarmName, role: Role) -> Result<Self> {
         let name = match role {
             Role::World => Some(service_names::world_node(swarm)),
             Role::Agent(id) => Some(service_names::agent_node(swarm, id.get())),
@@ -157,7 +157,7 @@ impl SwarmNode {
                 Some(
                     Claim::take_within(&name, served, HELD_GRACE).map_err(|r| match r {
                         Refused::Held(pid) => IpcError::WorldRunning {
-                            swarm: swarm.to_owned(),
+                            swarm: swarm.to_string(),
                             pid,
                         },
                         Refused::Failed(why) => claim_failed(&name, why),
@@ -169,7 +169,7 @@ impl SwarmNode {
                 Some(
                     Claim::take_within(&name, None, HELD_GRACE).map_err(|r| match r {
                         Refused::Held(pid) => IpcError::IdTaken {
-                            swarm: swarm.to_owned(),
+                            swarm: swarm.to_string(),
                             id: id.get(),
                             pid,
                         },
@@ -208,16 +208,16 @@ impl SwarmNode {
         }
         Ok(Self {
             node,
-            swarm: swarm.to_owned(),
+            swarm: swarm.clone(),
             stop,
             doorbell,
             _claim: claim,
-            _last_out: LastOut(swarm.to_owned()),
+            _last_out: LastOut(swarm.clone()),
         })
     }
 
     /// The swarm's name.
-    pub fn swarm(&self) -> &str {
+    pub fn swarm(&self) -> &SwarmName {
         &self.swarm
     }
 

@@ -4,6 +4,7 @@
 //! publishes the far robots' poses and `done`s as their agents would. The world cannot tell a
 //! bridged robot from a local one, which is what keeps one lockstep across hosts.
 
+use crate::wire::service_names::SwarmName;
 use std::cell::RefCell;
 use std::time::Duration;
 
@@ -49,7 +50,7 @@ pub struct ProxyPorts {
 impl ProxyPorts {
     /// Attaches to `swarm`'s world, waiting up to `wait` for its announcement. Only a relay run
     /// can be bridged: its agents read one snapshot per tick, which crosses as one message.
-    pub fn attach(swarm: &str, wait: Duration) -> Result<Self> {
+    pub fn attach(swarm: &SwarmName, wait: Duration) -> Result<Self> {
         let node = SwarmNode::create(swarm, Role::Bridge)?;
         let announcement = crate::agent::wait_for_announcement(&node, "swarm-bridge", wait)?;
         if node.world_pid() != Some(announcement.world_pid) {

@@ -2,6 +2,7 @@
 //! creates every service with limits for its robots plus slack for restarts and monitors;
 //! agents, monitors and observers only open them, so a sizing lives here and nowhere else.
 
+use crate::wire::service_names::SwarmName;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
@@ -79,7 +80,7 @@ impl Service {
         }
     }
 
-    fn name(self, swarm: &str) -> String {
+    fn name(self, swarm: &SwarmName) -> String {
         match self {
             Self::Config => service_names::config(swarm),
             Self::Tick => service_names::tick(swarm),
@@ -96,7 +97,7 @@ impl Service {
         }
     }
 
-    fn service_name(self, swarm: &str) -> Result<ServiceName> {
+    fn service_name(self, swarm: &SwarmName) -> Result<ServiceName> {
         self.name(swarm)
             .as_str()
             .try_into()
@@ -218,7 +219,7 @@ where
                     Err(e) => e.to_string(),
                 };
                 return Err(IpcError::SwarmInUse {
-                    swarm: node.swarm().to_owned(),
+                    swarm: node.swarm().to_string(),
                     service: service.label(),
                     holders,
                 });

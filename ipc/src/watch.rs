@@ -1,6 +1,7 @@
 //! Reading a running world's status from outside: for scripts, the chaos soak and tests that
 //! must act at a given tick instead of sleeping and hoping.
 
+use crate::wire::service_names::SwarmName;
 use std::time::{Duration, Instant};
 
 use iceoryx2::port::subscriber::Subscriber;
@@ -33,7 +34,7 @@ const STALE: Duration = Duration::from_secs(1);
 
 impl StatusWatch {
     /// Watches `swarm` (the world may appear later).
-    pub fn new(swarm: &str) -> Result<Self> {
+    pub fn new(swarm: &SwarmName) -> Result<Self> {
         Ok(Self {
             node: SwarmNode::create(swarm, Role::Observer)?,
             status: None,

@@ -2,6 +2,7 @@
 //! wakes the agents, hears their `done`s and poses, and talks to monitors. The ports are
 //! private; the world uses them through what it means to do.
 
+use crate::wire::service_names::SwarmName;
 use std::cell::RefCell;
 use std::time::Duration;
 
@@ -65,7 +66,7 @@ impl WorldPorts {
     /// Creates the world's node and every service of `swarm` sized for `robots`, and publishes
     /// `announcement` (with history, so late agents and monitors read it).
     pub fn create(
-        swarm: &str,
+        swarm: &SwarmName,
         robots: usize,
         announcement: &[u8],
         topology: Topology,

@@ -2,6 +2,7 @@
 //! every key can be tested on its own.
 
 use std::collections::VecDeque;
+use swarm_ipc::wire::service_names::SwarmName;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use swarm_common::model::id::{IdVec, RobotId};
@@ -159,7 +160,7 @@ pub enum Action {
 #[derive(Clone, Debug)]
 pub struct App {
     /// The swarm watched.
-    pub swarm: String,
+    pub swarm: SwarmName,
     /// The run, once announced.
     pub announcement: Option<Announcement>,
     /// The world's latest status.
@@ -218,7 +219,7 @@ pub enum Liveness {
 
 impl App {
     /// A monitor of `swarm` that has seen nothing yet.
-    pub fn new(swarm: &str) -> Self {
+    pub fn new(swarm: &SwarmName) -> Self {
         Self {
             swarm: swarm.to_owned(),
             announcement: None,
@@ -569,7 +570,7 @@ mod tests {
     fn attached(robots: usize) -> App {
         let mut cfg = preset::by_name("flock-2d").unwrap();
         cfg.set_robot_count(robots).unwrap();
-        let mut app = App::new("t");
+        let mut app = App::new(&"t".parse().unwrap());
         app.attach(Announcement {
             session: 1,
             replay: false,
@@ -605,7 +606,7 @@ mod tests {
 
     #[test]
     fn q_leaves_at_once_without_a_live_world() {
-        let mut app = App::new("t");
+        let mut app = App::new(&"t".parse().unwrap());
         assert_eq!(app.handle_key(key('q')), Action::Quit);
     }
 

@@ -18,6 +18,7 @@ pub mod ui;
 
 use std::io::IsTerminal as _;
 use std::time::{Duration, Instant};
+use swarm_ipc::wire::service_names::SwarmName;
 
 use clap::Parser;
 use ratatui::crossterm::event::{self, Event, KeyEventKind};
@@ -37,7 +38,7 @@ pub const EXIT_LEFT_RUNNING: u8 = 10;
 pub struct MonitorArgs {
     /// The swarm to watch.
     #[arg(long, value_name = "NAME", default_value = "swarm", env = "SWARM_NAME")]
-    pub swarm: String,
+    pub swarm: SwarmName,
     /// The shared-memory domain of the swarm (default: the host's single domain).
     #[arg(long, value_name = "NAME", env = "SWARM_DOMAIN")]
     pub domain: Option<String>,
@@ -174,9 +175,6 @@ pub fn main_entry() -> std::process::ExitCode {
         Ok(a) => a,
         Err(code) => return code,
     };
-    if let Err(e) = swarm_ipc::wire::service_names::validate(&args.swarm) {
-        return swarm_entry::fail(ME, &e.to_string(), swarm_entry::USAGE);
-    }
     if let Err(e) = swarm_ipc::domain::select(args.domain.as_deref()) {
         return swarm_entry::fail(ME, &e.to_string(), swarm_entry::USAGE);
     }

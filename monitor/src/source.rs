@@ -4,6 +4,7 @@
 //! world off the name) and looks for the next world.
 
 use std::time::{Duration, Instant};
+use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_ipc::liveness::process_alive;
 use swarm_ipc::monitor::{MonitorPorts, MonitorSink};
@@ -72,7 +73,7 @@ impl MonitorSink for App {
 
 impl Source {
     /// A source for `swarm`; attaches when a world appears.
-    pub fn new(swarm: &str) -> anyhow::Result<Self> {
+    pub fn new(swarm: &SwarmName) -> anyhow::Result<Self> {
         Ok(Self {
             node: SwarmNode::create(swarm, Role::Monitor)?,
             attached: None,

@@ -9,7 +9,7 @@ use crate::app::{App, TRAIL_FRAMES};
 pub fn synthetic(robots: usize) -> App {
     let mut cfg = preset::by_name("flock-2d").expect("preset exists");
     cfg.set_robot_count(robots).expect("valid count");
-    let mut app = App::new("synthetic");
+    let mut app = App::new(&"synthetic".parse().expect("a swarm name"));
     app.attach(Announcement {
         session: 7,
         replay: false,

@@ -58,7 +58,8 @@ fn floors_prefix(config: &iceoryx2::config::Config) -> String {
 /// A node with iceoryx2's dead-node scans off, as the project's own agents have them: with the
 /// scans, 1,024 bare agents starting together spend minutes scanning each other.
 fn node() -> Node<ipc::Service> {
-    let (mut config, entered) = swarm_ipc::domain::enter(FLOORS).expect("a configuration");
+    let (mut config, entered) =
+        swarm_ipc::domain::enter(&swarm_tests::swarm_name(FLOORS)).expect("a configuration");
     let prefix = floors_prefix(&config);
     config.global.prefix = FileName::new(prefix.as_bytes()).expect("a file name");
     config.global.node.cleanup_dead_nodes_on_creation = false;
@@ -408,7 +409,7 @@ fn main() {
 /// their own prefix in /dev/shm (the node counter, which iceoryx2 never removes), then the
 /// swarm's.
 fn remove_floors_remains() {
-    if let Ok((config, entered)) = swarm_ipc::domain::enter(FLOORS) {
+    if let Ok((config, entered)) = swarm_ipc::domain::enter(&swarm_tests::swarm_name(FLOORS)) {
         let prefix = floors_prefix(&config);
         drop(entered);
         for entry in std::fs::read_dir("/dev/shm")
@@ -421,5 +422,5 @@ fn remove_floors_remains() {
             }
         }
     }
-    let _ = swarm_ipc::clean::inspect(FLOORS, true);
+    let _ = swarm_ipc::clean::inspect(&swarm_tests::swarm_name(FLOORS), true);
 }

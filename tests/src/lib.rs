@@ -68,6 +68,12 @@ pub fn unique_swarm(tag: &str) -> String {
     name
 }
 
+/// `swarm` as the transport takes it: the tests hold names as the command lines they build
+/// do, and check them where they reach the transport.
+pub fn swarm_name(swarm: &str) -> swarm_ipc::wire::service_names::SwarmName {
+    swarm.parse().expect("a test's swarm name is a swarm name")
+}
+
 /// Removes what the dead processes of this thread's swarms left, in both test domains: a test
 /// that fails never reaches its own clean-up, and its swarm's files would stay in `/dev/shm`.
 fn clean_named_swarms() {
@@ -432,9 +438,9 @@ pub fn in_process_digest(args: &[&str]) -> String {
 /// processes that just exited may still be releasing their resources.
 pub fn assert_swarm_clean(swarm: &str) {
     let mut last = String::new();
-    let root = swarm_ipc::domain::root_dir(swarm).expect("the user's directory");
+    let root = swarm_ipc::domain::root_dir(&swarm_name(swarm)).expect("the user's directory");
     let clean = wait_until(Duration::from_secs(5), || {
-        match swarm_ipc::clean::inspect(swarm, false) {
+        match swarm_ipc::clean::inspect(&swarm_name(swarm), false) {
             // Not even an empty directory.
             Ok(left) if left.is_empty() && std::path::Path::new(&root).exists() => {
                 last = format!("the empty directory {root}");
@@ -663,7 +669,8 @@ pub fn wait_for_tick_of(
     w: &mut ChildGuard,
     agents: &mut [ChildGuard],
 ) -> u64 {
-    let mut watch = swarm_ipc::watch::StatusWatch::new(swarm).expect("watch the status");
+    let mut watch =
+        swarm_ipc::watch::StatusWatch::new(&swarm_name(swarm)).expect("watch the status");
     // Paced by the machine: the wait goes on while the world makes progress (robots joining,
     // ticks passing), and fails after a minute without any.
     let mut progress = (0, 0);
@@ -710,7 +717,7 @@ fn agents_report(swarm: &str, agents: &mut [ChildGuard]) -> String {
     if agents.is_empty() {
         return String::new();
     }
-    let nodes = swarm_ipc::clean::inspect(swarm, false)
+    let nodes = swarm_ipc::clean::inspect(&swarm_name(swarm), false)
         .map(|l| l.alive_nodes)
         .unwrap_or_default();
     let mut out = String::from("\nagents:");

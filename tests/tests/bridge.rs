@@ -221,7 +221,7 @@ fn issue_13_a_killed_far_agent_is_evicted_at_once_and_its_restart_rejoins() {
     wait_for_tick(&swarm, 100, &mut s.world);
     let killed_at = Instant::now();
     s.far_agents[1].signal("KILL");
-    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm)).unwrap();
     assert!(
         wait_until(Duration::from_secs(10), || watch
             .latest()
@@ -261,7 +261,7 @@ fn issue_13_a_lost_far_host_is_evicted_the_run_goes_on_and_a_bridge_that_comes_b
     let mut s = split(&swarm, 4, 2, &["--steps", "1200", "--rate", "200"]);
     wait_for_tick(&swarm, 100, &mut s.world);
     s.far.signal("KILL");
-    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm)).unwrap();
     assert!(
         wait_until(Duration::from_secs(10), || watch
             .latest()
@@ -528,7 +528,7 @@ fn issue_22_a_cut_link_heals_by_itself_and_the_far_robots_rejoin() {
         &[],
     );
     let tmux = swarm_tests::Tmux::start(&far_monitor, 160, 45);
-    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm)).unwrap();
     wait_for_tick(&swarm, 100, &mut s.world);
     s.hosts.cut();
     if !wait_until(Duration::from_secs(20), || {
@@ -624,7 +624,7 @@ fn issue_22_a_link_down_longer_than_the_heal_period_stops_the_far_host() {
     // A far bridge that waits one second for its link.
     let args = ["--steps", "100000", "--rate", "200"];
     let mut s = split_over(&swarm, (4, 2), &args, hosts, &["--heal-s", "1"]);
-    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm)).unwrap();
     if !wait_until(Duration::from_secs(60), || {
         watch
             .latest()

@@ -101,7 +101,7 @@ fn a_hung_agent_is_evicted_and_rejoins_when_it_wakes() {
     let (mut w, agents) = fault_run(&swarm, 4, "600");
     wait_for_tick(&swarm, 100, &mut w);
     agents[1].signal("STOP");
-    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm)).unwrap();
     assert!(
         wait_until(Duration::from_secs(30), || watch
             .latest()
@@ -144,7 +144,7 @@ fn restarted_agents_rejoin_with_their_counters_even_in_a_storm() {
 fn storm(topology: &str) {
     let swarm = unique_swarm("rejoin");
     let (mut w, mut agents) = fault_run_on(&swarm, 4, "1500", topology);
-    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm)).unwrap();
     for round in 0..3u64 {
         let at = watch.tick() + 60;
         wait_for_tick(&swarm, at, &mut w);

@@ -150,7 +150,7 @@ fn a_frozen_or_killed_monitor_changes_neither_the_trajectory_nor_the_pace() {
         "the monitors did not die with their sessions: {:?}",
         processes_of(&swarm)
     );
-    let clean = swarm_ipc::clean::inspect(&swarm, true);
+    let clean = swarm_ipc::clean::inspect(&swarm_tests::swarm_name(&swarm), true);
     assert!(clean.is_ok());
     assert_swarm_clean(&swarm);
 }
@@ -260,7 +260,7 @@ fn a_replay_plays_the_record_into_the_swarms_services_as_if_live() {
         "replay",
     );
     // What a monitor sees: the run's own tick count, ending in "finished".
-    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm)).unwrap();
     let mut seen_running = false;
     assert!(
         wait_until(Duration::from_secs(60), || {
@@ -387,7 +387,7 @@ fn issue_12_a_paused_replay_waits_for_its_monitor() {
         ]),
         "replay",
     );
-    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm)).unwrap();
     assert!(
         wait_until(Duration::from_secs(30), || watch
             .latest()
@@ -412,7 +412,7 @@ fn issue_12_a_paused_replay_waits_for_its_monitor() {
 fn issue_12_the_status_rate_is_the_pace_not_ten_percent_more() {
     let swarm = unique_swarm("rate");
     let w = spawned_world(&swarm, &["--rate", "100", "--steps", "200"]);
-    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).unwrap();
+    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm)).unwrap();
     let mut rates = Vec::new();
     let mut last_tick = 0;
     wait_until(Duration::from_secs(60), || {

@@ -15,7 +15,8 @@ use swarm_tests::{
 /// The nodes iceoryx2 finds when it lists `swarm`'s nodes (the entries of its node directory
 /// that are node monitors), and the directory's entries in all.
 fn nodes_listed(swarm: &str) -> (usize, usize) {
-    let dir = Path::new(&swarm_ipc::domain::root_dir(swarm).unwrap()).join("nodes");
+    let dir = Path::new(&swarm_ipc::domain::root_dir(&swarm_tests::swarm_name(swarm)).unwrap())
+        .join("nodes");
     let names: Vec<String> = std::fs::read_dir(dir)
         .map(|d| {
             d.filter_map(Result::ok)
@@ -51,9 +52,15 @@ fn issue_20_a_small_swarm_looks_only_at_its_own_nodes_beside_a_large_one() {
     assert_eq!(s["trajectory_digest"], in_process_digest(&args).as_str());
     assert_swarm_clean(&small);
     // Gone means gone: not even iceoryx2's own management segment or an empty directory.
-    assert!(!Path::new(&swarm_ipc::domain::root_dir(&small).unwrap()).exists());
+    assert!(
+        !Path::new(&swarm_ipc::domain::root_dir(&swarm_tests::swarm_name(&small)).unwrap())
+            .exists()
+    );
     big.signal("INT");
     let _ = big.wait(Duration::from_secs(60));
     assert_swarm_clean(&large);
-    assert!(!Path::new(&swarm_ipc::domain::root_dir(&large).unwrap()).exists());
+    assert!(
+        !Path::new(&swarm_ipc::domain::root_dir(&swarm_tests::swarm_name(&large)).unwrap())
+            .exists()
+    );
 }

@@ -160,7 +160,7 @@ fn a_second_agent_with_a_taken_id_is_refused() {
     // Paced by the machine: a loaded one took more than 15 s to start an agent.
     let in_swarm = wait_until(
         swarm_tests::NO_PROGRESS,
-        || match swarm_ipc::clean::inspect(&swarm, false) {
+        || match swarm_ipc::clean::inspect(&swarm_tests::swarm_name(&swarm), false) {
             Ok(l) => {
                 seen = format!("{:?}", l.alive_nodes);
                 l.alive_nodes.iter().any(|n| n.contains("/agent/1 "))
@@ -195,7 +195,7 @@ fn a_second_world_on_a_swarm_name_in_use_is_refused() {
     let swarm = unique_swarm("twoworlds");
     let w = waiting_world(&swarm, "2");
     assert!(wait_until(swarm_tests::NO_PROGRESS, || {
-        swarm_ipc::clean::inspect(&swarm, false)
+        swarm_ipc::clean::inspect(&swarm_tests::swarm_name(&swarm), false)
             .is_ok_and(|l| l.services.iter().any(|s| s.ends_with("/config")))
     }));
     let out = ChildGuard::spawn(processes_world(&swarm, &["--steps", "10"]), "second world")

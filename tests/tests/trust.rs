@@ -282,7 +282,7 @@ fn issue_21_a_doorbell_overwritten_by_the_swarms_own_user_costs_no_robot() {
 
 /// The swarm's segments in `/dev/shm` whose names end in `suffix`.
 fn segments(swarm: &str, suffix: &str) -> Vec<PathBuf> {
-    let prefix = swarm_ipc::domain::file_prefix(swarm);
+    let prefix = swarm_ipc::domain::file_prefix(&swarm_tests::swarm_name(swarm));
     std::fs::read_dir("/dev/shm")
         .unwrap()
         .filter_map(Result::ok)

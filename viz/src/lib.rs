@@ -30,6 +30,7 @@ pub mod scene;
 pub mod tracker;
 
 use std::net::SocketAddr;
+use swarm_ipc::wire::service_names::SwarmName;
 
 /// The SDK, for programs that read what the server sends (the tests decode with its types).
 pub use foxglove;
@@ -93,7 +94,7 @@ Exit codes: 0 stopped by a signal, 1 runtime failure, 2 bad usage."
 pub struct ServeArgs {
     /// The swarm to serve.
     #[arg(long, value_name = "NAME", default_value = "swarm", env = "SWARM_NAME")]
-    pub swarm: String,
+    pub swarm: SwarmName,
     /// The shared-memory domain of the swarm (default: the host's single domain).
     #[arg(long, value_name = "NAME", env = "SWARM_DOMAIN")]
     pub domain: Option<String>,
@@ -135,12 +136,13 @@ pub fn main_entry() -> std::process::ExitCode {
         Ok(a) => a,
         Err(code) => return code,
     };
-    if args.replay.is_some() && std::env::var_os("SWARM_NAME").is_none() && args.swarm == "swarm" {
+    if args.replay.is_some()
+        && std::env::var_os("SWARM_NAME").is_none()
+        && args.swarm.as_str() == "swarm"
+    {
         // A replay's own name: never the live swarm's, never another replay's.
-        args.swarm = format!("replay-{}", std::process::id());
-    }
-    if let Err(e) = swarm_ipc::wire::service_names::validate(&args.swarm) {
-        return swarm_entry::fail(ME, &e.to_string(), swarm_entry::USAGE);
+        args.swarm = SwarmName::new(&format!("replay-{}", std::process::id()))
+            .expect("a replay's name is a swarm name");
     }
     if let Err(e) = swarm_ipc::domain::select(args.domain.as_deref()) {
         return swarm_entry::fail(ME, &e.to_string(), swarm_entry::USAGE);

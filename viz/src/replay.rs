@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
+use swarm_ipc::wire::service_names::SwarmName;
 
 use std::time::{Duration, Instant};
 
@@ -33,7 +34,7 @@ impl Player {
     /// first viewer connects, so that it sees the run from its first step.
     pub fn start(
         record: &Path,
-        swarm: &str,
+        swarm: &SwarmName,
         rate: f64,
         domain: Option<&str>,
     ) -> anyhow::Result<Self> {
@@ -41,7 +42,7 @@ impl Player {
         let mut cmd = Command::new(&world);
         cmd.arg("replay").arg(record).args([
             "--swarm",
-            swarm,
+            swarm.as_str(),
             "--rate",
             &rate.to_string(),
             "--paused",

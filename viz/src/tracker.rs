@@ -4,6 +4,7 @@
 //! overflowed) is skipped, never drawn half.
 
 use std::collections::BTreeMap;
+use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_common::model::id::RobotId;
 use swarm_common::run::event::EventKind;
@@ -71,7 +72,7 @@ pub struct Tracker {
 
 impl Tracker {
     /// A tracker of `swarm` that has seen nothing.
-    pub fn new(swarm: &str) -> Self {
+    pub fn new(swarm: &SwarmName) -> Self {
         Self {
             app: App::new(swarm),
             pending: BTreeMap::new(),
@@ -307,7 +308,7 @@ mod tests {
     fn attached(robots: usize) -> Tracker {
         let mut cfg = preset::by_name("flock-2d").unwrap();
         cfg.set_robot_count(robots).unwrap();
-        let mut t = Tracker::new("t");
+        let mut t = Tracker::new(&"t".parse().unwrap());
         t.announcement(Announcement {
             session: 9,
             world_pid: 1,

@@ -3,6 +3,7 @@
 
 use crate::out;
 use swarm_ipc::clean::inspect_within;
+use swarm_ipc::wire::service_names::SwarmName;
 
 /// How long `clean` may take: longer than a world's own clean-up, since it is asked for; not
 /// for good, since the transport can wait for good on a damaged file.
@@ -10,7 +11,7 @@ const CLEAN_COMMAND_WAIT: std::time::Duration = std::time::Duration::from_secs(1
 
 /// `swarm-world clean`: removes what dead processes left (unless `dry_run`) and lists the rest;
 /// an error if anything of the swarm remains.
-pub fn command(swarm: &str, dry_run: bool, json: bool) -> anyhow::Result<()> {
+pub fn command(swarm: &SwarmName, dry_run: bool, json: bool) -> anyhow::Result<()> {
     let left = inspect_within(swarm, !dry_run, CLEAN_COMMAND_WAIT).map_err(crate::ipc_error)?;
     if json {
         out::sayln!("{}", serde_json::to_string(&left)?)?;
@@ -59,13 +60,17 @@ pub fn all(dry_run: bool, json: bool) -> anyhow::Result<()> {
     } else {
         Err(anyhow::anyhow!(
             "still in shared memory: {}",
-            failed.join(", ")
+            failed
+                .iter()
+                .map(SwarmName::as_str)
+                .collect::<Vec<_>>()
+                .join(", ")
         ))
     }
 }
 
 /// Prints what `swarm` still holds, one item a line.
-fn say_left(swarm: &str, left: &swarm_ipc::clean::Leftovers) -> anyhow::Result<()> {
+fn say_left(swarm: &SwarmName, left: &swarm_ipc::clean::Leftovers) -> anyhow::Result<()> {
     for (what, list) in [
         ("alive node", &left.alive_nodes),
         ("dead node", &left.dead_nodes),

@@ -2,6 +2,7 @@
 //! [`swarm_common::run::config::Config`] by [`RunArgs::to_config`].
 
 use std::path::PathBuf;
+use swarm_ipc::wire::service_names::SwarmName;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use swarm_common::model::law::Law;
@@ -62,7 +63,7 @@ pub enum Command {
             default_value = "replay",
             env = "SWARM_NAME"
         )]
-        swarm: String,
+        swarm: SwarmName,
         /// Steps per second (100 = real time at T = 0.01 s); the monitor's +/- change it.
         #[arg(
             long,
@@ -86,7 +87,7 @@ pub enum Command {
             required_unless_present = "all",
             conflicts_with = "all"
         )]
-        swarm: Option<String>,
+        swarm: Option<SwarmName>,
         /// Every swarm of this user in this domain that holds anything in shared memory.
         #[arg(long)]
         all: bool,
@@ -362,7 +363,7 @@ pub struct RunArgs {
     pub agent_exe: Option<PathBuf>,
     /// Swarm name (processes backend): its services live under `swarm/<NAME>/`.
     #[arg(long, value_name = "NAME", default_value = "swarm", env = "SWARM_NAME")]
-    pub swarm: String,
+    pub swarm: SwarmName,
     /// How agents read their peers' poses (processes backend). The relay is the default: it
     /// was faster than the mesh at every size measured (`scripts/bench.sh lockstep`: 4 to
     /// 1,024 robots) and needs N connections instead of N².

@@ -3,6 +3,7 @@
 //! `swarm-agent` per robot, started by the world), so the table is the multi-process system's.
 
 use std::time::Duration;
+use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_common::run::config::Config;
 use swarm_common::run::summary::RunSummary;
@@ -30,7 +31,8 @@ impl Runner for Processes {
             .enumerate()
             .map(|(i, cfg)| {
                 let opts = ProcessOptions {
-                    swarm: format!("experiment-{}-{i}", std::process::id()),
+                    swarm: SwarmName::new(&format!("experiment-{}-{i}", std::process::id()))
+                        .expect("an experiment's name is a swarm name"),
                     topology: self.topology,
                     spawn_agents: true,
                     agent_exe: None,

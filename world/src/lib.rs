@@ -58,8 +58,6 @@ pub fn dispatch(cli: &cli::Cli) -> anyhow::Result<()> {
             paused,
         } => {
             pace::check_rate("--rate", *rate).map_err(UsageError)?;
-            swarm_ipc::wire::service_names::validate(swarm)
-                .map_err(|e| UsageError(e.to_string()))?;
             let shown = replay::replay(record, swarm, *rate, *paused)?;
             swarm_common::eline!(
                 "swarm-world: replayed {} up to step {shown} on swarm '{swarm}'",

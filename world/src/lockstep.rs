@@ -12,6 +12,7 @@
 //! only orders what they do.
 
 use std::time::{Duration, Instant};
+use swarm_ipc::wire::service_names::SwarmName;
 
 use anyhow::bail;
 use swarm_common::model::id::{IdVec, RobotId};
@@ -54,7 +55,7 @@ use crate::spawn::Agents;
 #[derive(Clone, Debug)]
 pub struct ProcessOptions {
     /// Swarm name: every service lives under `swarm/<name>/`.
-    pub swarm: String,
+    pub swarm: SwarmName,
     /// How agents read their peers.
     pub topology: Topology,
     /// Start the agents from this process.

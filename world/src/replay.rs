@@ -5,6 +5,7 @@
 
 use std::path::Path;
 use std::time::{Duration, Instant};
+use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_common::model::id::IdVec;
 use swarm_common::model::state::Behaviour;
@@ -19,7 +20,7 @@ use swarm_ipc::world::{PosePublisher, WorldPorts};
 use crate::pace::{Pace, Refusals};
 
 /// Plays `path` into swarm `swarm` at `rate` steps per second (100 = real time at 0.01 s).
-pub fn replay(path: &Path, swarm: &str, rate: f64, paused: bool) -> anyhow::Result<u64> {
+pub fn replay(path: &Path, swarm: &SwarmName, rate: f64, paused: bool) -> anyhow::Result<u64> {
     let rec = crate::recorder::read(path)?;
     let cfg: Config = rec
         .validate()

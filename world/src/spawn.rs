@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
+use swarm_ipc::wire::service_names::SwarmName;
 
 use anyhow::Context as _;
 use swarm_common::model::id::RobotId;
@@ -79,7 +80,7 @@ impl Agents {
     /// starts: the world serves its announcement there, so the first agents read it while the
     /// last are still starting.
     pub fn spawn<'a>(
-        swarm: &str,
+        swarm: &SwarmName,
         exe: impl Fn(RobotId) -> &'a Path,
         ids: impl IntoIterator<Item = RobotId>,
         join_timeout: Duration,
@@ -93,7 +94,7 @@ impl Agents {
             }
             let exe = exe(id);
             let mut cmd = Command::new(exe);
-            cmd.args(["--swarm", swarm, "--id", &id.to_string()])
+            cmd.args(["--swarm", swarm.as_str(), "--id", &id.to_string()])
                 .env("SWARM_AGENT_WAIT_S", &wait);
             let domain = swarm_ipc::domain::current();
             if !domain.is_empty() {

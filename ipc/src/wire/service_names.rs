@@ -13,32 +13,77 @@ pub const MAX_SWARM_NAME: usize = 64;
 )]
 pub struct SwarmNameError(pub String);
 
-/// Checks a swarm name.
-pub fn validate(swarm: &str) -> Result<(), SwarmNameError> {
-    let ok = !swarm.is_empty()
-        && swarm.len() <= MAX_SWARM_NAME
-        && swarm
-            .bytes()
-            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'));
-    if ok {
-        Ok(())
-    } else {
-        Err(SwarmNameError(swarm.to_owned()))
+/// A swarm's name, checked once where it enters (a flag, a directory found in shared memory):
+/// 1 to [`MAX_SWARM_NAME`] characters from A-Z a-z 0-9 _ - . Everything the swarm holds is
+/// named under it, so a name that passed here is safe in every service and node name.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct SwarmName(String);
+
+impl SwarmName {
+    /// `name`, if it is a swarm name.
+    pub fn new(name: &str) -> Result<Self, SwarmNameError> {
+        let ok = !name.is_empty()
+            && name.len() <= MAX_SWARM_NAME
+            && name
+                .bytes()
+                .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-' | b'.'));
+        if ok {
+            Ok(Self(name.to_owned()))
+        } else {
+            Err(SwarmNameError(name.to_owned()))
+        }
+    }
+
+    /// The name.
+    pub fn as_str(&self) -> &str {
+        &self.0
+    }
+}
+
+impl std::str::FromStr for SwarmName {
+    type Err = SwarmNameError;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::new(s)
+    }
+}
+
+impl std::fmt::Display for SwarmName {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl serde::Serialize for SwarmName {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.0)
+    }
+}
+
+impl AsRef<str> for SwarmName {
+    fn as_ref(&self) -> &str {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for SwarmName {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_ref()
     }
 }
 
 /// The prefix of every service and node of `swarm`.
-pub fn root(swarm: &str) -> String {
+pub fn root(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/")
 }
 
 /// The run announcement (configuration, session), published once with history.
-pub fn config(swarm: &str) -> String {
+pub fn config(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/config")
 }
 
 /// Tick messages, world → agents.
-pub fn tick(swarm: &str) -> String {
+pub fn tick(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/tick")
 }
 
@@ -59,72 +104,72 @@ pub fn pose_shards(robots: usize) -> usize {
 
 /// The poses of the robots of shard `shard` (ids `64·shard + 1` to `64·shard + 64`), one
 /// publisher per agent.
-pub fn pose(swarm: &str, shard: usize) -> String {
+pub fn pose(swarm: &SwarmName, shard: usize) -> String {
     format!("swarm/{swarm}/pose/{shard}")
 }
 
 /// The relay topology's snapshot of all poses, world → bridges.
-pub fn snapshot(swarm: &str) -> String {
+pub fn snapshot(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/snapshot")
 }
 
 /// The relay topology's positions of every robot, world → agents.
-pub fn positions(swarm: &str) -> String {
+pub fn positions(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/positions")
 }
 
 /// The robots' states at a checkpoint, agents → world.
-pub fn state(swarm: &str) -> String {
+pub fn state(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/state")
 }
 
 /// The robots' states a resumed run goes on from, world → agents (with history).
-pub fn resume(swarm: &str) -> String {
+pub fn resume(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/resume")
 }
 
 /// Admissions of restarted agents, world → agents.
-pub fn admit(swarm: &str) -> String {
+pub fn admit(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/admit")
 }
 
 /// Which publisher speaks for each robot, world → the mesh's agents.
-pub fn bindings(swarm: &str) -> String {
+pub fn bindings(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/bindings")
 }
 
 /// The node of a bridge on the world's host.
-pub fn bridge_node(swarm: &str) -> String {
+pub fn bridge_node(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/bridge")
 }
 
 /// The world's status, world → monitors.
-pub fn status(swarm: &str) -> String {
+pub fn status(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/status")
 }
 
 /// The run's events, world → monitors.
-pub fn events(swarm: &str) -> String {
+pub fn events(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/events")
 }
 
 /// Control requests, monitors → world.
-pub fn control(swarm: &str) -> String {
+pub fn control(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/control")
 }
 
 /// Node name of a monitor (several may attach).
-pub fn monitor_node(swarm: &str) -> String {
+pub fn monitor_node(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/monitor")
 }
 
 /// Node name of the world.
-pub fn world_node(swarm: &str) -> String {
+pub fn world_node(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/world")
 }
 
 /// Node name of agent `id`.
-pub fn agent_node(swarm: &str, id: u32) -> String {
+pub fn agent_node(swarm: &SwarmName, id: u32) -> String {
     format!("swarm/{swarm}/agent/{id}")
 }
 
@@ -132,10 +177,14 @@ pub fn agent_node(swarm: &str, id: u32) -> String {
 mod tests {
     use super::*;
 
+    fn name(s: &str) -> SwarmName {
+        SwarmName::new(s).unwrap()
+    }
+
     #[test]
     fn names_of_two_swarms_never_overlap() {
-        assert!(!pose("a", 0).starts_with(&root("ab")));
-        assert!(agent_node("a", 1).starts_with(&root("a")));
+        assert!(!pose(&name("a"), 0).starts_with(&root(&name("ab"))));
+        assert!(agent_node(&name("a"), 1).starts_with(&root(&name("a"))));
     }
 
     #[test]
@@ -153,14 +202,14 @@ mod tests {
             ),
             (1, 1, 2, 16)
         );
-        assert_ne!(pose("a", 0), pose("a", 1));
+        assert_ne!(pose(&name("a"), 0), pose(&name("a"), 1));
     }
 
     #[test]
     fn bad_names_are_refused() {
-        assert!(validate("demo-1.x_y").is_ok());
+        assert!(SwarmName::new("demo-1.x_y").is_ok());
         for bad in ["", "a/b", "a b", &"x".repeat(65)] {
-            assert!(validate(bad).is_err(), "{bad}");
+            assert!(SwarmName::new(bad).is_err(), "{bad}");
         }
     }
 }

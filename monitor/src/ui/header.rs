@@ -97,7 +97,7 @@ mod tests {
 
     #[test]
     fn an_empty_monitor_says_it_waits_for_a_world() {
-        let app = App::new("demo");
+        let app = App::new(&"demo".parse().unwrap());
         let area = Rect::new(0, 0, 60, 3);
         let mut buf = Buffer::empty(area);
         header(&app).render(area, &mut buf);

@@ -278,7 +278,8 @@ fn main() -> ExitCode {
     let mut down: Vec<(u64, Instant)> = Vec::new();
     // Restarted agents, spared until this instant.
     let mut cooling: Vec<(u64, Instant)> = Vec::new();
-    let mut watch = swarm_ipc::watch::StatusWatch::new(&swarm).expect("a node");
+    let mut watch =
+        swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm)).expect("a node");
     let mut next_fault = Instant::now() + Duration::from_millis(every);
     // The ticks to kill the world at, in order, and each resume's kill → running latency.
     // Past the first checkpoint (tick 100): before it there is nothing to resume from.
@@ -392,7 +393,8 @@ fn main() -> ExitCode {
             ];
             resuming = Some(Instant::now());
             world = start_world(&resume);
-            watch = swarm_ipc::watch::StatusWatch::new(&swarm).expect("a node");
+            watch = swarm_ipc::watch::StatusWatch::new(&swarm_tests::swarm_name(&swarm))
+                .expect("a node");
             continue;
         }
         // Nor in the run's last half second: a fault the world has no tick left to see would
@@ -508,7 +510,7 @@ fn main() -> ExitCode {
         }
     }
     drop(watch);
-    let _ = swarm_ipc::clean::inspect(&swarm, true);
+    let _ = swarm_ipc::clean::inspect(&swarm_tests::swarm_name(&swarm), true);
     let far_left = far > 0
         && !Command::new(bin.join("swarm-world"))
             .args(["clean", "--swarm", &swarm, "--domain", &far_domain])
@@ -570,9 +572,10 @@ fn main() -> ExitCode {
         }
     }
     let steps = summary["steps"].as_u64().unwrap_or(0);
-    let left = swarm_ipc::clean::inspect(&swarm, false).map_or(usize::MAX, |l| {
-        l.alive_nodes.len() + l.dead_nodes.len() + l.services.len()
-    });
+    let left = swarm_ipc::clean::inspect(&swarm_tests::swarm_name(&swarm), false)
+        .map_or(usize::MAX, |l| {
+            l.alive_nodes.len() + l.dead_nodes.len() + l.services.len()
+        });
     let files_after = count_files();
     println!(
         "chaos soak: {robots} agents, {ticks} ticks at {rate} Hz, seed {seed}, {:.1} s",

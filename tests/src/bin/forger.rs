@@ -25,6 +25,7 @@ use swarm_common::model::id::RobotId;
 use swarm_ipc::doorbell::Doorbell;
 use swarm_ipc::wire::Request;
 use swarm_ipc::wire::agent_to_world::flags;
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_ipc::wire::{Announcement, ControlMsg, PoseMsg, TickMsg, service_names};
 
 /// xorshift64: the same noise for the same seed.
@@ -135,7 +136,7 @@ struct Ports {
 
 impl Ports {
     /// Opens the services; the poses go on the shard of robot `id`, whose name is forged.
-    fn open(node: &Node<ipc::Service>, swarm: &str, id: u32) -> Option<Self> {
+    fn open(node: &Node<ipc::Service>, swarm: &SwarmName, id: u32) -> Option<Self> {
         let name = |s: String| ServiceName::new(&s).expect("a service name");
         let config = node
             .service_builder(&name(service_names::config(swarm)))
@@ -190,7 +191,7 @@ struct Mode {
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().collect();
     let (Some(swarm), Some(id), Some(secs)) = (
-        args.get(1),
+        args.get(1).and_then(|a| a.parse::<SwarmName>().ok()),
         args.get(2).and_then(|a| a.parse::<u32>().ok()),
         args.get(3).and_then(|a| a.parse::<f64>().ok()),
     ) else {
@@ -218,17 +219,17 @@ fn main() -> ExitCode {
     set_log_level(LogLevel::Fatal);
     let forging = Duration::from_secs_f64(secs);
     // A neighbour that knows the swarm's name knows its file prefix too.
-    let (config, entered) = swarm_ipc::domain::enter(swarm).expect("a configuration");
+    let (config, entered) = swarm_ipc::domain::enter(&swarm).expect("a configuration");
     let builder = NodeBuilder::new()
         .config(&config)
         .signal_handling_mode(SignalHandlingMode::Disabled);
     let node = swarm_ipc::node::create_node(&builder).expect("a node");
     drop(entered);
-    let sent = forge(&node, swarm, id, mode, forging);
+    let sent = forge(&node, &swarm, id, mode, forging);
     drop(node);
     // A process of the swarm's files, not of the project: it removes what iceoryx2 leaves of
     // the swarm when it is the last one out, as every swarm process does.
-    let _ = swarm_ipc::clean::inspect(swarm, true);
+    let _ = swarm_ipc::clean::inspect(&swarm, true);
     match sent {
         Some(sent) => {
             println!("{sent}");
@@ -246,7 +247,7 @@ const WAIT_FOR_WORLD: Duration = Duration::from_secs(120);
 /// announced; how many messages it sent, or `None` if no world announced a run in time.
 fn forge(
     node: &Node<ipc::Service>,
-    swarm: &str,
+    swarm: &SwarmName,
     id: u32,
     mut mode: Mode,
     forging: Duration,

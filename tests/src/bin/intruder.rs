@@ -66,6 +66,11 @@ fn steal(path: &str) -> ExitCode {
 const WORDS_AT: u64 = 12;
 const WORDS: usize = 3;
 fn tamper(swarm: &str, secs: f64) -> ExitCode {
+    let Ok(swarm) = swarm.parse::<swarm_ipc::wire::service_names::SwarmName>() else {
+        eprintln!("intruder: {swarm} is not a swarm name");
+        return ExitCode::from(2);
+    };
+    let swarm = &swarm;
     let deadline = Instant::now() + Duration::from_secs_f64(secs);
     let bell = loop {
         match swarm_ipc::doorbell::Doorbell::of_world(swarm) {

@@ -21,7 +21,7 @@ fn main() -> ExitCode {
         return usage();
     };
     let args = swarm_agent::AgentArgs {
-        swarm: swarm.clone(),
+        swarm: swarm_tests::swarm_name(swarm),
         id,
         domain: None,
     };

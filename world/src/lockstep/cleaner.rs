@@ -4,6 +4,7 @@
 //! removes every dead node of the swarm.
 
 use crossbeam::channel::{Sender, unbounded};
+use swarm_ipc::wire::service_names::SwarmName;
 
 /// The cleanup worker of one swarm; dropping it finishes the pending sweep and joins it.
 pub(super) struct Cleaner {
@@ -13,7 +14,7 @@ pub(super) struct Cleaner {
 
 impl Cleaner {
     /// A worker for `swarm`.
-    pub(super) fn new(swarm: &str) -> Self {
+    pub(super) fn new(swarm: &SwarmName) -> Self {
         let (tx, rx) = unbounded::<()>();
         let swarm = swarm.to_owned();
         let worker = std::thread::Builder::new()

@@ -5,6 +5,7 @@
 
 use std::collections::VecDeque;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
+use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_common::model::id::{IdVec, RobotId};
 use swarm_common::run::event::{Event, EventKind};
@@ -48,7 +49,7 @@ pub(super) fn implausible(p: &PoseMsg, previous: &PoseMsg) -> Option<String> {
 
 /// How the world watches its robots and takes out the ones that fail.
 pub(super) struct Faults {
-    swarm: String,
+    swarm: SwarmName,
     pidfds: PidWatch,
     cleaner: Cleaner,
     /// What each robot that has not answered this tick was doing when it was first seen idle
@@ -73,7 +74,7 @@ pub(super) struct Faults {
 const RECENT_TICKS: usize = 31;
 
 impl Faults {
-    pub(super) fn new(swarm: &str, robots: usize) -> Self {
+    pub(super) fn new(swarm: &SwarmName, robots: usize) -> Self {
         Self {
             swarm: swarm.to_owned(),
             pidfds: PidWatch::new(robots),
@@ -297,7 +298,7 @@ mod tests {
         let cfg = swarm_common::run::preset::by_name("flock-2d").unwrap();
         let mut members = Members::new(&cfg, 1);
         // A swarm name no test runs: nothing here asks for a sweep (only a death does).
-        let mut faults = Faults::new("t-unit-evict", 4);
+        let mut faults = Faults::new(&"t-unit-evict".parse().unwrap(), 4);
         let two = RobotId::from_index(1);
         faults.evict(&mut members, 9, two, EventKind::Hung, "asleep".into());
         faults.evict(&mut members, 10, two, EventKind::Hung, "again".into());

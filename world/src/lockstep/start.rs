@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 use swarm_common::model::id::RobotId;
 use swarm_common::run::config::{Config, RngMode};
 use swarm_common::run::summary::RunSummary;
-use swarm_ipc::wire::{Announcement, service_names};
+use swarm_ipc::wire::Announcement;
 use swarm_ipc::world::WorldPorts;
 
 use super::{Lockstep, ProcessOptions, WorldCheckpoint, session_id};
@@ -38,7 +38,7 @@ fn run_from(
 ) -> anyhow::Result<RunSummary> {
     let (resume, parent) = resume.unzip();
     let started = Instant::now();
-    check_runnable(cfg, opts)?;
+    check_runnable(cfg)?;
     let n = cfg.robots.len();
     let announcement = Announcement {
         session: session_id(),
@@ -133,7 +133,7 @@ fn run_from(
 }
 
 /// Refuses, in one line, a run the processes backend cannot take.
-fn check_runnable(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<()> {
+fn check_runnable(cfg: &Config) -> anyhow::Result<()> {
     if cfg.rng != RngMode::PerRobot {
         return Err(UsageError(
             "--backend processes needs --rng per-robot: the dissertation's shared stream exists only in-process".into(),
@@ -147,7 +147,6 @@ fn check_runnable(cfg: &Config, opts: &ProcessOptions) -> anyhow::Result<()> {
         ))
         .into());
     }
-    service_names::validate(&opts.swarm).map_err(|e| UsageError(e.to_string()))?;
     cfg.check_processes()
         .map_err(|e| UsageError(e.to_string()))?;
     let n = cfg.robots.len();
