@@ -9,6 +9,7 @@ pub mod extremes;
 pub mod file;
 pub mod flocking;
 pub mod metrics;
+pub mod observer;
 pub mod palette;
 pub mod preset;
 pub mod record;

@@ -272,11 +272,10 @@ fn a_replay_plays_the_record_into_the_swarms_services_as_if_live() {
     );
     assert!(seen_running);
     let out = player.wait(Duration::from_secs(10));
-    assert!(
-        String::from_utf8_lossy(&out.stderr).contains("up to step 400"),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("up to step 400"), "{err}");
+    // The replay feeds the observer every backend feeds: the poses give the run's digest.
+    assert!(err.contains("give the record's digest"), "{err}");
     drop(watch);
     let _ = std::fs::remove_dir_all(&dir);
     assert_swarm_clean(&swarm);

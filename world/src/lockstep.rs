@@ -17,9 +17,9 @@ use swarm_ipc::wire::service_names::SwarmName;
 use anyhow::bail;
 use swarm_common::model::id::{IdVec, RobotId};
 use swarm_common::run::config::Config;
-use swarm_common::run::digest::TrajectoryDigest;
 use swarm_common::run::event::EventKind;
-use swarm_common::run::metrics::{Observation, SwarmMetrics};
+use swarm_common::run::metrics::Observation;
+use swarm_common::run::observer::Observer;
 use swarm_common::run::sim::model_behaviours;
 use swarm_common::run::summary::RunSummary;
 use swarm_ipc::wire::{Command, Request, RunState};
@@ -48,7 +48,7 @@ pub use self::start::run_processes;
 use self::usage::UsageProbe;
 use self::verdict::Verdict;
 use crate::pace::{Pace, Refusals};
-use crate::recorder::{self, Recorder};
+use crate::recorder::Recorder;
 use crate::spawn::Agents;
 
 /// How a multi-process run is set up.
@@ -119,10 +119,10 @@ struct Lockstep<'a> {
     faults: Faults,
     pace: Pace,
     recorder: Option<Recorder>,
-    metrics: SwarmMetrics,
-    /// The flocking metrics, taken out of `metrics` to a thread of their own.
+    /// The metrics, the digest and, for a recorded run, the record's rows.
+    observer: Observer,
+    /// The flocking metrics, taken out of the observer's to a thread of their own.
     flocking: Option<FlockingThread>,
-    digest: TrajectoryDigest,
     step: u64,
     wall: Duration,
     started: Instant,
@@ -163,16 +163,19 @@ impl<'a> Lockstep<'a> {
     ) -> Self {
         let n = cfg.robots.len();
         let members = Members::new(cfg, session);
-        let mut digest = TrajectoryDigest::default();
-        for (id, p) in members.current().iter() {
-            digest.add(0, id, p.x, p.y, p.theta);
-        }
-        let mut metrics = cfg.swarm_metrics();
+        let mut observer = Observer::new(cfg.swarm_metrics());
+        observer.poses(
+            0,
+            members
+                .current()
+                .iter()
+                .map(|(id, p)| (id, pose_of(p), p.behaviour())),
+        );
         // A thread of their own only where they cost more than waking it: below, the world
         // measures them itself (at 4 robots the hand-over, a futex wake a tick, was a twentieth
         // of the world's time, and the woken thread took a CPU from the agents).
         let flocking = if n > FLOCKING_INLINE_UP_TO {
-            metrics.take_flocking().map(FlockingThread::start)
+            observer.take_flocking().map(FlockingThread::start)
         } else {
             None
         };
@@ -186,9 +189,8 @@ impl<'a> Lockstep<'a> {
             faults: Faults::new(&opts.swarm, n),
             pace: Pace::new(opts.rate, 0),
             recorder,
-            metrics,
+            observer,
             flocking,
-            digest,
             step: 0,
             wall: Duration::ZERO,
             started: Instant::now(),
@@ -305,6 +307,9 @@ impl<'a> Lockstep<'a> {
         self.ports
             .bindings(self.session, self.members.senders().values())?;
         self.usage = Some(UsageProbe::after_join(self.started, self.members.pids()));
+        if self.recorder.is_some() {
+            self.observer.keep_rows(roster_poses(&self.members));
+        }
         self.write_record(step)
     }
 
@@ -481,7 +486,7 @@ impl<'a> Lockstep<'a> {
         self.refused.sum_up();
         self.publish_status(RunState::Finished, 0.0);
         if let Some(track) = self.flocking.take().and_then(FlockingThread::finish) {
-            self.metrics.put_flocking(track);
+            self.observer.put_flocking(track);
         }
         result.map(|()| self.summary())
     }
@@ -721,15 +726,12 @@ impl<'a> Lockstep<'a> {
                 commanded_v: Some(next.v),
             });
         });
-        self.metrics.observe_partial(k, &self.obs);
+        self.observer.decided_partial(k, &self.obs);
         if let Some(f) = &self.flocking {
-            f.observe(self.metrics.present());
+            f.observe(self.observer.metrics().present());
         }
         self.step = k + 1;
-        for id in self.members.roster().ids() {
-            let p = &self.members.current()[id];
-            self.digest.add(self.step, id, p.x, p.y, p.theta);
-        }
+        self.observer.poses(self.step, roster_poses(&self.members));
         if self.ports.relays() {
             let _ = self.ports.snapshot(self.members.current().values());
         }
@@ -755,16 +757,7 @@ impl<'a> Lockstep<'a> {
         let Some(r) = &mut self.recorder else {
             return Ok(());
         };
-        let robots = self
-            .members
-            .roster()
-            .ids()
-            .map(|id| {
-                let p = &self.members.current()[id];
-                recorder::robot(id, p.x, p.y, p.theta, p.behaviour())
-            })
-            .collect();
-        r.step(step, robots)?;
+        r.step(step, self.observer.rows().to_vec())?;
         r.events(&self.faults.events)
     }
 
@@ -773,7 +766,7 @@ impl<'a> Lockstep<'a> {
         for p in self.members.current().values() {
             counts[p.behaviour().index()] += 1;
         }
-        let c = self.metrics.cohesion_summary();
+        let c = self.observer.metrics().cohesion_summary();
         let states: Vec<String> = model_behaviours(self.cfg.model)
             .iter()
             .map(|b| format!("{} {}", b.name(), counts[b.index()]))
@@ -800,8 +793,8 @@ impl<'a> Lockstep<'a> {
         let mut s = RunSummary::from_metrics(
             self.cfg,
             self.step,
-            self.digest,
-            &self.metrics,
+            self.observer.digest(),
+            self.observer.metrics(),
             swarm_common::run::summary::Backend::Processes,
             self.wall.as_secs_f64(),
         );
@@ -827,4 +820,29 @@ impl<'a> Lockstep<'a> {
             .map(|u| u.finish(ran, self.members.roster(), self.members.pids()));
         s
     }
+}
+
+/// A robot's pose as its last message gives it.
+fn pose_of(p: &swarm_ipc::wire::PoseMsg) -> swarm_common::model::state::Pose {
+    swarm_common::model::state::Pose {
+        x: p.x,
+        y: p.y,
+        theta: p.theta,
+    }
+}
+
+/// The roster's robots where they stand, in id order, with the behaviour each holds.
+fn roster_poses(
+    members: &Members,
+) -> impl Iterator<
+    Item = (
+        RobotId,
+        swarm_common::model::state::Pose,
+        swarm_common::model::state::Behaviour,
+    ),
+> + '_ {
+    members.roster().ids().map(|id| {
+        let p = &members.current()[id];
+        (id, pose_of(p), p.behaviour())
+    })
 }

@@ -11,8 +11,6 @@ use std::thread::JoinHandle;
 
 use anyhow::{Context as _, anyhow};
 use crossbeam::channel::{Receiver, Sender, bounded};
-use swarm_common::model::id::RobotId;
-use swarm_common::model::state::Behaviour;
 use swarm_common::run::config::Config;
 use swarm_common::run::event::Event;
 use swarm_common::run::record::{Frame, MAGIC, RobotRecord, VERSION, encode};
@@ -178,17 +176,6 @@ fn write_all(mut out: BufWriter<File>, path: &Path, rx: &Receiver<Msg>) -> anyho
     }
     out.flush().map_err(io)?;
     out.get_ref().sync_all().map_err(io)
-}
-
-/// A robot's record entry.
-pub fn robot(id: RobotId, x: f64, y: f64, theta: f64, behaviour: Behaviour) -> RobotRecord {
-    RobotRecord {
-        id,
-        x,
-        y,
-        theta,
-        behaviour: behaviour as u8,
-    }
 }
 
 /// Largest record read: 4 GiB (a 6,000-step run of 4,096 robots is about 750 MiB).

@@ -8,7 +8,6 @@ use anyhow::Context as _;
 use swarm_common::model::id::RobotId;
 use swarm_common::run::config::{Config, ConfigError};
 use swarm_common::run::preset;
-use swarm_common::run::record::RobotRecord;
 use swarm_common::run::sim::Simulation;
 use swarm_common::run::summary::RunSummary;
 // The backend a run, its summary and its record name (the command line's is `cli::Backend`).
@@ -17,7 +16,7 @@ use swarm_common::run::summary::Backend as Wrote;
 use crate::UsageError;
 use crate::cli::{Backend, RunArgs};
 use crate::lockstep::{ProcessOptions, run_processes};
-use crate::recorder::{self, Recorder};
+use crate::recorder::Recorder;
 
 impl RunArgs {
     /// The effective configuration: preset or file, then the flags, then every rule checked.
@@ -362,25 +361,12 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
         .record
         .map(|p| Recorder::create(p, cfg, Wrote::InProcess))
         .transpose()?;
-    let snapshot = |sim: &Simulation| -> Vec<RobotRecord> {
-        sim.robots()
-            .iter()
-            .enumerate()
-            .filter(|&(i, _)| !sim.is_out(RobotId::from_index(i)))
-            .map(|(i, r)| {
-                recorder::robot(
-                    RobotId::from_index(i),
-                    r.pose.x,
-                    r.pose.y,
-                    r.pose.theta,
-                    r.command.behaviour,
-                )
-            })
-            .collect()
-    };
     let ideals =
         |sim: &Simulation| -> Vec<(f64, f64)> { sim.ideals().iter().map(|p| (p.x, p.y)).collect() };
     let first = sim.step_index();
+    if rec.is_some() {
+        sim.keep_rows();
+    }
     if let Some(r) = &mut rec {
         // A resumed run's record starts with the checkpoint it goes on from: killed before its
         // own first checkpoint, it resumes from that one.
@@ -390,7 +376,7 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
             }
             r.checkpoint(first, sim.checkpoint().encode())?;
         }
-        r.step(first, snapshot(&sim))?;
+        r.step(first, sim.rows().to_vec())?;
         if !sim.ideals().is_empty() {
             r.ideal(first, ideals(&sim))?;
         }
@@ -413,7 +399,7 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
             );
         }
         if let Some(r) = &mut rec {
-            r.step(sim.step_index(), snapshot(&sim))?;
+            r.step(sim.step_index(), sim.rows().to_vec())?;
             if !sim.ideals().is_empty() {
                 r.ideal(sim.step_index(), ideals(&sim))?;
             }

@@ -17,6 +17,7 @@ use crate::model::step::StepOutcome;
 use crate::run::config::{Config, ConfigError, Model, RngMode};
 use crate::run::digest::TrajectoryDigest;
 use crate::run::metrics::{Observation, RobotSummary, SwarmMetrics};
+use crate::run::observer::Observer;
 use crate::{model::apf, run::metrics::CohesionSummary};
 
 mod moment;
@@ -86,8 +87,8 @@ pub struct Simulation {
     robots: Vec<RobotState>,
     ideals: Vec<Pose>,
     streams: Streams,
-    metrics: SwarmMetrics,
-    digest: TrajectoryDigest,
+    /// The metrics, the digest and, for a recorded run, the record's rows.
+    observer: Observer,
     /// This step's positions and headings, by robot index, and the ids they are of.
     positions: Vec<Position>,
     headings: Vec<f64>,
@@ -203,8 +204,8 @@ pub struct Checkpoint {
     robots: Vec<RobotState>,
     ideals: Vec<Pose>,
     streams: Streams,
-    metrics: SwarmMetrics,
-    digest: TrajectoryDigest,
+    /// The metrics and the digest so far (bincode writes them as the two fields they were).
+    observer: Observer,
     apf: Vec<ApfTrack>,
     perception: Vec<Perception>,
     delay: Option<DelayLine>,
@@ -242,8 +243,7 @@ impl Simulation {
             robots,
             ideals: self.ideals.clone(),
             streams: self.streams.clone(),
-            metrics: self.metrics.clone(),
-            digest: self.digest,
+            observer: self.observer.clone(),
             apf: self.apf.clone(),
             perception: self.perception.clone(),
             delay: self.delay.clone(),
@@ -259,7 +259,7 @@ impl Simulation {
             && cp.ideals.len() == sim.ideals.len()
             && cp.apf.len() == sim.apf.len()
             && cp.perception.len() == sim.perception.len()
-            && cp.metrics.robot_count() == sim.robots.len()
+            && cp.observer.metrics().robot_count() == sim.robots.len()
             && match &cp.delay {
                 Some(line) => sim.delay.is_some() && line.fits(&cfg.sensing, sim.robots.len()),
                 None => sim.delay.is_none(),
@@ -280,8 +280,7 @@ impl Simulation {
         sim.robots = cp.robots;
         sim.ideals = cp.ideals;
         sim.streams = cp.streams;
-        sim.metrics = cp.metrics;
-        sim.digest = cp.digest;
+        sim.observer = cp.observer;
         sim.apf = cp.apf;
         sim.perception = cp.perception;
         sim.delay = cp.delay;
@@ -310,10 +309,14 @@ impl Simulation {
                     .collect(),
             ),
         };
-        let mut digest = TrajectoryDigest::default();
-        for (i, r) in robots.iter().enumerate() {
-            digest.add(0, RobotId::from_index(i), r.pose.x, r.pose.y, r.pose.theta);
-        }
+        let mut observer = Observer::new(cfg.swarm_metrics());
+        observer.poses(
+            0,
+            robots
+                .iter()
+                .enumerate()
+                .map(|(i, r)| (RobotId::from_index(i), r.pose, r.command.behaviour)),
+        );
         let is_apf = !cfg.model.is_interacting();
         Ok(Self {
             params: RobotId::all(robots.len())
@@ -357,10 +360,9 @@ impl Simulation {
             balance: Balance::default(),
             quarantine: Quarantine::default(),
             partial: crate::model::id::IdVec::default(),
-            metrics: cfg.swarm_metrics(),
+            observer,
             robots,
             streams,
-            digest,
             cfg: cfg.clone(),
         })
     }
@@ -451,12 +453,30 @@ impl Simulation {
 
     /// Metrics so far.
     pub fn metrics(&self) -> &SwarmMetrics {
-        &self.metrics
+        self.observer.metrics()
+    }
+
+    /// From now on, keeps the record's rows of each step: the robots that are in, where they
+    /// stand, with the behaviour each holds ([`Self::rows`]).
+    pub fn keep_rows(&mut self) {
+        let quarantine = &self.quarantine;
+        self.observer.keep_rows(
+            self.robots
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| !quarantine.is_gone(i))
+                .map(|(i, r)| (RobotId::from_index(i), r.pose, r.command.behaviour)),
+        );
+    }
+
+    /// The record's rows of this step, once [`Self::keep_rows`] asked for them.
+    pub fn rows(&self) -> &[crate::run::record::RobotRecord] {
+        self.observer.rows()
     }
 
     /// Digest of the trajectory so far.
     pub fn digest(&self) -> TrajectoryDigest {
-        self.digest
+        self.observer.digest()
     }
 
     /// Advances every robot by one step (synchronously: all decide from the poses of this step).
@@ -505,7 +525,7 @@ impl Simulation {
         // flocking metrics: they are measured once every robot has stepped, not beside them.
         let mut flocking = match self.law {
             Some(_) => None,
-            None => self.metrics.take_flocking(),
+            None => self.observer.take_flocking(),
         };
         let quarantine = &mut self.quarantine;
         self.present.clear();
@@ -604,12 +624,12 @@ impl Simulation {
         }
         // The flocking metrics were measured beside the robots' steps, if they were taken out.
         if partial {
-            self.metrics.observe_partial(k, &self.partial);
+            self.observer.decided_partial(k, &self.partial);
         } else {
-            self.metrics.observe(k, &self.obs);
+            self.observer.decided(k, &self.obs);
         }
         if let Some(track) = flocking {
-            self.metrics.put_flocking(track);
+            self.observer.put_flocking(track);
         }
         for (i, ideal) in self.ideals.iter_mut().enumerate() {
             if self.quarantine.is_gone(i) {
@@ -623,17 +643,15 @@ impl Simulation {
             t.sum_deviation += d;
         }
         self.step = k + 1;
-        for (i, r) in self.robots.iter().enumerate() {
-            if !self.quarantine.is_gone(i) {
-                self.digest.add(
-                    self.step,
-                    RobotId::from_index(i),
-                    r.pose.x,
-                    r.pose.y,
-                    r.pose.theta,
-                );
-            }
-        }
+        let quarantine = &self.quarantine;
+        self.observer.poses(
+            self.step,
+            self.robots
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| !quarantine.is_gone(i))
+                .map(|(i, r)| (RobotId::from_index(i), r.pose, r.command.behaviour)),
+        );
     }
 
     /// Every pair's distance at this step, each measured once: the distance from i to j is the
@@ -683,7 +701,8 @@ impl Simulation {
         let names = model_behaviours(self.cfg.model);
         RobotId::all(self.robots.len())
             .map(|id| {
-                self.metrics
+                self.observer
+                    .metrics()
                     .robot_summary(id, names, self.cfg.model.is_interacting())
             })
             .collect()
@@ -694,7 +713,7 @@ impl Simulation {
         self.cfg
             .model
             .is_interacting()
-            .then(|| self.metrics.cohesion_summary())
+            .then(|| self.observer.metrics().cohesion_summary())
     }
 
     /// Article 2's comparison of ideal and actual paths, per start (APF models only).

@@ -9,9 +9,8 @@
 use serde::{Deserialize, Serialize};
 use swarm_common::model::id::RobotId;
 use swarm_common::run::config::Config;
-use swarm_common::run::digest::TrajectoryDigest;
 use swarm_common::run::event::Event;
-use swarm_common::run::metrics::SwarmMetrics;
+use swarm_common::run::observer::Observer;
 use swarm_common::run::resume::RobotCheckpoint;
 use swarm_ipc::wire::{PoseMsg, Roster};
 
@@ -27,8 +26,8 @@ pub(crate) struct WorldCheckpoint {
     pub(crate) session: u64,
     /// The step it was taken at: the next tick is this one.
     pub(crate) step: u64,
-    pub(crate) metrics: SwarmMetrics,
-    pub(crate) digest: TrajectoryDigest,
+    /// The metrics and the digest so far (bincode writes them as the two fields they were).
+    pub(crate) observer: Observer,
     /// Who was in the roster.
     pub(crate) roster: Vec<RobotId>,
     /// Every robot's last recorded pose, by id (its process is the old world's business:
@@ -58,7 +57,7 @@ impl WorldCheckpoint {
         let fits = cp.step <= cfg.steps
             && cp.held.len() == n
             && cp.robots.len() == n
-            && cp.metrics.robot_count() == n
+            && cp.observer.metrics().robot_count() == n
             && cp.roster.iter().all(|id| id.index() < n)
             && RobotId::all(n).all(|id| cp.roster.contains(&id) == cp.robots[id.index()].is_some());
         if !fits {
@@ -193,16 +192,15 @@ impl super::Lockstep<'_> {
 
     /// The world's part of a checkpoint at the current step, before the tick that says `Save`.
     pub(super) fn begin_checkpoint(&mut self) {
-        let mut metrics = self.metrics.clone();
+        let mut observer = self.observer.clone();
         if let Some(track) = self.flocking.as_ref().and_then(FlockingThread::snapshot) {
-            metrics.put_flocking(track);
+            observer.put_flocking(track);
         }
         let current = self.members.current();
         self.pending = Some(Pending::new(WorldCheckpoint {
             session: self.session,
             step: self.step,
-            metrics,
-            digest: self.digest,
+            observer,
             roster: self.members.roster().ids().collect(),
             held: current.values().to_vec(),
             events: self.faults.events.clone(),
@@ -266,11 +264,10 @@ impl super::Lockstep<'_> {
         });
         self.step = cp.step;
         self.first_step = cp.step;
-        self.digest = cp.digest;
-        self.metrics = cp.metrics;
+        self.observer = cp.observer;
         if let Some(fresh) = self.flocking.take() {
             drop(fresh.finish());
-            self.flocking = self.metrics.take_flocking().map(FlockingThread::start);
+            self.flocking = self.observer.take_flocking().map(FlockingThread::start);
         }
         self.faults.events = cp.events;
         self.events_sent = self.faults.events.len();

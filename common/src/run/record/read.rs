@@ -656,6 +656,11 @@ impl Record {
         d
     }
 
+    /// The steps run and the trajectory digest its writer ended it with, if it ended.
+    pub fn ended_with(&self) -> Option<(u64, &str)> {
+        self.ends.last().map(|(s, d)| (*s, d.as_str()))
+    }
+
     /// How the record ends, in words.
     pub fn ending(&self) -> String {
         let last = self
