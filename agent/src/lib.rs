@@ -6,7 +6,7 @@
 //!
 //! ```no_run
 //! # fn main() -> anyhow::Result<()> {
-//! let args = swarm_agent::AgentArgs { swarm: "demo".into(), id: 1, domain: None };
+//! let args = swarm_agent::AgentArgs { swarm: "demo".parse()?, id: 1, domain: None };
 //! swarm_agent::run(&args)?;
 //! # Ok(())
 //! # }

@@ -10,7 +10,7 @@
 //! ```no_run
 //! # fn main() -> Result<(), swarm_ipc::IpcError> {
 //! use swarm_ipc::watch::StatusWatch;
-//! let mut watch = StatusWatch::new("demo")?;
+//! let mut watch = StatusWatch::new(&"demo".parse()?)?;
 //! println!("swarm 'demo' is at tick {}", watch.tick());
 //! # Ok(())
 //! # }

@@ -5,7 +5,7 @@
 //!
 //! ```no_run
 //! # fn main() -> anyhow::Result<()> {
-//! let outcome = swarm_monitor::run(&swarm_monitor::MonitorArgs { swarm: "demo".into(), fps: 20, domain: None })?;
+//! let outcome = swarm_monitor::run(&swarm_monitor::MonitorArgs { swarm: "demo".parse()?, fps: 20, domain: None })?;
 //! # let _ = outcome;
 //! # Ok(())
 //! # }
