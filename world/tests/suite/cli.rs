@@ -3,12 +3,10 @@
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 
-mod support;
-
 use std::process::Command;
 
 use serde_json::Value;
-use support::{assert_usage_error, json, world};
+use crate::support::{assert_usage_error, json, world};
 
 fn digest(args: &[&str]) -> String {
     json(args)["trajectory_digest"].as_str().unwrap().to_owned()

@@ -7,10 +7,10 @@ use swarm_common::run::config::{Config, RngMode};
 use swarm_common::run::preset;
 use swarm_common::run::sim::Simulation;
 
-const FLOCK_2D: &str = include_str!("golden/flock-2d_seed1.csv");
-const PAIR_1C: &str = include_str!("golden/pair-1c_seed1.csv");
-const FLOCK_RUNS: &str = include_str!("golden/flock_runs_seeds1-2.csv");
-const PAIR_RUNS: &str = include_str!("golden/pair_runs_seeds1-2.csv");
+const FLOCK_2D: &str = include_str!("../golden/flock-2d_seed1.csv");
+const PAIR_1C: &str = include_str!("../golden/pair-1c_seed1.csv");
+const FLOCK_RUNS: &str = include_str!("../golden/flock_runs_seeds1-2.csv");
+const PAIR_RUNS: &str = include_str!("../golden/pair_runs_seeds1-2.csv");
 
 fn dissertation(name: &str, seed: u64) -> Config {
     let mut cfg = preset::by_name(name).unwrap();
