@@ -37,7 +37,7 @@ pub fn parse_axis(text: &str) -> Result<Axis, UsageError> {
         UsageError(format!(
             "--param {text}: {why} (use NAME=FROM:TO:COUNT or NAME=V1,V2,…; NAME one of {})",
             NumericKey::all()
-                .map(NumericKey::name)
+                .map(|k| format!("{} ({})", k.name(), k.unit()))
                 .collect::<Vec<_>>()
                 .join(", ")
         ))

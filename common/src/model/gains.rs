@@ -79,14 +79,8 @@ impl Gain {
 
     /// Its value in `g`.
     pub fn of(self, g: &Gains) -> f64 {
-        match self {
-            Self::K1 => g.k1,
-            Self::K2 => g.k2,
-            Self::K3 => g.k3,
-            Self::KRandom => g.k_random,
-            Self::RRep => g.r_rep,
-            Self::RAtt => g.r_att,
-        }
+        let mut g = *g;
+        *self.in_mut(&mut g)
     }
 
     /// Its place in `g`.
@@ -178,14 +172,7 @@ mod tests {
     use super::*;
 
     fn gains() -> Gains {
-        Gains {
-            k1: 2.0,
-            k2: 10.0,
-            k3: 2.0,
-            k_random: 10.0,
-            r_rep: 15.0,
-            r_att: 25.0,
-        }
+        crate::run::preset::by_name("flock-2d").unwrap().gains
     }
 
     #[test]

@@ -5,8 +5,8 @@
 
 use std::process::Command;
 
-use serde_json::Value;
 use crate::support::{assert_usage_error, json, world};
+use serde_json::Value;
 
 fn digest(args: &[&str]) -> String {
     json(args)["trajectory_digest"].as_str().unwrap().to_owned()

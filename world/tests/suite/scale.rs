@@ -3,8 +3,8 @@
 
 #![allow(clippy::unwrap_used)] // test helpers: a failed unwrap is a failed test
 
-use serde_json::Value;
 use crate::support::{assert_usage_error, json as summary};
+use serde_json::Value;
 
 /// A configuration file with a sensing range, in a directory that goes with the test.
 fn ranged(dir: &tempfile::TempDir) -> String {
