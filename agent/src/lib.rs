@@ -57,7 +57,6 @@ mod peers;
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};
-use swarm_ipc::wire::service_names::SwarmName;
 
 use clap::Parser;
 use swarm_common::model::id::RobotId;
@@ -73,6 +72,7 @@ use swarm_common::run::resume::RobotCheckpoint;
 use swarm_ipc::IpcError;
 use swarm_ipc::agent::AgentPorts;
 use swarm_ipc::wire::agent_to_world::flags;
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_ipc::wire::{AdmitMsg, Command, PoseMsg, Roster, TickMsg};
 
 pub use swarm_common::model::law::{ControlLaw, Decision, Situation};

@@ -6,13 +6,13 @@
 
 use std::collections::HashMap;
 use std::time::{Duration, Instant};
-use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_common::model::id::{IdVec, RobotId};
 use swarm_common::run::resume::RobotCheckpoint;
 use swarm_ipc::claim::{Claim, Refused};
 use swarm_ipc::proxy::ProxyPorts;
 use swarm_ipc::wire::agent_to_world::flags;
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_ipc::wire::{Command, PoseMsg, TickMsg};
 
 use crate::hop::{Down, PROTOCOL, Up};

@@ -3,8 +3,8 @@
 //! by zenoh) and liveliness tokens for host presence.
 
 use std::time::Duration;
-use swarm_ipc::wire::service_names::SwarmName;
 
+use swarm_ipc::wire::service_names::SwarmName;
 use zenoh::Wait as _;
 use zenoh::handlers::FifoChannelHandler;
 use zenoh::liveliness::LivelinessToken;

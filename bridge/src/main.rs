@@ -5,10 +5,10 @@
 
 use std::process::ExitCode;
 use std::time::Duration;
-use swarm_ipc::wire::service_names::SwarmName;
 
 use clap::Parser;
 use swarm_bridge::{BridgeError, FarArgs, HomeArgs, far, home, link};
+use swarm_ipc::wire::service_names::SwarmName;
 
 /// Where `--listen` alone listens: this machine only.
 const LOOPBACK: &str = "tcp/127.0.0.1:7447";

@@ -2,7 +2,6 @@
 //! (from their publishers in the mesh, from the world's snapshot in the relay) and publishes
 //! its pose. The world created every service; the agent only opens them.
 
-use crate::wire::service_names::SwarmName;
 use std::cell::{Cell, RefCell};
 use std::time::{Duration, Instant};
 
@@ -17,6 +16,7 @@ use crate::liveness;
 use crate::node::{Role, StopFlag, SwarmNode};
 use crate::sender::{PeerBindings, SenderId};
 use crate::services::{self, Service};
+use crate::wire::service_names::SwarmName;
 use crate::wire::{
     AdmitMsg, Announcement, BindingMsg, PeerPos, PoseMsg, TickMsg, Topology, service_names,
 };

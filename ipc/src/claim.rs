@@ -13,7 +13,6 @@
 //! which the kernel drops with its holder), so two processes never both find a name dead and
 //! both take it.
 
-use crate::wire::service_names::SwarmName;
 use std::io::{IoSlice, IoSliceMut};
 use std::mem::MaybeUninit;
 use std::os::fd::{AsFd as _, BorrowedFd, OwnedFd};
@@ -33,6 +32,7 @@ use rustix::net::{
 };
 
 use crate::error::{IpcError, Result};
+use crate::wire::service_names::SwarmName;
 
 /// How long a connection to a holder may take: one that neither accepts nor refuses (a world
 /// stopped by SIGSTOP, its queue full) is taken as holding the name.

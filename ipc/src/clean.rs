@@ -5,7 +5,6 @@
 //! lies in its own directory ([`crate::domain::root_dir`]), so what is left of a swarm is found
 //! by name, and looking costs what the swarm's own nodes cost, whatever else runs on the host.
 
-use crate::wire::service_names::SwarmName;
 use std::path::{Path, PathBuf};
 
 use iceoryx2::node::{DeadNodeView, NodeView as _};
@@ -16,6 +15,7 @@ use std::time::{Duration, Instant};
 use crate::error::{IpcError, Result, port};
 use crate::generation::Locked;
 use crate::wire::service_names;
+use crate::wire::service_names::SwarmName;
 
 /// What a swarm still holds in shared memory.
 #[derive(Debug, Default, Clone, PartialEq, Eq, serde::Serialize)]

@@ -8,7 +8,6 @@
 //! configuration is built here, never read from a `config/iceoryx2.toml` that happens to lie in
 //! the working directory.
 
-use crate::wire::service_names::SwarmName;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -16,6 +15,7 @@ use iceoryx2::prelude::{FileName, SemanticString as _};
 
 use crate::error::{IpcError, Result};
 use crate::generation::{DirLock, Generation};
+use crate::wire::service_names::SwarmName;
 
 static DOMAIN: OnceLock<String> = OnceLock::new();
 

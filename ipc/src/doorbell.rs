@@ -29,7 +29,6 @@
 // The one place the project maps memory itself; every unsafe block says why it is sound.
 #![allow(unsafe_code)]
 
-use crate::wire::service_names::SwarmName;
 use std::os::fd::{AsFd, BorrowedFd, OwnedFd};
 use std::ptr::NonNull;
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering::SeqCst};
@@ -41,6 +40,8 @@ use rustix::thread::futex;
 
 use swarm_common::model::id::RobotId;
 use swarm_common::run::config::MAX_PROCESS_ROBOTS;
+
+use crate::wire::service_names::SwarmName;
 
 const MAGIC: u64 = u64::from_le_bytes(*b"swarmbel");
 /// The mapping's length: the page, in whole pages.

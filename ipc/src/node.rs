@@ -1,7 +1,6 @@
 //! The first layer: one iceoryx2 node per process, named for its role in one swarm, with the
 //! swarm's signal policy. Every process of the swarm gets its node here and nowhere else.
 
-use crate::wire::service_names::SwarmName;
 use iceoryx2::prelude::*;
 use swarm_common::model::id::RobotId;
 
@@ -12,6 +11,7 @@ use crate::error::{IpcError, Result, port};
 // clean-up can ask it too.
 pub use crate::stop::{StopFlag, stop_signalled};
 use crate::wire::service_names;
+use crate::wire::service_names::SwarmName;
 
 /// Creates the node `builder` describes, and again if it fails: the last process of a swarm
 /// removes the swarm's empty directories on the way out, and a node made at that moment finds

@@ -4,7 +4,6 @@
 //! publishes the far robots' poses and `done`s as their agents would. The world cannot tell a
 //! bridged robot from a local one, which is what keeps one lockstep across hosts.
 
-use crate::wire::service_names::SwarmName;
 use std::cell::RefCell;
 use std::time::Duration;
 
@@ -19,6 +18,7 @@ use crate::error::{IpcError, Result, port};
 use crate::liveness;
 use crate::node::{Role, SwarmNode};
 use crate::services::{self, Service};
+use crate::wire::service_names::SwarmName;
 use crate::wire::{
     AdmitMsg, Announcement, ControlMsg, PoseMsg, StatusMsg, TickMsg, Topology, service_names,
 };

@@ -2,7 +2,6 @@
 //! creates every service with limits for its robots plus slack for restarts and monitors;
 //! agents, monitors and observers only open them, so a sizing lives here and nowhere else.
 
-use crate::wire::service_names::SwarmName;
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
@@ -12,6 +11,7 @@ use iceoryx2::service::port_factory::publish_subscribe;
 
 use crate::error::{IpcError, Result, port};
 use crate::node::SwarmNode;
+use crate::wire::service_names::SwarmName;
 use crate::wire::{
     AdmitMsg, BindingMsg, ControlMsg, EventMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, service_names,
 };

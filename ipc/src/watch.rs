@@ -1,7 +1,6 @@
 //! Reading a running world's status from outside: for scripts, the chaos soak and tests that
 //! must act at a given tick instead of sleeping and hoping.
 
-use crate::wire::service_names::SwarmName;
 use std::time::{Duration, Instant};
 
 use iceoryx2::port::subscriber::Subscriber;
@@ -11,6 +10,7 @@ use crate::error::Result;
 use crate::node::{Role, SwarmNode};
 use crate::services::{self, Service};
 use crate::wire::StatusMsg;
+use crate::wire::service_names::SwarmName;
 
 /// A subscriber to a swarm's run announcements.
 type Announcements = Subscriber<ipc::Service, [u8], ()>;

@@ -2,7 +2,6 @@
 //! wakes the agents, hears their `done`s and poses, and talks to monitors. The ports are
 //! private; the world uses them through what it means to do.
 
-use crate::wire::service_names::SwarmName;
 use std::cell::RefCell;
 use std::time::Duration;
 
@@ -15,6 +14,7 @@ use swarm_common::model::id::RobotId;
 use crate::error::{Result, port};
 use crate::node::{Role, SwarmNode};
 use crate::services::{Created, PubSub, Sizing, send_slice};
+use crate::wire::service_names::SwarmName;
 use crate::wire::{
     AdmitMsg, BindingMsg, ControlMsg, EventMsg, PeerPos, PoseMsg, StatusMsg, TickMsg, Topology,
     service_names,

@@ -2,13 +2,13 @@
 //! every key can be tested on its own.
 
 use std::collections::VecDeque;
-use swarm_ipc::wire::service_names::SwarmName;
 
 use ratatui::crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 use swarm_common::model::id::{IdVec, RobotId};
 use swarm_common::model::state::Behaviour;
 use swarm_common::run::config::Model;
 use swarm_common::run::event::EventKind;
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_ipc::wire::{Announcement, EventMsg, PoseMsg, Roster, RunState, StatusMsg, TickMsg};
 
 /// Frames of positions kept for the trails.

@@ -18,13 +18,13 @@ pub mod ui;
 
 use std::io::IsTerminal as _;
 use std::time::{Duration, Instant};
-use swarm_ipc::wire::service_names::SwarmName;
 
 use clap::Parser;
 use ratatui::crossterm::event::{self, Event, KeyEventKind};
 
 use app::{Action, App, Request};
 use source::Source;
+use swarm_ipc::wire::service_names::SwarmName;
 
 /// Exit code when the user left the swarm running (0 when it was stopped or there was none).
 pub const EXIT_LEFT_RUNNING: u8 = 10;

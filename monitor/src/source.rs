@@ -4,11 +4,11 @@
 //! world off the name) and looks for the next world.
 
 use std::time::{Duration, Instant};
-use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_ipc::liveness::process_alive;
 use swarm_ipc::monitor::{MonitorPorts, MonitorSink};
 use swarm_ipc::node::{Role, SwarmNode};
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_ipc::wire::{self, Announcement, ControlMsg, EventMsg, PoseMsg, StatusMsg, TickMsg};
 
 use crate::app::{App, Request, WorldState};

@@ -30,12 +30,12 @@ pub mod scene;
 pub mod tracker;
 
 use std::net::SocketAddr;
-use swarm_ipc::wire::service_names::SwarmName;
 
 /// The SDK, for programs that read what the server sends (the tests decode with its types).
 pub use foxglove;
 
 use clap::Parser;
+use swarm_ipc::wire::service_names::SwarmName;
 
 /// The topics served and exported.
 pub mod topics {

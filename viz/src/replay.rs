@@ -4,12 +4,12 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command};
-use swarm_ipc::wire::service_names::SwarmName;
 
 use std::time::{Duration, Instant};
 
 use anyhow::Context as _;
 use swarm_ipc::node::StopFlag;
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_monitor::source::Source;
 
 use crate::tracker::Tracker;

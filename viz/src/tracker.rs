@@ -4,12 +4,12 @@
 //! overflowed) is skipped, never drawn half.
 
 use std::collections::BTreeMap;
-use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_common::model::id::RobotId;
 use swarm_common::run::event::EventKind;
 use swarm_ipc::monitor::MonitorSink;
 use swarm_ipc::wire::agent_to_world::flags;
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_ipc::wire::{Announcement, EventMsg, PoseMsg, StatusMsg, TickMsg};
 use swarm_monitor::app::{App, WorldState};
 use swarm_monitor::source::View;

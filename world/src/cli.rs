@@ -2,12 +2,12 @@
 //! [`swarm_common::run::config::Config`] by [`RunArgs::to_config`].
 
 use std::path::PathBuf;
-use swarm_ipc::wire::service_names::SwarmName;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use swarm_common::model::law::Law;
 use swarm_common::run::config::{CenterMode, RngMode};
 use swarm_ipc::wire::Topology;
+use swarm_ipc::wire::service_names::SwarmName;
 
 const AFTER_HELP: &str = "Exit codes: 0 success, 1 runtime failure, 2 bad usage or bad input.";
 

@@ -3,11 +3,11 @@
 //! `swarm-agent` per robot, started by the world), so the table is the multi-process system's.
 
 use std::time::Duration;
-use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_common::run::config::Config;
 use swarm_common::run::summary::RunSummary;
 use swarm_ipc::wire::Topology;
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_lab::experiment::{self, ExperimentSpec, InProcess, Runner, TableResult};
 
 use crate::cli::{Backend, ExperimentArgs, Table};

@@ -12,7 +12,6 @@
 //! only orders what they do.
 
 use std::time::{Duration, Instant};
-use swarm_ipc::wire::service_names::SwarmName;
 
 use anyhow::bail;
 use swarm_common::model::id::{IdVec, RobotId};
@@ -22,8 +21,9 @@ use swarm_common::run::metrics::Observation;
 use swarm_common::run::observer::Observer;
 use swarm_common::run::sim::model_behaviours;
 use swarm_common::run::summary::RunSummary;
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_ipc::wire::{Command, Request, RunState};
-use swarm_ipc::wire::{EventMsg, StatusMsg, TickMsg, Topology};
+use swarm_ipc::wire::{StatusMsg, TickMsg, Topology};
 use swarm_ipc::world::WorldPorts;
 
 mod admission;
@@ -33,6 +33,7 @@ mod faults;
 mod flocking;
 mod members;
 mod pidwatch;
+mod recording;
 mod start;
 mod usage;
 mod verdict;
@@ -43,6 +44,7 @@ use self::checkpoint::{Pending, Resumed};
 use self::faults::{Faults, LIVENESS_POLL};
 use self::flocking::FlockingThread;
 use self::members::Members;
+use self::recording::{pose_of, roster_poses};
 pub(crate) use self::start::resume_processes;
 pub use self::start::run_processes;
 use self::usage::UsageProbe;
@@ -713,54 +715,6 @@ impl<'a> Lockstep<'a> {
         self.admit_pending(self.step)
     }
 
-    fn record(&mut self, k: u64) {
-        let obs = &mut self.obs;
-        // Robots out of the roster (evicted, not yet back) neither moved nor decided.
-        self.members.advance(|id, moved| {
-            obs[id] = moved.map(|(prev, next)| Observation {
-                pose: prev.state().pose,
-                separation: next.separation(),
-                behaviour: next.behaviour(),
-                // What the agent says it commanded; the actual speed is measured from the
-                // poses.
-                commanded_v: Some(next.v),
-            });
-        });
-        self.observer.decided_partial(k, &self.obs);
-        if let Some(f) = &self.flocking {
-            f.observe(self.observer.metrics().present());
-        }
-        self.step = k + 1;
-        self.observer.poses(self.step, roster_poses(&self.members));
-        if self.ports.relays() {
-            let _ = self.ports.snapshot(self.members.current().values());
-        }
-    }
-
-    /// Publishes the events not yet published to the monitors.
-    fn publish_events(&mut self) {
-        for e in self
-            .faults
-            .events
-            .get(self.events_sent..)
-            .unwrap_or_default()
-        {
-            self.ports.event(&EventMsg::new(self.session, e));
-        }
-        self.events_sent = self.faults.events.len();
-    }
-
-    /// Adds step `step` (every robot present) and the new events to the record, and publishes
-    /// the new events to the monitors.
-    fn write_record(&mut self, step: u64) -> anyhow::Result<()> {
-        self.publish_events();
-        let Some(r) = &mut self.recorder else {
-            return Ok(());
-        };
-        r.step(step, self.observer.rows().to_vec())?;
-        r.events(&self.faults.events)
-    }
-
     fn print_status(&self, elapsed: Duration) {
         let mut counts = [0usize; 4];
         for p in self.members.current().values() {
@@ -820,29 +774,4 @@ impl<'a> Lockstep<'a> {
             .map(|u| u.finish(ran, self.members.roster(), self.members.pids()));
         s
     }
-}
-
-/// A robot's pose as its last message gives it.
-fn pose_of(p: &swarm_ipc::wire::PoseMsg) -> swarm_common::model::state::Pose {
-    swarm_common::model::state::Pose {
-        x: p.x,
-        y: p.y,
-        theta: p.theta,
-    }
-}
-
-/// The roster's robots where they stand, in id order, with the behaviour each holds.
-fn roster_poses(
-    members: &Members,
-) -> impl Iterator<
-    Item = (
-        RobotId,
-        swarm_common::model::state::Pose,
-        swarm_common::model::state::Behaviour,
-    ),
-> + '_ {
-    members.roster().ids().map(|id| {
-        let p = &members.current()[id];
-        (id, pose_of(p), p.behaviour())
-    })
 }

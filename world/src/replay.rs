@@ -5,7 +5,6 @@
 
 use std::path::Path;
 use std::time::{Duration, Instant};
-use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_common::model::id::IdVec;
 use swarm_common::model::potential::Separation;
@@ -16,6 +15,7 @@ use swarm_common::run::metrics::{Observation, SwarmMetrics};
 use swarm_common::run::observer::Observer;
 use swarm_common::run::record::RobotRecord;
 use swarm_ipc::wire::agent_to_world::flags;
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_ipc::wire::{Announcement, PoseMsg, Roster, StatusMsg, TickMsg, Topology};
 use swarm_ipc::wire::{Command, Request, RunState};
 use swarm_ipc::world::{PosePublisher, WorldPorts};

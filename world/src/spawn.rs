@@ -4,10 +4,10 @@
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-use swarm_ipc::wire::service_names::SwarmName;
 
 use anyhow::Context as _;
 use swarm_common::model::id::RobotId;
+use swarm_ipc::wire::service_names::SwarmName;
 
 /// The `swarm-agent` executable beside this one.
 pub fn agent_executable() -> anyhow::Result<PathBuf> {

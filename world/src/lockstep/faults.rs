@@ -5,11 +5,11 @@
 
 use std::collections::VecDeque;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
-use swarm_ipc::wire::service_names::SwarmName;
 
 use swarm_common::model::id::{IdVec, RobotId};
 use swarm_common::run::event::{Event, EventKind};
 use swarm_ipc::liveness::{Activity, activity, process_alive};
+use swarm_ipc::wire::service_names::SwarmName;
 use swarm_ipc::wire::{PoseMsg, Roster};
 
 use super::cleaner::Cleaner;
