@@ -130,20 +130,9 @@ fn keyed_swarm(
     key: &str,
     run: &[&str],
 ) -> (ChildGuard, Vec<ChildGuard>) {
-    let mut args = vec![
-        "run",
-        "--backend",
-        "processes",
-        "--swarm",
-        swarm,
-        "--rate",
-        "200",
-        "--json",
-        "--join-timeout",
-        "120",
-    ];
+    let mut args = vec!["--rate", "200", "--json", "--join-timeout", "120"];
     args.extend_from_slice(run);
-    let world = ChildGuard::spawn(swarm_tests::world(&args), "world");
+    let world = ChildGuard::spawn(swarm_tests::processes_world(swarm, &args), "world");
     let mut cmd = Command::new(bin("swarm-bridge"));
     cmd.args([
         "--swarm",

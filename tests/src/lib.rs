@@ -340,9 +340,15 @@ pub fn world(args: &[&str]) -> Command {
 /// `swarm-world run --backend processes --swarm SWARM` with `args`: a world of the processes
 /// backend, waiting for agents the test starts (or, with `--spawn-agents`, starting them).
 pub fn processes_world(swarm: &str, args: &[&str]) -> Command {
-    let mut cmd = world(&["run", "--backend", "processes", "--swarm", swarm]);
+    let mut cmd = world(&processes_args(swarm));
     cmd.args(args);
     cmd
+}
+
+/// The arguments that make `swarm-world` a processes world of `swarm`, for a command a test
+/// builds around another program (a world inside a test's network namespace).
+pub fn processes_args(swarm: &str) -> [&str; 5] {
+    ["run", "--backend", "processes", "--swarm", swarm]
 }
 
 /// `swarm-agent --swarm swarm --id id`.

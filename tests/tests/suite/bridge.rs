@@ -10,6 +10,7 @@ use swarm_tests::{
     ChildGuard, assert_swarm_clean, bin, events_of, finish, in_process_digest, summary,
     unique_swarm, wait_for_tick, wait_until, world,
 };
+use swarm_tests::{processes_args, processes_world};
 
 const LONG: Duration = Duration::from_secs(300);
 
@@ -72,19 +73,9 @@ fn far_agent(swarm: &str, id: u32, hosts: &Hosts) -> ChildGuard {
 fn waiting_world(swarm: &str, robots: u32, extra: &[&str], hosts: &Hosts) -> ChildGuard {
     let n = robots.to_string();
     let mut cmd = hosts.home(&bin("swarm-world"));
-    cmd.args([
-        "run",
-        "--backend",
-        "processes",
-        "--swarm",
-        swarm,
-        "--robots",
-        &n,
-        "--json",
-        "--join-timeout",
-        "180",
-    ])
-    .args(extra);
+    cmd.args(processes_args(swarm))
+        .args(["--robots", &n, "--json", "--join-timeout", "180"])
+        .args(extra);
     ChildGuard::spawn(cmd, "world")
 }
 
@@ -698,17 +689,15 @@ fn issue_22_a_two_host_record_holds_the_far_robots_and_resumes_to_the_same_bits(
     }
     assert_eq!(checkpoints_within(lo + 500), 2);
     let resumed_swarm = unique_swarm("two-host-resumed");
-    let out = world(&[
-        "run",
-        "--resume",
-        torn.to_str().unwrap(),
-        "--backend",
-        "processes",
-        "--spawn-agents",
-        "--swarm",
+    let out = processes_world(
         &resumed_swarm,
-        "--json",
-    ])
+        &[
+            "--resume",
+            torn.to_str().unwrap(),
+            "--spawn-agents",
+            "--json",
+        ],
+    )
     .output()
     .unwrap();
     let resumed = summary(&out);
@@ -746,16 +735,8 @@ fn issue_22_a_two_host_run_whose_world_is_killed_resumes_over_both_hosts_to_the_
     // that came down with the welcome.
     let hosts = Hosts::loopback(port());
     let mut cmd = hosts.home(&bin("swarm-world"));
-    cmd.args([
-        "run",
-        "--resume",
-        rec_arg,
-        "--backend",
-        "processes",
-        "--swarm",
-        &swarm,
-        "--json",
-    ]);
+    cmd.args(processes_args(&swarm))
+        .args(["--resume", rec_arg, "--json"]);
     let mut world = ChildGuard::spawn(cmd, "resumed world");
     let home = home_bridge(&swarm, &hosts);
     let far = far_bridge(&swarm, &hosts, "5-8");

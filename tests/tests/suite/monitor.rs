@@ -23,18 +23,10 @@ fn shown_tick(screen: &str) -> Option<u64> {
 fn the_monitor_shows_robot_states_and_bsrt_and_the_tick_advances() {
     let swarm = unique_swarm("monitor");
     let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--spawn-agents",
-            "--swarm",
+        processes_world(
             &swarm,
-            "--live",
-            "--rate",
-            "50",
-            "--json",
-        ]),
+            &["--spawn-agents", "--live", "--rate", "50", "--json"],
+        ),
         "world",
     );
     let monitor = swarm_tests::bin("swarm-monitor");
@@ -162,22 +154,20 @@ fn a_record_survives_a_kill_of_the_world_up_to_its_last_flush() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("run.rec");
     let mut w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--spawn-agents",
-            "--swarm",
+        processes_world(
             &swarm,
-            "--live",
-            "--rate",
-            "500",
-            "--record",
-            path.to_str().unwrap(),
-            // No checkpoints: the agents of a run that cannot be resumed leave with their world.
-            "--checkpoint-every",
-            "0",
-        ]),
+            &[
+                "--spawn-agents",
+                "--live",
+                "--rate",
+                "500",
+                "--record",
+                path.to_str().unwrap(),
+                // No checkpoints: the agents of a run that cannot be resumed leave with their world.
+                "--checkpoint-every",
+                "0",
+            ],
+        ),
         "world",
     );
     wait_for_tick(&swarm, 350, &mut w);
@@ -286,17 +276,7 @@ fn the_monitor_survives_a_resize_and_a_dead_world_and_attaches_to_the_next() {
     let swarm = unique_swarm("monitor-gone");
     let start = || {
         ChildGuard::spawn(
-            world(&[
-                "run",
-                "--backend",
-                "processes",
-                "--spawn-agents",
-                "--swarm",
-                &swarm,
-                "--live",
-                "--rate",
-                "50",
-            ]),
+            processes_world(&swarm, &["--spawn-agents", "--live", "--rate", "50"]),
             "world",
         )
     };
@@ -455,17 +435,7 @@ fn monitor_of_four(swarm: &str) -> Tmux {
 fn issue_21_the_last_process_out_removes_what_a_killed_swarm_left() {
     let swarm = unique_swarm("last-out");
     let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--spawn-agents",
-            "--swarm",
-            &swarm,
-            "--live",
-            "--rate",
-            "50",
-        ]),
+        processes_world(&swarm, &["--spawn-agents", "--live", "--rate", "50"]),
         "world",
     );
     let tmux = monitor_of_four(&swarm);

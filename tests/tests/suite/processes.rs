@@ -224,21 +224,19 @@ fn two_swarms_run_side_by_side_without_interfering() {
     let (a, b) = (unique_swarm("sideA"), unique_swarm("sideB"));
     let start = |swarm: &str, preset: &str| {
         ChildGuard::spawn(
-            world(&[
-                "run",
-                "--backend",
-                "processes",
-                "--spawn-agents",
-                "--swarm",
+            processes_world(
                 swarm,
-                "--preset",
-                preset,
-                "--steps",
-                "1500",
-                "--json",
-                "--tick-deadline-ms",
-                "10000",
-            ]),
+                &[
+                    "--spawn-agents",
+                    "--preset",
+                    preset,
+                    "--steps",
+                    "1500",
+                    "--json",
+                    "--tick-deadline-ms",
+                    "10000",
+                ],
+            ),
             "world",
         )
     };
@@ -282,18 +280,10 @@ fn the_world_wakes_about_once_a_tick_not_once_per_robot() {
 fn a_slowly_paced_swarm_uses_almost_no_cpu() {
     let swarm = unique_swarm("paced");
     let w = ChildGuard::spawn(
-        world(&[
-            "run",
-            "--backend",
-            "processes",
-            "--spawn-agents",
-            "--swarm",
+        processes_world(
             &swarm,
-            "--rate",
-            "1",
-            "--live",
-            "--json",
-        ]),
+            &["--spawn-agents", "--rate", "1", "--live", "--json"],
+        ),
         "world",
     );
     assert!(

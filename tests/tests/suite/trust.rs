@@ -531,19 +531,10 @@ fn issue_21_clean_all_heals_a_domain_whose_swarms_died_damaged() {
         cmd
     };
     let swarm = unique_swarm("heal");
-    let mut cmd = swarm_tests::world(&[
-        "run",
-        "--backend",
-        "processes",
-        "--spawn-agents",
-        "--swarm",
+    let mut cmd = swarm_tests::processes_world(
         &swarm,
-        "--robots",
-        "3",
-        "--live",
-        "--rate",
-        "100",
-    ]);
+        &["--spawn-agents", "--robots", "3", "--live", "--rate", "100"],
+    );
     cmd.env("SWARM_DOMAIN", &domain);
     let live = ChildGuard::spawn(cmd, "world");
     // Its segments carry the swarm's name; wait for them, then kill every process outright.
