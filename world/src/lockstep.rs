@@ -44,7 +44,7 @@ use self::checkpoint::{Pending, Resumed};
 use self::faults::{Faults, LIVENESS_POLL};
 use self::flocking::FlockingThread;
 use self::members::Members;
-use self::recording::{pose_of, roster_poses};
+use self::recording::roster_poses;
 pub(crate) use self::start::resume_processes;
 pub use self::start::run_processes;
 use self::usage::UsageProbe;
@@ -168,10 +168,10 @@ impl<'a> Lockstep<'a> {
         let mut observer = Observer::new(cfg.swarm_metrics());
         observer.poses(
             0,
-            members
-                .current()
-                .iter()
-                .map(|(id, p)| (id, pose_of(p), p.behaviour())),
+            members.current().iter().map(|(id, p)| {
+                let s = p.state();
+                (id, s.pose, s.command.behaviour)
+            }),
         );
         // A thread of their own only where they cost more than waking it: below, the world
         // measures them itself (at 4 robots the hand-over, a futex wake a tick, was a twentieth

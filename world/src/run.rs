@@ -376,7 +376,7 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
             }
             r.checkpoint(first, sim.checkpoint().encode())?;
         }
-        r.step(first, sim.rows().to_vec())?;
+        r.step(first, sim.take_rows())?;
         if !sim.ideals().is_empty() {
             r.ideal(first, ideals(&sim))?;
         }
@@ -399,7 +399,7 @@ fn drive(cfg: &Config, mut sim: Simulation, how: &InProcess<'_>) -> anyhow::Resu
             );
         }
         if let Some(r) = &mut rec {
-            r.step(sim.step_index(), sim.rows().to_vec())?;
+            r.step(sim.step_index(), sim.take_rows())?;
             if !sim.ideals().is_empty() {
                 r.ideal(sim.step_index(), ideals(&sim))?;
             }

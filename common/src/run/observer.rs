@@ -83,6 +83,18 @@ impl Observer {
         self.rows.as_deref().unwrap_or_default()
     }
 
+    /// Takes the record's rows of the poses last taken in, for the recorder to own: the next
+    /// poses fill a list of their own, so no step's rows are copied.
+    pub fn take_rows(&mut self) -> Vec<RobotRecord> {
+        match &mut self.rows {
+            Some(rows) => {
+                let n = rows.len();
+                std::mem::replace(rows, Vec::with_capacity(n))
+            }
+            None => Vec::new(),
+        }
+    }
+
     /// The metrics so far.
     pub fn metrics(&self) -> &SwarmMetrics {
         &self.metrics
@@ -155,6 +167,11 @@ mod tests {
             (o.rows()[1].id, o.rows()[1].x, o.rows()[1].behaviour),
             (RobotId::from_index(1), 21.0, Behaviour::Attraction as u8)
         );
+        let taken = o.take_rows();
+        assert_eq!(taken.len(), 2);
+        assert!(o.rows().is_empty());
+        o.poses(2, two(2.0));
+        assert_eq!(o.rows().len(), 2, "the next poses fill rows of their own");
     }
 
     #[test]

@@ -474,6 +474,11 @@ impl Simulation {
         self.observer.rows()
     }
 
+    /// [`Self::rows`], for the recorder to own.
+    pub fn take_rows(&mut self) -> Vec<crate::run::record::RobotRecord> {
+        self.observer.take_rows()
+    }
+
     /// Digest of the trajectory so far.
     pub fn digest(&self) -> TrajectoryDigest {
         self.observer.digest()

@@ -5,7 +5,7 @@
 use swarm_common::model::id::RobotId;
 use swarm_common::model::state::{Behaviour, Pose};
 use swarm_common::run::metrics::Observation;
-use swarm_ipc::wire::{EventMsg, PoseMsg};
+use swarm_ipc::wire::EventMsg;
 
 use super::Lockstep;
 use super::members::Members;
@@ -55,17 +55,8 @@ impl Lockstep<'_> {
         let Some(r) = &mut self.recorder else {
             return Ok(());
         };
-        r.step(step, self.observer.rows().to_vec())?;
+        r.step(step, self.observer.take_rows())?;
         r.events(&self.faults.events)
-    }
-}
-
-/// A robot's pose as its last message gives it.
-pub(super) fn pose_of(p: &PoseMsg) -> Pose {
-    Pose {
-        x: p.x,
-        y: p.y,
-        theta: p.theta,
     }
 }
 
@@ -74,7 +65,7 @@ pub(super) fn roster_poses(
     members: &Members,
 ) -> impl Iterator<Item = (RobotId, Pose, Behaviour)> + '_ {
     members.roster().ids().map(|id| {
-        let p = &members.current()[id];
-        (id, pose_of(p), p.behaviour())
+        let s = members.current()[id].state();
+        (id, s.pose, s.command.behaviour)
     })
 }
