@@ -22,14 +22,37 @@ use crate::model::state::Behaviour;
 #[serde(deny_unknown_fields)]
 pub struct Schedule {
     /// In repulsion.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "behaviours_entry"
+    )]
     pub repulsion: Option<Scheduled>,
     /// In attraction.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "behaviours_entry"
+    )]
     pub attraction: Option<Scheduled>,
     /// In free action.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "behaviours_entry"
+    )]
     pub free: Option<Scheduled>,
+}
+
+/// One behaviour's entry, as a robot's keys but `k_random`: free action's step is a robot's
+/// own, never a behaviour's, and the entry refuses it as the key it is.
+fn behaviours_entry<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Scheduled>, D::Error> {
+    const KEYS: &[&str] = &["k1", "k2", "k3", "r_rep", "r_att"];
+    let entry = Option::<Scheduled>::deserialize(d)?;
+    if entry.is_some_and(|e| e.k_random.is_some()) {
+        return Err(serde::de::Error::unknown_field(Gain::KRandom.key(), KEYS));
+    }
+    Ok(entry)
 }
 
 /// The behaviours a flock's schedule has an entry for, as the table names them.

@@ -4,10 +4,10 @@
 
 use serde::Deserialize;
 
-use crate::model::gains::{Gain, Scheduled};
+use crate::model::gains::Scheduled;
 use crate::model::law::Law;
 use crate::model::schedule::LinearSchedule;
-use crate::model::schedule::{BEHAVIOURS, Schedule, table_name};
+use crate::model::schedule::Schedule;
 use crate::model::sensing::Sensing;
 use crate::run::config::{
     CUSTOM, CenterMode, Config, ConfigError, InitialPose, MAX_CONFIG_BYTES, Model, RngMode,
@@ -73,21 +73,6 @@ impl Config {
                 message,
             }
         })?;
-        // A schedule entry reads the same keys as a robot's, but free action's step is no
-        // behaviour's: refused as the key it is, where it is.
-        if let Some(b) = file.schedule.as_ref().and_then(|s| {
-            BEHAVIOURS
-                .into_iter()
-                .find(|&b| s.of(b).is_some_and(|e| Gain::KRandom.given(&e).is_some()))
-        }) {
-            return Err(ConfigError::Parse {
-                origin: origin.to_owned(),
-                message: format!(
-                    "unknown field `k_random` in [schedule.{}]: free action's step is a robot's own, never a behaviour's",
-                    table_name(b)
-                ),
-            });
-        }
         // `custom` is what `to_toml` writes for a configuration that is no preset: every key is
         // given, so the base hardly matters; it is the default one.
         let custom = file.preset.as_deref().is_none_or(|p| p == CUSTOM);
