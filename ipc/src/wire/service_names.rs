@@ -60,18 +60,6 @@ impl serde::Serialize for SwarmName {
     }
 }
 
-impl AsRef<str> for SwarmName {
-    fn as_ref(&self) -> &str {
-        &self.0
-    }
-}
-
-impl AsRef<std::ffi::OsStr> for SwarmName {
-    fn as_ref(&self) -> &std::ffi::OsStr {
-        self.0.as_ref()
-    }
-}
-
 /// The prefix of every service and node of `swarm`.
 pub fn root(swarm: &SwarmName) -> String {
     format!("swarm/{swarm}/")
