@@ -2,7 +2,7 @@
 # Benchmarks of the project, printing ratios measured in the same run.
 #   scripts/bench.sh              all benchmarks
 #   scripts/bench.sh in_process   the in-process simulator against the original's speed
-#   scripts/bench.sh scale        the in-process simulator at 64 to 100,000 robots: grid, threads
+#   scripts/bench.sh scale [N..]  the in-process simulator at 64 to 100,000 robots (or N): grid, threads
 #   scripts/bench.sh lockstep     multi-process ticks/s against a bare iceoryx2 barrier
 #   scripts/bench.sh monitor      the monitor's frame time with 4, 64 and 256 robots
 #   scripts/bench.sh two_hosts    one relay swarm in one domain against two domains and bridges
@@ -14,6 +14,11 @@ if [[ "${1:-}" == "--help" || "${1:-}" == "-h" ]]; then
 fi
 cd "$(dirname "$0")/.."
 which=${1:-all}
+shift || true
+if [[ $# -gt 0 && "$which" != scale ]]; then
+    echo "bench.sh: only 'scale' takes swarm sizes (see --help)" >&2
+    exit 2
+fi
 case "$which" in
     all|in_process|scale|lockstep|monitor|two_hosts) ;;
     *) echo "bench.sh: unknown benchmark '$which' (see --help)" >&2; exit 2 ;;
@@ -22,7 +27,7 @@ if [[ "$which" == all || "$which" == in_process ]]; then
     cargo bench -p swarm-lab --bench in_process
 fi
 if [[ "$which" == all || "$which" == scale ]]; then
-    cargo bench -p swarm-lab --bench scale
+    cargo bench -p swarm-lab --bench scale -- "$@"
 fi
 if [[ "$which" == all || "$which" == lockstep ]]; then
     # The lockstep bench runs the release binaries as separate processes.

@@ -60,7 +60,7 @@ use std::time::{Duration, Instant};
 
 use clap::Parser;
 use swarm_common::model::id::RobotId;
-use swarm_common::model::neighbours::Peers;
+use swarm_common::model::neighbours::{Gathered, Peers};
 use swarm_common::model::params::ModelParams;
 use swarm_common::model::rng::Mt19937;
 use swarm_common::model::sensing::Perception;
@@ -276,6 +276,8 @@ struct Robot {
     /// What the robot makes of the poses it receives (`[sensing]`): the delay and the losses
     /// happen here, to what this process read, as they would in a robot's own sensing.
     perception: Perception,
+    /// What it perceived at this step, kept to reuse the allocations.
+    perceived: Gathered,
     pid: u32,
     fault: Option<Fault>,
     /// Whether sending its state for a checkpoint failed once (it is said once).
@@ -327,6 +329,7 @@ impl Robot {
             perception: Perception::new(cfg.sensing, cfg.robots.len(), cfg.seed, id, 0),
             peers: PeerTable::new(link.announcement()),
             distances: Vec::with_capacity(cfg.robots.len()),
+            perceived: Gathered::default(),
             metrics: RobotMetrics::default(),
             pid: std::process::id(),
             fault: None,
@@ -603,8 +606,9 @@ impl Robot {
                 } else {
                     let poses = heard.positions().iter().zip(heard.headings());
                     let poses = poses.map(|(&p, &theta)| Pose::at(p, theta));
+                    let peers = heard.ids().iter().copied().zip(poses);
                     self.perception
-                        .perceive(self.step, at, heard.ids().iter().copied().zip(poses))
+                        .perceive(self.step, at, peers, &mut self.perceived)
                 };
                 let peers = Peers::measure(at, seen, &mut self.distances);
                 let law = match &self.law {

@@ -2,7 +2,8 @@
 //! on one thread or two, each figure beside the 1-thread every-pair run of the same swarm,
 //! measured in the same run.
 //!
-//! `cargo bench -p swarm-lab --bench scale` (or `scripts/bench.sh scale`). The swarm is
+//! `cargo bench -p swarm-lab --bench scale [-- SIZE ...]` (or `scripts/bench.sh scale
+//! [SIZE ...]`), every size unless some are named. The swarm is
 //! flock-2d laid out as `--robots N` lays it out, steering by its peers' centre; "range" adds
 //! `[sensing] range_m = 40`. Each figure is the best of a few timed stretches of steps (set-up
 //! is not timed), so a busy machine inflates it least. The digests of one swarm must agree
@@ -72,6 +73,29 @@ fn swarm(robots: usize, range: bool) -> Config {
     cfg
 }
 
+/// The swarm sizes to run: those named on the command line (`cargo bench … -- 10000`), or
+/// every size.
+fn sizes(quick: bool) -> Vec<usize> {
+    let named: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .map(|a| match a.parse() {
+            Ok(n) if (2..=100_000).contains(&n) => n,
+            _ => {
+                eprintln!("scale: '{a}' is not a swarm size (2 to 100000 robots)");
+                std::process::exit(2);
+            }
+        })
+        .collect();
+    if !named.is_empty() {
+        named
+    } else if quick {
+        vec![64, 256]
+    } else {
+        vec![64, 256, 1024, 10_000, 100_000]
+    }
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; `cargo test --benches` passes nothing and wants it quick.
     let quick = !std::env::args().any(|a| a == "--bench");
@@ -88,12 +112,8 @@ fn main() {
         "{:>8} {:>6} {:>10} {:>8} {:>12} {:>10}  digest",
         "robots", "range", "pairs", "threads", "steps/s", "x 1-thread"
     );
-    let sizes: &[usize] = if quick {
-        &[64, 256]
-    } else {
-        &[64, 256, 1024, 10_000, 100_000]
-    };
-    for &robots in sizes {
+    let sizes = sizes(quick);
+    for robots in sizes {
         for range in [false, true] {
             let cfg = swarm(robots, range);
             let label = if range { "40 m" } else { "-" };

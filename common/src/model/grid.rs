@@ -117,7 +117,8 @@ impl Grid {
 
     /// Calls `f` with every pair `(i, j)` of positions in one cell or in neighbouring ones,
     /// each pair once (in either order): the pairs within the reach, and some beyond. Half the
-    /// looks of asking [`Self::for_each_near`] around every position.
+    /// looks of asking [`Self::for_each_near`] around every position. The pairs of one `i`
+    /// come one after another, `i` ascending.
     #[inline]
     pub fn for_each_pair(&self, mut f: impl FnMut(usize, usize)) {
         debug_assert_eq!(

@@ -201,9 +201,6 @@ pub struct Perception {
     /// Per peer, whether its link is in the bad state of its Gilbert–Elliott chain (empty
     /// unless losses come in bursts).
     bad: IdVec<bool>,
-    /// What it perceived at the last step.
-    #[serde(skip)]
-    out: Gathered,
 }
 
 impl Perception {
@@ -241,7 +238,6 @@ impl Perception {
                 },
                 false,
             ),
-            out: Gathered::default(),
         }
     }
 
@@ -278,12 +274,16 @@ impl Perception {
     /// and the robot as both were at the delayed step: a delay is the age of a reading, and a
     /// range compares the two of one moment (measured from the robot's position now, a peer
     /// that moved with it would drift out of range over the delay).
-    pub fn perceive(
+    ///
+    /// What it perceives goes into the caller's `out`: one buffer for every robot a caller
+    /// steps, where a buffer each would be a few cache misses a robot and step in a large swarm.
+    pub fn perceive<'g>(
         &mut self,
         k: u64,
         me: Position,
         peers: impl IntoIterator<Item = (RobotId, Pose)>,
-    ) -> Seen<'_> {
+        out: &'g mut Gathered,
+    ) -> Seen<'g> {
         let (keep, delay) = (keep(&self.sensing), self.sensing.delay_steps);
         let me = match self.received.get_mut(self.me) {
             Some(own) if delay > 0 => {
@@ -292,50 +292,52 @@ impl Perception {
             }
             _ => me,
         };
-        self.out.clear();
+        out.clear();
         for (id, now) in peers {
             let Some(received) = self.received.get_mut(id) else {
                 continue;
             };
             received.push(k, now, keep);
             let delayed = received.at(k.saturating_sub(delay)).unwrap_or(now);
-            self.sense(me, id, delayed);
+            self.sense(me, id, delayed, out);
         }
-        self.out.seen()
+        out.seen()
     }
 
     /// [`Self::perceive`] of peers whose poses are already those of the delayed step, as a
     /// [`DelayLine`] gives them, seen from `me`, the robot's own position at that step: the
     /// same draws, in the same order, to the same result.
-    pub fn perceive_delayed(
+    pub fn perceive_delayed<'g>(
         &mut self,
         me: Position,
         peers: impl IntoIterator<Item = (RobotId, Pose)>,
-    ) -> Seen<'_> {
-        self.out.clear();
+        out: &'g mut Gathered,
+    ) -> Seen<'g> {
+        out.clear();
         for (id, delayed) in peers {
-            self.sense(me, id, delayed);
+            self.sense(me, id, delayed, out);
         }
-        self.out.seen()
+        out.seen()
     }
 
     /// [`Self::perceive_delayed`] of peers its caller knows to be within the range (on a grid),
     /// of a perception that loses no reading: the same draws, in the same order, to the same
     /// result, without measuring the range again.
-    pub fn perceive_in_range(
+    pub fn perceive_in_range<'g>(
         &mut self,
         peers: impl IntoIterator<Item = (RobotId, Pose)>,
-    ) -> Seen<'_> {
+        out: &'g mut Gathered,
+    ) -> Seen<'g> {
         debug_assert!(
             self.sensing.loss == 0.0,
             "a lost reading draws for every peer"
         );
-        self.out.clear();
+        out.clear();
         for (id, delayed) in peers {
             let p = self.noisy(delayed);
-            self.out.push(id, p.position(), p.theta);
+            out.push(id, p.position(), p.theta);
         }
-        self.out.seen()
+        out.seen()
     }
 
     /// `delayed` with the noise on its position.
@@ -355,7 +357,7 @@ impl Perception {
     }
 
     /// Range, loss and noise on one peer seen at `delayed`.
-    fn sense(&mut self, me: Position, id: RobotId, delayed: Pose) {
+    fn sense(&mut self, me: Position, id: RobotId, delayed: Pose, out: &mut Gathered) {
         let s = self.sensing;
         // One draw per peer either way: a bursty link moves its chain with it.
         let lost = s.loss > 0.0 && {
@@ -379,7 +381,7 @@ impl Perception {
             *last = reading;
         }
         if let Some(p) = reading {
-            self.out.push(id, p.position(), p.theta);
+            out.push(id, p.position(), p.theta);
         }
     }
 }
@@ -423,8 +425,9 @@ mod tests {
     #[test]
     fn ideal_sensing_passes_the_true_positions_through() {
         let mut p = perception(Sensing::default());
+        let mut out = Gathered::default();
         let seen = p
-            .perceive(5, Position::origin(), peers(5))
+            .perceive(5, Position::origin(), peers(5), &mut out)
             .positions()
             .to_vec();
         assert_eq!(
@@ -439,9 +442,14 @@ mod tests {
             delay_steps: 3,
             ..Sensing::default()
         });
+        let mut out = Gathered::default();
         let mut xs = Vec::new();
         for k in 0..6 {
-            xs.push(p.perceive(k, Position::origin(), peers(k)).positions()[0].x);
+            xs.push(
+                p.perceive(k, Position::origin(), peers(k), &mut out)
+                    .positions()[0]
+                    .x,
+            );
         }
         assert_eq!(xs, [0.0, 0.0, 0.0, 0.0, 1.0, 2.0]);
     }
@@ -469,6 +477,7 @@ mod tests {
             .map(|me| Perception::delayed_elsewhere(s, n, 9, me))
             .collect();
         let mut line = DelayLine::new(&s);
+        let mut out = Gathered::default();
         for k in 0..40 {
             let now = truth(k);
             let delayed = line.push(&now).to_vec();
@@ -480,13 +489,14 @@ mod tests {
                         .collect()
                 };
                 let me = now[i].position();
-                let a = own[i].perceive(k, me, others(&now));
+                let a = own[i].perceive(k, me, others(&now), &mut out);
                 let a = (
                     a.positions().to_vec(),
                     a.headings().to_vec(),
                     a.ids().to_vec(),
                 );
-                let b = shared[i].perceive_delayed(delayed[i].position(), others(&delayed));
+                let b =
+                    shared[i].perceive_delayed(delayed[i].position(), others(&delayed), &mut out);
                 let b = (
                     b.positions().to_vec(),
                     b.headings().to_vec(),
@@ -515,10 +525,16 @@ mod tests {
             RobotId::FIRST,
             0,
         );
+        let mut out = Gathered::default();
         let two = RobotId::from_index(1);
         for k in 0..20u64 {
             let x = k as f64;
-            let seen = p.perceive(k, Position::new(x, 0.0), [(two, at(x + 10.0, 0.0))]);
+            let seen = p.perceive(
+                k,
+                Position::new(x, 0.0),
+                [(two, at(x + 10.0, 0.0))],
+                &mut out,
+            );
             assert_eq!(
                 seen.len(),
                 1,
@@ -533,7 +549,11 @@ mod tests {
             range_m: 50.0,
             ..Sensing::default()
         });
-        assert_eq!(p.perceive(0, Position::origin(), peers(0)).len(), 1);
+        let mut out = Gathered::default();
+        assert_eq!(
+            p.perceive(0, Position::origin(), peers(0), &mut out).len(),
+            1
+        );
     }
 
     #[test]
@@ -548,11 +568,12 @@ mod tests {
             RobotId::FIRST,
             0,
         );
+        let mut out = Gathered::default();
         let two = RobotId::from_index(1);
         let (mut stale, steps) = (0u32, 20_000u64);
         for k in 0..steps {
             let x = p
-                .perceive(k, Position::origin(), [(two, at(k as f64, 0.0))])
+                .perceive(k, Position::origin(), [(two, at(k as f64, 0.0))], &mut out)
                 .positions()[0]
                 .x;
             assert!(x <= k as f64);
@@ -566,12 +587,13 @@ mod tests {
     /// length of a run of losses.
     fn losses(s: Sensing, steps: u64) -> (f64, f64) {
         let mut p = Perception::new(s, 2, 11, RobotId::FIRST, 0);
+        let mut out = Gathered::default();
         let two = RobotId::from_index(1);
         let (mut lost, mut runs, mut was) = (0u64, 0u64, false);
         for k in 0..steps {
             // None at all: lost before any reading came.
             let x = p
-                .perceive(k, Position::origin(), [(two, at(k as f64, 0.0))])
+                .perceive(k, Position::origin(), [(two, at(k as f64, 0.0))], &mut out)
                 .positions()
                 .first()
                 .map_or(f64::NEG_INFINITY, |q| q.x);
@@ -620,11 +642,12 @@ mod tests {
             RobotId::FIRST,
             0,
         );
+        let mut out = Gathered::default();
         let two = RobotId::from_index(1);
         let n = 20_000;
         let (mut sum, mut sum_sq) = (0.0, 0.0);
         for k in 0..n {
-            let seen = p.perceive(k, Position::origin(), [(two, at(10.0, 0.0))]);
+            let seen = p.perceive(k, Position::origin(), [(two, at(10.0, 0.0))], &mut out);
             let e = seen.positions()[0].x - 10.0;
             sum += e;
             sum_sq += e * e;
@@ -644,9 +667,10 @@ mod tests {
         };
         let run = |me: RobotId| {
             let mut p = Perception::new(s, 3, 11, me, 0);
+            let mut out = Gathered::default();
             (0..50)
                 .flat_map(|k| {
-                    p.perceive(k, Position::origin(), peers(k))
+                    p.perceive(k, Position::origin(), peers(k), &mut out)
                         .positions()
                         .to_vec()
                 })

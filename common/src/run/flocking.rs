@@ -237,9 +237,14 @@ impl FlockingTrack {
         let mut grid = std::mem::take(&mut self.grid);
         grid.build(reach, robots.iter().map(|(_, p)| p.position()));
         let mut bands = Bands::new(self.radius, self.link, *min);
+        // A robot's pairs come one after another: its root is found once for all of them
+        // and kept current as they link, as in the pass over every pair.
+        let mut current = (usize::MAX, 0);
         grid.for_each_pair(|i, j| {
-            let mut ri = root(&mut self.parent, i);
-            self.consider(robots, distance, (min, &mut bands), (i, &mut ri), j);
+            if current.0 != i {
+                current = (i, root(&mut self.parent, i));
+            }
+            self.consider(robots, distance, (min, &mut bands), (i, &mut current.1), j);
         });
         self.grid = grid;
     }

@@ -9,7 +9,7 @@ use crate::model::geometry::{distance, distances_from, within};
 use crate::model::grid::Grid;
 use crate::model::id::RobotId;
 use crate::model::law::ControlLaw;
-use crate::model::neighbours::{Peers, Seen};
+use crate::model::neighbours::{Gathered, Peers, Seen};
 use crate::model::params::ModelParams;
 use crate::model::rng::Mt19937;
 use crate::model::sensing::Perception;
@@ -58,6 +58,9 @@ pub(super) struct Scratch {
     row: Vec<f64>,
     /// The robots near it, from the grid.
     near: Vec<usize>,
+    /// What it perceives of them (kept here, not in its perception: one buffer a thread stays
+    /// in cache, where one a robot is a few misses a step).
+    gathered: Gathered,
     /// The robots of this part whose law failed at this step, and how.
     pub failed: Vec<(usize, String)>,
 }
@@ -239,12 +242,12 @@ impl Moment<'_> {
                 .near
                 .iter()
                 .map(|&j| (RobotId::from_index(j), delayed[j]));
-            perception.perceive_in_range(peers)
+            perception.perceive_in_range(peers, &mut scratch.gathered)
         } else {
             let peers = (0..delayed.len())
                 .filter(|&j| self.interacting && j != i && !out(j))
                 .map(|j| (RobotId::from_index(j), delayed[j]));
-            perception.perceive_delayed(from, peers)
+            perception.perceive_delayed(from, peers, &mut scratch.gathered)
         };
         let peers = Peers::measure(at, seen, &mut scratch.distances);
         step(peers)
