@@ -58,7 +58,6 @@ impl Grid {
 
     /// [`Self::build`] with cells `1 / span` of the reach wide, which a lookup spans `span`
     /// of on each side: fewer candidates beyond the reach, for more rows to read.
-    /// [`Self::for_each_pair`] needs a span of 1.
     pub fn build_fine(
         &mut self,
         reach: f64,
@@ -115,29 +114,29 @@ impl Grid {
         }
     }
 
-    /// Calls `f` with every pair `(i, j)` of positions in one cell or in neighbouring ones,
-    /// each pair once (in either order): the pairs within the reach, and some beyond. Half the
-    /// looks of asking [`Self::for_each_near`] around every position. The pairs of one `i`
-    /// come one after another, `i` ascending.
+    /// Calls `f` with every pair `(i, j)` of positions in one cell or in cells at most `span`
+    /// apart on each axis, each pair once (in either order): the pairs within the reach, and
+    /// some beyond. Half the looks of asking [`Self::for_each_near`] around every position.
+    /// The pairs of one `i` come one after another, `i` ascending.
     #[inline]
     pub fn for_each_pair(&self, mut f: impl FnMut(usize, usize)) {
-        debug_assert_eq!(
-            self.span, 1,
-            "pairs of neighbouring cells need cells as wide as the reach"
-        );
+        let k = self.span;
         for (i, &(x, y)) in self.keys.iter().enumerate() {
-            // Its own cell's later robots, the cell after it in its row, and the three cells
-            // of the row above: every two neighbouring cells meet once.
+            // Its own cell's later robots, the cells after it in its row, and the cells of the
+            // rows above: every two cells near each other meet once. (A range of cells never
+            // names one twice, even where i64 saturates.)
             self.each_in_row(x, x, y, |j| {
                 if j > i {
                     f(i, j);
                 }
             });
             if let Some(x1) = x.checked_add(1) {
-                self.each_in_row(x1, x1, y, |j| f(i, j));
+                self.each_in_row(x1, x.saturating_add(k), y, |j| f(i, j));
             }
             if let Some(y1) = y.checked_add(1) {
-                self.each_in_row(x.saturating_sub(1), x.saturating_add(1), y1, |j| f(i, j));
+                for row in y1..=y.saturating_add(k) {
+                    self.each_in_row(x.saturating_sub(k), x.saturating_add(k), row, |j| f(i, j));
+                }
             }
         }
     }
@@ -324,7 +323,8 @@ mod tests {
     fn every_pair_within_the_reach_is_met_once() {
         let mut rng = Mt19937::from_u32(8);
         // A flock, and a cluster with a few robots far off (too many cells for a dense layout).
-        for (n, side, reach, dense) in [(300, 120.0, 9.0, true), (60, 1e7, 1e4, false)] {
+        let cases = [(300, 120.0, 9.0, true), (60, 1e7, 1e4, false)];
+        for ((n, side, reach, dense), span) in cases.into_iter().flat_map(|c| [(c, 1), (c, 2)]) {
             let points: Vec<Position> = (0..n)
                 .map(|i| {
                     let side = if dense || i % 10 == 0 { side } else { 4e4 };
@@ -332,7 +332,7 @@ mod tests {
                 })
                 .collect();
             let mut grid = Grid::default();
-            grid.build(reach, points.iter().copied());
+            grid.build_fine(reach, span, points.iter().copied());
             assert_eq!(grid.dense.is_some(), dense);
             let mut met = std::collections::HashMap::new();
             grid.for_each_pair(|i, j| {

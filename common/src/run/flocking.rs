@@ -235,7 +235,7 @@ impl FlockingTrack {
         reach: f64,
     ) {
         let mut grid = std::mem::take(&mut self.grid);
-        grid.build(reach, robots.iter().map(|(_, p)| p.position()));
+        grid.build_fine(reach, 2, robots.iter().map(|(_, p)| p.position()));
         let mut bands = Bands::new(self.radius, self.link, *min);
         // A robot's pairs come one after another: its root is found once for all of them
         // and kept current as they link, as in the pass over every pair.
