@@ -78,6 +78,24 @@ impl Observer {
         }
     }
 
+    /// [`Self::poses`] for a caller that takes the poses into the digest itself, later, with
+    /// [`Self::digest_mut`] (the simulator, beside the next step's robots: FNV-1a takes a byte
+    /// at a time, and 10,000 robots' poses are half a millisecond of it).
+    pub fn poses_undigested(
+        &mut self,
+        robots: impl IntoIterator<Item = (RobotId, Pose, Behaviour)>,
+    ) {
+        if let Some(rows) = &mut self.rows {
+            rows.clear();
+            rows.extend(robots.into_iter().map(row));
+        }
+    }
+
+    /// The digest, for a caller that takes poses into it itself ([`Self::poses_undigested`]).
+    pub fn digest_mut(&mut self) -> &mut TrajectoryDigest {
+        &mut self.digest
+    }
+
     /// The record's rows of the poses last taken in (none unless [`Self::keep_rows`] asked).
     pub fn rows(&self) -> &[RobotRecord] {
         self.rows.as_deref().unwrap_or_default()

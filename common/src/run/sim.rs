@@ -24,7 +24,7 @@ mod moment;
 mod parallel;
 mod quarantine;
 
-use moment::{Balance, Matrix, Moment, Part, Rngs, Scratch};
+use moment::{Balance, Matrix, Moment, Part, Rngs, Scratch, digest_poses};
 use quarantine::Quarantine;
 
 pub use parallel::ROBOTS_PER_THREAD;
@@ -89,6 +89,10 @@ pub struct Simulation {
     streams: Streams,
     /// The metrics, the digest and, for a recorded run, the record's rows.
     observer: Observer,
+    /// Whether the digest still lacks this step's poses: the next step takes them in on the
+    /// thread that measures the flocking metrics, beside the robots' steps, rather than alone
+    /// between two steps ([`Observer::poses_undigested`]).
+    undigested: bool,
     /// This step's positions and headings, by robot index, and the ids they are of.
     positions: Vec<Position>,
     headings: Vec<f64>,
@@ -243,7 +247,11 @@ impl Simulation {
             robots,
             ideals: self.ideals.clone(),
             streams: self.streams.clone(),
-            observer: self.observer.clone(),
+            observer: {
+                let mut observer = self.observer.clone();
+                *observer.digest_mut() = self.digest();
+                observer
+            },
             apf: self.apf.clone(),
             perception: self.perception.clone(),
             delay: self.delay.clone(),
@@ -361,6 +369,7 @@ impl Simulation {
             quarantine: Quarantine::default(),
             partial: crate::model::id::IdVec::default(),
             observer,
+            undigested: false,
             robots,
             streams,
             cfg: cfg.clone(),
@@ -481,18 +490,19 @@ impl Simulation {
 
     /// Digest of the trajectory so far.
     pub fn digest(&self) -> TrajectoryDigest {
-        self.observer.digest()
+        let mut digest = self.observer.digest();
+        if self.undigested {
+            digest_poses(&mut digest, self.step, &self.robots, |i| {
+                self.quarantine.is_gone(i)
+            });
+        }
+        digest
     }
 
     /// Advances every robot by one step (synchronously: all decide from the poses of this step).
     pub fn advance(&mut self) {
         let k = self.step;
-        self.positions.clear();
-        self.positions
-            .extend(self.robots.iter().map(|r| r.pose.position()));
-        self.headings.clear();
-        self.headings
-            .extend(self.robots.iter().map(|r| r.pose.theta));
+        self.copy_poses();
         let interacting = self.cfg.model.is_interacting();
         let n = self.robots.len();
         let threads = parallel::threads_for(n, self.threads);
@@ -509,10 +519,6 @@ impl Simulation {
             self.measure_pairs(threads);
         }
         self.obs.clear();
-        if self.delay.is_some() {
-            self.poses.clear();
-            self.poses.extend(self.robots.iter().map(|r| r.pose));
-        }
         let delayed = self.delay.as_mut().map(|d| d.push(&self.poses));
         let grid = match (self.grid_range, delayed) {
             (Some(range), Some(delayed)) => {
@@ -565,6 +571,7 @@ impl Simulation {
             }),
             gone,
         };
+        let digest = std::mem::take(&mut self.undigested).then(|| self.observer.digest_mut());
         if threads == 1 {
             // One part, without the vectors that cut a step into several (at 4 robots a step
             // takes a microsecond, and each allocation shows).
@@ -577,11 +584,13 @@ impl Simulation {
                 out: &mut self.outs[0],
                 scratch: &mut self.scratch[0],
                 flocking: flocking.as_mut(),
+                digest,
             });
         } else {
             // One stream for the whole swarm is drawn in id order: one part steps every robot.
             let shared = matches!(self.streams, Streams::Shared(_));
-            let ranges = self.balance.ranges(n, threads, flocking.is_some(), shared);
+            let more_first = flocking.is_some() || digest.is_some();
+            let ranges = self.balance.ranges(n, threads, more_first, shared);
             self.outs.resize_with(ranges.len(), Vec::new);
             self.scratch.resize_with(ranges.len(), Scratch::default);
             let parts = Part::cut(
@@ -589,12 +598,27 @@ impl Simulation {
                 self.streams.cut(&ranges),
                 parallel::split(&mut self.perception, &ranges),
                 (&mut self.outs, &mut self.scratch),
-                flocking.as_mut(),
+                (flocking.as_mut(), digest),
             );
             let took = parallel::run(self.pool.as_deref(), parts, |part| at.run(part));
             self.balance.learn(&ranges, &took);
         }
         self.finish_step(k, flocking);
+    }
+
+    /// This step's positions and headings, and its poses for a delayed perception, side by
+    /// side for the robots' steps to read.
+    fn copy_poses(&mut self) {
+        self.positions.clear();
+        self.positions
+            .extend(self.robots.iter().map(|r| r.pose.position()));
+        self.headings.clear();
+        self.headings
+            .extend(self.robots.iter().map(|r| r.pose.theta));
+        if self.delay.is_some() {
+            self.poses.clear();
+            self.poses.extend(self.robots.iter().map(|r| r.pose));
+        }
     }
 
     /// Ends step `k` once every robot has stepped: the robots move, and the metrics, the APF
@@ -648,9 +672,9 @@ impl Simulation {
             t.sum_deviation += d;
         }
         self.step = k + 1;
+        self.undigested = true;
         let quarantine = &self.quarantine;
-        self.observer.poses(
-            self.step,
+        self.observer.poses_undigested(
             self.robots
                 .iter()
                 .enumerate()

@@ -15,6 +15,7 @@ use crate::model::rng::Mt19937;
 use crate::model::sensing::Perception;
 use crate::model::state::{Pose, RobotState};
 use crate::model::step::{StepOutcome, step_checked};
+use crate::run::digest::TrajectoryDigest;
 use crate::run::flocking::FlockingTrack;
 
 /// What every robot's step at one moment reads: the swarm as the step before left it.
@@ -83,17 +84,22 @@ pub(super) struct Part<'a> {
     pub out: &'a mut Vec<StepOutcome>,
     pub scratch: &'a mut Scratch,
     pub flocking: Option<&'a mut FlockingTrack>,
+    /// The digest, when it still lacks this step's poses: the part takes them in.
+    pub digest: Option<&'a mut TrajectoryDigest>,
 }
 
 impl<'a> Part<'a> {
     /// The parts `ranges` of a step, with their streams, perceptions, outcomes and buffers;
-    /// the first measures the flocking metrics too.
+    /// the first measures the flocking metrics and takes the poses into the digest too.
     pub fn cut(
         ranges: &[Range<usize>],
         rngs: Vec<Rngs<'a>>,
         perceptions: Vec<&'a mut [Perception]>,
         (outs, scratch): (&'a mut [Vec<StepOutcome>], &'a mut [Scratch]),
-        mut flocking: Option<&'a mut FlockingTrack>,
+        (mut flocking, mut digest): (
+            Option<&'a mut FlockingTrack>,
+            Option<&'a mut TrajectoryDigest>,
+        ),
     ) -> Vec<Self> {
         ranges
             .iter()
@@ -108,6 +114,7 @@ impl<'a> Part<'a> {
                 out,
                 scratch,
                 flocking: flocking.take(),
+                digest: digest.take(),
             })
             .collect()
     }
@@ -121,7 +128,7 @@ impl Moment<'_> {
         started.elapsed()
     }
 
-    /// Steps `part`: its flocking metrics first, then its robots.
+    /// Steps `part`: its flocking metrics and digest first, then its robots.
     pub fn step(&self, part: Part<'_>) {
         let Part {
             range,
@@ -130,9 +137,15 @@ impl Moment<'_> {
             out,
             scratch,
             flocking,
+            digest,
         } = part;
         if let Some(track) = flocking {
             self.observe_flocking(track);
+        }
+        if let Some(digest) = digest {
+            digest_poses(digest, self.k, self.robots, |i| {
+                self.gone.is_some_and(|(gone, _)| gone[i])
+            });
         }
         out.clear();
         scratch.failed.clear();
@@ -254,12 +267,27 @@ impl Moment<'_> {
     }
 }
 
-/// How many robots the part that also measures the flocking metrics steps, learnt from the
-/// last steps' times: the parts then end together. Only where a robot is stepped depends on
-/// it (and so on the clock), never what its step computes.
+/// Takes the poses of `robots` at step `k` into `digest`, but those `gone`, in id order.
+pub(super) fn digest_poses(
+    digest: &mut TrajectoryDigest,
+    k: u64,
+    robots: &[RobotState],
+    gone: impl Fn(usize) -> bool,
+) {
+    for (i, r) in robots.iter().enumerate() {
+        if !gone(i) {
+            let p = r.pose;
+            digest.add(k, RobotId::from_index(i), p.x, p.y, p.theta);
+        }
+    }
+}
+
+/// How many robots the part that also measures the flocking metrics (and takes in the digest)
+/// steps, learnt from the last steps' times: the parts then end together. Only where a robot
+/// is stepped depends on it (and so on the clock), never what its step computes.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Balance {
-    /// That part's robots as a share of an even part's: below 1 when the flocking metrics take
+    /// That part's robots as a share of an even part's: below 1 when its extra work takes
     /// long, above when its thread runs faster than the others.
     share: f64,
 }
@@ -272,23 +300,24 @@ impl Default for Balance {
 
 impl Balance {
     /// The parts `n` robots are cut into on `threads` threads, the first of which also
-    /// measures the flocking metrics if `flocking`. With one stream for the swarm (`shared`),
-    /// one part steps every robot, and the flocking metrics have a thread of their own.
+    /// measures the flocking metrics or takes in the digest if `more_first`. With one stream
+    /// for the swarm (`shared`), one part steps every robot, and those have a thread of their
+    /// own.
     pub fn ranges(
         self,
         n: usize,
         threads: usize,
-        flocking: bool,
+        more_first: bool,
         shared: bool,
     ) -> Vec<Range<usize>> {
         if shared {
-            return if flocking && threads > 1 {
+            return if more_first && threads > 1 {
                 vec![0..0, 0..n]
             } else {
                 std::iter::once(0..n).collect()
             };
         }
-        if !flocking || threads < 2 {
+        if !more_first || threads < 2 {
             return super::parallel::even(n, threads);
         }
         #[allow(clippy::cast_possible_truncation, clippy::cast_sign_loss)] // share >= 0
@@ -304,8 +333,8 @@ impl Balance {
     }
 
     /// Learns from the times `took` of the parts `ranges` (the first measured the flocking
-    /// metrics too): what the flocking metrics cost, and so how many robots the first part
-    /// should have for the parts to end together.
+    /// metrics and took in the digest too): what those cost, and so how many robots the first
+    /// part should have for the parts to end together.
     pub fn learn(&mut self, ranges: &[Range<usize>], took: &[Duration]) {
         let (Some(first), Some(others)) = (ranges.first(), ranges.get(1..)) else {
             return;
@@ -322,13 +351,13 @@ impl Balance {
         }
         let per_robot = time / robots as f64;
         let even = (robots + first.len()) as f64 / ranges.len() as f64;
-        let flocking = took[0].as_secs_f64() - per_robot * first.len() as f64;
-        // The first part ends with the others when its robots take what theirs do less the
-        // flocking metrics: n₀ = (n − F (T − 1) / ρ) / T.
+        let extra = took[0].as_secs_f64() - per_robot * first.len() as f64;
+        // The first part ends with the others when its robots take what theirs do less its
+        // extra work F: n₀ = (n − F (T − 1) / ρ) / T.
         let parts = ranges.len() as f64;
         let n = robots as f64 + first.len() as f64;
         // (A negative F: its thread ran faster than the others.)
-        let want = (n - flocking * (parts - 1.0) / per_robot) / parts;
+        let want = (n - extra * (parts - 1.0) / per_robot) / parts;
         let share = (want / even).clamp(0.0, parts);
         // Halfway there each step: one noisy step moves it little.
         self.share = 0.5 * (self.share + share);
