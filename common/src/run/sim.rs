@@ -24,7 +24,7 @@ mod moment;
 mod parallel;
 mod quarantine;
 
-use moment::{Balance, Matrix, Moment, Part, Rngs, Scratch, digest_poses};
+use moment::{Balance, Matrix, Moment, Near, Part, Rngs, Scratch, digest_poses};
 use quarantine::Quarantine;
 
 pub use parallel::ROBOTS_PER_THREAD;
@@ -528,7 +528,11 @@ impl Simulation {
                 // range was slower again).
                 self.grid
                     .build_fine(range, 2, delayed.iter().map(Pose::position));
-                Some(&self.grid)
+                Some(Near {
+                    grid: &self.grid,
+                    range,
+                    noisy: self.cfg.sensing.noise_sd_m > 0.0,
+                })
             }
             _ => None,
         };

@@ -30,7 +30,7 @@ pub(super) struct Moment<'a> {
     /// The poses a delayed perception reads (imperfect sensing).
     pub delayed: Option<&'a [Pose]>,
     /// The robots of `delayed` by cell, when a range lets a robot look only near itself.
-    pub grid: Option<&'a Grid>,
+    pub grid: Option<Near<'a>>,
     pub interacting: bool,
     /// Every robot and its pose at this step, for the flocking metrics.
     pub present: &'a [(RobotId, Pose)],
@@ -39,6 +39,20 @@ pub(super) struct Moment<'a> {
     /// The robots taken out (by index), once any is: `all` then holds the others only, and
     /// `slots[i]` is robot i's place in it.
     pub gone: Option<(&'a [bool], &'a [usize])>,
+}
+
+/// Where a robot looks for its peers when a range lets it look only near itself.
+#[derive(Clone, Copy)]
+pub(super) struct Near<'a> {
+    /// The robots of the delayed step by cell.
+    pub grid: &'a Grid,
+    /// The swarm's sensing range, metres.
+    pub range: f64,
+    /// Whether a perceived position is noisy. Else what is in range is perceived as it is,
+    /// and a robot's perception is not visited at all: perceptions lie 2.5 KB apart (each
+    /// holds a Mersenne Twister), and reading one was a cache miss a robot and step, 7% of a
+    /// 10,000-robot step.
+    pub noisy: bool,
 }
 
 /// The distances of every pair, measured once each, `[i * n + j]`.
@@ -247,15 +261,23 @@ impl Moment<'_> {
         // Out of range is not perceived and draws nothing (readings are never lost with a
         // grid): the robots near it, in id order, are perceived as every robot would be.
         let out = |j: usize| self.gone.is_some_and(|(gone, _)| gone[j]);
-        let seen = if let Some(grid) = self.grid {
-            let range = perception.range_m();
+        let seen = if let Some(Near { grid, range, noisy }) = self.grid {
             let near = |j: usize| !out(j) && within(from, delayed[j].position(), range);
             grid.near_sorted(from, i, near, &mut scratch.near);
             let peers = scratch
                 .near
                 .iter()
                 .map(|&j| (RobotId::from_index(j), delayed[j]));
-            perception.perceive_in_range(peers, &mut scratch.gathered)
+            let gathered = &mut scratch.gathered;
+            if noisy {
+                perception.perceive_in_range(peers, gathered)
+            } else {
+                gathered.clear();
+                for (id, p) in peers {
+                    gathered.push(id, p.position(), p.theta);
+                }
+                gathered.seen()
+            }
         } else {
             let peers = (0..delayed.len())
                 .filter(|&j| self.interacting && j != i && !out(j))
