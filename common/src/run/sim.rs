@@ -9,7 +9,6 @@ use crate::model::grid::Grid;
 use crate::model::id::RobotId;
 use crate::model::law::ControlLaw;
 use crate::model::neighbours::Seen;
-use crate::model::params::ModelParams;
 use crate::model::rng::Mt19937;
 use crate::model::sensing::{DelayLine, Perception};
 use crate::model::state::{Behaviour, Pose, RobotState};
@@ -24,7 +23,7 @@ mod moment;
 mod parallel;
 mod quarantine;
 
-use moment::{Balance, Matrix, Moment, Near, Part, Rngs, Scratch, digest_poses};
+use moment::{Balance, Matrix, Moment, Near, Part, Rngs, Scratch, SwarmParams, digest_poses};
 use quarantine::Quarantine;
 
 pub use parallel::ROBOTS_PER_THREAD;
@@ -81,8 +80,9 @@ pub fn model_behaviours(model: Model) -> &'static [Behaviour] {
 #[derive(Clone, Debug)]
 pub struct Simulation {
     cfg: Config,
-    /// Each robot's parameters (a heterogeneous swarm's differ).
-    params: Vec<ModelParams>,
+    /// Each robot's parameters (a heterogeneous swarm's differ), or the one set every robot
+    /// steps by.
+    params: SwarmParams,
     step: u64,
     robots: Vec<RobotState>,
     ideals: Vec<Pose>,
@@ -327,9 +327,7 @@ impl Simulation {
         );
         let is_apf = !cfg.model.is_interacting();
         Ok(Self {
-            params: RobotId::all(robots.len())
-                .map(|id| cfg.params_of(id))
-                .collect(),
+            params: SwarmParams::new(cfg),
             step: 0,
             ideals: if is_apf {
                 robots.iter().map(|r| r.pose).collect()
@@ -668,7 +666,7 @@ impl Simulation {
             if self.quarantine.is_gone(i) {
                 continue;
             }
-            *ideal = apf::step_ideal(&self.params[i], *ideal);
+            *ideal = apf::step_ideal(self.params.of(i), *ideal);
             let p = self.robots[i].pose;
             let d = norm(p.x - ideal.x, p.y - ideal.y);
             let t = &mut self.apf[i];

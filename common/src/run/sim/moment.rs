@@ -15,13 +15,14 @@ use crate::model::rng::Mt19937;
 use crate::model::sensing::Perception;
 use crate::model::state::{Pose, RobotState};
 use crate::model::step::{StepOutcome, step_checked};
+use crate::run::config::Config;
 use crate::run::digest::TrajectoryDigest;
 use crate::run::flocking::FlockingTrack;
 
 /// What every robot's step at one moment reads: the swarm as the step before left it.
 pub(super) struct Moment<'a> {
     pub k: u64,
-    pub params: &'a [ModelParams],
+    pub params: &'a SwarmParams,
     /// The law every robot steers by, when not its configuration's.
     pub law: Option<&'a dyn ControlLaw>,
     pub robots: &'a [RobotState],
@@ -39,6 +40,44 @@ pub(super) struct Moment<'a> {
     /// The robots taken out (by index), once any is: `all` then holds the others only, and
     /// `slots[i]` is robot i's place in it.
     pub gone: Option<(&'a [bool], &'a [usize])>,
+}
+
+/// The parameters of a swarm's robots.
+#[derive(Clone, Debug)]
+pub(super) struct SwarmParams {
+    /// Robot i's, or one set for all of them: 504 bytes a robot read at every step stream
+    /// 5 MB through the cache at 10,000 robots, where one set stays in it (9% of a step).
+    each: Vec<ModelParams>,
+}
+
+impl SwarmParams {
+    /// Every robot's of `cfg`: one set when no robot's entry gives gains or a law of its
+    /// own, as they are then the same by construction (equal values of their own could still
+    /// differ in a zero's sign).
+    pub fn new(cfg: &Config) -> Self {
+        let uniform = cfg
+            .robots
+            .iter()
+            .all(|r| r.own.is_empty() && r.controller.is_none());
+        let each = if uniform {
+            vec![cfg.params_of(RobotId::FIRST)]
+        } else {
+            RobotId::all(cfg.robots.len())
+                .map(|id| cfg.params_of(id))
+                .collect()
+        };
+        Self { each }
+    }
+
+    /// Robot i's.
+    #[inline]
+    pub fn of(&self, i: usize) -> &ModelParams {
+        if let [one] = self.each.as_slice() {
+            one
+        } else {
+            &self.each[i]
+        }
+    }
 }
 
 /// Where a robot looks for its peers when a range lets it look only near itself.
@@ -210,7 +249,7 @@ impl Moment<'_> {
         scratch: &mut Scratch,
     ) -> Result<StepOutcome, String> {
         let me = self.robots[i];
-        let p = &self.params[i];
+        let p = self.params.of(i);
         let id = RobotId::from_index(i);
         let law = self.law.unwrap_or_else(|| p.law.get());
         let mut step = |peers| {
