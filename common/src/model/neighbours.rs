@@ -92,6 +92,15 @@ impl Gathered {
         self.headings.push(heading);
     }
 
+    /// Forgets the last step's peers and gathers `peers` (id, position, heading), in id order.
+    pub fn fill(&mut self, peers: impl IntoIterator<Item = (RobotId, Position, f64)>) -> Seen<'_> {
+        self.clear();
+        for (id, position, heading) in peers {
+            self.push(id, position, heading);
+        }
+        self.seen()
+    }
+
     /// The peers gathered.
     pub fn seen(&self) -> Seen<'_> {
         Seen::new(&self.ids, &self.positions, &self.headings)

@@ -254,11 +254,6 @@ impl Perception {
             .saturating_mul(per_link)
     }
 
-    /// The range beyond which a peer is not perceived, metres (0: none).
-    pub fn range_m(&self) -> f64 {
-        self.sensing.range_m
-    }
-
     /// Whether this perception changes anything (else a caller may skip it).
     pub fn is_ideal(&self) -> bool {
         self.sensing.is_ideal()
@@ -332,12 +327,10 @@ impl Perception {
             self.sensing.loss == 0.0,
             "a lost reading draws for every peer"
         );
-        out.clear();
-        for (id, delayed) in peers {
+        out.fill(peers.into_iter().map(|(id, delayed)| {
             let p = self.noisy(delayed);
-            out.push(id, p.position(), p.theta);
-        }
-        out.seen()
+            (id, p.position(), p.theta)
+        }))
     }
 
     /// `delayed` with the noise on its position.

@@ -311,11 +311,7 @@ impl Moment<'_> {
             if noisy {
                 perception.perceive_in_range(peers, gathered)
             } else {
-                gathered.clear();
-                for (id, p) in peers {
-                    gathered.push(id, p.position(), p.theta);
-                }
-                gathered.seen()
+                gathered.fill(peers.map(|(id, p)| (id, p.position(), p.theta)))
             }
         } else {
             let peers = (0..delayed.len())
