@@ -5,15 +5,20 @@
 //! `cargo bench -p swarm-lab --bench scale [-- SIZE ...]` (or `scripts/bench.sh scale
 //! [SIZE ...]`), every size unless some are named. The swarm is
 //! flock-2d laid out as `--robots N` lays it out, steering by its peers' centre; "range" adds
-//! `[sensing] range_m = 40`. Each figure is the best of a few timed stretches of steps (set-up
-//! is not timed), so a busy machine inflates it least. The digests of one swarm must agree
-//! across its rows: a row that does not is printed as such.
+//! `[sensing] range_m = 40`. Every case of a swarm is timed on the same steps (its "steps"
+//! column: `check+timed`), from a copy of the swarm made after the first (set-up and the copy
+//! are not timed), again and again, and each figure is the best rate: a busy machine inflates
+//! it least. The digests after those steps must agree across a swarm's rows: a row that does
+//! not is printed as such.
 
 use std::time::{Duration, Instant};
 
 use swarm_common::run::config::{CenterMode, Config};
 use swarm_common::run::preset;
 use swarm_common::run::sim::Simulation;
+
+/// The least time the fastest case of a swarm takes to run the steps every case is timed on.
+const WINDOW: Duration = Duration::from_millis(200);
 
 /// How one swarm is run.
 #[derive(Clone, Copy)]
@@ -22,13 +27,15 @@ struct Case {
     threads: usize,
 }
 
-/// A swarm being run one way.
+/// A swarm run one way: a copy of it where the timed steps begin, and its best rate over them.
 struct Running {
     name: &'static str,
     case: Case,
-    sim: Simulation,
+    start: Simulation,
     digest: String,
     best: f64,
+    /// Time spent in timed windows so far.
+    spent: Duration,
 }
 
 impl Running {
@@ -45,20 +52,41 @@ impl Running {
         Self {
             name,
             case,
-            sim,
+            start: sim,
             digest,
             best: 0.0,
+            spent: Duration::ZERO,
         }
     }
 
-    /// Steps for at least `stretch` (and two steps) and keeps the best rate so far.
-    fn stretch(&mut self, stretch: Duration) {
-        let (t, mut steps) = (Instant::now(), 0u64);
-        while (t.elapsed() < stretch || steps < 2) && !self.sim.is_done() {
-            self.sim.advance();
-            steps += 1;
+    /// The rate of `steps` steps from the start, on a fresh copy (not timed), and the digest
+    /// after them.
+    fn window(&mut self, steps: u64) -> (f64, Duration) {
+        let mut sim = self.start.clone();
+        let t = Instant::now();
+        for _ in 0..steps {
+            sim.advance();
         }
-        self.best = self.best.max(steps as f64 / t.elapsed().as_secs_f64());
+        let took = t.elapsed();
+        self.digest = sim.digest().hex();
+        (steps as f64 / took.as_secs_f64(), took)
+    }
+
+    /// Windows of `steps` for at least `stretch`: at least one, unless `budget` is spent and
+    /// one was timed already (a case that takes seconds a window runs it fewer times).
+    fn stretch(&mut self, steps: u64, stretch: Duration, budget: Duration) {
+        if self.best > 0.0 && self.spent >= budget {
+            return;
+        }
+        let t = Instant::now();
+        loop {
+            let (rate, took) = self.window(steps);
+            self.best = self.best.max(rate);
+            self.spent += took;
+            if t.elapsed() >= stretch {
+                break;
+            }
+        }
     }
 }
 
@@ -96,21 +124,42 @@ fn sizes(quick: bool) -> Vec<usize> {
     }
 }
 
+/// The steps every case of a swarm is timed on, as many as its fastest case runs in
+/// [`WINDOW`]: a swarm's steps cost more as it gathers (at 1,024 robots on the grid its second
+/// thousand steps some 15% more than its first), and cases timed over as many seconds reached
+/// steps as far apart as the cases were fast.
+fn window_steps(running: &mut [Running]) -> u64 {
+    let fastest = running
+        .iter_mut()
+        .map(|r| r.window(1).1)
+        .min()
+        .unwrap_or(WINDOW);
+    let per_step = fastest.as_nanos().max(1);
+    u64::try_from(WINDOW.as_nanos().div_ceil(per_step))
+        .unwrap_or(u64::MAX)
+        .max(2)
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; `cargo test --benches` passes nothing and wants it quick.
     let quick = !std::env::args().any(|a| a == "--bench");
     let (reps, stretch) = if quick {
         (1, Duration::ZERO)
     } else {
-        (5, Duration::from_millis(400))
+        (5u32, Duration::from_millis(400))
     };
     let cores = std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get);
+    let how = if quick {
+        "a quick check: 2 steps a case".to_owned()
+    } else {
+        format!(
+            "each figure the best over the same steps, timed again and again in {reps} turns of {stretch:?}"
+        )
+    };
+    println!("in-process simulator at scale, flock-2d, --center peers, {cores} cores; {how}");
     println!(
-        "in-process simulator at scale, flock-2d, --center peers, {cores} cores (best of {reps})"
-    );
-    println!(
-        "{:>8} {:>6} {:>10} {:>8} {:>12} {:>10}  digest",
-        "robots", "range", "pairs", "threads", "steps/s", "x 1-thread"
+        "{:>8} {:>6} {:>10} {:>8} {:>12} {:>10} {:>11}  digest after them",
+        "robots", "range", "pairs", "threads", "steps/s", "x 1-thread", "steps"
     );
     let sizes = sizes(quick);
     for robots in sizes {
@@ -143,8 +192,9 @@ fn main() {
             for (name, case) in cases {
                 if !case.grid && robots > 16_384 {
                     println!(
-                        "{robots:>8} {label:>6} {name:>10} {:>8} {:>12} {:>10}  not run: every pair of {robots} robots is {:.0e} distances a step",
+                        "{robots:>8} {label:>6} {name:>10} {:>8} {:>12} {:>10} {:>11}  not run: every pair of {robots} robots is {:.0e} distances a step",
                         case.threads,
+                        "-",
                         "-",
                         "-",
                         (robots * robots) as f64
@@ -153,11 +203,12 @@ fn main() {
                 }
                 running.push(Running::new(name, &cfg, case, check));
             }
+            let steps = if quick { 2 } else { window_steps(&mut running) };
             // The cases take turns, so that a machine that gets busier or quieter meanwhile
             // moves every figure alike.
             for _ in 0..reps {
                 for r in &mut running {
-                    r.stretch(stretch);
+                    r.stretch(steps, stretch, stretch * reps);
                 }
             }
             let base = running
@@ -168,10 +219,11 @@ fn main() {
             for r in &running {
                 let ratio = base.map_or_else(|| "-".to_owned(), |b| format!("{:.2}x", r.best / b));
                 println!(
-                    "{robots:>8} {label:>6} {:>10} {:>8} {:>12.1} {ratio:>10}  {}{}",
+                    "{robots:>8} {label:>6} {:>10} {:>8} {:>12.1} {ratio:>10} {:>11}  {}{}",
                     r.name,
                     r.case.threads,
                     r.best,
+                    format!("{check}+{steps}"),
                     r.digest,
                     if first.as_ref() == Some(&r.digest) {
                         ""
