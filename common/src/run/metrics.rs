@@ -157,6 +157,28 @@ impl RobotMetrics {
         self.max_center_distance
     }
 
+    /// Records its observation `o` of `frame`'s step, all but its distance from the centre,
+    /// which it gives (for [`Self::reach`]): what [`SwarmMetrics::observe`] records of each
+    /// robot present, and the simulator of each robot it steps, on the robot's thread.
+    pub(crate) fn observe(&mut self, frame: &StepFrame, o: &Observation) -> f64 {
+        self.record(frame.k, o.separation, o.behaviour, frame.window);
+        self.track_speed(frame.k, o.pose.position(), o.commanded_v);
+        frame.distance(o.pose)
+    }
+
+    /// Takes distance `d` from the centre in, and gives the farthest before it (to put back
+    /// with [`Self::unreach`] if the step's centre turns out to be another).
+    pub(crate) fn reach(&mut self, d: f64) -> f64 {
+        let before = self.max_center_distance;
+        self.max_center_distance = before.max(d);
+        before
+    }
+
+    /// Puts back the farthest distance from the centre that [`Self::reach`] gave.
+    pub(crate) fn unreach(&mut self, before: f64) {
+        self.max_center_distance = before;
+    }
+
     /// Notes the robot at `at` at step `k`, moving on at commanded speed `commanded_v`: the
     /// actual speed is measured from consecutive poses, whatever the robot claims.
     fn track_speed(&mut self, k: u64, at: Position, commanded_v: Option<f64>) {
@@ -186,6 +208,43 @@ struct Cohesion {
     /// The first step measured, and the last with a robot beyond `r_conv`.
     first_step: Option<u64>,
     last_outside: Option<u64>,
+}
+
+/// What recording step `k` of a robot takes besides its own observation, found once for the
+/// step: a robot's record needs nothing of the others', so the robots can be recorded in
+/// parts, each on the thread that stepped them.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct StepFrame {
+    k: u64,
+    /// Whether C.1's post-delay window is open.
+    window: bool,
+    /// The centre of the robots present.
+    center: Position,
+}
+
+impl StepFrame {
+    /// The same step's frame about the centre of `positions` (the robots present once some
+    /// turned out not to be), or `None` if there are none.
+    pub(crate) fn recentered(self, positions: impl IntoIterator<Item = Position>) -> Option<Self> {
+        let center = centre(positions)?;
+        Some(Self { center, ..self })
+    }
+
+    /// How far `pose` is from the centre.
+    pub(crate) fn distance(&self, pose: Pose) -> f64 {
+        norm(pose.x - self.center.x, pose.y - self.center.y)
+    }
+}
+
+/// The mean of `positions`, summed in their order; `None` if there are none.
+fn centre(positions: impl IntoIterator<Item = Position>) -> Option<Position> {
+    let (mut sx, mut sy, mut m) = (0.0, 0.0, 0.0);
+    for p in positions {
+        sx += p.x;
+        sy += p.y;
+        m += 1.0;
+    }
+    (m != 0.0).then(|| Position::new(sx / m, sy / m))
 }
 
 /// The metrics of a whole swarm.
@@ -248,15 +307,7 @@ impl SwarmMetrics {
     pub fn observe(&mut self, k: u64, obs: &[Observation]) {
         debug_assert_eq!(obs.len(), self.robots.len());
         self.observe_with(k, |id| obs.get(id.index()).copied());
-        self.observe_flocking(None);
-    }
-
-    /// [`Self::observe`] with every pair's distance already measured: `distances[i * n + j]`
-    /// between robots `i` and `j` (0-based), as the in-process simulator keeps them.
-    pub fn observe_measured(&mut self, k: u64, obs: &[Observation], distances: &[f64]) {
-        debug_assert_eq!(obs.len(), self.robots.len());
-        self.observe_with(k, |id| obs.get(id.index()).copied());
-        self.observe_flocking(Some(distances).filter(|d| d.len() == obs.len() * obs.len()));
+        self.observe_flocking();
     }
 
     /// Adds step `k` of a swarm some of whose robots were absent (evicted, not yet rejoined):
@@ -264,20 +315,16 @@ impl SwarmMetrics {
     pub fn observe_partial(&mut self, k: u64, obs: &IdVec<Option<Observation>>) {
         debug_assert_eq!(obs.len(), self.robots.len());
         self.observe_with(k, |id| obs.get(id).copied().flatten());
-        self.observe_flocking(None);
+        self.observe_flocking();
     }
 
     /// The flocking metrics of the robots [`Self::observe_with`] found present.
-    fn observe_flocking(&mut self, distances: Option<&[f64]>) {
+    fn observe_flocking(&mut self) {
         let Some(f) = &mut self.flocking else { return };
         let present = &self.present;
-        match distances {
-            // Every robot is present: the i-th present robot is robot i.
-            Some(d) => f.observe_measured(present, d),
-            None => f.observe(present, |i, j| {
-                distance(present[i].1.position(), present[j].1.position())
-            }),
-        }
+        f.observe(present, |i, j| {
+            distance(present[i].1.position(), present[j].1.position())
+        });
     }
 
     /// How many robots these are the metrics of.
@@ -310,6 +357,28 @@ impl SwarmMetrics {
 
     fn observe_with(&mut self, k: u64, obs: impl Fn(RobotId) -> Option<Observation>) {
         self.present.clear();
+        let present = RobotId::all(self.robots.len()).filter_map(&obs);
+        let Some(frame) = self.frame(k, present.map(|o| o.pose.position())) else {
+            return;
+        };
+        let mut radius = 0.0f64;
+        for (id, r) in self.robots.iter_mut() {
+            let Some(o) = obs(id) else { continue };
+            self.present.push((id, o.pose));
+            let d = r.observe(&frame, &o);
+            r.reach(d);
+            radius = radius.max(d);
+        }
+        self.close(&frame, radius);
+    }
+
+    /// The frame of step `k` whose robots present stand at `positions`, in id order; `None`
+    /// when none is present (the step is then not counted).
+    pub(crate) fn frame(
+        &self,
+        k: u64,
+        positions: impl IntoIterator<Item = Position>,
+    ) -> Option<StepFrame> {
         // C.1's "post-delay" window belongs to the LAST robot's first free action, for every
         // robot (docs/ORIGINAL.md §2); it opens at the step after that decision.
         let window = self
@@ -318,26 +387,35 @@ impl SwarmMetrics {
             .last()
             .and_then(|r| r.first_free)
             .is_some_and(|d| d < k);
-        let (mut sx, mut sy, mut m) = (0.0, 0.0, 0.0);
-        for o in RobotId::all(self.robots.len()).filter_map(&obs) {
-            sx += o.pose.x;
-            sy += o.pose.y;
-            m += 1.0;
+        let center = centre(positions)?;
+        Some(StepFrame { k, window, center })
+    }
+
+    /// Every robot's metrics, in id order, to record a step's robots in parts (each with
+    /// [`RobotMetrics::observe`] and [`RobotMetrics::reach`]).
+    pub(crate) fn robots_mut(&mut self) -> &mut [RobotMetrics] {
+        self.robots.values_mut()
+    }
+
+    /// Ends a step whose robots were recorded in parts: `step` is its frame and the farthest
+    /// of them from the centre (`None`: no robot was in, and the step is not counted),
+    /// `present` the robots present and their poses (swapped in, the allocation swapped out),
+    /// and the flocking metrics are measured if they are here.
+    pub(crate) fn recorded(
+        &mut self,
+        step: Option<(&StepFrame, f64)>,
+        present: &mut Vec<(RobotId, Pose)>,
+    ) {
+        std::mem::swap(&mut self.present, present);
+        if let Some((frame, radius)) = step {
+            self.close(frame, radius);
         }
-        if m == 0.0 {
-            return;
-        }
-        let center = Position::new(sx / m, sy / m);
-        let mut radius = 0.0f64;
-        for (id, r) in self.robots.iter_mut() {
-            let Some(o) = obs(id) else { continue };
-            self.present.push((id, o.pose));
-            r.record(k, o.separation, o.behaviour, window);
-            r.track_speed(k, o.pose.position(), o.commanded_v);
-            let d = norm(o.pose.x - center.x, o.pose.y - center.y);
-            r.max_center_distance = r.max_center_distance.max(d);
-            radius = radius.max(d);
-        }
+        self.observe_flocking();
+    }
+
+    /// The swarm's counters of `frame`'s step, whose robots lie within `radius` of the centre.
+    fn close(&mut self, frame: &StepFrame, radius: f64) {
+        let k = frame.k;
         let c = &mut self.cohesion;
         c.steps += 1;
         c.sum_radius += radius;
@@ -353,7 +431,7 @@ impl SwarmMetrics {
             c.max_after_first_within = c.max_after_first_within.max(radius);
         }
         c.last_radius = radius;
-        c.last_center = center;
+        c.last_center = frame.center;
         self.steps += 1;
     }
 

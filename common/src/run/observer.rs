@@ -44,11 +44,6 @@ impl Observer {
         self.rows = Some(now.into_iter().map(row).collect());
     }
 
-    /// Step `k`'s decisions, every robot's: `obs[i]` is robot i's.
-    pub fn decided(&mut self, k: u64, obs: &[Observation]) {
-        self.metrics.observe(k, obs);
-    }
-
     /// Step `k`'s decisions of the robots that took part: `obs[id]` is `None` for a robot that
     /// was out (evicted, quarantined, not yet back), whose counters stand still.
     pub fn decided_partial(&mut self, k: u64, obs: &IdVec<Option<Observation>>) {
@@ -116,6 +111,12 @@ impl Observer {
     /// The metrics so far.
     pub fn metrics(&self) -> &SwarmMetrics {
         &self.metrics
+    }
+
+    /// The metrics and the digest, for the simulator, which records its robots' metrics and
+    /// takes the poses into the digest on the threads that step them.
+    pub(crate) fn metrics_and_digest_mut(&mut self) -> (&mut SwarmMetrics, &mut TrajectoryDigest) {
+        (&mut self.metrics, &mut self.digest)
     }
 
     /// The digest so far.

@@ -15,7 +15,7 @@ use crate::model::state::{Behaviour, Pose, RobotState};
 use crate::model::step::StepOutcome;
 use crate::run::config::{Config, ConfigError, Model, RngMode};
 use crate::run::digest::TrajectoryDigest;
-use crate::run::metrics::{Observation, RobotSummary, SwarmMetrics};
+use crate::run::metrics::{RobotSummary, StepFrame, SwarmMetrics};
 use crate::run::observer::Observer;
 use crate::{model::apf, run::metrics::CohesionSummary};
 
@@ -104,8 +104,6 @@ pub struct Simulation {
     /// `distances[i * n + j]`: from robot i to robot j at this step, each pair measured once
     /// (one thread, up to [`MATRIX_UP_TO`] robots, perfect sensing or no grid).
     distances: Vec<f64>,
-    /// This step's observations, kept to reuse the allocation.
-    obs: Vec<Observation>,
     apf: Vec<ApfTrack>,
     /// Each robot's perception of its peers; empty under perfect sensing.
     perception: Vec<Perception>,
@@ -121,13 +119,12 @@ pub struct Simulation {
     /// Each part's outcomes and buffers, kept to reuse the allocations.
     outs: Vec<Vec<StepOutcome>>,
     scratch: Vec<Scratch>,
-    /// Every robot and its pose at this step, for the flocking metrics.
+    /// Every robot in and its pose at this step, for the metrics (the flocking track's among
+    /// them, measured beside the robots' steps), which take it at the step's end.
     present: Vec<(RobotId, Pose)>,
     balance: Balance,
     /// The robots taken out because their law failed, and the swarm without them.
     quarantine: Quarantine,
-    /// This step's observations, by id, once a robot is out (kept to reuse the allocation).
-    partial: crate::model::id::IdVec<Option<Observation>>,
 }
 
 /// A law from outside the model, shared by every robot of a run.
@@ -355,7 +352,6 @@ impl Simulation {
             poses: Vec::new(),
             law: None,
             distances: Vec::new(),
-            obs: Vec::with_capacity(robots.len()),
             grid_range: grid_range(cfg),
             grid: Grid::default(),
             threads: 1,
@@ -365,7 +361,6 @@ impl Simulation {
             present: Vec::with_capacity(robots.len()),
             balance: Balance::default(),
             quarantine: Quarantine::default(),
-            partial: crate::model::id::IdVec::default(),
             observer,
             undigested: false,
             robots,
@@ -516,7 +511,7 @@ impl Simulation {
         if matrix {
             self.measure_pairs(threads);
         }
-        self.obs.clear();
+        let frame = self.present_at(k);
         let delayed = self.delay.as_mut().map(|d| d.push(&self.poses));
         let grid = match (self.grid_range, delayed) {
             (Some(range), Some(delayed)) => {
@@ -540,17 +535,8 @@ impl Simulation {
             Some(_) => None,
             None => self.observer.take_flocking(),
         };
+        let (metrics, digest) = self.observer.metrics_and_digest_mut();
         let quarantine = &mut self.quarantine;
-        self.present.clear();
-        if flocking.is_some() {
-            self.present.extend(
-                self.robots
-                    .iter()
-                    .enumerate()
-                    .filter(|&(i, _)| !quarantine.is_gone(i))
-                    .map(|(i, r)| (RobotId::from_index(i), r.pose)),
-            );
-        }
         let (all, gone) = if quarantine.any() {
             let (seen, gone, slots) = quarantine.still_in(&self.positions, &self.headings);
             (seen, Some((gone, slots)))
@@ -572,8 +558,10 @@ impl Simulation {
                 full: threads == 1,
             }),
             gone,
+            frame,
         };
-        let digest = std::mem::take(&mut self.undigested).then(|| self.observer.digest_mut());
+        let digest = std::mem::take(&mut self.undigested).then_some(digest);
+        let metrics = metrics.robots_mut();
         if threads == 1 {
             // One part, without the vectors that cut a step into several (at 4 robots a step
             // takes a microsecond, and each allocation shows).
@@ -584,6 +572,7 @@ impl Simulation {
                 rngs: self.streams.whole(),
                 perception: &mut self.perception,
                 out: &mut self.outs[0],
+                metrics,
                 scratch: &mut self.scratch[0],
                 flocking: flocking.as_mut(),
                 digest,
@@ -598,14 +587,34 @@ impl Simulation {
             let parts = Part::cut(
                 &ranges,
                 self.streams.cut(&ranges),
-                parallel::split(&mut self.perception, &ranges),
+                (
+                    parallel::split(&mut self.perception, &ranges),
+                    parallel::split(metrics, &ranges),
+                ),
                 (&mut self.outs, &mut self.scratch),
                 (flocking.as_mut(), digest),
             );
             let took = parallel::run(self.pool.as_deref(), parts, |part| at.run(part));
             self.balance.learn(&ranges, &took);
         }
-        self.finish_step(k, flocking);
+        self.finish_step(k, flocking, frame);
+    }
+
+    /// The robots in and their poses at step `k`, and the frame their metrics are recorded in
+    /// as they step (about the centre of those in).
+    fn present_at(&mut self, k: u64) -> Option<StepFrame> {
+        let quarantine = &self.quarantine;
+        self.present.clear();
+        self.present.extend(
+            self.robots
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| !quarantine.is_gone(i))
+                .map(|(i, r)| (RobotId::from_index(i), r.pose)),
+        );
+        self.observer
+            .metrics()
+            .frame(k, self.present.iter().map(|(_, p)| p.position()))
     }
 
     /// This step's positions and headings, and its poses for a delayed perception, side by
@@ -625,40 +634,27 @@ impl Simulation {
 
     /// Ends step `k` once every robot has stepped: the robots move, and the metrics, the APF
     /// tracks and the digest take the step in.
-    fn finish_step(&mut self, k: u64, flocking: Option<crate::run::flocking::FlockingTrack>) {
+    fn finish_step(
+        &mut self,
+        k: u64,
+        flocking: Option<crate::run::flocking::FlockingTrack>,
+        frame: Option<StepFrame>,
+    ) {
         let n = self.robots.len();
         // A robot whose law failed at this step is out from now on (in id order: the parts
         // are), and, as in the world, out of this step's metrics too.
+        let mut failed = false;
         for scratch in &mut self.scratch {
             for (i, why) in scratch.failed.drain(..) {
                 self.quarantine.take_out(n, i, k, &why);
+                failed = true;
             }
         }
-        let partial = self.quarantine.any();
-        if partial && self.partial.len() != n {
-            self.partial = crate::model::id::IdVec::filled(n, None);
-        }
-        for (i, out) in self.outs.iter().flatten().enumerate() {
-            let me = self.robots[i];
-            let o = Observation {
-                pose: me.pose,
-                separation: out.separation,
-                behaviour: out.next.command.behaviour,
-                commanded_v: Some(out.next.command.v),
-            };
-            if partial {
-                self.partial[RobotId::from_index(i)] = (!self.quarantine.is_gone(i)).then_some(o);
-            } else {
-                self.obs.push(o);
-            }
+        for (i, out) in self.outs.iter().flat_map(|o| o.iter()).enumerate() {
             self.robots[i] = out.next;
         }
+        self.recorded(frame, failed);
         // The flocking metrics were measured beside the robots' steps, if they were taken out.
-        if partial {
-            self.observer.decided_partial(k, &self.partial);
-        } else {
-            self.observer.decided(k, &self.obs);
-        }
         if let Some(track) = flocking {
             self.observer.put_flocking(track);
         }
@@ -683,6 +679,38 @@ impl Simulation {
                 .filter(|&(i, _)| !quarantine.is_gone(i))
                 .map(|(i, r)| (RobotId::from_index(i), r.pose, r.command.behaviour)),
         );
+    }
+
+    /// Ends the metrics of the step of `frame`, its robots recorded as they stepped (no frame:
+    /// no robot was in). If a law `failed`, the robot it failed is out of the step, which moves
+    /// the centre: the others' farthest distances from it are put back and measured again from
+    /// the centre of those in.
+    fn recorded(&mut self, frame: Option<StepFrame>, failed: bool) {
+        let metrics = self.observer.metrics_and_digest_mut().0;
+        let radius = self.scratch.iter().map(|s| s.radius).fold(0.0, f64::max);
+        let mut step = frame.map(|frame| (frame, radius));
+        if failed && let Some((frame, _)) = step {
+            let robots = metrics.robots_mut();
+            for &(i, before) in self.scratch.iter().flat_map(|s| &s.reached) {
+                robots[i].unreach(before);
+            }
+            let quarantine = &self.quarantine;
+            self.present
+                .retain(|(id, _)| !quarantine.is_gone(id.index()));
+            let present = &self.present;
+            step = frame
+                .recentered(present.iter().map(|(_, p)| p.position()))
+                .map(|frame| {
+                    let mut radius = 0.0f64;
+                    for &(id, pose) in present {
+                        let d = frame.distance(pose);
+                        robots[id.index()].reach(d);
+                        radius = radius.max(d);
+                    }
+                    (frame, radius)
+                });
+        }
+        metrics.recorded(step.as_ref().map(|(f, r)| (f, *r)), &mut self.present);
     }
 
     /// Every pair's distance at this step, each measured once: the distance from i to j is the

@@ -18,6 +18,7 @@ use crate::model::step::{StepOutcome, step_checked};
 use crate::run::config::Config;
 use crate::run::digest::TrajectoryDigest;
 use crate::run::flocking::FlockingTrack;
+use crate::run::metrics::{Observation, RobotMetrics, StepFrame};
 
 /// What every robot's step at one moment reads: the swarm as the step before left it.
 pub(super) struct Moment<'a> {
@@ -37,6 +38,8 @@ pub(super) struct Moment<'a> {
     pub present: &'a [(RobotId, Pose)],
     /// Every pair's distance, `[i * n + j]`, when they were measured before the step.
     pub distances: Option<Matrix<'a>>,
+    /// What a robot's metrics of this step are recorded with (`None`: no robot is in).
+    pub frame: Option<StepFrame>,
     /// The robots taken out (by index), once any is: `all` then holds the others only, and
     /// `slots[i]` is robot i's place in it.
     pub gone: Option<(&'a [bool], &'a [usize])>,
@@ -117,6 +120,11 @@ pub(super) struct Scratch {
     gathered: Gathered,
     /// The robots of this part whose law failed at this step, and how.
     pub failed: Vec<(usize, String)>,
+    /// The robots recorded at this step, each with its farthest distance from the centre
+    /// before it (to put back if a law failed, which moves the step's centre).
+    pub reached: Vec<(usize, f64)>,
+    /// The farthest of them from the centre.
+    pub radius: f64,
 }
 
 /// The random streams of one part of a step.
@@ -135,6 +143,8 @@ pub(super) struct Part<'a> {
     /// The robots' perceptions (empty under perfect sensing).
     pub perception: &'a mut [Perception],
     pub out: &'a mut Vec<StepOutcome>,
+    /// The robots' metrics, each recorded as it steps.
+    pub metrics: &'a mut [RobotMetrics],
     pub scratch: &'a mut Scratch,
     pub flocking: Option<&'a mut FlockingTrack>,
     /// The digest, when it still lacks this step's poses: the part takes them in.
@@ -142,12 +152,13 @@ pub(super) struct Part<'a> {
 }
 
 impl<'a> Part<'a> {
-    /// The parts `ranges` of a step, with their streams, perceptions, outcomes and buffers;
-    /// the first measures the flocking metrics and takes the poses into the digest too.
+    /// The parts `ranges` of a step, with their streams, perceptions, metrics, outcomes and
+    /// buffers; the first measures the flocking metrics and takes the poses into the digest
+    /// too.
     pub fn cut(
         ranges: &[Range<usize>],
         rngs: Vec<Rngs<'a>>,
-        perceptions: Vec<&'a mut [Perception]>,
+        (perceptions, metrics): (Vec<&'a mut [Perception]>, Vec<&'a mut [RobotMetrics]>),
         (outs, scratch): (&'a mut [Vec<StepOutcome>], &'a mut [Scratch]),
         (mut flocking, mut digest): (
             Option<&'a mut FlockingTrack>,
@@ -158,17 +169,20 @@ impl<'a> Part<'a> {
             .iter()
             .cloned()
             .zip(rngs)
-            .zip(perceptions)
+            .zip(perceptions.into_iter().zip(metrics))
             .zip(outs.iter_mut().zip(scratch))
-            .map(|(((range, rngs), perception), (out, scratch))| Self {
-                range,
-                rngs,
-                perception,
-                out,
-                scratch,
-                flocking: flocking.take(),
-                digest: digest.take(),
-            })
+            .map(
+                |(((range, rngs), (perception, metrics)), (out, scratch))| Self {
+                    range,
+                    rngs,
+                    perception,
+                    out,
+                    metrics,
+                    scratch,
+                    flocking: flocking.take(),
+                    digest: digest.take(),
+                },
+            )
             .collect()
     }
 }
@@ -188,6 +202,7 @@ impl Moment<'_> {
             mut rngs,
             perception,
             out,
+            metrics,
             scratch,
             flocking,
             digest,
@@ -202,6 +217,8 @@ impl Moment<'_> {
         }
         out.clear();
         scratch.failed.clear();
+        scratch.reached.clear();
+        scratch.radius = 0.0;
         // A robot out stays where it was, and one whose law fails now stays at this step.
         let stay = |i: usize| StepOutcome {
             next: self.robots[i],
@@ -218,13 +235,40 @@ impl Moment<'_> {
                 Rngs::Each(v) => &mut v[o],
             };
             match self.step_one(i, perception.get_mut(o), rng, scratch) {
-                Ok(next) => out.push(next),
+                Ok(next) => {
+                    if let Some(frame) = &self.frame {
+                        self.record(frame, i, &next, &mut metrics[o], scratch);
+                    }
+                    out.push(next);
+                }
                 Err(why) => {
                     scratch.failed.push((i, why));
                     out.push(stay(i));
                 }
             }
         }
+    }
+
+    /// Records robot `i`'s step `next` in its metrics `m`, on the thread that stepped it (its
+    /// metrics then stay in that core's cache, and the step's serial part does not grow with
+    /// the swarm).
+    fn record(
+        &self,
+        frame: &StepFrame,
+        i: usize,
+        next: &StepOutcome,
+        m: &mut RobotMetrics,
+        scratch: &mut Scratch,
+    ) {
+        let o = Observation {
+            pose: self.robots[i].pose,
+            separation: next.separation,
+            behaviour: next.next.command.behaviour,
+            commanded_v: Some(next.next.command.v),
+        };
+        let d = m.observe(frame, &o);
+        scratch.reached.push((i, m.reach(d)));
+        scratch.radius = scratch.radius.max(d);
     }
 
     /// The flocking metrics of this step's poses: from the distances already measured, or from
