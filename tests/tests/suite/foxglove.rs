@@ -15,7 +15,39 @@ use swarm_viz::foxglove::Decode as _;
 use swarm_viz::foxglove::messages::{Log, PosesInFrame, SceneUpdate};
 use tungstenite::client::IntoClientRequest as _;
 
-type Socket = tungstenite::WebSocket<TcpStream>;
+type Socket = tungstenite::WebSocket<Restarting>;
+
+/// The viewer's connection, its reads and writes made again when a signal interrupts them. A
+/// socket with a read timeout is never restarted after a signal handler, whatever the
+/// handler's flags (signal(7)), and the suite's process has handlers (the transport's crash
+/// handlers, the C library's own): one signal during a read failed a test with `Interrupted`.
+struct Restarting(TcpStream);
+
+impl std::io::Read for Restarting {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        loop {
+            match self.0.read(buf) {
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                done => return done,
+            }
+        }
+    }
+}
+
+impl std::io::Write for Restarting {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        loop {
+            match self.0.write(buf) {
+                Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+                done => return done,
+            }
+        }
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.0.flush()
+    }
+}
 
 /// A Foxglove viewer.
 struct Viewer {
@@ -63,7 +95,7 @@ impl Viewer {
         request
             .headers_mut()
             .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
-        let (ws, response) = tungstenite::client::client(request, stream).unwrap();
+        let (ws, response) = tungstenite::client::client(request, Restarting(stream)).unwrap();
         assert_eq!(
             response.headers()["Sec-WebSocket-Protocol"],
             "foxglove.sdk.v1"
