@@ -12,7 +12,6 @@ use crate::model::neighbours::Seen;
 use crate::model::rng::Mt19937;
 use crate::model::sensing::{DelayLine, Perception};
 use crate::model::state::{Behaviour, Pose, RobotState};
-use crate::model::step::StepOutcome;
 use crate::run::config::{Config, ConfigError, Model, RngMode};
 use crate::run::digest::TrajectoryDigest;
 use crate::run::metrics::{RobotSummary, StepFrame, SwarmMetrics};
@@ -116,8 +115,10 @@ pub struct Simulation {
     /// Most threads a step may use, and the pool of those beside the caller's.
     threads: usize,
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
-    /// Each part's outcomes and buffers, kept to reuse the allocations.
-    outs: Vec<Vec<StepOutcome>>,
+    /// The robots' states after the step being taken, each part writing its own (swapped with
+    /// `robots` as the step ends).
+    next: Vec<RobotState>,
+    /// Each part's buffers, kept to reuse the allocations.
     scratch: Vec<Scratch>,
     /// Every robot in and its pose at this step, for the metrics (the flocking track's among
     /// them, measured beside the robots' steps), which take it at the step's end.
@@ -356,7 +357,7 @@ impl Simulation {
             grid: Grid::default(),
             threads: 1,
             pool: None,
-            outs: Vec::new(),
+            next: Vec::new(),
             scratch: Vec::new(),
             present: Vec::with_capacity(robots.len()),
             balance: Balance::default(),
@@ -495,7 +496,7 @@ impl Simulation {
     /// Advances every robot by one step (synchronously: all decide from the poses of this step).
     pub fn advance(&mut self) {
         let k = self.step;
-        self.copy_poses();
+        let frame = self.copy_poses(k);
         let interacting = self.cfg.model.is_interacting();
         let n = self.robots.len();
         let threads = parallel::threads_for(n, self.threads);
@@ -511,7 +512,6 @@ impl Simulation {
         if matrix {
             self.measure_pairs(threads);
         }
-        let frame = self.present_at(k);
         let delayed = self.delay.as_mut().map(|d| d.push(&self.poses));
         let grid = match (self.grid_range, delayed) {
             (Some(range), Some(delayed)) => {
@@ -562,16 +562,18 @@ impl Simulation {
         };
         let digest = std::mem::take(&mut self.undigested).then_some(digest);
         let metrics = metrics.robots_mut();
+        if self.next.len() != n {
+            self.next.clone_from(&self.robots);
+        }
         if threads == 1 {
             // One part, without the vectors that cut a step into several (at 4 robots a step
             // takes a microsecond, and each allocation shows).
-            self.outs.resize_with(1, Vec::new);
             self.scratch.resize_with(1, Scratch::default);
             at.step(Part {
                 range: 0..n,
                 rngs: self.streams.whole(),
                 perception: &mut self.perception,
-                out: &mut self.outs[0],
+                next: &mut self.next,
                 metrics,
                 scratch: &mut self.scratch[0],
                 flocking: flocking.as_mut(),
@@ -582,7 +584,6 @@ impl Simulation {
             let shared = matches!(self.streams, Streams::Shared(_));
             let more_first = flocking.is_some() || digest.is_some();
             let ranges = self.balance.ranges(n, threads, more_first, shared);
-            self.outs.resize_with(ranges.len(), Vec::new);
             self.scratch.resize_with(ranges.len(), Scratch::default);
             let parts = Part::cut(
                 &ranges,
@@ -591,7 +592,7 @@ impl Simulation {
                     parallel::split(&mut self.perception, &ranges),
                     parallel::split(metrics, &ranges),
                 ),
-                (&mut self.outs, &mut self.scratch),
+                (parallel::split(&mut self.next, &ranges), &mut self.scratch),
                 (flocking.as_mut(), digest),
             );
             let took = parallel::run(self.pool.as_deref(), parts, |part| at.run(part));
@@ -600,36 +601,30 @@ impl Simulation {
         self.finish_step(k, flocking, frame);
     }
 
-    /// The robots in and their poses at step `k`, and the frame their metrics are recorded in
-    /// as they step (about the centre of those in).
-    fn present_at(&mut self, k: u64) -> Option<StepFrame> {
-        let quarantine = &self.quarantine;
+    /// This step's positions and headings, its poses for a delayed perception and the robots
+    /// in with their poses, side by side for the robots' steps and their metrics to read (one
+    /// pass over the robots: at 10,000 they are more than a core's cache); and the frame their
+    /// metrics are recorded in as they step, about the centre of those in.
+    fn copy_poses(&mut self, k: u64) -> Option<StepFrame> {
+        self.positions.clear();
+        self.headings.clear();
+        self.poses.clear();
         self.present.clear();
-        self.present.extend(
-            self.robots
-                .iter()
-                .enumerate()
-                .filter(|&(i, _)| !quarantine.is_gone(i))
-                .map(|(i, r)| (RobotId::from_index(i), r.pose)),
-        );
+        let delayed = self.delay.is_some();
+        for (i, r) in self.robots.iter().enumerate() {
+            let pose = r.pose;
+            self.positions.push(pose.position());
+            self.headings.push(pose.theta);
+            if delayed {
+                self.poses.push(pose);
+            }
+            if !self.quarantine.is_gone(i) {
+                self.present.push((RobotId::from_index(i), pose));
+            }
+        }
         self.observer
             .metrics()
             .frame(k, self.present.iter().map(|(_, p)| p.position()))
-    }
-
-    /// This step's positions and headings, and its poses for a delayed perception, side by
-    /// side for the robots' steps to read.
-    fn copy_poses(&mut self) {
-        self.positions.clear();
-        self.positions
-            .extend(self.robots.iter().map(|r| r.pose.position()));
-        self.headings.clear();
-        self.headings
-            .extend(self.robots.iter().map(|r| r.pose.theta));
-        if self.delay.is_some() {
-            self.poses.clear();
-            self.poses.extend(self.robots.iter().map(|r| r.pose));
-        }
     }
 
     /// Ends step `k` once every robot has stepped: the robots move, and the metrics, the APF
@@ -650,9 +645,7 @@ impl Simulation {
                 failed = true;
             }
         }
-        for (i, out) in self.outs.iter().flat_map(|o| o.iter()).enumerate() {
-            self.robots[i] = out.next;
-        }
+        std::mem::swap(&mut self.robots, &mut self.next);
         self.recorded(frame, failed);
         // The flocking metrics were measured beside the robots' steps, if they were taken out.
         if let Some(track) = flocking {

@@ -142,7 +142,8 @@ pub(super) struct Part<'a> {
     pub rngs: Rngs<'a>,
     /// The robots' perceptions (empty under perfect sensing).
     pub perception: &'a mut [Perception],
-    pub out: &'a mut Vec<StepOutcome>,
+    /// Where the robots' states after the step go.
+    pub next: &'a mut [RobotState],
     /// The robots' metrics, each recorded as it steps.
     pub metrics: &'a mut [RobotMetrics],
     pub scratch: &'a mut Scratch,
@@ -159,7 +160,7 @@ impl<'a> Part<'a> {
         ranges: &[Range<usize>],
         rngs: Vec<Rngs<'a>>,
         (perceptions, metrics): (Vec<&'a mut [Perception]>, Vec<&'a mut [RobotMetrics]>),
-        (outs, scratch): (&'a mut [Vec<StepOutcome>], &'a mut [Scratch]),
+        (next, scratch): (Vec<&'a mut [RobotState]>, &'a mut [Scratch]),
         (mut flocking, mut digest): (
             Option<&'a mut FlockingTrack>,
             Option<&'a mut TrajectoryDigest>,
@@ -170,13 +171,13 @@ impl<'a> Part<'a> {
             .cloned()
             .zip(rngs)
             .zip(perceptions.into_iter().zip(metrics))
-            .zip(outs.iter_mut().zip(scratch))
+            .zip(next.into_iter().zip(scratch))
             .map(
-                |(((range, rngs), (perception, metrics)), (out, scratch))| Self {
+                |(((range, rngs), (perception, metrics)), (next, scratch))| Self {
                     range,
                     rngs,
                     perception,
-                    out,
+                    next,
                     metrics,
                     scratch,
                     flocking: flocking.take(),
@@ -201,7 +202,7 @@ impl Moment<'_> {
             range,
             mut rngs,
             perception,
-            out,
+            next,
             metrics,
             scratch,
             flocking,
@@ -215,37 +216,31 @@ impl Moment<'_> {
                 self.gone.is_some_and(|(gone, _)| gone[i])
             });
         }
-        out.clear();
         scratch.failed.clear();
         scratch.reached.clear();
         scratch.radius = 0.0;
         // A robot out stays where it was, and one whose law fails now stays at this step.
-        let stay = |i: usize| StepOutcome {
-            next: self.robots[i],
-            separation: None,
-            sampled: false,
-        };
         for (o, i) in range.enumerate() {
             if self.gone.is_some_and(|(gone, _)| gone[i]) {
-                out.push(stay(i));
+                next[o] = self.robots[i];
                 continue;
             }
             let rng = match &mut rngs {
                 Rngs::One(rng) => &mut **rng,
                 Rngs::Each(v) => &mut v[o],
             };
-            match self.step_one(i, perception.get_mut(o), rng, scratch) {
-                Ok(next) => {
+            next[o] = match self.step_one(i, perception.get_mut(o), rng, scratch) {
+                Ok(stepped) => {
                     if let Some(frame) = &self.frame {
-                        self.record(frame, i, &next, &mut metrics[o], scratch);
+                        self.record(frame, i, &stepped, &mut metrics[o], scratch);
                     }
-                    out.push(next);
+                    stepped.next
                 }
                 Err(why) => {
                     scratch.failed.push((i, why));
-                    out.push(stay(i));
+                    self.robots[i]
                 }
-            }
+            };
         }
     }
 
