@@ -157,13 +157,14 @@ impl RobotMetrics {
         self.max_center_distance
     }
 
-    /// Records its observation `o` of `frame`'s step, all but its distance from the centre,
-    /// which it gives (for [`Self::reach`]): what [`SwarmMetrics::observe`] records of each
-    /// robot present, and the simulator of each robot it steps, on the robot's thread.
-    pub(crate) fn observe(&mut self, frame: &StepFrame, o: &Observation) -> f64 {
+    /// Records its observation `o` of `frame`'s step: what [`SwarmMetrics::observe`] records
+    /// of each robot present, and the simulator of each robot it steps, on the robot's thread.
+    /// Gives its distance from the centre and, from [`Self::reach`], the farthest before it.
+    pub(crate) fn observe(&mut self, frame: &StepFrame, o: &Observation) -> (f64, f64) {
         self.record(frame.k, o.separation, o.behaviour, frame.window);
         self.track_speed(frame.k, o.pose.position(), o.commanded_v);
-        frame.distance(o.pose)
+        let d = frame.distance(o.pose);
+        (d, self.reach(d))
     }
 
     /// Takes distance `d` from the centre in, and gives the farthest before it (to put back
@@ -365,9 +366,7 @@ impl SwarmMetrics {
         for (id, r) in self.robots.iter_mut() {
             let Some(o) = obs(id) else { continue };
             self.present.push((id, o.pose));
-            let d = r.observe(&frame, &o);
-            r.reach(d);
-            radius = radius.max(d);
+            radius = radius.max(r.observe(&frame, &o).0);
         }
         self.close(&frame, radius);
     }
@@ -403,12 +402,12 @@ impl SwarmMetrics {
     /// and the flocking metrics are measured if they are here.
     pub(crate) fn recorded(
         &mut self,
-        step: Option<(&StepFrame, f64)>,
+        step: Option<(StepFrame, f64)>,
         present: &mut Vec<(RobotId, Pose)>,
     ) {
         std::mem::swap(&mut self.present, present);
         if let Some((frame, radius)) = step {
-            self.close(frame, radius);
+            self.close(&frame, radius);
         }
         self.observe_flocking();
     }

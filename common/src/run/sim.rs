@@ -496,7 +496,7 @@ impl Simulation {
     /// Advances every robot by one step (synchronously: all decide from the poses of this step).
     pub fn advance(&mut self) {
         let k = self.step;
-        let frame = self.copy_poses(k);
+        let frame = self.begin_step(k);
         let interacting = self.cfg.model.is_interacting();
         let n = self.robots.len();
         let threads = parallel::threads_for(n, self.threads);
@@ -605,7 +605,7 @@ impl Simulation {
     /// in with their poses, side by side for the robots' steps and their metrics to read (one
     /// pass over the robots: at 10,000 they are more than a core's cache); and the frame their
     /// metrics are recorded in as they step, about the centre of those in.
-    fn copy_poses(&mut self, k: u64) -> Option<StepFrame> {
+    fn begin_step(&mut self, k: u64) -> Option<StepFrame> {
         self.positions.clear();
         self.headings.clear();
         self.poses.clear();
@@ -703,7 +703,7 @@ impl Simulation {
                     (frame, radius)
                 });
         }
-        metrics.recorded(step.as_ref().map(|(f, r)| (f, *r)), &mut self.present);
+        metrics.recorded(step, &mut self.present);
     }
 
     /// Every pair's distance at this step, each measured once: the distance from i to j is the

@@ -34,7 +34,7 @@ pub(super) struct Moment<'a> {
     /// The robots of `delayed` by cell, when a range lets a robot look only near itself.
     pub grid: Option<Near<'a>>,
     pub interacting: bool,
-    /// Every robot and its pose at this step, for the flocking metrics.
+    /// Every robot in and its pose at this step, for the flocking metrics.
     pub present: &'a [(RobotId, Pose)],
     /// Every pair's distance, `[i * n + j]`, when they were measured before the step.
     pub distances: Option<Matrix<'a>>,
@@ -153,7 +153,7 @@ pub(super) struct Part<'a> {
 }
 
 impl<'a> Part<'a> {
-    /// The parts `ranges` of a step, with their streams, perceptions, metrics, outcomes and
+    /// The parts `ranges` of a step, with their streams, perceptions, metrics, next states and
     /// buffers; the first measures the flocking metrics and takes the poses into the digest
     /// too.
     pub fn cut(
@@ -261,8 +261,8 @@ impl Moment<'_> {
             behaviour: next.next.command.behaviour,
             commanded_v: Some(next.next.command.v),
         };
-        let d = m.observe(frame, &o);
-        scratch.reached.push((i, m.reach(d)));
+        let (d, before) = m.observe(frame, &o);
+        scratch.reached.push((i, before));
         scratch.radius = scratch.radius.max(d);
     }
 
